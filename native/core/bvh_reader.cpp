@@ -1,0 +1,373 @@
+// BVH reader. The text is untrusted: every count is checked against what the file can
+// hold before anything is allocated, and every problem names the file, the line and what
+// was expected, so a truncated download or a hand-edited file never crashes the caller.
+#include <Eigen/Geometry>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "bvh.h"
+#include "error.h"
+
+namespace dancelm {
+namespace {
+
+constexpr int kMaxJoints = 10000;       // real rigs have a few hundred at most
+constexpr long kMaxFrames = 100000000;  // and the file must hold the values anyway
+constexpr double kPi = 3.14159265358979323846;
+
+// Splits the text into whitespace-separated words, keeping the line of each. Spaces, tabs,
+// CR and LF all separate words, so CRLF files and tab-indented files read the same.
+class Cursor {
+ public:
+  Cursor(const std::string& text, const std::string& source) : text_(text), source_(source) {}
+
+  // Next word, or an empty string at the end of the text.
+  std::string next() {
+    skip_space();
+    size_t start = pos_;
+    while (pos_ < text_.size() && !is_space(text_[pos_])) ++pos_;
+    word_line_ = line_;
+    return text_.substr(start, pos_ - start);
+  }
+  std::string peek() {
+    size_t pos = pos_;
+    int line = line_;
+    std::string word = next();
+    pos_ = pos;
+    line_ = line;
+    return word;
+  }
+  // Throws "<source>:<line>: expected <what>, found '<word>'".
+  [[noreturn]] void fail(const std::string& what, const std::string& found) const {
+    std::ostringstream message;
+    message << source_ << ":" << word_line_ << ": expected " << what << ", found "
+            << (found.empty() ? std::string("end of file") : "'" + found + "'");
+    throw Error(message.str());
+  }
+  void expect(const std::string& word, const std::string& what) {
+    std::string found = next();
+    if (found != word) fail(what, found);
+  }
+  double number(const std::string& what) {
+    std::string word = next();
+    double value = 0.0;
+    if (!parse_number(word, &value)) fail(what, word);
+    return value;
+  }
+  long integer(const std::string& what) {
+    std::string word = next();
+    long value = 0;
+    const char* begin = word.data();
+    const char* end = word.data() + word.size();
+    auto result = std::from_chars(begin, end, value);
+    if (word.empty() || result.ec != std::errc() || result.ptr != end) fail(what, word);
+    return value;
+  }
+  // Line of the last word returned.
+  int line() const { return word_line_; }
+  size_t position() const { return pos_; }
+  size_t remaining() const { return text_.size() - pos_; }
+  const std::string& text() const { return text_; }
+  const std::string& source() const { return source_; }
+  int current_line() const { return line_; }
+
+  // A finite decimal number, optionally signed, with optional exponent (1e-5, 2.5E+03).
+  static bool parse_number(const std::string& word, double* value) {
+    const char* begin = word.data();
+    const char* end = word.data() + word.size();
+    if (begin != end && *begin == '+') ++begin;
+    if (begin == end) return false;
+    auto result = std::from_chars(begin, end, *value, std::chars_format::general);
+    return result.ec == std::errc() && result.ptr == end && std::isfinite(*value);
+  }
+
+ private:
+  static bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+  void skip_space() {
+    while (pos_ < text_.size() && is_space(text_[pos_])) {
+      if (text_[pos_] == '\n') ++line_;
+      ++pos_;
+    }
+  }
+
+  const std::string& text_;
+  const std::string& source_;
+  size_t pos_ = 0;
+  int line_ = 1;
+  int word_line_ = 1;
+};
+
+bool channel_from_name(const std::string& name, BvhChannel* channel) {
+  static const std::pair<const char*, BvhChannel> kNames[] = {
+      {"Xposition", BvhChannel::Xposition}, {"Yposition", BvhChannel::Yposition},
+      {"Zposition", BvhChannel::Zposition}, {"Xrotation", BvhChannel::Xrotation},
+      {"Yrotation", BvhChannel::Yrotation}, {"Zrotation", BvhChannel::Zrotation}};
+  for (const auto& entry : kNames) {
+    if (name == entry.first) {
+      *channel = entry.second;
+      return true;
+    }
+  }
+  return false;
+}
+
+Vec3 read_offset(Cursor& cursor, const std::string& joint) {
+  cursor.expect("OFFSET", "OFFSET of joint '" + joint + "'");
+  Vec3 offset;
+  for (int axis = 0; axis < 3; ++axis)
+    offset[axis] = cursor.number("OFFSET value " + std::to_string(axis + 1) + " of 3 of joint '" + joint + "' (a finite number)");
+  return offset;
+}
+
+std::vector<BvhChannel> read_channels(Cursor& cursor, const std::string& joint) {
+  cursor.expect("CHANNELS", "CHANNELS of joint '" + joint + "'");
+  long count = cursor.integer("a channel count (0 to 6) for joint '" + joint + "'");
+  if (count < 0 || count > 6) cursor.fail("a channel count from 0 to 6 for joint '" + joint + "'", std::to_string(count));
+  std::vector<BvhChannel> channels;
+  for (long i = 0; i < count; ++i) {
+    std::string word = cursor.next();
+    BvhChannel channel;
+    if (!channel_from_name(word, &channel))
+      cursor.fail("channel " + std::to_string(i + 1) + " of " + std::to_string(count) + " of joint '" + joint +
+                      "' (Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)",
+                  word);
+    for (BvhChannel seen : channels)
+      if (seen == channel) cursor.fail("each channel once in joint '" + joint + "'", word);
+    channels.push_back(channel);
+  }
+  return channels;
+}
+
+void read_hierarchy(Cursor& cursor, Bvh* bvh) {
+  cursor.expect("HIERARCHY", "the word HIERARCHY at the start of a BVH file");
+  cursor.expect("ROOT", "ROOT");
+  // Iterative descent (a stack of open joints), so a deeply nested file cannot exhaust the
+  // call stack.
+  struct Open { int joint; bool is_end_site; };
+  std::vector<Open> open;
+  auto begin_joint = [&](int parent) {
+    std::string name = cursor.next();
+    if (name.empty() || name == "{" || name == "}") cursor.fail("a joint name", name);
+    if (bvh->skeleton.find(name) >= 0) cursor.fail("a joint name not used before", name);
+    if (bvh->skeleton.size() >= kMaxJoints) cursor.fail("at most " + std::to_string(kMaxJoints) + " joints", name);
+    cursor.expect("{", "'{' after joint '" + name + "'");
+    bvh->skeleton.names.push_back(name);
+    bvh->skeleton.parents.push_back(parent);
+    bvh->skeleton.offsets.push_back(read_offset(cursor, name));
+    bvh->channels.push_back(read_channels(cursor, name));
+    bvh->end_sites.emplace_back();
+    open.push_back({bvh->skeleton.size() - 1, false});
+  };
+  begin_joint(-1);
+  while (!open.empty()) {
+    std::string word = cursor.next();
+    const Open top = open.back();
+    const std::string& owner = bvh->skeleton.names[top.joint];
+    if (word == "}") {
+      open.pop_back();
+    } else if (top.is_end_site) {
+      cursor.fail("'}' closing the End Site of joint '" + owner + "'", word);
+    } else if (word == "JOINT") {
+      begin_joint(top.joint);
+    } else if (word == "End") {
+      cursor.expect("Site", "'Site' after 'End' in joint '" + owner + "'");
+      cursor.expect("{", "'{' after End Site of joint '" + owner + "'");
+      bvh->end_sites[top.joint].push_back(read_offset(cursor, owner + "' End Site '"));
+      open.push_back({top.joint, true});
+    } else {
+      cursor.fail("JOINT, End Site or '}' inside joint '" + owner + "'", word);
+    }
+  }
+}
+
+// Rotation of one joint at one frame: the rotation channels in the order listed.
+Mat3 channel_rotation(const std::vector<BvhChannel>& channels, const double* values) {
+  Mat3 rotation = Mat3::Identity();
+  for (size_t c = 0; c < channels.size(); ++c) {
+    Vec3 axis;
+    switch (channels[c]) {
+      case BvhChannel::Xrotation: axis = Vec3::UnitX(); break;
+      case BvhChannel::Yrotation: axis = Vec3::UnitY(); break;
+      case BvhChannel::Zrotation: axis = Vec3::UnitZ(); break;
+      default: continue;
+    }
+    rotation = rotation * Eigen::AngleAxisd(values[c] * kPi / 180.0, axis).toRotationMatrix();
+  }
+  return rotation;
+}
+
+void read_motion(Cursor& cursor, Bvh* bvh) {
+  cursor.expect("MOTION", "MOTION after the hierarchy");
+  // "Frames:" (also accepted: "Frames :") then the count.
+  std::string word = cursor.next();
+  if (word == "Frames") cursor.expect(":", "':' after 'Frames'");
+  else if (word != "Frames:") cursor.fail("'Frames:'", word);
+  long frames = cursor.integer("a frame count after 'Frames:'");
+  if (frames < 0 || frames > kMaxFrames) cursor.fail("a frame count from 0 to " + std::to_string(kMaxFrames), std::to_string(frames));
+  cursor.expect("Frame", "'Frame Time:'");
+  word = cursor.next();
+  if (word == "Time") cursor.expect(":", "':' after 'Frame Time'");
+  else if (word != "Time:") cursor.fail("'Frame Time:'", "Frame " + word);
+  double frame_time = cursor.number("a frame time in seconds after 'Frame Time:'");
+  if (!(frame_time > 0.0)) cursor.fail("a positive frame time", std::to_string(frame_time));
+
+  size_t values_per_frame = 0;
+  for (const auto& channels : bvh->channels) values_per_frame += channels.size();
+  // Each value takes at least two characters ("0 "), so a count the file cannot hold is
+  // refused before allocating for it.
+  const size_t needed = static_cast<size_t>(frames) * values_per_frame;
+  if (needed > cursor.remaining() / 2 + values_per_frame) {
+    std::ostringstream message;
+    message << cursor.source() << ":" << cursor.line() << ": the file is truncated: 'Frames: " << frames
+            << "' needs " << needed << " values (" << values_per_frame
+            << " per frame), more than the rest of the file can hold";
+    throw Error(message.str());
+  }
+
+  const int joints = bvh->joints();
+  bvh->frame_time = frame_time;
+  bvh->frames = static_cast<int>(frames);
+  bvh->translations.resize(static_cast<size_t>(frames) * joints);
+  bvh->rotations.resize(static_cast<size_t>(frames) * joints);
+
+  // Frames are read line by line so a short or long frame is reported at its own line.
+  const std::string& text = cursor.text();
+  size_t pos = cursor.position();
+  int line = cursor.current_line();
+  std::vector<double> values(values_per_frame);
+  long frame = 0;
+  while (pos < text.size()) {
+    size_t eol = text.find('\n', pos);
+    if (eol == std::string::npos) eol = text.size();
+    size_t count = 0;
+    size_t p = pos;
+    bool blank = true;
+    while (p < eol) {
+      while (p < eol && (text[p] == ' ' || text[p] == '\t' || text[p] == '\r')) ++p;
+      if (p >= eol) break;
+      size_t start = p;
+      while (p < eol && text[p] != ' ' && text[p] != '\t' && text[p] != '\r') ++p;
+      std::string token = text.substr(start, p - start);
+      blank = false;
+      if (frame >= frames) {
+        std::ostringstream message;
+        message << cursor.source() << ":" << line << ": expected end of file after " << frames
+                << " frames (as 'Frames:' says), found more data '" << token << "'";
+        throw Error(message.str());
+      }
+      if (count >= values_per_frame) {
+        std::ostringstream message;
+        message << cursor.source() << ":" << line << ": expected " << values_per_frame
+                << " values in frame " << frame << ", found more";
+        throw Error(message.str());
+      }
+      if (!Cursor::parse_number(token, &values[count])) {
+        std::ostringstream message;
+        message << cursor.source() << ":" << line << ": expected a finite number as value " << count + 1
+                << " of frame " << frame << ", found '" << token << "'";
+        throw Error(message.str());
+      }
+      ++count;
+    }
+    if (!blank) {
+      if (count != values_per_frame) {
+        std::ostringstream message;
+        message << cursor.source() << ":" << line << ": expected " << values_per_frame << " values in frame "
+                << frame << ", found " << count;
+        throw Error(message.str());
+      }
+      // Distribute the frame's values over the joints.
+      const double* v = values.data();
+      for (int j = 0; j < joints; ++j) {
+        const auto& channels = bvh->channels[j];
+        Vec3 translation = bvh->skeleton.offsets[j];
+        for (size_t c = 0; c < channels.size(); ++c) {
+          switch (channels[c]) {
+            case BvhChannel::Xposition: translation.x() += v[c]; break;
+            case BvhChannel::Yposition: translation.y() += v[c]; break;
+            case BvhChannel::Zposition: translation.z() += v[c]; break;
+            default: break;
+          }
+        }
+        bvh->translations[static_cast<size_t>(frame) * joints + j] = translation;
+        bvh->rotations[static_cast<size_t>(frame) * joints + j] = channel_rotation(channels, v);
+        v += channels.size();
+      }
+      ++frame;
+    }
+    pos = eol + 1;
+    ++line;
+  }
+  // A file without channels has empty frame lines; they cannot be counted, so accept it.
+  if (frame < frames && values_per_frame > 0) {
+    std::ostringstream message;
+    message << cursor.source() << ":" << line - 1 << ": the file is truncated: expected " << frames
+            << " frames (as 'Frames:' says), found " << frame;
+    throw Error(message.str());
+  }
+  if (values_per_frame == 0) {
+    for (long t = 0; t < frames; ++t)
+      for (int j = 0; j < joints; ++j) {
+        bvh->translations[static_cast<size_t>(t) * joints + j] = bvh->skeleton.offsets[j];
+        bvh->rotations[static_cast<size_t>(t) * joints + j] = Mat3::Identity();
+      }
+  }
+}
+
+}  // namespace
+
+const char* bvh_channel_name(BvhChannel channel) {
+  switch (channel) {
+    case BvhChannel::Xposition: return "Xposition";
+    case BvhChannel::Yposition: return "Yposition";
+    case BvhChannel::Zposition: return "Zposition";
+    case BvhChannel::Xrotation: return "Xrotation";
+    case BvhChannel::Yrotation: return "Yrotation";
+    case BvhChannel::Zrotation: return "Zrotation";
+  }
+  return "?";
+}
+
+Bvh parse_bvh(const std::string& text, const std::string& source) {
+  Bvh bvh;
+  bvh.source = source;
+  Cursor cursor(text, source);
+  read_hierarchy(cursor, &bvh);
+  read_motion(cursor, &bvh);
+  bvh.skeleton.validate(source);
+  return bvh;
+}
+
+Bvh read_bvh(const std::string& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw Error(path + ": cannot open the BVH file for reading");
+  std::ostringstream content;
+  content << file.rdbuf();
+  if (file.bad()) throw Error(path + ": error while reading the BVH file");
+  return parse_bvh(content.str(), path);
+}
+
+WorldPose bvh_world_pose(const Bvh& bvh, int frame) {
+  if (frame < 0 || frame >= bvh.frames)
+    throw Error(bvh.source + ": frame " + std::to_string(frame) + " out of range (file has " +
+                std::to_string(bvh.frames) + " frames)");
+  const int joints = bvh.joints();
+  WorldPose pose;
+  pose.rotations.resize(joints);
+  pose.positions.resize(joints);
+  for (int j = 0; j < joints; ++j) {
+    const int parent = bvh.skeleton.parents[j];
+    if (parent < 0) {
+      pose.positions[j] = bvh.translation(frame, j);
+      pose.rotations[j] = bvh.rotation(frame, j);
+    } else {
+      pose.positions[j] = pose.positions[parent] + pose.rotations[parent] * bvh.translation(frame, j);
+      pose.rotations[j] = pose.rotations[parent] * bvh.rotation(frame, j);
+    }
+  }
+  return pose;
+}
+
+}  // namespace dancelm
