@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.18)
+project(dancelm VERSION 0.1.0 LANGUAGES CXX)
+
+# dancelm native code: one static library (native/core), the Python module dancelm_native
+# (native/python), the CLI `dancelm` (native/cli) and a GoogleTest suite (tests/native).
+# Sources are globbed per folder so each part can grow files without editing this file.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(DANCELM_BUILD_CLI "Build the dancelm command-line tool" ON)
+option(DANCELM_BUILD_TESTS "Build the GoogleTest suite" ON)
+
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+find_package(Eigen3 3.3 CONFIG REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nlohmann_json 3.10 CONFIG REQUIRED)
+
+set(DANCELM_WARNINGS -Wall -Wextra)
+
+file(GLOB DANCELM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/core/*.cpp)
+add_library(dancelm_core STATIC ${DANCELM_CORE_SOURCES})
+target_include_directories(dancelm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/core)
+target_link_libraries(dancelm_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
+target_compile_options(dancelm_core PRIVATE ${DANCELM_WARNINGS})
+# Release builds: the decoder's matrix-vector products are what the speed depends on.
+target_compile_options(dancelm_core PUBLIC $<$<CONFIG:Release>:-O3>)
+
+file(GLOB DANCELM_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/python/*.cpp)
+pybind11_add_module(dancelm_native ${DANCELM_PY_SOURCES})
+target_link_libraries(dancelm_native PRIVATE dancelm_core)
+target_compile_options(dancelm_native PRIVATE ${DANCELM_WARNINGS})
+install(TARGETS dancelm_native LIBRARY DESTINATION .)
+
+if(DANCELM_BUILD_CLI)
+  file(GLOB DANCELM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/cli/*.cpp)
+  add_executable(dancelm ${DANCELM_CLI_SOURCES})
+  target_link_libraries(dancelm PRIVATE dancelm_core)
+  target_compile_options(dancelm PRIVATE ${DANCELM_WARNINGS})
+endif()
+
+if(DANCELM_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  enable_testing()
+  file(GLOB DANCELM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/native/*.cpp)
+  add_executable(dancelm_tests ${DANCELM_TEST_SOURCES})
+  target_link_libraries(dancelm_tests PRIVATE dancelm_core GTest::gtest GTest::gtest_main)
+  target_compile_options(dancelm_tests PRIVATE ${DANCELM_WARNINGS})
+  target_compile_definitions(dancelm_tests PRIVATE
+    DANCELM_SHARED_DATA="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
+    DANCELM_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/tests/fixtures")
+  include(GoogleTest)
+  gtest_discover_tests(dancelm_tests DISCOVERY_TIMEOUT 60)
+endif()

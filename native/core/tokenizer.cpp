@@ -1,0 +1,416 @@
+// Tokenizer: Clip <-> channel values <-> bin ids <-> text (docs/FORMAT.md).
+#include "tokenizer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "error.h"
+#include "text_alphabet.h"
+
+namespace dancelm {
+
+namespace {
+constexpr double kDegrees = 180.0 / 3.14159265358979323846;
+constexpr int kRootChannels = 4;
+}  // namespace
+
+std::string alphabet_char(int bin) { return utf8_encode(alphabet_code_point(bin)); }
+
+Tokenizer::Tokenizer(TokenizerSpec spec) : spec_(std::move(spec)) {
+  spec_.validate("tokenizer spec");
+  for (const auto& j : spec_.joints) kept_.push_back(smpl_joint_index(j));
+  int offset = spec_.bins + 2;
+  for (const char* g : kConditionGroups) {
+    group_offset_.push_back(offset);
+    offset += static_cast<int>(spec_.conditions.at(g).size());
+  }
+}
+
+int Tokenizer::vocab_size() const {
+  return group_offset_.back() + static_cast<int>(spec_.conditions.at(kConditionGroups.back()).size());
+}
+
+int Tokenizer::condition_id(const std::string& group, const std::string& value) const {
+  for (size_t g = 0; g < kConditionGroups.size(); ++g) {
+    if (group != kConditionGroups[g]) continue;
+    const auto& values = spec_.conditions.at(group);
+    auto it = std::find(values.begin(), values.end(), value);
+    if (it != values.end()) return group_offset_[g] + static_cast<int>(it - values.begin());
+    std::string valid;
+    for (const auto& v : values) valid += (valid.empty() ? "" : ", ") + v;
+    throw Error("unknown " + group + " '" + value + "' (valid: " + valid + ")");
+  }
+  throw Error("unknown conditioning group '" + group + "' (valid: dancer, genre, music, source)");
+}
+
+std::string Tokenizer::token_name(int id) const {
+  if (is_bin(id)) return alphabet_char(id);
+  if (id == sep_id()) return "<sep>";
+  if (id == bos_id()) return "<bos>";
+  for (size_t g = kConditionGroups.size(); g-- > 0;) {
+    if (id >= group_offset_[g]) {
+      const auto& values = spec_.conditions.at(kConditionGroups[g]);
+      const int k = id - group_offset_[g];
+      if (k < static_cast<int>(values.size()))
+        return "<" + std::string(kConditionGroups[g]) + ":" + values[k] + ">";
+      break;
+    }
+  }
+  throw Error("token id " + std::to_string(id) + " is out of range (vocabulary of " +
+              std::to_string(vocab_size()) + ")");
+}
+
+std::vector<int> Tokenizer::prefix(const Conditions& conditions) const {
+  for (const auto& [group, value] : conditions) condition_id(group, value);  // unknown group -> error
+  std::vector<int> ids = {bos_id()};
+  for (const char* g : kConditionGroups) {
+    auto it = conditions.find(g);
+    ids.push_back(condition_id(g, it == conditions.end() ? "none" : it->second));
+  }
+  return ids;
+}
+
+std::vector<int> Tokenizer::joint_channels(const std::string& joint) const {
+  const int smpl = smpl_joint_index(joint);
+  auto it = std::find(kept_.begin(), kept_.end(), smpl);
+  if (it == kept_.end()) {
+    std::string kept;
+    for (const auto& j : spec_.joints) kept += (kept.empty() ? "" : ", ") + j;
+    throw Error("joint '" + joint + "' is not one of the tokenizer's joints (" + kept + ")");
+  }
+  const int first = (spec_.root_channels ? kRootChannels : 0) + 3 * static_cast<int>(it - kept_.begin());
+  return {first, first + 1, first + 2};
+}
+
+std::vector<double> Tokenizer::channel_values(const Clip& input) const {
+  validate_clip(input, "clip");
+  const Clip clip = fold_joints(resample(input, spec_.fps), kept_);
+  const int C = channels();
+  std::vector<double> values(static_cast<size_t>(clip.frames()) * C);
+  double prev_heading = 0.0;
+  Vec3 prev_position = Vec3::Zero();
+  for (int t = 0; t < clip.frames(); ++t) {
+    double* row = &values[static_cast<size_t>(t) * C];
+    double heading;
+    Mat3 tilt;
+    split_heading(axis_angle_to_matrix(clip.rotation(t, 0)), &heading, &tilt);
+    if (t == 0) {  // no previous frame: the first step is zero
+      prev_heading = heading;
+      prev_position = clip.trans[0];
+    }
+    int c = 0;
+    if (spec_.root_channels) {
+      const Vec3 step = rotation_about_y(-prev_heading) * (clip.trans[t] - prev_position);
+      row[c++] = wrap_angle(heading - prev_heading);
+      row[c++] = step.z();  // forward
+      row[c++] = step.x();  // sideways (towards the dancer's left)
+      row[c++] = clip.trans[t].y();
+    }
+    for (int j : kept_) {
+      const Vec3 v = (j == 0 && spec_.root_channels) ? matrix_to_axis_angle(tilt) : clip.rotation(t, j);
+      row[c++] = v.x();
+      row[c++] = v.y();
+      row[c++] = v.z();
+    }
+    prev_heading = heading;
+    prev_position = clip.trans[t];
+  }
+  return values;
+}
+
+int Tokenizer::bin_of(int channel, double value) const {
+  const ChannelRange& r = spec_.channels.at(channel);
+  const double u = (value - r.lo) / (r.hi - r.lo) * spec_.bins;
+  return static_cast<int>(std::clamp(std::floor(u), 0.0, static_cast<double>(spec_.bins - 1)));
+}
+
+double Tokenizer::bin_centre(int channel, int bin) const {
+  const ChannelRange& r = spec_.channels.at(channel);
+  return r.lo + (bin + 0.5) * (r.hi - r.lo) / spec_.bins;
+}
+
+std::vector<int> Tokenizer::encode_frames(const Clip& clip) const {
+  const std::vector<double> values = channel_values(clip);
+  const int C = channels();
+  std::vector<int> ids(values.size());
+  for (size_t k = 0; k < values.size(); ++k) ids[k] = bin_of(static_cast<int>(k % C), values[k]);
+  return ids;
+}
+
+std::vector<int> Tokenizer::encode(const Clip& clip, const Conditions& conditions) const {
+  std::vector<int> ids = prefix(conditions);
+  const std::vector<int> frames = encode_frames(clip);
+  const int C = channels();
+  ids.reserve(ids.size() + frames.size() / C * (C + 1));
+  for (size_t k = 0; k < frames.size(); ++k) {
+    ids.push_back(frames[k]);
+    if (k % C == static_cast<size_t>(C - 1)) ids.push_back(sep_id());
+  }
+  return ids;
+}
+
+Conditions Tokenizer::decode_conditions(const std::vector<int>& ids) const {
+  Conditions out;
+  if (ids.empty() || ids[0] != bos_id()) return out;
+  if (static_cast<int>(ids.size()) < prefix_length())
+    throw Error("token sequence ends inside its conditioning prefix");
+  for (size_t g = 0; g < kConditionGroups.size(); ++g) {
+    const int id = ids[1 + g];
+    const auto& values = spec_.conditions.at(kConditionGroups[g]);
+    const int k = id - group_offset_[g];
+    if (k < 0 || k >= static_cast<int>(values.size()))
+      throw Error("token " + std::to_string(1 + g) + ": expected a " + kConditionGroups[g] +
+                  " token, got id " + std::to_string(id));
+    out[kConditionGroups[g]] = values[k];
+  }
+  return out;
+}
+
+Clip Tokenizer::decode(const std::vector<int>& ids, const RootState& start) const {
+  size_t pos = 0;
+  if (!ids.empty() && ids[0] == bos_id()) {
+    decode_conditions(ids);  // checks the prefix
+    pos = prefix_length();
+  }
+  const int C = channels();
+  std::vector<double> values;
+  while (pos < ids.size()) {
+    for (int c = 0; c < C; ++c, ++pos) {
+      if (pos >= ids.size())
+        throw Error("token sequence ends inside a frame (at token " + std::to_string(pos) +
+                    ", channel " + spec_.channels[c].name + ")");
+      if (!is_bin(ids[pos]))
+        throw Error("token " + std::to_string(pos) + ": expected a bin for channel " +
+                    spec_.channels[c].name + ", got id " + std::to_string(ids[pos]));
+      values.push_back(bin_centre(c, ids[pos]));
+    }
+    if (pos < ids.size()) {
+      if (ids[pos] != sep_id())
+        throw Error("token " + std::to_string(pos) + ": expected the frame separator, got id " +
+                    std::to_string(ids[pos]));
+      ++pos;
+    }
+  }
+  return clip_from_channels(values, start);
+}
+
+Clip Tokenizer::clip_from_channels(const std::vector<double>& values, const RootState& start) const {
+  const int C = channels();
+  if (values.size() % C != 0)
+    throw Error("channel values: " + std::to_string(values.size()) + " is not a multiple of " +
+                std::to_string(C) + " channels");
+  const int T = static_cast<int>(values.size() / C);
+  Clip clip = Clip::at_rest(T, spec_.fps);
+  double heading = start.heading;
+  double x = start.x, z = start.z;
+  for (int t = 0; t < T; ++t) {
+    const double* row = &values[static_cast<size_t>(t) * C];
+    for (int c = 0; c < C; ++c)
+      if (!std::isfinite(row[c]))
+        throw Error("channel values: frame " + std::to_string(t) + ", channel " +
+                    spec_.channels[c].name + " is NaN or infinite");
+    int c = 0;
+    double height = 0.0;
+    if (spec_.root_channels) {
+      const double previous = heading;
+      heading = wrap_angle(heading + row[c++]);
+      const double forward = row[c++], sideways = row[c++];
+      height = row[c++];
+      const Vec3 step = rotation_about_y(previous) * Vec3(sideways, 0.0, forward);
+      x += step.x();
+      z += step.z();
+    }
+    clip.trans[t] = Vec3(x, height, z);
+    for (int j : kept_) {
+      Vec3 v(row[c], row[c + 1], row[c + 2]);
+      c += 3;
+      if (j == 0 && spec_.root_channels)
+        v = matrix_to_axis_angle(rotation_about_y(heading) * axis_angle_to_matrix(v));
+      clip.rotation(t, j) = v;
+    }
+  }
+  return clip;
+}
+
+std::string Tokenizer::to_text(const std::vector<int>& ids) const {
+  std::string text;
+  text.reserve(ids.size() * 2);
+  for (int id : ids) {
+    if (is_bin(id)) text += alphabet_char(id);
+    else if (id == sep_id()) text += ' ';
+    else text += token_name(id) + ' ';  // <bos> and <group:value> words (throws if out of range)
+  }
+  return text;
+}
+
+std::vector<int> Tokenizer::from_text(const std::string& text) const {
+  std::vector<int> ids;
+  size_t pos = 0;
+  while (pos < text.size()) {
+    const size_t at = pos;
+    if (text[pos] == ' ') {
+      ids.push_back(sep_id());
+      ++pos;
+    } else if (text[pos] == '<') {
+      const size_t close = text.find('>', pos);
+      if (close == std::string::npos)
+        throw Error("text: '<' at byte " + std::to_string(at) + " is never closed by '>'");
+      const std::string word = text.substr(pos + 1, close - pos - 1);
+      if (word == "bos") {
+        ids.push_back(bos_id());
+      } else {
+        const size_t colon = word.find(':');
+        if (colon == std::string::npos)
+          throw Error("text: '<" + word + ">' at byte " + std::to_string(at) +
+                      " is neither <bos> nor <group:value>");
+        ids.push_back(condition_id(word.substr(0, colon), word.substr(colon + 1)));
+      }
+      pos = close + 1;
+      if (pos < text.size()) {
+        if (text[pos] != ' ')
+          throw Error("text: expected a space after '<" + word + ">' at byte " + std::to_string(pos));
+        ++pos;
+      }
+    } else {
+      char32_t cp;
+      if (!utf8_decode(text, &pos, &cp))
+        throw Error("text: invalid UTF-8 at byte " + std::to_string(at));
+      const int bin = alphabet_bin(cp);
+      if (bin < 0 || bin >= spec_.bins)
+        throw Error("text: character U+" + [&] {
+          char buf[16];
+          std::snprintf(buf, sizeof buf, "%04X", static_cast<unsigned>(cp));
+          return std::string(buf);
+        }() + " at byte " + std::to_string(at) + " is not one of the " + std::to_string(spec_.bins) +
+                    " bin characters");
+      ids.push_back(bin);
+    }
+  }
+  return ids;
+}
+
+QuantizationReport Tokenizer::quantization_report(const Clip& clip) const {
+  const std::vector<double> values = channel_values(clip);
+  const int C = channels();
+  const int T = static_cast<int>(values.size() / C);
+  const int first_joint_channel = spec_.root_channels ? kRootChannels : 0;
+  QuantizationReport report;
+  report.frames = T;
+  report.tokens = prefix_length() + T * (C + 1);
+  std::vector<double> decoded(values.size());
+  size_t clamped = 0;
+  for (size_t k = 0; k < values.size(); ++k) {
+    const int c = static_cast<int>(k % C);
+    decoded[k] = bin_centre(c, bin_of(c, values[k]));
+    if (values[k] < spec_.channels[c].lo || values[k] > spec_.channels[c].hi) ++clamped;
+  }
+  report.clamped_fraction = values.empty() ? 0.0 : static_cast<double>(clamped) / values.size();
+  double sum_all = 0.0;
+  for (int c = 0; c < first_joint_channel; ++c) {
+    ChannelError e{spec_.channels[c].name, c == 0 ? "deg" : "m", 0.0, 0.0};
+    const double scale = c == 0 ? kDegrees : 1.0;
+    for (int t = 0; t < T; ++t) {
+      const double err = std::abs(values[t * C + c] - decoded[t * C + c]) * scale;
+      e.mean_abs += err / std::max(T, 1);
+      e.max_abs = std::max(e.max_abs, err);
+    }
+    report.root.push_back(e);
+  }
+  for (size_t jk = 0; jk < kept_.size(); ++jk) {
+    JointError e;
+    e.joint = spec_.joints[jk];
+    const int c0 = first_joint_channel + 3 * static_cast<int>(jk);
+    for (int c = c0; c < c0 + 3; ++c) {
+      const auto& r = spec_.channels[c];
+      e.half_bin_deg = std::max(e.half_bin_deg, 0.5 * (r.hi - r.lo) / spec_.bins * kDegrees);
+    }
+    for (int t = 0; t < T; ++t) {
+      for (int c = c0; c < c0 + 3; ++c) {
+        const double v = values[t * C + c];
+        const double err = std::abs(v - decoded[t * C + c]) * kDegrees;
+        e.mean_abs_deg += err;
+        e.max_abs_deg = std::max(e.max_abs_deg, err);
+        if (v >= spec_.channels[c].lo && v <= spec_.channels[c].hi)
+          e.max_abs_in_range_deg = std::max(e.max_abs_in_range_deg, err);
+      }
+      const Vec3 a(values[t * C + c0], values[t * C + c0 + 1], values[t * C + c0 + 2]);
+      const Vec3 b(decoded[t * C + c0], decoded[t * C + c0 + 1], decoded[t * C + c0 + 2]);
+      e.mean_angle_deg += rotation_angle_between(axis_angle_to_matrix(a), axis_angle_to_matrix(b)) * kDegrees;
+    }
+    sum_all += e.mean_abs_deg;
+    e.mean_abs_deg /= std::max(3 * T, 1);
+    e.mean_angle_deg /= std::max(T, 1);
+    report.max_abs_error_deg = std::max(report.max_abs_error_deg, e.max_abs_deg);
+    report.max_abs_in_range_error_deg = std::max(report.max_abs_in_range_error_deg, e.max_abs_in_range_deg);
+    report.per_joint.push_back(e);
+  }
+  report.mean_abs_error_deg = sum_all / std::max<size_t>(3 * T * kept_.size(), 1);
+  return report;
+}
+
+std::string QuantizationReport::to_json() const {
+  nlohmann::ordered_json j;
+  j["frames"] = frames;
+  j["tokens"] = tokens;
+  j["mean_abs_error_deg"] = mean_abs_error_deg;
+  j["max_abs_error_deg"] = max_abs_error_deg;
+  j["max_abs_in_range_error_deg"] = max_abs_in_range_error_deg;
+  j["clamped_fraction"] = clamped_fraction;
+  j["per_joint"] = nlohmann::ordered_json::object();
+  for (const auto& e : per_joint)
+    j["per_joint"][e.joint] = {{"mean_abs_error_deg", e.mean_abs_deg},
+                               {"max_abs_error_deg", e.max_abs_deg},
+                               {"max_abs_in_range_error_deg", e.max_abs_in_range_deg},
+                               {"half_bin_deg", e.half_bin_deg},
+                               {"mean_angle_error_deg", e.mean_angle_deg}};
+  j["root"] = nlohmann::ordered_json::object();
+  for (const auto& e : root)
+    j["root"][e.channel] = {{"unit", e.unit}, {"mean_abs_error", e.mean_abs}, {"max_abs_error", e.max_abs}};
+  return j.dump();
+}
+
+TokenizerSpec Tokenizer::fit(const TokenizerSpec& base, const std::vector<Clip>& clips, double percentile) {
+  if (!(percentile >= 0.0 && percentile < 50.0))
+    throw Error("fit: percentile must be in [0, 50), got " + std::to_string(percentile));
+  if (clips.empty()) throw Error("fit: no clips to fit the channel ranges on");
+  const Tokenizer tokenizer(base);
+  const int C = tokenizer.channels();
+  std::vector<std::vector<double>> per_channel(C);
+  for (size_t i = 0; i < clips.size(); ++i) {
+    const std::vector<double> values = tokenizer.channel_values(clips[i]);
+    for (size_t k = 0; k < values.size(); ++k) per_channel[k % C].push_back(values[k]);
+  }
+  TokenizerSpec spec = base;
+  for (int c = 0; c < C; ++c) {
+    auto& v = per_channel[c];
+    if (v.empty()) throw Error("fit: the clips have no frames");
+    const auto at = [&](double q) {
+      const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::floor(q / 100.0 * (v.size() - 1) + 0.5)));
+      std::nth_element(v.begin(), v.begin() + k, v.end());
+      return v[k];
+    };
+    double lo = at(percentile), hi = at(100.0 - percentile);
+    if (hi - lo < 1e-4) {  // a channel that never moves (the pelvis's vertical tilt axis)
+      const double mid = 0.5 * (lo + hi);
+      lo = mid - 1e-3;
+      hi = mid + 1e-3;
+    }
+    spec.channels[c].lo = lo;
+    spec.channels[c].hi = hi;
+  }
+  spec.validate("fitted tokenizer spec");
+  return spec;
+}
+
+RootState root_state_at(const Clip& clip, int frame) {
+  if (frame < 0 || frame >= clip.frames())
+    throw Error("root_state_at: frame " + std::to_string(frame) + " out of range");
+  double heading;
+  Mat3 tilt;
+  split_heading(axis_angle_to_matrix(clip.rotation(frame, 0)), &heading, &tilt);
+  return {heading, clip.trans[frame].x(), clip.trans[frame].z()};
+}
+
+}  // namespace dancelm

@@ -1,0 +1,149 @@
+// The tokenizer: one word per frame (docs/FORMAT.md is the normative description).
+// Channels per frame: root channels first (heading change, forward and sideways step in the
+// previous heading frame, height), then x, y, z of each kept joint's axis-angle vector in
+// SMPL order, the pelvis with its heading removed. Each channel is binned uniformly into
+// `bins` between its lo and hi. Vocabulary: bins 0..bins-1, SEP, BOS, then conditioning
+// tokens by group (dancer, genre, music, source), each group starting with "none".
+#pragma once
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "clip.h"
+
+namespace dancelm {
+
+constexpr int kTokenizerFormatVersion = 1;
+constexpr int kMaxBins = 512;  // size of the text alphabet
+extern const std::array<const char*, 4> kConditionGroups;  // dancer, genre, music, source
+extern const std::array<const char*, 4> kRootChannelNames;
+
+struct ChannelRange {
+  std::string name;  // "root.heading_delta", ..., "left_hip.x"
+  double lo = -1.0;
+  double hi = 1.0;
+};
+
+struct TokenizerSpec {
+  double fps = 30.0;
+  int bins = 256;
+  std::vector<std::string> joints;  // SMPL names; default: the paper's 13
+  bool root_channels = true;
+  std::vector<ChannelRange> channels;  // one per channel, in channel order
+  // group -> values, each list starting with "none"; all four groups always present.
+  std::map<std::string, std::vector<std::string>> conditions;
+
+  // The default spec: 30 fps, 256 bins, 13 joints, root channels, ranges of +-pi (root
+  // steps +-0.5 m, height 0..2 m) until fitted, and only "none" conditions.
+  static TokenizerSpec default_spec();
+  // Channel names for joints/root_channels (without ranges).
+  static std::vector<std::string> channel_names(const std::vector<std::string>& joints,
+                                                bool root_channels);
+  std::string to_json() const;
+  // Throws dancelm::Error naming the field for anything missing or invalid.
+  static TokenizerSpec from_json(const std::string& json_text, const std::string& what);
+  void validate(const std::string& what) const;
+};
+
+// Conditioning values by group; a missing group means "none".
+using Conditions = std::map<std::string, std::string>;
+
+// Heading and horizontal position of the frame before the first decoded frame: decoding
+// integrates the root channels from here, so a continuation starts where the dancer stands.
+struct RootState {
+  double heading = 0.0;  // radians about +Y, 0 = facing +Z
+  double x = 0.0;
+  double z = 0.0;
+};
+
+struct JointError {
+  std::string joint;
+  double mean_abs_deg = 0.0;  // over its channels and frames
+  double max_abs_deg = 0.0;
+  double max_abs_in_range_deg = 0.0;  // over values inside [lo, hi] only
+  double half_bin_deg = 0.0;          // the largest half bin width of its channels
+  double mean_angle_deg = 0.0;        // geodesic angle between original and decoded
+};
+
+struct ChannelError {
+  std::string channel;  // a root channel
+  std::string unit;     // "deg" for the heading change, "m" for the others
+  double mean_abs = 0.0;
+  double max_abs = 0.0;
+};
+
+struct QuantizationReport {
+  int frames = 0;
+  int tokens = 0;
+  double mean_abs_error_deg = 0.0;
+  double max_abs_error_deg = 0.0;
+  double max_abs_in_range_error_deg = 0.0;
+  double clamped_fraction = 0.0;  // values outside [lo, hi]
+  std::vector<JointError> per_joint;
+  std::vector<ChannelError> root;  // empty when the spec has no root channels
+  std::string to_json() const;
+};
+
+class Tokenizer {
+ public:
+  explicit Tokenizer(TokenizerSpec spec);
+  const TokenizerSpec& spec() const { return spec_; }
+
+  int bins() const { return spec_.bins; }
+  int channels() const { return static_cast<int>(spec_.channels.size()); }
+  int tokens_per_frame() const { return channels() + 1; }  // channels + SEP
+  int sep_id() const { return spec_.bins; }
+  int bos_id() const { return spec_.bins + 1; }
+  int vocab_size() const;
+  int prefix_length() const { return 1 + static_cast<int>(kConditionGroups.size()); }
+  bool is_bin(int id) const { return id >= 0 && id < spec_.bins; }
+
+  // Id of a conditioning token; throws dancelm::Error listing the valid values.
+  int condition_id(const std::string& group, const std::string& value) const;
+  // "<group:value>" of an id, or throws.
+  std::string token_name(int id) const;
+  // BOS then one token per group.
+  std::vector<int> prefix(const Conditions& conditions) const;
+  // Channel indices of a kept joint (3, x y z); throws naming the joint if not kept.
+  std::vector<int> joint_channels(const std::string& joint) const;
+
+  // Channel values of a clip at the spec's fps (resampled, folded): T * channels.
+  std::vector<double> channel_values(const Clip& clip) const;
+  int bin_of(int channel, double value) const;
+  double bin_centre(int channel, int bin) const;
+  // Bin ids of every frame, T * channels, no separators.
+  std::vector<int> encode_frames(const Clip& clip) const;
+  // The whole sequence: prefix, then each frame followed by SEP.
+  std::vector<int> encode(const Clip& clip, const Conditions& conditions) const;
+  // A sequence starting with BOS (prefix read and checked) or with a frame; the last SEP
+  // may be missing. Throws dancelm::Error naming the position of anything malformed.
+  Clip decode(const std::vector<int>& ids, const RootState& start = RootState()) const;
+  // Conditions named by a sequence's prefix (empty if it has none).
+  Conditions decode_conditions(const std::vector<int>& ids) const;
+  // Clip from channel values (T * channels), integrating the root channels from `start`.
+  Clip clip_from_channels(const std::vector<double>& values, const RootState& start) const;
+
+  std::string to_text(const std::vector<int>& ids) const;
+  std::vector<int> from_text(const std::string& text) const;
+
+  QuantizationReport quantization_report(const Clip& clip) const;
+
+  // Per-channel ranges fitted on clips: the `percentile` and 100 - `percentile`
+  // percentiles of each channel's values, widened when degenerate.
+  static TokenizerSpec fit(const TokenizerSpec& base, const std::vector<Clip>& clips,
+                           double percentile = 0.1);
+
+ private:
+  TokenizerSpec spec_;
+  std::vector<int> kept_;  // SMPL indices of the kept joints, in SMPL order
+  std::vector<int> group_offset_;
+};
+
+// The state of the root at `frame` (heading and horizontal position) of a Clip at any fps.
+RootState root_state_at(const Clip& clip, int frame);
+
+// UTF-8 character of bin b in the text alphabet.
+std::string alphabet_char(int bin);
+
+}  // namespace dancelm
