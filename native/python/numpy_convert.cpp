@@ -1,5 +1,7 @@
 #include "numpy_convert.h"
 
+#include <pybind11/stl.h>
+
 #include "error.h"
 
 namespace dancelm::python {

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Installs what dancelm needs on a fresh Debian 12 machine and builds the native code.
+# Sourced by scripts/demo.sh and scripts/test.sh. Idempotent: every step checks first, so a
+# second run only rebuilds what changed (a few seconds).
+set -euo pipefail
+
+DANCELM_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export DANCELM_ROOT
+cd "$DANCELM_ROOT"
+
+log() { printf '[setup] %s\n' "$*" >&2; }
+
+# --- Debian packages -------------------------------------------------------------------
+# blender: Debian's Blender 3.4.1 for the headless add-on tests; python3-numpy: numpy for
+# Debian's own Python, which that Blender uses (blender does not pull it in).
+APT_PACKAGES=(g++ libeigen3-dev libgtest-dev nlohmann-json3-dev blender python3-numpy xvfb ffmpeg)
+missing=()
+for pkg in "${APT_PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  log "installing Debian packages: ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# --- Python environments ---------------------------------------------------------------
+# .venv: tests, training, tools (requirements.txt). .venv-bpy: Blender as a Python module,
+# which needs numpy < 2 (requirements-bpy.txt). Each is reinstalled only when its
+# requirements file changes.
+PYTHON="${PYTHON:-python3}"
+ensure_venv() {  # ensure_venv DIR REQUIREMENTS
+  local dir="$1" req="$2" stamp="$1/.requirements.sha256"
+  local want
+  want="$(sha256sum "$req" | cut -d' ' -f1)"
+  if [ ! -x "$dir/bin/python" ]; then
+    log "creating $dir"
+    "$PYTHON" -m venv "$dir"
+  fi
+  if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+    log "installing $req into $dir"
+    "$dir/bin/pip" install -q --disable-pip-version-check -r "$req"
+    echo "$want" > "$stamp"
+  fi
+}
+ensure_venv .venv requirements.txt
+if [ "${DANCELM_SKIP_BPY:-0}" != "1" ]; then
+  ensure_venv .venv-bpy requirements-bpy.txt
+fi
+export PATH="$DANCELM_ROOT/.venv/bin:$PATH"
+
+# --- Native build ----------------------------------------------------------------------
+BUILD_DIR="${DANCELM_BUILD_DIR:-$DANCELM_ROOT/build}"
+export DANCELM_BUILD_DIR="$BUILD_DIR"
+if [ ! -f "$BUILD_DIR/build.ninja" ]; then
+  log "configuring $BUILD_DIR"
+  cmake -S "$DANCELM_ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+    -DPython_EXECUTABLE="$DANCELM_ROOT/.venv/bin/python" \
+    -Dpybind11_DIR="$("$DANCELM_ROOT/.venv/bin/python" -m pybind11 --cmakedir)" >/dev/null
+fi
+log "building native code"
+if ! cmake --build "$BUILD_DIR" -j"$(nproc)" > "$BUILD_DIR/last_build.log" 2>&1; then
+  cat "$BUILD_DIR/last_build.log" >&2
+  log "build failed (log: $BUILD_DIR/last_build.log)"
+  exit 1
+fi
+grep -iE 'warning' "$BUILD_DIR/last_build.log" >&2 || true
+export PYTHONPATH="$BUILD_DIR:$DANCELM_ROOT/scripts${PYTHONPATH:+:$PYTHONPATH}"
