@@ -111,7 +111,7 @@ void Transformer::forward_chunk(KVCache& cache, const int* tokens, int n_total, 
   const int V = config_.vocab_size;
   const int rows = B * n;
   const int start = cache.length_;
-  const int nt = threads();
+  const int nt = cache.threads() > 0 ? cache.threads() : threads();
 
   const size_t need = static_cast<size_t>(rows) * (C + C + 3 * C + C + 4 * C) +
                       static_cast<size_t>(nt) * config_.block_size;
@@ -144,7 +144,11 @@ void Transformer::forward_chunk(KVCache& cache, const int* tokens, int n_total, 
         std::copy(r + 2 * C, r + 3 * C, cache.v(l, s, start + i));
       }
     const int items = rows * H;
-#pragma omp parallel for num_threads(items > 1 ? nt : 1) schedule(static)
+    // Threads only pay off with enough work: a fork/join costs microseconds, and far more
+    // when the cores are busy with other programs.
+    const long attention_work = static_cast<long>(items) * (start + n) * hd;
+    const int attention_threads = attention_work < 65536 ? 1 : nt;
+#pragma omp parallel for num_threads(attention_threads) schedule(static)
     for (int item = 0; item < items; ++item) {
       float* scores = scores_all + static_cast<size_t>(omp_get_thread_num()) * config_.block_size;
       const int r = item / H, head = item % H;

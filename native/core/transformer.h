@@ -21,6 +21,10 @@ class KVCache {
   int capacity() const { return block_; }
   void clear() { length_ = 0; }
   size_t bytes() const { return (k_.size() + v_.size()) * sizeof(float); }
+  // OpenMP threads for forward passes on this cache (per run, so that runs in different
+  // threads do not share a setting); 0: the transformer's setting.
+  void set_threads(int threads) { threads_ = threads; }
+  int threads() const { return threads_; }
 
  private:
   friend class Transformer;
@@ -29,7 +33,7 @@ class KVCache {
   size_t index(int layer, int seq, int pos) const {
     return ((static_cast<size_t>(layer) * batch_ + seq) * block_ + pos) * embd_;
   }
-  int batch_, block_, embd_, length_ = 0;
+  int batch_, block_, embd_, length_ = 0, threads_ = 0;
   std::vector<float> k_, v_;
   std::vector<float> work_;  // activations of forward(), kept to avoid reallocating per step
 };

@@ -1,0 +1,62 @@
+// Generating dances with a loaded model: conditioning prefix, optional prompt to continue,
+// optional controlled joints whose channels come from the animator's keys, a batch of
+// variations decoded together, windows that slide for long dances, progress and
+// cancellation.
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "clip.h"
+#include "model.h"
+#include "sampler.h"
+
+namespace dancelm {
+
+// Thrown when a run is cancelled; no partial result is returned.
+struct Cancelled : std::runtime_error {
+  Cancelled() : std::runtime_error("generation cancelled") {}
+};
+
+struct GenerateRequest {
+  int frames = 0;             // frames to generate, at the tokenizer's fps
+  Conditions conditions;      // group -> value; a missing group is "none"
+  std::optional<Clip> prompt; // the dance to continue (its last frames fill the window)
+  // Joints whose channels are forced over the generated range: SMPL names of kept joints,
+  // or "root" for the root channels. Their values come from `control`, whose timeline is
+  // the prompt's extended by the generated frames: generated frame g takes control frame
+  // prompt_frames + g (g without a prompt), at the tokenizer's fps.
+  std::vector<std::string> control_joints;
+  std::optional<Clip> control;
+  uint64_t seed = 0;
+  int variations = 1;
+  SamplingParams sampling;
+  int keep_frames = 0;  // whole frames kept when the window slides; 0: default
+  int threads = 0;      // OpenMP threads; 0: OMP_NUM_THREADS or all cores
+};
+
+struct Generation {
+  std::vector<Clip> clips;               // one per variation: the generated frames only
+  std::vector<std::vector<int>> tokens;  // one per variation: frames and separators
+  int prompt_frames = 0;
+  int window_slides = 0;
+};
+
+// frames done, frames total; called from the generating thread after every frame.
+using ProgressCallback = std::function<void(int, int)>;
+
+// Throws dancelm::Error for bad requests (unknown condition values list the valid ones,
+// unknown or uncontrollable joints, a control clip too short) and Cancelled when `cancel`
+// becomes true; checked before every model call.
+Generation generate(const Model& model, const GenerateRequest& request,
+                    const ProgressCallback& progress = nullptr,
+                    const std::atomic<bool>* cancel = nullptr);
+
+// Channel indices of a controllable joint ("root" or a kept SMPL joint).
+std::vector<int> controlled_channels(const Tokenizer& tokenizer, const std::string& joint);
+
+}  // namespace dancelm

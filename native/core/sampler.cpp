@@ -1,0 +1,125 @@
+#include "sampler.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "error.h"
+
+namespace dancelm {
+
+namespace {
+
+uint64_t splitmix64(uint64_t& x) {
+  uint64_t z = (x += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+bool better(const Candidate& a, const Candidate& b) {
+  return a.logit > b.logit || (a.logit == b.logit && a.id < b.id);
+}
+
+}  // namespace
+
+void SamplingParams::validate() const {
+  if (!std::isfinite(temperature) || temperature < 0)
+    throw Error("temperature must be a number >= 0, got " + std::to_string(temperature));
+  if (top_k < 0) throw Error("top_k must be >= 0 (0: off), got " + std::to_string(top_k));
+  if (!std::isfinite(top_p) || top_p <= 0 || top_p > 1)
+    throw Error("top_p must be in (0, 1], got " + std::to_string(top_p));
+}
+
+Rng::Rng(uint64_t seed) {
+  for (auto& s : s_) s = splitmix64(seed);
+}
+
+uint64_t Rng::next() {
+  const uint64_t result = rotl(s_[1] * 5, 7) * 9;
+  const uint64_t t = s_[1] << 17;
+  s_[2] ^= s_[0];
+  s_[3] ^= s_[1];
+  s_[1] ^= s_[2];
+  s_[0] ^= s_[3];
+  s_[2] ^= t;
+  s_[3] = rotl(s_[3], 45);
+  return result;
+}
+
+double Rng::uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+
+uint64_t variation_seed(uint64_t seed, int variation) {
+  uint64_t x = seed ^ (0xd1b54a32d192ed03ull * static_cast<uint64_t>(variation + 1));
+  return splitmix64(x);
+}
+
+std::vector<Candidate> grammar_candidates(const float* logits, int allowed_begin,
+                                          int allowed_end) {
+  std::vector<Candidate> c;
+  c.reserve(std::max(0, allowed_end - allowed_begin));
+  for (int id = allowed_begin; id < allowed_end; ++id) c.push_back({id, logits[id]});
+  if (c.empty()) throw Error("sampler: the grammar allows no token here");
+  return c;
+}
+
+void apply_temperature(std::vector<Candidate>& c, double temperature) {
+  if (temperature <= 0) {
+    auto best = *std::min_element(c.begin(), c.end(), better);
+    c.assign(1, best);
+    return;
+  }
+  if (temperature == 1.0) return;
+  const float inv = static_cast<float>(1.0 / temperature);
+  for (auto& x : c) x.logit *= inv;
+}
+
+void apply_top_k(std::vector<Candidate>& c, int k) {
+  if (k <= 0 || k >= static_cast<int>(c.size())) return;
+  std::partial_sort(c.begin(), c.begin() + k, c.end(), better);
+  c.resize(k);
+}
+
+void apply_top_p(std::vector<Candidate>& c, double p) {
+  if (p >= 1.0 || c.size() <= 1) return;
+  std::sort(c.begin(), c.end(), better);
+  const double top = c.front().logit;
+  double total = 0.0;
+  for (const auto& x : c) total += std::exp(x.logit - top);
+  double cumulative = 0.0;
+  size_t keep = 0;
+  while (keep < c.size()) {
+    cumulative += std::exp(c[keep].logit - top) / total;
+    ++keep;
+    if (cumulative >= p) break;
+  }
+  c.resize(keep);
+}
+
+int draw(const std::vector<Candidate>& c, Rng& rng) {
+  if (c.size() == 1) return c.front().id;
+  float top = c.front().logit;
+  for (const auto& x : c) top = std::max(top, x.logit);
+  double total = 0.0;
+  for (const auto& x : c) total += std::exp(static_cast<double>(x.logit - top));
+  const double u = rng.uniform() * total;
+  double cumulative = 0.0;
+  for (const auto& x : c) {
+    cumulative += std::exp(static_cast<double>(x.logit - top));
+    if (u < cumulative) return x.id;
+  }
+  return c.back().id;  // u within rounding of the total
+}
+
+int sample_token(const float* logits, int allowed_begin, int allowed_end,
+                 const SamplingParams& params, Rng& rng) {
+  auto c = grammar_candidates(logits, allowed_begin, allowed_end);
+  apply_temperature(c, params.temperature);
+  apply_top_k(c, params.top_k);
+  apply_top_p(c, params.top_p);
+  return draw(c, rng);
+}
+
+}  // namespace dancelm

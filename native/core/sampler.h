@@ -1,0 +1,56 @@
+// The sampling chain (DESIGN.md), one small step per function, applied to the logits of
+// one position of one variation:
+//   grammar mask -> forced token -> temperature -> top-k -> top-p -> draw with the
+//   variation's own seeded generator.
+// Candidates carry (id, logit); each step narrows or rescales them.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+namespace dancelm {
+
+struct SamplingParams {
+  double temperature = 1.0;  // 0: greedy (the most likely allowed token)
+  int top_k = 0;             // 0: off
+  double top_p = 1.0;        // 1: off
+  // Throws dancelm::Error naming the parameter when out of range.
+  void validate() const;
+};
+
+// xoshiro256** seeded through splitmix64: the same sequence on every platform and compiler
+// (std::mt19937 is, but std's distributions are not, so the draw below is our own).
+class Rng {
+ public:
+  explicit Rng(uint64_t seed);
+  uint64_t next();
+  double uniform();  // [0, 1), 53 random bits
+ private:
+  uint64_t s_[4];
+};
+
+// The seed of variation v of a request seeded with `seed`: distinct streams per variation,
+// and variation 0 of seed S is the same whether 1 or 8 variations are asked for.
+uint64_t variation_seed(uint64_t seed, int variation);
+
+struct Candidate {
+  int id;
+  float logit;
+};
+
+// Grammar mask: the candidates are the ids in [allowed_begin, allowed_end).
+std::vector<Candidate> grammar_candidates(const float* logits, int allowed_begin,
+                                          int allowed_end);
+// Temperature > 0 divides the logits; temperature 0 keeps only the best candidate.
+void apply_temperature(std::vector<Candidate>& c, double temperature);
+// Keeps the k best (ties: the lower id first); k <= 0 keeps all.
+void apply_top_k(std::vector<Candidate>& c, int k);
+// Keeps the smallest set of best candidates whose probability reaches p (at least one).
+void apply_top_p(std::vector<Candidate>& c, double p);
+// Draws one id from the softmax of the candidates with one uniform number from rng.
+int draw(const std::vector<Candidate>& c, Rng& rng);
+
+// The whole chain for one sampled (not forced) position.
+int sample_token(const float* logits, int allowed_begin, int allowed_end,
+                 const SamplingParams& params, Rng& rng);
+
+}  // namespace dancelm

@@ -1,0 +1,34 @@
+// Scoring: how many bits the model needs for a clip (the paper's bits/frame), in total, per
+// joint and per token. Every token after the conditioning prefix is scored with the model's
+// full softmax (no grammar renormalisation): the frame's channel tokens and its separator.
+// Long clips use the same sliding window as generation (context_window.h).
+#pragma once
+#include <atomic>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "clip.h"
+#include "model.h"
+
+namespace dancelm {
+
+struct ScoreReport {
+  int frames = 0;
+  int tokens = 0;             // scored tokens: frames * tokens_per_frame
+  double total_bits = 0.0;
+  double bits_per_frame = 0.0;  // total_bits / frames
+  double bits_per_token = 0.0;  // total_bits / tokens
+  // bits per frame of each joint's channels ("root" for the root channels), channel order.
+  std::vector<std::pair<std::string, double>> per_joint;
+  double separator_bits_per_frame = 0.0;
+  std::vector<double> token_bits;  // one per scored token, in sequence order
+  int window_slides = 0;
+  std::string to_json(bool with_tokens = false) const;
+};
+
+ScoreReport score(const Model& model, const Clip& clip, const Conditions& conditions,
+                  const std::atomic<bool>* cancel = nullptr, int keep_frames = 0,
+                  int threads = 0);
+
+}  // namespace dancelm

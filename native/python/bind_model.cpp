@@ -1,0 +1,176 @@
+// Bindings of the model: Model.load, info, generate, score, a Decoder for raw logits (parity
+// tests, benchmarks), CancelToken and the Cancelled exception. The GIL is released while
+// the native code runs; progress callbacks take it back only for the call.
+#include <pybind11/functional.h>
+#include <pybind11/stl.h>
+
+#include <atomic>
+#include <memory>
+
+#include "error.h"
+#include "generate.h"
+#include "model.h"
+#include "numpy_convert.h"
+#include "registry.h"
+#include "score.h"
+
+namespace dancelm::python {
+
+namespace {
+
+// pybind11 holders cannot be shared_ptr<const T>; the model is never modified.
+using ModelPtr = std::shared_ptr<Model>;
+
+// Cancels a run from any thread: token.cancel() sets a flag the run checks before every
+// model call.
+struct CancelToken {
+  std::shared_ptr<std::atomic<bool>> flag = std::make_shared<std::atomic<bool>>(false);
+};
+
+// A KV cache on a model, fed by hand: feed((B, n) ids) -> (B, n, vocab) logits.
+struct Decoder {
+  ModelPtr model;
+  KVCache cache;
+  Decoder(ModelPtr m, int batch) : model(std::move(m)), cache(model->config(), batch) {}
+};
+
+py::array_t<float> decoder_feed(Decoder& d, const IntArray& ids) {
+  if (ids.ndim() != 2 || ids.shape(0) != d.cache.batch())
+    throw Error("Decoder.feed: expected ids of shape (" + std::to_string(d.cache.batch()) +
+                ", n)");
+  const int n = static_cast<int>(ids.shape(1));
+  std::vector<int> tokens(ids.data(), ids.data() + ids.size());
+  std::vector<float> logits;
+  {
+    py::gil_scoped_release release;
+    d.model->transformer().forward(d.cache, tokens, n, Logits::kAll, &logits);
+  }
+  const ssize_t V = d.model->config().vocab_size;
+  py::array_t<float> out({static_cast<ssize_t>(d.cache.batch()), static_cast<ssize_t>(n), V});
+  std::copy(logits.begin(), logits.end(), out.mutable_data());
+  return out;
+}
+
+py::object model_generate(const ModelPtr& model, int frames, const py::object& conditions,
+                          const py::object& prompt, const py::object& control,
+                          const std::vector<std::string>& control_joints, uint64_t seed,
+                          int variations, double temperature, int top_k, double top_p,
+                          const py::object& progress, const py::object& cancel,
+                          int keep_frames, int threads, bool return_tokens) {
+  GenerateRequest r;
+  r.frames = frames;
+  r.conditions = conditions_from(conditions);
+  if (!prompt.is_none()) r.prompt = prompt.cast<Clip>();
+  if (!control.is_none()) r.control = control.cast<Clip>();
+  r.control_joints = control_joints;
+  r.seed = seed;
+  r.variations = variations;
+  r.sampling.temperature = temperature;
+  r.sampling.top_k = top_k;
+  r.sampling.top_p = top_p;
+  r.keep_frames = keep_frames;
+  r.threads = threads;
+
+  auto flag = cancel.is_none() ? std::make_shared<std::atomic<bool>>(false)
+                               : cancel.cast<CancelToken&>().flag;
+  ProgressCallback callback;
+  if (!progress.is_none()) {
+    // A callback returning False cancels the run.
+    callback = [&progress, flag](int done, int total) {
+      py::gil_scoped_acquire acquire;
+      py::object answer = progress(done, total);
+      if (!answer.is_none() && !answer.cast<bool>()) flag->store(true);
+    };
+  }
+  Generation g;
+  {
+    py::gil_scoped_release release;
+    g = generate(*model, r, callback, flag.get());
+  }
+  py::list clips = py::cast(g.clips);
+  if (!return_tokens) return std::move(clips);
+  py::list tokens;
+  for (const auto& t : g.tokens) {
+    py::array_t<int> a(static_cast<ssize_t>(t.size()));
+    std::copy(t.begin(), t.end(), a.mutable_data());
+    tokens.append(a);
+  }
+  return py::make_tuple(clips, tokens);
+}
+
+py::dict model_score(const ModelPtr& model, const Clip& clip, const py::object& conditions,
+                     const py::object& cancel, int keep_frames, int threads) {
+  const Conditions c = conditions_from(conditions);
+  auto flag = cancel.is_none() ? nullptr : cancel.cast<CancelToken&>().flag;
+  ScoreReport report;
+  {
+    py::gil_scoped_release release;
+    report = score(*model, clip, c, flag.get(), keep_frames, threads);
+  }
+  py::dict out = json_loads(report.to_json());
+  py::array_t<double> bits(static_cast<ssize_t>(report.token_bits.size()));
+  std::copy(report.token_bits.begin(), report.token_bits.end(), bits.mutable_data());
+  out["token_bits"] = bits;
+  return out;
+}
+
+void bind_model(py::module_& m) {
+  static py::exception<Cancelled> cancelled(m, "Cancelled", PyExc_RuntimeError);
+  m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
+
+  py::class_<CancelToken>(m, "CancelToken",
+                          "Cancels a running generate() or score() from any thread.")
+      .def(py::init<>())
+      .def("cancel", [](CancelToken& t) { t.flag->store(true); })
+      .def("reset", [](CancelToken& t) { t.flag->store(false); })
+      .def_property_readonly("cancelled", [](const CancelToken& t) { return t.flag->load(); });
+
+  py::class_<Decoder>(m, "Decoder", "A KV cache on a model for raw forward passes.")
+      .def("feed", &decoder_feed, py::arg("ids"),
+           "Appends ids (batch, n) to every sequence; returns logits (batch, n, vocab).")
+      .def("reset", [](Decoder& d) { d.cache.clear(); })
+      .def_property_readonly("length", [](const Decoder& d) { return d.cache.length(); })
+      .def_property_readonly("batch", [](const Decoder& d) { return d.cache.batch(); })
+      .def_property_readonly("cache_bytes", [](const Decoder& d) { return d.cache.bytes(); })
+      .def("set_threads", [](Decoder& d, int n) { d.cache.set_threads(n); }, py::arg("threads"));
+
+  py::class_<Model, ModelPtr>(m, "Model", "A dance model file loaded for native sampling.")
+      .def_static("load", [](const std::string& path) {
+        py::gil_scoped_release release;
+        return std::const_pointer_cast<Model>(Model::load(path));
+      }, py::arg("path"))
+      .def_property_readonly("path", &Model::path)
+      .def_property_readonly("tokenizer", [](const Model& mo) { return mo.tokenizer(); })
+      .def_property_readonly("window_frames", &Model::window_frames)
+      .def_property_readonly("vocab_size", [](const Model& mo) { return mo.config().vocab_size; })
+      .def_property_readonly("block_size", [](const Model& mo) { return mo.config().block_size; })
+      .def_property_readonly("parameters", [](const Model& mo) {
+        return mo.transformer().parameter_count();
+      })
+      .def_property_readonly("weight_bytes", [](const Model& mo) {
+        return mo.transformer().weight_bytes();
+      })
+      .def("info", [](const Model& mo) { return json_loads(mo.info_json()); })
+      .def("decoder", [](const ModelPtr& mo, int batch) { return Decoder(mo, batch); },
+           py::arg("batch") = 1)
+      .def("generate", &model_generate, py::arg("frames"), py::arg("conditions") = py::none(),
+           py::arg("prompt") = py::none(), py::arg("control") = py::none(),
+           py::arg("control_joints") = std::vector<std::string>(), py::arg("seed") = 0,
+           py::arg("variations") = 1, py::arg("temperature") = 1.0, py::arg("top_k") = 0,
+           py::arg("top_p") = 1.0, py::arg("progress") = py::none(),
+           py::arg("cancel") = py::none(), py::arg("keep_frames") = 0, py::arg("threads") = 0,
+           py::arg("return_tokens") = false,
+           "Generates `frames` frames per variation; returns a list of Clips (and the token "
+           "ids of each when return_tokens). progress(done, total) may return False to "
+           "cancel; cancel is a CancelToken. Raises Cancelled when cancelled.")
+      .def("score", &model_score, py::arg("clip"), py::arg("conditions") = py::none(),
+           py::arg("cancel") = py::none(), py::arg("keep_frames") = 0, py::arg("threads") = 0,
+           "Bits/frame of a clip: a dict with bits_per_frame, bits_per_token, "
+           "per_joint_bits_per_frame, separator_bits_per_frame, token_bits (array), ...");
+}
+
+RegisterBinding reg(20, &bind_model);
+
+}  // namespace
+
+}  // namespace dancelm::python
