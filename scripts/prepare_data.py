@@ -1,0 +1,522 @@
+"""Prepares a training corpus: motion files -> Clips -> native token ids on disk.
+
+    prepare_data.py --out CORPUS [--amass DIR]... [--aist DIR]... [--aist-splits DIR]
+                    [--bvh-manifest TSV]... [--bvh-dir DIR] [--val-files 60_13,61_13]
+                    [--fps 30] [--bins 256] [--joints a,b,...] [--max-frames 2000]
+                    [--min-seconds 1] [--percentile 0.1] [--strict]
+
+Sources, any mix:
+- AMASS folders (`<root>/<SubDataset>/.../*.npz`): split by sub-dataset with the HuMoR
+  splits; `shape.npz` files (betas only) are skipped.
+- AIST++ motion folders (`*.pkl`): the official splits (crossmodal_train/val/test.txt,
+  ignore_list.txt, read from --aist-splits, default the motion folder itself); the val list
+  falls back to the test list (AIST++ publishes the same 20 names for both). Dancer, genre
+  and music tokens come from the names.
+- BVH sets described by a manifest (tab-separated, header row, columns `file`, `dancer`,
+  `genre`, optional `fps` or `fps_override` (empty = the file's own frame rate), optional
+  `split`, optional `convention`, optional `music`). Files are found beside the manifest in
+  a folder named like its stem before `_manifest` (cmu_manifest.tsv -> cmu/), or in --bvh-dir.
+  `--val-files` puts files whose name starts with one of the given stems into val.
+
+Every clip is resampled to the tokenizer's fps; clips shorter than --min-seconds are
+dropped and clips longer than --max-frames are cut into parts. The tokenizer's per-channel
+ranges are fitted on the train split only (native fit_spec); every token is made by the
+native tokenizer.
+
+The corpus folder (docs/FORMAT.md, "Corpus"):
+    tokens.u16      every clip's sequence (BOS, conditions, frames with separators), uint16,
+                    back to back: numpy.memmap(path, dtype='<u2', mode='r')
+    index.json      format, version, tokenizer facts, clips [{name, source_file, source,
+                    split, conditions, frames, part, offset, length}], skipped [{file,
+                    reason}], sources, created
+    tokenizer.json  the fitted tokenizer spec
+
+Names to import: prepare_corpus, load_corpus, Corpus, HUMOR_SPLITS, read_manifest,
+DataError.
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import csv
+import datetime
+import json
+import os
+import sys
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import dancelm_native
+from motion_readers import MotionFileError, parse_aist_name, read_aist_pickle, read_amass_npz
+
+CORPUS_FORMAT = "dancelm-corpus"
+CORPUS_VERSION = 1
+TOKENS_FILE = "tokens.u16"
+INDEX_FILE = "index.json"
+SPEC_FILE = "tokenizer.json"
+SPLITS = ("train", "val", "test")
+
+# HuMoR's splits of AMASS by sub-dataset (../shared/data/README.md).
+HUMOR_SPLITS = {
+    "train": ["CMU", "MPI_Limits", "TotalCapture", "Eyes_Japan_Dataset", "KIT",
+              "BioMotionLab_NTroje", "BMLmovi", "EKUT", "ACCAD"],
+    "val": ["MPI_HDM05", "SFU", "MPI_mosh"],
+    "test": ["Transitions_mocap", "HumanEva"],
+}
+
+
+class DataError(ValueError):
+    """Bad data-preparation input; the message names the file."""
+
+
+@dataclass
+class Item:
+    """One motion file on its way into the corpus."""
+    path: str
+    kind: str          # "amass", "aist", "bvh"
+    split: str
+    conditions: dict
+    fps: float | None = None         # BVH frame-rate override
+    convention: str | None = None    # BVH skeleton convention override
+
+
+@dataclass
+class Prepared:
+    item: Item
+    clip: object  # dancelm_native.Clip at the tokenizer's fps
+    part: int = 0
+
+
+@dataclass
+class Skips:
+    entries: list = field(default_factory=list)
+
+    def add(self, path: str, reason: str) -> None:
+        self.entries.append({"file": path, "reason": reason})
+
+    def summary(self) -> str:
+        if not self.entries:
+            return "skipped nothing"
+        counts = collections.Counter(e["reason"].split(":")[0] for e in self.entries)
+        lines = [f"skipped {len(self.entries)} file(s):"]
+        lines += [f"  {n:5d}  {reason}" for reason, n in counts.most_common()]
+        return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- sources
+
+def humor_split_of(path: str, root: str) -> str | None:
+    """The HuMoR split of an AMASS file, from the sub-dataset folder in its path."""
+    parts = os.path.relpath(path, root).split(os.sep)
+    names = {name.lower(): split for split, names in HUMOR_SPLITS.items() for name in names}
+    for part in [os.path.basename(os.path.normpath(root))] + parts[:-1]:
+        if part.lower() in names:
+            return names[part.lower()]
+    return None
+
+
+def amass_items(root: str, skips: Skips) -> list[Item]:
+    if not os.path.isdir(root):
+        raise DataError(f"{root}: AMASS folder not found")
+    items = []
+    for dirpath, _, files in sorted(os.walk(root)):
+        for name in sorted(files):
+            if not name.endswith(".npz"):
+                continue
+            path = os.path.join(dirpath, name)
+            if name == "shape.npz":
+                skips.add(path, "AMASS shape file: body shape only, no motion")
+                continue
+            split = humor_split_of(path, root)
+            if split is None:
+                skips.add(path, "AMASS sub-dataset not in the HuMoR splits")
+                continue
+            items.append(Item(path, "amass", split, {"source": "amass"}))
+    return items
+
+
+def read_name_list(path: str) -> list[str]:
+    with open(path, encoding="utf-8") as f:
+        return [line.strip() for line in f if line.strip()]
+
+
+def aist_split_lists(split_dir: str) -> tuple[dict, set]:
+    """name -> split, and the ignore list, from AIST++'s split files in `split_dir`."""
+    def path(name):
+        return os.path.join(split_dir, name)
+
+    if not os.path.exists(path("crossmodal_train.txt")):
+        raise DataError(f"{path('crossmodal_train.txt')}: AIST++ split file not found "
+                        f"(pass --aist-splits with the folder holding crossmodal_*.txt)")
+    split_of = {name: "train" for name in read_name_list(path("crossmodal_train.txt"))}
+    val_file = path("crossmodal_val.txt")
+    if not os.path.exists(val_file):
+        val_file = path("crossmodal_test.txt")
+    if os.path.exists(val_file):
+        for name in read_name_list(val_file):
+            split_of[name] = "val"
+    ignore = set(read_name_list(path("ignore_list.txt"))) if os.path.exists(
+        path("ignore_list.txt")) else set()
+    return split_of, ignore
+
+
+def aist_items(root: str, split_dir: str | None, skips: Skips) -> list[Item]:
+    if not os.path.isdir(root):
+        raise DataError(f"{root}: AIST++ folder not found")
+    split_of, ignore = aist_split_lists(split_dir or root)
+    items = []
+    for name in sorted(os.listdir(root)):
+        if not name.endswith(".pkl"):
+            continue
+        path = os.path.join(root, name)
+        stem = name[:-4]
+        if stem in ignore:
+            skips.add(path, "AIST++ ignore list")
+            continue
+        conditions = parse_aist_name(stem)
+        if conditions is None:
+            skips.add(path, "name does not follow the AIST++ pattern g<genre>_s.._c.._d.._m.._ch..")
+            continue
+        split = split_of.get(stem)
+        if split is None:
+            skips.add(path, "AIST++ name not in the official splits")
+            continue
+        items.append(Item(path, "aist", split, {**conditions, "source": "aist"}))
+    return items
+
+
+def read_manifest(path: str) -> list[dict]:
+    """Rows of a BVH manifest (tab-separated, header with at least file, dancer, genre)."""
+    try:
+        with open(path, encoding="utf-8", newline="") as f:
+            rows = list(csv.DictReader(f, delimiter="\t"))
+    except OSError as e:
+        raise DataError(f"{path}: cannot read the manifest: {e.strerror or e}") from None
+    if not rows:
+        raise DataError(f"{path}: the manifest has no rows")
+    missing = {"file", "dancer", "genre"} - set(rows[0])
+    if missing:
+        raise DataError(f"{path}: the manifest lacks column(s) {sorted(missing)} "
+                        f"(found {sorted(rows[0])})")
+    for i, row in enumerate(rows, start=2):
+        if not (row.get("file") or "").strip():
+            raise DataError(f"{path}, line {i}: empty 'file'")
+    return rows
+
+
+def bvh_folder_for(manifest: str) -> str:
+    stem = os.path.splitext(os.path.basename(manifest))[0]
+    if stem.endswith("_manifest"):
+        stem = stem[: -len("_manifest")]
+    return os.path.join(os.path.dirname(os.path.abspath(manifest)), stem)
+
+
+def bvh_items(manifest: str, bvh_dir: str | None, val_files: list[str]) -> list[Item]:
+    rows = read_manifest(manifest)
+    folder = bvh_dir or bvh_folder_for(manifest)
+    source = os.path.basename(folder.rstrip(os.sep)) or "bvh"
+    items = []
+    for i, row in enumerate(rows, start=2):
+        name = row["file"].strip()
+        path = os.path.join(folder, name)
+        if not os.path.isfile(path):
+            raise DataError(f"{manifest}, line {i}: names '{name}', which is not a file "
+                            f"({path} not found)")
+        fps_text = (row.get("fps_override") or row.get("fps") or "").strip()
+        fps = None
+        if fps_text:
+            try:
+                fps = float(fps_text)
+            except ValueError:
+                raise DataError(f"{manifest}, line {i}: fps '{fps_text}' is not a number") from None
+            if not fps > 0:
+                raise DataError(f"{manifest}, line {i}: fps must be positive, got {fps_text}")
+        split = (row.get("split") or "").strip() or "train"
+        if any(name.startswith(stem) for stem in val_files):
+            split = "val"
+        if split not in SPLITS:
+            raise DataError(f"{manifest}, line {i}: split '{split}', expected one of {SPLITS}")
+        conditions = {"dancer": row["dancer"].strip() or "none",
+                      "genre": row["genre"].strip() or "none",
+                      "music": (row.get("music") or "").strip() or "none",
+                      "source": source}
+        convention = (row.get("convention") or "").strip() or None
+        items.append(Item(path, "bvh", split, conditions, fps=fps, convention=convention))
+    return items
+
+
+# ----------------------------------------------------------------------------- reading
+
+def read_item(item: Item):
+    """The item's Clip at its own frame rate; errors name the file."""
+    if item.kind == "amass":
+        return read_amass_npz(item.path)
+    if item.kind == "aist":
+        return read_aist_pickle(item.path)
+    if item.kind == "bvh":
+        if not hasattr(dancelm_native, "read_bvh"):
+            raise DataError("this build of dancelm_native has no read_bvh: rebuild the module")
+        kwargs = {}
+        if item.fps is not None:
+            kwargs["fps"] = item.fps
+        if item.convention is not None:
+            kwargs["convention"] = item.convention
+        try:
+            return dancelm_native.read_bvh(item.path, **kwargs)
+        except ValueError as e:
+            message = str(e)
+            raise DataError(message if item.path in message else f"{item.path}: {message}") from None
+    raise AssertionError(item.kind)
+
+
+def cut(clip, max_frames: int) -> list:
+    """Parts of at most max_frames, of about equal length (no tiny tail)."""
+    if clip.frames <= max_frames:
+        return [clip]
+    n = -(-clip.frames // max_frames)
+    bounds = np.linspace(0, clip.frames, n + 1).round().astype(int)
+    return [clip.slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def load_items(items: list[Item], fps: float, min_seconds: float, max_frames: int,
+               skips: Skips, strict: bool, progress: bool) -> list[Prepared]:
+    from tqdm import tqdm
+
+    out = []
+    for item in tqdm(items, desc="reading motion", unit="file", disable=not progress):
+        try:
+            clip = read_item(item)
+        except (MotionFileError, DataError) as e:
+            if strict:
+                raise DataError(str(e)) from None
+            skips.add(item.path, f"unreadable: {e}")
+            continue
+        if clip.frames / clip.fps < min_seconds:
+            skips.add(item.path, f"shorter than {min_seconds:g} s: "
+                                 f"{clip.frames / clip.fps:.2f} s")
+            continue
+        clip = clip.resample(fps) if abs(clip.fps - fps) > 1e-9 else clip
+        for part, piece in enumerate(cut(clip, max_frames)):
+            out.append(Prepared(item, piece, part))
+    return out
+
+
+# ----------------------------------------------------------------------------- writing
+
+def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Prepared]) -> str:
+    """The default spec with the given fps, bins and joints, and every conditioning value
+    that the prepared clips name (each group starting with "none"); ranges not yet fitted."""
+    spec = json.loads(dancelm_native.default_spec_json())
+    spec["fps"] = fps
+    spec["bins"] = bins
+    if joints:
+        order = dancelm_native.smpl_joint_names()
+        unknown = [j for j in joints if j not in order]
+        if unknown:
+            raise DataError(f"--joints: unknown SMPL joint(s) {unknown}; known: {order}")
+        spec["joints"] = sorted(set(joints), key=order.index)
+        default = {c["name"]: c for c in spec["channels"]}
+        spec["channels"] = [default.get(n, {"name": n, "lo": -np.pi, "hi": np.pi})
+                            for n in _channel_names(spec)]
+    values = {group: set() for group in spec["conditions"]}
+    for p in prepared:
+        for group, value in p.item.conditions.items():
+            if group not in values:
+                raise DataError(f"{p.item.path}: unknown conditioning group '{group}'")
+            values[group].add(value)
+    spec["conditions"] = {g: ["none"] + sorted(v - {"none"}) for g, v in values.items()}
+    return json.dumps(spec)
+
+
+def _write_atomic(path: str, write) -> None:
+    directory = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a corpus is meant to be shared
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifests=(),
+                   bvh_dir=None, val_files=(), fps=30.0, bins=256, joints=None,
+                   max_frames=2000, min_seconds=1.0, percentile=0.1, strict=False,
+                   progress=True, log=print) -> dict:
+    """Builds the corpus folder; returns its index (as written to index.json)."""
+    skips = Skips()
+    items: list[Item] = []
+    for root in amass:
+        items += amass_items(root, skips)
+    for root in aist:
+        items += aist_items(root, aist_splits, skips)
+    for manifest in manifests:
+        items += bvh_items(manifest, bvh_dir, list(val_files))
+    if not items:
+        raise DataError("no motion files found in the given sources")
+    prepared = load_items(items, fps, min_seconds, max_frames, skips, strict, progress)
+    train = [p.clip for p in prepared if p.item.split == "train"]
+    if not train:
+        raise DataError("no clip in the train split: the tokenizer ranges are fitted on it")
+
+    spec_json = dancelm_native.fit_spec(base_spec(fps, bins, joints, prepared), train, percentile)
+    tokenizer = dancelm_native.Tokenizer(spec_json)
+    if tokenizer.vocab_size > 65536:
+        raise DataError(f"vocabulary of {tokenizer.vocab_size} does not fit uint16 tokens")
+
+    os.makedirs(out_dir, exist_ok=True)
+    parts = collections.Counter(id(p.item) for p in prepared)
+    clips, chunks, offset = [], [], 0
+    for p in prepared:
+        ids = tokenizer.encode(p.clip, p.item.conditions)
+        chunks.append(ids.astype(np.uint16))
+        stem = os.path.splitext(os.path.basename(p.item.path))[0]
+        clips.append({
+            "name": stem if parts[id(p.item)] == 1 else f"{stem}#{p.part}",
+            "source_file": os.path.abspath(p.item.path),
+            "source": p.item.conditions.get("source", "none"),
+            "split": p.item.split,
+            "conditions": {g: p.item.conditions.get(g, "none") for g in tokenizer.conditions},
+            "frames": int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame),
+            "part": p.part,
+            "offset": offset,
+            "length": int(len(ids)),
+        })
+        offset += len(ids)
+
+    tokens = np.concatenate(chunks) if chunks else np.zeros(0, np.uint16)
+    split_frames = {s: sum(c["frames"] for c in clips if c["split"] == s) for s in SPLITS}
+    index = {
+        "format": CORPUS_FORMAT,
+        "version": CORPUS_VERSION,
+        "tokens_file": TOKENS_FILE,
+        "dtype": "uint16",
+        "tokenizer_file": SPEC_FILE,
+        "fps": fps,
+        "vocab_size": tokenizer.vocab_size,
+        "tokens_per_frame": tokenizer.tokens_per_frame,
+        "prefix_length": tokenizer.prefix_length,
+        "total_tokens": int(tokens.size),
+        "frames": split_frames,
+        "clips": clips,
+        "skipped": skips.entries,
+        "sources": {"amass": [os.path.abspath(p) for p in amass],
+                    "aist": [os.path.abspath(p) for p in aist],
+                    "bvh_manifests": [os.path.abspath(p) for p in manifests],
+                    "val_files": list(val_files)},
+        "fit": {"split": "train", "percentile": percentile, "clips": len(train)},
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+    _write_atomic(os.path.join(out_dir, TOKENS_FILE), lambda f: f.write(tokens.astype("<u2").tobytes()))
+    _write_atomic(os.path.join(out_dir, SPEC_FILE), lambda f: f.write(spec_json.encode()))
+    _write_atomic(os.path.join(out_dir, INDEX_FILE),
+                  lambda f: f.write(json.dumps(index, indent=1).encode()))
+    log(f"corpus {out_dir}: {len(clips)} clips, {tokens.size:,} tokens; frames "
+        + ", ".join(f"{s} {n:,}" for s, n in split_frames.items()))
+    log(skips.summary())
+    return index
+
+
+def _channel_names(spec: dict) -> list[str]:
+    names = ["root.heading_delta", "root.forward", "root.sideways", "root.height"] \
+        if spec.get("root_channels", True) else []
+    for j in spec["joints"]:
+        names += [f"{j}.x", f"{j}.y", f"{j}.z"]
+    return names
+
+
+# ----------------------------------------------------------------------------- reading back
+
+class Corpus:
+    """A prepared corpus: tokens memory-mapped, the index, and the native tokenizer."""
+
+    def __init__(self, folder: str):
+        self.folder = folder
+        index_path = os.path.join(folder, INDEX_FILE)
+        try:
+            with open(index_path, encoding="utf-8") as f:
+                self.index = json.load(f)
+        except OSError as e:
+            raise DataError(f"{index_path}: cannot read the corpus index: "
+                            f"{e.strerror or e}") from None
+        except json.JSONDecodeError as e:
+            raise DataError(f"{index_path}: not valid JSON: {e}") from None
+        if self.index.get("format") != CORPUS_FORMAT:
+            raise DataError(f"{index_path}: not a dancelm corpus index")
+        with open(os.path.join(folder, self.index["tokenizer_file"]), encoding="utf-8") as f:
+            self.spec_json = f.read()
+        self.tokenizer = dancelm_native.Tokenizer(self.spec_json)
+        tokens_path = os.path.join(folder, self.index["tokens_file"])
+        expected = self.index["total_tokens"] * 2
+        if os.path.getsize(tokens_path) != expected:
+            raise DataError(f"{tokens_path}: {os.path.getsize(tokens_path)} bytes, the index "
+                            f"says {expected}")
+        self.tokens = (np.memmap(tokens_path, dtype="<u2", mode="r") if expected
+                       else np.zeros(0, np.uint16))
+        self.clips = self.index["clips"]
+
+    def split(self, name: str) -> list[dict]:
+        return [c for c in self.clips if c["split"] == name]
+
+    def sequence(self, clip: dict) -> np.ndarray:
+        """The clip's whole token sequence (int64)."""
+        return np.asarray(self.tokens[clip["offset"]: clip["offset"] + clip["length"]],
+                          dtype=np.int64)
+
+    def frame_bins(self, clip: dict) -> np.ndarray:
+        """(frames, channels) bin ids of a clip."""
+        seq = self.sequence(clip)[self.tokenizer.prefix_length:]
+        tpf = self.tokenizer.tokens_per_frame
+        return seq[: clip["frames"] * tpf].reshape(clip["frames"], tpf)[:, :-1]
+
+
+def load_corpus(folder: str) -> Corpus:
+    return Corpus(folder)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="\n".join(__doc__.splitlines()[1:]))
+    p.add_argument("--out", required=True, help="corpus folder to write")
+    p.add_argument("--amass", action="append", default=[], help="AMASS root folder")
+    p.add_argument("--aist", action="append", default=[], help="AIST++ motions folder")
+    p.add_argument("--aist-splits", help="folder with crossmodal_*.txt and ignore_list.txt")
+    p.add_argument("--bvh-manifest", action="append", default=[], help="BVH manifest (.tsv)")
+    p.add_argument("--bvh-dir", help="folder of the manifest's BVH files")
+    p.add_argument("--val-files", default="", help="comma-separated BVH stems for val")
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--bins", type=int, default=256)
+    p.add_argument("--joints", help="comma-separated SMPL joints (default: the paper's 13)")
+    p.add_argument("--max-frames", type=int, default=2000)
+    p.add_argument("--min-seconds", type=float, default=1.0)
+    p.add_argument("--percentile", type=float, default=0.1)
+    p.add_argument("--strict", action="store_true", help="stop at the first unreadable file")
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+    try:
+        prepare_corpus(
+            args.out, amass=args.amass, aist=args.aist, aist_splits=args.aist_splits,
+            manifests=args.bvh_manifest, bvh_dir=args.bvh_dir,
+            val_files=[s for s in args.val_files.split(",") if s],
+            fps=args.fps, bins=args.bins,
+            joints=[j for j in (args.joints or "").split(",") if j] or None,
+            max_frames=args.max_frames, min_seconds=args.min_seconds,
+            percentile=args.percentile, strict=args.strict, progress=not args.no_progress,
+            log=lambda s: print(s, file=sys.stderr))
+    except (DataError, MotionFileError) as e:
+        print(f"prepare_data: {e}", file=sys.stderr)
+        return 2
+    except ValueError as e:  # from the native module (bad spec, bad clip)
+        print(f"prepare_data: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

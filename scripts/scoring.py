@@ -1,0 +1,119 @@
+"""Bits per frame of token sequences under the PyTorch model (scripts/model.py).
+
+Two ways to cut a long sequence into windows:
+- `sliding_token_bits`: exactly the native scorer's rule (native/core/context_window.h):
+  frame k is predicted, all its tokens, with one window holding BOS + conditions and the
+  newest whole frames; when frame k's last token would need more than block_size inputs
+  the window slides to keep the newest `keep` whole frames. So this matches `dancelm score`
+  and measures the contexts sampling uses. Used by evaluation and the exported figure.
+- `block_token_bits`: consecutive non-overlapping windows (each frame sees only the frames
+  of its own window). Several times cheaper; used for periodic validation during training.
+
+Both score every token after the conditioning prefix (each frame's channels and its
+separator) with the full softmax, in bits. Names to import: window_capacity, sliding_token_bits,
+block_token_bits, with_conditions, per_channel_bits, bits_report.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+LOG2E = 1.0 / math.log(2.0)
+
+
+def window_capacity(block_size: int, prefix: int, tpf: int, keep: int = 0) -> tuple[int, int]:
+    """(whole frames before the predicted one that fit, frames kept when sliding) — the
+    native ContextWindow's numbers."""
+    capacity = (block_size - prefix - (tpf - 1)) // tpf
+    if capacity < 1:
+        raise ValueError(f"a window of {block_size} tokens cannot hold the prefix and two "
+                         f"frames of {tpf} tokens")
+    keep = min(keep, capacity) if keep > 0 else max(1, capacity - max(1, capacity // 4))
+    return capacity, keep
+
+
+def with_conditions(seq: np.ndarray, prefix_ids: np.ndarray) -> np.ndarray:
+    """The sequence with its prefix (BOS + conditions) replaced."""
+    out = np.array(seq, dtype=np.int64, copy=True)
+    out[: len(prefix_ids)] = prefix_ids
+    return out
+
+
+@torch.no_grad()
+def _bits_of_windows(model, windows: list[np.ndarray], device, batch: int) -> list[np.ndarray]:
+    """-log2 p(window[i+1] | window[:i+1]) for each window, as arrays of len(window)-1."""
+    out = []
+    for s in range(0, len(windows), batch):
+        group = windows[s: s + batch]
+        width = max(len(w) for w in group)
+        x = np.zeros((len(group), width), dtype=np.int64)
+        for i, w in enumerate(group):
+            x[i, : len(w)] = w
+        xt = torch.from_numpy(x).to(device)
+        logp = model(xt[:, :-1]).float().log_softmax(dim=-1)
+        nll = -logp.gather(-1, xt[:, 1:, None]).squeeze(-1) * LOG2E
+        nll = nll.cpu().numpy()
+        out += [nll[i, : len(w) - 1] for i, w in enumerate(group)]
+    return out
+
+
+def sliding_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cpu",
+                       keep: int = 0, batch: int = 8) -> np.ndarray:
+    """Bits of every token after the prefix (frames * tpf), native sliding-window rule."""
+    block = model.config.block_size
+    frames = (len(seq) - prefix) // tpf
+    capacity, keep = window_capacity(block, prefix, tpf, keep)
+    windows, spans = [], []  # spans: (first frame, k, kend)
+    first, k = 0, 0
+    while k < frames:
+        kend = min(frames - 1, first + capacity)
+        body = seq[prefix + first * tpf: prefix + (kend + 1) * tpf]
+        windows.append(np.concatenate([seq[:prefix], body]))
+        spans.append((first, k, kend))
+        k = kend + 1
+        first = max(first, k - keep)
+    bits = np.zeros(frames * tpf)
+    for (first, k, kend), nll in zip(spans, _bits_of_windows(model, windows, device, batch)):
+        # Window position p holds seq[prefix + first*tpf + (p - prefix)]; nll[p-1] is its bits.
+        lo = prefix + (k - first) * tpf
+        hi = prefix + (kend + 1 - first) * tpf
+        bits[k * tpf: (kend + 1) * tpf] = nll[lo - 1: hi - 1]
+    return bits
+
+
+def block_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cpu",
+                     batch: int = 8, max_frames: int | None = None) -> np.ndarray:
+    """Bits of every token after the prefix, with consecutive non-overlapping windows."""
+    block = model.config.block_size
+    frames = (len(seq) - prefix) // tpf
+    if max_frames is not None:
+        frames = min(frames, max_frames)
+    per = (block + 1 - prefix) // tpf  # whole frames whose tokens fit as targets
+    if per < 1:
+        raise ValueError(f"a window of {block} tokens cannot hold the prefix and one frame")
+    windows = [np.concatenate([seq[:prefix], seq[prefix + a * tpf: prefix + min(frames, a + per) * tpf]])
+               for a in range(0, frames, per)]
+    nll = _bits_of_windows(model, windows, device, batch)
+    return np.concatenate([n[prefix - 1:] for n in nll]) if nll else np.zeros(0)
+
+
+def per_channel_bits(token_bits: np.ndarray, tpf: int) -> np.ndarray:
+    """Total bits of each slot of the frame (channels..., separator) over all frames."""
+    frames = len(token_bits) // tpf
+    return token_bits[: frames * tpf].reshape(frames, tpf).sum(axis=0)
+
+
+def bits_report(tokenizer, channel_totals: np.ndarray, frames: int) -> dict:
+    """bits/frame total, per joint ('root' for the root channels) and of the separator,
+    from per-slot totals (as per_channel_bits sums them) over `frames` frames."""
+    names = tokenizer.channel_names
+    per_joint: dict[str, float] = {}
+    for c, name in enumerate(names):
+        joint = "root" if name.startswith("root.") else name.rsplit(".", 1)[0]
+        per_joint[joint] = per_joint.get(joint, 0.0) + channel_totals[c] / frames
+    return {"frames": int(frames),
+            "bits_per_frame": float(channel_totals.sum() / frames),
+            "per_joint_bits_per_frame": {k: float(v) for k, v in per_joint.items()},
+            "separator_bits_per_frame": float(channel_totals[len(names)] / frames)}

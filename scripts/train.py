@@ -1,0 +1,478 @@
+"""Trains the dance model on a prepared corpus (scripts/prepare_data.py) and exports it.
+
+    train.py --corpus DIR --out RUN_DIR [--config tiny|demo|paper] [--steps N]
+             [--max-minutes M] [--resume] [--export FILE] [--device cpu|cuda] ...
+
+Two phases, as in the paper: pretraining on every training clip with all conditioning
+tokens set to `none`, then finetuning with each clip's conditioning tokens, each group
+dropped to `none` with probability --cond-dropout so that unconditional use still works
+(--finetune-source restricts finetuning to one source, e.g. aist). Each phase has its own
+linear warmup and cosine decay; AdamW with weight decay on matrices only; gradient
+clipping. A training sample is BOS + conditions followed by the clip's tokens from a
+random frame boundary, block_size + 1 tokens (shorter clips are padded and the padding
+is not scored), which is what the native sampler's window holds.
+
+Without --steps, --max-minutes sets the length: progress (for the schedules and the phase
+switch) is then elapsed training time over the budget. With --steps, --max-minutes only
+stops the run early. Either way the run ends with a checkpoint and, with --export, a model
+file with provenance (scripts/model_file.py).
+
+RUN_DIR gets train.log, metrics.jsonl, checkpoint.pt (the latest, for --resume), and
+train.png (training and validation bits/frame). Validation during training uses
+non-overlapping windows (scoring.block_token_bits); the final figure in the provenance
+uses the native scorer's sliding windows (scoring.sliding_token_bits).
+
+Several GPUs: `torchrun --nproc_per_node N scripts/train.py ... --device cuda` runs
+DistributedDataParallel, one sampler per rank, rank 0 validating and writing.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import math
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+import torch
+
+from model import CONFIGS, GPT, config_for
+from model_file import write_model_file
+from prepare_data import Corpus, DataError
+from scoring import block_token_bits, per_channel_bits, sliding_token_bits, with_conditions
+
+CHECKPOINT = "checkpoint.pt"
+
+
+# ----------------------------------------------------------------------------- data
+
+class Sampler:
+    """Random training windows from a corpus split, with conditioning control."""
+
+    def __init__(self, corpus: Corpus, clips: list[dict], block_size: int, seed: int):
+        if not clips:
+            raise DataError(f"{corpus.folder}: no clips to train on")
+        self.corpus, self.clips = corpus, clips
+        tok = corpus.tokenizer
+        self.P, self.tpf = tok.prefix_length, tok.tokens_per_frame
+        self.length = block_size + 1
+        self.none_prefix = np.asarray(tok.prefix({}), dtype=np.int64)
+        frames = np.array([c["frames"] for c in clips], dtype=np.float64)
+        self.weights = frames / frames.sum()
+        self.rng = np.random.default_rng(seed)
+
+    def batch(self, size: int, conditioned: bool, cond_dropout: float):
+        x = np.zeros((size, self.length), dtype=np.int64)
+        y = np.full((size, self.length - 1), -1, dtype=np.int64)
+        body_len = self.length - self.P
+        window_frames = body_len // self.tpf
+        for b in range(size):
+            clip = self.clips[self.rng.choice(len(self.clips), p=self.weights)]
+            seq = self.corpus.sequence(clip)
+            start = int(self.rng.integers(0, max(1, clip["frames"] - window_frames + 1)))
+            body = seq[self.P + start * self.tpf: self.P + start * self.tpf + body_len]
+            prefix = seq[: self.P].copy()
+            if not conditioned:
+                prefix = self.none_prefix.copy()
+            else:
+                drop = self.rng.random(self.P - 1) < cond_dropout
+                prefix[1:][drop] = self.none_prefix[1:][drop]
+            n = self.P + len(body)
+            x[b, : self.P], x[b, self.P: n] = prefix, body
+            # Targets: every token after the prefix (the conditioning tokens are given).
+            y[b, self.P - 1: n - 1] = x[b, self.P: n]
+        return torch.from_numpy(x[:, :-1]), torch.from_numpy(y)
+
+
+# ----------------------------------------------------------------------------- schedule
+
+def lr_at(progress: float, args) -> tuple[float, str]:
+    """Learning rate and phase at overall progress 0..1 (two phases, each warmup+cosine)."""
+    split = args.pretrain_fraction
+    if progress < split:
+        phase, p, peak = "pretrain", progress / split, args.lr
+    else:
+        phase = "finetune"
+        p = (progress - split) / max(1e-9, 1.0 - split)
+        peak = args.lr * (args.finetune_lr_scale if split > 0 else 1.0)
+    warm = args.warmup_fraction
+    if p < warm:
+        return peak * (p / warm), phase
+    q = min(1.0, (p - warm) / max(1e-9, 1.0 - warm))
+    low = peak * args.min_lr_fraction
+    return low + 0.5 * (peak - low) * (1.0 + math.cos(math.pi * q)), phase
+
+
+# ----------------------------------------------------------------------------- evaluation
+
+def validate(model, corpus: Corpus, clips: list[dict], conditioned: bool, device,
+             max_frames: int | None, sliding: bool = False) -> float:
+    """bits/frame over the clips (all conditions `none` unless conditioned)."""
+    tok = corpus.tokenizer
+    none_prefix = np.asarray(tok.prefix({}), dtype=np.int64)
+    was_training = model.training
+    model.eval()
+    total_bits, total_frames = 0.0, 0
+    budget = max_frames
+    for clip in clips:
+        seq = corpus.sequence(clip)
+        if not conditioned:
+            seq = with_conditions(seq, none_prefix)
+        if sliding:
+            bits = sliding_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device)
+        else:
+            bits = block_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device,
+                                    max_frames=budget)
+        frames = len(bits) // tok.tokens_per_frame
+        total_bits += float(per_channel_bits(bits, tok.tokens_per_frame).sum())
+        total_frames += frames
+        if budget is not None:
+            budget -= frames
+            if budget <= 0:
+                break
+    model.train(was_training)
+    return total_bits / max(1, total_frames)
+
+
+# ----------------------------------------------------------------------------- plotting
+
+def plot(history: list[dict], path: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    tr = [h for h in history if "train_bpf" in h]
+    va = [h for h in history if "val_bpf" in h]
+    if tr:
+        ax.plot([h["step"] for h in tr], [h["train_bpf"] for h in tr], label="train", alpha=0.7)
+    if va:
+        ax.plot([h["step"] for h in va], [h["val_bpf"] for h in va], "o-", label="validation")
+    ft = next((h["step"] for h in history if h.get("phase") == "finetune"), None)
+    if ft is not None:
+        ax.axvline(ft, color="grey", ls="--", lw=1, label="finetune starts")
+    ax.set_xlabel("step")
+    ax.set_ylabel("bits / frame")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+# ----------------------------------------------------------------------------- training
+
+def setup_threads(args) -> None:
+    if args.device == "cpu":
+        # torch may start with a single thread (TOOLCHAIN.md); use every core unless told.
+        torch.set_num_threads(args.threads or os.cpu_count() or 1)
+
+
+def make_optimizer(model: GPT, args) -> torch.optim.Optimizer:
+    decay = [p for n, p in model.named_parameters() if p.dim() >= 2]
+    no_decay = [p for n, p in model.named_parameters() if p.dim() < 2]
+    return torch.optim.AdamW([{"params": decay, "weight_decay": args.weight_decay},
+                              {"params": no_decay, "weight_decay": 0.0}],
+                             lr=args.lr, betas=(0.9, 0.95), eps=1e-8)
+
+
+def save_checkpoint(path: str, state: dict) -> None:
+    tmp = path + ".tmp"
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+class Log:
+    def __init__(self, run_dir: str, active: bool):
+        self.active = active
+        self.text = open(os.path.join(run_dir, "train.log"), "a", encoding="utf-8") if active else None
+        self.metrics = open(os.path.join(run_dir, "metrics.jsonl"), "a", encoding="utf-8") if active else None
+
+    def line(self, s: str) -> None:
+        if self.active:
+            stamp = datetime.datetime.now().strftime("%H:%M:%S")
+            self.text.write(f"{stamp} {s}\n")
+            self.text.flush()
+
+    def metric(self, d: dict) -> None:
+        if self.active:
+            self.metrics.write(json.dumps(d) + "\n")
+            self.metrics.flush()
+
+
+def train(args) -> dict:
+    from tqdm import tqdm
+
+    distributed = int(os.environ.get("WORLD_SIZE", "1")) > 1
+    rank, world = 0, 1
+    if distributed:
+        import torch.distributed as dist
+        dist.init_process_group("nccl" if args.device == "cuda" else "gloo")
+        rank, world = dist.get_rank(), dist.get_world_size()
+    device = torch.device(args.device)
+    if args.device == "cuda":
+        local = int(os.environ.get("LOCAL_RANK", "0"))
+        torch.cuda.set_device(local)
+        device = torch.device("cuda", local)
+    setup_threads(args)
+    main_rank = rank == 0
+    os.makedirs(args.out, exist_ok=True)
+    log = Log(args.out, main_rank)
+
+    corpus = Corpus(args.corpus)
+    tok = corpus.tokenizer
+    train_clips = corpus.split("train")
+    val_clips = corpus.split("val")
+    finetune_clips = [c for c in train_clips
+                      if args.finetune_source in (None, c["source"])]
+    if not finetune_clips:
+        raise DataError(f"{args.corpus}: no train clips from source '{args.finetune_source}'")
+
+    ckpt_path = os.path.join(args.out, CHECKPOINT)
+    resume = args.resume and os.path.exists(ckpt_path)
+    state = torch.load(ckpt_path, map_location="cpu", weights_only=False) if resume else None
+    if state is not None:
+        saved = state["args"]
+        for key in ("config", "steps", "max_minutes", "batch", "lr", "seed", "pretrain_fraction"):
+            if getattr(args, key) != saved.get(key):
+                log.line(f"resume: --{key} {getattr(args, key)} replaces {saved.get(key)}")
+
+    overrides = {"dropout": args.dropout}
+    if args.block_size:
+        overrides["block_size"] = args.block_size
+    cfg = config_for(args.config, tok.vocab_size, **overrides)
+    torch.manual_seed(args.seed)
+    model = GPT(cfg).to(device)
+    optimizer = make_optimizer(model, args)
+    pre_sampler = Sampler(corpus, train_clips, cfg.block_size, args.seed * 1000 + rank)
+    fine_sampler = Sampler(corpus, finetune_clips, cfg.block_size, args.seed * 1000 + 500 + rank)
+    step, elapsed, history = 0, 0.0, []
+    if state is not None:
+        model.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        pre_sampler.rng.bit_generator.state = state["rng"]["pretrain"]
+        fine_sampler.rng.bit_generator.state = state["rng"]["finetune"]
+        torch.set_rng_state(state["rng"]["torch"])
+        step, elapsed, history = state["step"], state["elapsed"], state["history"]
+        log.line(f"resumed from {ckpt_path} at step {step} ({elapsed / 60:.1f} min trained)")
+
+    fwd = model
+    if args.compile:
+        fwd = torch.compile(model)
+    if distributed:
+        from torch.nn.parallel import DistributedDataParallel as DDP
+        fwd = DDP(fwd, device_ids=[device.index] if device.type == "cuda" else None)
+    autocast = (torch.autocast(device.type, dtype=torch.bfloat16) if args.bf16
+                else torch.autocast(device.type, enabled=False))
+
+    if main_rank:
+        log.line(f"config {args.config}: {model.num_params():,} parameters, block "
+                 f"{cfg.block_size}, vocab {cfg.vocab_size}; {len(train_clips)} train clips "
+                 f"({sum(c['frames'] for c in train_clips):,} frames), {len(val_clips)} val "
+                 f"clips; device {device}, threads {torch.get_num_threads()}, compile "
+                 f"{args.compile}, bf16 {args.bf16}, world {world}")
+    budget_s = args.max_minutes * 60.0 if args.max_minutes else None
+    if not args.steps and budget_s is None:
+        raise ValueError("give --steps or --max-minutes")
+
+    def progress_of(step_, elapsed_):
+        if args.steps:
+            return step_ / args.steps
+        return elapsed_ / budget_s
+
+    tokens_per_step = args.batch * cfg.block_size * world
+    bar = tqdm(total=args.steps or int(budget_s), initial=step if args.steps else int(elapsed),
+               unit="step" if args.steps else "s", disable=not main_rank or args.no_progress,
+               desc="training")
+    model.train()
+    t_last = time.time()
+    window_bits, window_n = 0.0, 0
+    stop_reason = "done"
+    while True:
+        progress = progress_of(step, elapsed)
+        if progress >= 1.0:
+            break
+        if budget_s is not None and elapsed >= budget_s:
+            stop_reason = "max-minutes"
+            break
+        lr, phase = lr_at(progress, args)
+        for g in optimizer.param_groups:
+            g["lr"] = lr
+        sampler = pre_sampler if phase == "pretrain" else fine_sampler
+        x, y = sampler.batch(args.batch, phase == "finetune", args.cond_dropout)
+        x, y = x.to(device), y.to(device)
+        with autocast:
+            _, loss = fwd(x, y)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)
+        optimizer.step()
+        step += 1
+        now = time.time()
+        elapsed += now - t_last
+        t_last = now
+        bpf = float(loss.detach()) * tok.tokens_per_frame / math.log(2.0)
+        window_bits += bpf
+        window_n += 1
+        if args.steps:
+            bar.update(1)
+        else:
+            bar.n = min(int(elapsed), int(budget_s))
+            bar.refresh()
+        bar.set_postfix(phase=phase, bpf=f"{bpf:.1f}", lr=f"{lr:.1e}")
+
+        stopping = bool(args.stop_after) and step >= args.stop_after
+        last = (progress_of(step, elapsed) >= 1.0 or stopping
+                or (budget_s is not None and elapsed >= budget_s))
+        if main_rank and (step % args.log_every == 0 or last):
+            rec = {"step": step, "phase": phase, "lr": lr, "train_bpf": window_bits / window_n,
+                   "grad_norm": float(grad_norm), "elapsed_s": elapsed,
+                   "tokens_per_s": tokens_per_step * step / max(elapsed, 1e-9)}
+            history.append(rec)
+            log.metric(rec)
+            log.line(f"step {step} {phase} lr {lr:.2e} train {rec['train_bpf']:.2f} bits/frame "
+                     f"grad {rec['grad_norm']:.2f} ({rec['tokens_per_s']:.0f} tokens/s)")
+            window_bits, window_n = 0.0, 0
+        if main_rank and val_clips and (step % args.val_every == 0 or last):
+            t0 = time.time()
+            vb = validate(model, corpus, val_clips, phase == "finetune", device, args.val_frames)
+            rec = {"step": step, "phase": phase, "val_bpf": vb, "elapsed_s": elapsed}
+            history.append(rec)
+            log.metric(rec)
+            log.line(f"step {step} validation {vb:.2f} bits/frame ({phase} conditioning, "
+                     f"{time.time() - t0:.1f} s)")
+            t_last = time.time()  # validation time is not training time
+        if main_rank and (step % args.ckpt_every == 0 or last):
+            save_checkpoint(ckpt_path, {
+                "model": model.state_dict(), "optimizer": optimizer.state_dict(),
+                "step": step, "elapsed": elapsed, "history": history, "args": vars(args),
+                "rng": {"pretrain": pre_sampler.rng.bit_generator.state,
+                        "finetune": fine_sampler.rng.bit_generator.state,
+                        "torch": torch.get_rng_state()},
+                "tokenizer": corpus.spec_json})
+            plot(history, os.path.join(args.out, "train.png"))
+            t_last = time.time()
+        if stopping:
+            stop_reason = "stop-after"
+            break
+    bar.close()
+
+    result = {"steps": step, "elapsed_s": elapsed, "stop": stop_reason,
+              "parameters": model.num_params(), "history": history}
+    if main_rank:
+        log.line(f"stopped at step {step} ({stop_reason}), {elapsed / 60:.1f} min")
+        if args.export:
+            result.update(export(model, corpus, args, step, elapsed, log, device))
+    if distributed:
+        import torch.distributed as dist
+        dist.destroy_process_group()
+    return result
+
+
+def export(model: GPT, corpus: Corpus, args, step: int, elapsed: float, log: Log, device) -> dict:
+    """Writes the model file with provenance; returns the final validation figures."""
+    model.eval()
+    val_clips = corpus.split("val")
+    figures = {}
+    if val_clips and not args.no_final_eval:
+        t0 = time.time()
+        figures["val_bits_per_frame"] = validate(model, corpus, val_clips, True, device, None,
+                                                 sliding=True)
+        figures["val_bits_per_frame_unconditioned"] = validate(model, corpus, val_clips, False,
+                                                               device, None, sliding=True)
+        log.line(f"final validation (sliding windows, as `dancelm score`): "
+                 f"{figures['val_bits_per_frame']:.2f} bits/frame conditioned, "
+                 f"{figures['val_bits_per_frame_unconditioned']:.2f} unconditioned "
+                 f"({time.time() - t0:.0f} s)")
+    index = corpus.index
+    provenance = {
+        "kind": "trained",
+        "writer": "scripts/train.py",
+        "config": args.config,
+        "parameters": model.num_params(),
+        "steps": step,
+        "batch": args.batch,
+        "wall_time_s": round(elapsed, 1),
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip()
+                   + f", {torch.get_num_threads()} threads, device {args.device}",
+        "torch": torch.__version__,
+        "seed": args.seed,
+        "data": {"corpus": os.path.abspath(corpus.folder), "sources": index["sources"],
+                 "frames": index["frames"], "fps": index["fps"],
+                 "val_clips": [c["name"] for c in val_clips]},
+        "training": {"pretrain_fraction": args.pretrain_fraction, "cond_dropout": args.cond_dropout,
+                     "lr": args.lr, "finetune_lr_scale": args.finetune_lr_scale,
+                     "weight_decay": args.weight_decay, "dropout": args.dropout,
+                     "finetune_source": args.finetune_source},
+        "bits_per_frame": figures.get("val_bits_per_frame"),
+        "bits_per_frame_unconditioned": figures.get("val_bits_per_frame_unconditioned"),
+        "bits_per_frame_split": "val",
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+    write_model_file(args.export, model, corpus.spec_json, provenance)
+    log.line(f"exported {args.export}")
+    return figures
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter,
+                                epilog="\n".join(__doc__.splitlines()[1:]))
+    p.add_argument("--corpus", required=True)
+    p.add_argument("--out", required=True, help="run folder (log, checkpoint, plot)")
+    p.add_argument("--config", choices=sorted(CONFIGS), default="tiny")
+    p.add_argument("--steps", type=int, default=0, help="total steps (0: set by --max-minutes)")
+    p.add_argument("--max-minutes", type=float, default=0.0)
+    p.add_argument("--stop-after", type=int, default=0,
+                   help="stop (with a checkpoint) after this step, as if interrupted")
+    p.add_argument("--batch", type=int, default=8)
+    p.add_argument("--block-size", type=int, default=0, help="override the config's window")
+    p.add_argument("--lr", type=float, default=6e-4)
+    p.add_argument("--min-lr-fraction", type=float, default=0.1)
+    p.add_argument("--warmup-fraction", type=float, default=0.05)
+    p.add_argument("--finetune-lr-scale", type=float, default=0.5)
+    p.add_argument("--weight-decay", type=float, default=0.1)
+    p.add_argument("--grad-clip", type=float, default=1.0)
+    p.add_argument("--dropout", type=float, default=0.1)
+    p.add_argument("--pretrain-fraction", type=float, default=0.5)
+    p.add_argument("--cond-dropout", type=float, default=0.25)
+    p.add_argument("--finetune-source", default=None)
+    p.add_argument("--val-every", type=int, default=200)
+    p.add_argument("--val-frames", type=int, default=0, help="validation frames (0: all)")
+    p.add_argument("--log-every", type=int, default=10)
+    p.add_argument("--ckpt-every", type=int, default=200)
+    p.add_argument("--resume", action="store_true")
+    p.add_argument("--export", help="model file to write at the end (.safetensors)")
+    p.add_argument("--no-final-eval", action="store_true")
+    p.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
+    p.add_argument("--threads", type=int, default=0, help="CPU threads (0: all cores)")
+    p.add_argument("--compile", action="store_true", help="torch.compile the model")
+    p.add_argument("--bf16", action="store_true", help="bfloat16 autocast")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-progress", action="store_true")
+    args = p.parse_args(argv)
+    args.val_frames = args.val_frames or None
+    if not 0.0 <= args.pretrain_fraction < 1.0:
+        p.error("--pretrain-fraction must be in [0, 1)")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        result = train(args)
+    except (DataError, ValueError) as e:
+        print(f"train: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps({k: v for k, v in result.items() if k != "history"}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
