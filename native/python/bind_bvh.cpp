@@ -1,0 +1,81 @@
+// Binding of the BVH reader and writer (bvh.h, bvh_conventions.h): read_bvh, write_bvh,
+// bvh_info and bvh_conventions. Clips cross as the lead's Clip class (bind_core.cpp).
+#include <pybind11/stl.h>
+
+#include "bvh.h"
+#include "bvh_conventions.h"
+#include "error.h"
+#include "registry.h"
+
+namespace dancelm::python {
+
+namespace {
+
+namespace py = pybind11;
+
+Clip read_bvh_py(const std::string& path, const py::object& fps, const py::object& convention) {
+  BvhClipOptions options;
+  if (!fps.is_none()) {
+    options.fps = fps.cast<double>();
+    if (!(options.fps > 0.0)) throw Error(path + ": fps must be positive, got " + std::to_string(options.fps));
+  }
+  if (!convention.is_none()) options.convention = convention.cast<std::string>();
+  py::gil_scoped_release release;
+  return bvh_to_clip(read_bvh(path), options);
+}
+
+py::dict bvh_info_py(const std::string& path) {
+  Bvh bvh;
+  {
+    py::gil_scoped_release release;
+    bvh = read_bvh(path);
+  }
+  const BvhConvention& convention = detect_bvh_convention(bvh.skeleton, path);
+  const BvhUnit& unit = bvh_unit(convention, bvh);
+  const Retarget retarget = bvh_retarget(bvh, convention);
+  py::dict joint_map;
+  for (int j = 0; j < kSmplJointCount; ++j)
+    if (retarget.rig_joint(j) >= 0) joint_map[py::str(smpl_skeleton().names[j])] = convention.smpl_to_bvh[j];
+  py::dict info;
+  info["path"] = path;
+  info["joints"] = bvh.skeleton.names;
+  info["frames"] = bvh.frames;
+  info["fps"] = bvh.fps();
+  info["frame_time"] = bvh.frame_time;
+  info["convention"] = convention.name;
+  info["convention_description"] = convention.description;
+  info["unit"] = unit.label;
+  info["unit_scale"] = unit.metres_per_unit;
+  info["mapped_smpl_joints"] = retarget.mapped_smpl_joints();
+  info["joint_map"] = joint_map;
+  return info;
+}
+
+void bind_bvh(py::module_& m) {
+  m.def("read_bvh", &read_bvh_py, py::arg("path"), py::arg("fps") = py::none(), py::arg("convention") = py::none(),
+        "Reads a BVH file onto the SMPL skeleton as a Clip. The skeleton convention is detected from the "
+        "joint names unless `convention` names one (see bvh_conventions()); units become metres. `fps` "
+        "overrides the frame rate the file states (the frames are kept, not resampled). Bad files raise "
+        "ValueError naming the file and line.");
+  m.def("write_bvh", [](const Clip& clip, const std::string& path) {
+          py::gil_scoped_release release;
+          write_bvh(clip, path);
+        }, py::arg("clip"), py::arg("path"),
+        "Writes a Clip as BVH on the SMPL skeleton (metres, joints named as SMPL), through a temporary file "
+        "that is renamed into place.");
+  m.def("bvh_info", &bvh_info_py, py::arg("path"),
+        "What read_bvh would make of a file: dict with path, joints, frames, fps, frame_time, convention, "
+        "convention_description, unit, unit_scale (metres per unit), mapped_smpl_joints and joint_map "
+        "(SMPL joint -> BVH joint).");
+  m.def("bvh_conventions", [] {
+          py::dict all;
+          for (const auto& c : bvh_conventions()) all[py::str(c.name)] = c.description;
+          return all;
+        }, "The BVH skeleton conventions read_bvh knows: name -> description.");
+}
+
+const RegisterBinding registration(10, &bind_bvh);
+
+}  // namespace
+
+}  // namespace dancelm::python
