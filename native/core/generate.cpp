@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "context_window.h"
 #include "error.h"
@@ -9,6 +10,12 @@
 namespace dancelm {
 
 namespace {
+
+std::string format_number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
 
 Clip at_tokenizer_fps(const Clip& clip, double fps) {
   return std::abs(clip.fps - fps) < 1e-9 ? clip : resample(clip, fps);
@@ -26,7 +33,7 @@ std::vector<int> forced_bins(const Tokenizer& tok, const GenerateRequest& r, int
   const int needed = prompt_frames + r.frames;
   if (control.frames() < needed)
     throw Error("the control clip has " + std::to_string(control.frames()) + " frames at " +
-                std::to_string(tok.spec().fps) + " fps; controlling the generated range needs " +
+                format_number(tok.spec().fps) + " fps; controlling the generated range needs " +
                 std::to_string(needed) + " (prompt " + std::to_string(prompt_frames) +
                 " + generated " + std::to_string(r.frames) + ")");
   for (const auto& joint : r.control_joints)

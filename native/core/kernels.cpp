@@ -74,6 +74,39 @@ void linear_range(const float* X, int rows, int in, const float* W, const float*
   }
 }
 
+inline float dot_inline(const float* a, const float* b, int n) {
+  float acc[kLanes] = {};
+  int k = 0;
+  for (; k + kLanes <= n; k += kLanes)
+    for (int l = 0; l < kLanes; ++l) acc[l] += a[k + l] * b[k + l];
+  float s = 0.0f;
+  for (int l = 0; l < kLanes; ++l) s += acc[l];
+  for (; k < n; ++k) s += a[k] * b[k];
+  return s;
+}
+
+DANCELM_MULTIVERSION
+void attend_impl(const float* q, const float* keys, const float* values, long stride, int count,
+                 int hd, float scale, float* scores, float* out) {
+  float best = -INFINITY;
+  for (int p = 0; p < count; ++p) {
+    scores[p] = dot_inline(q, keys + p * stride, hd) * scale;
+    best = scores[p] > best ? scores[p] : best;
+  }
+  float total = 0.0f;
+  for (int p = 0; p < count; ++p) {
+    scores[p] = std::exp(scores[p] - best);
+    total += scores[p];
+  }
+  const float inv = 1.0f / total;
+  for (int k = 0; k < hd; ++k) out[k] = 0.0f;
+  for (int p = 0; p < count; ++p) {
+    const float w = scores[p] * inv;
+    const float* v = values + p * stride;
+    for (int k = 0; k < hd; ++k) out[k] += w * v[k];
+  }
+}
+
 DANCELM_MULTIVERSION
 float dot_impl(const float* a, const float* b, int n) {
   float acc[kLanes] = {};
@@ -130,6 +163,11 @@ void gelu(float* x, long n, int threads) {
   const int nt = n < 16384 ? 1 : threads;
 #pragma omp parallel for num_threads(nt) schedule(static)
   for (long i = 0; i < n; ++i) x[i] = 0.5f * x[i] * (1.0f + std::erf(x[i] * 0.70710678118654752f));
+}
+
+void attend(const float* q, const float* keys, const float* values, long stride, int count,
+            int head_dim, float scale, float* scores, float* out) {
+  attend_impl(q, keys, values, stride, count, head_dim, scale, scores, out);
 }
 
 float dot(const float* a, const float* b, int n) { return dot_impl(a, b, n); }

@@ -21,6 +21,12 @@ void layer_norm(const float* X, int rows, int n, const float* weight, const floa
 // In place: x = 0.5 x (1 + erf(x / sqrt 2)), PyTorch's exact GELU.
 void gelu(float* x, long n, int threads);
 
+// One query row of causal attention for one head: softmax(q . k_p * scale) over positions
+// p < count, then out = sum_p softmax_p v_p. Keys and values of position p start at
+// keys + p * stride and values + p * stride; `scores` holds count floats of scratch.
+void attend(const float* q, const float* keys, const float* values, long stride, int count,
+            int head_dim, float scale, float* scores, float* out);
+
 float dot(const float* a, const float* b, int n);
 // y += a * x
 void axpy(float a, const float* x, float* y, int n);

@@ -112,6 +112,10 @@ void Transformer::forward_chunk(KVCache& cache, const int* tokens, int n_total, 
   const int rows = B * n;
   const int start = cache.length_;
   const int nt = cache.threads() > 0 ? cache.threads() : threads();
+  // Without an explicit thread count, let OpenMP use fewer threads when other programs keep
+  // the cores busy (libgomp looks at the load average): a parallel region whose threads
+  // wait for a core costs milliseconds instead of microseconds. A per-thread setting.
+  omp_set_dynamic(cache.threads() <= 0 && threads_ <= 0);
 
   const size_t need = static_cast<size_t>(rows) * (C + C + 3 * C + C + 4 * C) +
                       static_cast<size_t>(nt) * config_.block_size;
@@ -155,21 +159,8 @@ void Transformer::forward_chunk(KVCache& cache, const int* tokens, int n_total, 
       const int s = r / n, i = r % n;
       const int pos = start + i;  // attends positions 0..pos
       const float* q = qkv + static_cast<size_t>(r) * 3 * C + head * hd;
-      float best = -INFINITY;
-      for (int p = 0; p <= pos; ++p) {
-        scores[p] = kernels::dot(q, cache.k(l, s, p) + head * hd, hd) * scale;
-        best = std::max(best, scores[p]);
-      }
-      float total = 0.0f;
-      for (int p = 0; p <= pos; ++p) {
-        scores[p] = std::exp(scores[p] - best);
-        total += scores[p];
-      }
-      float* out = att + static_cast<size_t>(r) * C + head * hd;
-      std::fill(out, out + hd, 0.0f);
-      const float inv = 1.0f / total;
-      for (int p = 0; p <= pos; ++p)
-        kernels::axpy(scores[p] * inv, cache.v(l, s, p) + head * hd, out, hd);
+      kernels::attend(q, cache.k(l, s, 0) + head * hd, cache.v(l, s, 0) + head * hd, C, pos + 1,
+                      hd, scale, scores, att + static_cast<size_t>(r) * C + head * hd);
     }
     kernels::linear(att, rows, C, L.proj_w.data(), L.proj_b.data(), C, x, true, nt);
     kernels::layer_norm(x, rows, C, L.ln2_w.data(), L.ln2_b.data(), h);

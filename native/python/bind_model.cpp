@@ -115,7 +115,7 @@ py::dict model_score(const ModelPtr& model, const Clip& clip, const py::object& 
 }
 
 void bind_model(py::module_& m) {
-  static py::exception<Cancelled> cancelled(m, "Cancelled", PyExc_RuntimeError);
+  py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
 
   py::class_<CancelToken>(m, "CancelToken",

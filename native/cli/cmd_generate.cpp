@@ -1,0 +1,110 @@
+// dancelm generate MODEL --frames N --out OUT.bvh [--prompt FILE.bvh]
+//   [--control a,b,... --control-from FILE.bvh] [--dancer D] [--genre G] [--music M]
+//   [--seed S] [--variations V] [--temperature T] [--top-k K] [--top-p P]
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "args.h"
+#include "bvh.h"
+#include "bvh_conventions.h"
+#include "cli_conditions.h"
+#include "command.h"
+#include "error.h"
+#include "generate.h"
+
+namespace dancelm::cli {
+
+namespace {
+
+// OUT.bvh -> OUT_2.bvh for variation 2 (1-based) when there are several.
+std::string variation_path(const std::string& out, int v, int count) {
+  if (count == 1) return out;
+  const auto dot = out.rfind('.');
+  const auto slash = out.rfind('/');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  const std::string stem = has_ext ? out.substr(0, dot) : out;
+  const std::string ext = has_ext ? out.substr(dot) : ".bvh";
+  return stem + "_" + std::to_string(v + 1) + ext;
+}
+
+void draw_progress(int done, int total, double seconds) {
+  const int width = 30;
+  const int filled = total > 0 ? done * width / total : width;
+  std::fprintf(stderr, "\rgenerating [%s%s] %d/%d frames, %.1f frames/s", std::string(filled, '#').c_str(),
+               std::string(width - filled, ' ').c_str(), done, total,
+               seconds > 0 ? done / seconds : 0.0);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+int run_generate(const std::vector<std::string>& argv) {
+  auto options = condition_options();
+  for (const char* o : {"frames", "out", "prompt", "control", "control-from", "seed", "variations",
+                        "temperature", "top-k", "top-p", "threads"})
+    options.insert(o);
+  Args args(argv, options, {"quiet"});
+  args.expect_positional(1, "MODEL");
+  if (!args.has("frames")) throw Error("--frames N is required");
+  if (!args.has("out")) throw Error("--out OUT.bvh is required");
+
+  GenerateRequest r;
+  r.frames = static_cast<int>(args.get_int("frames", 0));
+  r.conditions = conditions_from_args(args);
+  r.seed = static_cast<uint64_t>(args.get_int("seed", 0));
+  r.variations = static_cast<int>(args.get_int("variations", 1));
+  r.sampling.temperature = args.get_double("temperature", 1.0);
+  r.sampling.top_k = static_cast<int>(args.get_int("top-k", 0));
+  r.sampling.top_p = args.get_double("top-p", 1.0);
+  r.threads = static_cast<int>(args.get_int("threads", 0));
+  if (args.has("control") != args.has("control-from"))
+    throw Error("--control JOINTS and --control-from FILE.bvh go together");
+  if (args.has("control")) {
+    r.control_joints = split_list(args.get("control"));
+    if (r.control_joints.empty()) throw Error("--control names no joints");
+  }
+
+  auto model = Model::load(args.positional()[0]);
+  if (args.has("prompt")) r.prompt = read_bvh_clip(args.get("prompt"));
+  if (args.has("control-from")) r.control = read_bvh_clip(args.get("control-from"));
+
+  const bool show = !args.flag("quiet");
+  const auto started = std::chrono::steady_clock::now();
+  auto progress = [&](int done, int total) {
+    if (!show) return;
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    // Redraw about ten times a second, and at the end.
+    static double last = -1.0;
+    if (done == total || s - last >= 0.1) {
+      last = s;
+      draw_progress(done, total, s);
+    }
+  };
+  const Generation g = generate(*model, r, progress);
+  const std::string out = args.get("out");
+  for (int v = 0; v < r.variations; ++v) {
+    const std::string path = variation_path(out, v, r.variations);
+    write_bvh(g.clips[v], path);
+    if (show) std::fprintf(stderr, "wrote %s (%d frames)\n", path.c_str(), g.clips[v].frames());
+  }
+  return 0;
+}
+
+RegisterCommand reg({"generate", "generate or continue a dance with a model, written as BVH",
+                     "usage: dancelm generate MODEL --frames N --out OUT.bvh [--prompt FILE.bvh]\n"
+                     "         [--control a,b,... --control-from FILE.bvh] [--dancer D]\n"
+                     "         [--genre G] [--music M] [--source S] [--seed S] [--variations V]\n"
+                     "         [--temperature T] [--top-k K] [--top-p P] [--threads N] [--quiet]\n\n"
+                     "Generates N frames at the model's fps (continuing --prompt when given)\n"
+                     "and writes them on the SMPL skeleton. --control names joints (SMPL names,\n"
+                     "or 'root') whose channels are taken from --control-from over the\n"
+                     "generated range; that file's timeline starts with the prompt's first\n"
+                     "frame. With V > 1 variations, OUT.bvh becomes OUT_1.bvh ... OUT_V.bvh.\n"
+                     "Defaults: seed 0, temperature 1, top-k 0 (off), top-p 1 (off).",
+                     &run_generate});
+
+}  // namespace
+
+}  // namespace dancelm::cli
