@@ -25,13 +25,13 @@ double bits_of(const float* logits, int vocab, int id) {
 }  // namespace
 
 std::string ScoreReport::to_json(bool with_tokens) const {
-  nlohmann::json j;
+  nlohmann::ordered_json j;  // keeps the joints in channel order
   j["frames"] = frames;
   j["tokens"] = tokens;
   j["total_bits"] = total_bits;
   j["bits_per_frame"] = bits_per_frame;
   j["bits_per_token"] = bits_per_token;
-  nlohmann::json joints = nlohmann::json::object();
+  nlohmann::ordered_json joints = nlohmann::ordered_json::object();
   for (const auto& [name, bits] : per_joint) joints[name] = bits;
   j["per_joint_bits_per_frame"] = joints;
   j["separator_bits_per_frame"] = separator_bits_per_frame;

@@ -1,0 +1,76 @@
+"""The model subcommands of the CLI: info, generate, score (flags of issue 3)."""
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import dancelm_native as dn
+from model_testing import spec_json, write_spread_model
+
+
+@pytest.fixture(scope="module")
+def model_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "tiny.safetensors"
+    write_spread_model(path, "tiny", 5, spec_json({"dancer": ["alice"], "genre": ["salsa"]}))
+    return path
+
+
+def run(cli, *args, ok=True):
+    p = subprocess.run([str(cli), *map(str, args)], capture_output=True, text=True, timeout=120)
+    if ok:
+        assert p.returncode == 0, p.stderr
+    return p
+
+
+def test_info_text_and_json(dancelm_cli, model_path):
+    text = run(dancelm_cli, "info", model_path).stdout
+    assert "parameters" in text and "alice" in text and "window" in text
+    info = json.loads(run(dancelm_cli, "info", model_path, "--json").stdout)
+    assert info["parameters"] == dn.Model.load(str(model_path)).parameters
+    assert info["vocabulary"]["conditioning"]["genre"] == ["none", "salsa"]
+
+
+def test_generate_variations_prompt_control_and_score(dancelm_cli, model_path, tmp_path):
+    take = tmp_path / "take.bvh"
+    p = run(dancelm_cli, "generate", model_path, "--frames", 40, "--out", take, "--seed", 1)
+    assert "40/40" in p.stderr  # the progress bar
+    prompt = tmp_path / "prompt.bvh"
+    dn.write_bvh(dn.read_bvh(str(take)).slice(0, 10), str(prompt))
+
+    out = tmp_path / "out.bvh"
+    run(dancelm_cli, "generate", model_path, "--frames", 30, "--out", out, "--prompt", prompt,
+        "--control", "left_knee,right_knee", "--control-from", take, "--dancer", "alice",
+        "--genre", "salsa", "--seed", 3, "--variations", 2, "--temperature", 0.8,
+        "--top-k", 40, "--top-p", 0.9, "--quiet")
+    assert not out.exists()
+    a, b = (dn.read_bvh(str(tmp_path / f"out_{i}.bvh")) for i in (1, 2))
+    assert a.frames == b.frames == 30
+    tok = dn.Model.load(str(model_path)).tokenizer
+    knees = tok.joint_channels("left_knee") + tok.joint_channels("right_knee")
+    keys = tok.encode_frames(dn.read_bvh(str(take))).reshape(40, -1)[10:40, knees]
+    for clip in (a, b):
+        assert np.array_equal(tok.encode_frames(clip).reshape(30, -1)[:, knees], keys)
+    assert not np.array_equal(a.rotations, b.rotations)
+
+    report = json.loads(run(dancelm_cli, "score", model_path, take, "--json").stdout)
+    assert report["frames"] == 40 and report["bits_per_frame"] > 0
+    assert set(report["per_joint_bits_per_frame"]) == {"root", *tok.joints}
+    text = run(dancelm_cli, "score", model_path, take, "--dancer", "alice").stdout
+    assert "bits/frame" in text and "left_knee" in text
+
+
+def test_bad_input_exits_2_with_one_line(dancelm_cli, model_path, tmp_path):
+    cases = [
+        (["generate", model_path, "--frames", 5, "--out", tmp_path / "x.bvh", "--genre", "polka"],
+         "salsa"),
+        (["generate", model_path, "--frames", 5, "--out", tmp_path / "x.bvh", "--control", "neck"],
+         "--control-from"),
+        (["generate", model_path, "--out", tmp_path / "x.bvh"], "--frames"),
+        (["info", tmp_path / "missing.safetensors"], "missing.safetensors"),
+        (["score", model_path, tmp_path / "missing.bvh"], "missing.bvh"),
+    ]
+    for args, word in cases:
+        p = run(dancelm_cli, *args, ok=False)
+        assert p.returncode == 2, (args, p.stderr)
+        assert word in p.stderr and p.stderr.count("\n") == 1, p.stderr
