@@ -1,0 +1,179 @@
+// Unit tests of the sampler chain, the context window rule and the safetensors reader.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "context_window.h"
+#include "error.h"
+#include "kernels.h"
+#include "safetensors.h"
+#include "sampler.h"
+
+using namespace dancelm;
+
+namespace {
+
+std::vector<Candidate> candidates(std::vector<float> logits) {
+  return grammar_candidates(logits.data(), 0, static_cast<int>(logits.size()));
+}
+
+std::string write_file(const std::string& name, const std::string& bytes) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+std::string safetensors_bytes(const std::string& header, const std::string& data) {
+  std::string out(8, '\0');
+  uint64_t n = header.size();
+  for (int i = 0; i < 8; ++i) out[i] = static_cast<char>((n >> (8 * i)) & 0xff);
+  return out + header + data;
+}
+
+}  // namespace
+
+TEST(Sampler, GrammarMaskKeepsOnlyTheAllowedRange) {
+  std::vector<float> logits = {5, 1, 2, 3, 9};
+  auto c = grammar_candidates(logits.data(), 1, 4);
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c.front().id, 1);
+  EXPECT_EQ(c.back().id, 3);
+  EXPECT_THROW(grammar_candidates(logits.data(), 2, 2), Error);
+}
+
+TEST(Sampler, TemperatureZeroIsGreedyAndOtherwiseScales) {
+  auto c = candidates({1, 4, 4, 2});
+  apply_temperature(c, 0.0);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].id, 1);  // ties go to the lower id
+  auto d = candidates({1, 2});
+  apply_temperature(d, 0.5);
+  EXPECT_FLOAT_EQ(d[1].logit, 4.0f);
+}
+
+TEST(Sampler, TopKKeepsTheBest) {
+  auto c = candidates({0.1f, 3, 2, 5, 1});
+  apply_top_k(c, 2);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0].id, 3);
+  EXPECT_EQ(c[1].id, 1);
+  auto all = candidates({1, 2});
+  apply_top_k(all, 0);
+  EXPECT_EQ(all.size(), 2u);
+}
+
+TEST(Sampler, TopPKeepsTheSmallestSetReachingP) {
+  // probabilities 0.5, 0.25, 0.125, 0.125
+  const float l2 = std::log(2.0f);
+  auto c = candidates({3 * l2, 2 * l2, l2, l2});
+  apply_top_p(c, 0.7);
+  ASSERT_EQ(c.size(), 2u);
+  auto d = candidates({3 * l2, 2 * l2, l2, l2});
+  apply_top_p(d, 0.4);
+  EXPECT_EQ(d.size(), 1u);
+}
+
+TEST(Sampler, DrawFollowsTheSoftmax) {
+  Rng rng(42);
+  auto c = candidates({0, std::log(3.0f)});  // 1 : 3
+  int ones = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) ones += draw(c, rng) == 1;
+  EXPECT_NEAR(ones / static_cast<double>(n), 0.75, 0.015);
+}
+
+TEST(Sampler, GeneratorsAreDeterministicAndDistinctPerVariation) {
+  Rng a(variation_seed(7, 0)), b(variation_seed(7, 0)), c(variation_seed(7, 1));
+  for (int i = 0; i < 100; ++i) {
+    const uint64_t x = a.next();
+    EXPECT_EQ(x, b.next());
+    EXPECT_NE(x, c.next());
+  }
+  Rng u(1);
+  for (int i = 0; i < 1000; ++i) {
+    const double v = u.uniform();
+    EXPECT_GE(v, 0.0);
+    EXPECT_LT(v, 1.0);
+  }
+}
+
+TEST(Sampler, ParametersAreValidated) {
+  SamplingParams p;
+  p.validate();
+  p.top_p = 1.5;
+  EXPECT_THROW(p.validate(), Error);
+  p = {};
+  p.temperature = -0.1;
+  EXPECT_THROW(p.validate(), Error);
+}
+
+TEST(ContextWindow, KeepsPrefixAndNewestWholeFrames) {
+  // 5 prefix tokens, 10 tokens a frame, window 50: frames of 10 need 9 inputs of their own.
+  ContextWindow w(50, 5, 10);
+  EXPECT_EQ(w.max_whole_frames(), 3);  // 5 + 3*10 + 9 = 44 <= 50; 4 frames would be 54
+  EXPECT_EQ(w.keep_frames(), 2);
+  for (int k = 0; k <= 3; ++k) EXPECT_TRUE(w.frame_fits(k)) << k;
+  EXPECT_FALSE(w.frame_fits(4));
+  EXPECT_TRUE(w.slide_for_frame(4));
+  EXPECT_EQ(w.first_frame(), 2);
+  EXPECT_EQ(w.first_token(), 25);
+  EXPECT_FALSE(w.slide_for_frame(5));
+  EXPECT_THROW(ContextWindow(20, 5, 10), Error);
+  ContextWindow keep1(50, 5, 10, 1);
+  keep1.slide_for_frame(4);
+  EXPECT_EQ(keep1.first_frame(), 3);
+}
+
+TEST(Kernels, LinearMatchesANaiveProduct) {
+  const int rows = 5, in = 37, out = 19;
+  std::vector<float> X(rows * in), W(out * in), b(out), Y(rows * out, 1.0f);
+  for (size_t i = 0; i < X.size(); ++i) X[i] = std::sin(0.3f * i);
+  for (size_t i = 0; i < W.size(); ++i) W[i] = std::cos(0.7f * i);
+  for (int o = 0; o < out; ++o) b[o] = 0.1f * o;
+  kernels::linear(X.data(), rows, in, W.data(), b.data(), out, Y.data(), true, 2);
+  for (int r = 0; r < rows; ++r)
+    for (int o = 0; o < out; ++o) {
+      double s = 1.0 + b[o];
+      for (int k = 0; k < in; ++k) s += double(X[r * in + k]) * W[o * in + k];
+      EXPECT_NEAR(Y[r * out + o], s, 1e-4);
+    }
+}
+
+TEST(Safetensors, ReadsAValidFile) {
+  const std::string path = write_file(
+      "ok.safetensors",
+      safetensors_bytes(R"({"__metadata__":{"a":"b"},"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})",
+                        std::string("\0\0\x80\x3f\0\0\0\x40", 8)));
+  const auto f = read_safetensors_header(path);
+  ASSERT_EQ(f.tensors.size(), 1u);
+  EXPECT_EQ(f.metadata.at("a"), "b");
+  const auto v = read_tensor_as_float(f, f.tensors[0]);
+  EXPECT_EQ(v, (std::vector<float>{1.0f, 2.0f}));
+}
+
+TEST(Safetensors, StructuralErrorsNameFileAndProblem) {
+  const std::map<std::string, std::string> cases = {
+      {"short", "abc"},
+      {"length", safetensors_bytes("{}", "") + std::string(1, '\0') + "xx"},
+      {"json", safetensors_bytes("{not json}", "")},
+      {"dtype", safetensors_bytes(R"({"t":{"dtype":"Q7","shape":[1],"data_offsets":[0,4]}})", "abcd")},
+      {"size", safetensors_bytes(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,4]}})", "abcd")},
+      {"beyond", safetensors_bytes(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd")},
+      {"overlap", safetensors_bytes(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[2,6]}})", "abcdef")},
+  };
+  for (const auto& [name, bytes] : cases) {
+    std::string content = bytes;
+    if (name == "length") content[0] = 100;  // header length beyond the file
+    const std::string path = write_file(name + ".safetensors", content);
+    try {
+      read_safetensors_header(path);
+      ADD_FAILURE() << name << ": no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    }
+  }
+}
