@@ -1,0 +1,242 @@
+"""One "Generate continuation" run, in three phases:
+
+prepare (main thread): validates every input and reads the rig's keys into Clips; raises
+    JobError naming the problem before anything in the scene is touched.
+run (any thread, no bpy): the native sampler — the one place the add-on calls
+    Model.generate.
+apply (main thread): resamples the results onto scene frames and writes each variation
+    as a new action (a copy of the source action, so frames before the continuation stay
+    as they were); the source action is never modified.
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import bpy
+
+from . import models, rig_map
+from .action_compat import assign_action
+from .native_loader import native
+from .rig_io import RigError, RigIO
+from .timeline import make_timeline
+
+CONDITION_GROUPS = ("dancer", "genre", "music")
+
+
+class JobError(ValueError):
+    pass
+
+
+@dataclass
+class Settings:
+    armature: str = ""
+    frames: int = 120
+    prompt_start: int | None = None   # None: the scene's frame range
+    prompt_end: int | None = None
+    controlled: list = field(default_factory=list)
+    conditions: dict = field(default_factory=dict)  # group -> value ("" or missing: none)
+    temperature: float = 1.0
+    top_k: int = 0
+    top_p: float = 1.0
+    seed: int = 0
+    variations: int = 1
+    model_path: str = ""
+    threads: int = 0
+    bvh_out: str = ""
+    rig_preset: str = ""
+
+
+def parse_joint_list(text: str) -> list:
+    return [j.strip() for j in text.replace(";", ",").split(",") if j.strip()]
+
+
+def leaf_joints(kept) -> list:
+    """SMPL joints the tokenizer drops that have no kept joint below them (feet, head,
+    wrists, hands by default): their values are kept from the rig when writing back."""
+    dn = native()
+    names, parents = dn.smpl_joint_names(), dn.smpl_parents()
+    has_kept_below = set()
+    for j in range(len(names)):
+        if names[j] in kept:
+            p = parents[j]
+            while p >= 0:
+                has_kept_below.add(p)
+                p = parents[p]
+    return [j for j in range(len(names)) if names[j] not in kept and j not in has_kept_below]
+
+
+class GenerationJob:
+    def __init__(self, scene, settings: Settings, preference_model: str = "", preference_threads: int = 0):
+        self.settings = s = settings
+        self.scene = scene
+        self.warnings: list = []
+        self.results = None
+        self.seconds = 0.0
+
+        obj = bpy.data.objects.get(s.armature) if s.armature else None
+        if not s.armature:
+            raise JobError("no armature given (set 'armature' to an armature object's name)")
+        if obj is None:
+            raise JobError(f"no object named '{s.armature}'")
+        if obj.type != "ARMATURE":
+            raise JobError(f"object '{s.armature}' is a {obj.type.lower()}, not an armature")
+        self.obj = obj
+        if s.variations < 1:
+            raise JobError(f"variations must be at least 1 (got {s.variations})")
+        if not (s.temperature > 0):
+            raise JobError(f"temperature must be positive (got {s.temperature})")
+        if not (0 < s.top_p <= 1):
+            raise JobError(f"top_p must be in (0, 1] (got {s.top_p})")
+
+        self.model_path = models.resolve_path(s.model_path, preference_model)
+        try:
+            self.model = models.load(self.model_path)
+        except models.ModelError as e:
+            raise JobError(str(e)) from None
+        tok = self.model.tokenizer
+        self.threads = s.threads if s.threads > 0 else max(0, preference_threads)
+
+        vocab = tok.conditions
+        self.conditions = {}
+        for group, value in s.conditions.items():
+            if group not in vocab:
+                raise JobError(f"unknown conditioning group '{group}' (the model has {', '.join(vocab)})")
+            value = value or "none"
+            if value not in vocab[group]:
+                raise JobError(f"unknown {group} '{value}' for model {os.path.basename(self.model_path)} "
+                               f"(known: {', '.join(vocab[group])})")
+            self.conditions[group] = value
+
+        scene_fps = scene.render.fps / scene.render.fps_base
+        start = scene.frame_start if s.prompt_start is None else s.prompt_start
+        end = scene.frame_end if s.prompt_end is None else s.prompt_end
+        try:
+            self.timeline = make_timeline(start, end, s.frames, scene_fps, tok.fps)
+        except ValueError as e:
+            raise JobError(str(e)) from None
+
+        try:
+            self.mapping = rig_map.mapping_for([b.name for b in obj.data.bones], s.rig_preset)
+        except ValueError as e:
+            raise JobError(str(e)) from None
+        if self.mapping.count == 0:
+            example = ", ".join(f"'{j}'" for j in rig_map.SMPL_JOINTS[:3])
+            raise JobError(f"armature '{obj.name}' has no bones that a rig preset maps to SMPL "
+                           f"(presets: {', '.join(rig_map.PRESETS)}; expected bones such as {example})")
+        try:
+            self.rig = RigIO(obj, self.mapping)
+        except (RigError, ValueError) as e:
+            raise JobError(str(e)) from None
+        missing_kept = [j for j in tok.joints if j not in self.mapping.bones]
+        if missing_kept:
+            self.warnings.append(f"armature '{obj.name}' lacks bones for {', '.join(missing_kept)}; "
+                                 "they are generated but not written")
+
+        controllable = ["root"] + list(tok.joints)
+        self.controlled = []
+        for joint in s.controlled:
+            if joint not in controllable:
+                raise JobError(f"controlled joint '{joint}' is not one the model generates "
+                               f"(controllable: {', '.join(controllable)})")
+            if joint != "root" and joint not in self.mapping.bones:
+                raise JobError(f"controlled joint '{joint}' has no bone on armature '{obj.name}'")
+            if joint not in self.controlled:
+                self.controlled.append(joint)
+
+        ad = obj.animation_data
+        self.source_action = ad.action if ad is not None else None
+        if self.source_action is None:
+            raise JobError(f"armature '{obj.name}' has no action: key the prompt (and any controlled "
+                           "joints) first")
+        keyed = self.rig.keyed_bones(self.source_action)
+        for joint in self.controlled:
+            bone = self.mapping.bones["pelvis" if joint == "root" else joint]
+            if bone not in keyed and joint != "root":
+                raise JobError(f"controlled joint '{joint}': bone '{bone}' has no rotation keys in "
+                               f"action '{self.source_action.name}'")
+
+        if s.bvh_out:
+            folder = os.path.dirname(os.path.abspath(bpy.path.abspath(s.bvh_out)))
+            if not os.path.isdir(folder):
+                raise JobError(f"bvh_out: the folder '{folder}' does not exist")
+
+        tl = self.timeline
+        try:
+            control = self.rig.read_clip(self.source_action, tl.control_times(), tl.model_fps)
+            self.keep = self.rig.read_clip(self.source_action, tl.output_frames(), tl.scene_fps)
+        except (RigError, ValueError) as e:
+            raise JobError(str(e)) from None
+        self.prompt = control.slice(0, tl.prompt_frames)
+        self.control = control if self.controlled else None
+
+    # --- the native sampler ------------------------------------------------------------
+    def run(self, progress=None, cancel=None) -> None:
+        s = self.settings
+        t0 = time.perf_counter()
+        self.results = self.model.generate(
+            frames=self.timeline.model_frames, conditions=self.conditions, prompt=self.prompt,
+            control=self.control, control_joints=self.controlled, seed=s.seed,
+            variations=s.variations, temperature=s.temperature, top_k=s.top_k, top_p=s.top_p,
+            progress=progress, cancel=cancel, threads=self.threads)
+        self.seconds = time.perf_counter() - t0
+
+    # --- writing back ------------------------------------------------------------------
+    def scene_clip(self, generated):
+        """A generated Clip (model fps) on the scene frames of the continuation, with the
+        dropped leaf joints (feet, head, hands) kept from the rig's own keys."""
+        dn = native()
+        tl = self.timeline
+        joined = dn.concatenate([self.prompt.slice(tl.prompt_frames - 1, tl.prompt_frames), generated])
+        joined = dn.Clip(tl.model_fps, joined.trans, joined.rotations).resample(tl.scene_fps)
+        if joined.frames < tl.frames + 1:
+            raise RuntimeError(f"resampling gave {joined.frames} frames, expected {tl.frames + 1}")
+        out = joined.slice(1, tl.frames + 1)
+        rotations = np.array(out.rotations)
+        leaves = leaf_joints(set(self.model.tokenizer.joints))
+        rotations[:, leaves] = np.asarray(self.keep.rotations)[:, leaves]
+        return dn.Clip(tl.scene_fps, out.trans, rotations)
+
+    def action_name(self, variation: int) -> str:
+        return f"{self.source_action.name}.dancelm.s{self.settings.seed}.v{variation + 1}"
+
+    def apply(self) -> list:
+        """Writes every variation; returns the new actions (the first one is assigned)."""
+        if self.results is None:
+            raise RuntimeError("apply() before run()")
+        dn = native()
+        tl = self.timeline
+        clips = [self.scene_clip(g) for g in self.results]  # may raise: still nothing changed
+        if self.settings.bvh_out:  # before the scene changes, so a failed write changes nothing
+            for k, clip in enumerate(clips):
+                dn.write_bvh(clip, self.bvh_path(k))
+        actions = []
+        for k, clip in enumerate(clips):
+            action = self.source_action.copy()
+            action.name = self.action_name(k)
+            action.use_fake_user = True
+            self.rig.write_clip(action, clip, tl.output_frames(), tl.prompt_end)
+            # An ID property keeps the source action alive (it loses its user below) without
+            # touching the source action itself.
+            action["dancelm_source_action"] = self.source_action
+            action["dancelm"] = {
+                "seed": self.settings.seed, "variation": k + 1, "seconds": round(self.seconds, 3),
+                "model": os.path.basename(self.model_path),
+                "prompt": [tl.prompt_start, tl.prompt_end],
+                "generated": [tl.prompt_end + 1, tl.prompt_end + tl.frames],
+                "controlled": ",".join(self.controlled),
+                **{g: v for g, v in self.conditions.items()},
+            }
+            actions.append(action)
+        assign_action(self.obj, actions[0])
+        return actions
+
+    def bvh_path(self, variation: int) -> str:
+        path = os.path.abspath(bpy.path.abspath(self.settings.bvh_out))
+        if variation == 0:
+            return path
+        stem, ext = os.path.splitext(path)
+        return f"{stem}.v{variation + 1}{ext or '.bvh'}"

@@ -1,0 +1,67 @@
+"""Which model file the add-on uses, and loading it once.
+
+The model is the operator's `model_path` if given, else the add-on preference, else the
+bundled demo model (models/demo.safetensors inside the add-on).
+"""
+from __future__ import annotations
+
+import os
+
+from .native_loader import native
+
+BUNDLED_MODEL = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models", "demo.safetensors")
+
+_cache: dict = {}
+
+
+class ModelError(ValueError):
+    pass
+
+
+def resolve_path(explicit: str = "", preference: str = "") -> str:
+    import bpy
+
+    for candidate in (explicit, preference):
+        if candidate:
+            return os.path.abspath(bpy.path.abspath(candidate))
+    return BUNDLED_MODEL
+
+
+def load(path: str):
+    """The loaded native Model for `path` (cached while the file is unchanged)."""
+    try:
+        st = os.stat(path)
+    except OSError as e:
+        raise ModelError(f"model file '{path}' cannot be read: {e.strerror}") from None
+    key = (path, st.st_mtime_ns, st.st_size)
+    model = _cache.get(key)
+    if model is None:
+        try:
+            model = native().Model.load(path)
+        except (ValueError, RuntimeError) as e:
+            raise ModelError(f"model '{path}' failed to load: {e}") from None
+        _cache.clear()
+        _cache[key] = model
+    return model
+
+
+def cached(path: str):
+    """The model if it is already loaded, else None (for drawing panels without loading)."""
+    for (p, *_), model in _cache.items():
+        if p == path:
+            return model
+    return None
+
+
+def describe(model) -> dict:
+    info = model.info()
+    tok = model.tokenizer
+    return {
+        "name": os.path.basename(model.path),
+        "parameters": int(model.parameters),
+        "megabytes": os.path.getsize(model.path) / 1e6,
+        "fps": float(tok.fps),
+        "joints": list(tok.joints),
+        "conditions": {g: list(v) for g, v in tok.conditions.items()},
+        "provenance": info.get("provenance", {}),
+    }

@@ -1,0 +1,168 @@
+"""The operator dancelm.generate_continuation: a thin layer over job.GenerationJob.
+
+Every setting is an operator property so scripts and tests can call it directly. Called
+from a script (execute) or in background mode it runs synchronously; invoked from the UI it
+samples in a background thread with a progress bar, and ESC cancels.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import bpy
+
+from . import preferences
+from .job import CONDITION_GROUPS, GenerationJob, JobError, Settings, parse_joint_list
+from .native_loader import NativeModuleMissing, native
+
+# What the panel shows while a run is in progress.
+status = {"running": False, "done": 0, "total": 0, "message": ""}
+
+
+class DANCELM_OT_generate_continuation(bpy.types.Operator):
+    """Continue the armature's dance with the DanceLM model: writes each variation as a new action"""
+    bl_idname = "dancelm.generate_continuation"
+    bl_label = "Generate continuation"
+    bl_options = {"REGISTER", "UNDO"}
+
+    armature: bpy.props.StringProperty(name="Armature", description="Name of the armature object")
+    frames: bpy.props.IntProperty(name="Frames", default=120, soft_min=1, soft_max=3000,
+                                  description="Scene frames to generate after the prompt")
+    prompt_start: bpy.props.IntProperty(name="Prompt start", default=1,
+                                        description="First prompt frame (default: the scene's start)")
+    prompt_end: bpy.props.IntProperty(name="Prompt end", default=250,
+                                      description="Last prompt frame (default: the scene's end); "
+                                                  "the continuation starts on the frame after it")
+    controlled: bpy.props.StringProperty(
+        name="Controlled joints", default="",
+        description="Comma-separated SMPL joints (or 'root') whose keys over the generated range "
+                    "drive the generation; the others are generated")
+    dancer: bpy.props.StringProperty(name="Dancer", default="")
+    genre: bpy.props.StringProperty(name="Genre", default="")
+    music: bpy.props.StringProperty(name="Music", default="")
+    temperature: bpy.props.FloatProperty(name="Temperature", default=1.0, soft_min=0.05, soft_max=2.0)
+    top_k: bpy.props.IntProperty(name="Top-k", default=0, min=0, description="0: off")
+    top_p: bpy.props.FloatProperty(name="Top-p", default=0.95, soft_min=0.01, soft_max=1.0)
+    seed: bpy.props.IntProperty(name="Seed", default=0, min=0)
+    variations: bpy.props.IntProperty(name="Variations", default=1, soft_min=1, soft_max=16)
+    model_path: bpy.props.StringProperty(name="Model", default="", subtype="FILE_PATH",
+                                         description="Model file; empty: the preference, else the bundled model")
+    threads: bpy.props.IntProperty(name="Threads", default=0, min=0, description="0: the preference")
+    bvh_out: bpy.props.StringProperty(name="BVH output", default="", subtype="FILE_PATH",
+                                      description="Also write the generated motion (SMPL space) as BVH")
+    rig_preset: bpy.props.StringProperty(name="Rig preset", default="",
+                                         description="Rig mapping preset; empty: auto-detect")
+
+    def settings(self) -> Settings:
+        props = self.properties
+        return Settings(
+            armature=self.armature, frames=self.frames,
+            prompt_start=self.prompt_start if props.is_property_set("prompt_start") else None,
+            prompt_end=self.prompt_end if props.is_property_set("prompt_end") else None,
+            controlled=parse_joint_list(self.controlled),
+            conditions={g: getattr(self, g) for g in CONDITION_GROUPS},
+            temperature=self.temperature, top_k=self.top_k, top_p=self.top_p, seed=self.seed,
+            variations=self.variations, model_path=self.model_path, threads=self.threads,
+            bvh_out=self.bvh_out, rig_preset=self.rig_preset)
+
+    def prepare(self, context):
+        prefs = preferences.get(context)
+        try:
+            native()
+            job = GenerationJob(context.scene, self.settings(),
+                                prefs.model_path if prefs else "", prefs.threads if prefs else 0)
+        except (JobError, NativeModuleMissing) as e:
+            self.report({"ERROR"}, str(e))
+            return None
+        for w in job.warnings:
+            self.report({"WARNING"}, w)
+        return job
+
+    def finish(self, job) -> set:
+        try:
+            actions = job.apply()
+        except (ValueError, RuntimeError, OSError) as e:
+            self.report({"ERROR"}, f"writing the result failed: {e}")
+            return {"CANCELLED"}
+        tl = job.timeline
+        self.report({"INFO"}, f"generated frames {tl.prompt_end + 1}-{tl.prompt_end + tl.frames} "
+                              f"({len(actions)} variation(s)) in {job.seconds:.2f} s; action "
+                              f"'{actions[0].name}'")
+        return {"FINISHED"}
+
+    def execute(self, context):
+        job = self.prepare(context)
+        if job is None:
+            return {"CANCELLED"}
+        try:
+            job.run()
+        except ValueError as e:
+            self.report({"ERROR"}, f"generation failed: {e}")
+            return {"CANCELLED"}
+        return self.finish(job)
+
+    # --- interactive: a background thread, progress, ESC ---------------------------------
+    def invoke(self, context, event):
+        if bpy.app.background or status["running"]:
+            if status["running"]:
+                self.report({"ERROR"}, "a generation is already running")
+                return {"CANCELLED"}
+            return self.execute(context)
+        job = self.prepare(context)
+        if job is None:
+            return {"CANCELLED"}
+        self._job = job
+        self._cancel = native().CancelToken()
+        self._error = None
+        status.update(running=True, done=0, total=job.timeline.model_frames, message="")
+
+        def progress(done, total):
+            status["done"], status["total"] = done, total
+            return True
+
+        def work():
+            try:
+                job.run(progress=progress, cancel=self._cancel)
+            except Exception as e:  # reported on the main thread
+                self._error = e
+
+        self._thread = threading.Thread(target=work, name="dancelm-generate", daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        wm.progress_begin(0, max(1, status["total"]))
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.modal_handler_add(self)
+        self._started = time.perf_counter()
+        return {"RUNNING_MODAL"}
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        status.update(running=False)
+        for area in context.screen.areas if context.screen else ():
+            area.tag_redraw()
+
+    def modal(self, context, event):
+        if event.type == "ESC" and event.value == "PRESS":
+            self._cancel.cancel()
+            status["message"] = "cancelling"
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        context.window_manager.progress_update(status["done"])
+        for area in context.screen.areas if context.screen else ():
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+        if self._thread.is_alive():
+            return {"RUNNING_MODAL"}
+        self._end(context)
+        if self._error is not None:
+            if isinstance(self._error, native().Cancelled):
+                self.report({"WARNING"}, "generation cancelled; nothing changed")
+            else:
+                self.report({"ERROR"}, f"generation failed: {self._error}")
+            return {"CANCELLED"}
+        return self.finish(self._job)
+
+
+classes = (DANCELM_OT_generate_continuation,)

@@ -1,0 +1,247 @@
+"""Moving motion between an armature's F-curves and SMPL-space Clips.
+
+RigIO gathers an armature's rest pose (bone rest matrices in armature space) into the
+native Retarget, reads the keyed motion at any (fractional) frames by evaluating the
+action's F-curves in each bone's rotation mode, and writes motion back as keys with
+keyframe_points.add + foreach_set. The armature object's rotation and scale are part of the
+axis conversion, so a rotated or scaled armature object moves SMPL the right way up.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+import bpy
+
+from . import rotations
+from .action_compat import action_fcurves, new_fcurve
+from .native_loader import native
+
+
+class RigError(ValueError):
+    """Bad input on the rig's side (missing bones, NaN keys); nothing has been changed."""
+
+
+def rotation_path(pose_bone):
+    """(data path attribute, channel count) of a pose bone's rotation in its mode."""
+    mode = pose_bone.rotation_mode
+    if mode == "QUATERNION":
+        return "rotation_quaternion", 4
+    if mode == "AXIS_ANGLE":
+        return "rotation_axis_angle", 4
+    return "rotation_euler", 3
+
+
+def bone_path(bone_name: str, attribute: str) -> str:
+    return f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{attribute}'
+
+
+def _local_matrices(pose_bone, values: np.ndarray) -> np.ndarray:
+    mode = pose_bone.rotation_mode
+    if mode == "QUATERNION":
+        return rotations.quat_to_matrix(values)
+    if mode == "AXIS_ANGLE":
+        return rotations.axis_angle_to_matrix(values)
+    return rotations.euler_to_matrix(values, mode)
+
+
+class RigIO:
+    def __init__(self, obj, mapping):
+        if obj is None or obj.type != "ARMATURE":
+            raise RigError("no armature")
+        self.obj = obj
+        self.mapping = mapping
+        bones = obj.data.bones
+        pelvis = mapping.bones.get("pelvis")
+        if pelvis is None or pelvis not in bones:
+            raise RigError(f"armature '{obj.name}' has no bone for SMPL's pelvis (rig preset "
+                           f"{mapping.preset or 'none'})")
+        # The rig is the tree holding the pelvis bone, parents before children.
+        top = bones[pelvis]
+        while top.parent is not None:
+            top = top.parent
+        order = []
+        stack = [top]
+        while stack:
+            b = stack.pop()
+            order.append(b)
+            stack.extend(reversed(list(b.children)))
+        self.names = [b.name for b in order]
+        index = {n: i for i, n in enumerate(self.names)}
+        for joint, bone in mapping.bones.items():
+            if bone not in index:
+                raise RigError(f"armature '{obj.name}': bone '{bone}' (SMPL {joint}) is not in the "
+                               f"hierarchy under '{top.name}'")
+        self.parents = [index[b.parent.name] if b.parent is not None else -1 for b in order]
+        self.rest_positions = np.array([tuple(b.head_local) for b in order], dtype=np.float64)
+        rest = np.array([[tuple(r) for r in b.matrix_local.to_3x3()] for b in order], dtype=np.float64)
+        # Bone rest matrices are rotations up to rounding; orthonormalise so the native check holds.
+        u, _, vt = np.linalg.svd(rest)
+        self.rest_orientations = u @ vt
+        world = np.array([tuple(r) for r in obj.matrix_world.to_3x3()], dtype=np.float64)
+        scale = np.linalg.norm(world, axis=0)
+        if not np.all(scale > 1e-9):
+            raise RigError(f"armature '{obj.name}' has a zero scale")
+        self.unit_scale = float(np.mean(scale))
+        u, _, vt = np.linalg.svd(world / scale)
+        object_rotation = u @ vt
+        if np.linalg.det(object_rotation) < 0:
+            raise RigError(f"armature '{obj.name}' is mirrored (negative scale)")
+        dn = native()
+        self.axis_conversion = np.asarray(dn.blender_to_smpl_axes()) @ object_rotation
+        self.retarget = dn.Retarget(self.names, self.parents, self.rest_positions,
+                                    self.rest_orientations, mapping.rig_joints(),
+                                    self.axis_conversion, self.unit_scale,
+                                    f"armature '{obj.name}'")
+        self.pose_bones = [obj.pose.bones[n] for n in self.names]
+        # Bones that receive rotation keys: the mapped ones.
+        self.mapped = sorted(index[b] for b in mapping.bones.values())
+
+    # --- reading -----------------------------------------------------------------------
+    def _fcurve_lookup(self, action):
+        fcurves = action_fcurves(action, self.obj) if action is not None else None
+        return {} if fcurves is None else {(fc.data_path, fc.array_index): fc for fc in fcurves}
+
+    def _evaluate(self, lookup, pose_bone, attribute, count, frames, static):
+        path = bone_path(pose_bone.name, attribute)
+        out = np.empty((len(frames), count))
+        for i in range(count):
+            fc = lookup.get((path, i))
+            if fc is None:
+                out[:, i] = static[i]
+            else:
+                out[:, i] = [fc.evaluate(f) for f in frames]
+        bad = ~np.isfinite(out)
+        if bad.any():
+            t, i = np.argwhere(bad)[0]
+            raise RigError(f"armature '{self.obj.name}': bone '{pose_bone.name}' {attribute}[{i}] is "
+                           f"not a number at frame {frames[t]:g}")
+        return out
+
+    def keyed_bones(self, action):
+        """Names of bones with at least one rotation F-curve holding keys."""
+        lookup = self._fcurve_lookup(action)
+        keyed = set()
+        for pb in self.pose_bones:
+            attribute, count = rotation_path(pb)
+            path = bone_path(pb.name, attribute)
+            if any(lookup.get((path, i)) is not None and len(lookup[(path, i)].keyframe_points) > 0
+                   for i in range(count)):
+                keyed.add(pb.name)
+        return keyed
+
+    def read_motion(self, action, frames):
+        """(root positions (T,3), local rotations (T,J,3,3)) at the given scene frames,
+        evaluated through `action`; channels without F-curves keep the pose's value."""
+        frames = [float(f) for f in frames]
+        lookup = self._fcurve_lookup(action)
+        T, J = len(frames), len(self.names)
+        local = np.empty((T, J, 3, 3))
+        for j, pb in enumerate(self.pose_bones):
+            attribute, count = rotation_path(pb)
+            values = self._evaluate(lookup, pb, attribute, count, frames, tuple(getattr(pb, attribute)))
+            local[:, j] = _local_matrices(pb, values)
+        root = self.pose_bones[0]
+        loc = self._evaluate(lookup, root, "location", 3, frames, tuple(root.location))
+        positions = self.rest_positions[0] + loc @ self.rest_orientations[0].T
+        return positions, local
+
+    def read_clip(self, action, frames, fps: float):
+        """A native Clip (SMPL space) of the keyed motion at `frames`, labelled `fps`."""
+        positions, local = self.read_motion(action, frames)
+        return self.retarget.to_smpl(fps, positions, local)
+
+    # --- writing -----------------------------------------------------------------------
+    def write_clip(self, action, clip, frames, after_frame: int) -> int:
+        """Writes a Clip (one frame per entry of the integer scene `frames`) onto `action`:
+        rotation keys on every mapped bone in its own rotation mode, location keys on the
+        root bone. Keys already on those channels within the written frames are replaced;
+        continuity (quaternion hemisphere, compatible Euler) starts from the action's value
+        at `after_frame`, and every whole frame up to `after_frame` keeps its value
+        (see _write_channels). Returns the number of keys written."""
+        positions, local = self.retarget.from_smpl(clip)
+        frames = np.asarray(frames, dtype=np.float64)
+        if positions.shape[0] != len(frames):
+            raise ValueError(f"write_clip: {positions.shape[0]} clip frames for {len(frames)} scene frames")
+        fcurves = action_fcurves(action, self.obj, ensure=True)
+        lookup = {(fc.data_path, fc.array_index): fc for fc in fcurves}
+        written = 0
+        for j in self.mapped:
+            pb = self.pose_bones[j]
+            attribute, count = rotation_path(pb)
+            previous = self._value_at(lookup, pb, attribute, count, after_frame)
+            mode = pb.rotation_mode
+            if mode == "QUATERNION":
+                values = rotations.continuous_quats(rotations.matrix_to_quat(local[:, j]), previous)
+            elif mode == "AXIS_ANGLE":
+                prev_q = rotations.matrix_to_quat(rotations.axis_angle_to_matrix(previous[None]))[0]
+                q = rotations.continuous_quats(rotations.matrix_to_quat(local[:, j]), prev_q)
+                values = rotations.quat_to_axis_angle(q)
+            else:
+                values = rotations.matrix_to_euler(local[:, j], mode, previous)
+            written += self._write_channels(fcurves, lookup, pb, attribute, frames, values, after_frame)
+        root = self.pose_bones[0]
+        loc = (positions - self.rest_positions[0]) @ self.rest_orientations[0]
+        written += self._write_channels(fcurves, lookup, root, "location", frames, loc, after_frame)
+        return written
+
+    def _value_at(self, lookup, pb, attribute, count, frame):
+        static = tuple(getattr(pb, attribute))
+        return np.array([lookup[(bone_path(pb.name, attribute), i)].evaluate(frame)
+                         if (bone_path(pb.name, attribute), i) in lookup else static[i]
+                         for i in range(count)])
+
+    def _write_channels(self, fcurves, lookup, pb, attribute, frames, values, after_frame) -> int:
+        """Keys `values` (T, channels) at `frames` on one property of a pose bone.
+
+        The frames up to `after_frame` must evaluate as before, although the curve now gets
+        new neighbours: the last old key at or before `after_frame` keeps its handles (its
+        auto handles would otherwise be recomputed and bend the segment before it), and the
+        whole frames between it and `after_frame` get keys holding the values they had
+        (a channel with no key there gets one at `after_frame` holding its old value)."""
+        path = bone_path(pb.name, attribute)
+        static = tuple(getattr(pb, attribute))
+        lo, hi = frames[0] - 0.5, frames[-1] + 0.5
+        for i in range(values.shape[1]):
+            fc = lookup.get((path, i))
+            frozen = None
+            if fc is None:
+                fill = np.array([float(after_frame)])
+                fill_values = np.array([static[i]])
+                fc = new_fcurve(fcurves, path, i, pb.name)
+                lookup[(path, i)] = fc
+            else:
+                points = fc.keyframe_points
+                co = np.empty(2 * len(points))
+                points.foreach_get("co", co)
+                key_frames = co[0::2]
+                before = np.nonzero(key_frames <= after_frame + 1e-6)[0]
+                if len(before):
+                    last = int(before[np.argmax(key_frames[before])])
+                    fill = np.arange(np.floor(key_frames[last] + 1e-6) + 1, after_frame + 1, dtype=np.float64)
+                    kp = points[last]
+                    frozen = (float(key_frames[last]), tuple(kp.handle_left), tuple(kp.handle_right))
+                    kp.handle_left_type = "FREE"
+                    kp.handle_right_type = "FREE"
+                else:
+                    fill = np.array([float(after_frame)])
+                fill_values = np.array([fc.evaluate(f) for f in fill])
+                doomed = np.nonzero((key_frames > lo) & (key_frames < hi))[0]
+                for k in doomed[::-1]:
+                    points.remove(points[int(k)], fast=True)
+            points = fc.keyframe_points
+            new_frames = np.concatenate([fill, frames])
+            new_values = np.concatenate([fill_values, values[:, i]])
+            start = len(points)
+            points.add(len(new_frames))
+            co = np.empty(2 * len(points))
+            points.foreach_get("co", co)
+            co[2 * start::2] = new_frames
+            co[2 * start + 1::2] = new_values
+            points.foreach_set("co", co)
+            fc.update()
+            if frozen is not None:
+                for kp in points:
+                    if abs(kp.co[0] - frozen[0]) < 1e-6:
+                        kp.handle_left, kp.handle_right = frozen[1], frozen[2]
+                        break
+        return values.shape[1] * len(frames)

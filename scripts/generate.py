@@ -1,0 +1,183 @@
+"""Headless batch generation with the DanceLM add-on.
+
+    blender --background scene.blend --python scripts/generate.py -- \\
+        --armature NAME --frames N [--controlled J1,J2] [--genre G] [--dancer D] [--music M] \\
+        [--seed S] [--variations V] [--prompt-start F] [--prompt-end F] [--model FILE] \\
+        --out out.blend [--bvh out.bvh] [--render out.mp4]
+
+With Blender as a Python module (pip's bpy) pass the scene with --scene instead:
+    python scripts/generate.py --scene scene.blend --armature NAME --frames N --out out.blend
+
+It runs the operator dancelm.generate_continuation (the add-on installed and enabled in
+Blender, else the one in this checkout's addon/ folder), saves the result, and with
+--render writes a preview video that renders without a GPU. Bad arguments or input: one
+line on stderr and exit code 2; success prints the written paths and the generation time.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import bpy
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class OneLineParser(argparse.ArgumentParser):
+    def error(self, message):
+        fail(message)
+
+
+def fail(message: str):
+    print(f"generate.py: error: {message}", file=sys.stderr, flush=True)
+    sys.modules.pop("__mp_main__", None)
+    sys.exit(2)
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of at least 1, got {value}")
+    return value
+
+
+def size(text: str):
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got '{text}'") from None
+    if w < 16 or h < 16:
+        raise argparse.ArgumentTypeError(f"render size {w}x{h} is too small")
+    return w, h
+
+
+def parse_args(argv):
+    p = OneLineParser(prog="generate.py", description=__doc__.splitlines()[0])
+    p.add_argument("--scene", help="a .blend to open first (when Blender did not open one)")
+    p.add_argument("--armature", required=True, help="name of the armature object")
+    p.add_argument("--frames", type=positive_int, required=True, help="scene frames to generate")
+    p.add_argument("--controlled", default="", help="comma-separated SMPL joints driven by their keys")
+    p.add_argument("--genre", default="")
+    p.add_argument("--dancer", default="")
+    p.add_argument("--music", default="")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--variations", type=positive_int, default=1)
+    p.add_argument("--temperature", type=float, default=1.0)
+    p.add_argument("--top-p", type=float, default=0.95)
+    p.add_argument("--top-k", type=int, default=0)
+    p.add_argument("--prompt-start", type=int, help="first prompt frame (default: the scene's start)")
+    p.add_argument("--prompt-end", type=int, help="last prompt frame (default: the scene's end)")
+    p.add_argument("--model", default="", help="model file (default: preference, else the bundled model)")
+    p.add_argument("--threads", type=int, default=0, help="sampler threads (0: all cores)")
+    p.add_argument("--out", required=True, help="the .blend to write")
+    p.add_argument("--bvh", help="also write the generated motion (SMPL space) as BVH")
+    p.add_argument("--render", help="also render a preview video (.mp4)")
+    p.add_argument("--render-engine", choices=("CYCLES", "BLENDER_WORKBENCH"), default="CYCLES")
+    p.add_argument("--render-size", type=size, default=(480, 360), help="WIDTHxHEIGHT (default 480x360)")
+    p.add_argument("--render-from", type=int, help="first rendered frame (default: the prompt's start)")
+    args = p.parse_args(argv)
+    for flag, path in (("--out", args.out), ("--bvh", args.bvh), ("--render", args.render)):
+        if path is not None:
+            folder = os.path.dirname(os.path.abspath(path))
+            if not os.path.isdir(folder):
+                fail(f"{flag}: the folder '{folder}' does not exist")
+    if not args.out.endswith(".blend"):
+        fail(f"--out must name a .blend file, got '{args.out}'")
+    if args.scene is not None and not os.path.isfile(args.scene):
+        fail(f"--scene: no such file '{args.scene}'")
+    return args
+
+
+def script_argv():
+    """Arguments after '--' when run by Blender, else the command line's."""
+    if "--" in sys.argv:
+        return sys.argv[sys.argv.index("--") + 1:]
+    return sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else []
+
+
+def ensure_addon():
+    """The add-on's package, enabled: as installed in Blender, else from this checkout."""
+    import importlib
+
+    import addon_utils
+
+    if not hasattr(bpy.types, "DANCELM_OT_generate_continuation"):
+        for mod in addon_utils.modules():
+            if mod.__name__.split(".")[-1] == "dancelm":
+                addon_utils.enable(mod.__name__, default_set=False)
+                break
+    if not hasattr(bpy.types, "DANCELM_OT_generate_continuation"):
+        sys.path.insert(0, os.path.join(REPO, "addon"))
+        os.environ.setdefault("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))
+        importlib.import_module("dancelm").register()
+    cls = bpy.types.DANCELM_OT_generate_continuation
+    return sys.modules[cls.__module__.rsplit(".", 1)[0]]
+
+
+def main(argv) -> int:
+    args = parse_args(argv)
+    if args.scene:
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.scene))
+    addon = ensure_addon()
+    scene = bpy.context.scene
+    obj = bpy.data.objects.get(args.armature)
+    if obj is None or obj.type != "ARMATURE":
+        armatures = [o.name for o in bpy.data.objects if o.type == "ARMATURE"]
+        fail(f"--armature: no armature named '{args.armature}' in the scene "
+             f"(armatures: {', '.join(armatures) or 'none'})")
+
+    props = dict(armature=args.armature, frames=args.frames, controlled=args.controlled,
+                 genre=args.genre, dancer=args.dancer, music=args.music, seed=args.seed,
+                 variations=args.variations, temperature=args.temperature, top_p=args.top_p,
+                 top_k=args.top_k, model_path=os.path.abspath(args.model) if args.model else "",
+                 threads=args.threads, bvh_out=os.path.abspath(args.bvh) if args.bvh else "")
+    if args.prompt_start is not None:
+        props["prompt_start"] = args.prompt_start
+    if args.prompt_end is not None:
+        props["prompt_end"] = args.prompt_end
+    t0 = time.perf_counter()
+    try:
+        result = bpy.ops.dancelm.generate_continuation(**props)
+    except RuntimeError as e:
+        fail(str(e).replace("Error: ", "", 1).strip().splitlines()[0])
+    if result != {"FINISHED"}:
+        fail(f"generation did not finish ({', '.join(result)})")
+    wall = time.perf_counter() - t0
+    action = obj.animation_data.action
+    info = action.get("dancelm", {})
+    gen_start, gen_end = tuple(info["generated"])
+    seconds = float(info.get("seconds", wall))
+
+    out = os.path.abspath(args.out)
+    partial = out + ".part.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=partial, copy=True)
+    os.replace(partial, out)
+    print(f"generate.py: wrote {out} (action '{action.name}', frames {gen_start}-{gen_end})")
+    if args.bvh:
+        print(f"generate.py: wrote {os.path.abspath(args.bvh)}")
+    if args.render:
+        mapping = addon.rig_map.detect([b.name for b in obj.data.bones])
+        first = args.render_from if args.render_from is not None else int(info["prompt"][0])
+        t1 = time.perf_counter()
+        try:
+            addon.preview.render_video(scene, obj, os.path.abspath(args.render), first, gen_end,
+                                       mapping.bones["pelvis"], args.render_engine, args.render_size)
+        except RuntimeError as e:
+            fail(f"--render: {e}")
+        print(f"generate.py: wrote {os.path.abspath(args.render)} ({gen_end - first + 1} frames, "
+              f"{args.render_engine}, {time.perf_counter() - t1:.1f} s)")
+    print(f"generate.py: generation took {seconds:.2f} s for {args.frames} frames x {args.variations} "
+          f"variation(s)")
+    return 0
+
+
+if __name__ == "__main__":
+    code = main(script_argv())
+    sys.modules.pop("__mp_main__", None)  # Blender segfaults at exit otherwise (TOOLCHAIN.md)
+    if code:
+        sys.exit(code)
