@@ -1,6 +1,6 @@
 // BVH motion files: a native reader for any hierarchy (per-joint channel count and order,
 // End Sites, CRLF, tabs, scientific notation) and a writer for Clips on the SMPL skeleton.
-// The reader keeps the file's own skeleton and units; mapping onto SMPL is bvh_clip.h's job.
+// The reader keeps the file's own skeleton and units; bvh_conventions.h maps it onto SMPL.
 #pragma once
 #include <string>
 #include <vector>

@@ -33,7 +33,10 @@ Clip bvh_to_clip(const Bvh& bvh, const BvhClipOptions& options) {
       options.convention.empty() ? detect_bvh_convention(bvh.skeleton, bvh.source) : bvh_convention(options.convention);
   if (bvh.frames == 0) throw Error(bvh.source + ": the file has no frames");
   const double fps = options.fps > 0.0 ? options.fps : bvh.fps();
-  return bvh_retarget(bvh, convention).to_smpl(bvh_rig_motion(bvh, fps));
+  Clip clip = bvh_retarget(bvh, convention).to_smpl(bvh_rig_motion(bvh, fps));
+  // Finite input can still overflow (offsets of 1e300): never hand on an inf or NaN.
+  validate_clip(clip, bvh.source);
+  return clip;
 }
 
 Clip read_bvh_clip(const std::string& path, double fps_override) {
