@@ -27,7 +27,8 @@ The corpus folder (docs/FORMAT.md, "Corpus"):
     tokens.u16      every clip's sequence (BOS, conditions, frames with separators), uint16,
                     back to back: numpy.memmap(path, dtype='<u2', mode='r')
     index.json      format, version, tokenizer facts, clips [{name, source_file, source,
-                    split, conditions, frames, part, offset, length}], skipped [{file,
+                    split, conditions, frames, part, offset, length, quantization}],
+                    skipped [{file,
                     reason}], sources, created
     tokenizer.json  the fitted tokenizer spec
 
@@ -375,6 +376,7 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
     for p in prepared:
         ids = tokenizer.encode(p.clip, p.item.conditions)
         chunks.append(ids.astype(np.uint16))
+        q = tokenizer.quantization_report(p.clip)
         stem = os.path.splitext(os.path.basename(p.item.path))[0]
         clips.append({
             "name": stem if parts[id(p.item)] == 1 else f"{stem}#{p.part}",
@@ -386,6 +388,17 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
             "part": p.part,
             "offset": offset,
             "length": int(len(ids)),
+            # Quantization error of this clip under the fitted ranges (degrees).
+            "quantization": {
+                "mean_abs_error_deg": q["mean_abs_error_deg"],
+                "max_abs_error_deg": q["max_abs_error_deg"],
+                "max_abs_in_range_error_deg": q["max_abs_in_range_error_deg"],
+                "clamped_fraction": q["clamped_fraction"],
+                "per_joint_mean_abs_error_deg": {
+                    j: e["mean_abs_error_deg"] for j, e in q["per_joint"].items()},
+                "per_joint_max_abs_error_deg": {
+                    j: e["max_abs_error_deg"] for j, e in q["per_joint"].items()},
+            },
         })
         offset += len(ids)
 

@@ -384,12 +384,13 @@ def export(model: GPT, corpus: Corpus, args, step: int, elapsed: float, log: Log
         t0 = time.time()
         figures["val_bits_per_frame"] = validate(model, corpus, val_clips, True, device, None,
                                                  sliding=True)
-        figures["val_bits_per_frame_unconditioned"] = validate(model, corpus, val_clips, False,
-                                                               device, None, sliding=True)
+        if args.final_unconditioned:
+            figures["val_bits_per_frame_unconditioned"] = validate(
+                model, corpus, val_clips, False, device, None, sliding=True)
         log.line(f"final validation (sliding windows, as `dancelm score`): "
-                 f"{figures['val_bits_per_frame']:.2f} bits/frame conditioned, "
-                 f"{figures['val_bits_per_frame_unconditioned']:.2f} unconditioned "
-                 f"({time.time() - t0:.0f} s)")
+                 f"{figures['val_bits_per_frame']:.2f} bits/frame conditioned"
+                 + (f", {figures['val_bits_per_frame_unconditioned']:.2f} unconditioned"
+                    if args.final_unconditioned else "") + f" ({time.time() - t0:.0f} s)")
     index = corpus.index
     provenance = {
         "kind": "trained",
@@ -449,7 +450,10 @@ def parse_args(argv=None):
     p.add_argument("--ckpt-every", type=int, default=200)
     p.add_argument("--resume", action="store_true")
     p.add_argument("--export", help="model file to write at the end (.safetensors)")
-    p.add_argument("--no-final-eval", action="store_true")
+    p.add_argument("--no-final-eval", action="store_true",
+                   help="skip the final sliding-window validation")
+    p.add_argument("--final-unconditioned", action="store_true",
+                   help="also validate with all conditions none at the end")
     p.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     p.add_argument("--threads", type=int, default=0, help="CPU threads (0: all cores)")
     p.add_argument("--compile", action="store_true", help="torch.compile the model")
