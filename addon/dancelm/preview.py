@@ -87,10 +87,10 @@ def stage(scene, armature, follow_bone: str):
     follow.subtarget = follow_bone
     follow.use_z = False
     cam = bpy.data.objects.new("DanceLM camera", bpy.data.cameras.new("DanceLM camera"))
-    cam.data.lens = 35
+    cam.data.lens = 40
     collection.objects.link(cam)
     cam.parent = pivot
-    cam.location = (0.0, -5.5, 1.1)
+    cam.location = (0.0, -4.8, 1.0)
     cam.rotation_euler = (math.radians(88), 0.0, 0.0)
     scene.camera = cam
     if scene.world is None:

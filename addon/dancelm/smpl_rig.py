@@ -44,7 +44,7 @@ def create_smpl_armature(name: str = "SMPL", collection=None, rotation_mode: str
     obj = bpy.data.objects.new(name, arm)
     (collection or bpy.context.scene.collection).objects.link(obj)
     view_layer = bpy.context.view_layer
-    for other in view_layer.objects:
+    for other in bpy.context.selected_objects:
         other.select_set(False)
     view_layer.objects.active = obj
     obj.select_set(True)

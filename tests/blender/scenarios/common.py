@@ -66,6 +66,9 @@ def build_scene(addon, fps: int = 30, prompt_end: int = 24, control_end: int = 7
     """An SMPL-named rig with a keyed prompt (frames 1..prompt_end: hips sway, spine and
     right arm move, knees bend) and a left-arm gesture keyed over 1..control_end."""
     scene = bpy.context.scene
+    for o in [o for o in scene.objects if o.type in {"MESH", "LIGHT", "CAMERA"}]:
+        bpy.data.objects.remove(o)  # the start-up file's cube, light and camera
+    bpy.context.view_layer.update()
     scene.render.fps, scene.render.fps_base = fps, 1.0
     scene.frame_start, scene.frame_end = 1, prompt_end
     obj = addon.smpl_rig.create_smpl_armature(name)

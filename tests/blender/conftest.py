@@ -1,0 +1,124 @@
+"""Runs scenario scripts (tests/blender/scenarios) in both Blenders the add-on supports:
+Debian's Blender 3.4 executable (`blender --background`) and Blender 5.x as the bpy module
+from PyPI (.venv-bpy). Each run gets its own user folders (BLENDER_USER_*), so installing
+the add-on never touches the real Blender configuration.
+
+Session fixtures build what the scenarios share: the add-on zip (scripts/package_addon.py
+from the native build in $DANCELM_BUILD_DIR, default build/) and a tiny random model whose
+tokenizer has genre and dancer values (scripts/make_model.py).
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+SCENARIOS = Path(__file__).resolve().parent / "scenarios"
+BUILD_DIR = Path(os.environ.get("DANCELM_BUILD_DIR", REPO / "build"))
+BPY_PYTHON = REPO / ".venv-bpy" / "bin" / "python"
+TIMEOUT = 600
+
+
+class Blender:
+    def __init__(self, name: str):
+        self.name = name
+
+    def available(self) -> str:
+        """'' when usable, else why not."""
+        if self.name == "blender-3.4":
+            return "" if shutil.which("blender") else "the blender executable is not installed"
+        return "" if BPY_PYTHON.exists() else f"{BPY_PYTHON} is missing (bpy venv not set up)"
+
+    def command(self, script: Path, *args: str) -> list:
+        """The command line that runs a Python script inside this Blender."""
+        if self.name == "blender-3.4":
+            return ["blender", "--background", "--factory-startup", "--python-exit-code", "1",
+                    "--python", str(script), "--", *args]
+        return [str(BPY_PYTHON), str(script), *args]
+
+    def env(self, home: Path) -> dict:
+        env = dict(os.environ)
+        for var, sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
+                         ("BLENDER_USER_DATAFILES", "datafiles"), ("BLENDER_USER_RESOURCES", "resources"),
+                         ("BLENDER_USER_EXTENSIONS", "extensions")):
+            env[var] = str(home / sub)
+        env["DANCELM_BUILD_DIR"] = str(BUILD_DIR)
+        env["OMP_NUM_THREADS"] = "1"
+        env.pop("PYTHONPATH", None)
+        return env
+
+    def run(self, cmd: list, home: Path, timeout: int = TIMEOUT) -> subprocess.CompletedProcess:
+        home.mkdir(parents=True, exist_ok=True)
+        return subprocess.run(cmd, env=self.env(home), capture_output=True, text=True, timeout=timeout,
+                              cwd=str(home))
+
+    def scenario(self, name: str, args: dict, tmp_path: Path) -> dict:
+        """Runs scenarios/NAME.py with `args` (JSON); returns the JSON it reports."""
+        result = tmp_path / f"{name}.{self.name}.json"
+        args = dict(args, result=str(result))
+        done = self.run(self.command(SCENARIOS / f"{name}.py", json.dumps(args)), tmp_path / f"home-{self.name}")
+        if done.returncode != 0 or not result.exists():
+            pytest.fail(f"{name} in {self.name} exited {done.returncode}\n--- stdout\n{done.stdout[-4000:]}"
+                        f"\n--- stderr\n{done.stderr[-4000:]}")
+        return json.loads(result.read_text())
+
+    def __repr__(self):
+        return self.name
+
+
+@pytest.fixture(params=["blender-3.4", "bpy-5"])
+def blender(request) -> Blender:
+    b = Blender(request.param)
+    why = b.available()
+    if why:
+        pytest.skip(why)
+    return b
+
+
+@pytest.fixture(scope="session")
+def native_library() -> Path:
+    found = sorted(BUILD_DIR.glob("dancelm_native*.so"))
+    if not found:
+        pytest.skip(f"no native module in {BUILD_DIR} (build first, or set DANCELM_BUILD_DIR)")
+    return found[0]
+
+
+def _native_env() -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = f"{BUILD_DIR}{os.pathsep}{REPO / 'scripts'}"
+    return env
+
+
+@pytest.fixture(scope="session")
+def addon_zip(native_library, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("addon") / "dancelm-addon.zip"
+    demo = REPO / "addon" / "dancelm" / "models" / "demo.safetensors"
+    cmd = [sys.executable, str(REPO / "scripts" / "package_addon.py"), "--out", str(out),
+           "--build-dir", str(BUILD_DIR)] + ([] if demo.exists() else ["--no-model"])
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+@pytest.fixture(scope="session")
+def tiny_model(native_library, tmp_path_factory) -> Path:
+    """A tiny random model (untrained) whose vocabulary has genres and dancers."""
+    folder = tmp_path_factory.mktemp("model")
+    spec_file, model = folder / "spec.json", folder / "tiny.safetensors"
+    code = ("import json, sys, dancelm_native as d; s = json.loads(d.default_spec_json()); "
+            "s['conditions'] = {'dancer': ['none', 'd01', 'd02'], 'genre': ['none', 'salsa', 'hiphop'], "
+            "'music': ['none'], 'source': ['none', 'cmu']}; open(sys.argv[1], 'w').write(json.dumps(s))")
+    done = subprocess.run([sys.executable, "-c", code, str(spec_file)], env=_native_env(),
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    done = subprocess.run([sys.executable, str(REPO / "scripts" / "make_model.py"), "--config", "tiny",
+                           "--seed", "1", "--tokenizer", str(spec_file), "--out", str(model)],
+                          env=_native_env(), capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return model

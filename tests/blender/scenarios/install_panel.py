@@ -1,0 +1,142 @@
+"""Scenario: install and enable the add-on from its zip; check what it registers, draw the
+sidebar panel into a recording layout, run the operator with the properties the panel's
+button carries (model from the add-on preference), and cancel a run from its progress
+callback as ESC does."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bpy  # noqa: E402
+
+import common  # noqa: E402
+
+args = common.arguments()
+addon = common.install_addon(args["zip"])
+result = {"enabled": "dancelm" in bpy.context.preferences.addons,
+          "operator": hasattr(bpy.types, "DANCELM_OT_generate_continuation"),
+          "panel": hasattr(bpy.types, "DANCELM_PT_panel"),
+          "addon_dir": os.path.dirname(addon.__file__),
+          "bundled_model": os.path.isfile(addon.models.BUNDLED_MODEL)}
+dn = addon.native_loader.native()
+result["native_in_addon"] = os.path.dirname(dn.__file__).startswith(result["addon_dir"])
+
+prefs = bpy.context.preferences.addons["dancelm"].preferences
+prefs.model_path = args["model"]
+prefs.threads = 1
+
+scene, obj = common.build_scene(addon, fps=30, prompt_end=24, control_end=60)
+s = scene.dancelm
+s.armature = obj
+s.frames = 36
+s.genre = "salsa"
+s.controlled.left_elbow = True
+s.controlled.left_shoulder = True
+s.seed = 5
+s.variations = 2
+s.show_mapping = True
+
+
+class Recorder:
+    """Stands in for a UILayout: records labels, props and operator buttons."""
+    def __init__(self, log):
+        self.log = log
+        self.enabled = True
+        self.scale_y = 1.0
+
+    def _child(self, *a, **k):
+        return Recorder(self.log)
+
+    row = column = box = split = grid_flow = column_flow = _child
+
+    def label(self, text="", **k):
+        self.log["labels"].append(text)
+
+    def prop(self, data, name, **k):
+        self.log["props"].append(name)
+
+    def operator(self, idname, **k):
+        props = OperatorProps(idname)
+        self.log["operators"].append(props)
+        return props
+
+
+class OperatorProps:
+    def __init__(self, idname):
+        cls = bpy.types.DANCELM_OT_generate_continuation
+        assert idname == cls.bl_idname, idname
+        object.__setattr__(self, "values", {})
+        object.__setattr__(self, "_names", set(cls.bl_rna.properties.keys()) |
+                           set(getattr(cls, "__annotations__", {})))
+
+    def __setattr__(self, name, value):
+        if name not in self._names:
+            raise AttributeError(f"the operator has no property '{name}'")
+        self.values[name] = value
+
+
+log = {"labels": [], "props": [], "operators": []}
+panel_self = type("PanelSelf", (), {"layout": Recorder(log)})()
+addon.panel.DANCELM_PT_panel.draw(panel_self, bpy.context)
+result["labels"] = log["labels"]
+result["props"] = log["props"]
+button = log["operators"][0].values
+result["button"] = button
+
+before = sorted(a.name for a in bpy.data.actions)
+ret = bpy.ops.dancelm.generate_continuation(**button)
+result["button_ret"] = sorted(ret)
+result["button_actions"] = sorted(set(a.name for a in bpy.data.actions) - set(before))
+
+# Cancelling: the progress callback asks to stop after two frames, as ESC does.
+job = addon.job.GenerationJob(scene, addon.job.Settings(armature=obj.name, frames=60, model_path=args["model"],
+                                                        threads=1))
+seen = []
+try:
+    job.run(progress=lambda done, total: seen.append(done) or len(seen) < 2)
+    result["cancel"] = "not cancelled"
+except dn.Cancelled:
+    result["cancel"] = "cancelled"
+result["cancel_progress_calls"] = len(seen)
+token = dn.CancelToken()
+token.cancel()
+try:
+    job.run(cancel=token)
+    result["cancel_token"] = "not cancelled"
+except dn.Cancelled:
+    result["cancel_token"] = "cancelled"
+result["unchanged_after_cancel"] = sorted(a.name for a in bpy.data.actions) == sorted(before + result["button_actions"])
+
+# The add-on's rotation conversions against Blender's own pose evaluation, in every mode.
+import numpy as np  # noqa: E402
+
+rng = np.random.default_rng(0)
+pb = obj.pose.bones["left_wrist"]
+worst = 0.0
+for mode in addon.rotations.EULER_ORDERS + ("QUATERNION", "AXIS_ANGLE"):
+    pb.rotation_mode = mode
+    for _ in range(5):
+        if mode == "QUATERNION":
+            v = rng.normal(size=4)
+            pb.rotation_quaternion = v
+            mine = addon.rotations.quat_to_matrix(v[None])[0]
+        elif mode == "AXIS_ANGLE":
+            v = np.concatenate([[rng.uniform(-3, 3)], rng.normal(size=3)])
+            pb.rotation_axis_angle = v
+            mine = addon.rotations.axis_angle_to_matrix(v[None])[0]
+        else:
+            v = rng.uniform(-3, 3, size=3)
+            pb.rotation_euler = v
+            mine = addon.rotations.euler_to_matrix(v[None], mode)[0]
+            back = addon.rotations.matrix_to_euler(mine[None], mode)[0]
+            worst = max(worst, float(np.abs(addon.rotations.euler_to_matrix(back[None], mode)[0] - mine).max()))
+        theirs = np.array([list(r) for r in pb.matrix_basis.to_3x3()])
+        worst = max(worst, float(np.abs(mine - theirs).max()))
+        q = addon.rotations.matrix_to_quat(mine[None])
+        worst = max(worst, float(np.abs(addon.rotations.quat_to_matrix(q)[0] - mine).max()))
+        aa = addon.rotations.quat_to_axis_angle(q)
+        worst = max(worst, float(np.abs(addon.rotations.axis_angle_to_matrix(aa)[0] - mine).max()))
+result["rotation_modes_max_error"] = worst
+
+bpy.ops.preferences.addon_disable(module="dancelm")
+result["disabled_operator_gone"] = not hasattr(bpy.types, "DANCELM_OT_generate_continuation")
+common.finish(args, result)

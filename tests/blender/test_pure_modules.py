@@ -1,0 +1,70 @@
+"""The add-on's bpy-free modules (rig presets and auto-detection, the timeline between scene
+and model fps), imported straight from their files."""
+import importlib.util
+
+import pytest
+
+from conftest import REPO
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(f"dancelm_{name}", REPO / "addon" / "dancelm" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+rig_map = _load("rig_map")
+timeline = _load("timeline")
+
+
+def test_smpl_names_and_meshcapade_names_detect_as_smpl():
+    plain = rig_map.detect(rig_map.SMPL_JOINTS)
+    assert plain.preset == "SMPL" and plain.count == 24 and plain.missing == []
+    meshcapade = ["m_avg_" + n for n in ("Pelvis", "L_Hip", "R_Hip", "Spine1", "L_Knee", "R_Knee", "Spine2",
+                                         "L_Ankle", "R_Ankle", "Spine3", "L_Foot", "R_Foot", "Neck", "L_Collar",
+                                         "R_Collar", "Head", "L_Shoulder", "R_Shoulder", "L_Elbow", "R_Elbow",
+                                         "L_Wrist", "R_Wrist", "L_Hand", "R_Hand")]
+    m = rig_map.detect(meshcapade)
+    assert m.count == 24 and m.bones["left_hip"] == "m_avg_L_Hip"
+    assert m.rig_joints()[0] == "m_avg_Pelvis" and len(m.rig_joints()) == 24
+
+
+def test_partial_and_unknown_rigs_are_reported():
+    partial = rig_map.detect(["pelvis", "left_hip", "spine1", "Bone"])
+    assert partial.count == 3 and "right_hip" in partial.missing
+    assert "3 of 24" in partial.summary()
+    none = rig_map.detect(["Bone", "Bone.001"])
+    assert none.preset == "" and none.count == 0
+    with pytest.raises(ValueError, match="unknown rig preset"):
+        rig_map.mapping_for(["pelvis"], "Nope")
+
+
+def test_presets_can_be_added_without_changing_detection_code():
+    rig_map.add_preset(rig_map.Preset("TestRig", "test", {"pelvis": ("Hips",), "left_hip": ("LeftUpLeg",)},
+                                      prefixes=("mixamorig",)))
+    try:
+        m = rig_map.detect(["mixamorig:Hips", "mixamorig:LeftUpLeg", "Other"])
+        assert m.preset == "TestRig" and m.bones == {"pelvis": "mixamorig:Hips", "left_hip": "mixamorig:LeftUpLeg"}
+    finally:
+        del rig_map.PRESETS["TestRig"]
+    with pytest.raises(ValueError, match="unknown SMPL joints"):
+        rig_map.add_preset(rig_map.Preset("Bad", "bad", {"tail": ("Tail",)}))
+
+
+def test_timeline_between_scene_and_model_fps():
+    t = timeline.make_timeline(1, 24, 48, 24.0, 30.0)
+    assert t.step == pytest.approx(0.8)
+    times = t.prompt_times()
+    assert times[-1] == 24 and times[0] >= 1 and t.prompt_frames == 29
+    assert t.model_frames == 61  # 48 scene frames = 60 model frames, plus one to interpolate the last
+    control = t.control_times()
+    assert len(control) == t.prompt_frames + t.model_frames
+    assert control[t.prompt_frames] == pytest.approx(24.8)
+    assert control[-1] >= 24 + 48
+    assert t.output_frames() == list(range(25, 73))
+    same = timeline.make_timeline(1, 30, 30, 30.0, 30.0)
+    assert same.prompt_frames == 30 and same.model_frames == 31
+    for bad in ((10, 5, 10, 30.0), (1, 10, 0, 30.0), (1, 10, 10, 0.0)):
+        with pytest.raises(ValueError):
+            timeline.make_timeline(*bad, 30.0)
