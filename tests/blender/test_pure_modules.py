@@ -1,6 +1,7 @@
 """The add-on's bpy-free modules (rig presets and auto-detection, the timeline between scene
 and model fps), imported straight from their files."""
 import importlib.util
+import sys
 
 import pytest
 
@@ -10,6 +11,7 @@ from conftest import REPO
 def _load(name):
     spec = importlib.util.spec_from_file_location(f"dancelm_{name}", REPO / "addon" / "dancelm" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
     spec.loader.exec_module(module)
     return module
 
