@@ -225,3 +225,39 @@ class GPT(nn.Module):
         """idx (B, T) -> (B, T-1): log p(idx[:, t] | idx[:, :t]) in nats, for t >= 1."""
         logp = self.forward(idx).log_softmax(dim=-1)
         return logp[:, :-1].gather(-1, idx[:, 1:, None]).squeeze(-1)
+
+
+@torch.no_grad()
+def sample_frames(model: GPT, prefix: list[int], frames: int, channels: int, bins: int,
+                  sep_id: int, batch: int = 1, temperature: float = 1.0, top_k: int = 0,
+                  top_p: float = 1.0, generator: torch.Generator | None = None) -> torch.Tensor:
+    """The reference sampler (KV cache, no window sliding): `frames` frames of `channels`
+    bin tokens, each followed by SEP, after `prefix`, for `batch` sequences at once. Same
+    chain as the native sampler (grammar mask -> temperature -> top-k -> top-p -> draw),
+    though not the same random numbers. Returns (batch, frames * (channels + 1)) ids."""
+    cache = model.new_cache(batch)
+    pending = torch.tensor([prefix] * batch)
+    out = []
+    for _ in range(frames):
+        for _ in range(channels):
+            logits = model.forward_cached(pending, cache)[:, -1, :bins]  # grammar: bins only
+            if temperature <= 0:
+                token = logits.argmax(-1, keepdim=True)
+            else:
+                logits = logits / temperature
+                if 0 < top_k < bins:
+                    kth = logits.topk(top_k, dim=-1).values[:, -1:]
+                    logits = logits.masked_fill(logits < kth, float("-inf"))
+                if top_p < 1.0:
+                    sorted_logits, order = logits.sort(dim=-1, descending=True)
+                    cumulative = sorted_logits.softmax(-1).cumsum(-1)
+                    drop = cumulative - sorted_logits.softmax(-1) >= top_p  # keep the first to reach p
+                    sorted_logits = sorted_logits.masked_fill(drop, float("-inf"))
+                    logits = torch.full_like(logits, float("-inf")).scatter(-1, order, sorted_logits)
+                token = torch.multinomial(logits.softmax(-1), 1, generator=generator)
+            out.append(token)
+            pending = token
+        sep = torch.full((batch, 1), sep_id)
+        out.append(sep)
+        pending = torch.cat([pending, sep], 1)  # SEP is known: fed with the next step
+    return torch.cat(out, 1)

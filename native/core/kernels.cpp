@@ -12,27 +12,60 @@ namespace {
 #define DANCELM_MULTIVERSION
 #endif
 
+#if defined(__GNUC__)
+// The helpers must be inlined into each multiversioned caller to be compiled for its
+// instruction set; left as calls they would run the baseline (SSE2) code.
+#define DANCELM_INLINE [[gnu::always_inline]] inline
+#else
+#define DANCELM_INLINE inline
+#endif
+
 constexpr int kLanes = 16;  // independent partial sums: vectorises without -ffast-math
 
+// 16 floats as one value: a zmm register in the AVX-512 clone, two ymm in the FMA one,
+// four xmm in the baseline. Written explicitly because GCC keeps plain float accumulator
+// arrays in memory here.
+typedef float Lanes __attribute__((vector_size(kLanes * sizeof(float))));
+
+// By reference: vectors passed by value change the ABI between the clones (-Wpsabi).
+DANCELM_INLINE void load_lanes(Lanes& v, const float* p) { __builtin_memcpy(&v, p, sizeof v); }
+
+// A tree of halvings (four shuffles and adds, not fifteen scalar adds).
+DANCELM_INLINE float sum_lanes(const Lanes& v) {
+  typedef float Half __attribute__((vector_size(8 * sizeof(float))));
+  typedef float Quarter __attribute__((vector_size(4 * sizeof(float))));
+  const Half h = __builtin_shufflevector(v, v, 0, 1, 2, 3, 4, 5, 6, 7) +
+                 __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15);
+  const Quarter q = __builtin_shufflevector(h, h, 0, 1, 2, 3) +
+                    __builtin_shufflevector(h, h, 4, 5, 6, 7);
+  return (q[0] + q[2]) + (q[1] + q[3]);
+}
+
 // A block of (up to) 4 rows of X against 2 rows of W: 8 dot products sharing their loads.
-// R and O are compile-time so the accumulators stay in registers.
+// R and O are compile-time and the loops unrolled, so the accumulators stay in registers.
 template <int R, int O>
-inline void dot_block(const float* X, int in, const float* W, float* sums) {
-  float acc[R][O][kLanes] = {};
+DANCELM_INLINE void dot_block(const float* X, int in, const float* W, float* sums) {
+  Lanes acc[R][O];
+#pragma GCC unroll 4
+  for (int r = 0; r < R; ++r)
+#pragma GCC unroll 2
+    for (int o = 0; o < O; ++o) acc[r][o] = Lanes{};
   int k = 0;
   for (; k + kLanes <= in; k += kLanes) {
+    Lanes w[O];
+#pragma GCC unroll 2
+    for (int o = 0; o < O; ++o) load_lanes(w[o], W + static_cast<long>(o) * in + k);
+#pragma GCC unroll 4
     for (int r = 0; r < R; ++r) {
-      const float* x = X + static_cast<long>(r) * in + k;
-      for (int o = 0; o < O; ++o) {
-        const float* w = W + static_cast<long>(o) * in + k;
-        for (int l = 0; l < kLanes; ++l) acc[r][o][l] += x[l] * w[l];
-      }
+      Lanes x;
+      load_lanes(x, X + static_cast<long>(r) * in + k);
+#pragma GCC unroll 2
+      for (int o = 0; o < O; ++o) acc[r][o] += x * w[o];
     }
   }
   for (int r = 0; r < R; ++r)
     for (int o = 0; o < O; ++o) {
-      float s = 0.0f;
-      for (int l = 0; l < kLanes; ++l) s += acc[r][o][l];
+      float s = sum_lanes(acc[r][o]);
       for (int kk = k; kk < in; ++kk)
         s += X[static_cast<long>(r) * in + kk] * W[static_cast<long>(o) * in + kk];
       sums[r * O + o] = s;
@@ -40,7 +73,7 @@ inline void dot_block(const float* X, int in, const float* W, float* sums) {
 }
 
 template <int O>
-inline void dot_rows(const float* X, int R, int in, const float* W, float* sums) {
+DANCELM_INLINE void dot_rows(const float* X, int R, int in, const float* W, float* sums) {
   switch (R) {
     case 4: dot_block<4, O>(X, in, W, sums); break;
     case 3: dot_block<3, O>(X, in, W, sums); break;
@@ -74,13 +107,16 @@ void linear_range(const float* X, int rows, int in, const float* W, const float*
   }
 }
 
-inline float dot_inline(const float* a, const float* b, int n) {
-  float acc[kLanes] = {};
+DANCELM_INLINE float dot_inline(const float* a, const float* b, int n) {
+  Lanes acc = {};
   int k = 0;
-  for (; k + kLanes <= n; k += kLanes)
-    for (int l = 0; l < kLanes; ++l) acc[l] += a[k + l] * b[k + l];
-  float s = 0.0f;
-  for (int l = 0; l < kLanes; ++l) s += acc[l];
+  for (; k + kLanes <= n; k += kLanes) {
+    Lanes x, y;
+    load_lanes(x, a + k);
+    load_lanes(y, b + k);
+    acc += x * y;
+  }
+  float s = sum_lanes(acc);
   for (; k < n; ++k) s += a[k] * b[k];
   return s;
 }
@@ -99,6 +135,23 @@ void attend_impl(const float* q, const float* keys, const float* values, long st
     total += scores[p];
   }
   const float inv = 1.0f / total;
+  if (hd % kLanes == 0 && hd <= 8 * kLanes) {
+    const int nv = hd / kLanes;
+    Lanes o[8] = {};
+    for (int p = 0; p < count; ++p) {
+      const float w = scores[p] * inv;
+      const float* v = values + p * stride;
+#pragma GCC unroll 8
+      for (int i = 0; i < 8; ++i) {
+        if (i >= nv) break;
+        Lanes x;
+        load_lanes(x, v + i * kLanes);
+        o[i] += w * x;
+      }
+    }
+    for (int i = 0; i < nv; ++i) __builtin_memcpy(out + i * kLanes, &o[i], sizeof(Lanes));
+    return;
+  }
   for (int k = 0; k < hd; ++k) out[k] = 0.0f;
   for (int p = 0; p < count; ++p) {
     const float w = scores[p] * inv;
