@@ -51,6 +51,40 @@ double best_twist(const Vec3& axis, const std::vector<Vec3>& from, const std::ve
   return std::atan2(sine, cosine);
 }
 
+// SMPL's bone direction at a joint with no mapped joint below: towards its first child
+// (its primary one for the pelvis and spine3), and for SMPL's own leaves the direction a
+// bone there has in a Blender rig of SMPL (smpl_rig.py): the head up, the feet forward,
+// the hands continuing the forearm.
+Vec3 smpl_leaf_direction(int joint) {
+  const Skeleton& smpl = smpl_skeleton();
+  const std::vector<Vec3> rest = smpl.rest_positions();
+  const std::string& name = smpl.names[joint];
+  if (name == "head") return Vec3::UnitY();
+  if (name == "left_foot" || name == "right_foot") return Vec3::UnitZ();
+  const std::vector<int> children = smpl.children(joint);
+  if (!children.empty()) {
+    const int child = primary_child(joint) >= 0 ? primary_child(joint) : children[0];
+    return (rest[child] - rest[joint]).normalized();
+  }
+  const int parent = smpl.parents[joint];
+  return (rest[joint] - rest[parent]).normalized();
+}
+
+// Swing-twist split of a rotation about a unit axis: rotation = swing * twist, twist about
+// the axis. A half turn about a perpendicular axis has no twist.
+void split_twist(const Quat& q, const Vec3& axis, Quat* swing, Quat* twist) {
+  const Vec3 along = q.vec().dot(axis) * axis;
+  Quat t(q.w(), along.x(), along.y(), along.z());
+  if (t.norm() < 1e-12) {
+    t = Quat::Identity();
+  } else {
+    t.normalize();
+    if (t.w() < 0) t.coeffs() *= -1.0;
+  }
+  *twist = t;
+  *swing = q * t.conjugate();
+}
+
 }  // namespace
 
 int RigSkeleton::find(const std::string& name) const {
@@ -79,6 +113,14 @@ void RigSkeleton::validate(const std::string& what) const {
     if (!is_rotation(rest_orientations[j], 1e-5))
       throw Error(what + ": rest orientation of rig joint '" + names[j] + "' is not a rotation matrix");
   }
+  if (!rest_directions.empty()) {
+    if (rest_directions.size() != n)
+      throw Error(what + ": rig has " + std::to_string(n) + " joints but " + std::to_string(rest_directions.size()) +
+                  " rest directions");
+    for (size_t j = 0; j < n; ++j)
+      if (!finite(rest_directions[j]) || rest_directions[j].norm() < 1e-12)
+        throw Error(what + ": rest direction of rig joint '" + names[j] + "' is not a finite non-zero vector");
+  }
 }
 
 RigSkeleton rig_from_skeleton(const Skeleton& skeleton) {
@@ -106,49 +148,115 @@ Retarget::Retarget(RigSkeleton rig, SmplJointMap map, const std::string& what)
   if (map_.rig_joints.size() != static_cast<size_t>(kSmplJointCount))
     throw Error(what_ + ": the joint map has " + std::to_string(map_.rig_joints.size()) +
                 " entries, expected one per SMPL joint (24)");
+  if (map_.position_joints.size() != static_cast<size_t>(kSmplJointCount) ||
+      map_.chains.size() != static_cast<size_t>(kSmplJointCount) ||
+      map_.chain_modes.size() != static_cast<size_t>(kSmplJointCount))
+    throw Error(what_ + ": position joints, chains and chain modes need one entry per SMPL joint (24)");
   if (!is_rotation(map_.axis_conversion, 1e-6))
     throw Error(what_ + ": the axis conversion is not a proper rotation matrix");
   if (!(map_.unit_scale > 0.0) || !std::isfinite(map_.unit_scale))
     throw Error(what_ + ": the unit scale must be positive and finite");
+  resolve_joints();
+  compute_alignment();
+  compute_root_scale();
+}
 
+void Retarget::resolve_joints() {
   const Skeleton& smpl = smpl_skeleton();
   rig_index_.assign(kSmplJointCount, -1);
-  std::map<int, int> driven_by;  // rig joint -> SMPL joint
+  position_index_.assign(kSmplJointCount, -1);
+  chain_index_.assign(kSmplJointCount, {});
+  chain_axis_.assign(kSmplJointCount, Vec3::Zero());
+  std::map<int, std::string> driven_by;  // rig joint -> what rotates it, for messages
+  auto claim = [&](int s, const std::string& role) {
+    auto [it, fresh] = driven_by.emplace(s, role);
+    if (!fresh)
+      throw Error(what_ + ": rig joint '" + rig_.names[s] + "' is mapped to both " + it->second + " and " + role);
+  };
+  auto is_below = [&](int joint, int ancestor) {
+    for (int k = rig_.parents[joint]; k >= 0; k = rig_.parents[k])
+      if (k == ancestor) return true;
+    return false;
+  };
   for (int j = 0; j < kSmplJointCount; ++j) {
     const std::string& name = map_.rig_joints[j];
-    if (name.empty()) continue;
+    const std::string label = "SMPL '" + smpl.names[j] + "'";
+    if (name.empty()) {
+      if (!map_.position_joints[j].empty() || !map_.chains[j].empty())
+        throw Error(what_ + ": " + label + " has a position joint or chain but no driving rig joint");
+      continue;
+    }
     const int s = rig_.find(name);
-    if (s < 0) throw Error(what_ + ": SMPL joint '" + smpl.names[j] + "' is mapped to '" + name + "', which the rig does not have");
-    auto [it, fresh] = driven_by.emplace(s, j);
-    if (!fresh)
-      throw Error(what_ + ": rig joint '" + name + "' is mapped to both SMPL '" + smpl.names[it->second] + "' and '" +
-                  smpl.names[j] + "'");
+    if (s < 0) throw Error(what_ + ": " + label + " is mapped to '" + name + "', which the rig does not have");
+    claim(s, label);
     rig_index_[j] = s;
+    position_index_[j] = s;
+    if (!map_.position_joints[j].empty()) {
+      const int p = rig_.find(map_.position_joints[j]);
+      if (p < 0)
+        throw Error(what_ + ": the position joint of " + label + ", '" + map_.position_joints[j] +
+                    "', is not in the rig");
+      position_index_[j] = p;
+    }
+    int previous = s;
+    for (const std::string& link : map_.chains[j]) {
+      const int c = rig_.find(link);
+      if (c < 0) throw Error(what_ + ": the chain of " + label + " names '" + link + "', which the rig does not have");
+      if (!is_below(c, previous))
+        throw Error(what_ + ": the chain of " + label + ": '" + link + "' is not below '" + rig_.names[previous] +
+                    "' (a chain runs down the hierarchy from the driving joint)");
+      claim(c, "the chain of " + label);
+      chain_index_[j].push_back(c);
+      previous = c;
+    }
+    if (!chain_index_[j].empty()) {
+      const Vec3 axis = rig_.rest_positions[chain_index_[j].back()] - rig_.rest_positions[s];
+      chain_axis_[j] = axis.norm() > 1e-12 ? Vec3(axis.normalized()) : Vec3::Zero();
+    }
   }
   if (rig_index_[0] < 0) throw Error(what_ + ": the joint map must map SMPL's 'pelvis' (it carries the root translation)");
+}
 
+void Retarget::compute_alignment() {
   // Rest alignment. Directions are compared in SMPL's axes; rig joints at the same place
   // (zero-length bones, common in BVH) give no direction, so the search continues to the
   // next mapped joints below them.
+  const Skeleton& smpl = smpl_skeleton();
+  const auto& positions = rig_.rest_positions;
   double size = 0.0;
-  for (const Vec3& p : rig_.rest_positions) size = std::max(size, (p - rig_.rest_positions[0]).norm());
+  for (const Vec3& p : positions) size = std::max(size, (p - positions[0]).norm());
   const double min_length = 1e-6 * std::max(size, 1e-12);
   const std::vector<Vec3> smpl_rest = smpl.rest_positions();
   alignment_.assign(kSmplJointCount, Mat3::Identity());
+  fold_target_.assign(kSmplJointCount, -1);
+  fold_rest_.assign(kSmplJointCount, Vec3::Zero());
+  std::vector<int> leaves;  // mapped joints with nothing mapped below: aligned after their parents
   for (int j = 0; j < kSmplJointCount; ++j) {
-    const int s = rig_index_[j];
+    const int s = position_index_[j];
     if (s < 0) continue;
     std::vector<int> targets;
+    bool skipped_unmapped = false, skipped_mapped = false;
     std::vector<int> pending = smpl.children(j);
     while (!pending.empty()) {
       const int c = pending.back();
       pending.pop_back();
-      const int sc = rig_index_[c];
-      if (sc >= 0 && (rig_.rest_positions[sc] - rig_.rest_positions[s]).norm() > min_length) {
+      const int sc = position_index_[c];
+      if (sc >= 0 && (positions[sc] - positions[s]).norm() > min_length) {
         targets.push_back(c);
       } else {
+        (sc >= 0 ? skipped_mapped : skipped_unmapped) = true;
         for (int g : smpl.children(c)) pending.push_back(g);
       }
+    }
+    if (targets.empty()) {
+      leaves.push_back(j);
+      continue;
+    }
+    // A single mapped joint below, reached past unmapped SMPL joints only: from_smpl folds
+    // their bend into this joint (see from_smpl).
+    if (targets.size() == 1 && skipped_unmapped && !skipped_mapped) {
+      fold_target_[j] = targets[0];
+      fold_rest_[j] = (smpl_rest[targets[0]] - smpl_rest[j]).normalized();
     }
     std::vector<Vec3> from, to;  // unit directions: SMPL's rest, the rig's rest (SMPL axes)
     int primary = -1;
@@ -156,7 +264,7 @@ Retarget::Retarget(RigSkeleton rig, SmplJointMap map, const std::string& what)
     int in_branch = 0;
     for (int k : targets) {
       const Vec3 v = smpl_rest[k] - smpl_rest[j];
-      const Vec3 u = map_.axis_conversion * (rig_.rest_positions[rig_index_[k]] - rig_.rest_positions[s]);
+      const Vec3 u = map_.axis_conversion * (positions[position_index_[k]] - positions[s]);
       if (v.norm() < 1e-9) continue;
       if (primary_branch >= 0 && in_subtree(smpl, k, primary_branch)) {
         primary = static_cast<int>(from.size());
@@ -179,12 +287,68 @@ Retarget::Retarget(RigSkeleton rig, SmplJointMap map, const std::string& what)
       alignment_[j] = best_fit_rotation(from, to);
     }
   }
+  // Joints with nothing mapped below. Without bone directions (BVH) they keep the identity
+  // (the rig's rest frame is SMPL's). With them, start from the nearest mapped ancestor's
+  // alignment (so a hand keeps its forearm's correction for an A-pose) and swing SMPL's bone
+  // direction there onto the rig bone's own.
+  if (rig_.rest_directions.empty()) return;
+  for (int j : leaves) {
+    int a = smpl.parents[j];
+    while (a >= 0 && rig_index_[a] < 0) a = smpl.parents[a];
+    const Mat3 start = a >= 0 ? alignment_[a] : Mat3::Identity();
+    const Vec3 v = start * smpl_leaf_direction(j);
+    const Vec3 u = map_.axis_conversion * rig_.rest_directions[position_index_[j]];
+    alignment_[j] = minimal_rotation(v, u.normalized()) * start;
+  }
+}
+
+void Retarget::compute_root_scale() {
+  root_scale_ = 1.0;
+  if (!map_.scale_root_by_legs) return;
+  const Skeleton& smpl = smpl_skeleton();
+  const std::vector<Vec3> smpl_rest = smpl.rest_positions();
+  double rig_leg = 0.0, smpl_leg = 0.0;
+  int legs = 0;
+  for (const char* side : {"left", "right"}) {
+    const int hip = smpl.find(std::string(side) + "_hip"), knee = smpl.find(std::string(side) + "_knee"),
+              ankle = smpl.find(std::string(side) + "_ankle");
+    const int h = position_index_[hip], k = position_index_[knee], a = position_index_[ankle];
+    if (h < 0 || k < 0 || a < 0) continue;
+    rig_leg += (rig_.rest_positions[k] - rig_.rest_positions[h]).norm() +
+               (rig_.rest_positions[a] - rig_.rest_positions[k]).norm();
+    smpl_leg += (smpl_rest[knee] - smpl_rest[hip]).norm() + (smpl_rest[ankle] - smpl_rest[knee]).norm();
+    ++legs;
+  }
+  if (legs == 0)
+    throw Error(what_ + ": scaling the root by leg length needs a leg's hip, knee and ankle mapped");
+  const double ratio = map_.unit_scale * rig_leg / smpl_leg;
+  if (!(ratio > 1e-6) || !std::isfinite(ratio)) throw Error(what_ + ": the rig's legs have no length at rest");
+  root_scale_ = ratio;
+}
+
+int Retarget::chain_end(int smpl_joint) const {
+  const auto& chain = chain_index_[smpl_joint];
+  return chain.empty() ? rig_index_[smpl_joint] : chain.back();
 }
 
 std::vector<std::string> Retarget::mapped_smpl_joints() const {
   std::vector<std::string> names;
   for (int j = 0; j < kSmplJointCount; ++j)
     if (rig_index_[j] >= 0) names.push_back(smpl_skeleton().names[j]);
+  return names;
+}
+
+std::vector<std::string> Retarget::unmapped_smpl_joints() const {
+  std::vector<std::string> names;
+  for (int j = 0; j < kSmplJointCount; ++j)
+    if (rig_index_[j] < 0) names.push_back(smpl_skeleton().names[j]);
+  return names;
+}
+
+std::vector<std::string> Retarget::folded_smpl_joints() const {
+  std::vector<std::string> names;
+  for (int j = 0; j < kSmplJointCount; ++j)
+    if (fold_target_[j] >= 0) names.push_back(smpl_skeleton().names[j]);
   return names;
 }
 
@@ -235,7 +399,7 @@ Clip Retarget::to_smpl(const RigMotion& motion) const {
   for (int t = 0; t < motion.frames(); ++t) {
     const WorldPose pose = rig_pose(motion, t);
     for (int j = 0; j < kSmplJointCount; ++j) {
-      const int s = rig_index_[j];
+      const int s = rig_index_[j] >= 0 ? chain_end(j) : -1;
       const int p = smpl.parents[j];
       if (s >= 0) {
         world[j] = c * (pose.rotations[s] * rig_.rest_orientations[s].transpose()) * c.transpose() * alignment_[j];
@@ -244,7 +408,7 @@ Clip Retarget::to_smpl(const RigMotion& motion) const {
       }
       clip.rotation(t, j) = matrix_to_axis_angle(p < 0 ? world[j] : Mat3(world[p].transpose() * world[j]));
     }
-    clip.trans[t] = map_.unit_scale * (c * pose.positions[rig_index_[0]]);
+    clip.trans[t] = (map_.unit_scale / root_scale_) * (c * pose.positions[position_index_[0]]);
   }
   return clip;
 }
@@ -254,20 +418,46 @@ RigMotion Retarget::from_smpl(const Clip& clip) const {
   const Skeleton& smpl = smpl_skeleton();
   const Mat3& c = map_.axis_conversion;
   const int joints = rig_.size();
-  std::vector<int> smpl_of(joints, -1);
-  for (int j = 0; j < kSmplJointCount; ++j)
-    if (rig_index_[j] >= 0) smpl_of[rig_index_[j]] = j;
+  // What each rig joint is: the driving joint (link 0) or link n of an SMPL joint's chain.
+  std::vector<int> smpl_of(joints, -1), link_of(joints, -1);
+  bool any_fold = false;
+  for (int j = 0; j < kSmplJointCount; ++j) {
+    if (rig_index_[j] < 0) continue;
+    smpl_of[rig_index_[j]] = j;
+    link_of[rig_index_[j]] = 0;
+    for (size_t n = 0; n < chain_index_[j].size(); ++n) {
+      smpl_of[chain_index_[j][n]] = j;
+      link_of[chain_index_[j][n]] = static_cast<int>(n) + 1;
+    }
+    any_fold = any_fold || fold_target_[j] >= 0;
+  }
+  Vec3 rest_place = map_.unit_scale * (c * rig_.rest_positions[position_index_[0]]);
 
   RigMotion motion;
   motion.fps = clip.fps;
   motion.root_positions.resize(clip.frames());
   motion.local_rotations.resize(static_cast<size_t>(clip.frames()) * joints);
-  std::vector<Mat3> smpl_world(kSmplJointCount), world(joints);
+  std::vector<Mat3> smpl_local(kSmplJointCount), smpl_world(kSmplJointCount), delta(kSmplJointCount),
+      chain_parent(kSmplJointCount), world(joints);
+  std::vector<Quat> chain_swing(kSmplJointCount), chain_twist(kSmplJointCount), chain_whole(kSmplJointCount);
   std::vector<Vec3> positions(joints);
   for (int t = 0; t < clip.frames(); ++t) {
     for (int j = 0; j < kSmplJointCount; ++j) {
-      const Mat3 local = axis_angle_to_matrix(clip.rotation(t, j));
-      smpl_world[j] = smpl.parents[j] < 0 ? local : Mat3(smpl_world[smpl.parents[j]] * local);
+      smpl_local[j] = axis_angle_to_matrix(clip.rotation(t, j));
+      smpl_world[j] = smpl.parents[j] < 0 ? smpl_local[j] : Mat3(smpl_world[smpl.parents[j]] * smpl_local[j]);
+    }
+    std::vector<Vec3> smpl_positions;
+    if (any_fold) smpl_positions = forward_kinematics(smpl, Vec3::Zero(), smpl_local).positions;
+    // The world delta (rig axes) each mapped SMPL joint gives its rig bones.
+    for (int j = 0; j < kSmplJointCount; ++j) {
+      if (rig_index_[j] < 0) continue;
+      Mat3 w = smpl_world[j];
+      if (fold_target_[j] >= 0) {
+        // Turn the bone so that it points where SMPL's chain through the skipped joints does.
+        const Vec3 chord = smpl_positions[fold_target_[j]] - smpl_positions[j];
+        if (chord.norm() > 1e-12) w = minimal_rotation(w * fold_rest_[j], chord.normalized()) * w;
+      }
+      delta[j] = c.transpose() * (w * alignment_[j].transpose()) * c;
     }
     Mat3* local = motion.local_rotations.data() + static_cast<size_t>(t) * joints;
     for (int s = 0; s < joints; ++s) {
@@ -275,18 +465,40 @@ RigMotion Retarget::from_smpl(const Clip& clip) const {
       const Mat3 parent_delta = p < 0 ? Mat3::Identity() : Mat3(world[p] * rig_.rest_orientations[p].transpose());
       const Mat3 at_rest = parent_delta * rig_.rest_orientations[s];  // world with local identity
       const int j = smpl_of[s];
-      if (j >= 0) {
-        world[s] = c.transpose() * (smpl_world[j] * alignment_[j].transpose()) * c * rig_.rest_orientations[s];
-        local[s] = at_rest.transpose() * world[s];
-      } else {
+      if (j < 0) {
         world[s] = at_rest;
         local[s] = Mat3::Identity();
+      } else {
+        Mat3 d = delta[j];
+        const auto& chain = chain_index_[j];
+        if (!chain.empty()) {
+          if (link_of[s] == 0) {
+            chain_parent[j] = parent_delta;
+            Quat q(Mat3(parent_delta.transpose() * delta[j]));
+            q.normalize();
+            if (q.w() < 0) q.coeffs() *= -1.0;
+            chain_whole[j] = q;
+            split_twist(q, chain_axis_[j], &chain_swing[j], &chain_twist[j]);
+          }
+          const double share = static_cast<double>(link_of[s] + 1) / static_cast<double>(chain.size() + 1);
+          const Quat part = map_.chain_modes[j] == ChainMode::kBend || chain_axis_[j].isZero()
+                                ? Quat::Identity().slerp(share, chain_whole[j])
+                                : Quat(chain_swing[j] * Quat::Identity().slerp(share, chain_twist[j]));
+          d = link_of[s] == static_cast<int>(chain.size()) ? delta[j] : Mat3(chain_parent[j] * part.toRotationMatrix());
+        }
+        world[s] = d * rig_.rest_orientations[s];
+        local[s] = at_rest.transpose() * world[s];
       }
       positions[s] = p < 0 ? Vec3::Zero() : Vec3(positions[p] + parent_delta * (rig_.rest_positions[s] - rig_.rest_positions[p]));
     }
-    // Place the root so that the joint mapped to the pelvis lands on the translation.
-    const Vec3 target = c.transpose() * clip.trans[t] / map_.unit_scale;
-    motion.root_positions[t] = target - positions[rig_index_[0]];
+    // Place the root so that the pelvis's rig joint lands on the (scaled) translation.
+    Vec3 place = root_scale_ * clip.trans[t];
+    if (map_.in_place) {
+      place.x() = rest_place.x();
+      place.z() = rest_place.z();
+    }
+    const Vec3 target = c.transpose() * place / map_.unit_scale;
+    motion.root_positions[t] = target - positions[position_index_[0]];
   }
   return motion;
 }

@@ -18,6 +18,25 @@
 // the axes, moves SMPL's bones along the rig's bones instead of copying angles. Unmapped
 // SMPL joints keep local identity; local rotations are then G_parent^-1 * G. The Clip's
 // translation is the world position of the rig joint mapped to the pelvis.
+//
+// Rigs that are not shaped like SMPL (see SmplJointMap's optional fields):
+// - position joints: a control rig's rotation control may sit elsewhere than the joint it
+//   turns (Rigify's torso pivots in the belly); the rest alignment, the root placement and
+//   the leg length then use the position joint's rest head instead.
+// - chains: several rig bones share one SMPL joint's rotation (a neck of two bones, twist
+//   bones). from_smpl gives the chain's first bone the swing and spreads the twist about the
+//   chain's axis evenly (kTwist: bone directions stay exact), or spreads the whole rotation
+//   (kBend: a smoother curve, the chord direction bends by a fraction of it); the chain's
+//   last bone always ends at the SMPL joint's full rotation, and to_smpl reads it from there.
+// - SMPL joints the rig lacks: to_smpl leaves them at local identity; from_smpl folds the
+//   bend of a skipped joint into the mapped joint above it when that joint has a single
+//   mapped joint below (a spine of two bones), so the rig's bone still points where SMPL's
+//   chain does.
+// - joints with no mapped joint below (hands, head, feet, a wrist without a hand): with
+//   rest bone directions given, their alignment starts from the mapped parent's and swings
+//   SMPL's bone direction onto the rig bone's own.
+// - root motion: optionally scaled by the rig's leg length relative to SMPL's (a rig with
+//   longer legs takes longer strides), and optionally kept in place horizontally.
 #pragma once
 #include <string>
 #include <vector>
@@ -33,6 +52,9 @@ struct RigSkeleton {
   std::vector<int> parents;             // -1 for the root; parents[j] < j
   std::vector<Vec3> rest_positions;     // world, rig units and axes
   std::vector<Mat3> rest_orientations;  // world orientation of each joint's rest frame
+  // Optional (empty: unknown, as for BVH): each joint's rest bone direction in world axes,
+  // e.g. a Blender bone's head -> tail. Aligns joints that have no mapped joint below them.
+  std::vector<Vec3> rest_directions;
 
   int size() const { return static_cast<int>(names.size()); }
   int find(const std::string& name) const;
@@ -53,11 +75,26 @@ struct RigMotion {
   int frames() const { return static_cast<int>(root_positions.size()); }
 };
 
+// How a chain of rig bones shares one SMPL joint's rotation (see the notes at the top).
+enum class ChainMode { kTwist, kBend };
+
 struct SmplJointMap {
   // For each of the 24 SMPL joints (SMPL order), the rig joint that drives it, or "".
   std::vector<std::string> rig_joints = std::vector<std::string>(kSmplJointCount);
+  // Optional per SMPL joint: the rig joint whose rest head marks the SMPL joint's place when
+  // it is not the driving joint's ("": the driving joint itself).
+  std::vector<std::string> position_joints = std::vector<std::string>(kSmplJointCount);
+  // Optional per SMPL joint: further rig joints sharing its rotation, in order down the
+  // hierarchy below rig_joints[j], and how they share it.
+  std::vector<std::vector<std::string>> chains = std::vector<std::vector<std::string>>(kSmplJointCount);
+  std::vector<ChainMode> chain_modes = std::vector<ChainMode>(kSmplJointCount, ChainMode::kTwist);
   Mat3 axis_conversion = Mat3::Identity();  // rig world axes -> SMPL world axes
   double unit_scale = 1.0;                  // metres per rig unit
+  // Root translation in SMPL space = rig translation / (rig leg length / SMPL leg length),
+  // both ways (needs both legs' hip, knee and ankle mapped, or one leg's).
+  bool scale_root_by_legs = false;
+  // from_smpl: the pelvis keeps its rest place horizontally; only its height moves.
+  bool in_place = false;
 };
 
 // Axis conversion for Blender's convention (Z up, a character faces -Y, its left is +X).
@@ -87,14 +124,36 @@ class Retarget {
   // Rest alignment Q_j of SMPL joint j (identity for unmapped joints).
   const Mat3& alignment(int smpl_joint) const { return alignment_[smpl_joint]; }
   std::vector<std::string> mapped_smpl_joints() const;
+  // SMPL joints no rig joint drives, in SMPL order.
+  std::vector<std::string> unmapped_smpl_joints() const;
+  // Mapped SMPL joints whose skipped (unmapped) joints below are folded into them.
+  std::vector<std::string> folded_smpl_joints() const;
+  // Rig joint whose head is SMPL joint j's place (the driving joint unless a position joint
+  // is given), or -1.
+  int position_joint(int smpl_joint) const { return position_index_[smpl_joint]; }
+  // Rig joints of SMPL joint j's chain after the driving joint (empty: none).
+  const std::vector<int>& chain(int smpl_joint) const { return chain_index_[smpl_joint]; }
+  // Rig leg length / SMPL leg length when scale_root_by_legs, else 1.
+  double root_scale() const { return root_scale_; }
 
  private:
   void validate_motion(const RigMotion& motion) const;
+  void resolve_joints();
+  void compute_alignment();
+  void compute_root_scale();
+  // The rig joint whose rotation to_smpl reads for SMPL joint j (its chain's last bone).
+  int chain_end(int smpl_joint) const;
   RigSkeleton rig_;
   SmplJointMap map_;
   std::string what_;
-  std::vector<int> rig_index_;   // per SMPL joint
-  std::vector<Mat3> alignment_;  // per SMPL joint
+  std::vector<int> rig_index_;                 // per SMPL joint
+  std::vector<int> position_index_;            // per SMPL joint
+  std::vector<std::vector<int>> chain_index_;  // per SMPL joint
+  std::vector<Vec3> chain_axis_;               // per SMPL joint: rest chain axis (rig axes)
+  std::vector<Mat3> alignment_;                // per SMPL joint
+  std::vector<int> fold_target_;               // per SMPL joint: the mapped joint below a skipped one, or -1
+  std::vector<Vec3> fold_rest_;                // per SMPL joint: SMPL's rest direction onto it
+  double root_scale_ = 1.0;
 };
 
 }  // namespace dancelm

@@ -5,6 +5,8 @@
 // foreach_set, so every array here is a plain (T, ...) float64 block.
 #include <pybind11/stl.h>
 
+#include <map>
+
 #include "error.h"
 #include "numpy_convert.h"
 #include "registry.h"
@@ -41,10 +43,21 @@ Mat3 mat3_from(const DoubleArray& a, const std::string& field) {
   return mat3_rows(a, field)[0];
 }
 
+// SMPL joint index of a dictionary key, naming the argument when it is not an SMPL joint.
+int smpl_key(const std::string& name, const std::string& field) {
+  const auto& names = smpl_skeleton().names;
+  for (int j = 0; j < kSmplJointCount; ++j)
+    if (names[j] == name) return j;
+  throw Error(field + ": '" + name + "' is not an SMPL joint name");
+}
+
 Retarget make_retarget(const std::vector<std::string>& names, const std::vector<int>& parents,
                        const DoubleArray& rest_positions, const DoubleArray& rest_orientations,
                        const std::vector<std::string>& rig_joints, const py::object& axis_conversion,
-                       double unit_scale, const std::string& what) {
+                       double unit_scale, const std::string& what, const py::object& position_joints,
+                       const std::map<std::string, std::vector<std::string>>& chains,
+                       const std::map<std::string, std::string>& chain_modes, const py::object& rest_directions,
+                       bool scale_root_by_legs, bool in_place) {
   RigSkeleton rig;
   rig.names = names;
   rig.parents = parents;
@@ -57,6 +70,23 @@ Retarget make_retarget(const std::vector<std::string>& names, const std::vector<
   map.rig_joints = rig_joints;
   if (!axis_conversion.is_none()) map.axis_conversion = mat3_from(axis_conversion.cast<DoubleArray>(), what + ": axis_conversion");
   map.unit_scale = unit_scale;
+  if (!position_joints.is_none()) {
+    map.position_joints = position_joints.cast<std::vector<std::string>>();
+    if (map.position_joints.size() != static_cast<size_t>(kSmplJointCount))
+      throw Error(what + ": position_joints must name one rig joint (or \"\") per SMPL joint, 24 in all; got " +
+                  std::to_string(map.position_joints.size()));
+  }
+  for (const auto& [joint, links] : chains) map.chains[smpl_key(joint, what + ": chains")] = links;
+  for (const auto& [joint, mode] : chain_modes) {
+    const int j = smpl_key(joint, what + ": chain_modes");
+    if (mode == "twist") map.chain_modes[j] = ChainMode::kTwist;
+    else if (mode == "bend") map.chain_modes[j] = ChainMode::kBend;
+    else throw Error(what + ": chain_modes['" + joint + "'] is '" + mode + "', expected 'twist' or 'bend'");
+  }
+  if (!rest_directions.is_none())
+    rig.rest_directions = vec3_rows(rest_directions.cast<DoubleArray>(), what + ": rest_directions");
+  map.scale_root_by_legs = scale_root_by_legs;
+  map.in_place = in_place;
   return Retarget(std::move(rig), std::move(map), what);
 }
 
@@ -86,7 +116,18 @@ void bind_retarget(py::module_& m) {
                        "the rig joint driving each of the 24 SMPL joints, or \"\".")
       .def(py::init(&make_retarget), py::arg("names"), py::arg("parents"), py::arg("rest_positions"),
            py::arg("rest_orientations"), py::arg("rig_joints"), py::arg("axis_conversion") = py::none(),
-           py::arg("unit_scale") = 1.0, py::arg("what") = "rig")
+           py::arg("unit_scale") = 1.0, py::arg("what") = "rig", py::kw_only(),
+           py::arg("position_joints") = py::none(),
+           py::arg("chains") = std::map<std::string, std::vector<std::string>>(),
+           py::arg("chain_modes") = std::map<std::string, std::string>(), py::arg("rest_directions") = py::none(),
+           py::arg("scale_root_by_legs") = false, py::arg("in_place") = false,
+           "Optional (keywords): position_joints (24 names or \"\": the rig joint whose head marks "
+           "an SMPL joint's place when the driving joint sits elsewhere), chains ({SMPL joint: [rig "
+           "joints below the driving one sharing its rotation]}), chain_modes ({SMPL joint: 'twist' "
+           "(default) or 'bend'}), rest_directions ((J,3) rest bone directions, e.g. Blender bone "
+           "head->tail, aligning joints with nothing mapped below), scale_root_by_legs (root "
+           "translation scaled by leg length relative to SMPL's), in_place (from_smpl keeps the "
+           "pelvis at its rest place horizontally).")
       .def("to_smpl", [](const Retarget& r, double fps, const DoubleArray& root_positions,
                          const DoubleArray& local_rotations) {
              const RigMotion motion = motion_from(r, fps, root_positions, local_rotations);
@@ -119,6 +160,15 @@ void bind_retarget(py::module_& m) {
              return mat3_array({r.alignment(j)}, {3, 3});
            }, py::arg("smpl_joint"))
       .def("mapped_smpl_joints", &Retarget::mapped_smpl_joints)
+      .def("unmapped_smpl_joints", &Retarget::unmapped_smpl_joints,
+           "SMPL joints no rig joint drives (to_smpl leaves them at rest; from_smpl writes nothing for them)")
+      .def("folded_smpl_joints", &Retarget::folded_smpl_joints,
+           "Mapped SMPL joints into which the bend of skipped SMPL joints below is folded")
+      .def("position_joint", &Retarget::position_joint, py::arg("smpl_joint"))
+      .def("chain", &Retarget::chain, py::arg("smpl_joint"),
+           "Indices of the rig joints after the driving one that share SMPL joint `smpl_joint`'s rotation")
+      .def_property_readonly("root_scale", &Retarget::root_scale,
+                             "Rig leg length / SMPL leg length (1 unless scale_root_by_legs)")
       .def_property_readonly("rig_names", [](const Retarget& r) { return r.rig().names; })
       .def_property_readonly("joints", [](const Retarget& r) { return r.rig().size(); });
 }
