@@ -1,33 +1,73 @@
 #!/usr/bin/env bash
-# The main job on a fresh Debian 12 machine: installs and builds what is missing, then
-# tokenizes a real dance take (CMU salsa 60_01) and prints its text form and the
-# quantization report of the default tokenizer.
+# The main job on a fresh Debian 12 machine: installs and builds what is missing, packages
+# the Blender add-on with the bundled demo model, installs it into headless Blender, then
+# in Blender: a scene with an SMPL-proportioned rig and a short arm gesture keyed by hand,
+# a continuation generated with the bundled model conditioned on those arm keys and a
+# genre, saved as demo.blend, a BVH and a preview video. Prints where they are and how long
+# generation took.
+#
+#   DANCELM_DEMO_OUT    output folder (default out/demo)
+#   DANCELM_DEMO_MODEL  another model file instead of the bundled one
+#   DANCELM_DEMO_FRAMES frames to generate (default 240, after a 60-frame prompt)
+#   DANCELM_DEMO_WHEEL  0: no native wheel in the zip (it is only for Blender 4.2+
+#                       extensions; building it the first time takes a few minutes)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup_env.sh"
 
-DATA="${DANCELM_SHARED_DATA:-$DANCELM_ROOT/../shared/data}"
-TAKE="$DATA/cmu/60_01_scaled.bvh"
-if [ ! -f "$TAKE" ]; then
-  echo "demo: the real take $TAKE is missing (set DANCELM_SHARED_DATA to the data folder)" >&2
+OUT="${DANCELM_DEMO_OUT:-$DANCELM_ROOT/out/demo}"
+BUNDLED="$DANCELM_ROOT/addon/dancelm/models/demo.safetensors"
+MODEL="${DANCELM_DEMO_MODEL:-$BUNDLED}"
+FRAMES="${DANCELM_DEMO_FRAMES:-240}"
+PY="$DANCELM_ROOT/.venv/bin/python"
+if [ ! -f "$MODEL" ]; then
+  echo "demo: the model $MODEL is missing (the bundled demo model is trained by the model" \
+       "pipeline; set DANCELM_DEMO_MODEL to use another model file)" >&2
   exit 2
 fi
-OUT="${DANCELM_DEMO_OUT:-$DANCELM_ROOT/out/demo}"
 mkdir -p "$OUT"
+OUT="$(cd "$OUT" && pwd)"
 
-echo "== Text form of $TAKE at 30 fps (first 3 frames; the whole take is in $OUT/60_01.txt)"
-"$DANCELM_BUILD_DIR/dancelm" tokenize "$TAKE" --text > "$OUT/60_01.txt"
-cut -d' ' -f1-8 "$OUT/60_01.txt"
-echo
-echo "== Quantization report (256 bins, ranges fitted on this take)"
-"$DANCELM_BUILD_DIR/dancelm" tokenize "$TAKE" --json > "$OUT/60_01_report.json"
-python3 - "$OUT/60_01_report.json" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-print(f"frames {r['frames']}, tokens {r['tokens']}, mean abs error {r['mean_abs_error_deg']:.3f} deg, "
-      f"max {r['max_abs_error_deg']:.3f} deg (in range {r['max_abs_in_range_error_deg']:.3f} deg)")
-print(f"{'joint':16s} {'mean deg':>9s} {'max deg':>9s} {'half bin':>9s}")
-for joint, e in r["per_joint"].items():
-    print(f"{joint:16s} {e['mean_abs_error_deg']:9.3f} {e['max_abs_error_deg']:9.3f} {e['half_bin_deg']:9.3f}")
+# Blender's user folders for this job only: installing the add-on leaves the real Blender
+# configuration alone.
+for kind in CONFIG SCRIPTS DATAFILES RESOURCES EXTENSIONS; do
+  export "BLENDER_USER_$kind=$OUT/blender-user/${kind,,}"
+done
+BLENDER=(blender --background --factory-startup --python-exit-code 1)
+
+echo "== Packaging the add-on"
+PACKAGE=("$PY" "$DANCELM_ROOT/scripts/package_addon.py" --out "$OUT/dancelm-addon.zip" --model "$MODEL")
+if [ "${DANCELM_DEMO_WHEEL:-1}" != "0" ]; then
+  "${PACKAGE[@]}" --build-wheel || {
+    echo "demo: building the native wheel failed; packaging without it (Blender 4.2+ extension install needs it)" >&2
+    "${PACKAGE[@]}" --no-wheel; }
+else
+  "${PACKAGE[@]}" --no-wheel
+fi
+"${BLENDER[@]}" --python-expr "import bpy; bpy.ops.preferences.addon_install(filepath='$OUT/dancelm-addon.zip', overwrite=True)" \
+  > "$OUT/install.log" 2>&1 || { cat "$OUT/install.log" >&2; exit 1; }
+
+echo "== Scene: SMPL-proportioned rig, arm gesture keyed by hand"
+"${BLENDER[@]}" --python "$DANCELM_ROOT/scripts/demo_scene.py" -- --out "$OUT/scene.blend" \
+  --prompt-end 60 --gesture-end $((60 + FRAMES)) > "$OUT/scene.log" 2>&1 || { cat "$OUT/scene.log" >&2; exit 1; }
+grep '^demo_scene.py:' "$OUT/scene.log"
+
+# Condition on a genre the model knows (the first one that is not "none").
+GENRE="$("$PY" - "$MODEL" <<'PY'
+import sys
+import dancelm_native as dn
+genres = [g for g in dn.Model.load(sys.argv[1]).tokenizer.conditions.get("genre", []) if g != "none"]
+print(genres[0] if genres else "none")
 PY
+)"
+
+echo "== Generating $FRAMES frames (genre '$GENRE', arms controlled) and rendering the preview"
+MODEL_ARGS=()
+[ "$MODEL" != "$BUNDLED" ] && MODEL_ARGS=(--model "$MODEL")
+blender --background "$OUT/scene.blend" --python "$DANCELM_ROOT/scripts/generate.py" -- \
+  --armature SMPL --frames "$FRAMES" --controlled left_shoulder,left_elbow,right_shoulder,right_elbow \
+  --genre "$GENRE" --seed 1 "${MODEL_ARGS[@]}" \
+  --out "$OUT/demo.blend" --bvh "$OUT/demo.bvh" --render "$OUT/demo.mp4" \
+  > "$OUT/generate.log" 2>&1 || { grep -v '^Fra:' "$OUT/generate.log" | tail -20 >&2; exit 1; }
+grep '^generate.py:' "$OUT/generate.log"
 echo
-echo "demo: wrote $OUT/60_01.txt and $OUT/60_01_report.json"
+echo "demo: wrote $OUT/demo.blend, $OUT/demo.bvh and $OUT/demo.mp4 (add-on: $OUT/dancelm-addon.zip)"

@@ -77,7 +77,8 @@ def parse_args(argv):
     p.add_argument("--out", required=True, help="the .blend to write")
     p.add_argument("--bvh", help="also write the generated motion (SMPL space) as BVH")
     p.add_argument("--render", help="also render a preview video (.mp4)")
-    p.add_argument("--render-engine", choices=("CYCLES", "BLENDER_WORKBENCH"), default="CYCLES")
+    p.add_argument("--render-engine", choices=("AUTO", "BLENDER_WORKBENCH", "CYCLES"), default="AUTO",
+                   help="AUTO: Workbench where it renders (software OpenGL is enough), else Cycles on the CPU")
     p.add_argument("--render-size", type=size, default=(480, 360), help="WIDTHxHEIGHT (default 480x360)")
     p.add_argument("--render-from", type=int, help="first rendered frame (default: the prompt's start)")
     args = p.parse_args(argv)
@@ -165,12 +166,12 @@ def main(argv) -> int:
         first = args.render_from if args.render_from is not None else int(info["prompt"][0])
         t1 = time.perf_counter()
         try:
-            addon.preview.render_video(scene, obj, os.path.abspath(args.render), first, gen_end,
-                                       mapping.bones["pelvis"], args.render_engine, args.render_size)
+            engine = addon.preview.render_video(scene, obj, os.path.abspath(args.render), first, gen_end,
+                                                mapping.bones["pelvis"], args.render_engine, args.render_size)
         except RuntimeError as e:
             fail(f"--render: {e}")
         print(f"generate.py: wrote {os.path.abspath(args.render)} ({gen_end - first + 1} frames, "
-              f"{args.render_engine}, {time.perf_counter() - t1:.1f} s)")
+              f"{engine}, {time.perf_counter() - t1:.1f} s)")
     print(f"generate.py: generation took {seconds:.2f} s for {args.frames} frames x {args.variations} "
           f"variation(s)")
     return 0

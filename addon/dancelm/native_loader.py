@@ -5,6 +5,7 @@ Where it may be, in the order tried:
 2. an installed package (a Blender 4.2+ extension installs the wheel from ``wheels/``);
 3. the build folder named by the environment variable ``DANCELM_BUILD_DIR`` (a checkout:
    Blender ignores PYTHONPATH unless started with --python-use-system-env).
+Installed as an extension (package ``bl_ext.*``), the wheel Blender installed comes first.
 """
 from __future__ import annotations
 
@@ -38,6 +39,13 @@ def native():
     if "dancelm_native" in sys.modules:
         _module = sys.modules["dancelm_native"]
         return _module
+    as_extension = __name__.startswith("bl_ext.")
+    if as_extension:
+        try:
+            _module = importlib.import_module("dancelm_native")
+            return _module
+        except ImportError:
+            pass
     bundled = sorted(glob.glob(os.path.join(_HERE, "native", "dancelm_native*.so")) +
                      glob.glob(os.path.join(_HERE, "native", "dancelm_native*.pyd")))
     if bundled:

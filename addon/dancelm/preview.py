@@ -2,8 +2,9 @@
 
 Armatures do not render, so a simple body is built: one mesh with a tapered cylinder along
 each bone and a ball at each joint, skinned 1:1 to the bones with an Armature modifier. A
-camera follows the pelvis from the front; frames render with Cycles on the CPU at low
-samples (or Workbench), and ffmpeg joins them into an H.264 mp4.
+camera follows the pelvis from the front; frames render with Workbench (which Blender
+runs on software OpenGL when there is no GPU) or, where that gives no picture, with Cycles
+on the CPU at low samples; ffmpeg joins them into an H.264 mp4.
 """
 from __future__ import annotations
 
@@ -113,17 +114,46 @@ def configure(scene, engine: str, width: int, height: int):
             scene.world.use_nodes = False
 
 
+def _has_picture(path: str) -> bool:
+    """False for a missing or single-coloured image (what a failed GL context leaves)."""
+    if not os.path.exists(path):
+        return False
+    image = bpy.data.images.load(path)
+    try:
+        import numpy as np
+
+        pixels = np.empty(len(image.pixels), dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+        return float(pixels.reshape(-1, 4)[:, :3].std()) > 1e-3
+    finally:
+        bpy.data.images.remove(image)
+
+
 def render_video(scene, armature, out_path: str, frame_start: int, frame_end: int,
-                 follow_bone: str, engine: str = "CYCLES", size=(480, 360)) -> str:
-    """Renders frames frame_start..frame_end of `armature` to an mp4 at `out_path`."""
+                 follow_bone: str, engine: str = "AUTO", size=(480, 360)) -> str:
+    """Renders frames frame_start..frame_end of `armature` to an mp4 at `out_path`.
+    engine: BLENDER_WORKBENCH, CYCLES, or AUTO (Workbench if it renders here, else Cycles).
+    Returns the engine used."""
     if shutil.which("ffmpeg") is None:
         raise RuntimeError("ffmpeg is not installed (needed to join the preview frames)")
     build_body(armature)
     stage(scene, armature, follow_bone)
-    configure(scene, engine, *size)
     fps = scene.render.fps / scene.render.fps_base
     with tempfile.TemporaryDirectory(prefix="dancelm-preview-") as tmp:
-        for i, frame in enumerate(range(frame_start, frame_end + 1)):
+        candidates = ["BLENDER_WORKBENCH", "CYCLES"] if engine == "AUTO" else [engine]
+        for engine in candidates:
+            configure(scene, engine, *size)
+            scene.frame_set(frame_start)
+            scene.render.filepath = os.path.join(tmp, "frame_00000.png")
+            try:
+                bpy.ops.render.render(write_still=True)
+            except RuntimeError:
+                continue
+            if _has_picture(scene.render.filepath):
+                break
+        else:
+            raise RuntimeError(f"no engine of {', '.join(candidates)} rendered a picture")
+        for i, frame in enumerate(range(frame_start + 1, frame_end + 1), start=1):
             scene.frame_set(frame)
             scene.render.filepath = os.path.join(tmp, f"frame_{i:05d}.png")
             bpy.ops.render.render(write_still=True)
@@ -135,4 +165,4 @@ def render_video(scene, armature, out_path: str, frame_start: int, frame_end: in
         if done.returncode != 0:
             raise RuntimeError(f"ffmpeg failed: {done.stderr.strip().splitlines()[-1:]}")
         os.replace(partial, out_path)
-    return out_path
+    return engine

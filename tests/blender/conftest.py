@@ -122,3 +122,19 @@ def tiny_model(native_library, tmp_path_factory) -> Path:
                           env=_native_env(), capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     return model
+
+
+@pytest.fixture(scope="session")
+def extension_zip(native_library, tmp_path_factory) -> Path:
+    """The zip with the native wheel, for Blender 4.2+ extensions. The wheel comes from
+    $DANCELM_WHEEL or dist/wheels (scripts/package_addon.py --build-wheel builds it there)."""
+    wheels = [Path(os.environ["DANCELM_WHEEL"])] if os.environ.get("DANCELM_WHEEL") else \
+        sorted((REPO / "dist" / "wheels").glob("dancelm_native-*.whl"), key=lambda p: p.stat().st_mtime)
+    if not wheels or not wheels[-1].exists():
+        pytest.skip("no dancelm_native wheel (build one: scripts/package_addon.py --build-wheel, or set DANCELM_WHEEL)")
+    out = tmp_path_factory.mktemp("extension") / "dancelm-extension.zip"
+    done = subprocess.run([sys.executable, str(REPO / "scripts" / "package_addon.py"), "--out", str(out),
+                           "--build-dir", str(BUILD_DIR), "--no-model", "--wheel", str(wheels[-1])],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return out
