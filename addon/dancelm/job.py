@@ -153,11 +153,17 @@ class GenerationJob:
             raise JobError(f"armature '{obj.name}' has no action: key the prompt (and any controlled "
                            "joints) first")
         keyed = self.rig.keyed_bones(self.source_action)
+        last_frame = self.timeline.prompt_end + self.timeline.frames
         for joint in self.controlled:
             bone = self.mapping.bones["pelvis" if joint == "root" else joint]
-            if bone not in keyed and joint != "root":
+            if joint == "root":
+                continue
+            if bone not in keyed:
                 raise JobError(f"controlled joint '{joint}': bone '{bone}' has no rotation keys in "
                                f"action '{self.source_action.name}'")
+            if keyed[bone] < last_frame:
+                self.warnings.append(f"controlled joint '{joint}': keys end at frame {keyed[bone]:g}, "
+                                     f"it holds that pose up to frame {last_frame}")
 
         if s.bvh_out:
             folder = os.path.dirname(os.path.abspath(bpy.path.abspath(s.bvh_out)))

@@ -81,6 +81,9 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
     def finish(self, job) -> set:
         try:
             actions = job.apply()
+        except ReferenceError:
+            self.report({"ERROR"}, "the armature or its action was deleted while generating; nothing written")
+            return {"CANCELLED"}
         except (ValueError, RuntimeError, OSError) as e:
             self.report({"ERROR"}, f"writing the result failed: {e}")
             return {"CANCELLED"}
@@ -142,6 +145,12 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
         status.update(running=False)
         for area in context.screen.areas if context.screen else ():
             area.tag_redraw()
+
+    def cancel(self, context):
+        """The window manager ends the modal run (a file is loaded, Blender quits)."""
+        self._cancel.cancel()
+        self._thread.join()
+        self._end(context)
 
     def modal(self, context, event):
         if event.type == "ESC" and event.value == "PRESS":

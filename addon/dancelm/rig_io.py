@@ -117,16 +117,17 @@ class RigIO:
                            f"not a number at frame {frames[t]:g}")
         return out
 
-    def keyed_bones(self, action):
-        """Names of bones with at least one rotation F-curve holding keys."""
+    def keyed_bones(self, action) -> dict:
+        """Bone name -> frame of its last rotation key, for bones with rotation keys."""
         lookup = self._fcurve_lookup(action)
-        keyed = set()
+        keyed = {}
         for pb in self.pose_bones:
             attribute, count = rotation_path(pb)
             path = bone_path(pb.name, attribute)
-            if any(lookup.get((path, i)) is not None and len(lookup[(path, i)].keyframe_points) > 0
-                   for i in range(count)):
-                keyed.add(pb.name)
+            for i in range(count):
+                fc = lookup.get((path, i))
+                if fc is not None and len(fc.keyframe_points) > 0:
+                    keyed[pb.name] = max(keyed.get(pb.name, -np.inf), fc.keyframe_points[-1].co[0])
         return keyed
 
     def read_motion(self, action, frames):

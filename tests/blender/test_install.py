@@ -9,7 +9,7 @@ def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_pat
     assert r["rotation_modes_max_error"] < 1e-5  # Blender stores float32
     # Panel: rig mapping per joint, model info, range, frames, conditioning, controlled joints,
     # sampling settings and the button carrying them.
-    assert "Rig: SMPL: 24 of 24 joints" in r["labels"]
+    assert any(label.startswith("Rig: SMPL: 24 of 24 joints") for label in r["labels"])
     assert any(label.startswith("Model: tiny.safetensors") for label in r["labels"])
     assert any("30 fps" in label for label in r["labels"])
     for prop in ("armature", "use_scene_range", "frames", "dancer", "genre", "music", "left_elbow",
