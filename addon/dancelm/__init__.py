@@ -26,17 +26,20 @@ import bpy  # noqa: E402
 
 from . import (action_compat, job, models, operators, panel, preferences, preview, rig_io,  # noqa: E402,F401
                rig_map, rotations, smpl_rig, timeline)
+from . import mapping_panel, mapping_store, rig_presets  # noqa: E402,F401  (retargeting onto any rig)
 
-_classes = (preferences.DANCELM_AP_preferences,) + operators.classes + panel.classes
+_classes = (preferences.DANCELM_AP_preferences,) + operators.classes + panel.classes + mapping_panel.classes
 
 
 def register():
     for cls in _classes:
         bpy.utils.register_class(cls)
     panel.register_properties()
+    mapping_panel.register_properties()
 
 
 def unregister():
+    mapping_panel.unregister_properties()
     panel.unregister_properties()
     for cls in reversed(_classes):
         bpy.utils.unregister_class(cls)

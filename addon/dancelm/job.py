@@ -18,7 +18,7 @@ import numpy as np
 
 import bpy
 
-from . import models, rig_map
+from . import mapping_store, models, rig_map
 from .action_compat import assign_action
 from .native_loader import native
 from .rig_io import RigError, RigIO
@@ -120,7 +120,7 @@ class GenerationJob:
             raise JobError(str(e)) from None
 
         try:
-            self.mapping = rig_map.mapping_for([b.name for b in obj.data.bones], s.rig_preset)
+            self.mapping = mapping_store.mapping_for_object(obj, s.rig_preset)
         except ValueError as e:
             raise JobError(str(e)) from None
         if self.mapping.count == 0:
@@ -219,6 +219,7 @@ class GenerationJob:
         if self.settings.bvh_out:  # before the scene changes, so a failed write changes nothing
             for k, clip in enumerate(clips):
                 dn.write_bvh(clip, self.bvh_path(k))
+        self.warnings += mapping_store.apply_rig_settings(self.obj, self.mapping)  # e.g. Rigify limbs to FK
         actions = []
         for k, clip in enumerate(clips):
             action = self.source_action.copy()

@@ -12,7 +12,7 @@ import numpy as np
 
 import bpy
 
-from . import rotations
+from . import mapping_store, rotations
 from .action_compat import action_fcurves, new_fcurve
 from .native_loader import native
 
@@ -91,10 +91,11 @@ class RigIO:
         self.retarget = dn.Retarget(self.names, self.parents, self.rest_positions,
                                     self.rest_orientations, mapping.rig_joints(),
                                     self.axis_conversion, self.unit_scale,
-                                    f"armature '{obj.name}'")
+                                    f"armature '{obj.name}'",
+                                    **mapping_store.retarget_options(mapping, self.names, obj))
         self.pose_bones = [obj.pose.bones[n] for n in self.names]
-        # Bones that receive rotation keys: the mapped ones.
-        self.mapped = sorted(index[b] for b in mapping.bones.values())
+        # Bones that receive rotation keys: the mapped ones and their chains (mapping_store).
+        self.mapped = sorted(index[b] for b in mapping_store.keyed_bones(mapping))
 
     # --- reading -----------------------------------------------------------------------
     def _fcurve_lookup(self, action):

@@ -9,6 +9,9 @@ A RigPreset adds to rig_map.Preset what some rig families need (see retarget.h):
   elsewhere (Rigify's torso pivots in the belly: its ORG- bones mark the joints);
 - settings: custom properties the rig must have for the keys to drive it (a generated
   Rigify rig's limbs switched to FK, its neck and head following the chest);
+- follows: bones a constraint makes copy another bone's transform, so that they move as
+  its children (a generated Rigify rig's arm hangs from ORG-shoulder.L, which copies the
+  shoulder.L control);
 - priority: among presets mapping nearly as many joints, the higher one wins (a generated
   Rigify rig also holds a complete DEF- skeleton, but keys there are overridden by its
   constraints, so the FK controls must win).
@@ -27,6 +30,7 @@ class RigPreset(Preset):
     chain_modes: dict = None  # SMPL joint -> "twist" | "bend" (default twist)
     positions: dict = None   # SMPL joint -> bone name marking its place
     settings: dict = None    # bone name -> {custom property: value}
+    follows: dict = None     # bone -> bone whose transform a constraint makes it copy
     priority: int = 0
     note: str = ""
 
@@ -107,6 +111,7 @@ add_preset(RigPreset(
     settings={"torso": {"neck_follow": 1.0, "head_follow": 1.0},
               **{f"{limb}_parent.{S}": {"IK_FK": 1.0, "FK_limb_follow": 0.0}
                  for limb in ("thigh", "upper_arm") for S in "LR"}},
+    follows={f"ORG-shoulder.{S}": f"shoulder.{S}" for S in "LR"},
     priority=1,
     note="fingers are not keyed (the finger controls hang from constrained DEF- bones)",
 ))

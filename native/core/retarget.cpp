@@ -54,13 +54,15 @@ double best_twist(const Vec3& axis, const std::vector<Vec3>& from, const std::ve
 // SMPL's bone direction at a joint with no mapped joint below: towards its first child
 // (its primary one for the pelvis and spine3), and for SMPL's own leaves the direction a
 // bone there has in a Blender rig of SMPL (smpl_rig.py): the head up, the feet forward,
-// the hands continuing the forearm.
+// the hands out along the T-pose arm (so an SMPL rig maps onto SMPL with no correction).
 Vec3 smpl_leaf_direction(int joint) {
   const Skeleton& smpl = smpl_skeleton();
   const std::vector<Vec3> rest = smpl.rest_positions();
   const std::string& name = smpl.names[joint];
   if (name == "head") return Vec3::UnitY();
   if (name == "left_foot" || name == "right_foot") return Vec3::UnitZ();
+  if (name == "left_hand") return Vec3::UnitX();
+  if (name == "right_hand") return -Vec3::UnitX();
   const std::vector<int> children = smpl.children(joint);
   if (!children.empty()) {
     const int child = primary_child(joint) >= 0 ? primary_child(joint) : children[0];
@@ -156,9 +158,34 @@ Retarget::Retarget(RigSkeleton rig, SmplJointMap map, const std::string& what)
     throw Error(what_ + ": the axis conversion is not a proper rotation matrix");
   if (!(map_.unit_scale > 0.0) || !std::isfinite(map_.unit_scale))
     throw Error(what_ + ": the unit scale must be positive and finite");
+  apply_parent_overrides();
   resolve_joints();
   compute_alignment();
   compute_root_scale();
+}
+
+void Retarget::apply_parent_overrides() {
+  for (const auto& [joint, parent] : map_.parent_overrides) {
+    const int j = rig_.find(joint), p = rig_.find(parent);
+    if (j < 0) throw Error(what_ + ": parent override for '" + joint + "', which the rig does not have");
+    if (p < 0) throw Error(what_ + ": parent override of '" + joint + "' names '" + parent + "', which the rig does not have");
+    if (j == 0) throw Error(what_ + ": the rig's root '" + joint + "' cannot follow another joint");
+    for (int k = p; k >= 0; k = rig_.parents[k])
+      if (k == j) throw Error(what_ + ": parent override of '" + joint + "' onto '" + parent + "' makes a loop");
+    rig_.parents[j] = p;
+  }
+  // Evaluation order: depth first from the root, so parents come before children also when
+  // an override points at a joint that the rig lists later.
+  std::vector<std::vector<int>> children(rig_.size());
+  for (int j = 1; j < rig_.size(); ++j) children[rig_.parents[j]].push_back(j);
+  order_.clear();
+  std::vector<int> stack{0};
+  while (!stack.empty()) {
+    const int j = stack.back();
+    stack.pop_back();
+    order_.push_back(j);
+    for (auto it = children[j].rbegin(); it != children[j].rend(); ++it) stack.push_back(*it);
+  }
 }
 
 void Retarget::resolve_joints() {
@@ -375,7 +402,7 @@ WorldPose Retarget::rig_pose(const RigMotion& motion, int frame) const {
   pose.rotations.resize(joints);
   pose.positions.resize(joints);
   const Mat3* local = motion.local_rotations.data() + static_cast<size_t>(frame) * joints;
-  for (int j = 0; j < joints; ++j) {
+  for (int j : order_) {
     const int p = rig_.parents[j];
     if (p < 0) {
       pose.rotations[j] = rig_.rest_orientations[j] * local[j];
@@ -460,7 +487,7 @@ RigMotion Retarget::from_smpl(const Clip& clip) const {
       delta[j] = c.transpose() * (w * alignment_[j].transpose()) * c;
     }
     Mat3* local = motion.local_rotations.data() + static_cast<size_t>(t) * joints;
-    for (int s = 0; s < joints; ++s) {
+    for (int s : order_) {
       const int p = rig_.parents[s];
       const Mat3 parent_delta = p < 0 ? Mat3::Identity() : Mat3(world[p] * rig_.rest_orientations[p].transpose());
       const Mat3 at_rest = parent_delta * rig_.rest_orientations[s];  // world with local identity

@@ -95,6 +95,10 @@ struct SmplJointMap {
   bool scale_root_by_legs = false;
   // from_smpl: the pelvis keeps its rest place horizontally; only its height moves.
   bool in_place = false;
+  // Optional: rig joints that move as if parented to another rig joint (rig joint -> the
+  // joint it follows), for bones a constraint makes copy another's transform (a generated
+  // Rigify rig's ORG-shoulder.L copies the shoulder.L control, so the arm hangs from it).
+  std::vector<std::pair<std::string, std::string>> parent_overrides;
 };
 
 // Axis conversion for Blender's convention (Z up, a character faces -Y, its left is +X).
@@ -141,6 +145,7 @@ class Retarget {
   void resolve_joints();
   void compute_alignment();
   void compute_root_scale();
+  void apply_parent_overrides();
   // The rig joint whose rotation to_smpl reads for SMPL joint j (its chain's last bone).
   int chain_end(int smpl_joint) const;
   RigSkeleton rig_;
@@ -154,6 +159,7 @@ class Retarget {
   std::vector<int> fold_target_;               // per SMPL joint: the mapped joint below a skipped one, or -1
   std::vector<Vec3> fold_rest_;                // per SMPL joint: SMPL's rest direction onto it
   double root_scale_ = 1.0;
+  std::vector<int> order_;  // rig joints, parents (after overrides) before children
 };
 
 }  // namespace dancelm

@@ -57,7 +57,8 @@ Retarget make_retarget(const std::vector<std::string>& names, const std::vector<
                        double unit_scale, const std::string& what, const py::object& position_joints,
                        const std::map<std::string, std::vector<std::string>>& chains,
                        const std::map<std::string, std::string>& chain_modes, const py::object& rest_directions,
-                       bool scale_root_by_legs, bool in_place) {
+                       bool scale_root_by_legs, bool in_place,
+                       const std::map<std::string, std::string>& parent_overrides) {
   RigSkeleton rig;
   rig.names = names;
   rig.parents = parents;
@@ -87,6 +88,7 @@ Retarget make_retarget(const std::vector<std::string>& names, const std::vector<
     rig.rest_directions = vec3_rows(rest_directions.cast<DoubleArray>(), what + ": rest_directions");
   map.scale_root_by_legs = scale_root_by_legs;
   map.in_place = in_place;
+  map.parent_overrides.assign(parent_overrides.begin(), parent_overrides.end());
   return Retarget(std::move(rig), std::move(map), what);
 }
 
@@ -121,13 +123,15 @@ void bind_retarget(py::module_& m) {
            py::arg("chains") = std::map<std::string, std::vector<std::string>>(),
            py::arg("chain_modes") = std::map<std::string, std::string>(), py::arg("rest_directions") = py::none(),
            py::arg("scale_root_by_legs") = false, py::arg("in_place") = false,
+           py::arg("parent_overrides") = std::map<std::string, std::string>(),
            "Optional (keywords): position_joints (24 names or \"\": the rig joint whose head marks "
            "an SMPL joint's place when the driving joint sits elsewhere), chains ({SMPL joint: [rig "
            "joints below the driving one sharing its rotation]}), chain_modes ({SMPL joint: 'twist' "
            "(default) or 'bend'}), rest_directions ((J,3) rest bone directions, e.g. Blender bone "
            "head->tail, aligning joints with nothing mapped below), scale_root_by_legs (root "
            "translation scaled by leg length relative to SMPL's), in_place (from_smpl keeps the "
-           "pelvis at its rest place horizontally).")
+           "pelvis at its rest place horizontally), parent_overrides ({rig joint: the rig joint it "
+           "moves with}, for bones a constraint makes copy another's transform).")
       .def("to_smpl", [](const Retarget& r, double fps, const DoubleArray& root_positions,
                          const DoubleArray& local_rotations) {
              const RigMotion motion = motion_from(r, fps, root_positions, local_rotations);

@@ -313,6 +313,50 @@ TEST(RetargetShapes, RootTranslationScalesWithLegLengthAndStaysInPlace) {
   }
 }
 
+TEST(RetargetShapes, ParentOverridesMakeABoneFollowALaterOne) {
+  // "copy" is listed before "control" but follows it (a Copy Transforms constraint); the arm
+  // hangs from "copy". Without the override the arm would not move with the control.
+  RigBuilder b = smpl_like({}, false, false);
+  const int collar = smpl_skeleton().find("left_collar");
+  const std::string shoulder = "rig_left_shoulder";
+  RigSkeleton& k = b.skeleton;
+  const int spine3 = k.find("rig_spine3");
+  // Insert "copy" (at the collar's place) right after spine3 and reparent the shoulder to it.
+  auto insert = [&](int at, const std::string& name, int parent, int like) {
+    k.names.insert(k.names.begin() + at, name);
+    k.parents.insert(k.parents.begin() + at, parent);
+    k.rest_positions.insert(k.rest_positions.begin() + at, k.rest_positions[like]);
+    k.rest_orientations.insert(k.rest_orientations.begin() + at, k.rest_orientations[like]);
+    k.rest_directions.insert(k.rest_directions.begin() + at, k.rest_directions[like]);
+    for (size_t j = 0; j < k.parents.size(); ++j)
+      if (static_cast<int>(j) != at && k.parents[j] >= at) ++k.parents[j];
+  };
+  insert(spine3 + 1, "copy", spine3, k.find("rig_left_collar"));
+  k.parents[k.find(shoulder)] = k.find("copy");
+  b.map.parent_overrides = {{"copy", "rig_left_collar"}};
+  const Retarget r(b.skeleton, b.map, "override rig");
+  const Clip clip = random_clip(4, 17, 1.0);
+  const RigMotion motion = r.from_smpl(clip);
+  for (int t = 0; t < clip.frames(); ++t) {
+    const WorldPose pose = r.rig_pose(motion, t);
+    const int c = k.find("copy"), l = k.find("rig_left_collar");
+    EXPECT_LT(max_difference(pose.rotations[c] * k.rest_orientations[c].transpose(),
+                             pose.rotations[l] * k.rest_orientations[l].transpose()), 1e-9);
+    EXPECT_LT((pose.positions[c] - pose.positions[l]).norm(), 1e-9);
+    const std::vector<Vec3> joints = clip_joint_positions(clip, t);
+    EXPECT_GT(segment_cosine(r, pose, joints, smpl_skeleton().find("left_shoulder"), smpl_skeleton().find("left_elbow")),
+              1.0 - 1e-9);
+  }
+  (void)collar;
+  b.map.parent_overrides = {{"rig_spine3", "rig_left_elbow"}};
+  try {
+    Retarget(b.skeleton, b.map, "loop");
+    ADD_FAILURE() << "a loop must be an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("makes a loop"), std::string::npos) << e.what();
+  }
+}
+
 TEST(RetargetShapes, BadChainsAndPositionJointsAreClearErrors) {
   auto error_of = [](const RigBuilder& b) {
     try {

@@ -1,0 +1,214 @@
+"""View3D > Sidebar > DanceLM > Rig mapping: the armature's joint map, editable per joint,
+kept on the armature object (Object.dancelm_rig_map, saved with the .blend file), saved to
+and loaded from JSON, with the root options (scale by leg length, in place).
+
+Until the animator keeps a mapping ("Keep on armature"), the auto-detected one is shown and
+used; once kept, the per-joint fields are what the add-on uses (mapping_store).
+"""
+from __future__ import annotations
+
+import bpy
+from bpy_extras.io_utils import ExportHelper, ImportHelper
+
+from . import mapping_store
+from .rig_map import PRESETS, SMPL_JOINTS
+
+
+def _preset_items(self, context):
+    items = [("AUTO", "Auto-detect", "Pick the preset that maps the most joints")]
+    items += [(name, name, p.description) for name, p in PRESETS.items()]
+    _preset_items.cache = items  # enum items must stay referenced
+    return items
+
+
+class DANCELM_PG_joint_entry(bpy.types.PropertyGroup):
+    joint: bpy.props.StringProperty(name="SMPL joint")
+    bone: bpy.props.StringProperty(name="Bone", description="Bone driven by this SMPL joint ('' : not on this rig)")
+    position: bpy.props.StringProperty(
+        name="Place", description="Bone whose head marks the joint's place, when the keyed bone is a control "
+                                  "that sits elsewhere ('' : the bone itself)")
+    chain: bpy.props.StringProperty(
+        name="Chain", description="Further bones (comma-separated, down the hierarchy) sharing this joint's rotation")
+    chain_mode: bpy.props.EnumProperty(
+        name="Chain mode", items=[("twist", "Twist", "Swing on the first bone, twist spread along the chain"),
+                                  ("bend", "Bend", "The whole rotation spread along the chain")])
+
+
+class DANCELM_PG_rig_map(bpy.types.PropertyGroup):
+    use_stored: bpy.props.BoolProperty(name="Use kept mapping", default=False,
+                                       description="Use the mapping kept on this armature instead of auto-detection")
+    preset: bpy.props.StringProperty(name="Preset")
+    entries: bpy.props.CollectionProperty(type=DANCELM_PG_joint_entry)
+    in_place: bpy.props.BoolProperty(name="In place", default=False,
+                                     description="Keep the root at its place horizontally; only its height moves")
+    scale_root: bpy.props.BoolProperty(name="Scale root by leg length", default=True,
+                                       description="Scale root motion by the rig's leg length relative to SMPL's")
+    settings_json: bpy.props.StringProperty(name="Rig settings", default="{}")
+    preset_choice: bpy.props.EnumProperty(name="Preset", items=_preset_items)
+    show_all: bpy.props.BoolProperty(name="Show chains and places", default=False)
+
+
+def target_armature(context):
+    settings = getattr(context.scene, "dancelm", None)
+    obj = getattr(settings, "armature", None) if settings is not None else None
+    if obj is None and context.active_object is not None and context.active_object.type == "ARMATURE":
+        obj = context.active_object
+    return obj
+
+
+class _ArmatureOperator:
+    armature: bpy.props.StringProperty(name="Armature", description="Armature object (default: the panel's)")
+
+    def target(self, context):
+        obj = bpy.data.objects.get(self.armature) if self.armature else target_armature(context)
+        if obj is None or obj.type != "ARMATURE":
+            self.report({"ERROR"}, f"no armature{' named ' + repr(self.armature) if self.armature else ''}")
+            return None
+        return obj
+
+
+class DANCELM_OT_rig_map_keep(_ArmatureOperator, bpy.types.Operator):
+    """Keep a mapping on the armature (from a preset or auto-detection) so it can be edited per joint"""
+    bl_idname = "dancelm.rig_map_keep"
+    bl_label = "Keep on armature"
+    bl_options = {"REGISTER", "UNDO"}
+    preset: bpy.props.StringProperty(name="Preset", default="", description="Preset name; empty: the panel's choice")
+
+    def execute(self, context):
+        obj = self.target(context)
+        if obj is None:
+            return {"CANCELLED"}
+        name = self.preset or obj.dancelm_rig_map.preset_choice
+        try:
+            m = (mapping_store.detect([b.name for b in obj.data.bones]) if name == "AUTO"
+                 else mapping_store.mapping_for_object(obj, name))
+        except ValueError as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        old = obj.dancelm_rig_map
+        m.in_place, m.scale_root = old.in_place, old.scale_root
+        mapping_store.store(obj, m)
+        self.report({"INFO"}, f"kept {m.summary()} on '{obj.name}'")
+        return {"FINISHED"}
+
+
+class DANCELM_OT_rig_map_forget(_ArmatureOperator, bpy.types.Operator):
+    """Stop using the kept mapping: auto-detect again"""
+    bl_idname = "dancelm.rig_map_forget"
+    bl_label = "Auto-detect again"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        obj = self.target(context)
+        if obj is None:
+            return {"CANCELLED"}
+        obj.dancelm_rig_map.use_stored = False
+        return {"FINISHED"}
+
+
+class DANCELM_OT_rig_map_save(_ArmatureOperator, bpy.types.Operator, ExportHelper):
+    """Save the armature's rig mapping as a JSON file"""
+    bl_idname = "dancelm.rig_map_save"
+    bl_label = "Save mapping"
+    filename_ext = ".json"
+    filter_glob: bpy.props.StringProperty(default="*.json", options={"HIDDEN"})
+
+    def execute(self, context):
+        obj = self.target(context)
+        if obj is None:
+            return {"CANCELLED"}
+        try:
+            mapping_store.save_json(self.filepath, mapping_store.mapping_for_object(obj))
+        except (OSError, ValueError) as e:
+            self.report({"ERROR"}, f"saving the mapping failed: {e}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"saved the mapping of '{obj.name}' to {self.filepath}")
+        return {"FINISHED"}
+
+
+class DANCELM_OT_rig_map_load(_ArmatureOperator, bpy.types.Operator, ImportHelper):
+    """Load a rig mapping from a JSON file and keep it on the armature"""
+    bl_idname = "dancelm.rig_map_load"
+    bl_label = "Load mapping"
+    bl_options = {"REGISTER", "UNDO"}
+    filename_ext = ".json"
+    filter_glob: bpy.props.StringProperty(default="*.json", options={"HIDDEN"})
+
+    def execute(self, context):
+        obj = self.target(context)
+        if obj is None:
+            return {"CANCELLED"}
+        try:
+            m = mapping_store.load_json(self.filepath, [b.name for b in obj.data.bones])
+        except ValueError as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        mapping_store.store(obj, m)
+        self.report({"INFO"}, f"loaded {m.count} joints onto '{obj.name}'")
+        return {"FINISHED"}
+
+
+class DANCELM_PT_rig_mapping(bpy.types.Panel):
+    bl_label = "Rig mapping"
+    bl_idname = "DANCELM_PT_rig_mapping"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "DanceLM"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        obj = target_armature(context)
+        if obj is None:
+            layout.label(text="Pick an armature", icon="INFO")
+            return
+        s = obj.dancelm_rig_map
+        try:
+            m = mapping_store.mapping_for_object(obj)
+        except ValueError as e:
+            layout.label(text=str(e)[:120], icon="ERROR")
+            m = None
+        if m is not None:
+            layout.label(text=f"{obj.name}: {m.summary()}", icon="CHECKMARK" if not m.missing else "INFO")
+            for note in m.notes:
+                layout.label(text=note[:160], icon="ERROR" if note.startswith("picked") else "INFO")
+        row = layout.row(align=True)
+        row.prop(s, "scale_root")
+        row.prop(s, "in_place")
+        row = layout.row(align=True)
+        row.prop(s, "preset_choice", text="")
+        row.operator("dancelm.rig_map_keep", icon="PINNED").armature = obj.name
+        if s.use_stored:
+            layout.operator("dancelm.rig_map_forget", icon="UNPINNED").armature = obj.name
+        row = layout.row(align=True)
+        row.operator("dancelm.rig_map_save", icon="EXPORT").armature = obj.name
+        row.operator("dancelm.rig_map_load", icon="IMPORT").armature = obj.name
+        col = layout.column(align=True)
+        if s.use_stored and len(s.entries):
+            col.prop(s, "show_all")
+            for e in s.entries:
+                r = col.row(align=True)
+                r.label(text=e.joint)
+                r.prop_search(e, "bone", obj.data, "bones", text="")
+                if s.show_all:
+                    r.prop_search(e, "position", obj.data, "bones", text="")
+                    r.prop(e, "chain", text="")
+                    r.prop(e, "chain_mode", text="")
+        elif m is not None:
+            for joint in SMPL_JOINTS:
+                r = col.row()
+                r.label(text=joint)
+                chain = m.chains.get(joint, [])
+                r.label(text=(m.bones.get(joint, "— missing —") + (" + " + ", ".join(chain) if chain else "")))
+
+
+classes = (DANCELM_PG_joint_entry, DANCELM_PG_rig_map, DANCELM_OT_rig_map_keep, DANCELM_OT_rig_map_forget,
+           DANCELM_OT_rig_map_save, DANCELM_OT_rig_map_load, DANCELM_PT_rig_mapping)
+
+
+def register_properties():
+    bpy.types.Object.dancelm_rig_map = bpy.props.PointerProperty(type=DANCELM_PG_rig_map)
+
+
+def unregister_properties():
+    del bpy.types.Object.dancelm_rig_map
