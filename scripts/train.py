@@ -87,6 +87,41 @@ class Sampler:
         return torch.from_numpy(x[:, :-1]), torch.from_numpy(y)
 
 
+def init_frame_layout(model: GPT, prefix: int, tpf: int, bins: int, seed: int) -> None:
+    """Initialises the embeddings with the token layout (an initialisation only; the
+    network and the file format are unchanged):
+    - position embeddings after the prefix: sinusoids of the position whose periods divide
+      the frame length (so every position knows its channel slot from step 0) and slower
+      sinusoids (so a fixed offset such as "the same channel one frame back" is one linear
+      map for attention to learn, as in the original Transformer's encoding);
+    - bin embeddings: smooth cosine features of the bin index, so neighbouring bins start
+      alike and copying a previous bin already predicts its neighbours (tied output).
+    Measured on the CMU corpus (docs/MODEL_CARD.md): with the plain GPT-2 initialisation
+    the demo model stayed above the previous-frame baseline within a CPU-sized run."""
+    wte, wpe = model.transformer.wte.weight, model.transformer.wpe.weight
+    n, C = wpe.shape
+    half = C // 2
+    pos = torch.arange(prefix, n).double() - prefix
+    slot_h = torch.arange(1, half // 2 + 1).double()           # harmonics of the frame
+    slot_h = ((slot_h - 1) % max(1, tpf // 2)) + 1
+    slot_ang = 2 * math.pi * pos[:, None] * slot_h[None, :] / tpf
+    slow = torch.exp(-torch.arange(half - half // 2).double() / max(1, half - half // 2)
+                     * math.log(n / tpf)) * 2 * math.pi / (2 * tpf)
+    slow_ang = pos[:, None] * slow[None, :]
+    feats = torch.cat([slot_ang.cos(), slot_ang.sin(), slow_ang.cos(), slow_ang.sin()], dim=1)
+    feats = feats[:, :C]
+    b = torch.arange(bins).double() + 0.5
+    k = torch.arange(1, C + 1).double()
+    k = ((k - 1) % max(1, bins // 4)) + 1
+    bin_feats = torch.cos(math.pi * b[:, None] * k[None, :] / bins)
+    g = torch.Generator().manual_seed(seed + 4242)
+    with torch.no_grad():
+        wpe[prefix:] = (0.04 * feats + 0.01 * torch.randn(n - prefix, C, generator=g,
+                                                          dtype=torch.float64)).to(wpe)
+        wte[:bins] = (0.04 * bin_feats + 0.01 * torch.randn(bins, C, generator=g,
+                                                            dtype=torch.float64)).to(wte)
+
+
 # ----------------------------------------------------------------------------- schedule
 
 def lr_at(progress: float, args) -> tuple[float, str]:
@@ -248,7 +283,10 @@ def train(args) -> dict:
         overrides["block_size"] = args.block_size
     cfg = config_for(args.config, tok.vocab_size, **overrides)
     torch.manual_seed(args.seed)
-    model = GPT(cfg).to(device)
+    model = GPT(cfg)
+    if not args.plain_init:
+        init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, args.seed)
+    model = model.to(device)
     optimizer = make_optimizer(model, args)
     pre_sampler = Sampler(corpus, train_clips, cfg.block_size, args.seed * 1000 + rank)
     fine_sampler = Sampler(corpus, finetune_clips, cfg.block_size, args.seed * 1000 + 500 + rank)
@@ -459,6 +497,8 @@ def parse_args(argv=None):
     p.add_argument("--compile", action="store_true", help="torch.compile the model")
     p.add_argument("--bf16", action="store_true", help="bfloat16 autocast")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--plain-init", action="store_true",
+                   help="GPT-2 initialisation only (no frame layout in the position embeddings)")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     args.val_frames = args.val_frames or None

@@ -14,11 +14,14 @@ GENRE_HZ = {"BR": 1.0, "PO": 2.0}
 
 
 def smooth_motion(frames: int, fps: float, hz: float, seed: int):
-    """(trans (T,3), poses (T,72)): every joint swings sinusoidally, the root walks."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(frames)[:, None] / fps
-    phase = rng.uniform(0, 2 * np.pi, size=(1, 72))
-    amp = rng.uniform(0.1, 0.4, size=(1, 72))
+    """(trans (T,3), poses (T,72)): every joint swings sinusoidally, the root walks. The
+    swing's shape depends only on `hz` (one dance per genre); `seed` picks where in the
+    dance a clip starts, so held-out clips are new stretches of the same dance."""
+    shape = np.random.default_rng(int(hz * 1000))
+    phase = shape.uniform(0, 2 * np.pi, size=(1, 72))
+    amp = shape.uniform(0.1, 0.4, size=(1, 72))
+    start = np.random.default_rng(seed).uniform(0, 10)
+    t = start + np.arange(frames)[:, None] / fps
     poses = amp * np.sin(2 * np.pi * hz * t + phase)
     trans = np.concatenate([0.3 * np.sin(0.5 * t), 0.9 + 0.05 * np.sin(2 * np.pi * hz * t),
                             0.2 * t], axis=1)
