@@ -1,16 +1,58 @@
-// The numeric kernels of the native transformer, fp32. The matrix product is the one the
-// decoding speed depends on: it is compiled for AVX-512, AVX2+FMA and plain x86-64 and the
-// best one is picked at load time (GCC target_clones), because the project is built
-// without -march flags so that one build runs on every machine.
+// The numeric kernels of the native transformer, fp32.
+//
+// Speed: the matrix product and the attention are compiled three times, for AVX-512,
+// AVX2+FMA and plain x86-64, and the best one the processor supports is picked once at
+// load time (the project is built without -march flags so that one build runs on every
+// machine). Each variant has its own register tile sizes, which is why this is a manual
+// dispatch rather than GCC's target_clones. DANCELM_KERNELS=avx512|avx2|base in the
+// environment forces a variant (for testing the others on a fast machine).
+//
+// Determinism: every output element is summed by one thread in a fixed order (a plain
+// sequential sum over the inner dimension, attention over key positions in order) that
+// does not depend on the thread count, the number of rows computed together, or where a
+// row falls in a register tile. So results are bit-identical whatever the thread count and
+// whatever the batch: a sequence's logits do not change when other sequences are decoded
+// beside it, and a token's logits are the same in a long prefill or a single step.
 #pragma once
+#include <cstddef>
+
+#include "aligned.h"
 
 namespace dancelm::kernels {
 
-// Y[r][o] (+)= sum_k X[r][k] * W[o][k] + bias[o], for r < rows, o < out.
-// X is rows x in, W is out x in (PyTorch's nn.Linear layout), Y is rows x out, all
-// row-major and dense. bias may be null. With accumulate, adds to Y (residual connection).
-// Parallel over output features with `threads` OpenMP threads; every Y element is summed
-// by one thread in a fixed order, so results do not depend on the thread count.
+// Which compiled variant runs: "avx512", "avx2" or "base".
+const char* instruction_set();
+
+// Outputs per weight panel: one AVX-512 register of floats.
+constexpr int kPanel = 16;
+
+// A weight matrix W (out x in, PyTorch's nn.Linear layout) repacked for the kernels:
+// panels of kPanel output features, each stored k-major (in x kPanel, the kPanel weights
+// of one input feature together), the last panel padded with zeros. A matrix-vector
+// product then streams every panel front to back once, and a matrix product broadcasts
+// one input value against a whole register of weights, without any horizontal sums.
+class PackedMatrix {
+ public:
+  PackedMatrix() = default;
+  PackedMatrix(const float* W, int out, int in);
+  int out() const { return out_; }
+  int in() const { return in_; }
+  int panels() const { return (out_ + kPanel - 1) / kPanel; }
+  const float* panel(int p) const { return data_.data() + static_cast<size_t>(p) * in_ * kPanel; }
+  size_t bytes() const { return data_.size() * sizeof(float); }
+
+ private:
+  int out_ = 0, in_ = 0;
+  AlignedFloats data_;
+};
+
+// Y[r][o] (+)= sum_k X[r][k] * W[o][k] + bias[o], for r < rows, o < W.out().
+// X is rows x W.in(), Y is rows x W.out(), row-major and dense. bias may be null. With
+// accumulate, adds to Y (residual connection). Parallel over output panels with up to
+// `threads` OpenMP threads.
+void linear(const float* X, int rows, const PackedMatrix& W, const float* bias, float* Y,
+            bool accumulate, int threads);
+// The same with W in nn.Linear layout (out x in), packed on each call (tests, one-offs).
 void linear(const float* X, int rows, int in, const float* W, const float* bias, int out,
             float* Y, bool accumulate, int threads);
 
@@ -18,17 +60,24 @@ void linear(const float* X, int rows, int in, const float* W, const float* bias,
 void layer_norm(const float* X, int rows, int n, const float* weight, const float* bias,
                 float* Y, float eps = 1e-5f);
 
-// In place: x = 0.5 x (1 + erf(x / sqrt 2)), PyTorch's exact GELU.
+// In place: x = 0.5 x (1 + erf(x / sqrt 2)), PyTorch's exact GELU, with the same erf
+// approximation as PyTorch's vectorised CPU kernel (absolute error below 2e-7).
 void gelu(float* x, long n, int threads);
 
-// One query row of causal attention for one head: softmax(q . k_p * scale) over positions
-// p < count, then out = sum_p softmax_p v_p. Keys and values of position p start at
-// keys + p * stride and values + p * stride; `scores` holds count floats of scratch.
-void attend(const float* q, const float* keys, const float* values, long stride, int count,
-            int head_dim, float scale, float* scores, float* out);
+// Key positions a key tile holds: the attention reads keys in whole tiles, so the
+// transposed key cache must have room for a multiple of this many positions.
+constexpr int kKeyTile = 64;
 
-float dot(const float* a, const float* b, int n);
-// y += a * x
-void axpy(float a, const float* x, float* y, int n);
+// Causal attention of one head of one sequence for nq query rows at positions pos0 ..
+// pos0 + nq - 1; row r attends positions 0 .. pos0 + r: out = softmax(q . k * scale) v.
+// q row r starts at q + r * q_stride and out row r at out + r * out_stride (head_dim
+// floats each). Keys are transposed: key p, dimension d at keys_t[d * key_stride + p],
+// with key_stride a multiple of kKeyTile covering pos0 + nq positions. Value p starts at
+// values + p * value_stride and holds head_dim floats then zeros up to a multiple of 16.
+// `scratch` holds attention_scratch_floats(key_stride) floats.
+void attention(const float* q, long q_stride, int nq, int pos0, const float* keys_t,
+               long key_stride, const float* values, long value_stride, int head_dim,
+               float scale, float* out, long out_stride, float* scratch);
+size_t attention_scratch_floats(long key_stride);
 
 }  // namespace dancelm::kernels

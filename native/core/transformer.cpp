@@ -13,9 +13,9 @@ namespace dancelm {
 namespace {
 
 // Rows (sequence positions over the whole batch) processed together: enough to reuse each
-// weight row many times in prefill, few enough that activations stay small (about 2.6 MB at
-// n_embd 512) whatever the prompt length.
-constexpr int kMaxRows = 128;
+// weight many times in prefill (every chunk streams all weights from memory once), few
+// enough that activations stay small (about 4 MB at n_embd 512) whatever the prompt length.
+constexpr int kMaxRows = 192;
 
 std::vector<float> take(std::map<std::string, std::vector<float>>& tensors,
                         const std::string& name, size_t size, const std::string& what) {
@@ -32,11 +32,18 @@ std::vector<float> take(std::map<std::string, std::vector<float>>& tensors,
 }  // namespace
 
 KVCache::KVCache(const ModelConfig& config, int batch)
-    : batch_(batch), block_(config.block_size), embd_(config.n_embd) {
+    : batch_(batch),
+      block_(config.block_size),
+      embd_(config.n_embd),
+      heads_(config.n_head),
+      head_dim_(config.head_dim()) {
   if (batch < 1) throw Error("KV cache: batch must be at least 1, got " + std::to_string(batch));
-  const size_t n = static_cast<size_t>(config.n_layer) * batch * block_ * embd_;
-  k_.assign(n, 0.0f);
-  v_.assign(n, 0.0f);
+  key_stride_ = (block_ + kernels::kKeyTile - 1) / kernels::kKeyTile * kernels::kKeyTile;
+  value_stride_ = (head_dim_ + 15) / 16 * 16;
+  const size_t heads = static_cast<size_t>(config.n_layer) * batch * heads_;
+  // Zeros: the value padding must be, and stale keys past length() must be finite.
+  k_.assign(heads * head_dim_ * key_stride_, 0.0f);
+  v_.assign(heads * block_ * value_stride_, 0.0f);
 }
 
 Transformer::Transformer(const ModelConfig& config,
@@ -52,20 +59,27 @@ Transformer::Transformer(const ModelConfig& config,
     Layer L;
     L.ln1_w = take(tensors, p + "ln_1.weight", C, what);
     L.ln1_b = take(tensors, p + "ln_1.bias", C, what);
-    L.attn_w = take(tensors, p + "attn.c_attn.weight", 3 * C * C, what);
+    // Packed one at a time, the file's copy freed at once: the load never holds more than
+    // one extra matrix.
+    auto packed = [&](const std::string& name, size_t out, size_t in) {
+      const std::vector<float> w = take(tensors, p + name, out * in, what);
+      return kernels::PackedMatrix(w.data(), static_cast<int>(out), static_cast<int>(in));
+    };
+    L.attn_w = packed("attn.c_attn.weight", 3 * C, C);
     L.attn_b = take(tensors, p + "attn.c_attn.bias", 3 * C, what);
-    L.proj_w = take(tensors, p + "attn.c_proj.weight", C * C, what);
+    L.proj_w = packed("attn.c_proj.weight", C, C);
     L.proj_b = take(tensors, p + "attn.c_proj.bias", C, what);
     L.ln2_w = take(tensors, p + "ln_2.weight", C, what);
     L.ln2_b = take(tensors, p + "ln_2.bias", C, what);
-    L.fc_w = take(tensors, p + "mlp.c_fc.weight", 4 * C * C, what);
+    L.fc_w = packed("mlp.c_fc.weight", 4 * C, C);
     L.fc_b = take(tensors, p + "mlp.c_fc.bias", 4 * C, what);
-    L.fc_proj_w = take(tensors, p + "mlp.c_proj.weight", 4 * C * C, what);
+    L.fc_proj_w = packed("mlp.c_proj.weight", C, 4 * C);
     L.fc_proj_b = take(tensors, p + "mlp.c_proj.bias", C, what);
     layers_.push_back(std::move(L));
   }
   lnf_w_ = take(tensors, "transformer.ln_f.weight", C, what);
   lnf_b_ = take(tensors, "transformer.ln_f.bias", C, what);
+  lm_head_ = kernels::PackedMatrix(wte_.data(), config.vocab_size, config.n_embd);
   if (!tensors.empty())
     throw Error(what + ": unexpected tensor '" + tensors.begin()->first + "'");
 }
@@ -117,15 +131,17 @@ void Transformer::forward_chunk(KVCache& cache, const int* tokens, int n_total, 
   // wait for a core costs milliseconds instead of microseconds. A per-thread setting.
   omp_set_dynamic(cache.threads() <= 0 && threads_ <= 0);
 
+  const long key_stride = cache.key_stride(), value_stride = cache.value_stride();
+  const size_t scratch_per_thread = kernels::attention_scratch_floats(key_stride);
   const size_t need = static_cast<size_t>(rows) * (C + C + 3 * C + C + 4 * C) +
-                      static_cast<size_t>(nt) * config_.block_size;
+                      static_cast<size_t>(nt) * scratch_per_thread;
   if (cache.work_.size() < need) cache.work_.resize(need);
   float* x = cache.work_.data();
   float* h = x + static_cast<size_t>(rows) * C;
   float* qkv = h + static_cast<size_t>(rows) * C;
   float* att = qkv + static_cast<size_t>(rows) * 3 * C;
   float* f = att + static_cast<size_t>(rows) * C;
-  float* scores_all = f + static_cast<size_t>(rows) * 4 * C;
+  float* scratch_all = f + static_cast<size_t>(rows) * 4 * C;
 
   for (int s = 0; s < B; ++s)
     for (int i = 0; i < n; ++i) {
@@ -137,36 +153,46 @@ void Transformer::forward_chunk(KVCache& cache, const int* tokens, int n_total, 
     }
 
   const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
+  // Attention items: (sequence, head, block of query rows). Blocks of 32 rows share each
+  // key and value read among several rows and still give two threads enough items.
+  constexpr int kQueryBlock = 32;
+  const int query_blocks = (n + kQueryBlock - 1) / kQueryBlock;
+  const int items = B * H * query_blocks;
+  // Threads only pay off with enough work: a fork/join costs microseconds, and far more
+  // when the cores are busy with other programs.
+  const long attention_work = static_cast<long>(B) * H * n * (start + n) * hd;
+  const int attention_threads = attention_work < 65536 ? 1 : nt;
   for (int l = 0; l < config_.n_layer; ++l) {
     const Layer& L = layers_[l];
     kernels::layer_norm(x, rows, C, L.ln1_w.data(), L.ln1_b.data(), h);
-    kernels::linear(h, rows, C, L.attn_w.data(), L.attn_b.data(), 3 * C, qkv, false, nt);
+    kernels::linear(h, rows, L.attn_w, L.attn_b.data(), qkv, false, nt);
     for (int s = 0; s < B; ++s)
-      for (int i = 0; i < n; ++i) {
-        const float* r = qkv + static_cast<size_t>(s * n + i) * 3 * C;
-        std::copy(r + C, r + 2 * C, cache.k(l, s, start + i));
-        std::copy(r + 2 * C, r + 3 * C, cache.v(l, s, start + i));
+      for (int head = 0; head < H; ++head) {
+        float* kt = cache.keys_t(l, s, head);
+        float* vs = cache.values(l, s, head);
+        for (int i = 0; i < n; ++i) {
+          const float* r = qkv + static_cast<size_t>(s * n + i) * 3 * C + head * hd;
+          const int pos = start + i;
+          for (int d = 0; d < hd; ++d) kt[d * key_stride + pos] = r[C + d];
+          std::copy(r + 2 * C, r + 2 * C + hd, vs + pos * value_stride);
+        }
       }
-    const int items = rows * H;
-    // Threads only pay off with enough work: a fork/join costs microseconds, and far more
-    // when the cores are busy with other programs.
-    const long attention_work = static_cast<long>(items) * (start + n) * hd;
-    const int attention_threads = attention_work < 65536 ? 1 : nt;
 #pragma omp parallel for num_threads(attention_threads) schedule(static)
     for (int item = 0; item < items; ++item) {
-      float* scores = scores_all + static_cast<size_t>(omp_get_thread_num()) * config_.block_size;
-      const int r = item / H, head = item % H;
-      const int s = r / n, i = r % n;
-      const int pos = start + i;  // attends positions 0..pos
-      const float* q = qkv + static_cast<size_t>(r) * 3 * C + head * hd;
-      kernels::attend(q, cache.k(l, s, 0) + head * hd, cache.v(l, s, 0) + head * hd, C, pos + 1,
-                      hd, scale, scores, att + static_cast<size_t>(r) * C + head * hd);
+      float* scratch = scratch_all + static_cast<size_t>(omp_get_thread_num()) * scratch_per_thread;
+      const int s = item / (H * query_blocks), head = item / query_blocks % H;
+      const int i0 = item % query_blocks * kQueryBlock;
+      const int nq = std::min(kQueryBlock, n - i0);
+      const size_t r0 = static_cast<size_t>(s) * n + i0;
+      kernels::attention(qkv + r0 * 3 * C + head * hd, 3 * C, nq, start + i0,
+                         cache.keys_t(l, s, head), key_stride, cache.values(l, s, head),
+                         value_stride, hd, scale, att + r0 * C + head * hd, C, scratch);
     }
-    kernels::linear(att, rows, C, L.proj_w.data(), L.proj_b.data(), C, x, true, nt);
+    kernels::linear(att, rows, L.proj_w, L.proj_b.data(), x, true, nt);
     kernels::layer_norm(x, rows, C, L.ln2_w.data(), L.ln2_b.data(), h);
-    kernels::linear(h, rows, C, L.fc_w.data(), L.fc_b.data(), 4 * C, f, false, nt);
+    kernels::linear(h, rows, L.fc_w, L.fc_b.data(), f, false, nt);
     kernels::gelu(f, static_cast<long>(rows) * 4 * C, nt);
-    kernels::linear(f, rows, 4 * C, L.fc_proj_w.data(), L.fc_proj_b.data(), C, x, true, nt);
+    kernels::linear(f, rows, L.fc_proj_w, L.fc_proj_b.data(), x, true, nt);
   }
   cache.length_ = start + n;
 
@@ -190,7 +216,7 @@ void Transformer::forward_chunk(KVCache& cache, const int* tokens, int n_total, 
     spill.resize(static_cast<size_t>(nw) * V);
     out = spill.data();
   }
-  kernels::linear(h, nw, C, wte_.data(), nullptr, V, out, false, nt);
+  kernels::linear(h, nw, lm_head_, nullptr, out, false, nt);
   for (int w = 0; w < nw; ++w) {
     const int s = wanted[w] / n, i = wanted[w] % n;
     const size_t dst = which == Logits::kAll

@@ -7,12 +7,17 @@
 #include <string>
 #include <vector>
 
+#include "aligned.h"
+#include "kernels.h"
 #include "model_config.h"
 
 namespace dancelm {
 
 // Keys and values of every layer for `batch` sequences that all hold `length()` tokens.
-// Layout: [layer][sequence][position][n_embd], head h at columns h*head_dim.
+// Keys are stored transposed per head, [layer][sequence][head][dimension][position] with
+// room for block_size rounded up to whole key tiles, so that attention broadcasts a query
+// value against many keys; values per head, [layer][sequence][head][position][dimension]
+// with the dimension padded with zeros to a multiple of 16.
 class KVCache {
  public:
   KVCache(const ModelConfig& config, int batch);
@@ -28,14 +33,22 @@ class KVCache {
 
  private:
   friend class Transformer;
-  float* k(int layer, int seq, int pos) { return k_.data() + index(layer, seq, pos); }
-  float* v(int layer, int seq, int pos) { return v_.data() + index(layer, seq, pos); }
-  size_t index(int layer, int seq, int pos) const {
-    return ((static_cast<size_t>(layer) * batch_ + seq) * block_ + pos) * embd_;
+  // Keys of one head: dimension d of position p at [d * key_stride() + p].
+  float* keys_t(int layer, int seq, int head) {
+    return k_.data() + ((static_cast<size_t>(layer) * batch_ + seq) * heads_ + head) *
+                           head_dim_ * key_stride_;
   }
-  int batch_, block_, embd_, length_ = 0, threads_ = 0;
-  std::vector<float> k_, v_;
-  std::vector<float> work_;  // activations of forward(), kept to avoid reallocating per step
+  // Values of one head: position p at [p * value_stride()].
+  float* values(int layer, int seq, int head) {
+    return v_.data() + ((static_cast<size_t>(layer) * batch_ + seq) * heads_ + head) *
+                           block_ * value_stride_;
+  }
+  long key_stride() const { return key_stride_; }
+  long value_stride() const { return value_stride_; }
+  int batch_, block_, embd_, heads_, head_dim_, length_ = 0, threads_ = 0;
+  long key_stride_, value_stride_;
+  AlignedFloats k_, v_;
+  AlignedFloats work_;  // activations of forward(), kept to avoid reallocating per step
 };
 
 enum class Logits { kNone, kLast, kAll };
@@ -63,14 +76,15 @@ class Transformer {
 
  private:
   struct Layer {
-    std::vector<float> ln1_w, ln1_b, attn_w, attn_b, proj_w, proj_b;
-    std::vector<float> ln2_w, ln2_b, fc_w, fc_b, fc_proj_w, fc_proj_b;
+    std::vector<float> ln1_w, ln1_b, attn_b, proj_b, ln2_w, ln2_b, fc_b, fc_proj_b;
+    kernels::PackedMatrix attn_w, proj_w, fc_w, fc_proj_w;
   };
   void forward_chunk(KVCache& cache, const int* tokens, int n_total, int first, int n,
                      Logits which, std::vector<float>* logits) const;
 
   ModelConfig config_;
   std::vector<float> wte_, wpe_, lnf_w_, lnf_b_;
+  kernels::PackedMatrix lm_head_;  // wte_ again, packed for the tied output layer
   std::vector<Layer> layers_;
   int threads_ = 0;
 };
