@@ -9,6 +9,7 @@
 
 #include "error.h"
 #include "generate.h"
+#include "kernels.h"
 #include "model.h"
 #include "numpy_convert.h"
 #include "registry.h"
@@ -117,6 +118,9 @@ py::dict model_score(const ModelPtr& model, const Clip& clip, const py::object& 
 void bind_model(py::module_& m) {
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
+  m.def("kernel_instruction_set", &kernels::instruction_set,
+        "The compiled kernel variant in use: 'avx512', 'avx2' or 'base' (DANCELM_KERNELS "
+        "in the environment picks a lesser one).");
 
   py::class_<CancelToken>(m, "CancelToken",
                           "Cancels a running generate() or score() from any thread.")
