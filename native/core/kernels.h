@@ -15,6 +15,7 @@
 // beside it, and a token's logits are the same in a long prefill or a single step.
 #pragma once
 #include <cstddef>
+#include <cstdint>
 
 #include "aligned.h"
 
@@ -26,6 +27,14 @@ const char* instruction_set();
 // Outputs per weight panel: one AVX-512 register of floats.
 constexpr int kPanel = 16;
 
+// How packed weights are stored. fp32 is the reference; bf16 (an explicit option) halves
+// the bytes a decoding step reads, with the products still summed in fp32: the result is
+// exactly the fp32 result for weights rounded to bf16 (round_to_bf16).
+enum class Precision { kFp32, kBf16 };
+
+// The float nearest to x with a bf16 mantissa (ties to even), as torch's .bfloat16().
+float round_to_bf16(float x);
+
 // A weight matrix W (out x in, PyTorch's nn.Linear layout) repacked for the kernels:
 // panels of kPanel output features, each stored k-major (in x kPanel, the kPanel weights
 // of one input feature together), the last panel padded with zeros. A matrix-vector
@@ -34,16 +43,21 @@ constexpr int kPanel = 16;
 class PackedMatrix {
  public:
   PackedMatrix() = default;
-  PackedMatrix(const float* W, int out, int in);
+  PackedMatrix(const float* W, int out, int in, Precision precision = Precision::kFp32);
   int out() const { return out_; }
   int in() const { return in_; }
+  Precision precision() const { return precision_; }
   int panels() const { return (out_ + kPanel - 1) / kPanel; }
-  const float* panel(int p) const { return data_.data() + static_cast<size_t>(p) * in_ * kPanel; }
-  size_t bytes() const { return data_.size() * sizeof(float); }
+  const float* panel(int p) const { return fp32_.data() + panel_offset(p); }
+  const uint16_t* panel_bf16(int p) const { return bf16_.data() + panel_offset(p); }
+  size_t bytes() const { return fp32_.size() * sizeof(float) + bf16_.size() * sizeof(uint16_t); }
 
  private:
+  size_t panel_offset(int p) const { return static_cast<size_t>(p) * in_ * kPanel; }
   int out_ = 0, in_ = 0;
-  AlignedFloats data_;
+  Precision precision_ = Precision::kFp32;
+  AlignedFloats fp32_;
+  std::vector<uint16_t, AlignedAllocator<uint16_t>> bf16_;
 };
 
 // Y[r][o] (+)= sum_k X[r][k] * W[o][k] + bias[o], for r < rows, o < W.out().

@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstring>
 
 #include "kernels.h"
 #include "kernels_simd.h"
@@ -15,12 +16,36 @@ namespace dancelm::kernels {
 
 using simd::Lanes;
 
-PackedMatrix::PackedMatrix(const float* W, int out, int in) : out_(out), in_(in) {
-  data_.assign(static_cast<size_t>(panels()) * in * kPanel, 0.0f);
+float round_to_bf16(float x) {
+  uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  if ((bits & 0x7fffffffu) > 0x7f800000u) return x;  // NaN stays NaN
+  bits = (bits + 0x7fffu + ((bits >> 16) & 1u)) & 0xffff0000u;
+  std::memcpy(&x, &bits, sizeof x);
+  return x;
+}
+
+PackedMatrix::PackedMatrix(const float* W, int out, int in, Precision precision)
+    : out_(out), in_(in), precision_(precision) {
+  const size_t size = static_cast<size_t>(panels()) * in * kPanel;
+  if (precision == Precision::kFp32)
+    fp32_.assign(size, 0.0f);
+  else
+    bf16_.assign(size, 0);
   for (int o = 0; o < out; ++o) {
-    float* dst = data_.data() + static_cast<size_t>(o / kPanel) * in * kPanel + o % kPanel;
+    const size_t at = panel_offset(o / kPanel) + o % kPanel;
     const float* src = W + static_cast<size_t>(o) * in;
-    for (int k = 0; k < in; ++k) dst[static_cast<size_t>(k) * kPanel] = src[k];
+    for (int k = 0; k < in; ++k) {
+      const size_t i = at + static_cast<size_t>(k) * kPanel;
+      if (precision == Precision::kFp32) {
+        fp32_[i] = src[k];
+      } else {
+        const float r = round_to_bf16(src[k]);
+        uint32_t bits;
+        std::memcpy(&bits, &r, sizeof bits);
+        bf16_[i] = static_cast<uint16_t>(bits >> 16);
+      }
+    }
   }
 }
 
@@ -40,14 +65,26 @@ struct LinearArgs {
 // when the tile is the only reader of a panel (decoding).
 constexpr int kPrefetchSteps = 64;
 
+DANCELM_INLINE void load_weights(Lanes& w, const float* p) { simd::load(w, p); }
+// bf16 to fp32 is exact: the 16 bits become the high half of the float.
+DANCELM_INLINE void load_weights(Lanes& w, const uint16_t* p) {
+  typedef uint16_t Bf16Lanes __attribute__((vector_size(simd::kLanes * sizeof(uint16_t))));
+  typedef uint32_t WideLanes __attribute__((vector_size(simd::kLanes * sizeof(uint32_t))));
+  Bf16Lanes h;
+  std::memcpy(&h, p, sizeof h);
+  const WideLanes bits = __builtin_convertvector(h, WideLanes) << 16;
+  std::memcpy(&w, &bits, sizeof w);
+}
+
 // R rows x NP panels. Every output element is a sequential sum over k, whatever R and NP,
 // so the result does not depend on how rows and panels are tiled.
-template <int R, int NP>
-DANCELM_INLINE void tile(const LinearArgs& a, int row, int panel) {
+// `panels` holds panel `panel` and the next NP - 1 ones, in * kPanel values apart.
+template <class T, int R, int NP>
+DANCELM_INLINE void tile(const LinearArgs& a, int row, int panel, const T* panels) {
   const int in = a.W->in(), out = a.W->out();
   const float* X = a.X + static_cast<long>(row) * in;
-  const float* P[NP];
-  for (int j = 0; j < NP; ++j) P[j] = a.W->panel(panel + j);
+  const T* P[NP];
+  for (int j = 0; j < NP; ++j) P[j] = panels + static_cast<long>(j) * in * kPanel;
   Lanes acc[R][NP];
 #pragma GCC unroll 8
   for (int r = 0; r < R; ++r)
@@ -59,7 +96,7 @@ DANCELM_INLINE void tile(const LinearArgs& a, int row, int panel) {
 #pragma GCC unroll 4
     for (int j = 0; j < NP; ++j) {
       __builtin_prefetch(P[j] + static_cast<long>(k + kPrefetchSteps) * kPanel);
-      simd::load(w[j], P[j] + static_cast<long>(k) * kPanel);
+      load_weights(w[j], P[j] + static_cast<long>(k) * kPanel);
     }
 #pragma GCC unroll 8
     for (int r = 0; r < R; ++r) {
@@ -81,29 +118,61 @@ DANCELM_INLINE void tile(const LinearArgs& a, int row, int panel) {
   }
 }
 
-template <int R, int NP>
-DANCELM_INLINE void tile_panels(const LinearArgs& a, int row, int panel, int np) {
+template <class T, int R, int NP>
+DANCELM_INLINE void tile_panels(const LinearArgs& a, int row, int panel, int np, const T* panels) {
   if constexpr (NP > 1) {
-    if (np < NP) return tile_panels<R, NP - 1>(a, row, panel, np);
+    if (np < NP) return tile_panels<T, R, NP - 1>(a, row, panel, np, panels);
   }
-  tile<R, NP>(a, row, panel);
+  tile<T, R, NP>(a, row, panel, panels);
 }
 
-template <int R, class Tiles>
-DANCELM_INLINE void tile_rows(const LinearArgs& a, int row, int rows, int panel, int np) {
+template <class T, int R, class Tiles>
+DANCELM_INLINE void tile_rows(const LinearArgs& a, int row, int rows, int panel, int np,
+                              const T* panels) {
   if constexpr (R > 1) {
-    if (rows < R) return tile_rows<R - 1, Tiles>(a, row, rows, panel, np);
+    if (rows < R) return tile_rows<T, R - 1, Tiles>(a, row, rows, panel, np, panels);
   }
-  tile_panels<R, Tiles::kPanels>(a, row, panel, np);
+  tile_panels<T, R, Tiles::kPanels>(a, row, panel, np, panels);
+}
+
+template <class T, class Tiles>
+DANCELM_INLINE void panel_group(const LinearArgs& a, int p, int np, const T* panels) {
+  for (int r = 0; r < a.rows; r += Tiles::kRows)
+    tile_rows<T, Tiles::kRows, Tiles>(a, r, std::min(Tiles::kRows, a.rows - r), p, np, panels);
+}
+
+// Scratch for bf16 panels widened to fp32, one per thread, kept between calls.
+float* widened_scratch(size_t floats) {
+  static thread_local AlignedFloats scratch;
+  if (scratch.size() < floats) scratch.resize(floats);
+  return scratch.data();
 }
 
 // Panels [p_begin, p_end) for all rows.
 template <class Tiles>
 DANCELM_INLINE void linear_panels(const LinearArgs& a, int p_begin, int p_end) {
+  const PackedMatrix& W = *a.W;
+  const bool bf16 = W.precision() == Precision::kBf16;
+  // With several row tiles a bf16 panel group is widened to fp32 once rather than in every
+  // tile (the conversions would compete with the multiply-adds); exact, so same results.
+  const bool widen = bf16 && a.rows > Tiles::kRows;
+  float* wide = widen ? widened_scratch(static_cast<size_t>(Tiles::kPanels) * W.in() * kPanel) : nullptr;
   for (int p = p_begin; p < p_end; p += Tiles::kPanels) {
     const int np = std::min(Tiles::kPanels, p_end - p);
-    for (int r = 0; r < a.rows; r += Tiles::kRows)
-      tile_rows<Tiles::kRows, Tiles>(a, r, std::min(Tiles::kRows, a.rows - r), p, np);
+    if (!bf16) {
+      panel_group<float, Tiles>(a, p, np, W.panel(p));
+    } else if (!widen) {
+      panel_group<uint16_t, Tiles>(a, p, np, W.panel_bf16(p));
+    } else {
+      const uint16_t* src = W.panel_bf16(p);
+      const long n = static_cast<long>(np) * W.in() * kPanel;
+      for (long i = 0; i < n; i += simd::kLanes) {
+        Lanes w;
+        load_weights(w, src + i);
+        simd::store(wide + i, w);
+      }
+      panel_group<float, Tiles>(a, p, np, wide);
+    }
   }
 }
 

@@ -4,15 +4,15 @@
 
 namespace dancelm {
 
-std::shared_ptr<const Model> Model::load(const std::string& path) {
-  return std::make_shared<const Model>(path, read_model_file(path));
+std::shared_ptr<const Model> Model::load(const std::string& path, kernels::Precision weights) {
+  return std::make_shared<const Model>(path, read_model_file(path), weights);
 }
 
-Model::Model(const std::string& path, ModelFile file)
+Model::Model(const std::string& path, ModelFile file, kernels::Precision weights)
     : path_(path),
       format_version_(file.format_version),
       tokenizer_(file.tokenizer),
-      transformer_(file.config, std::move(file.tensors), path),
+      transformer_(file.config, std::move(file.tensors), path, weights),
       provenance_json_(file.provenance_json) {}
 
 int Model::window_frames() const {
@@ -28,6 +28,7 @@ std::string Model::info_json() const {
   j["config"] = nlohmann::json::parse(c.to_json());
   j["parameters"] = transformer_.parameter_count();
   j["weight_bytes"] = transformer_.weight_bytes();
+  j["weights"] = transformer_.weight_precision() == kernels::Precision::kBf16 ? "bf16" : "fp32";
   j["window_tokens"] = c.block_size;
   j["window_frames"] = window_frames();
   j["window_seconds"] = window_frames() / spec.fps;

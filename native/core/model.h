@@ -13,7 +13,9 @@ namespace dancelm {
 class Model {
  public:
   // Reads and checks the file (model_file.h); throws dancelm::Error naming it.
-  static std::shared_ptr<const Model> load(const std::string& path);
+  // weights: kFp32 (the reference) or kBf16 (an option, see Transformer).
+  static std::shared_ptr<const Model> load(
+      const std::string& path, kernels::Precision weights = kernels::Precision::kFp32);
 
   const std::string& path() const { return path_; }
   const Tokenizer& tokenizer() const { return tokenizer_; }
@@ -26,7 +28,8 @@ class Model {
   // Everything `dancelm info` shows, as a JSON object.
   std::string info_json() const;
 
-  Model(const std::string& path, ModelFile file);  // use load()
+  Model(const std::string& path, ModelFile file,
+        kernels::Precision weights = kernels::Precision::kFp32);  // use load()
 
  private:
   std::string path_;

@@ -48,8 +48,8 @@ KVCache::KVCache(const ModelConfig& config, int batch)
 
 Transformer::Transformer(const ModelConfig& config,
                          std::map<std::string, std::vector<float>> tensors,
-                         const std::string& what)
-    : config_(config) {
+                         const std::string& what, kernels::Precision weights)
+    : config_(config), weights_(weights) {
   config_.validate(what);
   const size_t C = config.n_embd;
   wte_ = take(tensors, "transformer.wte.weight", config.vocab_size * C, what);
@@ -63,7 +63,8 @@ Transformer::Transformer(const ModelConfig& config,
     // one extra matrix.
     auto packed = [&](const std::string& name, size_t out, size_t in) {
       const std::vector<float> w = take(tensors, p + name, out * in, what);
-      return kernels::PackedMatrix(w.data(), static_cast<int>(out), static_cast<int>(in));
+      return kernels::PackedMatrix(w.data(), static_cast<int>(out), static_cast<int>(in),
+                                   weights);
     };
     L.attn_w = packed("attn.c_attn.weight", 3 * C, C);
     L.attn_b = take(tensors, p + "attn.c_attn.bias", 3 * C, what);
@@ -79,12 +80,27 @@ Transformer::Transformer(const ModelConfig& config,
   }
   lnf_w_ = take(tensors, "transformer.ln_f.weight", C, what);
   lnf_b_ = take(tensors, "transformer.ln_f.bias", C, what);
-  lm_head_ = kernels::PackedMatrix(wte_.data(), config.vocab_size, config.n_embd);
+  // Tied: the embedding looked up is the same (rounded) matrix the output layer uses.
+  if (weights == kernels::Precision::kBf16)
+    for (float& w : wte_) w = kernels::round_to_bf16(w);
+  lm_head_ = kernels::PackedMatrix(wte_.data(), config.vocab_size, config.n_embd, weights);
   if (!tensors.empty())
     throw Error(what + ": unexpected tensor '" + tensors.begin()->first + "'");
 }
 
 int64_t Transformer::parameter_count() const { return dancelm::parameter_count(config_); }
+
+int64_t Transformer::step_weight_bytes() const {
+  const int64_t C = config_.n_embd;
+  const int64_t matrices = lm_head_.bytes() +
+                           static_cast<int64_t>(layers_.size()) *
+                               (layers_[0].attn_w.bytes() + layers_[0].proj_w.bytes() +
+                                layers_[0].fc_w.bytes() + layers_[0].fc_proj_w.bytes());
+  const int64_t vectors = (parameter_count() - static_cast<int64_t>(config_.vocab_size) * C -
+                           static_cast<int64_t>(config_.block_size) * C -
+                           static_cast<int64_t>(layers_.size()) * 12 * C * C) * 4;
+  return matrices + vectors + C * 4 + C * 4;  // + one embedding row and one position row
+}
 
 int Transformer::threads() const { return threads_ > 0 ? threads_ : omp_get_max_threads(); }
 

@@ -57,12 +57,18 @@ class Transformer {
  public:
   // Takes the tensors named as in expected_tensors(config) (shapes already checked by the
   // model file reader; checked again here). `what` names the source in errors.
+  // weights = kBf16 (an option; fp32 is the reference) stores the matrices and the tied
+  // embedding rounded to bf16, halving the bytes a decoding step reads; activations,
+  // sums, LayerNorm parameters and biases stay fp32.
   Transformer(const ModelConfig& config, std::map<std::string, std::vector<float>> tensors,
-              const std::string& what);
+              const std::string& what, kernels::Precision weights = kernels::Precision::kFp32);
 
   const ModelConfig& config() const { return config_; }
   int64_t parameter_count() const;
-  int64_t weight_bytes() const { return parameter_count() * 4; }
+  int64_t weight_bytes() const { return parameter_count() * 4; }  // as fp32, in the file
+  kernels::Precision weight_precision() const { return weights_; }
+  // Weight bytes one decoding step reads in this precision (all but one position row).
+  int64_t step_weight_bytes() const;
   // OpenMP threads used by forward(); 0 (the default) means omp_get_max_threads().
   void set_threads(int threads) { threads_ = threads; }
   int threads() const;
@@ -86,6 +92,7 @@ class Transformer {
   std::vector<float> wte_, wpe_, lnf_w_, lnf_b_;
   kernels::PackedMatrix lm_head_;  // wte_ again, packed for the tied output layer
   std::vector<Layer> layers_;
+  kernels::Precision weights_;
   int threads_ = 0;
 };
 

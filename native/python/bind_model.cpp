@@ -139,10 +139,20 @@ void bind_model(py::module_& m) {
       .def("set_threads", [](Decoder& d, int n) { d.cache.set_threads(n); }, py::arg("threads"));
 
   py::class_<Model, ModelPtr>(m, "Model", "A dance model file loaded for native sampling.")
-      .def_static("load", [](const std::string& path) {
+      .def_static("load", [](const std::string& path, const std::string& weights) {
+        if (weights != "fp32" && weights != "bf16")
+          throw Error("Model.load: weights must be 'fp32' (the reference) or 'bf16', got '" +
+                      weights + "'");
+        const auto precision =
+            weights == "bf16" ? kernels::Precision::kBf16 : kernels::Precision::kFp32;
         py::gil_scoped_release release;
-        return std::const_pointer_cast<Model>(Model::load(path));
-      }, py::arg("path"))
+        return std::const_pointer_cast<Model>(Model::load(path, precision));
+      }, py::arg("path"), py::arg("weights") = "fp32",
+         "Loads a model file; weights='bf16' rounds the matrices to bf16 (half the bytes "
+         "per decoding step; fp32 is the reference).")
+      .def_property_readonly("step_weight_bytes", [](const Model& mo) {
+        return mo.transformer().step_weight_bytes();
+      })
       .def_property_readonly("path", &Model::path)
       .def_property_readonly("tokenizer", [](const Model& mo) { return mo.tokenizer(); })
       .def_property_readonly("window_frames", &Model::window_frames)

@@ -127,3 +127,23 @@ TEST(Kernels, InstructionSetIsNamed) {
   const std::string name = kernels::instruction_set();
   EXPECT_TRUE(name == "avx512" || name == "avx2" || name == "base") << name;
 }
+
+TEST(Kernels, Bf16WeightsGiveTheFp32ResultOfRoundedWeights) {
+  EXPECT_EQ(kernels::round_to_bf16(1.0f), 1.0f);
+  EXPECT_EQ(kernels::round_to_bf16(1.0f + 1.0f / 256), 1.0f);  // a tie: to even
+  EXPECT_EQ(kernels::round_to_bf16(1.0f + 3.0f / 256), 1.0f + 4.0f / 256);
+  const int in = 70, out = 45;
+  auto W = wave(out * in, 0.37f, 2.0f);
+  const auto b = wave(out, 0.9f);
+  const kernels::PackedMatrix half(W.data(), out, in, kernels::Precision::kBf16);
+  for (float& w : W) w = kernels::round_to_bf16(w);
+  const kernels::PackedMatrix rounded(W.data(), out, in);
+  EXPECT_LT(half.bytes(), rounded.bytes());
+  for (int rows : {1, 4, 20}) {  // 20: panels widened once for many row tiles
+    const auto X = wave(rows * in, 0.11f);
+    std::vector<float> a(rows * out), c(rows * out);
+    kernels::linear(X.data(), rows, half, b.data(), a.data(), false, 2);
+    kernels::linear(X.data(), rows, rounded, b.data(), c.data(), false, 2);
+    EXPECT_EQ(a, c) << rows << " rows";
+  }
+}
