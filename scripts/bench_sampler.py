@@ -5,9 +5,15 @@ memory-bandwidth bound measured in the same run (weight bytes read per decoding 
 divided by a large-copy bandwidth). Prints one JSON line per case, then a summary line.
 
     bench_sampler.py [--config demo|paper] [--json] [--threads N] [--frames F]
+                     [--repeats R] [--bf16]
 
-Each case runs in a fresh process so that its peak memory is its own. This is a figure-
-printing script, not a timed test.
+Each case runs in a fresh process so that its peak memory is its own, and times R runs of
+sampling and of prefill, reporting the median. Besides wall-clock rates it reports the
+rates per CPU-second of the process (cpu_* fields): on a machine shared with other work
+the wall clock also counts the time other programs held the cores. --bf16 adds the
+native sampler with bf16 weights (an option; fp32 is the reference), whose bandwidth
+bound counts its own (halved) weight bytes. This is a figure-printing script, not a
+timed test.
 """
 from __future__ import annotations
 
@@ -15,6 +21,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -77,7 +84,7 @@ def worker(args) -> dict:
     else:
         import dancelm_native as dn
         base = rss_bytes()
-        model = dn.Model.load(args.model)
+        model = dn.Model.load(args.model, weights="bf16" if args.impl == "native-bf16" else "fp32")
         tok = model.tokenizer
 
         class Cfg:
@@ -100,18 +107,28 @@ def worker(args) -> dict:
     args.frames = 1
     sample()  # warm-up: first-touch allocations, thread pools
     args.frames = sample_frames_warm
-    t = time.perf_counter()
-    sample()
-    sample_s = time.perf_counter() - t
+
+    def timed(fn, *a):
+        """Median wall and CPU seconds of args.repeats runs."""
+        walls, cpus = [], []
+        for _ in range(args.repeats):
+            t, c = time.perf_counter(), time.process_time()
+            fn(*a)
+            walls.append(time.perf_counter() - t)
+            cpus.append(time.process_time() - c)
+        return statistics.median(walls), statistics.median(cpus)
+
+    sample_s, sample_cpu_s = timed(sample)
     prefill(ids[:, :64])
-    t = time.perf_counter()
-    prefill(ids)
-    prefill_s = time.perf_counter() - t
+    prefill_s, prefill_cpu_s = timed(prefill, ids)
     sampled_tokens = args.frames * tpf * args.batch
     return {
         "sample_tokens_per_s": sampled_tokens / sample_s,
         "sample_frames_per_s": args.frames * args.batch / sample_s,
         "sample_steps_per_s": args.frames * tok.channels / sample_s,  # model calls per second
+        "cpu_sample_tokens_per_s": sampled_tokens / sample_cpu_s,
+        "cpu_sample_steps_per_s": args.frames * tok.channels / sample_cpu_s,
+        "cpu_prefill_tokens_per_s": prefill_len * args.batch / prefill_cpu_s,
         "prefill_tokens_per_s": prefill_len * args.batch / prefill_s,
         "prefill_frames_per_s": prefill_len * args.batch / tpf / prefill_s,
         "prefill_tokens": prefill_len,
@@ -127,7 +144,10 @@ def main(argv=None) -> int:
     p.add_argument("--threads", type=int, default=os.cpu_count())
     p.add_argument("--frames", type=int, default=12, help="frames sampled per case")
     p.add_argument("--prefill-tokens", type=int, default=1024)
-    p.add_argument("--worker", dest="impl", choices=["native", "pytorch"], help=argparse.SUPPRESS)
+    p.add_argument("--repeats", type=int, default=3, help="timed runs per case (median)")
+    p.add_argument("--bf16", action="store_true", help="also native with bf16 weights")
+    p.add_argument("--worker", dest="impl", choices=["native", "native-bf16", "pytorch"],
+                   help=argparse.SUPPRESS)
     p.add_argument("--model", help=argparse.SUPPRESS)
     p.add_argument("--batch", type=int, default=1, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -148,16 +168,21 @@ def main(argv=None) -> int:
         params = native.parameters
         # Weights read per decoding step: all but the position table (one row of it).
         step_bytes = 4 * (params - cfg.block_size * cfg.n_embd + cfg.n_embd)
+        bf16_step_bytes = dn.Model.load(path, weights="bf16").step_weight_bytes
         bandwidth = copy_bandwidth()
         bound_steps = bandwidth / step_bytes
+        bounds = {"native": bound_steps, "pytorch": bound_steps,
+                  "native-bf16": bandwidth / bf16_step_bytes}
         del native
+        impls = ("native", "pytorch") + (("native-bf16",) if args.bf16 else ())
         results = {}
         for batch in (1, 4):
             kv_bytes = 2 * 4 * cfg.n_layer * batch * cfg.block_size * cfg.n_embd
-            for impl in ("native", "pytorch"):
+            for impl in impls:
                 cmd = [sys.executable, os.path.abspath(__file__), "--worker", impl, "--model", path,
                        "--batch", str(batch), "--threads", str(args.threads),
-                       "--frames", str(args.frames), "--prefill-tokens", str(args.prefill_tokens)]
+                       "--frames", str(args.frames), "--prefill-tokens", str(args.prefill_tokens),
+                       "--repeats", str(args.repeats)]
                 env = dict(os.environ, PYTHONPATH=os.pathsep.join(
                     [HERE] + [x for x in sys.path if x and "dancelm" not in x.lower()] +
                     [os.path.dirname(dn.__file__)]))
@@ -172,6 +197,7 @@ def main(argv=None) -> int:
                         "config": args.config, "parameters": params, "impl": impl,
                         "batch": batch, "phase": phase, "threads": args.threads,
                         "tokens_per_s": round(r[f"{phase}_tokens_per_s"], 1),
+                        "cpu_tokens_per_s": round(r[f"cpu_{phase}_tokens_per_s"], 1),
                         "frames_per_s": round(r[f"{phase}_frames_per_s"], 2),
                         "peak_rss_mb": round(r["peak_rss_mb"], 1),
                         "peak_over_start_mb": round(r["peak_over_start_mb"], 1),
@@ -180,8 +206,10 @@ def main(argv=None) -> int:
                     }
                     if phase == "sample":
                         line["decode_steps_per_s"] = round(r["sample_steps_per_s"], 1)
-                        line["bandwidth_bound_steps_per_s"] = round(bound_steps, 1)
-                        line["fraction_of_bandwidth_bound"] = round(r["sample_steps_per_s"] / bound_steps, 3)
+                        line["bandwidth_bound_steps_per_s"] = round(bounds[impl], 1)
+                        line["fraction_of_bandwidth_bound"] = round(r["sample_steps_per_s"] / bounds[impl], 3)
+                        line["cpu_fraction_of_bandwidth_bound"] = round(
+                            r["cpu_sample_steps_per_s"] / bounds[impl], 3)
                     else:
                         line["prefill_tokens"] = r["prefill_tokens"]
                     print(json.dumps(line), flush=True)
@@ -194,7 +222,13 @@ def main(argv=None) -> int:
             "native_vs_pytorch_sampling_batch4": round(results[("native", 4)]["sample_tokens_per_s"] /
                                                        results[("pytorch", 4)]["sample_tokens_per_s"], 2),
             "native_vs_pytorch_prefill_batch1": round(n1["prefill_tokens_per_s"] / t1["prefill_tokens_per_s"], 2),
+            "native_vs_pytorch_prefill_batch4": round(results[("native", 4)]["prefill_tokens_per_s"] /
+                                                      results[("pytorch", 4)]["prefill_tokens_per_s"], 2),
             "native_fraction_of_bandwidth_bound_batch1": round(n1["sample_steps_per_s"] / bound_steps, 3),
+            "native_vs_pytorch_sampling_batch1_cpu": round(
+                n1["cpu_sample_tokens_per_s"] / t1["cpu_sample_tokens_per_s"], 2),
+            "native_fraction_of_bandwidth_bound_batch1_cpu": round(
+                n1["cpu_sample_steps_per_s"] / bound_steps, 3),
             "native_peak_over_start_mb_batch1": round(n1["peak_over_start_mb"], 1),
             "memory_target_mb_batch1": round(memory_limit / 1e6, 1),
             "targets_met": {
@@ -203,6 +237,12 @@ def main(argv=None) -> int:
                 "memory": n1["peak_over_start_mb"] * 1e6 <= memory_limit,
             },
         }
+        if args.bf16:
+            b1 = results[("native-bf16", 1)]
+            summary["native_bf16_vs_pytorch_sampling_batch1"] = round(
+                b1["sample_tokens_per_s"] / t1["sample_tokens_per_s"], 2)
+            summary["native_bf16_fraction_of_its_bandwidth_bound_batch1"] = round(
+                b1["sample_steps_per_s"] / bounds["native-bf16"], 3)
         print(json.dumps(summary), flush=True)
     return 0
 
