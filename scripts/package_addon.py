@@ -139,6 +139,10 @@ def main(argv=None) -> int:
     if args.wheel:
         if not os.path.isfile(args.wheel) or not args.wheel.endswith(".whl"):
             fail(f"--wheel: '{args.wheel}' is not a wheel file")
+        if os.path.getmtime(args.wheel) < newest_source_mtime():
+            # An extension loads the wheel's module: one older than the sources may not match
+            # the add-on's Python (new bindings), so it is refused rather than shipped.
+            fail(f"--wheel: '{args.wheel}' is older than the native sources; rebuild it (--build-wheel)")
         wheel = args.wheel
     elif args.build_wheel:
         wheel = build_wheel(os.path.join(REPO, "dist", "wheels"))

@@ -136,5 +136,8 @@ def extension_zip(native_library, tmp_path_factory) -> Path:
     done = subprocess.run([sys.executable, str(REPO / "scripts" / "package_addon.py"), "--out", str(out),
                            "--build-dir", str(BUILD_DIR), "--no-model", "--wheel", str(wheels[-1])],
                           capture_output=True, text=True)
+    if "older than the native sources" in done.stderr:
+        pytest.skip(f"the wheel {wheels[-1]} is older than the native sources (rebuild it: "
+                    "scripts/package_addon.py --build-wheel)")
     assert done.returncode == 0, done.stderr
     return out
