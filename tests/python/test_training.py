@@ -130,7 +130,7 @@ def test_evaluate_reports_baselines_and_generation(trained, corpus_dir, repo_roo
     result = json.loads(r.stdout)
     b = result["baselines"]
     tok = dn.Tokenizer((corpus_dir / "tokenizer.json").read_text())
-    assert b["uniform"]["bits_per_frame"] == pytest.approx(tok.channels * 8.0)
+    assert b["uniform"]["bits_per_frame"] == pytest.approx(tok.channels * np.log2(tok.bins))
     assert b["marginal"]["bits_per_frame"] < b["uniform"]["bits_per_frame"]
     assert b["previous_frame"]["bits_per_frame"] < b["marginal"]["bits_per_frame"]
     assert set(result["model_conditioned"]["per_joint_bits_per_frame"]) == {"root", *tok.joints}
