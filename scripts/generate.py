@@ -162,7 +162,7 @@ def main(argv) -> int:
     if args.bvh:
         print(f"generate.py: wrote {os.path.abspath(args.bvh)}")
     if args.render:
-        mapping = addon.rig_map.detect([b.name for b in obj.data.bones])
+        mapping = addon.mapping_store.mapping_for_object(obj)  # the mapping generation used
         first = args.render_from if args.render_from is not None else int(info["prompt"][0])
         t1 = time.perf_counter()
         try:

@@ -6,10 +6,13 @@ run (any thread, no bpy): the native sampler — the one place the add-on calls
     Model.generate.
 apply (main thread): resamples the results onto scene frames and writes each variation
     as a new action (a copy of the source action, so frames before the continuation stay
-    as they were); the source action is never modified.
+    as they were); the source action is never modified. Only then, in the same undo step,
+    does the armature get the rig settings its mapping needs (a generated Rigify rig's
+    limbs to FK); a failure on the way puts everything back.
 """
 from __future__ import annotations
 
+import json
 import os
 import time
 from dataclasses import dataclass, field
@@ -178,6 +181,33 @@ class GenerationJob:
             raise JobError(str(e)) from None
         self.prompt = control.slice(0, tl.prompt_frames)
         self.control = control if self.controlled else None
+        if self.control is not None:
+            self.warnings += self.out_of_range_controls(control.slice(tl.prompt_frames, control.frames))
+
+    def out_of_range_controls(self, generated) -> list:
+        """A warning for each controlled joint whose keys over the generated range leave the
+        range of values the model's tokenizer knows (it clamps them: the joint then follows
+        the nearest pose the model can express, not the keys)."""
+        tok = self.model.tokenizer
+        spec = json.loads(tok.spec_json())
+        values = np.asarray(tok.channel_values(generated))
+        out = []
+        for joint in self.controlled:
+            worst = None
+            for k, c in enumerate(spec["channels"]):
+                if not c["name"].startswith(joint + "."):
+                    continue
+                half_bin = (c["hi"] - c["lo"]) / spec["bins"] / 2
+                v = values[:, k]
+                excess = max(float(c["lo"] - v.min()), float(v.max() - c["hi"]))
+                if excess > half_bin and (worst is None or excess > worst[0]):
+                    worst = (excess, c["name"], float(v.min()), float(v.max()), c["lo"], c["hi"])
+            if worst is not None:
+                _, name, lo_v, hi_v, lo, hi = worst
+                out.append(f"controlled joint '{joint}': its keys leave the range model "
+                           f"{os.path.basename(self.model_path)} knows ({name} spans {lo_v:.2f}..{hi_v:.2f}, "
+                           f"the model {lo:.2f}..{hi:.2f}); it follows the nearest pose the model can express")
+        return out
 
     # --- the native sampler ------------------------------------------------------------
     def run(self, progress=None, cancel=None) -> None:
@@ -210,7 +240,12 @@ class GenerationJob:
         return f"{self.source_action.name}.dancelm.s{self.settings.seed}.v{variation + 1}"
 
     def apply(self) -> list:
-        """Writes every variation; returns the new actions (the first one is assigned)."""
+        """Writes every variation; returns the new actions (the first one is assigned).
+
+        All or nothing: the rig settings the mapping needs (a generated Rigify rig's limbs
+        to FK) are set only once every action is written, in the same undo step; if any
+        step fails, the new actions are removed, the settings and the assigned action put
+        back, and the error raised again, so a failed run leaves the scene as it was."""
         if self.results is None:
             raise RuntimeError("apply() before run()")
         dn = native()
@@ -219,27 +254,49 @@ class GenerationJob:
         if self.settings.bvh_out:  # before the scene changes, so a failed write changes nothing
             for k, clip in enumerate(clips):
                 dn.write_bvh(clip, self.bvh_path(k))
-        self.warnings += mapping_store.apply_rig_settings(self.obj, self.mapping)  # e.g. Rigify limbs to FK
         actions = []
-        for k, clip in enumerate(clips):
-            action = self.source_action.copy()
-            action.name = self.action_name(k)
-            action.use_fake_user = True
-            self.rig.write_clip(action, clip, tl.output_frames(), tl.prompt_end)
-            # An ID property keeps the source action alive (it loses its user below) without
-            # touching the source action itself.
-            action["dancelm_source_action"] = self.source_action
-            action["dancelm"] = {
-                "seed": self.settings.seed, "variation": k + 1, "seconds": round(self.seconds, 3),
-                "model": os.path.basename(self.model_path),
-                "prompt": [tl.prompt_start, tl.prompt_end],
-                "generated": [tl.prompt_end + 1, tl.prompt_end + tl.frames],
-                "controlled": ",".join(self.controlled),
-                **{g: v for g, v in self.conditions.items()},
-            }
-            actions.append(action)
-        assign_action(self.obj, actions[0])
+        settings_before = mapping_store.rig_settings_snapshot(self.obj, self.mapping)
+        try:
+            for k, clip in enumerate(clips):
+                action = self.source_action.copy()
+                actions.append(action)
+                action.name = self.action_name(k)
+                action.use_fake_user = True
+                self.rig.write_clip(action, clip, tl.output_frames(), tl.prompt_end)
+                # An ID property keeps the source action alive (it loses its user below) without
+                # touching the source action itself.
+                action["dancelm_source_action"] = self.source_action
+                action["dancelm"] = {
+                    "seed": self.settings.seed, "variation": k + 1, "seconds": round(self.seconds, 3),
+                    "model": os.path.basename(self.model_path),
+                    "prompt": [tl.prompt_start, tl.prompt_end],
+                    "generated": [tl.prompt_end + 1, tl.prompt_end + tl.frames],
+                    "controlled": ",".join(self.controlled),
+                    "rig": self.mapping.summary(),
+                    **{g: v for g, v in self.conditions.items()},
+                }
+            self.warnings += mapping_store.apply_rig_settings(self.obj, self.mapping)  # e.g. Rigify limbs to FK
+            assign_action(self.obj, actions[0])
+        except BaseException:
+            self._undo_apply(actions, settings_before)
+            raise
         return actions
+
+    def _undo_apply(self, actions, settings_before) -> None:
+        """Puts back what a failed apply() changed: the armature's action and rig settings,
+        and removes the actions it made."""
+        try:
+            ad = self.obj.animation_data
+            if ad is not None and ad.action != self.source_action:
+                assign_action(self.obj, self.source_action)
+            mapping_store.restore_rig_settings(self.obj, settings_before)
+        except ReferenceError:  # the armature was deleted meanwhile: nothing of it to restore
+            pass
+        for action in actions:
+            try:
+                bpy.data.actions.remove(action)
+            except ReferenceError:
+                pass
 
     def bvh_path(self, variation: int) -> str:
         path = os.path.abspath(bpy.path.abspath(self.settings.bvh_out))

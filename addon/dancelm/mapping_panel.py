@@ -1,9 +1,12 @@
-"""View3D > Sidebar > DanceLM > Rig mapping: the armature's joint map, editable per joint,
-kept on the armature object (Object.dancelm_rig_map, saved with the .blend file), saved to
-and loaded from JSON, with the root options (scale by leg length, in place).
+"""The armature's joint map in the sidebar: kept on the armature object
+(Object.dancelm_rig_map, saved with the .blend file), saved to and loaded from JSON, with
+the root options (scale by leg length, in place).
 
-Until the animator keeps a mapping ("Keep on armature"), the auto-detected one is shown and
-used; once kept, the per-joint fields are what the add-on uses (mapping_store).
+draw_mapping draws it in the main DanceLM panel (the mapping generation will use, per joint,
+editable once kept); the "Rig mapping" sub-panel holds the tools: preset, keep/forget,
+save/load, root options. Until the animator keeps a mapping ("Keep on armature"), the
+auto-detected one is shown and used; once kept, the per-joint fields are what the add-on
+uses (mapping_store).
 """
 from __future__ import annotations
 
@@ -44,6 +47,9 @@ class DANCELM_PG_rig_map(bpy.types.PropertyGroup):
     scale_root: bpy.props.BoolProperty(name="Scale root by leg length", default=True,
                                        description="Scale root motion by the rig's leg length relative to SMPL's")
     settings_json: bpy.props.StringProperty(name="Rig settings", default="{}")
+    root_motion: bpy.props.StringProperty(
+        name="Root motion bone", default="",
+        description="Bone keyed with the root translation ('': the top bone of the pelvis's hierarchy)")
     preset_choice: bpy.props.EnumProperty(name="Preset", items=_preset_items)
     show_all: bpy.props.BoolProperty(name="Show chains and places", default=False)
 
@@ -148,12 +154,59 @@ class DANCELM_OT_rig_map_load(_ArmatureOperator, bpy.types.Operator, ImportHelpe
         return {"FINISHED"}
 
 
+def draw_mapping(layout, obj, settings) -> None:
+    """The rig box of the main DanceLM panel: the mapping generation will use
+    (mapping_store.mapping_for_object, the same call GenerationJob makes) with its notes,
+    and, unfolded (settings.show_mapping), one row per SMPL joint: editable once the
+    mapping is kept on the armature, read-only while it is auto-detected. The only place
+    the per-joint map is shown."""
+    s = obj.dancelm_rig_map
+    try:
+        m = mapping_store.mapping_for_object(obj)
+    except ValueError as e:  # a kept mapping naming a bone the rig no longer has
+        layout.label(text=f"Rig: {str(e)[:120]}", icon="ERROR")
+        m = None
+    row = layout.row()
+    if m is not None:
+        icon = "CHECKMARK" if not m.missing else ("ERROR" if m.count == 0 else "INFO")
+        row.label(text=f"Rig: {m.summary()}", icon=icon)
+    row.prop(settings, "show_mapping", text="", icon="TRIA_DOWN" if settings.show_mapping else "TRIA_RIGHT")
+    if m is not None:
+        for note in m.notes:
+            layout.label(text=note[:160], icon="ERROR" if note.startswith("picked") else "INFO")
+        if m.root_motion:
+            layout.label(text=f"Root motion on: {m.root_motion}", icon="CON_LOCLIKE")
+    if not settings.show_mapping:
+        return
+    col = layout.column(align=True)
+    if s.use_stored and len(s.entries):
+        col.prop(s, "show_all")
+        col.prop_search(s, "root_motion", obj.data, "bones")
+        for e in s.entries:
+            r = col.row(align=True)
+            r.label(text=e.joint)
+            r.prop_search(e, "bone", obj.data, "bones", text="")
+            if s.show_all:
+                r.prop_search(e, "position", obj.data, "bones", text="")
+                r.prop(e, "chain", text="")
+                r.prop(e, "chain_mode", text="")
+    elif m is not None:
+        col.label(text="Auto-detected: 'Keep on armature' (Rig mapping below) to edit", icon="INFO")
+        for joint in SMPL_JOINTS:
+            r = col.row()
+            r.label(text=joint)
+            chain = m.chains.get(joint, [])
+            r.label(text=(m.bones.get(joint, "— missing —") + (" + " + ", ".join(chain) if chain else "")))
+
+
 class DANCELM_PT_rig_mapping(bpy.types.Panel):
+    """Tools for the armature's mapping (the mapping itself is shown in the main panel)."""
     bl_label = "Rig mapping"
     bl_idname = "DANCELM_PT_rig_mapping"
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "DanceLM"
+    bl_parent_id = "DANCELM_PT_panel"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
@@ -163,15 +216,6 @@ class DANCELM_PT_rig_mapping(bpy.types.Panel):
             layout.label(text="Pick an armature", icon="INFO")
             return
         s = obj.dancelm_rig_map
-        try:
-            m = mapping_store.mapping_for_object(obj)
-        except ValueError as e:
-            layout.label(text=str(e)[:120], icon="ERROR")
-            m = None
-        if m is not None:
-            layout.label(text=f"{obj.name}: {m.summary()}", icon="CHECKMARK" if not m.missing else "INFO")
-            for note in m.notes:
-                layout.label(text=note[:160], icon="ERROR" if note.startswith("picked") else "INFO")
         row = layout.row(align=True)
         row.prop(s, "scale_root")
         row.prop(s, "in_place")
@@ -183,23 +227,6 @@ class DANCELM_PT_rig_mapping(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("dancelm.rig_map_save", icon="EXPORT").armature = obj.name
         row.operator("dancelm.rig_map_load", icon="IMPORT").armature = obj.name
-        col = layout.column(align=True)
-        if s.use_stored and len(s.entries):
-            col.prop(s, "show_all")
-            for e in s.entries:
-                r = col.row(align=True)
-                r.label(text=e.joint)
-                r.prop_search(e, "bone", obj.data, "bones", text="")
-                if s.show_all:
-                    r.prop_search(e, "position", obj.data, "bones", text="")
-                    r.prop(e, "chain", text="")
-                    r.prop(e, "chain_mode", text="")
-        elif m is not None:
-            for joint in SMPL_JOINTS:
-                r = col.row()
-                r.label(text=joint)
-                chain = m.chains.get(joint, [])
-                r.label(text=(m.bones.get(joint, "— missing —") + (" + " + ", ".join(chain) if chain else "")))
 
 
 classes = (DANCELM_PG_joint_entry, DANCELM_PG_rig_map, DANCELM_OT_rig_map_keep, DANCELM_OT_rig_map_forget,

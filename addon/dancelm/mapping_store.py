@@ -34,6 +34,7 @@ class FullMapping(RigMapping):
     positions: dict = field(default_factory=dict)    # SMPL joint -> bone marking its place
     settings: dict = field(default_factory=dict)     # bone -> {custom property: value}
     follows: dict = field(default_factory=dict)      # bone -> bone whose transform it copies
+    root_motion: str = ""                            # bone keyed with the root translation ("": top bone)
     in_place: bool = False
     scale_root: bool = True
     source: str = "auto"                             # "auto", "preset", "stored", "file"
@@ -93,6 +94,8 @@ def resolve(bone_names, preset) -> FullMapping:
     present = set(bone_names)
     m.settings = {b: dict(v) for b, v in (getattr(preset, "settings", None) or {}).items() if b in present}
     m.follows = {b: f for b, f in (getattr(preset, "follows", None) or {}).items() if b in present and f in present}
+    root_motion = getattr(preset, "root_motion", "") or ""
+    m.root_motion = root_motion if root_motion in present else ""
     note = getattr(preset, "note", "")
     if note:
         m.notes.append(f"{preset.name}: {note}")
@@ -156,7 +159,8 @@ def to_dict(m: FullMapping) -> dict:
             entry["position"] = m.positions[j]
         joints[j] = entry
     return {"format": FORMAT, "version": VERSION, "preset": m.preset, "in_place": bool(m.in_place),
-            "scale_root": bool(m.scale_root), "joints": joints, "settings": m.settings, "follows": m.follows}
+            "scale_root": bool(m.scale_root), "joints": joints, "settings": m.settings, "follows": m.follows,
+            "root_motion": m.root_motion}
 
 
 def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig map") -> FullMapping:
@@ -209,6 +213,8 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
     if not isinstance(follows, dict):
         raise ValueError(f"{what}: \"follows\" must map bone names to the bone each one copies")
     m.follows = {bone(b, f"follows key '{b}'"): bone(f, f"follows.{b}") for b, f in follows.items()}
+    if d.get("root_motion"):  # optional: files written before it existed key the top bone
+        m.root_motion = bone(d["root_motion"], "root_motion")
     used = {}
     for joint in SMPL_JOINTS:
         for b in [m.bones.get(joint)] + list(m.chains.get(joint, [])):
@@ -259,6 +265,7 @@ def store(obj, m: FullMapping) -> None:
     s.in_place = m.in_place
     s.scale_root = m.scale_root
     s.settings_json = json.dumps({"settings": m.settings, "follows": m.follows})
+    s.root_motion = m.root_motion
     s.use_stored = True
 
 
@@ -281,7 +288,7 @@ def stored_dict(s) -> dict:
         extra = {}
     return {"format": FORMAT, "version": VERSION, "preset": s.preset, "in_place": s.in_place,
             "scale_root": s.scale_root, "joints": joints, "settings": extra.get("settings", {}),
-            "follows": extra.get("follows", {})}
+            "follows": extra.get("follows", {}), "root_motion": s.root_motion}
 
 
 # --- hooks used by rig_io.RigIO and job.GenerationJob ----------------------------------------
@@ -311,7 +318,8 @@ def keyed_bones(mapping) -> list:
 
 def apply_rig_settings(obj, mapping) -> list:
     """Sets the custom properties the mapping needs (a generated Rigify rig's limbs to FK);
-    returns 'bone[prop] = value' for each one changed."""
+    returns 'bone[prop] = value' for each one changed. GenerationJob.apply calls it only
+    once the results are written, so a failed or cancelled run leaves the rig as it was."""
     changed = []
     for bone, props in getattr(mapping, "settings", {}).items():
         pb = obj.pose.bones.get(bone)
@@ -322,3 +330,22 @@ def apply_rig_settings(obj, mapping) -> list:
                 pb[prop] = type(pb[prop])(value)
                 changed.append(f"{bone}[{prop}] = {value}")
     return changed
+
+
+def rig_settings_snapshot(obj, mapping) -> list:
+    """(bone, property, value) of every custom property apply_rig_settings may change, as
+    they are now (for restore_rig_settings)."""
+    out = []
+    for bone, props in getattr(mapping, "settings", {}).items():
+        pb = obj.pose.bones.get(bone)
+        if pb is None:
+            continue
+        out.extend((bone, prop, pb[prop]) for prop in props if prop in pb.keys())
+    return out
+
+
+def restore_rig_settings(obj, snapshot) -> None:
+    for bone, prop, value in snapshot:
+        pb = obj.pose.bones.get(bone)
+        if pb is not None and prop in pb.keys() and pb[prop] != value:
+            pb[prop] = value

@@ -1,5 +1,8 @@
 """View3D > Sidebar > DanceLM: the scene's generation settings and the Generate button.
 
+The rig box shows the mapping that generation will use (mapping_panel.draw_mapping); its
+tools sit in the "Rig mapping" sub-panel.
+
 The settings live on the scene (scene.dancelm); the button passes them to the operator as
 properties, so the panel and scripts go through the same code.
 """
@@ -7,7 +10,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import models, operators, preferences, rig_map
+from . import mapping_panel, models, operators, preferences, rig_map
 from .job import CONDITION_GROUPS
 
 CONTROLLABLE = ("root",) + rig_map.SMPL_JOINTS
@@ -64,7 +67,8 @@ class DANCELM_PG_settings(bpy.types.PropertyGroup):
     top_p: bpy.props.FloatProperty(name="Top-p", default=0.95, min=0.01, max=1.0)
     seed: bpy.props.IntProperty(name="Seed", default=0, min=0)
     variations: bpy.props.IntProperty(name="Variations", default=1, min=1, max=16)
-    show_mapping: bpy.props.BoolProperty(name="Show joint map", default=False)
+    show_mapping: bpy.props.BoolProperty(name="Show joint map", default=False,
+                                         description="Show (and, once kept, edit) the rig mapping per joint")
 
 
 class DANCELM_PT_panel(bpy.types.Panel):
@@ -84,17 +88,7 @@ class DANCELM_PT_panel(bpy.types.Panel):
         if obj is None:
             box.label(text="Pick an armature", icon="INFO")
         else:
-            mapping = rig_map.detect([b.name for b in obj.data.bones])
-            icon = "CHECKMARK" if not mapping.missing else ("ERROR" if mapping.count == 0 else "INFO")
-            row = box.row()
-            row.label(text=f"Rig: {mapping.summary()}", icon=icon)
-            row.prop(s, "show_mapping", text="", icon="TRIA_DOWN" if s.show_mapping else "TRIA_RIGHT")
-            if s.show_mapping:
-                col = box.column(align=True)
-                for joint in rig_map.SMPL_JOINTS:
-                    r = col.row()
-                    r.label(text=joint)
-                    r.label(text=mapping.bones.get(joint, "— missing —"))
+            mapping_panel.draw_mapping(box, obj, s)
 
         model, error = current_model(context)
         box = layout.box()

@@ -5,6 +5,12 @@ native Retarget, reads the keyed motion at any (fractional) frames by evaluating
 action's F-curves in each bone's rotation mode, and writes motion back as keys with
 keyframe_points.add + foreach_set. The armature object's rotation and scale are part of the
 axis conversion, so a rotated or scaled armature object moves SMPL the right way up.
+
+Root translation goes onto the top bone of the pelvis's hierarchy, or onto the mapping's
+root_motion bone when the top one is not for animators (a generated Rigify rig's top bone
+is the hidden MCH-torso.parent; the keys go on its torso control). That bone's ancestors
+take no rotation keys, so they stay at rest and its location moves the rig as the top
+bone's would.
 """
 from __future__ import annotations
 
@@ -96,6 +102,27 @@ class RigIO:
         self.pose_bones = [obj.pose.bones[n] for n in self.names]
         # Bones that receive rotation keys: the mapped ones and their chains (mapping_store).
         self.mapped = sorted(index[b] for b in mapping_store.keyed_bones(mapping))
+        self.motion = self._root_motion_index(getattr(mapping, "root_motion", "") or "", index)
+
+    def _root_motion_index(self, bone: str, index: dict) -> int:
+        """Index of the bone keyed with the root translation (see the module notes)."""
+        if not bone:
+            return 0
+        if bone not in index:
+            raise RigError(f"armature '{self.obj.name}': root motion bone '{bone}' is not in the hierarchy "
+                           f"under '{self.names[0]}'")
+        keyed = set(self.mapped)
+        j = self.parents[index[bone]]
+        while j >= 0:
+            if j in keyed:
+                raise RigError(f"armature '{self.obj.name}': root motion bone '{bone}' hangs from "
+                               f"'{self.names[j]}', which takes rotation keys (its translation would turn with it)")
+            j = self.parents[j]
+        return index[bone]
+
+    @property
+    def root_motion_bone(self) -> str:
+        return self.names[self.motion]
 
     # --- reading -----------------------------------------------------------------------
     def _fcurve_lookup(self, action):
@@ -145,6 +172,10 @@ class RigIO:
         root = self.pose_bones[0]
         loc = self._evaluate(lookup, root, "location", 3, frames, tuple(root.location))
         positions = self.rest_positions[0] + loc @ self.rest_orientations[0].T
+        if self.motion != 0:  # its ancestors are at rest: its location adds in its rest axes
+            pb = self.pose_bones[self.motion]
+            loc = self._evaluate(lookup, pb, "location", 3, frames, tuple(pb.location))
+            positions = positions + loc @ self.rest_orientations[self.motion].T
         return positions, local
 
     def read_clip(self, action, frames, fps: float):
@@ -156,7 +187,7 @@ class RigIO:
     def write_clip(self, action, clip, frames, after_frame: int) -> int:
         """Writes a Clip (one frame per entry of the integer scene `frames`) onto `action`:
         rotation keys on every mapped bone in its own rotation mode, location keys on the
-        root bone. Keys already on those channels within the written frames are replaced;
+        root motion bone (see the module notes). Keys already on those channels within the written frames are replaced;
         continuity (quaternion hemisphere, compatible Euler) starts from the action's value
         at `after_frame`, and every whole frame up to `after_frame` keeps its value
         (see _write_channels). Returns the number of keys written."""
@@ -181,9 +212,15 @@ class RigIO:
             else:
                 values = rotations.matrix_to_euler(local[:, j], mode, previous)
             written += self._write_channels(fcurves, lookup, pb, attribute, frames, values, after_frame)
-        root = self.pose_bones[0]
-        loc = (positions - self.rest_positions[0]) @ self.rest_orientations[0]
-        written += self._write_channels(fcurves, lookup, root, "location", frames, loc, after_frame)
+        delta = positions - self.rest_positions[0]
+        mover = self.pose_bones[self.motion]
+        written += self._write_channels(fcurves, lookup, mover, "location", frames,
+                                        delta @ self.rest_orientations[self.motion], after_frame)
+        top = self.pose_bones[0]
+        if self.motion != 0 and any((bone_path(top.name, "location"), i) in lookup for i in range(3)):
+            # The top bone's own location keys (read into the prompt) would add to the result.
+            written += self._write_channels(fcurves, lookup, top, "location", frames,
+                                            np.zeros_like(delta), after_frame)
         return written
 
     def _value_at(self, lookup, pb, attribute, count, frame):

@@ -12,6 +12,9 @@ A RigPreset adds to rig_map.Preset what some rig families need (see retarget.h):
 - follows: bones a constraint makes copy another bone's transform, so that they move as
   its children (a generated Rigify rig's arm hangs from ORG-shoulder.L, which copies the
   shoulder.L control);
+- root_motion: the bone that takes the root translation keys when the top of the rig's
+  hierarchy is not one an animator touches (a generated Rigify rig's top bone is the
+  hidden MCH-torso.parent; its body control is torso, the master control root);
 - priority: among presets mapping nearly as many joints, the higher one wins (a generated
   Rigify rig also holds a complete DEF- skeleton, but keys there are overridden by its
   constraints, so the FK controls must win).
@@ -31,6 +34,7 @@ class RigPreset(Preset):
     positions: dict = None   # SMPL joint -> bone name marking its place
     settings: dict = None    # bone name -> {custom property: value}
     follows: dict = None     # bone -> bone whose transform a constraint makes it copy
+    root_motion: str = ""    # bone keyed with the root translation ("": the hierarchy's top bone)
     priority: int = 0
     note: str = ""
 
@@ -112,6 +116,10 @@ add_preset(RigPreset(
               **{f"{limb}_parent.{S}": {"IK_FK": 1.0, "FK_limb_follow": 0.0}
                  for limb in ("thigh", "upper_arm") for S in "LR"}},
     follows={f"ORG-shoulder.{S}": f"shoulder.{S}" for S in "LR"},
+    # Rigify's conventions: `root` is the master control that places the whole character
+    # (IK targets included), `torso` the body control that carries hips, spine and, with
+    # the limbs in FK, the legs and arms: a dancer's travel and bounce go on the torso.
+    root_motion="torso",
     priority=1,
     note="fingers are not keyed (the finger controls hang from constrained DEF- bones)",
 ))
