@@ -8,9 +8,16 @@ from conftest import REPO
 ALL_JOINTS = 24
 
 
+_rigs: dict = {}
+
+
 @pytest.fixture
-def rigs(blender, native_library, tmp_path):
-    return blender.scenario("retarget_check", {"addon_parent": str(REPO / "addon"), "rigs": None}, tmp_path)
+def rigs(blender, native_library, tmp_path_factory):
+    """The rig check's report, once per Blender for the whole module."""
+    if blender.name not in _rigs:
+        _rigs[blender.name] = blender.scenario("retarget_check", {"addon_parent": str(REPO / "addon"), "rigs": None},
+                                               tmp_path_factory.mktemp(f"retarget-{blender.name}"))
+    return _rigs[blender.name]
 
 
 EXPECTED_PRESET = {"smpl_tpose": "SMPL", "mixamo_apose_fbx": "Mixamo", "mixamo_plain_rotated": "Mixamo",
@@ -56,6 +63,13 @@ def test_detection_reports_counts_alternatives_and_missing_joints(rigs):
     assert any(n.startswith("picked Rigify FK") for n in gen["notes"])
     assert "thigh_parent.L[IK_FK] = 1.0" in gen["settings_changed"]
     assert gen["missing"] == ["left_hand", "right_hand"]
+    # Root motion goes on the torso control (Rigify's body control; `root` is the master that
+    # also carries the IK targets), not on the hidden MCH-torso.parent at the top of the
+    # hierarchy, and the DEF- pelvis (what renders) lands on the Clip's translation.
+    assert gen["root_motion_bone"] == "torso"
+    assert gen["location_keyed_bones"] == ["torso"]
+    assert gen["trans_range_m"] > 0.5
+    assert gen["def_pelvis_trans_max_err_m"] < 1e-4
     # Chains were found where the rig has them.
     assert found["daz_apose"]["chains"]["left_shoulder"] == ["lShldrTwist"]
     assert found["rigify_def"]["chains"]["neck"] == ["DEF-spine.005"]
@@ -80,4 +94,8 @@ def test_mapping_is_kept_saved_loaded_and_survives_reload(blender, native_librar
     assert r["json_loaded_onto_other"] == r["before_reload"]["joints"]
     assert "not_a_bone" in r["bad_bone_error"] and "joints.neck.bone" in r["bad_bone_error"]
     assert "not a DanceLM rig map" in r["bad_format_error"]
-    assert any(label.startswith("MixRig: Mixamo: 23 of 24 joints") for label in r["panel_labels"]), r["panel_labels"]
+    assert r["root_motion_round_trip"] == "mixamorig:Hips"
+    assert "root_motion is 'no_such_control'" in r["bad_root_motion_error"]
+    assert "Rig: Mixamo: 23 of 24 joints [kept on the armature]" in r["panel_labels"], r["panel_labels"]
+    searches = dict(r["panel_searches"])
+    assert searches["neck"] == "" and searches["spine3"] == "mixamorig:Spine2"

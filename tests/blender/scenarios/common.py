@@ -120,3 +120,215 @@ def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     r = np.einsum("tji,tjk->tik", a, b)
     c = np.clip((np.trace(r, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
     return np.degrees(np.arccos(c))
+
+
+def custom_properties(obj) -> str:
+    """Every custom property of the object and its pose bones, as one comparable string."""
+    def plain(v):
+        return v.to_list() if hasattr(v, "to_list") else (v.to_dict() if hasattr(v, "to_dict") else v)
+    out = {f"object[{k}]": plain(obj[k]) for k in obj.keys()}
+    for pb in obj.pose.bones:
+        for k in pb.keys():
+            out[f"{pb.name}[{k}]"] = plain(pb[k])
+    return json.dumps(out, sort_keys=True, default=str)
+
+
+def evaluated_clip(addon, obj, mapping, frames, fps: float, posed=None):
+    """The motion Blender evaluates (constraints included) at scene `frames`, read back into
+    an SMPL-space Clip through the native Retarget of `mapping` on `obj`: what renders,
+    independent of the F-curves the add-on wrote. `posed`: another armature object with the
+    same bones at the same rest whose evaluated pose is read instead (a generated Rigify
+    rig read on its DEF- skeleton, `obj`). Returns (clip, RigIO)."""
+    rio = addon.rig_io.RigIO(obj, mapping)
+    posed = posed or obj
+    scene = bpy.context.scene
+    rest = rio.rest_orientations
+    T, J = len(frames), len(rio.names)
+    local = np.empty((T, J, 3, 3))
+    positions = np.empty((T, 3))
+    for t, f in enumerate(frames):
+        scene.frame_set(int(f))
+        ev = posed.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        world = np.array([np.array(ev.pose.bones[n].matrix)[:3, :3] for n in rio.names])
+        u, _, vt = np.linalg.svd(world)  # pose matrices may carry scale: keep their rotation
+        world = u @ vt
+        for j, p in enumerate(rio.parents):
+            if p < 0:
+                local[t, j] = rest[j].T @ world[j]
+            else:
+                local[t, j] = (rest[p].T @ rest[j]).T @ world[p].T @ world[j]
+        positions[t] = tuple(ev.pose.bones[rio.names[0]].head)
+    return rio.retarget.to_smpl(fps, positions, local), rio
+
+
+def smpl_local_angles(a, b, joints) -> dict:
+    """Per SMPL joint name: geodesic angles (degrees, per frame) between the local rotations
+    of two Clips."""
+    import dancelm_native as dn
+
+    names = list(dn.smpl_joint_names())
+    ra, rb = np.asarray(a.rotations), np.asarray(b.rotations)
+    out = {}
+    for joint in joints:
+        j = names.index(joint)
+        ma = np.array([dn.axis_angle_to_matrix(v) for v in ra[:, j]])
+        mb = np.array([dn.axis_angle_to_matrix(v) for v in rb[:, j]])
+        out[joint] = angle_between(ma, mb)
+    return out
+
+
+def quantization_bound_deg(addon, model_path: str, joint: str) -> float:
+    """Half a bin on each axis-angle channel of `joint`, as an angle (the tokenizer's error)."""
+    tok = addon.models.load(model_path).tokenizer
+    spec = json.loads(tok.spec_json())
+    half = {c["name"]: (c["hi"] - c["lo"]) / spec["bins"] / 2 for c in spec["channels"]}
+    return math.degrees(math.sqrt(sum(half[f"{joint}.{x}"] ** 2 for x in "xyz")))
+
+
+def unkeyed_channels(addon, obj, action, bones, location_bones, frames) -> list:
+    """'bone.attribute[i]' for each rotation channel of `bones` (in the bone's mode) and
+    location channel of `location_bones` that lacks a key on some frame of `frames`."""
+    fcurves = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(action, obj)}
+    missing = []
+    want = set(int(f) for f in frames)
+    for bone in bones:
+        attr, count = addon.rig_io.rotation_path(obj.pose.bones[bone])
+        channels = [(attr, i) for i in range(count)] + \
+            ([("location", i) for i in range(3)] if bone in location_bones else [])
+        for attr, i in channels:
+            fc = fcurves.get((addon.rig_io.bone_path(bone, attr), i))
+            keyed = set()
+            if fc is not None:
+                co = np.empty(2 * len(fc.keyframe_points))
+                fc.keyframe_points.foreach_get("co", co)
+                keyed = set(np.round(co[0::2]).astype(int).tolist())
+            if not want <= keyed:
+                missing.append(f"{bone}.{attr}[{i}]")
+    return missing
+
+
+class Recorder:
+    """Stands in for a UILayout: records labels, props (with the value shown) and
+    operator buttons, so a test can read what a panel draws."""
+    def __init__(self, log):
+        self.log = log
+        self.enabled = True
+        self.scale_y = 1.0
+
+    def _child(self, *a, **k):
+        return Recorder(self.log)
+
+    row = column = box = split = grid_flow = column_flow = _child
+
+    def label(self, text="", **k):
+        self.log["labels"].append(text)
+
+    def prop(self, data, name, **k):
+        self.log["props"].append(name)
+
+    def prop_search(self, data, name, search_data, search_name, **k):
+        self.log["searches"].append([getattr(data, "joint", name), getattr(data, name)])
+
+    def operator(self, idname, **k):
+        props = OperatorProps(idname)
+        self.log["operators"].append(props)
+        return props
+
+
+class OperatorProps:
+    """An operator button's properties, refusing names the operator does not have."""
+    def __init__(self, idname):
+        module, name = idname.split(".")
+        rna = getattr(getattr(bpy.ops, module), name).get_rna_type()
+        object.__setattr__(self, "idname", idname)
+        object.__setattr__(self, "values", {})
+        object.__setattr__(self, "_names", set(rna.properties.keys()))
+
+    def __setattr__(self, name, value):
+        if name not in self._names:
+            raise AttributeError(f"{self.idname} has no property '{name}'")
+        self.values[name] = value
+
+
+def draw_panel(panel_class, context=None) -> dict:
+    """What a panel's draw() puts on a recording layout."""
+    log = {"labels": [], "props": [], "searches": [], "operators": []}
+    panel_class.draw(type("PanelSelf", (), {"layout": Recorder(log)})(), context or bpy.context)
+    return log
+
+
+PRIMARY_CHILD = {"pelvis": "spine1", "spine3": "neck"}
+
+
+def smpl_world(clip) -> np.ndarray:
+    """(T,24,3,3) world rotations of a Clip (SMPL forward kinematics)."""
+    import dancelm_native as dn
+
+    parents = list(dn.smpl_parents())
+    rot = np.asarray(clip.rotations)
+    local = np.array([[dn.axis_angle_to_matrix(v) for v in frame] for frame in rot])
+    world = np.empty_like(local)
+    for j, p in enumerate(parents):
+        world[:, j] = local[:, j] if p < 0 else world[:, p] @ local[:, j]
+    return world
+
+
+def smpl_ancestors(joint: str) -> list:
+    import dancelm_native as dn
+
+    names, parents = list(dn.smpl_joint_names()), list(dn.smpl_parents())
+    out, p = [], parents[names.index(joint)]
+    while p >= 0:
+        out.append(names[p])
+        p = parents[p]
+    return out
+
+
+def primary_child(joint: str) -> str:
+    import dancelm_native as dn
+
+    names, parents = list(dn.smpl_joint_names()), list(dn.smpl_parents())
+    kids = [names[k] for k, p in enumerate(parents) if p == names.index(joint)]
+    return PRIMARY_CHILD.get(joint, kids[0] if kids else "")
+
+
+def kept_relative(clip, joint: str, kept, skip=()) -> tuple:
+    """(T,3,3) rotation of SMPL `joint` relative to its nearest ancestor among `kept` and
+    not in `skip` (the tokenizer's joints: a joint it drops folds into the joint below, so
+    that is what a controlled joint holds), and (T,3) the direction of its bone in that
+    frame."""
+    import dancelm_native as dn
+
+    names, parents = list(dn.smpl_joint_names()), list(dn.smpl_parents())
+    offsets = np.asarray(dn.smpl_offsets())
+    world = smpl_world(clip)
+    j = names.index(joint)
+    a = parents[j]
+    while a >= 0 and (names[a] not in kept or names[a] in skip):
+        a = parents[a]
+    rel = world[:, j] if a < 0 else np.einsum("tba,tbc->tac", world[:, a], world[:, j])
+    kids = [k for k, p in enumerate(parents) if p == j]
+    k = names.index(PRIMARY_CHILD[joint]) if joint in PRIMARY_CHILD else kids[0]
+    d = rel @ offsets[k]
+    return rel, d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def bone_direction_cosines(a, b, joints) -> dict:
+    """Per SMPL joint: mean cosine between the world directions of its bone (towards its
+    primary child) in two Clips."""
+    import dancelm_native as dn
+
+    names, parents = list(dn.smpl_joint_names()), list(dn.smpl_parents())
+    offsets = np.asarray(dn.smpl_offsets())
+    wa, wb = smpl_world(a), smpl_world(b)
+    out = {}
+    for joint in joints:
+        j = names.index(joint)
+        kids = [k for k, p in enumerate(parents) if p == j]
+        if not kids:
+            continue
+        k = names.index(PRIMARY_CHILD[joint]) if joint in PRIMARY_CHILD else kids[0]
+        da, db = wa[:, j] @ offsets[k], wb[:, j] @ offsets[k]
+        cos = np.sum(da * db, axis=1) / np.linalg.norm(da, axis=1) / np.linalg.norm(db, axis=1)
+        out[joint] = float(cos.mean())
+    return out

@@ -180,6 +180,20 @@ def run_rig(label, obj, judge_preset=None, clip=None, frames=None, in_place_chec
         entry["control_other_dance_worst_mean"] = min(v["mean"] for v in other.values())
     entry["readback_max_deg"], entry["readback_trans_max_m"] = read_back_error(
         rio, action, clip, scene_frames, skip=entry["folded"])
+    if label == "rigify_generated":  # root motion: on the torso control, and the DEF- pelvis follows it
+        entry["root_motion_bone"] = rio.root_motion_bone
+        entry["location_keyed_bones"] = sorted({fc.data_path.split('"')[1] for fc in
+                                                addon.action_compat.action_fcurves(action, obj)
+                                                if fc.data_path.endswith(".location")})
+        err = []
+        for f in frames:
+            scene.frame_set(f)
+            ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+            head = np.array(ev.pose.bones["DEF-spine"].head)  # armature space, as the Clip's place
+            smpl = (rio.unit_scale / rio.retarget.root_scale) * (rio.axis_conversion @ head)
+            err.append(float(np.abs(smpl - np.asarray(clip.trans)[f - 1]).max()))
+        entry["def_pelvis_trans_max_err_m"] = max(err)
+        entry["trans_range_m"] = float(np.ptp(np.asarray(clip.trans), axis=0).max())
     if in_place_check:
         mapping.in_place = True
         still = rig_io.RigIO(obj, mapping)

@@ -1,12 +1,11 @@
 """Scenario: a Mixamo rig's detected mapping is kept on the armature, edited (one joint
 unmapped, in place on), saved to JSON with the operator, survives saving and reopening the
 .blend file, loads onto another rig from the JSON, and bad JSON is a clear error; the
-mapping panel shows the kept mapping's count."""
+main panel shows the kept mapping, per joint."""
 import json
 import os
 import random
 import sys
-from types import SimpleNamespace
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy  # noqa: E402
@@ -58,35 +57,24 @@ try:
     store.from_dict(bad, [b.name for b in obj.data.bones])
 except ValueError as e:
     result["bad_bone_error"] = str(e)
+bad["joints"]["neck"] = {"bone": "mixamorig:Neck"}
+bad["root_motion"] = "mixamorig:Hips"
+result["root_motion_round_trip"] = store.to_dict(store.from_dict(bad, [b.name for b in obj.data.bones]))["root_motion"]
+bad["root_motion"] = "no_such_control"
+try:
+    store.from_dict(bad, [b.name for b in obj.data.bones])
+except ValueError as e:
+    result["bad_root_motion_error"] = str(e)
 try:
     store.from_dict({"joints": {}}, None)
 except ValueError as e:
     result["bad_format_error"] = str(e)
 
 
-class Recorder:
-    def __init__(self, log):
-        self.log = log
-
-    def _child(self, *a, **k):
-        return Recorder(self.log)
-
-    row = column = box = _child
-
-    def label(self, text="", **k):
-        self.log.append(text)
-
-    def prop(self, *a, **k):
-        pass
-
-    prop_search = prop
-
-    def operator(self, *a, **k):
-        return SimpleNamespace()
-
-
-labels = []
-context = SimpleNamespace(scene=SimpleNamespace(dancelm=SimpleNamespace(armature=obj)), active_object=obj)
-addon.mapping_panel.DANCELM_PT_rig_mapping.draw(SimpleNamespace(layout=Recorder(labels)), context)
-result["panel_labels"] = labels
+# The main panel shows the kept mapping (the one generation uses), per joint, editable.
+bpy.context.scene.dancelm.armature = obj
+bpy.context.scene.dancelm.show_mapping = True
+drawn = common.draw_panel(addon.panel.DANCELM_PT_panel)
+result["panel_labels"] = drawn["labels"]
+result["panel_searches"] = drawn["searches"]
 common.finish(args, result)
