@@ -36,47 +36,7 @@ s.variations = 2
 s.show_mapping = True
 
 
-class Recorder:
-    """Stands in for a UILayout: records labels, props and operator buttons."""
-    def __init__(self, log):
-        self.log = log
-        self.enabled = True
-        self.scale_y = 1.0
-
-    def _child(self, *a, **k):
-        return Recorder(self.log)
-
-    row = column = box = split = grid_flow = column_flow = _child
-
-    def label(self, text="", **k):
-        self.log["labels"].append(text)
-
-    def prop(self, data, name, **k):
-        self.log["props"].append(name)
-
-    def operator(self, idname, **k):
-        props = OperatorProps(idname)
-        self.log["operators"].append(props)
-        return props
-
-
-class OperatorProps:
-    def __init__(self, idname):
-        cls = bpy.types.DANCELM_OT_generate_continuation
-        assert idname == cls.bl_idname, idname
-        object.__setattr__(self, "values", {})
-        object.__setattr__(self, "_names", set(cls.bl_rna.properties.keys()) |
-                           set(getattr(cls, "__annotations__", {})))
-
-    def __setattr__(self, name, value):
-        if name not in self._names:
-            raise AttributeError(f"the operator has no property '{name}'")
-        self.values[name] = value
-
-
-log = {"labels": [], "props": [], "operators": []}
-panel_self = type("PanelSelf", (), {"layout": Recorder(log)})()
-addon.panel.DANCELM_PT_panel.draw(panel_self, bpy.context)
+log = common.draw_panel(addon.panel.DANCELM_PT_panel)
 result["labels"] = log["labels"]
 result["props"] = log["props"]
 button = log["operators"][0].values
