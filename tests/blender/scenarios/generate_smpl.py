@@ -46,20 +46,8 @@ result["metadata"] = new["dancelm"].to_dict() if hasattr(new["dancelm"], "to_dic
 gen = list(range(25, 25 + frames))
 mapping = addon.rig_map.detect([b.name for b in obj.data.bones])
 fcurves = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(new, obj)}
-missing_keys = []
-for joint, bone in mapping.bones.items():
-    pb = obj.pose.bones[bone]
-    attr, count = addon.rig_io.rotation_path(pb)
-    channels = [(attr, i) for i in range(count)] + ([("location", i) for i in range(3)] if joint == "pelvis" else [])
-    for attr, i in channels:
-        fc = fcurves.get((addon.rig_io.bone_path(bone, attr), i))
-        keyed = set()
-        if fc is not None:
-            co = np.empty(2 * len(fc.keyframe_points))
-            fc.keyframe_points.foreach_get("co", co)
-            keyed = set(np.round(co[0::2]).astype(int).tolist())
-        if not set(gen) <= keyed:
-            missing_keys.append(f"{bone}.{attr}[{i}]")
+missing_keys = common.unkeyed_channels(addon, obj, new, list(mapping.bones.values()),
+                                       [mapping.bones["pelvis"]], gen)
 result["mapped_bones"] = len(mapping.bones)
 result["missing_keys"] = missing_keys
 
