@@ -1,12 +1,16 @@
 """The dancelm model file: one .safetensors file (docs/FORMAT.md, section "Model file").
 
-Tensors: the GPT's state_dict (scripts/model.py names, float32; the output layer is tied
-to `transformer.wte.weight` and not stored twice). `__metadata__` (a string -> string map):
+Tensors: the network's state_dict, float32 or (an option) float16: the flat GPT's
+(scripts/model.py names; the output layer is tied to `transformer.wte.weight` and not
+stored twice) or the frame-level model's (scripts/frame_model.py names).
+`__metadata__` (a string -> string map):
 
     format          "dancelm-model"
-    format_version  "1"
+    format_version  "2" (version 1 files, flat GPTs without an architecture, still load)
     tokenizer       the tokenizer spec, in TokenizerSpec::to_json form
-    model_config    JSON: vocab_size, block_size, n_layer, n_head, n_embd
+    model_config    JSON: architecture ("gpt" or "frame") and its sizes: vocab_size,
+                    block_size, n_layer, n_head, n_embd for gpt; FrameConfig's fields for
+                    frame
     conditioning    JSON: group -> list of values (the tokenizer's conditioning vocabulary)
     provenance      JSON: free-form facts about how the weights came to be (data, steps,
                     bits_per_frame, seed, created, ...)
@@ -24,11 +28,33 @@ import torch
 from safetensors import safe_open
 from safetensors.torch import save_file
 
+from frame_model import FrameConfig, FrameLM
 from model import GPT, GPTConfig
 
 FORMAT_NAME = "dancelm-model"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 MODEL_CONFIG_FIELDS = ("vocab_size", "block_size", "n_layer", "n_head", "n_embd")
+STORAGE_DTYPES = {"float32": torch.float32, "float16": torch.float16}
+
+
+def model_config_of(model) -> dict:
+    """The `model_config` metadata of a network (training-only fields left out)."""
+    if isinstance(model, FrameLM):
+        cfg = model.config.to_dict()
+        cfg.pop("dropout")
+        return cfg
+    return {"architecture": "gpt", **{k: getattr(model.config, k) for k in MODEL_CONFIG_FIELDS}}
+
+
+def network_for(model_config: dict):
+    """An untrained network for a `model_config` (either architecture)."""
+    cfg = dict(model_config)
+    arch = cfg.pop("architecture", "gpt")
+    if arch == "frame":
+        return FrameLM(FrameConfig.from_dict({"architecture": "frame", **cfg}))
+    if arch != "gpt":
+        raise ValueError(f"model_config: unknown architecture {arch!r} (expected 'gpt' or 'frame')")
+    return GPT(GPTConfig.from_dict(cfg))
 
 
 def conditioning_of(tokenizer_spec: dict) -> dict:
@@ -36,11 +62,14 @@ def conditioning_of(tokenizer_spec: dict) -> dict:
     return {group: list(values) for group, values in tokenizer_spec.get("conditions", {}).items()}
 
 
-def write_model_file(path: str, model: GPT, tokenizer_spec_json: str,
-                     provenance: dict | None = None) -> None:
-    """Writes `model` with its tokenizer spec to `path` (through a temporary file)."""
+def write_model_file(path: str, model, tokenizer_spec_json: str,
+                     provenance: dict | None = None, dtype: str = "float32") -> None:
+    """Writes `model` (GPT or FrameLM) with its tokenizer spec to `path` (through a temporary
+    file). dtype "float16" halves the file (the native reader widens to float32 on load)."""
+    if dtype not in STORAGE_DTYPES:
+        raise ValueError(f"storage dtype must be one of {sorted(STORAGE_DTYPES)}, got {dtype!r}")
     spec = json.loads(tokenizer_spec_json)
-    cfg = {k: getattr(model.config, k) for k in MODEL_CONFIG_FIELDS}
+    cfg = model_config_of(model)
     metadata = {
         "format": FORMAT_NAME,
         "format_version": str(FORMAT_VERSION),
@@ -49,7 +78,7 @@ def write_model_file(path: str, model: GPT, tokenizer_spec_json: str,
         "conditioning": json.dumps(conditioning_of(spec)),
         "provenance": json.dumps(provenance or {}, sort_keys=True),
     }
-    tensors = {name: t.detach().to(torch.float32).contiguous().clone()
+    tensors = {name: t.detach().to(STORAGE_DTYPES[dtype]).contiguous().clone()
                for name, t in model.state_dict().items()}
     directory = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".safetensors", dir=directory)
@@ -89,15 +118,17 @@ def read_metadata(path: str) -> dict:
     return out
 
 
-def read_model_file(path: str) -> tuple[GPT, dict]:
-    """(model in eval mode, metadata as read_metadata returns it)."""
+def read_model_file(path: str):
+    """(model in eval mode: a GPT or a FrameLM, metadata as read_metadata returns it)."""
     meta = read_metadata(path)
-    config = GPTConfig.from_dict(meta["model_config"])
-    model = GPT(config)
+    try:
+        model = network_for(meta["model_config"])
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
     state = {}
     with safe_open(path, framework="pt") as f:
         for name in f.keys():
-            state[name] = f.get_tensor(name)
+            state[name] = f.get_tensor(name).to(torch.float32)
     missing, unexpected = model.load_state_dict(state, strict=False)
     if missing or unexpected:
         raise ValueError(f"{path}: tensors missing {sorted(missing)}, unexpected "

@@ -11,7 +11,11 @@ Two ways to cut a long sequence into windows:
 
 Both score every token after the conditioning prefix (each frame's channels and its
 separator) with the full softmax, in bits. Names to import: window_capacity, sliding_token_bits,
-block_token_bits, with_conditions, per_channel_bits, bits_report.
+block_token_bits, with_conditions, per_channel_bits, bits_report, sequence_token_bits.
+
+The frame-level model (scripts/frame_model.py) is scored by `sequence_token_bits` through
+frame_training's frame-window versions of the same two rules; it pays nothing for
+separators (they are implied), so their slot holds zeros.
 """
 from __future__ import annotations
 
@@ -117,3 +121,24 @@ def bits_report(tokenizer, channel_totals: np.ndarray, frames: int) -> dict:
             "bits_per_frame": float(channel_totals.sum() / frames),
             "per_joint_bits_per_frame": {k: float(v) for k, v in per_joint.items()},
             "separator_bits_per_frame": float(channel_totals[len(names)] / frames)}
+
+
+def sequence_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cpu",
+                        sliding: bool = True, max_frames: int | None = None) -> np.ndarray:
+    """Bits of every token after the prefix (frames * tpf, separators included) under
+    either architecture: the flat GPT or the frame-level model."""
+    from frame_model import FrameLM
+    if isinstance(model, FrameLM):
+        from frame_training import frame_block_bits, frame_sliding_bits
+        channels = tpf - 1
+        if sliding:
+            bits = frame_sliding_bits(model, seq, prefix, channels)
+            if max_frames is not None:
+                bits = bits[:max_frames]
+        else:
+            bits = frame_block_bits(model, seq, prefix, channels, max_frames=max_frames)
+        return np.concatenate([bits, np.zeros((len(bits), 1))], axis=1).reshape(-1)
+    if sliding:
+        bits = sliding_token_bits(model, seq, prefix, tpf, device)
+        return bits if max_frames is None else bits[: max_frames * tpf]
+    return block_token_bits(model, seq, prefix, tpf, device, max_frames=max_frames)

@@ -39,10 +39,13 @@ import time
 import numpy as np
 import torch
 
+from frame_model import (FRAME_CONFIGS, FrameLM, fit_linear_paths, frame_config_for,
+                         linear_path_parameters)
+from frame_training import FrameSampler
 from model import CONFIGS, GPT, config_for
 from model_file import write_model_file
 from prepare_data import Corpus, DataError
-from scoring import block_token_bits, per_channel_bits, sliding_token_bits, with_conditions
+from scoring import per_channel_bits, sequence_token_bits, with_conditions
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -156,11 +159,8 @@ def validate(model, corpus: Corpus, clips: list[dict], conditioned: bool, device
         seq = corpus.sequence(clip)
         if not conditioned:
             seq = with_conditions(seq, none_prefix)
-        if sliding:
-            bits = sliding_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device)
-        else:
-            bits = block_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device,
-                                    max_frames=budget)
+        bits = sequence_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device,
+                                   sliding=sliding, max_frames=None if sliding else budget)
         frames = len(bits) // tok.tokens_per_frame
         total_bits += float(per_channel_bits(bits, tok.tokens_per_frame).sum())
         total_frames += frames
@@ -209,12 +209,64 @@ def setup_threads(args) -> None:
         torch.set_num_threads(args.threads or os.cpu_count() or 1)
 
 
-def make_optimizer(model: GPT, args) -> torch.optim.Optimizer:
-    decay = [p for n, p in model.named_parameters() if p.dim() >= 2]
-    no_decay = [p for n, p in model.named_parameters() if p.dim() < 2]
-    return torch.optim.AdamW([{"params": decay, "weight_decay": args.weight_decay},
-                              {"params": no_decay, "weight_decay": 0.0}],
-                             lr=args.lr, betas=(0.9, 0.95), eps=1e-8)
+def make_optimizer(model, args) -> torch.optim.Optimizer:
+    """AdamW, weight decay on matrices only. The frame model's linear location path gets
+    its own group: no decay, and --linear-lr-scale times the learning rate (lr_scale)."""
+    linear = {id(p) for p in linear_path_parameters(model)} if isinstance(model, FrameLM) else set()
+    params = [(n, p) for n, p in model.named_parameters() if id(p) not in linear]
+    decay = [p for n, p in params if p.dim() >= 2]
+    no_decay = [p for n, p in params if p.dim() < 2]
+    groups = [{"params": decay, "weight_decay": args.weight_decay, "lr_scale": 1.0},
+              {"params": no_decay, "weight_decay": 0.0, "lr_scale": 1.0}]
+    if linear:
+        groups.append({"params": linear_path_parameters(model), "weight_decay": 0.0,
+                       "lr_scale": args.linear_lr_scale})
+    return torch.optim.AdamW(groups, lr=args.lr, betas=(0.9, 0.95), eps=1e-8)
+
+
+def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
+    """(model, its config, window in frames) for --config: a flat GPT (CONFIGS) or a
+    frame-level model (FRAME_CONFIGS), initialised as the options say."""
+    tok = corpus.tokenizer
+    torch.manual_seed(args.seed)
+    if args.config in FRAME_CONFIGS:
+        overrides = {"dropout": args.dropout}
+        for key in ("block_frames", "mixtures", "linear_frames"):
+            if getattr(args, key) is not None:
+                overrides[key] = getattr(args, key)
+        if args.softmax is not None:
+            overrides["softmax"] = args.softmax == "on"
+        cfg = frame_config_for(args.config, tok.vocab_size, tok.channels, tok.bins,
+                               tok.prefix_length, **overrides)
+        model = FrameLM(cfg)
+        if cfg.linear_frames and not args.no_linear_init:
+            fit = fit_linear_paths(model, [corpus.frame_bins(c) for c in train_clips])
+            log.line(f"linear location path fitted by ridge on {fit['frames']:,} train frames "
+                     f"(median logistic scale {fit['median_scale_bins']:.2f} bins)")
+        return model, cfg, cfg.block_frames
+    overrides = {"dropout": args.dropout}
+    if args.block_size:
+        overrides["block_size"] = args.block_size
+    cfg = config_for(args.config, tok.vocab_size, **overrides)
+    model = GPT(cfg)
+    if not args.plain_init:
+        init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, args.seed)
+    capacity = (cfg.block_size - tok.prefix_length - (tok.tokens_per_frame - 1)) // tok.tokens_per_frame
+    return model, cfg, capacity
+
+
+def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int):
+    """(loss to minimise, its bits/frame) of one training batch, either architecture."""
+    batch = [t.to(device) for t in sampler.batch(args.batch, conditioned, args.cond_dropout)]
+    if isinstance(sampler, FrameSampler):
+        prefix, bins, valid, order = batch
+        log_p = model_fwd(prefix, bins, order)  # (B, F, C) nats
+        w = valid.to(log_p.dtype)
+        loss = -(log_p.sum(-1) * w).sum() / w.sum().clamp(min=1.0)  # nats per frame
+        return loss, float(loss.detach()) / math.log(2.0)
+    x, y = batch
+    _, loss = model_fwd(x, y)  # nats per token
+    return loss, float(loss.detach()) * tpf / math.log(2.0)
 
 
 def save_checkpoint(path: str, state: dict) -> None:
@@ -265,9 +317,11 @@ def train(args) -> dict:
     train_clips = corpus.split("train")
     val_clips = corpus.split("val")
     finetune_clips = [c for c in train_clips
-                      if args.finetune_source in (None, c["source"])]
+                      if args.finetune_source in (None, c["source"])
+                      and args.finetune_category in (None, c.get("category"))]
     if not finetune_clips:
-        raise DataError(f"{args.corpus}: no train clips from source '{args.finetune_source}'")
+        raise DataError(f"{args.corpus}: no train clips from source '{args.finetune_source}'"
+                        f" and category '{args.finetune_category}'")
 
     ckpt_path = os.path.join(args.out, CHECKPOINT)
     resume = args.resume and os.path.exists(ckpt_path)
@@ -278,18 +332,18 @@ def train(args) -> dict:
             if getattr(args, key) != saved.get(key):
                 log.line(f"resume: --{key} {getattr(args, key)} replaces {saved.get(key)}")
 
-    overrides = {"dropout": args.dropout}
-    if args.block_size:
-        overrides["block_size"] = args.block_size
-    cfg = config_for(args.config, tok.vocab_size, **overrides)
-    torch.manual_seed(args.seed)
-    model = GPT(cfg)
-    if not args.plain_init:
-        init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, args.seed)
+    model, cfg, window_frames = build_model(args, corpus, train_clips,
+                                            log if state is None else Log(args.out, False))
     model = model.to(device)
     optimizer = make_optimizer(model, args)
-    pre_sampler = Sampler(corpus, train_clips, cfg.block_size, args.seed * 1000 + rank)
-    fine_sampler = Sampler(corpus, finetune_clips, cfg.block_size, args.seed * 1000 + 500 + rank)
+    if isinstance(model, FrameLM):
+        def make_sampler(clips, seed):
+            return FrameSampler(corpus, clips, cfg.block_frames, seed, args.canonical_fraction)
+    else:
+        def make_sampler(clips, seed):
+            return Sampler(corpus, clips, cfg.block_size, seed)
+    pre_sampler = make_sampler(train_clips, args.seed * 1000 + rank)
+    fine_sampler = make_sampler(finetune_clips, args.seed * 1000 + 500 + rank)
     step, elapsed, history = 0, 0.0, []
     if state is not None:
         model.load_state_dict(state["model"])
@@ -310,8 +364,8 @@ def train(args) -> dict:
                 else torch.autocast(device.type, enabled=False))
 
     if main_rank:
-        log.line(f"config {args.config}: {model.num_params():,} parameters, block "
-                 f"{cfg.block_size}, vocab {cfg.vocab_size}; {len(train_clips)} train clips "
+        log.line(f"config {args.config}: {model.num_params():,} parameters, window "
+                 f"{window_frames} frames, vocab {cfg.vocab_size}; {len(train_clips)} train clips "
                  f"({sum(c['frames'] for c in train_clips):,} frames), {len(val_clips)} val "
                  f"clips; device {device}, threads {torch.get_num_threads()}, compile "
                  f"{args.compile}, bf16 {args.bf16}, world {world}")
@@ -324,7 +378,9 @@ def train(args) -> dict:
             return step_ / args.steps
         return elapsed_ / budget_s
 
-    tokens_per_step = args.batch * cfg.block_size * world
+    # Frames (and tokens, separators included) one step trains on, for the throughput log.
+    frames_per_step = args.batch * window_frames * world
+    tokens_per_step = frames_per_step * tok.tokens_per_frame
     bar = tqdm(total=args.steps or int(budget_s), initial=step if args.steps else int(elapsed),
                unit="step" if args.steps else "s", disable=not main_rank or args.no_progress,
                desc="training")
@@ -341,12 +397,11 @@ def train(args) -> dict:
             break
         lr, phase = lr_at(progress, args)
         for g in optimizer.param_groups:
-            g["lr"] = lr
+            g["lr"] = lr * g.get("lr_scale", 1.0)
         sampler = pre_sampler if phase == "pretrain" else fine_sampler
-        x, y = sampler.batch(args.batch, phase == "finetune", args.cond_dropout)
-        x, y = x.to(device), y.to(device)
         with autocast:
-            _, loss = fwd(x, y)
+            loss, bpf = batch_loss(fwd, sampler, args, phase == "finetune", device,
+                                   tok.tokens_per_frame)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         grad_norm = torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)
@@ -355,7 +410,6 @@ def train(args) -> dict:
         now = time.time()
         elapsed += now - t_last
         t_last = now
-        bpf = float(loss.detach()) * tok.tokens_per_frame / math.log(2.0)
         window_bits += bpf
         window_n += 1
         if args.steps:
@@ -371,11 +425,13 @@ def train(args) -> dict:
         if main_rank and (step % args.log_every == 0 or last):
             rec = {"step": step, "phase": phase, "lr": lr, "train_bpf": window_bits / window_n,
                    "grad_norm": float(grad_norm), "elapsed_s": elapsed,
-                   "tokens_per_s": tokens_per_step * step / max(elapsed, 1e-9)}
+                   "tokens_per_s": tokens_per_step * step / max(elapsed, 1e-9),
+                   "frames_per_s": frames_per_step * step / max(elapsed, 1e-9)}
             history.append(rec)
             log.metric(rec)
             log.line(f"step {step} {phase} lr {lr:.2e} train {rec['train_bpf']:.2f} bits/frame "
-                     f"grad {rec['grad_norm']:.2f} ({rec['tokens_per_s']:.0f} tokens/s)")
+                     f"grad {rec['grad_norm']:.2f} ({rec['tokens_per_s']:.0f} tokens/s, "
+                     f"{rec['frames_per_s']:.0f} frames/s)")
             window_bits, window_n = 0.0, 0
         if main_rank and val_clips and (step % args.val_every == 0 or last):
             t0 = time.time()
@@ -413,7 +469,7 @@ def train(args) -> dict:
     return result
 
 
-def export(model: GPT, corpus: Corpus, args, step: int, elapsed: float, log: Log, device) -> dict:
+def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, device) -> dict:
     """Writes the model file with provenance; returns the final validation figures."""
     model.eval()
     val_clips = corpus.split("val")
@@ -454,7 +510,7 @@ def export(model: GPT, corpus: Corpus, args, step: int, elapsed: float, log: Log
         "bits_per_frame_split": "val",
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
-    write_model_file(args.export, model, corpus.spec_json, provenance)
+    write_model_file(args.export, model, corpus.spec_json, provenance, dtype=args.export_dtype)
     log.line(f"exported {args.export}")
     return figures
 
@@ -465,13 +521,31 @@ def parse_args(argv=None):
                                 epilog="\n".join(__doc__.splitlines()[1:]))
     p.add_argument("--corpus", required=True)
     p.add_argument("--out", required=True, help="run folder (log, checkpoint, plot)")
-    p.add_argument("--config", choices=sorted(CONFIGS), default="tiny")
+    p.add_argument("--config", choices=sorted(CONFIGS) + sorted(FRAME_CONFIGS), default="tiny",
+                   help="flat GPT sizes (tiny, demo, paper) or frame-level model sizes "
+                        "(frame-tiny, frame-demo, frame-paper)")
     p.add_argument("--steps", type=int, default=0, help="total steps (0: set by --max-minutes)")
     p.add_argument("--max-minutes", type=float, default=0.0)
     p.add_argument("--stop-after", type=int, default=0,
                    help="stop (with a checkpoint) after this step, as if interrupted")
     p.add_argument("--batch", type=int, default=8)
     p.add_argument("--block-size", type=int, default=0, help="override the config's window")
+    p.add_argument("--block-frames", type=int, default=None,
+                   help="frame model: override the config's window in frames")
+    p.add_argument("--mixtures", type=int, default=None,
+                   help="frame model: logistic components per channel (0: softmax only)")
+    p.add_argument("--softmax", choices=["on", "off"], default=None,
+                   help="frame model: free logits over the bins (with mixtures: added to them)")
+    p.add_argument("--linear-frames", type=int, default=None,
+                   help="frame model: previous frames in the linear location path (0: none)")
+    p.add_argument("--no-linear-init", action="store_true",
+                   help="frame model: start the location path at the previous value instead "
+                        "of a ridge fit on the train split")
+    p.add_argument("--linear-lr-scale", type=float, default=0.01,
+                   help="frame model: learning-rate factor of the linear location path")
+    p.add_argument("--canonical-fraction", type=float, default=0.5,
+                   help="frame model: share of training windows in canonical channel order "
+                        "(the others put a random subset of joints first)")
     p.add_argument("--lr", type=float, default=6e-4)
     p.add_argument("--min-lr-fraction", type=float, default=0.1)
     p.add_argument("--warmup-fraction", type=float, default=0.05)
@@ -482,12 +556,16 @@ def parse_args(argv=None):
     p.add_argument("--pretrain-fraction", type=float, default=0.5)
     p.add_argument("--cond-dropout", type=float, default=0.25)
     p.add_argument("--finetune-source", default=None)
+    p.add_argument("--finetune-category", default=None,
+                   help="finetune on the train clips of this category only (e.g. dance)")
     p.add_argument("--val-every", type=int, default=200)
     p.add_argument("--val-frames", type=int, default=0, help="validation frames (0: all)")
     p.add_argument("--log-every", type=int, default=10)
     p.add_argument("--ckpt-every", type=int, default=200)
     p.add_argument("--resume", action="store_true")
     p.add_argument("--export", help="model file to write at the end (.safetensors)")
+    p.add_argument("--export-dtype", choices=["float32", "float16"], default="float32",
+                   help="storage of the exported weights (float16 halves the file)")
     p.add_argument("--no-final-eval", action="store_true",
                    help="skip the final sliding-window validation")
     p.add_argument("--final-unconditioned", action="store_true",

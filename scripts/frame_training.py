@@ -1,0 +1,147 @@
+"""Training windows and scoring for the frame-level model (scripts/frame_model.py).
+
+- `FrameSampler`: random training windows of `block_frames` frames from a corpus split, as
+  (prefix ids, frame bins, valid frames, channel orders): the same layout the native
+  sampler's window holds, with conditioning dropout and random controlled-first orders.
+- `frame_sliding_bits`: bits of every channel of every frame under the native scorer's
+  sliding-window rule (docs/FORMAT.md, "Windows longer than the window", with one
+  temporal position per frame), so it matches `dancelm score`.
+- `frame_block_bits`: consecutive non-overlapping windows, cheaper, for validation during
+  training.
+
+Names to import: FrameSampler, joint_groups, frame_sliding_bits, frame_block_bits,
+frame_window_capacity.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from frame_model import FrameLM, random_orders
+
+
+def joint_groups(tokenizer) -> list[list[int]]:
+    """Channels of each controllable unit: the root channels (if any), then each joint."""
+    groups = []
+    names = tokenizer.channel_names
+    root = [i for i, n in enumerate(names) if n.startswith("root.")]
+    if root:
+        groups.append(root)
+    for j in tokenizer.joints:
+        groups.append(list(tokenizer.joint_channels(j)))
+    return groups
+
+
+class FrameSampler:
+    """Random windows of whole frames from a corpus split."""
+
+    def __init__(self, corpus, clips: list[dict], block_frames: int, seed: int,
+                 p_canonical: float = 0.5):
+        from prepare_data import DataError
+        if not clips:
+            raise DataError(f"{corpus.folder}: no clips to train on")
+        self.corpus, self.clips = corpus, clips
+        tok = corpus.tokenizer
+        self.P, self.C = tok.prefix_length, tok.channels
+        self.frames = block_frames
+        self.none_prefix = np.asarray(tok.prefix({}), dtype=np.int64)
+        self.groups = joint_groups(tok)
+        self.p_canonical = p_canonical
+        n = np.array([c["frames"] for c in clips], dtype=np.float64)
+        self.weights = n / n.sum()
+        self.rng = np.random.default_rng(seed)
+        self._cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _clip(self, i: int):
+        if i not in self._cache:
+            clip = self.clips[i]
+            seq = self.corpus.sequence(clip)
+            self._cache[i] = (seq[: self.P].copy(), self.corpus.frame_bins(clip).astype(np.int64))
+        return self._cache[i]
+
+    def batch(self, size: int, conditioned: bool, cond_dropout: float):
+        F, C, P = self.frames, self.C, self.P
+        prefix = np.zeros((size, P), dtype=np.int64)
+        bins = np.zeros((size, F, C), dtype=np.int64)
+        valid = np.zeros((size, F), dtype=bool)
+        for b in range(size):
+            i = int(self.rng.choice(len(self.clips), p=self.weights))
+            pre, fb = self._clip(i)
+            start = int(self.rng.integers(0, max(1, len(fb) - F + 1)))
+            piece = fb[start: start + F]
+            bins[b, : len(piece)] = piece
+            valid[b, : len(piece)] = True
+            if not conditioned:
+                prefix[b] = self.none_prefix
+            else:
+                prefix[b] = pre
+                drop = self.rng.random(P - 1) < cond_dropout
+                prefix[b, 1:][drop] = self.none_prefix[1:][drop]
+        orders = random_orders(size, self.groups, C, self.rng, self.p_canonical)
+        return (torch.from_numpy(prefix), torch.from_numpy(bins), torch.from_numpy(valid),
+                torch.from_numpy(orders))
+
+
+def frame_window_capacity(block_frames: int, keep: int = 0) -> tuple[int, int]:
+    """(frames before the predicted one that fit, frames kept when sliding): the native
+    ContextWindow with one position per frame."""
+    capacity = block_frames
+    keep = min(keep, capacity) if keep > 0 else max(1, capacity - max(1, capacity // 4))
+    return capacity, keep
+
+
+def _split_sequence(seq: np.ndarray, P: int, C: int):
+    tpf = C + 1
+    frames = (len(seq) - P) // tpf
+    bins = seq[P: P + frames * tpf].reshape(frames, tpf)[:, :C]
+    return np.asarray(seq[:P], dtype=np.int64), np.asarray(bins, dtype=np.int64)
+
+
+@torch.no_grad()
+def _window_bits(model: FrameLM, prefix: np.ndarray, windows: list[np.ndarray], order,
+                 batch: int) -> list[np.ndarray]:
+    out = []
+    C = model.config.channels
+    for s in range(0, len(windows), batch):
+        group = windows[s: s + batch]
+        width = max(len(w) for w in group)
+        x = np.zeros((len(group), width, C), dtype=np.int64)
+        for i, w in enumerate(group):
+            x[i, : len(w)] = w
+        pre = torch.from_numpy(np.tile(prefix, (len(group), 1)))
+        o = None if order is None else torch.as_tensor(order).expand(len(group), C)
+        bits = model.channel_bits(pre, torch.from_numpy(x), o).numpy()
+        out += [bits[i, : len(w)] for i, w in enumerate(group)]
+    return out
+
+
+def frame_sliding_bits(model: FrameLM, seq: np.ndarray, prefix_length: int, channels: int,
+                       keep: int = 0, order=None, batch: int = 4) -> np.ndarray:
+    """(frames, channels) bits of a token sequence, native sliding-window rule."""
+    prefix, bins = _split_sequence(seq, prefix_length, channels)
+    frames = len(bins)
+    capacity, keep = frame_window_capacity(model.config.block_frames, keep)
+    windows, spans = [], []
+    first, k = 0, 0
+    while k < frames:
+        kend = min(frames - 1, first + capacity)
+        windows.append(bins[first: kend + 1])
+        spans.append((first, k, kend))
+        k = kend + 1
+        first = max(first, k - keep)
+    out = np.zeros((frames, channels))
+    for (first, k, kend), bits in zip(spans, _window_bits(model, prefix, windows, order, batch)):
+        out[k: kend + 1] = bits[k - first:]
+    return out
+
+
+def frame_block_bits(model: FrameLM, seq: np.ndarray, prefix_length: int, channels: int,
+                     max_frames: int | None = None, batch: int = 4) -> np.ndarray:
+    """(frames, channels) bits with consecutive non-overlapping windows."""
+    prefix, bins = _split_sequence(seq, prefix_length, channels)
+    if max_frames is not None:
+        bins = bins[:max_frames]
+    F = model.config.block_frames
+    windows = [bins[a: a + F] for a in range(0, len(bins), F)]
+    bits = _window_bits(model, prefix, windows, None, batch)
+    return np.concatenate(bits) if bits else np.zeros((0, channels))
