@@ -1,9 +1,11 @@
-// A loaded dance model: the tokenizer of its file, the native transformer, and the file's
-// metadata (config, conditioning vocabulary, provenance).
+// A loaded dance model: the tokenizer of its file, the native network (a flat GPT or a
+// frame-level model, as the file's architecture says), and the file's metadata (config,
+// conditioning vocabulary, provenance).
 #pragma once
 #include <memory>
 #include <string>
 
+#include "frame_model.h"
 #include "model_file.h"
 #include "tokenizer.h"
 #include "transformer.h"
@@ -19,10 +21,17 @@ class Model {
 
   const std::string& path() const { return path_; }
   const Tokenizer& tokenizer() const { return tokenizer_; }
-  const Transformer& transformer() const { return transformer_; }
-  const ModelConfig& config() const { return transformer_.config(); }
+  Architecture architecture() const { return architecture_; }
+  // The network; each throws dancelm::Error when the model has the other architecture.
+  const Transformer& transformer() const;
+  const FrameModel& frame_model() const;
   int format_version() const { return format_version_; }
   const std::string& provenance_json() const { return provenance_json_; }
+  int64_t parameter_count() const;
+  int64_t weight_bytes() const { return parameter_count() * 4; }  // as fp32
+  int64_t step_weight_bytes() const;
+  kernels::Precision weight_precision() const { return weights_; }
+  int vocab_size() const { return tokenizer_.vocab_size(); }
   // Whole frames that fit in the window after the conditioning prefix.
   int window_frames() const;
   // Everything `dancelm info` shows, as a JSON object.
@@ -34,8 +43,12 @@ class Model {
  private:
   std::string path_;
   int format_version_;
+  Architecture architecture_;
   Tokenizer tokenizer_;
-  Transformer transformer_;
+  std::unique_ptr<Transformer> transformer_;
+  std::unique_ptr<FrameModel> frame_model_;
+  kernels::Precision weights_;
+  std::string config_json_;
   std::string provenance_json_;
 };
 

@@ -10,12 +10,38 @@ namespace dancelm {
 
 const char* const kModelFormatName = "dancelm-model";
 
+const char* architecture_name(Architecture a) { return a == Architecture::kFrame ? "frame" : "gpt"; }
+
 namespace {
 
 std::string shape_text(const std::vector<int64_t>& shape) {
   std::string s = "[";
   for (size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
   return s + "]";
+}
+
+// The architecture a model_config names: "gpt" (also when absent, as in every version-1
+// file) or "frame" (version 2 and later).
+Architecture architecture_of(const std::string& config_text, const std::string& path,
+                             int format_version) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(config_text);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": model_config is not valid JSON: " + e.what());
+  }
+  if (!j.is_object()) throw Error(path + ": model_config is not a JSON object");
+  if (!j.contains("architecture")) return Architecture::kGpt;
+  const auto& a = j["architecture"];
+  if (a == "gpt") return Architecture::kGpt;
+  if (a == "frame") {
+    if (format_version < 2)
+      throw Error(path + ": model_config 'architecture' \"frame\" needs format_version 2 or "
+                  "later, the file says " + std::to_string(format_version));
+    return Architecture::kFrame;
+  }
+  throw Error(path + ": model_config 'architecture' is " + a.dump() +
+              ", expected \"gpt\" or \"frame\"");
 }
 
 const std::string& metadata_field(const SafetensorsFile& file, const std::string& key) {
@@ -53,11 +79,29 @@ ModelFile read_model_file(const std::string& path) {
 
   model.tokenizer_json = metadata_field(file, "tokenizer");
   model.tokenizer = TokenizerSpec::from_json(model.tokenizer_json, path + " (tokenizer)");
-  model.config = ModelConfig::from_json(metadata_field(file, "model_config"), path);
-  const int vocab = Tokenizer(model.tokenizer).vocab_size();
-  if (model.config.vocab_size != vocab)
-    throw Error(path + ": model_config vocab_size " + std::to_string(model.config.vocab_size) +
-                " differs from the tokenizer's vocabulary of " + std::to_string(vocab));
+  const std::string& config_text = metadata_field(file, "model_config");
+  model.architecture = architecture_of(config_text, path, model.format_version);
+  const Tokenizer tokenizer(model.tokenizer);
+  auto must_equal = [&](int got, int want, const char* field, const char* what) {
+    if (got != want)
+      throw Error(path + ": model_config " + field + " " + std::to_string(got) + " differs from " +
+                  what + " " + std::to_string(want));
+  };
+  std::vector<ExpectedTensor> expected;
+  if (model.architecture == Architecture::kFrame) {
+    model.frame_config = FrameConfig::from_json(config_text, path);
+    const FrameConfig& fc = model.frame_config;
+    must_equal(fc.vocab_size, tokenizer.vocab_size(), "vocab_size", "the tokenizer's vocabulary of");
+    must_equal(fc.channels, tokenizer.channels(), "channels", "the tokenizer's channel count");
+    must_equal(fc.bins, tokenizer.bins(), "bins", "the tokenizer's bins");
+    must_equal(fc.prefix, tokenizer.prefix_length(), "prefix", "the tokenizer's prefix length");
+    expected = expected_tensors(fc);
+  } else {
+    model.config = ModelConfig::from_json(config_text, path);
+    must_equal(model.config.vocab_size, tokenizer.vocab_size(), "vocab_size",
+               "the tokenizer's vocabulary of");
+    expected = expected_tensors(model.config);
+  }
 
   try {
     auto j = nlohmann::json::parse(metadata_field(file, "conditioning"));
@@ -78,7 +122,7 @@ ModelFile read_model_file(const std::string& path) {
   }
 
   std::set<std::string> expected_names;
-  for (const auto& want : expected_tensors(model.config)) {
+  for (const auto& want : expected) {
     expected_names.insert(want.name);
     const TensorEntry* t = file.find(want.name);
     if (!t) throw Error(path + ": missing tensor '" + want.name + "'");

@@ -1,24 +1,32 @@
 // The dancelm model file (docs/FORMAT.md, "Model file"): a safetensors file whose
 // __metadata__ holds format, format_version, tokenizer (TokenizerSpec JSON), model_config,
-// conditioning and provenance, and whose tensors are the GPT's weights. read_model_file
-// checks every part and fails with a dancelm::Error naming the file and the problem.
+// conditioning and provenance, and whose tensors are the network's weights: a flat GPT
+// (architecture "gpt", every version-1 file) or a frame-level model (architecture "frame",
+// version 2). read_model_file checks every part and fails with a dancelm::Error naming the
+// file and the problem.
 #pragma once
 #include <map>
 #include <string>
 #include <vector>
 
+#include "frame_config.h"
 #include "model_config.h"
 #include "tokenizer.h"
 
 namespace dancelm {
 
-constexpr int kModelFormatVersion = 1;
+constexpr int kModelFormatVersion = 2;
+
+enum class Architecture { kGpt, kFrame };
+const char* architecture_name(Architecture a);
 extern const char* const kModelFormatName;  // "dancelm-model"
 
 struct ModelFile {
   std::string path;
   int format_version = 0;
-  ModelConfig config;
+  Architecture architecture = Architecture::kGpt;
+  ModelConfig config;        // architecture gpt
+  FrameConfig frame_config;  // architecture frame
   TokenizerSpec tokenizer;
   std::string tokenizer_json;  // as stored
   std::map<std::string, std::vector<std::string>> conditioning;
@@ -27,9 +35,10 @@ struct ModelFile {
 };
 
 // Reads the whole file. Checks: safetensors structure (safetensors.h), format name and
-// version (a newer version is refused), tokenizer spec, model_config, vocab_size equal to
-// the tokenizer's, conditioning equal to the tokenizer's, every expected tensor present
-// with its shape and a float dtype, and no unexpected tensors.
+// version (a newer version is refused), tokenizer spec, model_config and its architecture,
+// vocab_size (and for frame models channels, bins, prefix) equal to the tokenizer's,
+// conditioning equal to the tokenizer's, every expected tensor present with its shape and a
+// float dtype, and no unexpected tensors.
 ModelFile read_model_file(const std::string& path);
 
 }  // namespace dancelm

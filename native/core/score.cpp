@@ -40,20 +40,18 @@ std::string ScoreReport::to_json(bool with_tokens) const {
   return j.dump();
 }
 
-ScoreReport score(const Model& model, const Clip& clip, const Conditions& conditions,
-                  const std::atomic<bool>* cancel, int keep_frames, int threads) {
+std::vector<double> score_tokens_gpt(const Model& model, const std::vector<int>& seq,
+                                     const std::atomic<bool>* cancel, int keep_frames,
+                                     int threads, int* window_slides) {
   const Tokenizer& tok = model.tokenizer();
   const Transformer& net = model.transformer();
-  validate_clip(clip, "clip to score");
-  const std::vector<int> seq = tok.encode(clip, conditions);
-  const int P = tok.prefix_length(), tpf = tok.tokens_per_frame(), C = tok.channels();
+  const int P = tok.prefix_length(), tpf = tok.tokens_per_frame();
   const int total = static_cast<int>(seq.size());
   const int frames = (total - P) / tpf;
-  if (frames < 1) throw Error("the clip to score has no frames at the model's fps");
   const int vocab = net.config().vocab_size;
 
   ContextWindow window(net.config().block_size, P, tpf, keep_frames);
-  KVCache cache(net.config(), 1);
+  KVCache cache = net.new_cache(1);
   cache.set_threads(threads);
   std::vector<float> logits, last(vocab);
   std::vector<int> batch;
@@ -90,6 +88,38 @@ ScoreReport score(const Model& model, const Clip& clip, const Conditions& condit
       bits.push_back(bits_of(logits.data() + static_cast<size_t>(j) * vocab, vocab,
                              seq[t0 + j + 1]));
     if (next_here) std::copy(logits.end() - vocab, logits.end(), last.begin());
+  }
+  *window_slides = slides;
+  return bits;
+}
+
+ScoreReport score(const Model& model, const Clip& clip, const Conditions& conditions,
+                  const std::atomic<bool>* cancel, int keep_frames, int threads,
+                  const std::vector<std::string>& first_joints) {
+  const Tokenizer& tok = model.tokenizer();
+  validate_clip(clip, "clip to score");
+  const std::vector<int> seq = tok.encode(clip, conditions);
+  const int P = tok.prefix_length(), tpf = tok.tokens_per_frame(), C = tok.channels();
+  const int frames = (static_cast<int>(seq.size()) - P) / tpf;
+  if (frames < 1) throw Error("the clip to score has no frames at the model's fps");
+  int slides = 0;
+  std::vector<double> bits;
+  if (model.architecture() == Architecture::kFrame) {
+    // The first joints' channels (in channel order), then the rest.
+    std::vector<int> first;
+    for (const auto& joint : first_joints)
+      for (int c : controlled_channels(tok, joint)) first.push_back(c);
+    std::sort(first.begin(), first.end());
+    first.erase(std::unique(first.begin(), first.end()), first.end());
+    std::vector<int> order = first;
+    for (int c = 0; c < C; ++c)
+      if (!std::binary_search(first.begin(), first.end(), c)) order.push_back(c);
+    bits = score_tokens_frame(model, seq, order, cancel, keep_frames, threads, &slides);
+  } else {
+    if (!first_joints.empty())
+      throw Error("a channel order (first_joints) needs a frame-level model; this one is a "
+                  "flat GPT, which always predicts channels in the canonical order");
+    bits = score_tokens_gpt(model, seq, cancel, keep_frames, threads, &slides);
   }
 
   ScoreReport report;

@@ -32,7 +32,7 @@ struct CancelToken {
 struct Decoder {
   ModelPtr model;
   KVCache cache;
-  Decoder(ModelPtr m, int batch) : model(std::move(m)), cache(model->config(), batch) {}
+  Decoder(ModelPtr m, int batch) : model(std::move(m)), cache(model->transformer().new_cache(batch)) {}
 };
 
 py::array_t<float> decoder_feed(Decoder& d, const IntArray& ids) {
@@ -46,7 +46,7 @@ py::array_t<float> decoder_feed(Decoder& d, const IntArray& ids) {
     py::gil_scoped_release release;
     d.model->transformer().forward(d.cache, tokens, n, Logits::kAll, &logits);
   }
-  const ssize_t V = d.model->config().vocab_size;
+  const ssize_t V = d.model->vocab_size();
   py::array_t<float> out({static_cast<ssize_t>(d.cache.batch()), static_cast<ssize_t>(n), V});
   std::copy(logits.begin(), logits.end(), out.mutable_data());
   return out;
@@ -100,13 +100,14 @@ py::object model_generate(const ModelPtr& model, int frames, const py::object& c
 }
 
 py::dict model_score(const ModelPtr& model, const Clip& clip, const py::object& conditions,
-                     const py::object& cancel, int keep_frames, int threads) {
+                     const py::object& cancel, int keep_frames, int threads,
+                     const std::vector<std::string>& first_joints) {
   const Conditions c = conditions_from(conditions);
   auto flag = cancel.is_none() ? nullptr : cancel.cast<CancelToken&>().flag;
   ScoreReport report;
   {
     py::gil_scoped_release release;
-    report = score(*model, clip, c, flag.get(), keep_frames, threads);
+    report = score(*model, clip, c, flag.get(), keep_frames, threads, first_joints);
   }
   py::dict out = json_loads(report.to_json());
   py::array_t<double> bits(static_cast<ssize_t>(report.token_bits.size()));
@@ -150,20 +151,22 @@ void bind_model(py::module_& m) {
       }, py::arg("path"), py::arg("weights") = "fp32",
          "Loads a model file; weights='bf16' rounds the matrices to bf16 (half the bytes "
          "per decoding step; fp32 is the reference).")
-      .def_property_readonly("step_weight_bytes", [](const Model& mo) {
-        return mo.transformer().step_weight_bytes();
+      .def_property_readonly("step_weight_bytes", &Model::step_weight_bytes)
+      .def_property_readonly("architecture", [](const Model& mo) {
+        return std::string(architecture_name(mo.architecture()));
       })
       .def_property_readonly("path", &Model::path)
       .def_property_readonly("tokenizer", [](const Model& mo) { return mo.tokenizer(); })
       .def_property_readonly("window_frames", &Model::window_frames)
-      .def_property_readonly("vocab_size", [](const Model& mo) { return mo.config().vocab_size; })
-      .def_property_readonly("block_size", [](const Model& mo) { return mo.config().block_size; })
-      .def_property_readonly("parameters", [](const Model& mo) {
-        return mo.transformer().parameter_count();
+      .def_property_readonly("vocab_size", &Model::vocab_size)
+      .def_property_readonly("block_size", [](const Model& mo) {
+        // The window in positions: tokens for a flat GPT, prefix + frames for a frame model.
+        return mo.architecture() == Architecture::kFrame
+                   ? mo.frame_model().config().temporal_positions()
+                   : mo.transformer().config().block_size;
       })
-      .def_property_readonly("weight_bytes", [](const Model& mo) {
-        return mo.transformer().weight_bytes();
-      })
+      .def_property_readonly("parameters", &Model::parameter_count)
+      .def_property_readonly("weight_bytes", &Model::weight_bytes)
       .def("info", [](const Model& mo) { return json_loads(mo.info_json()); })
       .def("decoder", [](const ModelPtr& mo, int batch) { return Decoder(mo, batch); },
            py::arg("batch") = 1)
@@ -179,8 +182,11 @@ void bind_model(py::module_& m) {
            "cancel; cancel is a CancelToken. Raises Cancelled when cancelled.")
       .def("score", &model_score, py::arg("clip"), py::arg("conditions") = py::none(),
            py::arg("cancel") = py::none(), py::arg("keep_frames") = 0, py::arg("threads") = 0,
+           py::arg("first_joints") = std::vector<std::string>(),
            "Bits/frame of a clip: a dict with bits_per_frame, bits_per_token, "
-           "per_joint_bits_per_frame, separator_bits_per_frame, token_bits (array), ...");
+           "per_joint_bits_per_frame, separator_bits_per_frame, token_bits (array), ... "
+           "first_joints (frame models): joints whose channels come first in each frame's "
+           "order, as when they are controlled.");
 }
 
 RegisterBinding reg(20, &bind_model);

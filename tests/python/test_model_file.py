@@ -54,8 +54,9 @@ def test_round_trip_native_and_python(good):
     m = dn.Model.load(str(good))
     info = m.info()
     assert info["format_version"] == FORMAT_VERSION == dn.MODEL_FORMAT_VERSION
-    assert info["config"] == {"vocab_size": m.vocab_size, "block_size": 256, "n_layer": 2,
-                              "n_head": 4, "n_embd": 64}
+    assert info["architecture"] == m.architecture == "gpt"
+    assert info["config"] == {"architecture": "gpt", "vocab_size": m.vocab_size,
+                              "block_size": 256, "n_layer": 2, "n_head": 4, "n_embd": 64}
     assert info["parameters"] == sum(t.numel() for t in load_file(str(good)).values())
     assert info["vocabulary"]["conditioning"]["dancer"] == ["none", "alice"]
     assert info["provenance"] == {"bits_per_frame": 99.5, "data": "test", "steps": 12}
@@ -138,7 +139,7 @@ def test_half_precision_weights_load_as_float(good, tmp_path):
 
 def test_version_from_the_future(good, tmp_path):
     bad = tmp_path / "future.safetensors"
-    resave(good, bad, change_meta=lambda m: m.update({"format_version": "2"}))
+    resave(good, bad, change_meta=lambda m: m.update({"format_version": str(FORMAT_VERSION + 1)}))
     assert "newer" in load_error(bad)
     with pytest.raises(ValueError, match="newer"):
         read_metadata(str(bad))
@@ -168,3 +169,32 @@ def test_vocabulary_disagreeing_with_the_tokenizer(good, tmp_path):
 
 def test_missing_file(tmp_path):
     assert "cannot open" in load_error(tmp_path / "nothing.safetensors")
+
+
+def test_version_1_files_still_load(good, tmp_path):
+    """A file as the first release wrote it: format_version 1, no architecture field."""
+    old = tmp_path / "v1.safetensors"
+
+    def as_v1(meta):
+        cfg = json.loads(meta["model_config"])
+        cfg.pop("architecture")
+        meta.update({"format_version": "1", "model_config": json.dumps(cfg)})
+    resave(good, old, change_meta=as_v1)
+    a, b = dn.Model.load(str(good)), dn.Model.load(str(old))
+    assert b.info()["format_version"] == 1 and b.architecture == "gpt"
+    ids = np.arange(40, dtype=np.int32)[None] % a.vocab_size
+    assert np.array_equal(a.decoder().feed(ids), b.decoder().feed(ids))
+    ref, meta = read_model_file(str(old))
+    assert meta["format_version"] == 1 and type(ref).__name__ == "GPT"
+
+
+def test_unknown_architecture(good, tmp_path):
+    bad = tmp_path / "arch.safetensors"
+
+    def change(meta):
+        cfg = json.loads(meta["model_config"])
+        cfg["architecture"] = "rnn"
+        meta["model_config"] = json.dumps(cfg)
+    resave(good, bad, change_meta=change)
+    msg = load_error(bad)
+    assert "'architecture'" in msg and "rnn" in msg

@@ -1,0 +1,43 @@
+#include "control_keys.h"
+
+#include <algorithm>
+#include <set>
+
+#include "error.h"
+#include "generate.h"
+
+namespace dancelm {
+
+Clip apply_control_keys(const Tokenizer& tok, const Clip& generated, const Clip& control,
+                        int control_offset, const std::vector<std::string>& joints,
+                        const RootState& start) {
+  if (joints.empty()) return generated;
+  const int C = tok.channels(), T = generated.frames();
+  if (control.frames() < control_offset + T)
+    throw Error("the control clip is shorter than the generated range");
+  std::vector<double> values = tok.channel_values(generated);
+  const std::vector<double> keyed = tok.channel_values(control);
+  for (const auto& joint : joints)
+    for (int c : controlled_channels(tok, joint))
+      for (int g = 0; g < T; ++g)
+        values[static_cast<size_t>(g) * C + c] =
+            keyed[static_cast<size_t>(control_offset + g) * C + c];
+  Clip out = tok.clip_from_channels(values, start);
+  out.fps = generated.fps;
+
+  const Skeleton& skel = smpl_skeleton();
+  std::set<int> kept;
+  for (const auto& j : tok.spec().joints) kept.insert(smpl_joint_index(j));
+  for (const auto& joint : joints) {
+    if (joint == "root" || joint == "pelvis") continue;
+    // The joint and the dropped joints between it and its nearest kept ancestor.
+    std::vector<int> bones = {smpl_joint_index(joint)};
+    for (int p = skel.parents[bones[0]]; p >= 0 && !kept.count(p); p = skel.parents[p])
+      bones.push_back(p);
+    for (int g = 0; g < T; ++g)
+      for (int b : bones) out.rotation(g, b) = control.rotation(control_offset + g, b);
+  }
+  return out;
+}
+
+}  // namespace dancelm

@@ -1,0 +1,23 @@
+// Controlled joints come back exactly as the animator keyed them: the model is conditioned on
+// their tokens (quantized, clamped to the model's ranges), but the Clip returned for them
+// carries the control clip's own values.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "clip.h"
+#include "tokenizer.h"
+
+namespace dancelm {
+
+// Replaces, in `generated` (frames decoded from tokens, integrated from `start`), the
+// controlled channels by the control clip's exact channel values (control frame
+// control_offset + g for generated frame g; both at the tokenizer's fps), rebuilds the Clip,
+// then gives every controlled joint other than the pelvis, and every dropped joint folded
+// into it, the control clip's own local rotation (the animator's bones, not their folded
+// product). "root" names the root channels.
+Clip apply_control_keys(const Tokenizer& tokenizer, const Clip& generated, const Clip& control,
+                        int control_offset, const std::vector<std::string>& joints,
+                        const RootState& start);
+
+}  // namespace dancelm

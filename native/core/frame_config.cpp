@@ -1,0 +1,177 @@
+#include "frame_config.h"
+
+#include <algorithm>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
+#include "error.h"
+
+namespace dancelm {
+
+namespace {
+
+constexpr const char* kIntFields[] = {"vocab_size", "channels",  "bins",      "prefix",
+                                      "block_frames", "n_layer", "n_head",    "n_embd",
+                                      "bin_embd",   "dec_layer", "dec_head",  "dec_embd",
+                                      "mixtures",   "linear_frames"};
+
+std::vector<ExpectedTensor> block_tensors(const std::string& prefix, int layers, int64_t C) {
+  std::vector<ExpectedTensor> out;
+  for (int i = 0; i < layers; ++i) {
+    const std::string p = prefix + std::to_string(i) + ".";
+    out.push_back({p + "ln_1.weight", {C}});
+    out.push_back({p + "ln_1.bias", {C}});
+    out.push_back({p + "attn.c_attn.weight", {3 * C, C}});
+    out.push_back({p + "attn.c_attn.bias", {3 * C}});
+    out.push_back({p + "attn.c_proj.weight", {C, C}});
+    out.push_back({p + "attn.c_proj.bias", {C}});
+    out.push_back({p + "ln_2.weight", {C}});
+    out.push_back({p + "ln_2.bias", {C}});
+    out.push_back({p + "mlp.c_fc.weight", {4 * C, C}});
+    out.push_back({p + "mlp.c_fc.bias", {4 * C}});
+    out.push_back({p + "mlp.c_proj.weight", {C, 4 * C}});
+    out.push_back({p + "mlp.c_proj.bias", {C}});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string FrameConfig::to_json() const {
+  nlohmann::ordered_json j = {
+      {"architecture", "frame"}, {"vocab_size", vocab_size}, {"channels", channels},
+      {"bins", bins},           {"prefix", prefix},         {"block_frames", block_frames},
+      {"n_layer", n_layer},     {"n_head", n_head},         {"n_embd", n_embd},
+      {"bin_embd", bin_embd},   {"dec_layer", dec_layer},   {"dec_head", dec_head},
+      {"dec_embd", dec_embd},   {"mixtures", mixtures},     {"softmax", softmax},
+      {"linear_frames", linear_frames}};
+  return j.dump();
+}
+
+FrameConfig FrameConfig::from_json(const std::string& json_text, const std::string& what) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(json_text);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(what + ": model_config is not valid JSON: " + e.what());
+  }
+  if (!j.is_object()) throw Error(what + ": model_config is not a JSON object");
+  if (j.value("architecture", std::string()) != "frame")
+    throw Error(what + ": model_config 'architecture' is not \"frame\"");
+  FrameConfig c;
+  int* targets[] = {&c.vocab_size, &c.channels,  &c.bins,     &c.prefix,   &c.block_frames,
+                    &c.n_layer,    &c.n_head,    &c.n_embd,   &c.bin_embd, &c.dec_layer,
+                    &c.dec_head,   &c.dec_embd,  &c.mixtures, &c.linear_frames};
+  for (size_t i = 0; i < std::size(kIntFields); ++i) {
+    const char* name = kIntFields[i];
+    if (!j.contains(name)) throw Error(what + ": model_config lacks '" + name + "'");
+    const auto& v = j[name];
+    const bool may_be_zero = std::string(name) == "mixtures" || std::string(name) == "linear_frames";
+    if (!v.is_number_integer() || v.get<int64_t>() < (may_be_zero ? 0 : 1) ||
+        v.get<int64_t>() > (1 << 20))
+      throw Error(what + ": model_config '" + name + "' must be an integer " +
+                  (may_be_zero ? "from 0" : "from 1") + " to 1048576, got " + v.dump());
+    *targets[i] = v.get<int>();
+  }
+  if (!j.contains("softmax")) throw Error(what + ": model_config lacks 'softmax'");
+  if (!j["softmax"].is_boolean())
+    throw Error(what + ": model_config 'softmax' must be true or false, got " + j["softmax"].dump());
+  c.softmax = j["softmax"].get<bool>();
+  static const std::vector<std::string> known = [] {
+    std::vector<std::string> k(std::begin(kIntFields), std::end(kIntFields));
+    k.push_back("softmax");
+    k.push_back("architecture");
+    return k;
+  }();
+  for (auto it = j.begin(); it != j.end(); ++it)
+    if (std::find(known.begin(), known.end(), it.key()) == known.end())
+      throw Error(what + ": model_config has an unknown field '" + it.key() + "'");
+  c.validate(what);
+  return c;
+}
+
+void FrameConfig::validate(const std::string& what) const {
+  auto positive = [&](int v, const char* name) {
+    if (v <= 0) throw Error(what + ": model_config '" + name + "' must be positive");
+  };
+  positive(vocab_size, "vocab_size");
+  positive(channels, "channels");
+  positive(prefix, "prefix");
+  positive(block_frames, "block_frames");
+  positive(n_layer, "n_layer");
+  positive(n_head, "n_head");
+  positive(n_embd, "n_embd");
+  positive(bin_embd, "bin_embd");
+  positive(dec_layer, "dec_layer");
+  positive(dec_head, "dec_head");
+  positive(dec_embd, "dec_embd");
+  if (bins < 2) throw Error(what + ": model_config 'bins' must be at least 2");
+  if (n_embd % n_head)
+    throw Error(what + ": model_config n_embd (" + std::to_string(n_embd) +
+                ") is not divisible by n_head (" + std::to_string(n_head) + ")");
+  if (dec_embd % dec_head)
+    throw Error(what + ": model_config dec_embd (" + std::to_string(dec_embd) +
+                ") is not divisible by dec_head (" + std::to_string(dec_head) + ")");
+  if (mixtures < 0 || linear_frames < 0)
+    throw Error(what + ": model_config 'mixtures' and 'linear_frames' must be >= 0");
+  if (mixtures > 64) throw Error(what + ": model_config 'mixtures' must be at most 64");
+  if (mixtures == 0 && !softmax)
+    throw Error(what + ": model_config needs 'mixtures' > 0 or 'softmax' true");
+  // A bound on the whole model before anything is allocated: 4e9 parameters.
+  if (parameter_count(*this) > (int64_t{1} << 32))
+    throw Error(what + ": model_config describes " + std::to_string(parameter_count(*this)) +
+                " parameters, more than this reader accepts (4294967296)");
+}
+
+std::vector<ExpectedTensor> expected_tensors(const FrameConfig& c) {
+  const int64_t C = c.channels, D = c.n_embd, d = c.dec_embd, B = c.bins;
+  std::vector<ExpectedTensor> out = {
+      {"dec_start", {d}},
+  };
+  if (c.linear_frames) {
+    out.push_back({"loc_hist", {C, static_cast<int64_t>(c.linear_frames) * C}});
+    out.push_back({"loc_intra", {C, C}});
+  }
+  out.push_back({"loc_bias", {C}});
+  out.push_back({"log_scale", {C}});
+  out.push_back({"temporal.wte.weight", {c.vocab_size, D}});
+  out.push_back({"temporal.bin_emb.weight", {B, c.bin_embd}});
+  out.push_back({"temporal.frame_in.weight", {D, C * c.bin_embd}});
+  out.push_back({"temporal.frame_in.bias", {D}});
+  out.push_back({"temporal.value_in.weight", {D, C}});
+  out.push_back({"temporal.wpe.weight", {c.temporal_positions(), D}});
+  for (auto& t : block_tensors("temporal.h.", c.n_layer, D)) out.push_back(std::move(t));
+  out.push_back({"temporal.ln_f.weight", {D}});
+  out.push_back({"temporal.ln_f.bias", {D}});
+  out.push_back({"decoder.ctx_in.weight", {d, D}});
+  out.push_back({"decoder.ctx_in.bias", {d}});
+  for (const char* name : {"query", "wpe", "loc_in"})
+    out.push_back({std::string("decoder.") + name + ".weight", {C, d}});
+  out.push_back({"decoder.prev_bin.weight", {B, d}});
+  for (const char* name : {"prev_chan", "prev_value"})
+    out.push_back({std::string("decoder.") + name + ".weight", {C, d}});
+  for (auto& t : block_tensors("decoder.h.", c.dec_layer, d)) out.push_back(std::move(t));
+  out.push_back({"decoder.ln_f.weight", {d}});
+  out.push_back({"decoder.ln_f.bias", {d}});
+  if (c.mixtures) {
+    out.push_back({"head_mix.weight", {3 * static_cast<int64_t>(c.mixtures), d}});
+    out.push_back({"head_mix.bias", {3 * static_cast<int64_t>(c.mixtures)}});
+  }
+  if (c.softmax) {
+    out.push_back({"head_logits.weight", {B, d}});
+    out.push_back({"head_logits.bias", {B}});
+  }
+  return out;
+}
+
+int64_t parameter_count(const FrameConfig& config) {
+  int64_t n = 0;
+  for (const auto& t : expected_tensors(config)) {
+    int64_t k = 1;
+    for (auto d : t.shape) k *= d;
+    n += k;
+  }
+  return n;
+}
+
+}  // namespace dancelm

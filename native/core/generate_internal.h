@@ -1,0 +1,32 @@
+// Internal to generation (generate.cpp and one sampling loop per architecture): what every
+// architecture gets, and what its loop returns.
+#pragma once
+#include <atomic>
+#include <vector>
+
+#include "generate.h"
+
+namespace dancelm {
+
+struct SamplingPlan {
+  std::vector<int> prefix;       // BOS + conditions
+  std::vector<int> prompt_bins;  // prompt_frames x channels
+  int prompt_frames = 0;
+  // forced[g * channels + c]: the bin of channel c in generated frame g, or -1 to sample.
+  std::vector<int> forced;
+  std::vector<int> controlled;  // channels forced over the whole range, sorted
+};
+
+struct SampledFrames {
+  std::vector<std::vector<int>> bins;  // per variation: frames x channels
+  int window_slides = 0;
+};
+
+SampledFrames sample_gpt(const Model& model, const GenerateRequest& request,
+                         const SamplingPlan& plan, const ProgressCallback& progress,
+                         const std::atomic<bool>* cancel);
+SampledFrames sample_frames(const Model& model, const GenerateRequest& request,
+                            const SamplingPlan& plan, const ProgressCallback& progress,
+                            const std::atomic<bool>* cancel);
+
+}  // namespace dancelm
