@@ -139,7 +139,10 @@ def worker(args) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--config", choices=["tiny", "demo", "paper"], default="demo")
+    p.add_argument("--config", choices=["tiny", "demo", "paper", "frame-tiny", "frame-demo",
+                                        "frame-paper"], default="demo",
+                   help="flat sizes; frame-* runs bench_frame_sampler.py (frame model against "
+                        "the flat one of the same size)")
     p.add_argument("--json", action="store_true", help="JSON lines only (no table)")
     p.add_argument("--threads", type=int, default=os.cpu_count())
     p.add_argument("--frames", type=int, default=12, help="frames sampled per case")
@@ -150,7 +153,13 @@ def main(argv=None) -> int:
                    help=argparse.SUPPRESS)
     p.add_argument("--model", help=argparse.SUPPRESS)
     p.add_argument("--batch", type=int, default=1, help=argparse.SUPPRESS)
-    args = p.parse_args(argv)
+    args, rest = p.parse_known_args(argv)
+    if args.config.startswith("frame-"):
+        import bench_frame_sampler
+        return bench_frame_sampler.main(["--config", args.config, "--threads", str(args.threads),
+                                         "--repeats", str(args.repeats)] + rest)
+    if rest:
+        p.error(f"unrecognized arguments: {' '.join(rest)}")
     if args.impl:
         print(json.dumps(worker(args)))
         return 0

@@ -28,6 +28,7 @@ DistributedDataParallel, one sampler per rank, rank 0 validating and writing.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import json
 import math
@@ -39,10 +40,10 @@ import time
 import numpy as np
 import torch
 
-from frame_model import (FRAME_CONFIGS, FrameLM, fit_linear_paths, frame_config_for,
-                         linear_path_parameters)
+from frame_model import (FRAME_CONFIGS, FrameConfig, FrameLM, fit_linear_paths,
+                         frame_config_for, linear_path_parameters)
 from frame_training import FrameSampler
-from model import CONFIGS, GPT, config_for
+from model import CONFIGS, GPT, GPTConfig, config_for
 from model_file import write_model_file
 from prepare_data import Corpus, DataError
 from scoring import per_channel_bits, sequence_token_bits, with_conditions
@@ -236,6 +237,7 @@ def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
                 overrides[key] = getattr(args, key)
         if args.softmax is not None:
             overrides["softmax"] = args.softmax == "on"
+        overrides.update(config_settings(args.set, FrameConfig))
         cfg = frame_config_for(args.config, tok.vocab_size, tok.channels, tok.bins,
                                tok.prefix_length, **overrides)
         model = FrameLM(cfg)
@@ -247,12 +249,32 @@ def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
     overrides = {"dropout": args.dropout}
     if args.block_size:
         overrides["block_size"] = args.block_size
+    overrides.update(config_settings(args.set, GPTConfig))
     cfg = config_for(args.config, tok.vocab_size, **overrides)
     model = GPT(cfg)
     if not args.plain_init:
         init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, args.seed)
     capacity = (cfg.block_size - tok.prefix_length - (tok.tokens_per_frame - 1)) // tok.tokens_per_frame
     return model, cfg, capacity
+
+
+def config_settings(settings: list[str], config_class) -> dict:
+    """--set KEY=VALUE overrides of config fields (ints, or true/false), checked by name."""
+    known = {f.name: f.type for f in dataclasses.fields(config_class)}
+    out = {}
+    for item in settings or []:
+        key, sep, value = item.partition("=")
+        if not sep or key not in known or key in ("vocab_size", "architecture"):
+            raise ValueError(f"--set {item!r}: expected KEY=VALUE with KEY one of "
+                             f"{sorted(k for k in known if k not in ('vocab_size', 'architecture'))}")
+        if value.lower() in ("true", "false"):
+            out[key] = value.lower() == "true"
+        else:
+            try:
+                out[key] = int(value)
+            except ValueError:
+                out[key] = float(value)
+    return out
 
 
 def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int):
@@ -538,6 +560,8 @@ def parse_args(argv=None):
                    help="frame model: free logits over the bins (with mixtures: added to them)")
     p.add_argument("--linear-frames", type=int, default=None,
                    help="frame model: previous frames in the linear location path (0: none)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a field of the model config (e.g. dec_layer=1, n_embd=192)")
     p.add_argument("--no-linear-init", action="store_true",
                    help="frame model: start the location path at the previous value instead "
                         "of a ridge fit on the train split")

@@ -22,7 +22,12 @@ Clip apply_control_keys(const Tokenizer& tok, const Clip& generated, const Clip&
       for (int g = 0; g < T; ++g)
         values[static_cast<size_t>(g) * C + c] =
             keyed[static_cast<size_t>(control_offset + g) * C + c];
-  Clip out = tok.clip_from_channels(values, start);
+  // Controlled root: integrate the animator's own steps from the animator's own state at the
+  // frame before the range, so positions and heading are theirs (the prompt's last frame may
+  // stand elsewhere).
+  const bool root = std::find(joints.begin(), joints.end(), "root") != joints.end();
+  Clip out = tok.clip_from_channels(
+      values, root ? root_state_at(control, std::max(0, control_offset - 1)) : start);
   out.fps = generated.fps;
 
   const Skeleton& skel = smpl_skeleton();

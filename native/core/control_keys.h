@@ -15,7 +15,8 @@ namespace dancelm {
 // control_offset + g for generated frame g; both at the tokenizer's fps), rebuilds the Clip,
 // then gives every controlled joint other than the pelvis, and every dropped joint folded
 // into it, the control clip's own local rotation (the animator's bones, not their folded
-// product). "root" names the root channels.
+// product). "root" names the root channels; a controlled root is integrated from the
+// control clip's own state at the frame before the range.
 Clip apply_control_keys(const Tokenizer& tokenizer, const Clip& generated, const Clip& control,
                         int control_offset, const std::vector<std::string>& joints,
                         const RootState& start);

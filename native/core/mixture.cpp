@@ -65,15 +65,35 @@ void bin_log_probs(const MixtureHead& head, const float* raw, const float* logit
   const int B = head.bins, K = head.components;
   if (K > 0) {
     thread_local std::vector<Component> comps;
+    thread_local std::vector<double> terms, upper;
     components(head, raw, mu, log_scale, comps);
-    double terms[64] = {};
-    for (int b = 0; b < B; ++b) {
-      if (K == 1) {
-        out[b] = comps[0].log_w + component_log_prob(comps[0], b, B);
-        continue;
+    terms.assign(static_cast<size_t>(K) * B, 0.0);
+    upper.resize(B + 1);
+    for (int k = 0; k < K; ++k) {
+      const Component& c = comps[k];
+      // log sigma(x_j) at every inner boundary j (x_j = (j - mu) / s), once: bin b's upper
+      // term is boundary b + 1's, its lower term log sigma(-x_b) = log sigma(x_b) - x_b.
+      for (int j = 1; j < B; ++j) upper[j] = log_sigmoid((j - c.mu) * c.inv_s);
+      double* t = terms.data() + static_cast<size_t>(k) * B;
+      for (int b = 0; b < B; ++b) {
+        double lp = c.log_w;
+        if (b < B - 1) lp += upper[b + 1];
+        if (b > 0) lp += upper[b] - (b - c.mu) * c.inv_s;
+        if (b > 0 && b < B - 1) lp += c.width;
+        t[b] = lp;
       }
-      for (int k = 0; k < K; ++k) terms[k] = comps[k].log_w + component_log_prob(comps[k], b, B);
-      out[b] = log_sum_exp(terms, K);
+    }
+    for (int b = 0; b < B; ++b) {
+      // log sum_k exp(terms): components more than 40 nats below the best add nothing
+      // visible in double precision to the sum.
+      double top = terms[b];
+      for (int k = 1; k < K; ++k) top = std::max(top, terms[static_cast<size_t>(k) * B + b]);
+      double sum = 0.0;
+      for (int k = 0; k < K; ++k) {
+        const double d = terms[static_cast<size_t>(k) * B + b] - top;
+        if (d > -40.0) sum += d == 0.0 ? 1.0 : std::exp(d);
+      }
+      out[b] = sum == 1.0 ? top : top + std::log(sum);
     }
   } else {
     std::fill(out, out + B, 0.0);

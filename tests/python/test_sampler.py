@@ -1,5 +1,6 @@
 """Generation with the native sampler: determinism, grammar, controlled joints, long dances
-with a sliding window, conditioning, cancellation and the GIL."""
+with a sliding window, conditioning, cancellation and the GIL. Every test runs on both
+architectures (the flat GPT and the frame-level model): the surface is the same."""
 import threading
 import time
 
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 
 import dancelm_native as dn
+from frame_model_testing import write_spread_frame_model
 from model_testing import spec_json, write_spread_model
 
 # Joints whose decoded axis-angle re-encodes to the same bins even for the random poses of
@@ -18,10 +20,13 @@ PLAIN_JOINTS = ["left_hip", "right_hip", "left_knee", "right_knee", "left_ankle"
 CONDITIONS = {"dancer": ["alice", "bob"], "genre": ["salsa"], "music": [], "source": ["cmu"]}
 
 
-@pytest.fixture(scope="module")
-def model(tmp_path_factory):
-    path = tmp_path_factory.mktemp("sampler") / "tiny.safetensors"
-    write_spread_model(path, "tiny", 7, spec_json(CONDITIONS))
+@pytest.fixture(scope="module", params=["tiny", "frame-tiny"])
+def model(request, tmp_path_factory):
+    path = tmp_path_factory.mktemp("sampler") / f"{request.param}.safetensors"
+    if request.param.startswith("frame"):
+        write_spread_frame_model(path, request.param, 7, spec_json(CONDITIONS))
+    else:
+        write_spread_model(path, request.param, 7, spec_json(CONDITIONS))
     return dn.Model.load(str(path))
 
 
