@@ -123,9 +123,11 @@ FRAME_CONFIGS: dict[str, dict] = {
     # For tests: about 0.1M parameters.
     "frame-tiny": dict(block_frames=32, n_layer=2, n_head=4, n_embd=64, bin_embd=4,
                        dec_layer=1, dec_head=2, dec_embd=32, mixtures=2),
-    # Ships in the add-on: about the flat demo's parameter count (5M).
+    # Ships in the add-on: about the flat demo's parameter count (5M). One decoder layer:
+    # on a CPU budget it trains 1.6x the steps of two and reached a lower validation
+    # bits/frame in the same 12 minutes (docs/MODEL_CARD.md).
     "frame-demo": dict(block_frames=256, n_layer=6, n_head=8, n_embd=256, bin_embd=16,
-                       dec_layer=2, dec_head=4, dec_embd=128),
+                       dec_layer=1, dec_head=4, dec_embd=128),
     # The paper's size: about 26M parameters.
     "frame-paper": dict(block_frames=512, n_layer=8, n_head=8, n_embd=512, bin_embd=24,
                         dec_layer=2, dec_head=4, dec_embd=256),
