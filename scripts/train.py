@@ -1,16 +1,25 @@
-"""Trains the dance model on a prepared corpus (scripts/prepare_data.py) and exports it.
+"""Trains a dance model on a prepared corpus (scripts/prepare_data.py) and exports it.
 
-    train.py --corpus DIR --out RUN_DIR [--config tiny|demo|paper] [--steps N]
-             [--max-minutes M] [--resume] [--export FILE] [--device cpu|cuda] ...
+    train.py --corpus DIR --out RUN_DIR [--config tiny|demo|paper|frame-tiny|frame-demo|
+             frame-paper] [--steps N] [--max-minutes M] [--resume] [--export FILE]
+             [--export-dtype float32|float16] [--device cpu|cuda] [--set KEY=VALUE] ...
+
+Two architectures over the same tokens: the flat GPT (scripts/model.py: tiny, demo, paper)
+and the frame-level model (scripts/frame_model.py: frame-tiny, frame-demo, frame-paper),
+whose linear location path is first fitted by ridge regression on the train split.
 
 Two phases, as in the paper: pretraining on every training clip with all conditioning
-tokens set to `none`, then finetuning with each clip's conditioning tokens, each group
-dropped to `none` with probability --cond-dropout so that unconditional use still works
-(--finetune-source restricts finetuning to one source, e.g. aist). Each phase has its own
-linear warmup and cosine decay; AdamW with weight decay on matrices only; gradient
-clipping. A training sample is BOS + conditions followed by the clip's tokens from a
-random frame boundary, block_size + 1 tokens (shorter clips are padded and the padding
-is not scored), which is what the native sampler's window holds.
+tokens set to `none` (or, with --pretrain-conditions, with the clips' own tokens), then
+finetuning with each clip's conditioning tokens, each group dropped to `none` with
+probability --cond-dropout so that unconditional use still works (--finetune-source and
+--finetune-category restrict finetuning, e.g. to source aist or category dance). Each
+phase has its own linear warmup and cosine decay; AdamW with weight decay on matrices only;
+gradient clipping. A training sample is what the native sampler's window holds: for the
+flat GPT, BOS + conditions followed by the clip's tokens from a random frame boundary,
+block_size + 1 tokens; for the frame model, BOS + conditions and block_frames whole frames
+from a random frame, in the canonical channel order or (half the time, --canonical-fraction)
+with a random subset of joints first. Shorter clips are padded and the padding is not
+scored.
 
 Without --steps, --max-minutes sets the length: progress (for the schedules and the phase
 switch) is then elapsed training time over the budget. With --steps, --max-minutes only
@@ -422,7 +431,8 @@ def train(args) -> dict:
             g["lr"] = lr * g.get("lr_scale", 1.0)
         sampler = pre_sampler if phase == "pretrain" else fine_sampler
         with autocast:
-            loss, bpf = batch_loss(fwd, sampler, args, phase == "finetune", device,
+            loss, bpf = batch_loss(fwd, sampler, args,
+                                   phase == "finetune" or args.pretrain_conditions, device,
                                    tok.tokens_per_frame)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -526,7 +536,11 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
         "training": {"pretrain_fraction": args.pretrain_fraction, "cond_dropout": args.cond_dropout,
                      "lr": args.lr, "finetune_lr_scale": args.finetune_lr_scale,
                      "weight_decay": args.weight_decay, "dropout": args.dropout,
-                     "finetune_source": args.finetune_source},
+                     "finetune_source": args.finetune_source,
+                     "finetune_category": args.finetune_category,
+                     "pretrain_conditions": args.pretrain_conditions,
+                     "config_overrides": args.set},
+        "architecture": "frame" if isinstance(model, FrameLM) else "gpt",
         "bits_per_frame": figures.get("val_bits_per_frame"),
         "bits_per_frame_unconditioned": figures.get("val_bits_per_frame_unconditioned"),
         "bits_per_frame_split": "val",
@@ -580,6 +594,10 @@ def parse_args(argv=None):
     p.add_argument("--pretrain-fraction", type=float, default=0.5)
     p.add_argument("--cond-dropout", type=float, default=0.25)
     p.add_argument("--finetune-source", default=None)
+    p.add_argument("--pretrain-conditions", action="store_true",
+                   help="pretrain with each clip's conditioning tokens too (with the same "
+                        "dropout), so that values seen only in pretraining (e.g. the genre "
+                        "'walk' of non-dance takes) still steer after finetuning")
     p.add_argument("--finetune-category", default=None,
                    help="finetune on the train clips of this category only (e.g. dance)")
     p.add_argument("--val-every", type=int, default=200)

@@ -151,3 +151,70 @@ def test_evaluate_refuses_a_model_of_another_tokenizer(corpus_dir, repo_root, bu
                        env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"})
     assert r.returncode == 2
     assert "tokenizer spec differs from the corpus" in r.stderr
+
+
+# ----------------------------------------------------------------------------- frame model
+
+FRAME_TINY = ["--config", "frame-tiny", "--batch", "8", "--lr", "3e-3", "--dropout", "0.0",
+              "--warmup-fraction", "0.1", "--threads", "2", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def trained_frame(corpus_dir, tmp_path_factory):
+    run = tmp_path_factory.mktemp("frame-run")
+    args = parse_args(["--corpus", str(corpus_dir), "--out", str(run), "--steps", "120",
+                       "--val-every", "60", "--ckpt-every", "60", "--max-minutes", "1.5",
+                       "--export", str(run / "frame.safetensors"), "--export-dtype", "float16",
+                       *FRAME_TINY])
+    return run, train(args)
+
+
+def test_frame_training_starts_at_the_linear_fit_and_improves_on_it(trained_frame, corpus_dir):
+    from frame_model import FrameLM, fit_linear_paths, frame_config_for
+    run, result = trained_frame
+    corpus = Corpus(str(corpus_dir))
+    tok = corpus.tokenizer
+    cfg = frame_config_for("frame-tiny", tok.vocab_size, tok.channels, tok.bins, tok.prefix_length)
+    torch.manual_seed(0)
+    previous_value = FrameLM(cfg)  # location = the previous frame's value
+    fitted = FrameLM(cfg)
+    fit_linear_paths(fitted, [corpus.frame_bins(c) for c in corpus.split("train")])
+    val = corpus.split("val")
+    b_prev = validate(previous_value, corpus, val, True, "cpu", None, sliding=True)
+    b_fit = validate(fitted, corpus, val, True, "cpu", None, sliding=True)
+    assert b_fit < b_prev  # the ridge fit is a better start than "the previous value"
+    assert result["val_bits_per_frame"] < b_fit, (b_prev, b_fit, result["val_bits_per_frame"])
+    assert "linear location path fitted" in (run / "train.log").read_text()
+
+
+def test_exported_frame_model_scores_the_same_natively(trained_frame, corpus_dir):
+    from frame_training import frame_sliding_bits
+    run, result = trained_frame
+    path = str(run / "frame.safetensors")
+    meta = read_metadata(path)
+    assert meta["model_config"]["architecture"] == "frame"
+    assert meta["provenance"]["architecture"] == "frame"
+    native = dn.Model.load(path)
+    model, _ = read_model_file(path)
+    clip = read_aist_pickle(corpus_dir.parent / "aist" / "gPO_sBM_cAll_d10_mPO1_ch08.pkl")
+    cond = {"dancer": "d10", "genre": "PO"}
+    report = native.score(clip, cond)
+    tok = native.tokenizer
+    seq = tok.encode(clip, cond).astype(np.int64)
+    bits = frame_sliding_bits(model, seq, tok.prefix_length, tok.channels)
+    assert report["window_slides"] > 0
+    got = np.asarray(report["token_bits"]).reshape(report["frames"], -1)[:, :-1]
+    np.testing.assert_allclose(got, bits, atol=1e-3)
+
+
+def test_frame_resume_continues_the_same_run(corpus_dir, tmp_path):
+    common = ["--corpus", str(corpus_dir), "--steps", "8", "--val-every", "4",
+              "--ckpt-every", "4", "--log-every", "2", *FRAME_TINY]
+    train(parse_args([*common, "--out", str(tmp_path / "straight")]))
+    train(parse_args([*common, "--out", str(tmp_path / "split"), "--stop-after", "4"]))
+    train(parse_args([*common, "--out", str(tmp_path / "split"), "--resume"]))
+    a = torch.load(tmp_path / "straight" / "checkpoint.pt", weights_only=False)
+    b = torch.load(tmp_path / "split" / "checkpoint.pt", weights_only=False)
+    assert a["step"] == b["step"] == 8
+    for name, t in a["model"].items():
+        torch.testing.assert_close(b["model"][name], t, atol=1e-6, rtol=0)
