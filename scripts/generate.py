@@ -3,7 +3,7 @@
     blender --background scene.blend --python scripts/generate.py -- \\
         --armature NAME --frames N [--controlled J1,J2] [--genre G] [--dancer D] [--music M] \\
         [--seed S] [--variations V] [--prompt-start F] [--prompt-end F] [--model FILE] \\
-        --out out.blend [--bvh out.bvh] [--render out.mp4]
+        [--rig-preset NAME] --out out.blend [--bvh out.bvh] [--render out.mp4] [--report out.json]
 
 With Blender as a Python module (pip's bpy) pass the scene with --scene instead:
     python scripts/generate.py --scene scene.blend --armature NAME --frames N --out out.blend
@@ -12,11 +12,18 @@ It runs the operator dancelm.generate_continuation (the add-on installed and ena
 Blender, else the one in this checkout's addon/ folder), saves the result, and with
 --render writes a preview video that renders without a GPU. Bad arguments or input: one
 line on stderr and exit code 2; success prints the written paths and the generation time.
+
+Every output is first written under a temporary name beside its final one (<name>.part...)
+and all are renamed only once every one of them is complete, so a process killed half-way
+leaves no half-written file under a final name. --report writes, last, a JSON summary of
+the run (the outputs, the generated range, the generation time) for scripts/batch.py.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import shutil
 import sys
 import time
 
@@ -73,6 +80,7 @@ def parse_args(argv):
     p.add_argument("--prompt-start", type=int, help="first prompt frame (default: the scene's start)")
     p.add_argument("--prompt-end", type=int, help="last prompt frame (default: the scene's end)")
     p.add_argument("--model", default="", help="model file (default: preference, else the bundled model)")
+    p.add_argument("--rig-preset", default="", help="rig mapping preset (default: detected from the bone names)")
     p.add_argument("--threads", type=int, default=0, help="sampler threads (0: all cores)")
     p.add_argument("--out", required=True, help="the .blend to write")
     p.add_argument("--bvh", help="also write the generated motion (SMPL space) as BVH")
@@ -81,8 +89,10 @@ def parse_args(argv):
                    help="AUTO: Workbench where it renders (software OpenGL is enough), else Cycles on the CPU")
     p.add_argument("--render-size", type=size, default=(480, 360), help="WIDTHxHEIGHT (default 480x360)")
     p.add_argument("--render-from", type=int, help="first rendered frame (default: the prompt's start)")
+    p.add_argument("--report", help="write a JSON summary of the run here, after every output")
     args = p.parse_args(argv)
-    for flag, path in (("--out", args.out), ("--bvh", args.bvh), ("--render", args.render)):
+    for flag, path in (("--out", args.out), ("--bvh", args.bvh), ("--render", args.render),
+                       ("--report", args.report)):
         if path is not None:
             folder = os.path.dirname(os.path.abspath(path))
             if not os.path.isdir(folder):
@@ -91,7 +101,39 @@ def parse_args(argv):
         fail(f"--out must name a .blend file, got '{args.out}'")
     if args.scene is not None and not os.path.isfile(args.scene):
         fail(f"--scene: no such file '{args.scene}'")
+    if args.render and shutil.which("ffmpeg") is None:  # before generating, not after
+        fail("--render: ffmpeg is not installed (needed to join the preview frames)")
     return args
+
+
+def variation_paths(path: str, variations: int) -> list:
+    """The BVH of each variation, named as the add-on names them (job.GenerationJob.bvh_path):
+    the path itself, then <stem>.v2<ext>, <stem>.v3<ext>, ..."""
+    stem, ext = os.path.splitext(path)
+    return [path] + [f"{stem}.v{k + 1}{ext or '.bvh'}" for k in range(1, variations)]
+
+
+class PendingFiles:
+    """Outputs written under temporary names, renamed to their final names together once
+    all are complete (commit), or removed (discard) when the run fails."""
+
+    def __init__(self):
+        self.pairs = []  # (temporary, final)
+
+    def add(self, final: str, temporary: str = "") -> str:
+        """The temporary name of `final` (default: <final>.part<its extension>)."""
+        temporary = temporary or final + ".part" + os.path.splitext(final)[1]
+        self.pairs.append((temporary, final))
+        return temporary
+
+    def commit(self) -> None:
+        for temporary, final in self.pairs:
+            os.replace(temporary, final)
+
+    def discard(self) -> None:
+        for temporary, _ in self.pairs:
+            if os.path.exists(temporary):
+                os.remove(temporary)
 
 
 def script_argv():
@@ -132,11 +174,27 @@ def main(argv) -> int:
         fail(f"--armature: no armature named '{args.armature}' in the scene "
              f"(armatures: {', '.join(armatures) or 'none'})")
 
+    pending = PendingFiles()
+    try:
+        return generate(args, addon, scene, obj, pending)
+    finally:
+        pending.discard()  # after a commit there is nothing left to remove
+
+
+def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
+    out = os.path.abspath(args.out)
+    bvh_files = variation_paths(os.path.abspath(args.bvh), args.variations) if args.bvh else []
+    # The add-on names the other variations' files after the first one's, so the first
+    # temporary name decides the others.
+    bvh_partial = variation_paths(pending.add(bvh_files[0]), args.variations) if args.bvh else []
+    for final, temporary in list(zip(bvh_files, bvh_partial))[1:]:
+        pending.add(final, temporary)
     props = dict(armature=args.armature, frames=args.frames, controlled=args.controlled,
                  genre=args.genre, dancer=args.dancer, music=args.music, seed=args.seed,
                  variations=args.variations, temperature=args.temperature, top_p=args.top_p,
                  top_k=args.top_k, model_path=os.path.abspath(args.model) if args.model else "",
-                 threads=args.threads, bvh_out=os.path.abspath(args.bvh) if args.bvh else "")
+                 threads=args.threads, bvh_out=bvh_partial[0] if bvh_files else "",
+                 rig_preset=args.rig_preset)
     if args.prompt_start is not None:
         props["prompt_start"] = args.prompt_start
     if args.prompt_end is not None:
@@ -154,27 +212,40 @@ def main(argv) -> int:
     gen_start, gen_end = tuple(info["generated"])
     seconds = float(info.get("seconds", wall))
 
-    out = os.path.abspath(args.out)
-    partial = out + ".part.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=partial, copy=True)
-    os.replace(partial, out)
-    print(f"generate.py: wrote {out} (action '{action.name}', frames {gen_start}-{gen_end})")
-    if args.bvh:
-        print(f"generate.py: wrote {os.path.abspath(args.bvh)}")
+    bpy.ops.wm.save_as_mainfile(filepath=pending.add(out), copy=True)
+    written = [f"{out} (action '{action.name}', frames {gen_start}-{gen_end})"] + bvh_files
+    engine = None
     if args.render:
+        video = os.path.abspath(args.render)
         mapping = addon.mapping_store.mapping_for_object(obj)  # the mapping generation used
         first = args.render_from if args.render_from is not None else int(info["prompt"][0])
         t1 = time.perf_counter()
         try:
-            engine = addon.preview.render_video(scene, obj, os.path.abspath(args.render), first, gen_end,
+            engine = addon.preview.render_video(scene, obj, pending.add(video), first, gen_end,
                                                 mapping.bones["pelvis"], args.render_engine, args.render_size)
         except RuntimeError as e:
             fail(f"--render: {e}")
-        print(f"generate.py: wrote {os.path.abspath(args.render)} ({gen_end - first + 1} frames, "
-              f"{engine}, {time.perf_counter() - t1:.1f} s)")
+        written.append(f"{video} ({gen_end - first + 1} frames, {engine}, {time.perf_counter() - t1:.1f} s)")
+    pending.commit()
+    for line in written:
+        print(f"generate.py: wrote {line}")
     print(f"generate.py: generation took {seconds:.2f} s for {args.frames} frames x {args.variations} "
           f"variation(s)")
+    if args.report:
+        write_report(os.path.abspath(args.report), {
+            "scene": bpy.data.filepath, "armature": obj.name, "action": action.name,
+            "prompt": list(info["prompt"]), "generated": [gen_start, gen_end], "frames": args.frames,
+            "variations": args.variations, "seed": args.seed, "seconds": seconds,
+            "outputs": [out] + bvh_files + ([os.path.abspath(args.render)] if args.render else []),
+            "preview_engine": engine, "blender": bpy.app.version_string})
     return 0
+
+
+def write_report(path: str, report: dict) -> None:
+    partial = path + ".part"
+    with open(partial, "w", encoding="utf-8") as f:
+        json.dump(report, f, indent=1)
+    os.replace(partial, path)
 
 
 if __name__ == "__main__":
