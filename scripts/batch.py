@@ -113,12 +113,13 @@ def seconds_text(x) -> str:
 def progress_line(done: int, total: int, o) -> str:
     name = f"[{done}/{total}] {o.shot.shot}"
     if o.status == "ok":
+        rate = "-" if o.frames_per_s is None else f"{o.frames_per_s:.1f}"
         return (f"{name} ok: {o.shot.frames} frames x {o.shot.variations} in {o.seconds:.2f} s "
-                f"({o.frames_per_s:.1f} frames/s), {o.wall:.1f} s in Blender")
+                f"({rate} frames/s), {o.wall:.1f} s in Blender")
     if o.status == "skipped":
         return f"{name} skipped: {o.reason}"
     if o.status == "failed":
-        return f"{name} FAILED: {o.reason} (log: {shown(o.log)})"
+        return f"{name} FAILED: {o.reason}" + (f" (log: {shown(o.log)})" if o.log else "")
     return f"{name} {o.status}: {o.reason}"
 
 
@@ -126,8 +127,11 @@ def summary_table(outcomes: list) -> str:
     head = ("shot", "status", "generation", "frames/s", "wall", "outputs")
     rows = []
     for o in outcomes:
-        if o.status == "failed" or (o.status == "interrupted" and o.log):
-            outputs = f"{o.reason} (log: {shown(o.log)})" if o.status == "failed" else f"log: {shown(o.log)}"
+        log = f"log: {shown(o.log)}" if o.log else ""
+        if o.status == "failed":
+            outputs = f"{o.reason} ({log})" if log else o.reason
+        elif o.status in ("interrupted", "not run"):
+            outputs = log or "-"
         else:
             outputs = ", ".join(shown(p) for p in o.outputs) or "-"
         rows.append((o.shot.shot, o.status.upper() if o.status == "failed" else o.status,
@@ -138,8 +142,8 @@ def summary_table(outcomes: list) -> str:
     for r in [head] + rows:
         lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1])
     counts = {s: sum(o.status == s for o in outcomes) for s in ("ok", "skipped", "failed", "interrupted", "not run")}
-    lines.append(f"{len(outcomes)} shot{'s' * (len(outcomes) != 1)}: " + ", ".join(f"{n} {s}" for s, n in counts.items()
-                                                          if n or s in ("ok", "failed")))
+    told = [f"{n} {s}" for s, n in counts.items() if n or s in ("ok", "failed")]
+    lines.append(f"{len(outcomes)} shot{'s' * (len(outcomes) != 1)}: {', '.join(told)}")
     return "\n".join(lines)
 
 
@@ -168,7 +172,10 @@ def run_batch(shots: list, runner: Runner, jobs: int, force: bool) -> tuple:
             if not live.stopping.is_set():
                 print(f"[start] {shot.shot}: {shot.frames} frames on '{shot.armature}' in {shown(shot.blend)}",
                       flush=True)
-        return run_shot(shot, runner, live)
+        try:
+            return run_shot(shot, runner, live)
+        except OSError as e:  # e.g. an output folder that cannot be made: this shot fails, not the batch
+            return Outcome(shot, "failed", reason=f"{e.strerror}: {e.filename}" if e.filename else str(e))
 
     stopped = False
     previous = signal.signal(signal.SIGTERM, _stop_on_sigterm) \

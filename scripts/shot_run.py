@@ -210,9 +210,11 @@ def run_shot(shot: Shot, runner: Runner, live: LiveProcesses) -> Outcome:
         if os.path.exists(stale):
             os.remove(stale)
     remove_partial(shot)
-    os.makedirs(runner.logs, exist_ok=True)
-    for path in shot.outputs():
-        os.makedirs(os.path.dirname(path), exist_ok=True)
+    for folder in [runner.logs] + [os.path.dirname(p) for p in shot.outputs()]:
+        try:
+            os.makedirs(folder, exist_ok=True)
+        except OSError as e:
+            return Outcome(shot, "failed", reason=f"the folder '{folder}' cannot be made ({e.strerror})")
     cmd = command(shot, runner, report)
     env = child_environment(runner, os.environ)
     t0 = time.perf_counter()
@@ -235,13 +237,17 @@ def run_shot(shot: Shot, runner: Runner, live: LiveProcesses) -> Outcome:
         else:
             outcome.reason = failure_reason(log, returncode)
         return outcome
-    with open(report, encoding="utf-8") as f:
-        done = json.load(f)
+    try:
+        with open(report, encoding="utf-8") as f:
+            done = json.load(f)
+        seconds = float(done["seconds"])
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        outcome.reason = f"generate.py's report {report} cannot be read ({e})"
+        return outcome
     missing = [p for p in shot.outputs() if not os.path.isfile(p)]
     if missing:
         outcome.reason = f"generate.py did not write {', '.join(missing)}"
         return outcome
-    seconds = float(done["seconds"])
     frames_per_s = shot.frames * shot.variations / seconds if seconds > 0 else None
     write_record(shot, {
         "format": RECORD_FORMAT, "version": 1, "shot": shot.shot, "settings": shot.settings(),

@@ -70,6 +70,17 @@ def test_a_failing_shot_is_reported_with_its_log(tmp_path, shots_csv):
     assert done.stdout.rstrip().endswith("1 shot: 0 ok, 1 failed")
 
 
+def test_a_shot_whose_output_folder_cannot_be_made_fails_alone(tmp_path, shots_csv):
+    (tmp_path / "blocker").write_text("a file where a folder should be")
+    shots_csv.write_text(shots_csv.read_text().replace("two,a.blend,Mixamo,6,,,,,", "two,a.blend,Mixamo,6,,,,blocker/two.bvh,"))
+    done = run_batch(shots_csv, "--blender", fake_blender(tmp_path), "--jobs", "1", cwd=tmp_path)
+    assert done.returncode == 1
+    assert f"two FAILED: the folder '{tmp_path / 'blocker'}' cannot be made (File exists)" in done.stdout
+    # ... and the other shot still ran:
+    assert "one FAILED: Blender exited with code 3" in done.stdout
+    assert done.stdout.rstrip().endswith("2 shots: 0 ok, 2 failed")
+
+
 def test_check_prints_each_shots_command_for_either_blender(tmp_path, shots_csv):
     exe = fake_blender(tmp_path)
     done = run_batch(shots_csv, "--blender", exe, "--check", "--jobs", "1", "--threads", "2",
