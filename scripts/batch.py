@@ -8,7 +8,8 @@ are reported with their line and field (exit code 2). Each shot runs scripts/gen
 (shot_run.py has the command). A shot whose outputs are complete and newer than its inputs
 is skipped, so a rerun continues after a crash or Ctrl+C. A failing shot does not stop the
 others; its log is kept and named in the summary. Prints a line per shot, then a summary
-table; the exit code is 1 when any shot failed, 130 when the batch was stopped.
+table; the exit code is 0 when every shot is done (ok or skipped), 1 when one failed or
+was ended by a signal, 130 when the batch itself was stopped.
 
 Standard library only (a farm worker runs it with its own python3).
 """
@@ -147,10 +148,6 @@ def summary_table(outcomes: list) -> str:
     return "\n".join(lines)
 
 
-def _stop_on_sigterm(signum, frame):
-    raise KeyboardInterrupt
-
-
 def run_batch(shots: list, runner: Runner, jobs: int, force: bool) -> tuple:
     """(outcomes in list order, whether the batch was stopped)."""
     outcomes = {}
@@ -177,9 +174,13 @@ def run_batch(shots: list, runner: Runner, jobs: int, force: bool) -> tuple:
         except OSError as e:  # e.g. an output folder that cannot be made: this shot fails, not the batch
             return Outcome(shot, "failed", reason=f"{e.strerror}: {e.filename}" if e.filename else str(e))
 
+    def stop(signum, frame):  # Ctrl+C (SIGINT) or SIGTERM: no new shot starts from now on
+        live.stopping.set()
+        raise KeyboardInterrupt
+
     stopped = False
-    previous = signal.signal(signal.SIGTERM, _stop_on_sigterm) \
-        if threading.current_thread() is threading.main_thread() else None
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)} \
+        if threading.current_thread() is threading.main_thread() else {}
     pool = ThreadPoolExecutor(max_workers=max(1, jobs))
     futures = {pool.submit(one, s): s for s in todo}
     pending = set(futures)
@@ -208,8 +209,8 @@ def run_batch(shots: list, runner: Runner, jobs: int, force: bool) -> tuple:
             remove_partial(shot)
     finally:
         pool.shutdown(wait=True)
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return [outcomes[s.shot] for s in shots], stopped
 
 
@@ -250,7 +251,7 @@ def main(argv) -> int:
     print(summary_table(outcomes), flush=True)
     if stopped:
         return EXIT_STOPPED
-    return EXIT_FAILED if any(o.status == "failed" for o in outcomes) else 0
+    return 0 if all(o.status in ("ok", "skipped") for o in outcomes) else EXIT_FAILED
 
 
 if __name__ == "__main__":

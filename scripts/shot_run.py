@@ -19,6 +19,7 @@ import glob
 import json
 import os
 import shlex
+import signal
 import subprocess
 import threading
 import time
@@ -234,6 +235,9 @@ def run_shot(shot: Shot, runner: Runner, live: LiveProcesses) -> Outcome:
         remove_partial(shot)
         if live.stopping.is_set():
             outcome.status, outcome.reason = "interrupted", "stopped with the batch"
+        elif returncode in (-signal.SIGINT, -signal.SIGTERM):
+            # Ctrl+C reaches the shot's process too, which may end before the batch notices.
+            outcome.status, outcome.reason = "interrupted", f"ended by signal {-returncode}"
         else:
             outcome.reason = failure_reason(log, returncode)
         return outcome
