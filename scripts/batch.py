@@ -64,7 +64,8 @@ def parse_args(argv):
     p.add_argument("shots", help="the shot list (.json or .csv)")
     p.add_argument("--jobs", type=positive_int, help="shots at a time (default: the cores available)")
     p.add_argument("--threads", type=positive_int,
-                   help="sampler threads per shot (default: the cores shared out among the jobs)")
+                   help="exactly this many sampler threads per shot (default: up to the cores shared out "
+                        "among the jobs, fewer while other programs keep them busy)")
     p.add_argument("--output-root", help="folder the rows' output paths are relative to "
                                          "(default: the shot list's folder)")
     p.add_argument("--model", default="", help="model of the rows that name none "
@@ -234,14 +235,16 @@ def main(argv) -> int:
     jobs = min(args.jobs or cores, len(shots))
     root = os.path.abspath(args.output_root) if args.output_root else os.path.dirname(os.path.abspath(args.shots))
     runner = Runner(blender=args.blender, threads=args.threads or max(1, cores // jobs),
+                    fixed_threads=args.threads is not None,
                     logs=os.path.abspath(args.logs) if args.logs else os.path.join(root, "logs"))
     if args.check:
         print(f"batch.py: {args.shots}: {len(shots)} shot(s), all rows valid")
         for s in shots:
             print(f"{s.shot}: {shlex.join(command(s, runner))}")
         return 0
-    print(f"batch.py: {len(shots)} shot(s) from {args.shots}, {jobs} at a time, {runner.threads} sampler "
-          f"thread(s) each; logs in {shown(runner.logs)}", flush=True)
+    print(f"batch.py: {len(shots)} shot(s) from {args.shots}, {jobs} at a time, "
+          f"{'' if runner.fixed_threads else 'up to '}{runner.threads} sampler thread(s) each; "
+          f"logs in {shown(runner.logs)}", flush=True)
     try:
         outcomes, stopped = run_batch(shots, runner, jobs, args.force)
     except KeyboardInterrupt:  # before any shot started: nothing to end or clean

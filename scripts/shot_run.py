@@ -34,7 +34,9 @@ RECORD_FORMAT = "dancelm-shot-record"
 @dataclass
 class Runner:
     blender: str = "blender"   # a Blender executable, or a Python with the bpy module
-    threads: int = 1           # sampler threads of each shot (OMP_NUM_THREADS too)
+    threads: int = 1           # each shot's share of the cores: its OMP_NUM_THREADS
+    fixed_threads: bool = False  # exactly `threads` sampler threads; else at most (fewer when
+    #                              the cores are busy: OpenMP's dynamic adjustment, generate.py --threads 0)
     logs: str = ""             # folder of the shots' logs
 
 
@@ -55,7 +57,8 @@ def uses_bpy_module(executable: str) -> bool:
 
 
 def generate_flags(shot: Shot, threads: int, report: str) -> list:
-    """generate.py's flags for a shot (everything but the scene)."""
+    """generate.py's flags for a shot (everything but the scene); threads 0: the sampler's
+    own choice, up to OMP_NUM_THREADS."""
     flags = ["--armature", shot.armature, "--frames", str(shot.frames), "--seed", str(shot.seed),
              "--variations", str(shot.variations), "--threads", str(threads), "--out", shot.out,
              "--report", report]
@@ -73,7 +76,8 @@ def generate_flags(shot: Shot, threads: int, report: str) -> list:
 
 def command(shot: Shot, runner: Runner, report: str = "") -> list:
     """The per-shot command line."""
-    flags = generate_flags(shot, runner.threads, report or report_path(shot, runner.logs))
+    flags = generate_flags(shot, runner.threads if runner.fixed_threads else 0,
+                           report or report_path(shot, runner.logs))
     if uses_bpy_module(runner.blender):
         return [runner.blender, GENERATE, "--scene", shot.blend, *flags]
     return [runner.blender, "--background", shot.blend, "--python-exit-code", "1",

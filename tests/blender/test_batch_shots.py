@@ -135,11 +135,13 @@ def test_three_shots_two_succeed_one_fails_and_rerun_skips(blender, scenes, tiny
     assert {p: p.stat().st_mtime_ns for p in written} == stamps
 
 
-def wait_for(predicate, timeout: float, what: str):
+def wait_for(predicate, process, timeout: float, what: str):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if predicate():
             return
+        if process.poll() is not None:
+            pytest.fail(f"the batch ended (exit code {process.returncode}) before {what}:\n{process.stdout.read()[-3000:]}")
         time.sleep(0.02)
     pytest.fail(f"timed out waiting for {what}")
 
@@ -164,7 +166,7 @@ def test_stopped_or_killed_batch_leaves_no_final_named_partial_output(blender, s
         p = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              start_new_session=True)
         try:
-            wait_for(lambda: (out / "with_preview.blend.part.blend").exists(), 120, "the shot's temporary .blend")
+            wait_for(lambda: (out / "with_preview.blend.part.blend").exists(), p, 300, "the shot's temporary .blend")
             os.killpg(p.pid, how)
             output, _ = p.communicate(timeout=60)
         finally:
