@@ -22,12 +22,27 @@ int run_info(const std::vector<std::string>& argv) {
   const auto& c = info["config"];
   std::printf("model       %s (format version %d)\n", model->path().c_str(),
               info["format_version"].get<int>());
-  std::printf("network     GPT, %d layers x %d wide, %d heads, %lld parameters (%.1f MB fp32)\n",
-              c["n_layer"].get<int>(), c["n_embd"].get<int>(), c["n_head"].get<int>(),
-              static_cast<long long>(info["parameters"].get<int64_t>()),
-              info["weight_bytes"].get<int64_t>() / 1e6);
-  std::printf("window      %d tokens = %d frames (%.2f s)\n", c["block_size"].get<int>(),
-              info["window_frames"].get<int>(), info["window_seconds"].get<double>());
+  const long long params = static_cast<long long>(info["parameters"].get<int64_t>());
+  const double mb = info["weight_bytes"].get<int64_t>() / 1e6;
+  if (info["architecture"] == "frame") {
+    std::printf("network     frame-level model: temporal transformer %d layers x %d wide, %d "
+                "heads; channel decoder %d layers x %d wide, %d heads; %s; %lld parameters "
+                "(%.1f MB fp32)\n",
+                c["n_layer"].get<int>(), c["n_embd"].get<int>(), c["n_head"].get<int>(),
+                c["dec_layer"].get<int>(), c["dec_embd"].get<int>(), c["dec_head"].get<int>(),
+                (std::to_string(c["mixtures"].get<int>()) + " logistic components" +
+                 (c["softmax"].get<bool>() ? " + softmax" : "") + ", linear path over " +
+                 std::to_string(c["linear_frames"].get<int>()) + " frames").c_str(),
+                params, mb);
+    std::printf("window      %d frames (%.2f s) after the prefix\n",
+                info["window_frames"].get<int>(), info["window_seconds"].get<double>());
+  } else {
+    std::printf("network     GPT, %d layers x %d wide, %d heads, %lld parameters (%.1f MB fp32)\n",
+                c["n_layer"].get<int>(), c["n_embd"].get<int>(), c["n_head"].get<int>(), params,
+                mb);
+    std::printf("window      %d tokens = %d frames (%.2f s)\n", c["block_size"].get<int>(),
+                info["window_frames"].get<int>(), info["window_seconds"].get<double>());
+  }
   const auto& spec = info["tokenizer"];
   std::printf("tokenizer   %g fps, %d bins, %d tokens per frame, root channels %s\n",
               spec["fps"].get<double>(), spec["bins"].get<int>(),

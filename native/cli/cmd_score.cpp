@@ -1,4 +1,5 @@
-// dancelm score MODEL FILE.bvh [--dancer D] [--genre G] [--music M] [--source S] [--json]
+// dancelm score MODEL FILE.bvh [--dancer D] [--genre G] [--music M] [--source S]
+//   [--first a,b,...] [--json]
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -16,12 +17,15 @@ namespace {
 int run_score(const std::vector<std::string>& argv) {
   auto options = condition_options();
   options.insert("threads");
+  options.insert("first");
   Args args(argv, options, {"json"});
   args.expect_positional(2, "MODEL FILE.bvh");
   auto model = Model::load(args.positional()[0]);
   const Clip clip = read_bvh_clip(args.positional()[1]);
+  const std::vector<std::string> first =
+      args.has("first") ? split_list(args.get("first")) : std::vector<std::string>();
   const ScoreReport r = score(*model, clip, conditions_from_args(args), nullptr, 0,
-                              static_cast<int>(args.get_int("threads", 0)));
+                              static_cast<int>(args.get_int("threads", 0)), first);
   if (args.flag("json")) {
     std::printf("%s\n", r.to_json().c_str());
     return 0;
@@ -37,9 +41,11 @@ int run_score(const std::vector<std::string>& argv) {
 
 RegisterCommand reg({"score", "bits/frame of a BVH dance under a model (total and per joint)",
                      "usage: dancelm score MODEL FILE.bvh [--dancer D] [--genre G] [--music M]\n"
-                     "                     [--source S] [--threads N] [--json]\n\n"
+                     "                     [--source S] [--first a,b,...] [--threads N] [--json]\n\n"
                      "Every token after the conditioning prefix is scored with the model's\n"
-                     "softmax; dances longer than the window slide it as generation does.",
+                     "distribution; dances longer than the window slide it as generation does.\n"
+                     "--first (frame-level models): joints (or 'root') whose channels come\n"
+                     "first in each frame's order, as when they are controlled in generation.",
                      &run_score});
 
 }  // namespace

@@ -1,4 +1,5 @@
-"""The model subcommands of the CLI: info, generate, score (flags of issue 3)."""
+"""The model subcommands of the CLI: info, generate, score (flags of issue 3), for both
+architectures."""
 import json
 import subprocess
 
@@ -6,13 +7,15 @@ import numpy as np
 import pytest
 
 import dancelm_native as dn
+from frame_model_testing import write_spread_frame_model
 from model_testing import spec_json, write_spread_model
 
 
-@pytest.fixture(scope="module")
-def model_path(tmp_path_factory):
-    path = tmp_path_factory.mktemp("cli") / "tiny.safetensors"
-    write_spread_model(path, "tiny", 5, spec_json({"dancer": ["alice"], "genre": ["salsa"]}))
+@pytest.fixture(scope="module", params=["tiny", "frame-tiny"])
+def model_path(request, tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / f"{request.param}.safetensors"
+    write = write_spread_frame_model if request.param.startswith("frame") else write_spread_model
+    write(path, request.param, 5, spec_json({"dancer": ["alice"], "genre": ["salsa"]}))
     return path
 
 
@@ -74,3 +77,19 @@ def test_bad_input_exits_2_with_one_line(dancelm_cli, model_path, tmp_path):
         p = run(dancelm_cli, *args, ok=False)
         assert p.returncode == 2, (args, p.stderr)
         assert word in p.stderr and p.stderr.count("\n") == 1, p.stderr
+
+
+def test_score_with_controlled_joints_first(dancelm_cli, model_path, tmp_path):
+    take = tmp_path / "take.bvh"
+    run(dancelm_cli, "generate", model_path, "--frames", 20, "--out", take, "--seed", 2, "--quiet")
+    p = run(dancelm_cli, "score", model_path, take, "--first", "left_elbow,root", "--json",
+            ok=False)
+    if dn.Model.load(str(model_path)).architecture == "frame":
+        assert p.returncode == 0, p.stderr
+        first = json.loads(p.stdout)
+        plain = json.loads(run(dancelm_cli, "score", model_path, take, "--json").stdout)
+        assert first["frames"] == plain["frames"] == 20
+        assert first["bits_per_frame"] != plain["bits_per_frame"]
+        assert "frame-level model" in run(dancelm_cli, "info", model_path).stdout
+    else:  # the flat model always predicts in the canonical order
+        assert p.returncode == 2 and "frame-level model" in p.stderr
