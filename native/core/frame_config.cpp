@@ -117,9 +117,15 @@ void FrameConfig::validate(const std::string& what) const {
   if (mixtures > 64) throw Error(what + ": model_config 'mixtures' must be at most 64");
   if (mixtures == 0 && !softmax)
     throw Error(what + ": model_config needs 'mixtures' > 0 or 'softmax' true");
-  // A bound on the whole model before anything is allocated: 4e9 parameters.
-  if (parameter_count(*this) > (int64_t{1} << 32))
-    throw Error(what + ": model_config describes " + std::to_string(parameter_count(*this)) +
+  // A bound on the whole model before anything is allocated or listed: 2^32 parameters,
+  // counted in floating point so that no product of sizes can overflow.
+  const double D = n_embd, d = dec_embd, C = channels, B = bins;
+  const double params = n_layer * (12 * D * D + 13 * D) + dec_layer * (12 * d * d + 13 * d) +
+                        double(vocab_size) * D + B * bin_embd + D * C * bin_embd + D * C +
+                        double(temporal_positions()) * D + d * D + 6 * C * d + B * d +
+                        3.0 * mixtures * d + B * d + C * C * (linear_frames + 1);
+  if (params > 4294967296.0)
+    throw Error(what + ": model_config describes about " + std::to_string(params) +
                 " parameters, more than this reader accepts (4294967296)");
 }
 
