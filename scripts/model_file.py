@@ -10,6 +10,8 @@ to `transformer.wte.weight` and not stored twice). `__metadata__` (a string -> s
     conditioning    JSON: group -> list of values (the tokenizer's conditioning vocabulary)
     provenance      JSON: free-form facts about how the weights came to be (data, steps,
                     bits_per_frame, seed, created, ...)
+    conditioning_labels  (optional) JSON: group -> value -> {"label", "description"},
+                    display names of conditioning values (scripts/condition_labels.py)
 
 The native reader (native/core/model_file.cpp) checks all of this; `read_model_file` here
 checks the same things that Python needs.
@@ -24,6 +26,7 @@ import torch
 from safetensors import safe_open
 from safetensors.torch import save_file
 
+import condition_labels
 from model import GPT, GPTConfig
 
 FORMAT_NAME = "dancelm-model"
@@ -37,7 +40,7 @@ def conditioning_of(tokenizer_spec: dict) -> dict:
 
 
 def write_model_file(path: str, model: GPT, tokenizer_spec_json: str,
-                     provenance: dict | None = None) -> None:
+                     provenance: dict | None = None, conditioning_labels: dict | None = None) -> None:
     """Writes `model` with its tokenizer spec to `path` (through a temporary file)."""
     spec = json.loads(tokenizer_spec_json)
     cfg = {k: getattr(model.config, k) for k in MODEL_CONFIG_FIELDS}
@@ -49,6 +52,8 @@ def write_model_file(path: str, model: GPT, tokenizer_spec_json: str,
         "conditioning": json.dumps(conditioning_of(spec)),
         "provenance": json.dumps(provenance or {}, sort_keys=True),
     }
+    if conditioning_labels is not None:
+        metadata["conditioning_labels"] = json.dumps(condition_labels.check(conditioning_labels, conditioning_of(spec)))
     tensors = {name: t.detach().to(torch.float32).contiguous().clone()
                for name, t in model.state_dict().items()}
     directory = os.path.dirname(os.path.abspath(path))

@@ -13,7 +13,8 @@ Model::Model(const std::string& path, ModelFile file, kernels::Precision weights
       format_version_(file.format_version),
       tokenizer_(file.tokenizer),
       transformer_(file.config, std::move(file.tensors), path, weights),
-      provenance_json_(file.provenance_json) {}
+      provenance_json_(file.provenance_json),
+      conditioning_labels_(std::move(file.conditioning_labels)) {}
 
 int Model::window_frames() const {
   return (config().block_size - tokenizer_.prefix_length()) / tokenizer_.tokens_per_frame();
@@ -40,6 +41,7 @@ std::string Model::info_json() const {
                      {"bos_id", tokenizer_.bos_id()},
                      {"conditioning", spec.conditions}};
   j["provenance"] = nlohmann::json::parse(provenance_json_);
+  j["conditioning_labels"] = nlohmann::json::parse(condition_labels_json(conditioning_labels_));
   return j.dump();
 }
 

@@ -37,6 +37,7 @@ class Model {
   Tokenizer tokenizer_;
   Transformer transformer_;
   std::string provenance_json_;
+  ConditionLabels conditioning_labels_;
 };
 
 }  // namespace dancelm

@@ -68,6 +68,7 @@ ModelFile read_model_file(const std::string& path) {
   }
   if (model.conditioning != model.tokenizer.conditions)
     throw Error(path + ": metadata 'conditioning' differs from the tokenizer spec's conditions");
+  model.conditioning_labels = read_condition_labels(file.metadata, model.conditioning, path);
 
   model.provenance_json = metadata_field(file, "provenance");
   try {

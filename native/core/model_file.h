@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "condition_labels.h"
 #include "model_config.h"
 #include "tokenizer.h"
 
@@ -22,6 +23,7 @@ struct ModelFile {
   TokenizerSpec tokenizer;
   std::string tokenizer_json;  // as stored
   std::map<std::string, std::vector<std::string>> conditioning;
+  ConditionLabels conditioning_labels;  // optional metadata key (condition_labels.h)
   std::string provenance_json;  // a JSON object, as stored
   std::map<std::string, std::vector<float>> tensors;  // name -> float32 data
 };
