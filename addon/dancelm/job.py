@@ -21,7 +21,7 @@ import numpy as np
 
 import bpy
 
-from . import mapping_store, models, rig_map
+from . import controls, mapping_store, models, rig_map
 from .action_compat import assign_action
 from .native_loader import native
 from .rig_io import RigError, RigIO
@@ -182,32 +182,21 @@ class GenerationJob:
         self.prompt = control.slice(0, tl.prompt_frames)
         self.control = control if self.controlled else None
         if self.control is not None:
-            self.warnings += self.out_of_range_controls(control.slice(tl.prompt_frames, control.frames))
+            self.warnings += self.out_of_range_controls(control, tl.prompt_frames)
 
-    def out_of_range_controls(self, generated) -> list:
-        """A warning for each controlled joint whose keys over the generated range leave the
-        range of values the model's tokenizer knows (it clamps them: the joint then follows
-        the nearest pose the model can express, not the keys)."""
+    def out_of_range_controls(self, control, prompt_frames: int) -> list:
+        """A warning for each controlled joint whose keys over the generated range (control
+        frames from `prompt_frames` on) leave the model's fitted range (the tokenizer spec's
+        per-channel lo..hi): the joint and the fraction of frames the model sees clamped.
+        The keys themselves come back as keyed (controls.keep_as_keyed)."""
         tok = self.model.tokenizer
         spec = json.loads(tok.spec_json())
-        values = np.asarray(tok.channel_values(generated))
-        out = []
-        for joint in self.controlled:
-            worst = None
-            for k, c in enumerate(spec["channels"]):
-                if not c["name"].startswith(joint + "."):
-                    continue
-                half_bin = (c["hi"] - c["lo"]) / spec["bins"] / 2
-                v = values[:, k]
-                excess = max(float(c["lo"] - v.min()), float(v.max() - c["hi"]))
-                if excess > half_bin and (worst is None or excess > worst[0]):
-                    worst = (excess, c["name"], float(v.min()), float(v.max()), c["lo"], c["hi"])
-            if worst is not None:
-                _, name, lo_v, hi_v, lo, hi = worst
-                out.append(f"controlled joint '{joint}': its keys leave the range model "
-                           f"{os.path.basename(self.model_path)} knows ({name} spans {lo_v:.2f}..{hi_v:.2f}, "
-                           f"the model {lo:.2f}..{hi:.2f}); it follows the nearest pose the model can express")
-        return out
+        # Over the whole control clip, so the first generated frame's root steps start from
+        # the prompt's last frame.
+        values = np.asarray(tok.channel_values(control))[prompt_frames:]
+        found = controls.clamped_fractions(values, spec["channels"], self.controlled)
+        name = os.path.basename(self.model_path)
+        return [controls.clamp_warning(joint, found[joint], name) for joint in self.controlled if joint in found]
 
     # --- the native sampler ------------------------------------------------------------
     def run(self, progress=None, cancel=None) -> None:
@@ -232,9 +221,26 @@ class GenerationJob:
             raise RuntimeError(f"resampling gave {joined.frames} frames, expected {tl.frames + 1}")
         out = joined.slice(1, tl.frames + 1)
         rotations = np.array(out.rotations)
-        leaves = leaf_joints(set(self.model.tokenizer.joints))
+        kept = set(self.model.tokenizer.joints)
+        leaves = leaf_joints(kept)
         rotations[:, leaves] = np.asarray(self.keep.rotations)[:, leaves]
-        return dn.Clip(tl.scene_fps, out.trans, rotations)
+        rotations, trans = controls.keep_as_keyed(
+            rotations, out.trans, self.keep.rotations, self.keep.trans, self.controlled, kept,
+            list(dn.smpl_joint_names()), list(dn.smpl_parents()))
+        return dn.Clip(tl.scene_fps, trans, rotations)
+
+    def bones_kept_as_keyed(self) -> list:
+        """Bones whose rotation keys are copied from the source action (the controlled
+        joints' bones and chains, and those of the dropped joints folded into them)."""
+        dn = native()
+        joints = controls.joints_kept_as_keyed(self.controlled, set(self.model.tokenizer.joints),
+                                               list(dn.smpl_joint_names()), list(dn.smpl_parents()))
+        bones = []
+        for joint in joints:
+            if joint in self.mapping.bones:
+                bones.append(self.mapping.bones[joint])
+                bones.extend(getattr(self.mapping, "chains", {}).get(joint, []))
+        return bones
 
     def action_name(self, variation: int) -> str:
         return f"{self.source_action.name}.dancelm.s{self.settings.seed}.v{variation + 1}"
@@ -262,7 +268,9 @@ class GenerationJob:
                 actions.append(action)
                 action.name = self.action_name(k)
                 action.use_fake_user = True
-                self.rig.write_clip(action, clip, tl.output_frames(), tl.prompt_end)
+                self.rig.write_clip(action, clip, tl.output_frames(), tl.prompt_end,
+                                    keyed_from=self.source_action, keyed_bones=self.bones_kept_as_keyed(),
+                                    keyed_location=controls.ROOT in self.controlled)
                 # An ID property keeps the source action alive (it loses its user below) without
                 # touching the source action itself.
                 action["dancelm_source_action"] = self.source_action

@@ -2,18 +2,18 @@
 (Object.dancelm_rig_map, saved with the .blend file), saved to and loaded from JSON, with
 the root options (scale by leg length, in place).
 
-draw_mapping draws it in the main DanceLM panel (the mapping generation will use, per joint,
-editable once kept); the "Rig mapping" sub-panel holds the tools: preset, keep/forget,
-save/load, root options. Until the animator keeps a mapping ("Keep on armature"), the
-auto-detected one is shown and used; once kept, the per-joint fields are what the add-on
-uses (mapping_store).
+The main DanceLM panel shows one line (draw_summary: preset and joint count); the "Rig
+mapping" sub-panel shows the rest (draw_mapping: the whole summary, the notes, the joint
+map, editable once kept) and the tools: preset, keep/forget, save/load, root options.
+Until the animator keeps a mapping ("Keep on armature"), the auto-detected one is shown and
+used; once kept, the per-joint fields are what the add-on uses (mapping_store).
 """
 from __future__ import annotations
 
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from . import mapping_store
+from . import armature_target, mapping_store, text_fit
 from .rig_map import PRESETS, SMPL_JOINTS
 
 
@@ -55,11 +55,8 @@ class DANCELM_PG_rig_map(bpy.types.PropertyGroup):
 
 
 def target_armature(context):
-    settings = getattr(context.scene, "dancelm", None)
-    obj = getattr(settings, "armature", None) if settings is not None else None
-    if obj is None and context.active_object is not None and context.active_object.type == "ARMATURE":
-        obj = context.active_object
-    return obj
+    """The DanceLM panel's armature (armature_target: the active one unless one is pinned)."""
+    return armature_target.panel_armature(context)
 
 
 class _ArmatureOperator:
@@ -154,49 +151,67 @@ class DANCELM_OT_rig_map_load(_ArmatureOperator, bpy.types.Operator, ImportHelpe
         return {"FINISHED"}
 
 
-def draw_mapping(layout, obj, settings) -> None:
-    """The rig box of the main DanceLM panel: the mapping generation will use
-    (mapping_store.mapping_for_object, the same call GenerationJob makes) with its notes,
-    and, unfolded (settings.show_mapping), one row per SMPL joint: editable once the
-    mapping is kept on the armature, read-only while it is auto-detected. The only place
-    the per-joint map is shown."""
+def short_joint(joint: str) -> str:
+    """"L shoulder" for left_shoulder: short enough for the joint map's rows."""
+    for side, short in (("left_", "L "), ("right_", "R ")):
+        if joint.startswith(side):
+            return short + joint[len(side):]
+    return joint
+
+
+def draw_summary(layout, context, obj) -> None:
+    """The main panel's rig line: which preset, how many joints (mapping_store.
+    mapping_for_object, the same call GenerationJob makes); the details are in the sub-panel."""
+    try:
+        m = mapping_store.mapping_for_object(obj)
+    except ValueError as e:  # a kept mapping naming a bone the rig no longer has
+        text_fit.wrapped_label(layout, context, f"Rig: {e}", icon="ERROR")
+        return
+    icon = "CHECKMARK" if not m.missing else ("ERROR" if m.count == 0 else "INFO")
+    text_fit.wrapped_label(layout, context, f"Rig: {m.short_summary()}", icon=icon)
+
+
+def draw_mapping(layout, context, obj, settings) -> None:
+    """The Rig mapping sub-panel's details: the whole summary and the notes, the root motion
+    bone, and, unfolded (settings.show_mapping), the joint map: editable once the mapping is
+    kept on the armature, read-only while it is auto-detected. The only place the per-joint
+    map is shown."""
     s = obj.dancelm_rig_map
     try:
         m = mapping_store.mapping_for_object(obj)
     except ValueError as e:  # a kept mapping naming a bone the rig no longer has
-        layout.label(text=f"Rig: {str(e)[:120]}", icon="ERROR")
+        text_fit.wrapped_label(layout, context, f"Rig: {e}", icon="ERROR")
         m = None
-    row = layout.row()
     if m is not None:
-        icon = "CHECKMARK" if not m.missing else ("ERROR" if m.count == 0 else "INFO")
-        row.label(text=f"Rig: {m.summary()}", icon=icon)
-    row.prop(settings, "show_mapping", text="", icon="TRIA_DOWN" if settings.show_mapping else "TRIA_RIGHT")
-    if m is not None:
+        text_fit.wrapped_label(layout, context, m.summary())
         for note in m.notes:
-            layout.label(text=note[:160], icon="ERROR" if note.startswith("picked") else "INFO")
+            text_fit.wrapped_label(layout, context, note, icon="ERROR" if note.startswith("picked") else "INFO")
         if m.root_motion:
-            layout.label(text=f"Root motion on: {m.root_motion}", icon="CON_LOCLIKE")
+            text_fit.wrapped_label(layout, context, f"Root motion on {m.root_motion}", icon="CON_LOCLIKE")
+    layout.prop(settings, "show_mapping", icon="TRIA_DOWN" if settings.show_mapping else "TRIA_RIGHT")
     if not settings.show_mapping:
         return
     col = layout.column(align=True)
     if s.use_stored and len(s.entries):
+        # Each field under a label with the whole bone name: a field cuts long names.
         col.prop(s, "show_all")
-        col.prop_search(s, "root_motion", obj.data, "bones")
+        text_fit.wrapped_label(col, context, f"Root motion on: {s.root_motion or '(the top bone)'}")
+        col.prop_search(s, "root_motion", obj.data, "bones", text="")
         for e in s.entries:
-            r = col.row(align=True)
-            r.label(text=e.joint)
-            r.prop_search(e, "bone", obj.data, "bones", text="")
+            text_fit.wrapped_label(col, context, f"{short_joint(e.joint)}: {e.bone or '(not mapped)'}")
+            col.prop_search(e, "bone", obj.data, "bones", text="")
             if s.show_all:
-                r.prop_search(e, "position", obj.data, "bones", text="")
-                r.prop(e, "chain", text="")
-                r.prop(e, "chain_mode", text="")
+                text_fit.wrapped_label(col, context, f"place: {e.position or '(the bone)'}; chain: "
+                                                     f"{e.chain or '(none)'} ({e.chain_mode})")
+                col.prop_search(e, "position", obj.data, "bones", text="", icon="PIVOT_CURSOR")
+                col.prop(e, "chain", text="", icon="LINKED")
+                col.prop(e, "chain_mode", text="")
     elif m is not None:
-        col.label(text="Auto-detected: 'Keep on armature' (Rig mapping below) to edit", icon="INFO")
+        text_fit.wrapped_label(col, context, "Auto-detected: 'Keep on armature' below to edit", icon="INFO")
         for joint in SMPL_JOINTS:
-            r = col.row()
-            r.label(text=joint)
             chain = m.chains.get(joint, [])
-            r.label(text=(m.bones.get(joint, "— missing —") + (" + " + ", ".join(chain) if chain else "")))
+            bone = m.bones.get(joint, "(missing)") + (" + " + ", ".join(chain) if chain else "")
+            text_fit.wrapped_label(col, context, f"{short_joint(joint)}: {bone}")
 
 
 class DANCELM_PT_rig_mapping(bpy.types.Panel):
@@ -208,25 +223,27 @@ class DANCELM_PT_rig_mapping(bpy.types.Panel):
     bl_category = "DanceLM"
     bl_parent_id = "DANCELM_PT_panel"
     bl_options = {"DEFAULT_CLOSED"}
+    bl_order = 1
 
     def draw(self, context):
         layout = self.layout
         obj = target_armature(context)
         if obj is None:
-            layout.label(text="Pick an armature", icon="INFO")
+            layout.label(text="Select an armature", icon="INFO")
             return
+        draw_mapping(layout, context, obj, context.scene.dancelm)
         s = obj.dancelm_rig_map
-        row = layout.row(align=True)
-        row.prop(s, "scale_root")
-        row.prop(s, "in_place")
-        row = layout.row(align=True)
-        row.prop(s, "preset_choice", text="")
-        row.operator("dancelm.rig_map_keep", icon="PINNED").armature = obj.name
+        col = layout.column(align=True)
+        col.prop(s, "scale_root")
+        col.prop(s, "in_place")
+        col = layout.column(align=True)
+        col.prop(s, "preset_choice", text="")
+        col.operator("dancelm.rig_map_keep", icon="PINNED").armature = obj.name
         if s.use_stored:
-            layout.operator("dancelm.rig_map_forget", icon="UNPINNED").armature = obj.name
+            col.operator("dancelm.rig_map_forget", icon="UNPINNED").armature = obj.name
         row = layout.row(align=True)
-        row.operator("dancelm.rig_map_save", icon="EXPORT").armature = obj.name
-        row.operator("dancelm.rig_map_load", icon="IMPORT").armature = obj.name
+        row.operator("dancelm.rig_map_save", text="Save", icon="EXPORT").armature = obj.name
+        row.operator("dancelm.rig_map_load", text="Load", icon="IMPORT").armature = obj.name
 
 
 classes = (DANCELM_PG_joint_entry, DANCELM_PG_rig_map, DANCELM_OT_rig_map_keep, DANCELM_OT_rig_map_forget,

@@ -53,6 +53,12 @@ class FullMapping(RigMapping):
             text += " [kept on the armature]"
         return text
 
+    def short_summary(self) -> str:
+        """"Mixamo, 23/24 joints (kept)": the main panel's one line."""
+        if not self.preset:
+            return "no known rig"
+        return f"{self.preset}, {self.count}/{len(SMPL_JOINTS)} joints" + (" (kept)" if self.source == "stored" else "")
+
     def missing_note(self) -> str:
         if not self.missing:
             return ""

@@ -64,4 +64,18 @@ def describe(model) -> dict:
         "joints": list(tok.joints),
         "conditions": {g: list(v) for g, v in tok.conditions.items()},
         "provenance": info.get("provenance", {}),
+        "labels": info.get("conditioning_labels", {}),  # display names (model file metadata)
     }
+
+
+_labels: dict = {}
+
+
+def condition_labels(model) -> dict:
+    """The model file's display names of conditioning values (group -> value -> {label,
+    description}; {} for files without them), read once per loaded model."""
+    key = id(model)
+    if key not in _labels:
+        _labels.clear()
+        _labels[key] = (model, model.info().get("conditioning_labels", {}))
+    return _labels[key][1]

@@ -1,8 +1,16 @@
-"""The operator dancelm.generate_continuation: a thin layer over job.GenerationJob.
+"""The operator dancelm.generate_continuation: a thin layer over job.GenerationJob, in its
+three stages: prepare (validate and read the keys), run (sample), finish (write the actions).
 
 Every setting is an operator property so scripts and tests can call it directly. Called
 from a script (execute) or in background mode it runs synchronously; invoked from the UI it
-samples in a background thread with a progress bar, and ESC cancels.
+samples in a background thread, with a progress bar in the panel and the status bar (frames
+done, time left), and ESC or the Cancel button cancels. Every successful run becomes the
+panel's list of variations (variations.record).
+
+The panel's button is dancelm.generate_from_panel: the same properties and stages, and then
+(shows_result) the playback range reaches the end of the continuation and the current frame
+jumps to its first frame (scene_range), in the same undo step; in background mode it runs
+synchronously too, so the click can be tested headless.
 """
 from __future__ import annotations
 
@@ -11,19 +19,17 @@ import time
 
 import bpy
 
-from . import preferences
+from . import preferences, progress, scene_range, variations
 from .job import CONDITION_GROUPS, GenerationJob, JobError, Settings, parse_joint_list
 from .native_loader import NativeModuleMissing, native
 
-# What the panel shows while a run is in progress.
-status = {"running": False, "done": 0, "total": 0, "message": ""}
+# What the panel shows while a run is in progress (progress.state).
+status = progress.state
 
 
-class DANCELM_OT_generate_continuation(bpy.types.Operator):
-    """Continue the armature's dance with the DanceLM model: writes each variation as a new action"""
-    bl_idname = "dancelm.generate_continuation"
-    bl_label = "Generate continuation"
-    bl_options = {"REGISTER", "UNDO"}
+class _Generate:
+    """The properties and stages both operators share (see the module notes)."""
+    shows_result = False  # the panel's button: the timeline on the continuation
 
     armature: bpy.props.StringProperty(name="Armature", description="Name of the armature object")
     frames: bpy.props.IntProperty(name="Frames", default=120, soft_min=1, soft_max=3000,
@@ -78,7 +84,7 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
             self.report({"WARNING"}, w)
         return job
 
-    def finish(self, job) -> set:
+    def finish(self, context, job) -> set:
         try:
             actions = job.apply()
         except ReferenceError:
@@ -87,11 +93,24 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
         except (ValueError, RuntimeError, OSError) as e:
             self.report({"ERROR"}, f"writing the result failed: {e}")
             return {"CANCELLED"}
+        self.show_result(context, job, actions)
         tl = job.timeline
         self.report({"INFO"}, f"generated frames {tl.prompt_end + 1}-{tl.prompt_end + tl.frames} "
                               f"({len(actions)} variation(s)) in {job.seconds:.2f} s; action "
                               f"'{actions[0].name}'")
         return {"FINISHED"}
+
+    def show_result(self, context, job, actions) -> None:
+        """The panel's list of variations; for the panel's button, the playback range and
+        the current frame on the continuation (same undo step as the actions)."""
+        settings = getattr(context.scene, "dancelm", None)
+        if settings is not None:
+            variations.record(settings, job.obj, actions, job.settings.seed)
+        if self.shows_result:
+            prefs = preferences.get(context)
+            tl = job.timeline
+            scene_range.show_continuation(context.scene, tl.prompt_end + 1, tl.prompt_end + tl.frames,
+                                          use_preview=prefs is not None and prefs.extend_range == "PREVIEW")
 
     def execute(self, context):
         job = self.prepare(context)
@@ -102,14 +121,14 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
         except ValueError as e:
             self.report({"ERROR"}, f"generation failed: {e}")
             return {"CANCELLED"}
-        return self.finish(job)
+        return self.finish(context, job)
 
-    # --- interactive: a background thread, progress, ESC ---------------------------------
+    # --- interactive: a background thread, progress, ESC or Cancel ----------------------
     def invoke(self, context, event):
-        if bpy.app.background or status["running"]:
-            if status["running"]:
-                self.report({"ERROR"}, "a generation is already running")
-                return {"CANCELLED"}
+        if status["running"]:
+            self.report({"ERROR"}, "a generation is already running")
+            return {"CANCELLED"}
+        if bpy.app.background:
             return self.execute(context)
         job = self.prepare(context)
         if job is None:
@@ -117,15 +136,16 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
         self._job = job
         self._cancel = native().CancelToken()
         self._error = None
-        status.update(running=True, done=0, total=job.timeline.model_frames, message="")
+        tl = job.timeline
+        progress.begin(tl.model_frames, tl.frames, tl.step, self._cancel)
 
-        def progress(done, total):
-            status["done"], status["total"] = done, total
+        def on_progress(done, total):
+            progress.update(done, total)
             return True
 
         def work():
             try:
-                job.run(progress=progress, cancel=self._cancel)
+                job.run(progress=on_progress, cancel=self._cancel)
             except Exception as e:  # reported on the main thread
                 self._error = e
 
@@ -136,15 +156,15 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.modal_handler_add(self)
         self._started = time.perf_counter()
+        progress.redraw(context)
         return {"RUNNING_MODAL"}
 
     def _end(self, context):
         wm = context.window_manager
         wm.event_timer_remove(self._timer)
         wm.progress_end()
-        status.update(running=False)
-        for area in context.screen.areas if context.screen else ():
-            area.tag_redraw()
+        progress.end()
+        progress.redraw(context)
 
     def cancel(self, context):
         """The window manager ends the modal run (a file is loaded, Blender quits)."""
@@ -159,9 +179,7 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         context.window_manager.progress_update(status["done"])
-        for area in context.screen.areas if context.screen else ():
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
+        progress.redraw(context)
         if self._thread.is_alive():
             return {"RUNNING_MODAL"}
         self._end(context)
@@ -171,7 +189,22 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
             else:
                 self.report({"ERROR"}, f"generation failed: {self._error}")
             return {"CANCELLED"}
-        return self.finish(self._job)
+        return self.finish(context, self._job)
 
 
-classes = (DANCELM_OT_generate_continuation,)
+class DANCELM_OT_generate_continuation(_Generate, bpy.types.Operator):
+    """Continue the armature's dance with the DanceLM model: writes each variation as a new action"""
+    bl_idname = "dancelm.generate_continuation"
+    bl_label = "Generate continuation"
+    bl_options = {"REGISTER", "UNDO"}
+
+
+class DANCELM_OT_generate_from_panel(_Generate, bpy.types.Operator):
+    """Continue the armature's dance with the DanceLM model (each variation a new action), then show it: the playback range reaches its end and the current frame jumps to its first frame"""
+    bl_idname = "dancelm.generate_from_panel"
+    bl_label = "Generate continuation"
+    bl_options = {"REGISTER", "UNDO", "INTERNAL"}
+    shows_result = True
+
+
+classes = (DANCELM_OT_generate_continuation, DANCELM_OT_generate_from_panel) + progress.classes

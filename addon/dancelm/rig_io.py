@@ -158,6 +158,24 @@ class RigIO:
                     keyed[pb.name] = max(keyed.get(pb.name, -np.inf), fc.keyframe_points[-1].co[0])
         return keyed
 
+    def keyed_locations(self, action) -> dict:
+        """Bone name -> frame of its last location key, for the bones the root translation
+        is read from (the top bone and the root motion bone) that have location keys."""
+        lookup = self._fcurve_lookup(action)
+        keyed = {}
+        for pb in {self.pose_bones[0], self.pose_bones[self.motion]}:
+            for i in range(3):
+                fc = lookup.get((bone_path(pb.name, "location"), i))
+                if fc is not None and len(fc.keyframe_points) > 0:
+                    keyed[pb.name] = max(keyed.get(pb.name, -np.inf), fc.keyframe_points[-1].co[0])
+        return keyed
+
+    @property
+    def root_bones(self) -> list:
+        """The bones whose location is the root translation: the top bone, and the root
+        motion bone when that is another."""
+        return [self.names[0]] + ([self.names[self.motion]] if self.motion != 0 else [])
+
     def read_motion(self, action, frames):
         """(root positions (T,3), local rotations (T,J,3,3)) at the given scene frames,
         evaluated through `action`; channels without F-curves keep the pose's value."""
@@ -184,23 +202,35 @@ class RigIO:
         return self.retarget.to_smpl(fps, positions, local)
 
     # --- writing -----------------------------------------------------------------------
-    def write_clip(self, action, clip, frames, after_frame: int) -> int:
+    def write_clip(self, action, clip, frames, after_frame: int, keyed_from=None, keyed_bones=(),
+                   keyed_location: bool = False) -> int:
         """Writes a Clip (one frame per entry of the integer scene `frames`) onto `action`:
         rotation keys on every mapped bone in its own rotation mode, location keys on the
         root motion bone (see the module notes). Keys already on those channels within the written frames are replaced;
         continuity (quaternion hemisphere, compatible Euler) starts from the action's value
         at `after_frame`, and every whole frame up to `after_frame` keeps its value
-        (see _write_channels). Returns the number of keys written."""
+        (see _write_channels). Returns the number of keys written.
+
+        `keyed_bones` (with `keyed_from`, the animator's action): bones whose rotation keys
+        are the values `keyed_from` evaluates to at `frames`, channel by channel, instead of
+        the clip's; with `keyed_location`, the root translation too (controlled joints come
+        back exactly as keyed)."""
         positions, local = self.retarget.from_smpl(clip)
         frames = np.asarray(frames, dtype=np.float64)
         if positions.shape[0] != len(frames):
             raise ValueError(f"write_clip: {positions.shape[0]} clip frames for {len(frames)} scene frames")
+        source = self._fcurve_lookup(keyed_from) if keyed_from is not None else None
+        keyed_bones = set(keyed_bones) if source is not None else set()
         fcurves = action_fcurves(action, self.obj, ensure=True)
         lookup = {(fc.data_path, fc.array_index): fc for fc in fcurves}
         written = 0
         for j in self.mapped:
             pb = self.pose_bones[j]
             attribute, count = rotation_path(pb)
+            if pb.name in keyed_bones:
+                values = self._evaluate(source, pb, attribute, count, frames, tuple(getattr(pb, attribute)))
+                written += self._write_channels(fcurves, lookup, pb, attribute, frames, values, after_frame)
+                continue
             previous = self._value_at(lookup, pb, attribute, count, after_frame)
             mode = pb.rotation_mode
             if mode == "QUATERNION":
@@ -214,13 +244,16 @@ class RigIO:
             written += self._write_channels(fcurves, lookup, pb, attribute, frames, values, after_frame)
         delta = positions - self.rest_positions[0]
         mover = self.pose_bones[self.motion]
-        written += self._write_channels(fcurves, lookup, mover, "location", frames,
-                                        delta @ self.rest_orientations[self.motion], after_frame)
+        as_keyed = source is not None and keyed_location
+        location = (self._evaluate(source, mover, "location", 3, frames, tuple(mover.location)) if as_keyed
+                    else delta @ self.rest_orientations[self.motion])
+        written += self._write_channels(fcurves, lookup, mover, "location", frames, location, after_frame)
         top = self.pose_bones[0]
         if self.motion != 0 and any((bone_path(top.name, "location"), i) in lookup for i in range(3)):
             # The top bone's own location keys (read into the prompt) would add to the result.
-            written += self._write_channels(fcurves, lookup, top, "location", frames,
-                                            np.zeros_like(delta), after_frame)
+            location = (self._evaluate(source, top, "location", 3, frames, tuple(top.location)) if as_keyed
+                        else np.zeros_like(delta))
+            written += self._write_channels(fcurves, lookup, top, "location", frames, location, after_frame)
         return written
 
     def _value_at(self, lookup, pb, attribute, count, frame):

@@ -5,7 +5,8 @@ the add-on never touches the real Blender configuration.
 
 Session fixtures build what the scenarios share: the add-on zip (scripts/package_addon.py
 from the native build in $DANCELM_BUILD_DIR, default build/) and a tiny random model whose
-tokenizer has genre and dancer values (scripts/make_model.py).
+tokenizer has genre and dancer values (scripts/make_model.py), and one whose file names
+its conditioning values in words (labelled_model).
 """
 from __future__ import annotations
 
@@ -119,6 +120,41 @@ def tiny_model(native_library, tmp_path_factory) -> Path:
     assert done.returncode == 0, done.stderr
     done = subprocess.run([sys.executable, str(REPO / "scripts" / "make_model.py"), "--config", "tiny",
                            "--seed", "1", "--tokenizer", str(spec_file), "--out", str(model)],
+                          env=_native_env(), capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    return model
+
+
+# Display names for the labelled model's conditioning values (some values left without one).
+CONDITIONING_LABELS = {
+    "genre": {"salsa": {"label": "Salsa (CMU subjects 60/61)", "description": "Couple dance from the CMU takes"},
+              "walk": {"label": "Walk"}, "modern": {"label": "Modern dance"}},
+    "dancer": {"cmu60": {"label": "CMU subject 60", "description": "Salsa, leading"}},
+}
+# Its left elbow's channels span only this (radians), so keys can leave the model's range.
+NARROW_ELBOW = 0.3
+
+
+@pytest.fixture(scope="session")
+def labelled_model(native_library, tmp_path_factory) -> Path:
+    """A tiny random model whose file names its conditioning values in words
+    (CONDITIONING_LABELS) and whose left elbow's channels span only +-NARROW_ELBOW."""
+    model = tmp_path_factory.mktemp("labelled") / "labelled.safetensors"
+    code = (
+        "import json, sys, torch, dancelm_native as d\n"
+        "from model import GPT, config_for\n"
+        "from model_file import write_model_file\n"
+        "s = json.loads(d.default_spec_json())\n"
+        "s['conditions'] = {'dancer': ['none', 'cmu60', 'cmu61'], 'genre': ['none', 'salsa', 'walk', 'modern'],\n"
+        "                   'music': ['none'], 'source': ['none', 'cmu']}\n"
+        "for c in s['channels']:\n"
+        "    if c['name'].startswith('left_elbow.'):\n"
+        "        c['lo'], c['hi'] = -float(sys.argv[3]), float(sys.argv[3])\n"
+        "spec = json.dumps(s)\n"
+        "torch.manual_seed(2)\n"
+        "m = GPT(config_for('tiny', d.Tokenizer(spec).vocab_size))\n"
+        "write_model_file(sys.argv[1], m, spec, {'kind': 'test', 'steps': 0}, json.loads(sys.argv[2]))\n")
+    done = subprocess.run([sys.executable, "-c", code, str(model), json.dumps(CONDITIONING_LABELS), str(NARROW_ELBOW)],
                           env=_native_env(), capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     return model

@@ -1,6 +1,6 @@
 """Generation on an SMPL-named rig with the left arm controlled, at scene fps 24 and 30
 (the model runs at 30): new actions with keys on every mapped bone over the generated
-range, controlled joints within the quantization error of their keys, the source action
+range, controlled joints exactly as keyed (to float precision), the source action
 and the prompt's frames untouched, undo back to the exact previous state."""
 import pytest
 
@@ -23,9 +23,11 @@ def test_generate_continuation(blender, addon_zip, tiny_model, tmp_path, fps):
     assert r["mapped_bones"] == 24
     assert r["missing_keys"] == []
     for joint, e in r["controlled"].items():
-        # Quantization of the axis-angle channels, plus a little for resampling between the
-        # model's 30 fps grid and the scene's frames.
-        assert e["max_deg"] <= e["quantization_bound_deg"] + 0.3, (joint, e)
+        # Exactly as keyed (issue 10): the model sees their tokens, but the keys written are
+        # the animator's own values, to float precision, at scene fps 24 as at 30 (where
+        # the model's 30 fps grid is resampled), in the bone's own rotation mode.
+        assert e["keys_max_abs_diff"] < 1e-6, (joint, e)
+        assert e["max_deg"] < 1e-3, (joint, e)
     assert r["right_knee_max_change_deg"] > 1.0, "uncontrolled joints must be generated"
     assert r["source_unchanged"]
     assert r["prompt_max_change"] < 1e-6

@@ -36,18 +36,16 @@ def check_good_run(r, source, root_bone, whole_rotation_shown=True):
     # Root translation on one bone, the animator-facing one.
     assert r["root_motion_bone"] == root_bone
     assert r["location_keyed_bones"] == [root_bone]
+    # Controlled joints come back exactly as keyed (issue 10): their bones' rotation keys
+    # are the source action's values to float precision, and so is what Blender shows,
+    # read back through the native Retarget on the bones that render.
+    assert r["exact_bones"] and r["exact_keys_max_abs_diff"] < 1e-6, (r["exact_bones"], r["exact_keys_max_abs_diff"])
     for joint, e in r["controlled"].items():
-        # The controlled joints' keys follow their input within the tokenizer's quantization
-        # (same fps as the model: no resampling), and so does what Blender shows, read back
-        # through the native Retarget on the bones that render.
-        # The model holds them at exactly the binned input; the tiny model's channels span
-        # every angle, so that is within half a bin of the keys themselves.
-        assert e["keys_vs_binned_input_max_deg"] < 0.01, (joint, e)
         assert e["input_outside_model_range"] == [], (joint, e)
-        assert e["keys_max_deg"] <= e["bound_deg"] + 0.05, (joint, e)
-        assert e["shown_direction_max_deg"] <= e["direction_bound_deg"] + 0.1, (joint, e)
+        assert e["keys_max_deg"] < 1e-3, (joint, e)
+        assert e["shown_direction_max_deg"] < 0.05, (joint, e)
         if whole_rotation_shown:
-            assert e["shown_max_deg"] <= e["bound_deg"] + 0.05, (joint, e)
+            assert e["shown_max_deg"] < 0.01, (joint, e)
             assert e["shown_vs_keys_max_deg"] < 0.01, (joint, e)
     assert r["uncontrolled_max_change_deg"] > 1.0, "uncontrolled joints must be generated"
     assert len(r["shown_cosines"]) >= 17
@@ -64,15 +62,21 @@ def test_mixamo_apose_rotated_object_with_kept_mapping(run):
     assert r["shown_trans_max_err_m"] < 1e-4
 
 
-def test_main_panel_shows_the_mapping_generation_uses(run):
+def test_panel_shows_the_mapping_generation_uses(run):
     p = run["panel"]
-    summary = "Rig: " + run["mixamo"]["metadata"]["rig"]
-    assert summary in p["labels"], p["labels"]
-    assert not any(label.startswith("Rig: Mixamo: 24 of 24") for label in p["labels"])  # not re-detected
-    # Per joint, editable (the kept mapping), once: in the main panel only.
-    searches = dict((j, b) for j, b in p["searches"] if j != "root_motion")
+    summary = run["mixamo"]["metadata"]["rig"]
+    assert summary == "Mixamo: 23 of 24 joints [kept on the armature]"
+    # The main panel: one short line for the kept mapping that ran (not re-detected), no
+    # per-joint map.
+    assert "Rig: Mixamo, 23/24 joints (kept)" in p["labels"], p["labels"]
+    assert not any("24/24" in label for label in p["labels"])
+    assert p["searches"] == []
+    # The Rig mapping sub-panel: the whole summary (wrapped over lines as needed) and the
+    # joint map, editable (the mapping is kept), each field under a label naming its bone.
+    assert summary in " ".join(p["tools_labels"]), p["tools_labels"]
+    searches = dict((j, b) for j, b in p["tools_searches"] if j != "root_motion")
     assert len(searches) == 24 and searches["right_hand"] == "" and searches["left_elbow"] == "mixamorig:LeftForeArm"
-    assert p["tools_searches"] == [] and not any(lbl in ("left_elbow", "pelvis") for lbl in p["tools_labels"])
+    assert "L elbow: mixamorig:LeftForeArm" in " ".join(p["tools_labels"])
     assert {"dancelm.rig_map_keep", "dancelm.rig_map_forget", "dancelm.rig_map_save",
             "dancelm.rig_map_load"} <= set(p["tools_operators"])
 
@@ -113,12 +117,11 @@ def test_demo_model_on_a_mixamo_rig(run):
     d = run["demo"]
     assert d["ret"] == ["FINISHED"], d["error"]
     assert d["source_unchanged"] and all(v == [] for v in d["missing_keys"].values())
+    # The demo model's channels span the angles of its training data: keys beyond them are
+    # clamped for the model (the job warns), but come back exactly as keyed all the same.
+    assert d["exact_keys_max_abs_diff"] < 1e-6
     for joint, e in d["controlled"].items():
-        # The demo model's channels span the angles of its training data: keys beyond them
-        # are clamped (the job warns), so the keys follow the binned, clamped input.
-        assert e["keys_vs_binned_input_max_deg"] < 0.01, (joint, e)
-        if not e["input_outside_model_range"]:
-            assert e["keys_max_deg"] <= e["bound_deg"] + 0.05, (joint, e)
+        assert e["keys_max_deg"] < 1e-3, (joint, e)
         assert e["shown_vs_keys_max_deg"] < 0.01, (joint, e)
 
 

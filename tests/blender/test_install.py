@@ -1,5 +1,6 @@
 """The zip installs with bpy.ops.preferences.addon_install and enables; the sidebar panel
-draws everything the issue lists and its button runs the operator; a run cancels."""
+and its sub-panels draw everything the issues list and its button runs the generation; a
+run cancels."""
 
 
 def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_path):
@@ -7,14 +8,18 @@ def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_pat
     assert r["enabled"] and r["operator"] and r["panel"]
     assert r["native_in_addon"], "the native module must load from the add-on's own folder"
     assert r["rotation_modes_max_error"] < 1e-5  # Blender stores float32
-    # Panel: rig mapping per joint, model info, range, frames, conditioning, controlled joints,
-    # sampling settings and the button carrying them.
-    assert any(label.startswith("Rig: SMPL: 24 of 24 joints") for label in r["labels"])
-    assert any(label.startswith("Model: tiny.safetensors") for label in r["labels"])
-    assert any("30 fps" in label for label in r["labels"])
-    for prop in ("armature", "use_scene_range", "frames", "dancer", "genre", "music", "left_elbow",
-                 "temperature", "top_p", "seed", "variations"):
+    # Panel: the rig mapping and the model in one line each, range, frames, conditioning,
+    # control by body part, variations and the button carrying them; sampling settings,
+    # the model's details and the joint map in the sub-panels.
+    assert "Rig: SMPL, 24/24 joints" in r["labels"]
+    assert "Model: tiny.safetensors" in r["labels"]
+    assert any("30 fps" in label for label in r["sub_labels"])
+    assert any(label.startswith("SMPL: 24 of 24 joints") for label in r["sub_labels"])
+    for prop in ("pin_armature", "use_scene_range", "frames", "dancer", "genre", "music", "group_left_arm",
+                 "left_elbow", "variations"):
         assert prop in r["props"], prop
+    for prop in ("temperature", "top_p", "seed", "show_mapping"):
+        assert prop in r["sub_props"], prop
     assert r["button"]["armature"] == "Armature"
     assert r["button"]["controlled"] == "left_shoulder,left_elbow"
     assert r["button"]["genre"] == "salsa" and r["button"]["variations"] == 2

@@ -5,16 +5,16 @@ one Blender launch:
   armature object, whose mapping is kept on the armature with one joint unmapped: the
   main panel shows that kept mapping, the run uses it (the action's metadata names it),
   every mapped bone is keyed over the generated range and the unmapped one is not, the
-  source action is unchanged, and the controlled arm joints follow their keys within the
-  quantization error, judged on what Blender evaluates, read back through the native
-  Retarget.
+  source action is unchanged, and the controlled arm joints come back exactly as keyed
+  (their bones' keys are the source's values), judged also on what Blender evaluates,
+  read back through the native Retarget.
 - "rigify": a generated Rigify rig keyed on its FK controls. First, runs that fail (an
   unknown genre, a model that fails to load, a write that fails half-way, a cancelled
   run) must leave every custom property, the action list and the source action exactly
   as they were. Then a good run: keys on the FK controls, the translation on the torso
   control, the limbs switched to FK in the same undo step, and the DEF- bones (what
-  renders) follow: controlled joints within the quantization error, the DEF- pelvis on
-  the result's translation. Undo puts the settings and the action back.
+  renders) follow: controlled joints as keyed, the DEF- pelvis on the result's
+  translation. Undo puts the settings and the action back.
 - "demo" (when a demo model is given): one short Mixamo run with it.
 """
 import math
@@ -114,7 +114,6 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
     # stretch towards their tweak controls: the twist renders through B-bones, not bones).
     tok = addon.models.load(model).tokenizer
     kept = set(tok.joints)
-    quantized = tok.decode(tok.encode(keys_in))  # the input as the model gets it (binned, clamped)
     spec = __import__("json").loads(tok.spec_json())
     values = np.asarray(tok.channel_values(keys_in))
     keys_out = rio.read_clip(new, GENERATED, 30.0)
@@ -123,7 +122,6 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
     for joint in CONTROLLED:
         want, _ = common.kept_relative(keys_in, joint, kept)
         got, _ = common.kept_relative(keys_out, joint, kept)
-        binned, _ = common.kept_relative(quantized, joint, kept)
         outside = [c["name"] for k, c in enumerate(spec["channels"]) if c["name"].startswith(joint + ".")
                    and (values[:, k].min() < c["lo"] or values[:, k].max() > c["hi"])]
         seen, _ = common.kept_relative(shown, joint, kept)
@@ -133,7 +131,6 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
         _, seen_dir = common.kept_relative(shown, joint, kept, skip=CONTROLLED)
         r["controlled"][joint] = {
             "keys_max_deg": float(common.angle_between(want, got).max()),
-            "keys_vs_binned_input_max_deg": float(common.angle_between(binned, got).max()),
             "input_outside_model_range": outside,
             "shown_max_deg": float(common.angle_between(want, seen).max()),
             "shown_vs_keys_max_deg": float(common.angle_between(got, seen).max()),
@@ -143,6 +140,27 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
             # The direction turns with every controlled joint from the frame's joint down.
             "direction_bound_deg": sum(common.quantization_bound_deg(addon, model, c) for c in CONTROLLED
                                        if c == joint or c in common.smpl_ancestors(joint))}
+    # Exactly as keyed: the rotation keys of the controlled joints' bones (and of the dropped
+    # joints folded into them, e.g. a collar) are the source action's values, channel by
+    # channel, on every generated frame.
+    names, parents = list(dn.smpl_joint_names()), list(dn.smpl_parents())
+    exact_bones = []
+    for j in addon.controls.joints_kept_as_keyed(CONTROLLED, kept, names, parents):
+        if j in mapping.bones:
+            exact_bones += [mapping.bones[j]] + list(mapping.chains.get(j, []))
+    src = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(source, obj)}
+    out = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(new, obj)}
+    worst = 0.0
+    for bone in exact_bones:
+        attr, count = addon.rig_io.rotation_path(obj.pose.bones[bone])
+        path = addon.rig_io.bone_path(bone, attr)
+        static = tuple(getattr(obj.pose.bones[bone], attr))
+        for i in range(count):
+            for f in GENERATED:
+                want = src[(path, i)].evaluate(f) if (path, i) in src else static[i]
+                worst = max(worst, abs(out[(path, i)].evaluate(f) - want))
+    r["exact_bones"] = exact_bones
+    r["exact_keys_max_abs_diff"] = worst
     generated_joints = [j for j in judge_mapping.bones if j in mapping.bones and j not in CONTROLLED and j in kept]
     moved = common.smpl_local_angles(keys_in, keys_out, generated_joints)
     r["uncontrolled_max_change_deg"] = float(max(v.max() for v in moved.values()))

@@ -1,6 +1,6 @@
 """Scenario: install the add-on from its zip, key an SMPL-named rig (prompt + a left-arm
 gesture), generate a continuation with the arms controlled, and report what the new
-actions hold, how closely the controlled joints follow their keys, whether the source
+actions hold, whether the controlled joints come back exactly as keyed, whether the source
 action and the frames before the continuation are untouched, and what undo restores."""
 import math
 import os
@@ -51,25 +51,31 @@ missing_keys = common.unkeyed_channels(addon, obj, new, list(mapping.bones.value
 result["mapped_bones"] = len(mapping.bones)
 result["missing_keys"] = missing_keys
 
-# Controlled joints follow their input within the quantization error.
+# Controlled joints come back exactly as keyed: the keys written are the values the source
+# action has on those frames, channel by channel (no quantization, whatever the scene fps).
 tok = addon.models.load(args["model"]).tokenizer
 spec = __import__("json").loads(tok.spec_json())
 half_bins = {c["name"]: (c["hi"] - c["lo"]) / spec["bins"] / 2 for c in spec["channels"]}
+src_curves = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(source, obj)}
 result["controlled"] = {}
 for joint in common.CONTROLLED:
     a = common.local_matrices(addon, obj, source, joint, gen)
     b = common.local_matrices(addon, obj, new, joint, gen)
     err = common.angle_between(a, b)
     bound = math.degrees(math.sqrt(sum(half_bins[f"{joint}.{x}"] ** 2 for x in "xyz")))
+    attr, count = addon.rig_io.rotation_path(obj.pose.bones[joint])
+    path = addon.rig_io.bone_path(joint, attr)
+    keys_diff = max(abs(fcurves[(path, i)].evaluate(f) - src_curves[(path, i)].evaluate(f))
+                    for i in range(count) for f in gen)
     result["controlled"][joint] = {"max_deg": float(err.max()), "mean_deg": float(err.mean()),
-                                   "quantization_bound_deg": bound}
+                                   "quantization_bound_deg": bound, "keys_max_abs_diff": float(keys_diff),
+                                   "mode": obj.pose.bones[joint].rotation_mode}
 # An uncontrolled joint is generated, not copied: it must differ from its input somewhere.
 a = common.local_matrices(addon, obj, source, "right_knee", gen)
 b = common.local_matrices(addon, obj, new, "right_knee", gen)
 result["right_knee_max_change_deg"] = float(common.angle_between(a, b).max())
 
 # Frames up to the prompt's end evaluate exactly as in the source action.
-src_curves = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(source, obj)}
 worst = 0.0
 for key, fc in src_curves.items():
     for f in range(1, 25):

@@ -1,7 +1,7 @@
 """Scenario: install and enable the add-on from its zip; check what it registers, draw the
-sidebar panel into a recording layout, run the operator with the properties the panel's
-button carries (model from the add-on preference), and cancel a run from its progress
-callback as ESC does."""
+sidebar panel and its sub-panels into a recording layout, run the panel's button with the
+properties it carries (model from the add-on preference), and cancel a run from its
+progress callback as ESC does."""
 import os
 import sys
 
@@ -34,16 +34,21 @@ s.controlled.left_shoulder = True
 s.seed = 5
 s.variations = 2
 s.show_mapping = True
+s.show_left_arm = True  # the left arm group unfolded: its joints by bone name
 
 
 log = common.draw_panel(addon.panel.DANCELM_PT_panel)
 result["labels"] = log["labels"]
 result["props"] = log["props"]
-button = log["operators"][0].values
+for sub in (addon.panel.DANCELM_PT_sampling, addon.panel.DANCELM_PT_model, addon.mapping_panel.DANCELM_PT_rig_mapping):
+    drawn = common.draw_panel(sub)
+    result.setdefault("sub_labels", []).extend(drawn["labels"])
+    result.setdefault("sub_props", []).extend(drawn["props"])
+button = common.button(log, "dancelm.generate_from_panel")
 result["button"] = button
 
 before = sorted(a.name for a in bpy.data.actions)
-ret = bpy.ops.dancelm.generate_continuation(**button)
+ret = bpy.ops.dancelm.generate_from_panel(**button)
 result["button_ret"] = sorted(ret)
 result["button_actions"] = sorted(set(a.name for a in bpy.data.actions) - set(before))
 

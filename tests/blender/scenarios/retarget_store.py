@@ -71,10 +71,12 @@ except ValueError as e:
     result["bad_format_error"] = str(e)
 
 
-# The main panel shows the kept mapping (the one generation uses), per joint, editable.
+# The main panel shows the kept mapping (the one generation uses) in one line; the Rig
+# mapping sub-panel shows it per joint, editable.
 bpy.context.scene.dancelm.armature = obj
 bpy.context.scene.dancelm.show_mapping = True
-drawn = common.draw_panel(addon.panel.DANCELM_PT_panel)
-result["panel_labels"] = drawn["labels"]
-result["panel_searches"] = drawn["searches"]
+result["panel_labels"] = common.draw_panel(addon.panel.DANCELM_PT_panel)["labels"]
+drawn = common.draw_panel(addon.mapping_panel.DANCELM_PT_rig_mapping)
+result["mapping_labels"] = drawn["labels"]
+result["mapping_searches"] = drawn["searches"]
 common.finish(args, result)
