@@ -152,7 +152,7 @@ def draw_armature(layout, context, s, obj) -> None:
 def draw_body_parts(layout, s, model, mapping) -> None:
     layout.label(text="Control by body part")
     row = layout.row(align=True)
-    row.operator("dancelm.control_keyed_bones", text="Keyed bones", icon="KEYINGSET")
+    row.operator("dancelm.control_keyed_bones", text="Keyed bones")  # two halves of the row: no icons
     row.operator("dancelm.control_none", text="None")
     col = layout.column(align=True)
     joints = controllable(model)
@@ -163,10 +163,9 @@ def draw_body_parts(layout, s, model, mapping) -> None:
         shown = getattr(s, f"show_{group.id}")
         row = col.row(align=True)
         row.prop(s, f"show_{group.id}", text="", emboss=False, icon="TRIA_DOWN" if shown else "TRIA_RIGHT")
-        row.prop(s.controlled, f"group_{group.id}", text=group.label)
         on = sum(bool(getattr(s.controlled, j)) for j in members)
-        if 0 < on < len(members):
-            row.label(text=f"{on}/{len(members)}")
+        partly = f" ({on}/{len(members)})" if 0 < on < len(members) else ""
+        row.prop(s.controlled, f"group_{group.id}", text=group.label + partly)
         if shown:
             for joint in members:
                 r = col.row(align=True)

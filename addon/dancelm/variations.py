@@ -49,7 +49,7 @@ def draw(layout, settings) -> None:
     active = assigned_action(settings)
     col = layout.column(align=True)
     for k, item in items:
-        row = col.row(align=True)
+        row = col.split(factor=0.7, align=True)  # a row would give "Keep" half the width
         on = item.action == active
         op = row.operator("dancelm.use_variation", text=item.label, depress=on,
                           icon="RADIOBUT_ON" if on else "RADIOBUT_OFF")

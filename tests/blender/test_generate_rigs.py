@@ -66,9 +66,9 @@ def test_panel_shows_the_mapping_generation_uses(run):
     p = run["panel"]
     summary = run["mixamo"]["metadata"]["rig"]
     assert summary == "Mixamo: 23 of 24 joints [kept on the armature]"
-    # The main panel: one short line for the kept mapping that ran (not re-detected), no
-    # per-joint map.
-    assert "Rig: Mixamo, 23/24 joints (kept)" in p["labels"], p["labels"]
+    # The main panel: a short summary of the kept mapping that ran (not re-detected; wrapped
+    # where it does not fit one line), no per-joint map.
+    assert "Rig: Mixamo, 23/24 joints (kept)" in " ".join(p["labels"]), p["labels"]
     assert not any("24/24" in label for label in p["labels"])
     assert p["searches"] == []
     # The Rig mapping sub-panel: the whole summary (wrapped over lines as needed) and the

@@ -96,7 +96,7 @@ def test_mapping_is_kept_saved_loaded_and_survives_reload(blender, native_librar
     assert "not a DanceLM rig map" in r["bad_format_error"]
     assert r["root_motion_round_trip"] == "mixamorig:Hips"
     assert "root_motion is 'no_such_control'" in r["bad_root_motion_error"]
-    assert "Rig: Mixamo, 23/24 joints (kept)" in r["panel_labels"], r["panel_labels"]
+    assert "Rig: Mixamo, 23/24 joints (kept)" in " ".join(r["panel_labels"]), r["panel_labels"]
     assert "Mixamo: 23 of 24 joints [kept on the armature]" in " ".join(r["mapping_labels"]), r["mapping_labels"]
     searches = dict(r["mapping_searches"])
     assert searches["neck"] == "" and searches["spine3"] == "mixamorig:Spine2"

@@ -42,7 +42,7 @@ def test_control_by_body_part_with_the_rigs_bone_names(run):
         assert f"SMPL {joint}" in tip, (joint, tip)
     # A group's checkbox sets its joints; partly on, it shows how many.
     assert p["after_left_arm"] == ["left_elbow", "left_shoulder"] and p["group_left_arm_on"]
-    assert p["partial_group_on"] is False and "1/2" in p["partial_label"]
+    assert p["partial_group_on"] is False and p["partial_texts"] == ["Left arm (1/2)"]
     assert p["after_none"] == []
     # "Keyed bones": the SMPL rig's arms are keyed after the prompt, nothing else is.
     assert p["keyed_ret"] == ["FINISHED"]

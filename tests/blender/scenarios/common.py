@@ -213,18 +213,23 @@ def unkeyed_channels(addon, obj, action, bones, location_bones, frames) -> list:
 # unclipped. A plain label 170 (in a sub-panel too), one in a box 158, one with an icon
 # 142; a checkbox's text 146; a button's 165 (147 with an icon); a drop-down's 148; a
 # search field's (bone or object: an icon and a clear button) 117; a label beside an icon
-# button 145; a checkbox behind an unembossed disclosure triangle 130. They fit one model:
-# the layout is 180 px wide, a box takes 12, and each item adds to its text the overhead
-# below; items in a row share the row's width (icon-only items take their fixed width
-# first). Editable fields (search, text) are marked: their value may scroll.
+# button 145; a checkbox behind an unembossed disclosure triangle 130; of two buttons in a
+# row, each gets half. They fit one model: the layout is 180 px wide, a box takes 12, and
+# each item adds to its text the overhead below. A row shares its width as Blender's row
+# layout does (ui_litem_layout_row): in proportion to each item's estimated width, which
+# for an item with text is 10 UI units whatever the text (UI_UNIT_X * 10 in
+# ui_text_icon_width), for an icon-only button 1.5, for an unembossed icon 1. Editable
+# fields (search, text) are marked: their value may scroll.
 SIDEBAR_WIDTH = 220
 LAYOUT_WIDTH = 180
 BOX_INSET = 12
 OVERHEAD = {"label": 10, "checkbox": 34, "button": 15, "dropdown": 32, "number": 30, "text": 20, "search": 63}
 ICON = {"label": 28, "checkbox": 0, "button": 18, "dropdown": 18, "number": 0, "text": 18, "search": 0}
 FIELDS = ("search", "text")
-ICON_ONLY = 25             # an icon-only button or label in a row
-ICON_ONLY_UNEMBOSSED = 16  # an icon-only toggle drawn without emboss (a disclosure triangle)
+UNIT = 20                  # UI_UNIT_X at UI scale 1
+TEXT_ESTIMATE = 10 * UNIT  # what a row's layout reckons an item with text needs
+ICON_ONLY = 1.5 * UNIT     # ... an icon-only button or label
+ICON_ONLY_UNEMBOSSED = 1 * UNIT  # ... an icon-only toggle drawn without emboss (a disclosure triangle)
 ROW_GAP = 4                # between the items of a row that is not aligned
 
 
@@ -240,9 +245,12 @@ def text_width(text: str) -> float:
 
 
 class _Item:
+    """A drawn item: the width its text needs (`need`) and what a row reckons it needs
+    (`estimate`); `fixed`: an icon-only item's estimate."""
     def __init__(self, kind, text, icon=False, fixed=None, where=""):
         self.kind, self.text, self.icon, self.fixed, self.where = kind, text, icon, fixed, where
         self.need = fixed if fixed is not None else text_width(text) + OVERHEAD[kind] + (ICON[kind] if icon else 0)
+        self.estimate = fixed if fixed is not None else TEXT_ESTIMATE
 
 
 class Recorder:
@@ -344,26 +352,21 @@ class Recorder:
             self._add(_Item("button", text, where=f"progress '{text}'"))
 
     # --- layout ---------------------------------------------------------------------------
-    def need(self) -> float:
-        needs = [c.need if isinstance(c, _Item) else c.need() for c in self.children]
-        if not needs:
+    @property
+    def estimate(self) -> float:
+        estimates = [c.estimate for c in self.children]
+        if not estimates:
             return 0.0
-        if self.kind == "row":
-            return sum(needs) + (0 if self.align else ROW_GAP * (len(needs) - 1)) + self.inset
-        return max(needs) + self.inset
+        return sum(estimates) if self.kind == "row" else max(estimates)
 
     def fits(self, width: float, out: list) -> list:
         """Appends {where, text, need, width} for every text item, as laid out in `width`."""
         width -= self.inset
         if self.kind == "row":
-            fixed = [c for c in self.children if isinstance(c, _Item) and c.fixed is not None]
-            flexible = [c for c in self.children if c not in fixed]
-            rest = width - sum(c.fixed for c in fixed) - (0 if self.align else ROW_GAP * (len(self.children) - 1))
-            needs = [c.need if isinstance(c, _Item) else c.need() for c in flexible]
-            total = sum(needs)
-            widths = [n * rest / total if total > rest else n + (rest - total) / len(needs)
-                      for n in needs] if needs else []
-            pairs = list(zip(flexible, widths))
+            items = [c for c in self.children if c.estimate > 0]
+            rest = width - (0 if self.align else ROW_GAP * (len(items) - 1))
+            total = sum(c.estimate for c in items)
+            pairs = [(c, rest * c.estimate / total) for c in items]
         elif self.kind == "split":
             n = len(self.children)
             widths = [width * self.factor] + [width * (1 - self.factor) / max(1, n - 1)] * (n - 1)

@@ -115,7 +115,8 @@ parts["after_left_arm"] = sorted(j for j in controllable if getattr(s.controlled
 parts["group_left_arm_on"] = s.controlled.group_left_arm
 s.controlled.left_elbow = False
 parts["partial_group_on"] = s.controlled.group_left_arm
-parts["partial_label"] = [t for t in draw_all("Mixamo, left arm half on")["DANCELM_PT_panel"]["labels"] if "/" in t]
+parts["partial_texts"] = [t["text"] for t in draw_all("Mixamo, left arm half on")["DANCELM_PT_panel"]["texts"]
+                          if t["where"].startswith("prop group_") and "/" in t["text"]]
 bpy.ops.dancelm.control_none()
 parts["after_none"] = sorted(j for j in controllable if getattr(s.controlled, j))
 # "Keyed bones" on the SMPL rig: its arms are keyed up to frame 72, the rest in the prompt.
