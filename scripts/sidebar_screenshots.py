@@ -4,7 +4,7 @@ with its progress, the timeline, the variations; ESC cancelling a second run).
 
     xvfb-run -a -s "-screen 0 1280x1200x24" blender --factory-startup --enable-event-simulate \\
         scene.blend --python scripts/sidebar_screenshots.py -- --out-dir docs/images \\
-        [--model FILE] [--frames 120] [--variations 2] [--report report.json] [--escape-run]
+        [--model FILE] [--frames 120] [--variations 2] [--genre G] [--report report.json] [--escape-run]
 
 scene.blend: e.g. out/demo/scene.blend (scripts/demo_scene.py). The add-on is the one
 installed in Blender, or else this checkout's (addon/, native module from
@@ -51,6 +51,7 @@ ap.add_argument("--out-dir", required=True)
 ap.add_argument("--model", default="")
 ap.add_argument("--frames", type=int, default=120)
 ap.add_argument("--variations", type=int, default=2)
+ap.add_argument("--genre", default="", help="a genre of the model's vocabulary to pick in the panel")
 ap.add_argument("--report", default="")
 ap.add_argument("--escape-run", action="store_true", help="then start a second run and cancel it with ESC")
 ap.add_argument("--tag", default=f"blender-{bpy.app.version[0]}.{bpy.app.version[1]}")
@@ -105,7 +106,7 @@ def screenshot(name: str, status_bar: str = "") -> None:
         bpy.ops.screen.screenshot(filepath=full)
     crop(full, os.path.join(a.out_dir, f"{name}-{a.tag}.png"), region.x, region.y, region.width, region.height)
     if status_bar:
-        crop(full, os.path.join(a.out_dir, f"{status_bar}-{a.tag}.png"), 0, 0, window.width, 26)
+        crop(full, os.path.join(a.out_dir, f"{status_bar}-{a.tag}.png"), window.width - 640, 0, 640, 26)
     os.remove(full)
     report["steps"].append(name)
 
@@ -125,6 +126,8 @@ def step_setup():
     bpy.context.view_layer.objects.active = armature
     s = scene.dancelm
     s.frames, s.variations, s.seed = a.frames, a.variations, 3
+    if a.genre:
+        s.genre = a.genre
     s.show_left_arm = s.show_right_arm = True
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.dancelm.control_keyed_bones()

@@ -13,6 +13,8 @@ import time
 
 import bpy
 
+from . import text_fit
+
 # The run in progress (one at a time). `total`: model frames; `frames`: scene frames asked.
 state = {"running": False, "done": 0, "total": 0, "frames": 0, "step": 1.0, "started": 0.0,
          "first_at": None, "last_at": None, "message": "", "cancel": None}
@@ -76,8 +78,7 @@ def _bar(layout, context, text: str) -> None:
         layout.progress(factor=fraction(), type="BAR", text=text)
     else:
         layout.prop(context.window_manager, "dancelm_progress", text="", slider=True)
-        if text:
-            layout.label(text=text)
+        layout.label(text=text)
 
 
 def draw(layout, context) -> None:
@@ -94,8 +95,16 @@ def draw_status_bar(self, context) -> None:
     row = self.layout.row(align=True)
     row.label(text="DanceLM", icon="ARMATURE_DATA")
     bar = row.row(align=True)
-    bar.ui_units_x = 10
-    _bar(bar, context, summary())
+    text = summary()
+    if hasattr(bar, "progress"):  # Blender 4.0+
+        bar.ui_units_x = 12
+        bar.progress(factor=fraction(), type="BAR", text=text)
+    else:
+        bar.ui_units_x = 4
+        bar.prop(context.window_manager, "dancelm_progress", text="", slider=True)
+        label = row.row()  # a header guesses a label's width: give it the text's
+        label.ui_units_x = (text_fit.measure(text, text_fit.ui_scale(context)) / text_fit.ui_scale(context) + 24) / 20
+        label.label(text=text)
     row.operator("dancelm.cancel_generation", text="", icon="CANCEL")
 
 
