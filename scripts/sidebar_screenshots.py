@@ -53,6 +53,7 @@ ap.add_argument("--frames", type=int, default=120)
 ap.add_argument("--variations", type=int, default=2)
 ap.add_argument("--genre", default="", help="a genre of the model's vocabulary to pick in the panel")
 ap.add_argument("--report", default="")
+ap.add_argument("--height", type=int, default=720, help="pixels of the sidebar's top kept in a screenshot")
 ap.add_argument("--escape-run", action="store_true", help="then start a second run and cancel it with ESC")
 ap.add_argument("--tag", default=f"blender-{bpy.app.version[0]}.{bpy.app.version[1]}")
 a = ap.parse_args(argv)
@@ -104,7 +105,8 @@ def screenshot(name: str, status_bar: str = "") -> None:
     full = os.path.join(a.out_dir, f".{name}-full.png")
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.screen.screenshot(filepath=full)
-    crop(full, os.path.join(a.out_dir, f"{name}-{a.tag}.png"), region.x, region.y, region.width, region.height)
+    h = min(region.height, a.height)  # the top of the sidebar: the panels, not the viewport below
+    crop(full, os.path.join(a.out_dir, f"{name}-{a.tag}.png"), region.x, region.y + region.height - h, region.width, h)
     if status_bar:
         crop(full, os.path.join(a.out_dir, f"{status_bar}-{a.tag}.png"), window.width - 640, 0, 640, 26)
     os.remove(full)
