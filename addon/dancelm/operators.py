@@ -200,7 +200,7 @@ class DANCELM_OT_generate_continuation(_Generate, bpy.types.Operator):
 
 
 class DANCELM_OT_generate_from_panel(_Generate, bpy.types.Operator):
-    """Continue the armature's dance with the DanceLM model (each variation a new action), then show it: the playback range reaches its end and the current frame jumps to its first frame"""
+    """Continue the armature's dance (each variation a new action) and show it: range to its end, frame at its start"""
     bl_idname = "dancelm.generate_from_panel"
     bl_label = "Generate continuation"
     bl_options = {"REGISTER", "UNDO", "INTERNAL"}

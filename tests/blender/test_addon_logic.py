@@ -108,8 +108,8 @@ def test_body_parts_groups_names_and_keyed_joints():
     assert body_parts.members(by_id["root"], controllable) == ["root", "pelvis"]
     every = set().union(*(set(g.joints) for g in body_parts.GROUPS))
     assert every == set(NAMES) | {"root"}, "every joint is in some group"
-    m = Mapping({"pelvis": "mixamorig:Hips", "left_elbow": "mixamorig:LeftForeArm", "left_shoulder": "mixamorig:LeftArm"},
-                chains={"left_shoulder": ["LeftArmTwist"]})
+    m = Mapping({"pelvis": "mixamorig:Hips", "left_elbow": "mixamorig:LeftForeArm",
+                 "left_shoulder": "mixamorig:LeftArm"}, chains={"left_shoulder": ["LeftArmTwist"]})
     assert body_parts.display_name("left_elbow", m) == "LeftForeArm"
     assert body_parts.display_name("root", m) == "Path: Hips"
     assert body_parts.display_name("neck", m) == "neck"

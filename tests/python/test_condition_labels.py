@@ -50,7 +50,8 @@ def test_labels_round_trip_through_the_native_reader(model, tmp_path):
 def test_files_without_the_key_have_no_labels(model, tmp_path):
     path = tmp_path / "plain.safetensors"
     write_model_file(str(path), model, SPEC, {"kind": "test"})
-    assert "conditioning_labels" not in json.loads(path.read_bytes()[8:8 + struct.unpack("<Q", path.read_bytes()[:8])[0]])["__metadata__"]
+    raw = path.read_bytes()
+    assert "conditioning_labels" not in json.loads(raw[8:8 + struct.unpack("<Q", raw[:8])[0]])["__metadata__"]
     assert dn.Model.load(str(path)).info()["conditioning_labels"] == {}
 
 

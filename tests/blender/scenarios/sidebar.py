@@ -26,7 +26,6 @@ import sys
 import threading
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import numpy as np  # noqa: E402
 
 import bpy  # noqa: E402
 
