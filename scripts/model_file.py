@@ -14,6 +14,8 @@ stored twice) or the frame-level model's (scripts/frame_model.py names).
     conditioning    JSON: group -> list of values (the tokenizer's conditioning vocabulary)
     provenance      JSON: free-form facts about how the weights came to be (data, steps,
                     bits_per_frame, seed, created, ...)
+    conditioning_labels  (optional) JSON: group -> value -> {"label", "description"},
+                    display names of conditioning values (scripts/condition_labels.py)
 
 The native reader (native/core/model_file.cpp) checks all of this; `read_model_file` here
 checks the same things that Python needs.
@@ -28,6 +30,7 @@ import torch
 from safetensors import safe_open
 from safetensors.torch import save_file
 
+import condition_labels
 from frame_model import FrameConfig, FrameLM
 from model import GPT, GPTConfig
 
@@ -63,9 +66,11 @@ def conditioning_of(tokenizer_spec: dict) -> dict:
 
 
 def write_model_file(path: str, model, tokenizer_spec_json: str,
-                     provenance: dict | None = None, dtype: str = "float32") -> None:
+                     provenance: dict | None = None, dtype: str = "float32",
+                     conditioning_labels: dict | None = None) -> None:
     """Writes `model` (GPT or FrameLM) with its tokenizer spec to `path` (through a temporary
-    file). dtype "float16" halves the file (the native reader widens to float32 on load)."""
+    file). dtype "float16" halves the file (the native reader widens to float32 on load).
+    conditioning_labels: optional display names of conditioning values (the sidebar's words)."""
     if dtype not in STORAGE_DTYPES:
         raise ValueError(f"storage dtype must be one of {sorted(STORAGE_DTYPES)}, got {dtype!r}")
     spec = json.loads(tokenizer_spec_json)
@@ -78,6 +83,9 @@ def write_model_file(path: str, model, tokenizer_spec_json: str,
         "conditioning": json.dumps(conditioning_of(spec)),
         "provenance": json.dumps(provenance or {}, sort_keys=True),
     }
+    if conditioning_labels is not None:
+        metadata["conditioning_labels"] = json.dumps(
+            condition_labels.check(conditioning_labels, conditioning_of(spec)))
     tensors = {name: t.detach().to(STORAGE_DTYPES[dtype]).contiguous().clone()
                for name, t in model.state_dict().items()}
     directory = os.path.dirname(os.path.abspath(path))

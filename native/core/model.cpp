@@ -16,7 +16,8 @@ Model::Model(const std::string& path, ModelFile file, kernels::Precision weights
       architecture_(file.architecture),
       tokenizer_(file.tokenizer),
       weights_(weights),
-      provenance_json_(file.provenance_json) {
+      provenance_json_(file.provenance_json),
+      conditioning_labels_(std::move(file.conditioning_labels)) {
   if (architecture_ == Architecture::kFrame) {
     frame_model_ = std::make_unique<FrameModel>(file.frame_config, std::move(file.tensors), path,
                                                 weights);
@@ -77,6 +78,7 @@ std::string Model::info_json() const {
                      {"bos_id", tokenizer_.bos_id()},
                      {"conditioning", spec.conditions}};
   j["provenance"] = nlohmann::json::parse(provenance_json_);
+  j["conditioning_labels"] = nlohmann::json::parse(condition_labels_json(conditioning_labels_));
   return j.dump();
 }
 

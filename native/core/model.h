@@ -50,6 +50,7 @@ class Model {
   kernels::Precision weights_;
   std::string config_json_;
   std::string provenance_json_;
+  ConditionLabels conditioning_labels_;
 };
 
 }  // namespace dancelm
