@@ -52,6 +52,7 @@ RegisterCommand reg({"convert", "convert a BVH file of any supported skeleton on
                      "Skeleton conventions, detected from the joint names:\n"
                      "  cgspeed_mb31   CMU cgspeed MotionBuilder-friendly, 31 joints (e.g. 05_20_cgspeed-mb.bvh)\n"
                      "  cgspeed_max31  CMU cgspeed 3dsMax-friendly, 31 joints (e.g. 94_01_cgspeed-max.bvh)\n"
+                     "  cmu_asf31      CMU's own ASF joint names, 31 joints (e.g. cmu_general/16_01.bvh)\n"
                      "  daz43          Daz/SecondLife, 43 joints (e.g. 60_01_scaled.bvh)\n"
                      "  smpl           SMPL-named, as this command and write_bvh write it\n"
                      "\n"

@@ -1,17 +1,18 @@
 // The BVH conventions we map onto SMPL, and their detection by joint names.
 //
-// How the maps were chosen (from the files in ../shared/data/cmu): all three are Y up,
-// the body faces +Z at rest (toe End Sites point +Z) and its left is +X, as in SMPL, so
-// their axis conversion is the identity. A BVH joint's rotation moves the bones to its
-// children, so each SMPL joint is driven by the BVH joint whose rotation moves the same
-// bone: where a file puts zero-length joints in a chain (cgspeed's LHipJoint, LowerBack,
-// Neck, LeftShoulder, lhand...), the SMPL joint is given the zero-length joint that turns
-// the next bone. Spine chains differ in length; their ends are matched (the pelvis, the
-// chest, the neck, the head) and what lies between is shared out.
+// How the maps were chosen (from the files in ../shared/data/cmu and cmu_general): all
+// four CMU conventions are Y up, the body faces +Z at rest (toe End Sites point +Z) and
+// its left is +X, as in SMPL, so their axis conversion is the identity. A BVH joint's
+// rotation moves the bones to its children, so each SMPL joint is driven by the BVH joint
+// whose rotation moves the same bone: where a file puts zero-length joints in a chain
+// (cgspeed's LHipJoint, LowerBack, Neck, LeftShoulder, lhand...; the ASF names' lhipjoint,
+// lowerback, lowerneck, lclavicle, lhand), the SMPL joint is given the zero-length joint
+// that turns the next bone. Spine chains differ in length; their ends are matched (the
+// pelvis, the chest, the neck, the head) and what lies between is shared out.
 //
-// cgspeed's chest joint (Spine1 / Chest2) carries three zero-length joints: the lower neck
-// (Neck / lowerneck) and the two collars. SMPL's spine3 turns both its neck bone and its
-// collars, so it can follow only one of them: it follows the lower neck, so SMPL's
+// cgspeed's chest joint (Spine1 / Chest2 / thorax) carries three zero-length joints: the
+// lower neck (Neck / lowerneck) and the two collars. SMPL's spine3 turns both its neck bone
+// and its collars, so it can follow only one of them: it follows the lower neck, so SMPL's
 // spine3->neck bone points along the file's lower neck (the collars and arms keep their own
 // world rotations; only the collar joints' positions swing with the lower neck's bend, a
 // few centimetres). The lower-back joint at the hips (LowerBack / lowerback) turns the
@@ -73,6 +74,27 @@ std::vector<BvhConvention> make_conventions() {
                            {"left_elbow", "LeftElbow"}, {"right_elbow", "RightElbow"},
                            {"left_wrist", "lhand"}, {"right_wrist", "rhand"},
                            {"left_hand", "LFingers"}, {"right_hand", "RFingers"}}),
+                 {{"CMU units (1/0.45 inch)", kCmuUnit}},
+                 Mat3::Identity()});
+
+  // CMU's own ASF joint names, 31 joints (e.g. cmu_general/16_01.bvh): the same hierarchy,
+  // rest offsets and units as cgspeed's MotionBuilder files (an ASF bone's name is the
+  // joint that turns it, so lfemur sits at the hip and turns the thigh), T-pose arms.
+  all.push_back({"cmu_asf31",
+                 "CMU ASF-named BVH, 31 joints (hip, lhipjoint, lfemur, ltibia, lfoot, lowerback, upperback, thorax, "
+                 "lowerneck, upperneck, lclavicle, lhumerus, lradius, lwrist...)",
+                 smpl_map({{"pelvis", "hip"},
+                           {"left_hip", "lfemur"}, {"right_hip", "rfemur"},
+                           {"left_knee", "ltibia"}, {"right_knee", "rtibia"},
+                           {"left_ankle", "lfoot"}, {"right_ankle", "rfoot"},
+                           {"left_foot", "ltoes"}, {"right_foot", "rtoes"},
+                           {"spine1", "lowerback"}, {"spine2", "upperback"}, {"spine3", "lowerneck"},
+                           {"neck", "upperneck"}, {"head", "head"},
+                           {"left_collar", "lclavicle"}, {"right_collar", "rclavicle"},
+                           {"left_shoulder", "lhumerus"}, {"right_shoulder", "rhumerus"},
+                           {"left_elbow", "lradius"}, {"right_elbow", "rradius"},
+                           {"left_wrist", "lhand"}, {"right_wrist", "rhand"},
+                           {"left_hand", "lfingers"}, {"right_hand", "rfingers"}}),
                  {{"CMU units (1/0.45 inch)", kCmuUnit}},
                  Mat3::Identity()});
 

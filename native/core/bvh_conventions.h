@@ -1,8 +1,9 @@
 // BVH skeleton conventions (joint names, units, axes) and the mapping of a parsed BVH onto
 // a Clip. Conventions known: the three of the CMU dance takes in ../shared/data/cmu
-// (cgspeed MotionBuilder 31-joint, cgspeed 3dsMax 31-joint, Daz/SecondLife 43-joint) and
-// SMPL-named files (what write_bvh writes). A file's convention is detected from its joint
-// names; the unit is chosen per file among the convention's known units by leg length.
+// (cgspeed MotionBuilder 31-joint, cgspeed 3dsMax 31-joint, Daz/SecondLife 43-joint), the
+// joint names of CMU's own ASF files (31 joints, e.g. cmu_general/16_01.bvh) and SMPL-named
+// files (what write_bvh writes). A file's convention is detected from its joint names; the
+// unit is chosen per file among the convention's known units by leg length.
 #pragma once
 #include <string>
 #include <vector>

@@ -1,12 +1,14 @@
-// BVH conventions on the real CMU takes in ../shared/data/cmu (skipped, with the reason,
-// where that folder is absent) and on self-made fixtures: detection, units, and the
-// acceptance test of issue 2: after mapping onto SMPL, each mapped bone points where the
-// file's own forward kinematics points it (mean cosine >= 0.99 over all frames).
+// BVH conventions on the real CMU takes in ../shared/data/cmu and cmu_general (skipped,
+// with the reason, where that folder is absent) and on self-made fixtures: detection,
+// units, and the acceptance test of issue 2: after mapping onto SMPL, each mapped bone
+// points where the file's own forward kinematics points it (mean cosine >= 0.99 over all
+// frames).
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 
@@ -28,6 +30,7 @@ bool exists(const std::string& path) { return std::ifstream(path).good(); }
                                   << " (set DANCELM_SHARED_DATA to the folder holding cmu/)"
 
 std::string take(const std::string& file) { return shared_data() + "/cmu/" + file; }
+std::string general_take(const std::string& file) { return shared_data() + "/cmu_general/" + file; }
 
 // A bone named by the SMPL joints at its ends; the file's bone runs between the joints
 // that the convention maps to them.
@@ -80,8 +83,9 @@ BoneAgreement agreement(const Bvh& bvh, const Retarget& retarget, const Clip& cl
   return result;
 }
 
-void check_take(const std::string& file, const std::string& convention, const std::string& unit_label) {
-  const Bvh bvh = read_bvh(take(file));
+void check_take(const std::string& file, const std::string& convention, const std::string& unit_label,
+                const std::string& path = "") {
+  const Bvh bvh = read_bvh(path.empty() ? take(file) : path);
   const BvhConvention& detected = detect_bvh_convention(bvh.skeleton, bvh.source);
   EXPECT_EQ(detected.name, convention) << file;
   EXPECT_EQ(bvh_unit(detected, bvh).label, unit_label) << file;
@@ -104,6 +108,12 @@ TEST(BvhConventions, Cgspeed3dsMaxBonesFollowTheFile) {
   REQUIRE_TAKE(take("94_01_cgspeed-max.bvh"));
   check_take("94_01_cgspeed-max.bvh", "cgspeed_max31", "CMU units (1/0.45 inch)");
   check_take("131_01.bvh", "cgspeed_max31", "CMU units (1/0.45 inch)");
+}
+
+TEST(BvhConventions, CmuAsfNamesBonesFollowTheFile) {
+  REQUIRE_TAKE(general_take("16_01.bvh"));
+  for (const char* file : {"16_01.bvh", "16_02.bvh"})
+    check_take(file, "cmu_asf31", "CMU units (1/0.45 inch)", general_take(file));
 }
 
 TEST(BvhConventions, DazBonesFollowTheFile) {
@@ -166,6 +176,65 @@ TEST(BvhConventions, EveryManifestTakeIsDetectedAsItsListedSkeleton) {
     ++files;
   }
   EXPECT_GE(files, 30);
+}
+
+// Leg length (hip to knee to ankle) at rest in metres, under the unit the reader picks.
+double leg_metres(const Bvh& bvh, const BvhConvention& convention) {
+  const auto rest = bvh.skeleton.rest_positions();
+  auto at = [&](const char* smpl) { return rest[bvh.skeleton.index(convention.smpl_to_bvh[smpl_joint_index(smpl)])]; };
+  const double leg = (at("left_knee") - at("left_hip")).norm() + (at("left_ankle") - at("left_knee")).norm();
+  return leg * bvh_unit(convention, bvh).metres_per_unit;
+}
+
+double smpl_leg_metres() {
+  const auto rest = smpl_skeleton().rest_positions();
+  auto at = [&](const char* name) { return rest[smpl_joint_index(name)]; };
+  return (at("left_knee") - at("left_hip")).norm() + (at("left_ankle") - at("left_knee")).norm();
+}
+
+TEST(BvhConventions, EveryGeneralManifestTakeReadsAsItsListedSkeletonInMetres) {
+  // cmu_general_manifest.tsv: file dancer genre category skeleton joints frames fps_as_written
+  // description ... (tab-separated; the description has spaces).
+  const std::string manifest = shared_data() + "/cmu_general_manifest.tsv";
+  REQUIRE_TAKE(manifest);
+  std::ifstream in(manifest);
+  std::string line;
+  std::getline(in, line);
+  std::map<std::string, int> per_skeleton;
+  double shortest = 1e9, longest = 0.0, lowest_hips = 1e9, highest_hips = 0.0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::istringstream row(line);
+    for (std::string field; std::getline(row, field, '\t');) fields.push_back(field);
+    ASSERT_GE(fields.size(), 8u) << line;
+    const std::string& file = fields[0];
+    const std::string& skeleton = fields[4];
+    const Bvh bvh = read_bvh(general_take(file));
+    const BvhConvention& detected = detect_bvh_convention(bvh.skeleton, file);
+    EXPECT_EQ(detected.name, skeleton) << file;
+    EXPECT_EQ(bvh.joints(), std::stoi(fields[5])) << file;
+    EXPECT_EQ(bvh.frames, std::stoi(fields[6])) << file;
+    EXPECT_NEAR(bvh.fps(), std::stod(fields[7]), 0.01) << file;
+    // Units: the leg comes out within 15% of SMPL's, and the pelvis stands at a human
+    // height over the take (jumps and climbs move it, but not by metres on average).
+    const double leg = leg_metres(bvh, detected);
+    EXPECT_NEAR(leg / smpl_leg_metres(), 1.0, 0.15) << file << ": leg " << leg << " m";
+    const Clip clip = bvh_to_clip(bvh);
+    ASSERT_EQ(clip.frames(), bvh.frames) << file;
+    double hips = 0.0;
+    for (int t = 0; t < clip.frames(); ++t) hips += clip.trans[t].y() / clip.frames();
+    shortest = std::min(shortest, leg);
+    longest = std::max(longest, leg);
+    lowest_hips = std::min(lowest_hips, hips);
+    highest_hips = std::max(highest_hips, hips);
+    ++per_skeleton[skeleton];
+  }
+  std::printf("  cmu_general: leg %.3f-%.3f m (SMPL %.3f m), mean pelvis height per take %.2f-%.2f m\n", shortest,
+              longest, smpl_leg_metres(), lowest_hips, highest_hips);
+  for (const auto& [skeleton, n] : per_skeleton) std::printf("  cmu_general: %3d files %s\n", n, skeleton.c_str());
+  EXPECT_EQ(per_skeleton["daz43"], 71);
+  EXPECT_EQ(per_skeleton["cgspeed_mb31"], 53);
+  EXPECT_EQ(per_skeleton["cmu_asf31"], 2);
 }
 
 TEST(BvhConventions, UnknownSkeletonListsWhatWasFound) {
