@@ -38,21 +38,26 @@ void validate_clip(const Clip& clip, const std::string& what) {
   }
 }
 
-Clip resample(const Clip& clip, double fps) {
+Clip resample(const Clip& clip, double fps) { return resample(clip, fps, 0.0); }
+
+Clip resample(const Clip& clip, double fps, double start) {
   validate_clip(clip, "resample");
   if (!std::isfinite(fps) || fps <= 0)
     throw Error("resample: target fps must be a positive number, got " + std::to_string(fps));
-  if (std::abs(fps - clip.fps) < 1e-9 || clip.frames() == 0) {
+  const int n_in = clip.frames();
+  const double duration = n_in > 0 ? (n_in - 1) / clip.fps : 0.0;
+  if (!std::isfinite(start) || start < 0 || start > duration + 1e-9)
+    throw Error("resample: start must lie within the clip's " + std::to_string(duration) + " s, got " +
+                std::to_string(start));
+  if (start == 0.0 && (std::abs(fps - clip.fps) < 1e-9 || n_in == 0)) {
     Clip same = clip;
     same.fps = fps;
     return same;
   }
-  const int n_in = clip.frames();
-  const double duration = (n_in - 1) / clip.fps;
-  const int n_out = static_cast<int>(std::floor(duration * fps + 1e-6)) + 1;
+  const int n_out = static_cast<int>(std::floor((duration - start) * fps + 1e-6)) + 1;
   Clip out = Clip::at_rest(n_out, fps);
   for (int k = 0; k < n_out; ++k) {
-    const double u = std::min(k * clip.fps / fps, static_cast<double>(n_in - 1));
+    const double u = std::min(start * clip.fps + k * clip.fps / fps, static_cast<double>(n_in - 1));
     const int i0 = std::min(static_cast<int>(std::floor(u)), n_in - 1);
     const int i1 = std::min(i0 + 1, n_in - 1);
     const double a = u - i0;

@@ -33,6 +33,10 @@ void validate_clip(const Clip& clip, const std::string& what);
 // Resamples to `fps`: slerp for rotations, linear for translation. Frame 0 is kept; the
 // last output frame is the last one that falls within the input's duration.
 Clip resample(const Clip& clip, double fps);
+// The same with output frame k at input time `start` + k / fps (seconds, 0 <= start <=
+// the input's duration): start = p / clip.fps picks subsampling phase p, so 120 -> 30 fps
+// with p = 0..3 gives the four different frame sets of one take.
+Clip resample(const Clip& clip, double fps, double start);
 
 // Folds dropped joints into their kept descendants (DESIGN.md): each kept joint's new
 // local rotation is the product of the local rotations of the dropped joints between it

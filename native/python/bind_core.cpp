@@ -79,7 +79,10 @@ void bind_clip(py::module_& m) {
                                   c.rotations.begin() + stop * kSmplJointCount);
              return out;
            }, py::arg("start"), py::arg("stop"))
-      .def("resample", &resample, py::arg("fps"))
+      .def("resample", py::overload_cast<const Clip&, double, double>(&resample), py::arg("fps"),
+           py::arg("start") = 0.0,
+           "Resampled to fps; output frame k lies at input time start + k / fps (seconds), so "
+           "start = p / clip.fps gives subsampling phase p")
       .def("joint_positions", &joint_positions, "world positions of the 24 joints, (T,24,3)")
       .def("__repr__", [](const Clip& c) {
         return "Clip(frames=" + std::to_string(c.frames()) + ", fps=" + std::to_string(c.fps) + ")";
