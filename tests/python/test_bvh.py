@@ -61,7 +61,68 @@ def test_fps_and_convention_overrides(shared_data):
         dn.read_bvh(path, convention="nope")
     with pytest.raises(ValueError, match="fps must be positive"):
         dn.read_bvh(path, fps=0)
-    assert set(dn.bvh_conventions()) == {"cgspeed_mb31", "cgspeed_max31", "daz43", "smpl"}
+    assert set(dn.bvh_conventions()) == {"cgspeed_mb31", "cgspeed_max31", "cmu_asf31", "daz43", "smpl"}
+
+
+def asf_named_bvh(knee_bend_deg: float) -> str:
+    """A self-made BVH with the joint names of CMU's ASF files (offsets in CMU units, rounded
+    from a typical subject), two frames: at rest, then the left knee bent."""
+    def joint(name, offset, children="", end=None):
+        tail = f"End Site {{ OFFSET {end} }}" if end else ""
+        return f"JOINT {name} {{ OFFSET {offset} CHANNELS 3 Zrotation Yrotation Xrotation {children} {tail} }}"
+    def leg(s, x):
+        return joint(f"{s}hipjoint", "0 0 0", joint(f"{s}femur", f"{1.6 * x} -1.8 0.7", joint(
+            f"{s}tibia", f"{2.4 * x} -6.6 0", joint(f"{s}foot", f"{2.6 * x} -7.3 0", joint(
+                f"{s}toes", f"{0.2 * x} -0.6 2.1", end="0 0 1.1")))))
+    def arm(s, x):
+        return joint(f"{s}clavicle", "0 0 0", joint(f"{s}humerus", f"{3.2 * x} 0.8 -0.6", joint(
+            f"{s}radius", f"{5.2 * x} 0 0", joint(f"{s}wrist", f"{3.7 * x} 0 0", joint(
+                f"{s}hand", "0 0 0", joint(f"{s}fingers", f"{0.5 * x} 0 0", end=f"{0.4 * x} 0 0")) + joint(
+                f"{s}thumb", "0 0 0", end=f"{0.4 * x} 0 0.4")))))
+    spine = joint("lowerback", "0 0 0", joint("upperback", "0 2.1 -0.2", joint("thorax", "0 2.1 0", joint(
+        "lowerneck", "0 0 0", joint("upperneck", "0 1.6 0.2", joint("head", "0 1.7 -0.2", end="0 1.7 0"))) +
+        arm("l", 1) + arm("r", -1))))
+    text = ("HIERARCHY\nROOT hip { OFFSET 0 0 0 CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation "
+            f"Xrotation {leg('l', 1)} {leg('r', -1)} {spine} }}\n")
+    channels = 6 + 3 * 30
+    rest = ["0", "17", "0"] + ["0"] * (channels - 3)
+    bent = list(rest)
+    bent[6 + 3 * 2 + 2] = str(knee_bend_deg)  # ltibia's Xrotation (joints: hip, lhipjoint, lfemur, ltibia)
+    return text.replace("{", "\n{\n").replace("}", "\n}\n") + (
+        f"MOTION\nFrames: 2\nFrame Time: 0.0333333\n{' '.join(rest)}\n{' '.join(bent)}\n")
+
+
+def test_cmu_asf_names_are_detected_on_a_self_made_file(tmp_path):
+    path = tmp_path / "asf_named.bvh"
+    path.write_text(asf_named_bvh(60.0))
+    info = dn.bvh_info(str(path))
+    assert info["convention"] == "cmu_asf31" and len(info["joints"]) == 31
+    assert info["unit"] == "CMU units (1/0.45 inch)"
+    assert info["joint_map"]["left_knee"] == "ltibia" and info["joint_map"]["spine3"] == "lowerneck"
+    clip = dn.read_bvh(str(path))
+    assert clip.fps == pytest.approx(30.0, abs=1e-3)
+    positions = clip.joint_positions()
+    names = dn.smpl_joint_names()
+    hip, knee, ankle = (names.index(n) for n in ("left_hip", "left_knee", "left_ankle"))
+    # metres: the leg measures about SMPL's, and the bent knee puts the ankle behind the knee.
+    leg = np.linalg.norm(positions[0, knee] - positions[0, hip]) + np.linalg.norm(positions[0, ankle] - positions[0, knee])
+    assert 0.7 < leg < 0.95
+    shin_rest, shin_bent = (positions[t, ankle] - positions[t, knee] for t in (0, 1))
+    angle = np.degrees(np.arccos(shin_rest @ shin_bent / np.linalg.norm(shin_rest) / np.linalg.norm(shin_bent)))
+    # The file's own shin (2.6, -7.3, 0) turned 60 degrees about X swings by this angle:
+    shin = np.array([2.6, -7.3, 0.0])
+    turned = np.asarray(dn.euler_to_matrix(np.radians([0.0, 0.0, 60.0]), "ZYX")) @ shin
+    expected = np.degrees(np.arccos(shin @ turned / (shin @ shin)))
+    assert angle == pytest.approx(expected, abs=0.5) and expected > 50
+    assert shin_bent[2] < 0  # behind: +Z is forward
+
+
+def test_cmu_asf_named_take(shared_data):
+    info = dn.bvh_info(str(shared_data / "cmu_general" / "16_01.bvh"))
+    assert info["convention"] == "cmu_asf31" and info["fps"] == pytest.approx(30.0, abs=0.01)
+    assert len(info["mapped_smpl_joints"]) == 24
+    clip = dn.read_bvh(str(shared_data / "cmu_general" / "16_01.bvh"))
+    assert 0.6 < float(np.median(clip.trans[:, 1])) < 1.2
 
 
 def test_errors_name_the_file(fixtures_dir, tmp_path):
