@@ -2,8 +2,9 @@
 
     prepare_data.py --out CORPUS [--amass DIR]... [--aist DIR]... [--aist-splits DIR]
                     [--bvh-manifest TSV]... [--bvh-dir DIR] [--val-files 60_13,61_13]
-                    [--fps 30] [--bins 256] [--joints a,b,...] [--max-frames 2000]
-                    [--min-seconds 1] [--percentile 0.1] [--strict]
+                    [--test-files STEM,...] [--no-trim] [--trim-keep-still 0.5]
+                    [--all-phases] [--mirror] [--fps 30] [--bins 256] [--joints a,b,...]
+                    [--max-frames 2000] [--min-seconds 1] [--percentile 0.1] [--strict]
 
 Sources, any mix:
 - AMASS folders (`<root>/<SubDataset>/.../*.npz`): split by sub-dataset with the HuMoR
@@ -13,10 +14,22 @@ Sources, any mix:
   falls back to the test list (AIST++ publishes the same 20 names for both). Dancer, genre
   and music tokens come from the names.
 - BVH sets described by a manifest (tab-separated, header row, columns `file`, `dancer`,
-  `genre`, optional `fps` or `fps_override` (empty = the file's own frame rate), optional
-  `split`, optional `convention`, optional `music`). Files are found beside the manifest in
-  a folder named like its stem before `_manifest` (cmu_manifest.tsv -> cmu/), or in --bvh-dir.
-  `--val-files` puts files whose name starts with one of the given stems into val.
+  `genre`, optional `category`, optional `fps` or `fps_override` (empty = the file's own
+  frame rate), optional `split`, optional `convention`, optional `music`). Files are found
+  beside the manifest in a folder named like its stem before `_manifest` (cmu_manifest.tsv
+  -> cmu/), or in --bvh-dir. `--val-files` (`--test-files`) puts files whose name starts
+  with one of the given stems into val (test).
+
+Categories: every clip has a `category` (walk, run, jump, climb, sports, martial_arts, misc,
+dance, or none when unknown): a manifest's `category` column (a manifest without one holds
+dance takes), dance for AIST++, none for AMASS. The genre token of a non-dance take is its
+category; dance takes keep their style (salsa, modern, ...). Dancer `unknown` becomes none.
+
+Trimming (on unless --no-trim; the rule is in trimming.py): leading and trailing T-pose,
+jump and still frames are cut, keeping --trim-keep-still seconds of stillness next to the
+motion. Augmentation of the train split only (val and test takes never are):
+--all-phases makes one clip per subsampling phase (120 -> 30 fps: 4, phase p starting at
+input frame p), --mirror adds the left-right mirror image of each (native mirror_clip).
 
 Every clip is resampled to the tokenizer's fps; clips shorter than --min-seconds are
 dropped and clips longer than --max-frames are cut into parts. The tokenizer's per-channel
@@ -26,10 +39,10 @@ native tokenizer.
 The corpus folder (docs/FORMAT.md, "Corpus"):
     tokens.u16      every clip's sequence (BOS, conditions, frames with separators), uint16,
                     back to back: numpy.memmap(path, dtype='<u2', mode='r')
-    index.json      format, version, tokenizer facts, clips [{name, source_file, source,
-                    split, conditions, frames, part, offset, length, quantization}],
-                    skipped [{file,
-                    reason}], sources, created
+    index.json      format, version, tokenizer facts, clips [{name, take, source_file,
+                    source, split, category, conditions, augmentation, trim, frames, part,
+                    offset, length, quantization}], skipped [{file, reason}], sources,
+                    frames_by_category, created
     tokenizer.json  the fitted tokenizer spec
 
 Names to import: prepare_corpus, load_corpus, Corpus, HUMOR_SPLITS, read_manifest,
@@ -43,6 +56,7 @@ import csv
 import datetime
 import json
 import os
+import re
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -51,6 +65,7 @@ import numpy as np
 
 import dancelm_native
 from motion_readers import MotionFileError, parse_aist_name, read_aist_pickle, read_amass_npz
+from trimming import KEEP_STILL, trim_range
 
 CORPUS_FORMAT = "dancelm-corpus"
 CORPUS_VERSION = 1
@@ -58,6 +73,10 @@ TOKENS_FILE = "tokens.u16"
 INDEX_FILE = "index.json"
 SPEC_FILE = "tokenizer.json"
 SPLITS = ("train", "val", "test")
+# What a manifest's `category` column may say (../shared/data/README.md); `none`: unknown.
+CATEGORIES = ("walk", "run", "jump", "climb", "sports", "martial_arts", "misc", "dance", "none")
+# CMU take ids: subject_trial at the start of a file's stem (05_20_cgspeed-mb -> 05_20).
+CMU_TAKE = re.compile(r"^(\d+_\d+)(?:_|$)")
 
 # HuMoR's splits of AMASS by sub-dataset (../shared/data/README.md).
 HUMOR_SPLITS = {
@@ -81,6 +100,12 @@ class Item:
     conditions: dict
     fps: float | None = None         # BVH frame-rate override
     convention: str | None = None    # BVH skeleton convention override
+    category: str = "none"           # walk, run, ..., dance; none: unknown
+
+    @property
+    def take(self) -> str:
+        """The source file's stem: every clip made from the file says which take it is."""
+        return os.path.splitext(os.path.basename(self.path))[0]
 
 
 @dataclass
@@ -88,6 +113,9 @@ class Prepared:
     item: Item
     clip: object  # dancelm_native.Clip at the tokenizer's fps
     part: int = 0
+    name: str = ""
+    augmentation: dict = field(default_factory=lambda: {"phase": 0, "mirrored": False})
+    trim: dict | None = None  # Trim.as_index() of the take, None when not trimmed
 
 
 @dataclass
@@ -184,7 +212,7 @@ def aist_items(root: str, split_dir: str | None, skips: Skips) -> list[Item]:
         if split is None:
             skips.add(path, "AIST++ name not in the official splits")
             continue
-        items.append(Item(path, "aist", split, {**conditions, "source": "aist"}))
+        items.append(Item(path, "aist", split, {**conditions, "source": "aist"}, category="dance"))
     return items
 
 
@@ -214,10 +242,21 @@ def bvh_folder_for(manifest: str) -> str:
     return os.path.join(os.path.dirname(os.path.abspath(manifest)), stem)
 
 
-def bvh_items(manifest: str, bvh_dir: str | None, val_files: list[str]) -> list[Item]:
+def held_out_split(name: str, val_files: list[str], test_files: list[str]) -> str | None:
+    """val or test when the file name starts with one of the given stems, else None."""
+    val = any(name.startswith(stem) for stem in val_files)
+    test = any(name.startswith(stem) for stem in test_files)
+    if val and test:
+        raise DataError(f"{name}: matches both --val-files and --test-files")
+    return "val" if val else "test" if test else None
+
+
+def bvh_items(manifest: str, bvh_dir: str | None, val_files: list[str],
+              test_files: list[str] = ()) -> list[Item]:
     rows = read_manifest(manifest)
     folder = bvh_dir or bvh_folder_for(manifest)
     source = os.path.basename(folder.rstrip(os.sep)) or "bvh"
+    has_category = "category" in rows[0]
     items = []
     for i, row in enumerate(rows, start=2):
         name = row["file"].strip()
@@ -235,17 +274,42 @@ def bvh_items(manifest: str, bvh_dir: str | None, val_files: list[str]) -> list[
             if not fps > 0:
                 raise DataError(f"{manifest}, line {i}: fps must be positive, got {fps_text}")
         split = (row.get("split") or "").strip() or "train"
-        if any(name.startswith(stem) for stem in val_files):
-            split = "val"
+        split = held_out_split(name, val_files, list(test_files)) or split
         if split not in SPLITS:
             raise DataError(f"{manifest}, line {i}: split '{split}', expected one of {SPLITS}")
-        conditions = {"dancer": row["dancer"].strip() or "none",
-                      "genre": row["genre"].strip() or "none",
+        # A manifest without a category column lists dance takes (cmu_manifest.tsv).
+        category = (row.get("category") or "").strip() or ("none" if has_category else "dance")
+        if category not in CATEGORIES:
+            raise DataError(f"{manifest}, line {i}: category '{category}', expected one of "
+                            f"{CATEGORIES}")
+        style = row["genre"].strip() or "none"
+        dancer = row["dancer"].strip()
+        conditions = {"dancer": "none" if dancer in ("", "unknown") else dancer,
+                      # a non-dance take's genre is its category; dance keeps its style
+                      "genre": style if category in ("dance", "none") else category,
                       "music": (row.get("music") or "").strip() or "none",
                       "source": source}
         convention = (row.get("convention") or "").strip() or None
-        items.append(Item(path, "bvh", split, conditions, fps=fps, convention=convention))
+        items.append(Item(path, "bvh", split, conditions, fps=fps, convention=convention,
+                          category=category))
     return items
+
+
+def check_held_out_takes(items: list[Item]) -> None:
+    """A CMU take held out in val or test must not be in train under another file (05_20
+    comes on two skeletons: 05_20_cgspeed-mb and 05_20_cgspeed-daz)."""
+    held_out = {}
+    for item in items:
+        m = CMU_TAKE.match(item.take)
+        if m and item.kind == "bvh" and item.split != "train":
+            held_out.setdefault(m.group(1), item)
+    for item in items:
+        m = CMU_TAKE.match(item.take)
+        if m and item.kind == "bvh" and item.split == "train" and m.group(1) in held_out:
+            other = held_out[m.group(1)]
+            raise DataError(f"{item.path}: CMU take {m.group(1)} is in train, but "
+                            f"{os.path.basename(other.path)} (the same take) is in "
+                            f"{other.split}: hold out every file of a take")
 
 
 # ----------------------------------------------------------------------------- reading
@@ -281,8 +345,38 @@ def cut(clip, max_frames: int) -> list:
     return [clip.slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
+def subsampling_phases(source_fps: float, fps: float) -> int:
+    """How many different frame sets subsampling gives: round(source / target), at least 1
+    (120 -> 30 fps: 4; 60 -> 30: 2; 30 -> 30: 1)."""
+    return max(1, round(source_fps / fps))
+
+
+def augmented_versions(clip, fps: float, all_phases: bool, mirror: bool) -> list:
+    """[(augmentation, clip at fps)] of a take at its own frame rate: phase p starts at input
+    frame p (time p / source fps); with mirror, each phase also mirrored."""
+    phases = subsampling_phases(clip.fps, fps) if all_phases else 1
+    out = []
+    for phase in range(phases):
+        if abs(clip.fps - fps) > 1e-9 or phase:
+            at_fps = clip.resample(fps, start=phase / clip.fps)
+        else:
+            at_fps = clip
+        out.append(({"phase": phase, "mirrored": False}, at_fps))
+        if mirror:
+            out.append(({"phase": phase, "mirrored": True}, dancelm_native.mirror_clip(at_fps)))
+    return out
+
+
+def augmented_name(take: str, augmentation: dict) -> str:
+    """The take's stem, then ~p<phase> for phases other than 0 and ~m when mirrored."""
+    return (take + (f"~p{augmentation['phase']}" if augmentation["phase"] else "")
+            + ("~m" if augmentation["mirrored"] else ""))
+
+
 def load_items(items: list[Item], fps: float, min_seconds: float, max_frames: int,
-               skips: Skips, strict: bool, progress: bool) -> list[Prepared]:
+               skips: Skips, strict: bool, progress: bool, trim: bool = True,
+               keep_still: float = KEEP_STILL, all_phases: bool = False,
+               mirror: bool = False) -> list[Prepared]:
     from tqdm import tqdm
 
     out = []
@@ -294,13 +388,30 @@ def load_items(items: list[Item], fps: float, min_seconds: float, max_frames: in
                 raise DataError(str(e)) from None
             skips.add(item.path, f"unreadable: {e}")
             continue
+        trimmed = None
+        if trim:
+            t = trim_range(clip, keep_still)
+            trimmed = t.as_index()
+            if t.motionless:
+                skips.add(item.path, "motionless: no frame moves after trimming its T-pose "
+                                     "and still ends")
+                continue
+            clip = clip.slice(t.start, t.stop)
         if clip.frames / clip.fps < min_seconds:
-            skips.add(item.path, f"shorter than {min_seconds:g} s: "
+            skips.add(item.path, f"shorter than {min_seconds:g} s"
+                                 f"{' after trimming' if trim else ''}: "
                                  f"{clip.frames / clip.fps:.2f} s")
             continue
-        clip = clip.resample(fps) if abs(clip.fps - fps) > 1e-9 else clip
-        for part, piece in enumerate(cut(clip, max_frames)):
-            out.append(Prepared(item, piece, part))
+        # Val and test takes are never augmented: they are scored as they are.
+        train = item.split == "train"
+        for augmentation, version in augmented_versions(clip, fps, all_phases and train,
+                                                        mirror and train):
+            pieces = cut(version, max_frames)
+            base = augmented_name(item.take, augmentation)
+            for part, piece in enumerate(pieces):
+                out.append(Prepared(item, piece, part,
+                                    name=base if len(pieces) == 1 else f"{base}#{part}",
+                                    augmentation=augmentation, trim=trimmed))
     return out
 
 
@@ -346,8 +457,9 @@ def _write_atomic(path: str, write) -> None:
 
 
 def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifests=(),
-                   bvh_dir=None, val_files=(), fps=30.0, bins=256, joints=None,
+                   bvh_dir=None, val_files=(), test_files=(), fps=30.0, bins=256, joints=None,
                    max_frames=2000, min_seconds=1.0, percentile=0.1, strict=False,
+                   trim=True, keep_still=KEEP_STILL, all_phases=False, mirror=False,
                    progress=True, log=print) -> dict:
     """Builds the corpus folder; returns its index (as written to index.json)."""
     skips = Skips()
@@ -357,10 +469,13 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
     for root in aist:
         items += aist_items(root, aist_splits, skips)
     for manifest in manifests:
-        items += bvh_items(manifest, bvh_dir, list(val_files))
+        items += bvh_items(manifest, bvh_dir, list(val_files), list(test_files))
     if not items:
         raise DataError("no motion files found in the given sources")
-    prepared = load_items(items, fps, min_seconds, max_frames, skips, strict, progress)
+    check_held_out_takes(items)
+    prepared = load_items(items, fps, min_seconds, max_frames, skips, strict, progress,
+                          trim=trim, keep_still=keep_still, all_phases=all_phases,
+                          mirror=mirror)
     train = [p.clip for p in prepared if p.item.split == "train"]
     if not train:
         raise DataError("no clip in the train split: the tokenizer ranges are fitted on it")
@@ -371,19 +486,21 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
         raise DataError(f"vocabulary of {tokenizer.vocab_size} does not fit uint16 tokens")
 
     os.makedirs(out_dir, exist_ok=True)
-    parts = collections.Counter(id(p.item) for p in prepared)
     clips, chunks, offset = [], [], 0
     for p in prepared:
         ids = tokenizer.encode(p.clip, p.item.conditions)
         chunks.append(ids.astype(np.uint16))
         q = tokenizer.quantization_report(p.clip)
-        stem = os.path.splitext(os.path.basename(p.item.path))[0]
         clips.append({
-            "name": stem if parts[id(p.item)] == 1 else f"{stem}#{p.part}",
+            "name": p.name,
+            "take": p.item.take,
             "source_file": os.path.abspath(p.item.path),
             "source": p.item.conditions.get("source", "none"),
             "split": p.item.split,
+            "category": p.item.category,
             "conditions": {g: p.item.conditions.get(g, "none") for g in tokenizer.conditions},
+            "augmentation": p.augmentation,
+            "trim": p.trim,
             "frames": int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame),
             "part": p.part,
             "offset": offset,
@@ -404,6 +521,7 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
 
     tokens = np.concatenate(chunks) if chunks else np.zeros(0, np.uint16)
     split_frames = {s: sum(c["frames"] for c in clips if c["split"] == s) for s in SPLITS}
+    by_category = frames_by_category(clips)
     index = {
         "format": CORPUS_FORMAT,
         "version": CORPUS_VERSION,
@@ -416,12 +534,17 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
         "prefix_length": tokenizer.prefix_length,
         "total_tokens": int(tokens.size),
         "frames": split_frames,
+        # split -> category -> {"frames": all clips, "original_frames": phase 0, unmirrored}
+        "frames_by_category": by_category,
         "clips": clips,
         "skipped": skips.entries,
         "sources": {"amass": [os.path.abspath(p) for p in amass],
                     "aist": [os.path.abspath(p) for p in aist],
                     "bvh_manifests": [os.path.abspath(p) for p in manifests],
-                    "val_files": list(val_files)},
+                    "val_files": list(val_files), "test_files": list(test_files)},
+        "trim": {"enabled": bool(trim), "keep_still_s": keep_still, "rule": "scripts/trimming.py"},
+        "augmentation": {"all_phases": bool(all_phases), "mirror": bool(mirror),
+                         "splits": ["train"]},
         "fit": {"split": "train", "percentile": percentile, "clips": len(train)},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
@@ -431,8 +554,34 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
                   lambda f: f.write(json.dumps(index, indent=1).encode()))
     log(f"corpus {out_dir}: {len(clips)} clips, {tokens.size:,} tokens; frames "
         + ", ".join(f"{s} {n:,}" for s, n in split_frames.items()))
+    log(category_table(by_category, fps))
     log(skips.summary())
     return index
+
+
+def frames_by_category(clips: list[dict]) -> dict:
+    """split -> category -> {"frames": every clip's, "original_frames": without the
+    augmented copies (phase 0, not mirrored)}."""
+    out = {}
+    for c in clips:
+        entry = out.setdefault(c["split"], {}).setdefault(c["category"],
+                                                          {"frames": 0, "original_frames": 0})
+        entry["frames"] += c["frames"]
+        if c["augmentation"]["phase"] == 0 and not c["augmentation"]["mirrored"]:
+            entry["original_frames"] += c["frames"]
+    return {s: dict(sorted(cats.items())) for s, cats in out.items()}
+
+
+def category_table(by_category: dict, fps: float) -> str:
+    """Minutes per split and category, without and with the augmented copies."""
+    lines = ["minutes by split and category (original / with augmentation):"]
+    for split, cats in by_category.items():
+        total = [sum(e[k] for e in cats.values()) for k in ("original_frames", "frames")]
+        lines.append(f"  {split:5s}  all {total[0] / fps / 60:7.2f} / {total[1] / fps / 60:7.2f}")
+        for cat, e in cats.items():
+            lines.append(f"         {cat:12s} {e['original_frames'] / fps / 60:7.2f} / "
+                         f"{e['frames'] / fps / 60:7.2f}")
+    return "\n".join(lines)
 
 
 def _channel_names(spec: dict) -> list[str]:
@@ -503,6 +652,15 @@ def main(argv=None) -> int:
     p.add_argument("--bvh-manifest", action="append", default=[], help="BVH manifest (.tsv)")
     p.add_argument("--bvh-dir", help="folder of the manifest's BVH files")
     p.add_argument("--val-files", default="", help="comma-separated BVH stems for val")
+    p.add_argument("--test-files", default="", help="comma-separated BVH stems for test")
+    p.add_argument("--no-trim", action="store_true",
+                   help="keep every frame (default: cut T-pose, jump and still ends)")
+    p.add_argument("--trim-keep-still", type=float, default=KEEP_STILL,
+                   help="seconds of stillness kept next to the motion when trimming")
+    p.add_argument("--all-phases", action="store_true",
+                   help="train: one clip per subsampling phase (120 -> 30 fps: 4)")
+    p.add_argument("--mirror", action="store_true",
+                   help="train: add the left-right mirror image of every clip")
     p.add_argument("--fps", type=float, default=30.0)
     p.add_argument("--bins", type=int, default=256)
     p.add_argument("--joints", help="comma-separated SMPL joints (default: the paper's 13)")
@@ -517,7 +675,9 @@ def main(argv=None) -> int:
             args.out, amass=args.amass, aist=args.aist, aist_splits=args.aist_splits,
             manifests=args.bvh_manifest, bvh_dir=args.bvh_dir,
             val_files=[s for s in args.val_files.split(",") if s],
-            fps=args.fps, bins=args.bins,
+            test_files=[s for s in args.test_files.split(",") if s],
+            trim=not args.no_trim, keep_still=args.trim_keep_still,
+            all_phases=args.all_phases, mirror=args.mirror, fps=args.fps, bins=args.bins,
             joints=[j for j in (args.joints or "").split(",") if j] or None,
             max_frames=args.max_frames, min_seconds=args.min_seconds,
             percentile=args.percentile, strict=args.strict, progress=not args.no_progress,

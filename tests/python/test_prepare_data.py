@@ -160,9 +160,9 @@ def test_real_bvh_with_fps_override_and_val_files(tmp_path, shared_data):
                         "05_pirouette_daz.bvh\tcmu5\tmodern\t\n")
     index = prepare_corpus(str(tmp_path / "c"), manifests=[str(manifest)],
                            bvh_dir=str(shared_data / "cmu"), val_files=["05_pirouette"],
-                           progress=False, log=lambda s: None)
+                           trim=False, progress=False, log=lambda s: None)
     clips = {c["name"]: c for c in index["clips"]}
-    # 994 frames at 120 fps -> 249 at 30; 1247 frames said to be 60 fps -> 624 at 30.
+    # Untrimmed: 994 frames at 120 fps -> 249 at 30; 1247 frames said to be 60 fps -> 624 at 30.
     assert clips["131_01"]["frames"] == 249
     assert clips["131_02"]["frames"] == 624
     assert clips["05_pirouette_daz"]["split"] == "val"
