@@ -462,6 +462,8 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
                    trim=True, keep_still=KEEP_STILL, all_phases=False, mirror=False,
                    progress=True, log=print) -> dict:
     """Builds the corpus folder; returns its index (as written to index.json)."""
+    if not keep_still >= 0:
+        raise DataError(f"--trim-keep-still must be 0 or more seconds, got {keep_still}")
     skips = Skips()
     items: list[Item] = []
     for root in amass:

@@ -160,6 +160,8 @@ def test_command_line_flags(manifest, tmp_path, capsys):
     assert main(["--out", str(out), "--bvh-manifest", str(bad), "--bvh-dir",
                  str(manifest.parent / "takes")]) == 2
     assert "line 2: category 'flying'" in capsys.readouterr().err
+    assert main(["--out", str(out), "--bvh-manifest", str(manifest), "--trim-keep-still", "-1"]) == 2
+    assert "--trim-keep-still must be 0 or more seconds" in capsys.readouterr().err
 
 
 def test_real_general_takes(shared_data, tmp_path):
