@@ -55,6 +55,7 @@ def main():
     cam = dancelm.preview.stage(scene, shown[len(shown) // 2], "mixamorig:Hips")
     cam.location = (0.0, -7.5, 0.9)
     cam.data.lens = 32
+    cam.data.sensor_fit = "AUTO"  # this wide strip is framed by its width, not by the rig's height
     dancelm.preview.configure(scene, "BLENDER_WORKBENCH", 800, 300)
     scene.render.filepath = os.path.abspath(a.out)
     bpy.ops.render.render(write_still=True)

@@ -1,10 +1,13 @@
-"""A preview video of an armature's motion that renders on a machine without a GPU.
+"""Preview pictures of an armature's motion that render on a machine without a GPU.
 
 Armatures do not render, so a simple body is built: one mesh with a tapered cylinder along
 each bone and a ball at each joint, skinned 1:1 to the bones with an Armature modifier. A
-camera follows the pelvis from the front; frames render with Workbench (which Blender
-runs on software OpenGL when there is no GPU) or, where that gives no picture, with Cycles
-on the CPU at low samples; ffmpeg joins them into an H.264 mp4.
+camera follows the pelvis from the front at a distance set from the rig's height, so the
+whole body is in view and a standing body fills about two thirds of the picture's height.
+Each frame is labelled, top left, "prompt" (blue) or "generated" (green) with its scene
+frame, by Blender's stamp. Frames render with Workbench (which Blender runs on software
+OpenGL when there is no GPU) or, where that gives no picture, with Cycles on the CPU at
+low samples; ffmpeg joins them into an H.264 mp4 or tiles some into a contact sheet.
 """
 from __future__ import annotations
 
@@ -62,8 +65,64 @@ def build_body(armature, name: str = "DanceLM body"):
     return obj
 
 
-def stage(scene, armature, follow_bone: str):
-    """Ground, light and a camera that follows `follow_bone` horizontally, from the front."""
+# The picture's height covers this many times the rig's standing height at the body's
+# distance: a standing body fills about 0.69 of it, and raised arms (about a quarter of the
+# height above the head), jumps and crouches stay in view.
+VIEW_HEIGHT_PER_RIG_HEIGHT = 1.45
+# The camera's height above the floor, as a fraction of the rig's height: the picture shows
+# from a little below the feet to well above the head.
+CAMERA_HEIGHT_PER_RIG_HEIGHT = 0.55
+# A rig stands this far at most above its lowest bone point (soles, foot bones' radius).
+MAX_CLEARANCE = 0.05
+
+
+def _bone_points_z(armature, rest: bool):
+    mw = armature.matrix_world
+    if rest:
+        points = [p for b in armature.data.bones for p in (b.head_local, b.tail_local)]
+    else:
+        points = [p for b in armature.pose.bones for p in (b.head, b.tail)]
+    return [(mw @ p).z for p in points]
+
+
+def rig_height(armature) -> float:
+    """The height the armature's bones span at rest, in world space (metres)."""
+    zs = _bone_points_z(armature, rest=True)
+    if not zs or max(zs) - min(zs) < 1e-3:
+        raise RuntimeError(f"armature '{armature.name}' has no bones spanning a height to frame")
+    return max(zs) - min(zs)
+
+
+def floor_height(scene, armature, frames) -> float:
+    """Where the ground goes: the lowest the bones reach over `frames` (the prompt: the
+    floor that the prompt stands on), less the rig's clearance at rest (how far its lowest
+    bone point is above z = 0, at most MAX_CLEARANCE). 0 without frames."""
+    frames = list(frames)
+    if not frames:
+        return 0.0
+    clearance = min(MAX_CLEARANCE, max(0.0, min(_bone_points_z(armature, rest=True))))
+    lowest = math.inf
+    for frame in frames:
+        scene.frame_set(frame)
+        lowest = min(lowest, min(_bone_points_z(armature, rest=False)))
+    return lowest - clearance
+
+
+def place_camera(cam, armature, floor: float = 0.0) -> None:
+    """Puts `cam` (a child of the pivot that follows the pelvis) in front of the body, level,
+    at the distance where the picture's height covers VIEW_HEIGHT_PER_RIG_HEIGHT times the
+    rig's height."""
+    height = rig_height(armature)
+    cam.data.sensor_fit = "VERTICAL"  # the vertical field of view is what frames the body
+    half_angle = math.atan(cam.data.sensor_height / (2.0 * cam.data.lens))
+    distance = VIEW_HEIGHT_PER_RIG_HEIGHT * height / (2.0 * math.tan(half_angle))
+    cam.location = (0.0, -distance, floor + CAMERA_HEIGHT_PER_RIG_HEIGHT * height)
+    cam.rotation_euler = (math.radians(90), 0.0, 0.0)
+
+
+def stage(scene, armature, follow_bone: str, floor: float = 0.0):
+    """Ground (at height `floor`), light and a camera that follows `follow_bone`
+    horizontally, from the front (-Y), framing the whole body (place_camera)."""
     collection = scene.collection
     ground_mesh = bpy.data.meshes.new("DanceLM ground")
     bm = bmesh.new()
@@ -71,6 +130,7 @@ def stage(scene, armature, follow_bone: str):
     bm.to_mesh(ground_mesh)
     bm.free()
     ground = bpy.data.objects.new("DanceLM ground", ground_mesh)
+    ground.location.z = floor
     gmat = bpy.data.materials.new("DanceLM ground material")
     gmat.diffuse_color = (0.55, 0.58, 0.62, 1.0)
     ground_mesh.materials.append(gmat)
@@ -91,8 +151,7 @@ def stage(scene, armature, follow_bone: str):
     cam.data.lens = 40
     collection.objects.link(cam)
     cam.parent = pivot
-    cam.location = (0.0, -4.8, 1.0)
-    cam.rotation_euler = (math.radians(88), 0.0, 0.0)
+    place_camera(cam, armature, floor)
     scene.camera = cam
     if scene.world is None:
         scene.world = bpy.data.worlds.new("DanceLM world")
@@ -114,8 +173,43 @@ def configure(scene, engine: str, width: int, height: int):
             scene.world.use_nodes = False
 
 
+# The label burnt into the top-left corner of each frame (Blender's stamp): which part of
+# the shot the frame is, in a colour of its own, and the scene frame.
+PROMPT, GENERATED = "prompt", "generated"
+LABEL_COLOURS = {PROMPT: (0.10, 0.30, 0.80, 1.0), GENERATED: (0.10, 0.50, 0.18, 1.0)}
+
+
+def frame_part(frame: int, prompt, generated) -> str:
+    """PROMPT or GENERATED for a scene frame in the (first, last) ranges given, else ''."""
+    for part, (first, last) in ((PROMPT, prompt), (GENERATED, generated)):
+        if first <= frame <= last:
+            return part
+    return ""
+
+
+def enable_labels(scene) -> None:
+    """Stamps only the note (the label), in a font sized to the picture."""
+    r = scene.render
+    r.use_stamp = True
+    for name in ("date", "time", "render_time", "frame", "frame_range", "memory", "hostname", "camera",
+                 "lens", "scene", "marker", "filename", "sequencer_strip", "labels"):
+        setattr(r, "use_stamp_" + name, False)
+    r.use_stamp_note = True
+    r.stamp_font_size = max(8, round(r.resolution_y / 18))
+    r.stamp_foreground = (1.0, 1.0, 1.0, 1.0)
+
+
+def set_label(scene, frame: int, part: str) -> None:
+    r = scene.render
+    r.use_stamp = bool(part)
+    if part:
+        r.stamp_note_text = f"{part} | frame {frame}"
+        r.stamp_background = LABEL_COLOURS[part]
+
+
 def _has_picture(path: str) -> bool:
-    """False for a missing or single-coloured image (what a failed GL context leaves)."""
+    """False for a missing or single-coloured image (what a failed GL context leaves). Only
+    the lower two thirds are looked at: the label at the top is there in any case."""
     if not os.path.exists(path):
         return False
     image = bpy.data.images.load(path)
@@ -124,45 +218,110 @@ def _has_picture(path: str) -> bool:
 
         pixels = np.empty(len(image.pixels), dtype=np.float32)
         image.pixels.foreach_get(pixels)
-        return float(pixels.reshape(-1, 4)[:, :3].std()) > 1e-3
+        rows = pixels.reshape(image.size[1], image.size[0], 4)[: image.size[1] * 2 // 3]  # bottom row first
+        return float(rows[..., :3].std()) > 1e-3
     finally:
         bpy.data.images.remove(image)
 
 
-def render_video(scene, armature, out_path: str, frame_start: int, frame_end: int,
-                 follow_bone: str, engine: str = "AUTO", size=(480, 360)) -> str:
-    """Renders frames frame_start..frame_end of `armature` to an mp4 at `out_path`.
+def render_frames(scene, armature, folder: str, frames, follow_bone: str, prompt, generated,
+                  engine: str = "AUTO", size=(480, 360)):
+    """Renders the scene frames `frames` of `armature` as PNGs in `folder`, each labelled
+    PROMPT or GENERATED by the (first, last) frame ranges `prompt` and `generated`.
     engine: BLENDER_WORKBENCH, CYCLES, or AUTO (Workbench if it renders here, else Cycles).
-    Returns the engine used."""
-    if shutil.which("ffmpeg") is None:
-        raise RuntimeError("ffmpeg is not installed (needed to join the preview frames)")
+    Returns (the engine used, {frame: PNG path})."""
+    frames = sorted(set(int(f) for f in frames))
+    if not frames:
+        raise RuntimeError("no frames to render")
+    floor = floor_height(scene, armature, range(prompt[0], prompt[1] + 1))
     build_body(armature)
-    stage(scene, armature, follow_bone)
+    stage(scene, armature, follow_bone, floor)
+    paths = {f: os.path.join(folder, f"frame_{f:05d}.png") for f in frames}
+
+    def render(frame: int) -> None:
+        scene.frame_set(frame)
+        set_label(scene, frame, frame_part(frame, prompt, generated))
+        scene.render.filepath = paths[frame]
+        bpy.ops.render.render(write_still=True)
+
+    candidates = ["BLENDER_WORKBENCH", "CYCLES"] if engine == "AUTO" else [engine]
+    for engine in candidates:
+        configure(scene, engine, *size)
+        enable_labels(scene)
+        try:
+            render(frames[0])
+        except RuntimeError:
+            continue
+        if _has_picture(paths[frames[0]]):
+            break
+    else:
+        raise RuntimeError(f"no engine of {', '.join(candidates)} rendered a picture")
+    for frame in frames[1:]:
+        render(frame)
+    return engine, paths
+
+
+def require_ffmpeg(what: str) -> None:
+    if shutil.which("ffmpeg") is None:
+        raise RuntimeError(f"ffmpeg is not installed (needed to make the {what})")
+
+
+def _ffmpeg(args: list, what: str) -> None:
+    require_ffmpeg(what)
+    done = subprocess.run(["ffmpeg", "-loglevel", "error", "-y", *args], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"ffmpeg failed making the {what}: {done.stderr.strip().splitlines()[-1:]}")
+
+
+def _numbered_copies(pngs, folder: str, prefix: str) -> str:
+    """Links (or copies) `pngs` as folder/prefix_00000.png, ... for ffmpeg's image2 input;
+    returns the pattern."""
+    os.makedirs(folder, exist_ok=True)
+    for i, path in enumerate(pngs):
+        target = os.path.join(folder, f"{prefix}_{i:05d}.png")
+        try:
+            os.link(path, target)
+        except OSError:
+            shutil.copyfile(path, target)
+    return os.path.join(folder, f"{prefix}_%05d.png")
+
+
+def join_video(pngs, fps: float, out_path: str) -> None:
+    """The PNGs, in order, as an H.264 mp4 at `out_path` (written directly: the caller
+    passes a temporary name)."""
+    with tempfile.TemporaryDirectory(prefix="dancelm-video-") as tmp:
+        pattern = _numbered_copies(pngs, tmp, "frame")
+        _ffmpeg(["-framerate", f"{fps:g}", "-i", pattern, "-c:v", "libx264", "-pix_fmt", "yuv420p",
+                 "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-f", "mp4", out_path], "preview video")
+
+
+def sheet_frames(first: int, last: int, tiles: int) -> list:
+    """`tiles` frames spread evenly over first..last, both ends included (fewer when the
+    range is shorter)."""
+    count = min(tiles, last - first + 1)
+    if count <= 1:
+        return [first]
+    return sorted({first + round(k * (last - first) / (count - 1)) for k in range(count)})
+
+
+def contact_sheet(pngs, grid, out_path: str) -> None:
+    """The PNGs, in reading order, tiled `grid` = (columns, rows) on white, as a PNG at
+    `out_path` (written directly: the caller passes a temporary name)."""
+    columns, rows = grid
+    with tempfile.TemporaryDirectory(prefix="dancelm-sheet-") as tmp:
+        pattern = _numbered_copies(pngs, tmp, "tile")
+        _ffmpeg(["-i", pattern, "-vf", f"tile={columns}x{rows}:margin=6:padding=6:color=white",
+                 "-frames:v", "1", "-f", "image2", "-c:v", "png", out_path], "contact sheet")
+
+
+def render_video(scene, armature, out_path: str, frame_start: int, frame_end: int,
+                 follow_bone: str, engine: str = "AUTO", size=(480, 360), prompt=None, generated=None) -> str:
+    """Renders frames frame_start..frame_end of `armature` to an mp4 at `out_path`, labelled
+    by the `prompt` and `generated` (first, last) ranges where given. Returns the engine used."""
+    require_ffmpeg("preview video")
     fps = scene.render.fps / scene.render.fps_base
     with tempfile.TemporaryDirectory(prefix="dancelm-preview-") as tmp:
-        candidates = ["BLENDER_WORKBENCH", "CYCLES"] if engine == "AUTO" else [engine]
-        for engine in candidates:
-            configure(scene, engine, *size)
-            scene.frame_set(frame_start)
-            scene.render.filepath = os.path.join(tmp, "frame_00000.png")
-            try:
-                bpy.ops.render.render(write_still=True)
-            except RuntimeError:
-                continue
-            if _has_picture(scene.render.filepath):
-                break
-        else:
-            raise RuntimeError(f"no engine of {', '.join(candidates)} rendered a picture")
-        for i, frame in enumerate(range(frame_start + 1, frame_end + 1), start=1):
-            scene.frame_set(frame)
-            scene.render.filepath = os.path.join(tmp, f"frame_{i:05d}.png")
-            bpy.ops.render.render(write_still=True)
-        partial = out_path + ".part.mp4"
-        cmd = ["ffmpeg", "-loglevel", "error", "-y", "-framerate", f"{fps:g}",
-               "-i", os.path.join(tmp, "frame_%05d.png"), "-c:v", "libx264", "-pix_fmt", "yuv420p",
-               "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", partial]
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise RuntimeError(f"ffmpeg failed: {done.stderr.strip().splitlines()[-1:]}")
-        os.replace(partial, out_path)
+        engine, paths = render_frames(scene, armature, tmp, range(frame_start, frame_end + 1), follow_bone,
+                                      prompt or (0, -1), generated or (0, -1), engine, size)
+        join_video([paths[f] for f in sorted(paths)], fps, out_path)
     return engine
