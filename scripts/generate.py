@@ -3,15 +3,18 @@
     blender --background scene.blend --python scripts/generate.py -- \\
         --armature NAME --frames N [--controlled J1,J2] [--genre G] [--dancer D] [--music M] \\
         [--seed S] [--variations V] [--prompt-start F] [--prompt-end F] [--model FILE] \\
-        [--rig-preset NAME] --out out.blend [--bvh out.bvh] [--render out.mp4] [--report out.json]
+        [--rig-preset NAME] --out out.blend [--bvh out.bvh] [--render out.mp4] \\
+        [--contact-sheet out.png] [--render-frames DIR] [--report out.json]
 
 With Blender as a Python module (pip's bpy) pass the scene with --scene instead:
     python scripts/generate.py --scene scene.blend --armature NAME --frames N --out out.blend
 
 It runs the operator dancelm.generate_continuation (the add-on installed and enabled in
 Blender, else the one in this checkout's addon/ folder), saves the result, and with
---render writes a preview video that renders without a GPU. Bad arguments or input: one
-line on stderr and exit code 2; success prints the written paths and the generation time.
+--render writes a preview video that renders without a GPU (each frame labelled "prompt" or
+"generated"), --contact-sheet a PNG grid of frames spread over the continuation, and
+--render-frames keeps the rendered frames as PNGs. Bad arguments or input: one line on
+stderr and exit code 2; success prints the written paths and the generation time.
 
 Every output is first written under a temporary name beside its final one (<name>.part...)
 and all are renamed only once every one of them is complete, so a process killed half-way
@@ -63,6 +66,16 @@ def size(text: str):
     return w, h
 
 
+def grid(text: str):
+    try:
+        columns, rows = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected COLUMNSxROWS, got '{text}'") from None
+    if columns < 1 or rows < 1 or columns * rows > 100:
+        raise argparse.ArgumentTypeError(f"a grid of {columns}x{rows} frames: expected 1 to 100 tiles")
+    return columns, rows
+
+
 def parse_args(argv):
     p = OneLineParser(prog="generate.py", description=__doc__.splitlines()[0])
     p.add_argument("--scene", help="a .blend to open first (when Blender did not open one)")
@@ -89,10 +102,14 @@ def parse_args(argv):
                    help="AUTO: Workbench where it renders (software OpenGL is enough), else Cycles on the CPU")
     p.add_argument("--render-size", type=size, default=(480, 360), help="WIDTHxHEIGHT (default 480x360)")
     p.add_argument("--render-from", type=int, help="first rendered frame (default: the prompt's start)")
+    p.add_argument("--contact-sheet", help="also write a PNG grid of frames spread over the continuation")
+    p.add_argument("--contact-sheet-grid", type=grid, default=(4, 3), help="COLUMNSxROWS (default 4x3)")
+    p.add_argument("--render-frames", help="also keep the rendered frames as PNGs in this folder "
+                   "(frame_NNNNN.png, by scene frame)")
     p.add_argument("--report", help="write a JSON summary of the run here, after every output")
     args = p.parse_args(argv)
     for flag, path in (("--out", args.out), ("--bvh", args.bvh), ("--render", args.render),
-                       ("--report", args.report)):
+                       ("--contact-sheet", args.contact_sheet), ("--report", args.report)):
         if path is not None:
             folder = os.path.dirname(os.path.abspath(path))
             if not os.path.isdir(folder):
@@ -101,8 +118,13 @@ def parse_args(argv):
         fail(f"--out must name a .blend file, got '{args.out}'")
     if args.scene is not None and not os.path.isfile(args.scene):
         fail(f"--scene: no such file '{args.scene}'")
-    if args.render and shutil.which("ffmpeg") is None:  # before generating, not after
-        fail("--render: ffmpeg is not installed (needed to join the preview frames)")
+    if args.render_frames is not None and not os.path.isdir(args.render_frames):
+        fail(f"--render-frames: the folder '{os.path.abspath(args.render_frames)}' does not exist")
+    if args.contact_sheet is not None and not args.contact_sheet.lower().endswith(".png"):
+        fail(f"--contact-sheet must name a .png file, got '{args.contact_sheet}'")
+    for flag, path in (("--render", args.render), ("--contact-sheet", args.contact_sheet)):
+        if path and shutil.which("ffmpeg") is None:  # before generating, not after
+            fail(f"{flag}: ffmpeg is not installed (needed to join the preview frames)")
     return args
 
 
@@ -214,21 +236,21 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
 
     bpy.ops.wm.save_as_mainfile(filepath=pending.add(out), copy=True)
     written = [f"{out} (action '{action.name}', frames {gen_start}-{gen_end})"] + bvh_files
-    engine = None
-    if args.render:
-        video = os.path.abspath(args.render)
-        mapping = addon.mapping_store.mapping_for_object(obj)  # the mapping generation used
-        first = args.render_from if args.render_from is not None else int(info["prompt"][0])
+    engine, rendered = None, ""
+    if args.render or args.contact_sheet or args.render_frames:
         t1 = time.perf_counter()
         try:
-            engine = addon.preview.render_video(scene, obj, pending.add(video), first, gen_end,
-                                                mapping.bones["pelvis"], args.render_engine, args.render_size)
+            engine, lines, count = render_previews(args, addon, scene, obj, info, pending)
         except RuntimeError as e:
-            fail(f"--render: {e}")
-        written.append(f"{video} ({gen_end - first + 1} frames, {engine}, {time.perf_counter() - t1:.1f} s)")
+            flag = "--render" if args.render else "--contact-sheet" if args.contact_sheet else "--render-frames"
+            fail(f"{flag}: {e}")
+        written += lines
+        rendered = f"generate.py: rendered {count} frames with {engine} in {time.perf_counter() - t1:.1f} s"
     pending.commit()
     for line in written:
         print(f"generate.py: wrote {line}")
+    if rendered:
+        print(rendered)
     print(f"generate.py: generation took {seconds:.2f} s for {args.frames} frames x {args.variations} "
           f"variation(s)")
     if args.report:
@@ -236,9 +258,43 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
             "scene": bpy.data.filepath, "armature": obj.name, "action": action.name,
             "prompt": list(info["prompt"]), "generated": [gen_start, gen_end], "frames": args.frames,
             "variations": args.variations, "seed": args.seed, "seconds": seconds,
-            "outputs": [out] + bvh_files + ([os.path.abspath(args.render)] if args.render else []),
+            "outputs": [out] + bvh_files + [os.path.abspath(f) for f in (args.render, args.contact_sheet) if f],
             "preview_engine": engine, "blender": bpy.app.version_string})
     return 0
+
+
+def render_previews(args, addon, scene, obj, info, pending: PendingFiles):
+    """Renders what --render, --contact-sheet and --render-frames ask for, each frame once,
+    under temporary names in `pending`. Returns (the engine used, a line per output, the
+    number of frames rendered)."""
+    import tempfile
+
+    preview = addon.preview
+    prompt, generated = tuple(int(f) for f in info["prompt"]), tuple(int(f) for f in info["generated"])
+    first = args.render_from if args.render_from is not None else prompt[0]
+    video_frames = list(range(first, generated[1] + 1)) if (args.render or args.render_frames) else []
+    columns, rows = args.contact_sheet_grid
+    sheet = preview.sheet_frames(generated[0], generated[1], columns * rows) if args.contact_sheet else []
+    mapping = addon.mapping_store.mapping_for_object(obj)  # the mapping generation used
+    lines = []
+    with tempfile.TemporaryDirectory(prefix="dancelm-preview-") as tmp:
+        engine, pngs = preview.render_frames(scene, obj, tmp, video_frames + sheet, mapping.bones["pelvis"],
+                                             prompt, generated, args.render_engine, args.render_size)
+        if args.render:
+            video = os.path.abspath(args.render)
+            preview.join_video([pngs[f] for f in video_frames], scene.render.fps / scene.render.fps_base,
+                               pending.add(video))
+            lines.append(f"{video} ({len(video_frames)} frames, {first}-{generated[1]})")
+        if args.contact_sheet:
+            path = os.path.abspath(args.contact_sheet)
+            preview.contact_sheet([pngs[f] for f in sheet], (columns, rows), pending.add(path))
+            lines.append(f"{path} ({columns}x{rows} grid, frames {', '.join(map(str, sheet))})")
+        if args.render_frames:
+            folder = os.path.abspath(args.render_frames)
+            for f in video_frames:
+                shutil.copyfile(pngs[f], pending.add(os.path.join(folder, os.path.basename(pngs[f]))))
+            lines.append(f"{folder}/frame_NNNNN.png ({len(video_frames)} PNGs, {first}-{generated[1]})")
+    return engine, lines, len(pngs)
 
 
 def write_report(path: str, report: dict) -> None:
