@@ -1,7 +1,8 @@
 """Times dancelm.generate_continuation in headless Blender: the demo scene's rig and arm
 keys (scripts/demo_scene.py), N frames generated with the arms controlled, several runs;
 prints the median of the sampler's time and of the whole operator (keys read, sampled,
-written).
+written), and the CPU time the operator took (all threads: on a busy machine the wall
+time is longer than the work).
 
     blender --background --factory-startup --python scripts/bench_blender.py -- \\
         [--frames 300] [--runs 5] [--model FILE] [--threads 0] [--controlled ...]
@@ -33,13 +34,14 @@ def main(argv) -> int:
     demo_scene.main(["--out", scene_file, "--prompt-end", "60", "--gesture-end", str(60 + args.frames)])
     bpy.ops.wm.open_mainfile(filepath=scene_file)
     addon = demo_scene.addon_package()
-    sampler, operator = [], []
+    sampler, operator, cpu = [], [], []
     for run in range(args.runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ret = bpy.ops.dancelm.generate_continuation(armature="SMPL", frames=args.frames,
                                                     controlled=args.controlled, seed=run,
                                                     model_path=args.model, threads=args.threads)
         operator.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         assert ret == {"FINISHED"}, ret
         sampler.append(float(bpy.data.objects["SMPL"].animation_data.action["dancelm"]["seconds"]))
     model = addon.models.load(addon.models.resolve_path(args.model))
@@ -48,7 +50,9 @@ def main(argv) -> int:
           f"threads {args.threads or 'all'}")
     print(f"bench_blender.py: sampler median {statistics.median(sampler):.2f} s "
           f"(min {min(sampler):.2f}, max {max(sampler):.2f}); whole operator median "
-          f"{statistics.median(operator):.2f} s")
+          f"{statistics.median(operator):.2f} s, its CPU time median {statistics.median(cpu):.2f} s")
+    if hasattr(os, "getloadavg"):
+        print(f"bench_blender.py: load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     return 0
 
 
