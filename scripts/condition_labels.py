@@ -36,3 +36,20 @@ def check(labels: dict, conditioning: dict) -> dict:
                 raise ValueError(f"{field}.{value}.description must be a string")
             out[group][value] = {"label": label, "description": description}
     return out
+
+
+def load(path: str, conditioning: dict) -> dict:
+    """Reads a labels file (JSON, the same layout as the metadata key) and checks it against
+    a model's `conditioning`; raises ValueError naming the file and the field."""
+    import json
+    try:
+        with open(path, encoding="utf-8") as f:
+            labels = json.load(f)
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read the conditioning labels ({e.strerror})") from None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not JSON ({e})") from None
+    try:
+        return check(labels, conditioning)
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None

@@ -66,8 +66,8 @@ def conditioning_of(tokenizer_spec: dict) -> dict:
 
 
 def write_model_file(path: str, model, tokenizer_spec_json: str,
-                     provenance: dict | None = None, dtype: str = "float32",
-                     conditioning_labels: dict | None = None) -> None:
+                     provenance: dict | None = None, conditioning_labels: dict | None = None,
+                     dtype: str = "float32") -> None:
     """Writes `model` (GPT or FrameLM) with its tokenizer spec to `path` (through a temporary
     file). dtype "float16" halves the file (the native reader widens to float32 on load).
     conditioning_labels: optional display names of conditioning values (the sidebar's words)."""

@@ -53,7 +53,8 @@ from frame_model import (FRAME_CONFIGS, FrameConfig, FrameLM, fit_linear_paths,
                          frame_config_for, linear_path_parameters)
 from frame_training import FrameSampler
 from model import CONFIGS, GPT, GPTConfig, config_for
-from model_file import write_model_file
+import condition_labels
+from model_file import conditioning_of, write_model_file
 from prepare_data import Corpus, DataError
 from scoring import per_channel_bits, sequence_token_bits, with_conditions
 
@@ -354,6 +355,8 @@ def train(args) -> dict:
         raise DataError(f"{args.corpus}: no train clips from source '{args.finetune_source}'"
                         f" and category '{args.finetune_category}'")
 
+    export_labels(args, corpus)  # a bad labels file fails now, not after the training
+
     ckpt_path = os.path.join(args.out, CHECKPOINT)
     resume = args.resume and os.path.exists(ckpt_path)
     state = torch.load(ckpt_path, map_location="cpu", weights_only=False) if resume else None
@@ -501,6 +504,13 @@ def train(args) -> dict:
     return result
 
 
+def export_labels(args, corpus: Corpus) -> dict | None:
+    """--conditioning-labels, checked against the corpus's conditioning values."""
+    if not args.conditioning_labels:
+        return None
+    return condition_labels.load(args.conditioning_labels, conditioning_of(json.loads(corpus.spec_json)))
+
+
 def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, device) -> dict:
     """Writes the model file with provenance; returns the final validation figures."""
     model.eval()
@@ -546,7 +556,8 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
         "bits_per_frame_split": "val",
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
-    write_model_file(args.export, model, corpus.spec_json, provenance, dtype=args.export_dtype)
+    write_model_file(args.export, model, corpus.spec_json, provenance, dtype=args.export_dtype,
+                     conditioning_labels=export_labels(args, corpus))
     log.line(f"exported {args.export}")
     return figures
 
@@ -608,6 +619,9 @@ def parse_args(argv=None):
     p.add_argument("--export", help="model file to write at the end (.safetensors)")
     p.add_argument("--export-dtype", choices=["float32", "float16"], default="float32",
                    help="storage of the exported weights (float16 halves the file)")
+    p.add_argument("--conditioning-labels", metavar="FILE",
+                   help="display names of the conditioning values to store in the exported file "
+                        "(JSON; e.g. scripts/data/cmu_conditioning_labels.json)")
     p.add_argument("--no-final-eval", action="store_true",
                    help="skip the final sliding-window validation")
     p.add_argument("--final-unconditioned", action="store_true",

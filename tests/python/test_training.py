@@ -162,10 +162,12 @@ FRAME_TINY = ["--config", "frame-tiny", "--batch", "8", "--lr", "3e-3", "--dropo
 @pytest.fixture(scope="module")
 def trained_frame(corpus_dir, tmp_path_factory):
     run = tmp_path_factory.mktemp("frame-run")
+    labels = run / "labels.json"
+    labels.write_text(json.dumps({"genre": {"PO": {"label": "Pop", "description": "AIST++ pop"}}}))
     args = parse_args(["--corpus", str(corpus_dir), "--out", str(run), "--steps", "120",
                        "--val-every", "60", "--ckpt-every", "60", "--max-minutes", "1.5",
                        "--export", str(run / "frame.safetensors"), "--export-dtype", "float16",
-                       *FRAME_TINY])
+                       "--conditioning-labels", str(labels), *FRAME_TINY])
     return run, train(args)
 
 
@@ -195,6 +197,7 @@ def test_exported_frame_model_scores_the_same_natively(trained_frame, corpus_dir
     assert meta["model_config"]["architecture"] == "frame"
     assert meta["provenance"]["architecture"] == "frame"
     native = dn.Model.load(path)
+    assert native.info()["conditioning_labels"]["genre"]["PO"]["label"] == "Pop"
     model, _ = read_model_file(path)
     clip = read_aist_pickle(corpus_dir.parent / "aist" / "gPO_sBM_cAll_d10_mPO1_ch08.pkl")
     cond = {"dancer": "d10", "genre": "PO"}
@@ -218,3 +221,16 @@ def test_frame_resume_continues_the_same_run(corpus_dir, tmp_path):
     assert a["step"] == b["step"] == 8
     for name, t in a["model"].items():
         torch.testing.assert_close(b["model"][name], t, atol=1e-6, rtol=0)
+
+
+def test_a_bad_labels_file_fails_before_training(corpus_dir, tmp_path, repo_root, build_dir):
+    labels = tmp_path / "labels.json"
+    labels.write_text(json.dumps({"genre": {"tango": {"label": "Tango"}}}))
+    r = subprocess.run([sys.executable, str(repo_root / "scripts" / "train.py"), "--corpus",
+                        str(corpus_dir), "--out", str(tmp_path / "run"), "--steps", "5",
+                        "--conditioning-labels", str(labels), *FRAME_TINY],
+                       capture_output=True, text=True,
+                       env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"})
+    assert r.returncode == 2
+    assert f"{labels}: conditioning_labels.genre.tango: 'tango' is not a genre value" in r.stderr
+    assert not (tmp_path / "run" / "checkpoint.pt").exists()
