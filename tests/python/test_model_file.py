@@ -198,3 +198,10 @@ def test_unknown_architecture(good, tmp_path):
     resave(good, bad, change_meta=change)
     msg = load_error(bad)
     assert "'architecture'" in msg and "rnn" in msg
+
+
+def test_a_written_model_file_is_readable_by_everyone_and_leaves_no_temporary(good):
+    # Written through a private temporary file, then renamed: the file itself is shared
+    # (an add-on's model folder may be installed by one user and read by another).
+    assert good.stat().st_mode & 0o777 == 0o644
+    assert [p.name for p in good.parent.iterdir()] == ["good.safetensors"]
