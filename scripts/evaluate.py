@@ -1,28 +1,41 @@
 """Evaluates a dance model on a corpus split: bits/frame beside baselines, quantization
-error, and statistics of generated motion against the data.
+error, and statistics, plausibility and genre steering of generated motion against the data.
 
-    evaluate.py MODEL CORPUS [--split val] [--json] [--out PREFIX] [--gen-seconds 20]
-                [--gen-variations 2] [--long-seconds 60] [--no-generate] [--seed 0]
+    evaluate.py MODEL CORPUS [--split val] [--json] [--out PREFIX] [--threads N]
+                [--gen-seconds 20] [--gen-variations 2] [--long-seconds 60]
+                [--window-seconds 4] [--steer-group genre] [--steer-values a,b,...]
+                [--plausibility-frames 240] [--plausibility-seeds 3] [--prompt-seconds 2]
+                [--real-prompts 2] [--demo-genre G] [--no-plausibility] [--no-generate]
+                [--seed 0]
 
 - Bits/frame of the split's clips under the model (PyTorch, with the native scorer's sliding
   windows: scoring.sliding_token_bits; identical to `dancelm score` on the same tokens),
   with each clip's conditioning tokens and with all of them `none`; total, per joint, and
   the separator's share (the model pays for separators with its full softmax; the
   baselines know the grammar and pay nothing for them).
-- Baselines on the same tokens: uniform (channels x log2 bins); per-channel marginal
-  histogram fitted on train (add-1/2); smoothed previous-frame model: each channel's bin
-  given the previous frame's bin, counts from train smoothed towards the channel's
-  histogram of bin changes, the smoothing weight picked from a grid by the split's own
-  score (which can only flatter the baseline).
+- Baselines on the same tokens and frames: uniform (channels x log2 bins); per-channel
+  marginal histogram fitted on train (add-1/2); smoothed previous-frame model: each
+  channel's bin given the previous frame's bin, counts from train smoothed towards the
+  channel's histogram of bin changes, the smoothing weight picked from a grid by the
+  split's own score (which can only flatter the baseline); linear: the ridge
+  autoregressive model with a discretised Laplace residual of scripts/linear_baseline.py,
+  fitted on all train clips (`linear`) and, per scored clip, on the train clips of its own
+  genre (`linear_same_genre`), its penalty picked on held-out train frames only.
 - Quantization error of the split (degrees, from the corpus index).
-- Generation with the native sampler (dancelm_native.Model): per genre, --gen-variations
-  dances of --gen-seconds; and one long unconditioned dance of --long-seconds whose joint
-  speeds are checked per third against the data. Statistics against the split's data:
-  mean joint angular speed ratio, freeze ratio, foot skating, jitter; genre separability:
-  a nearest-centroid classifier fitted on the real train clips' 4 s windows labels the
-  generated windows, scored against the genre they were conditioned on (chance = 1/genres).
+- Generation with the native sampler (dancelm_native.Model): one long unconditioned dance
+  of --long-seconds whose joint speeds are checked per third against the data; per
+  steering value (--steer-group, default genre; --steer-values, default every value with
+  train clips) --gen-variations dances of --gen-seconds. Statistics against the split's
+  data: mean joint angular speed ratio, freeze ratio, foot skating, jitter.
+- Plausibility (scripts/plausibility.py): floating, knee flexion, foot skating, joint speed
+  and freezing of the demo's arms-only case and of real prompts of the split, --
+  plausibility-seeds variations of --plausibility-frames frames each, and of the long dance.
+- Genre steering (scripts/genre_steering.py): a classifier fitted on real train windows
+  labels the generated windows of each value (chance = 1/values); its accuracy on real
+  held-out windows (the split's, and cross-validated on train) says how far to trust it.
 
 Writes PREFIX.json and PREFIX.png (PREFIX defaults to MODEL without its suffix + "_eval").
+On this project's 2-core machine the demo model takes about TIMING (docs/TRAINING.md 3).
 """
 from __future__ import annotations
 
@@ -35,10 +48,14 @@ import time
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
 import dancelm_native
+from genre_steering import generate_per_value, steering_report
+from linear_baseline import LinearBaseline
 from model_file import read_model_file
-from motion_stats import NearestCentroid, clip_stats, window_features
+from motion_stats import clip_stats
+from plausibility import plausibility_report
 from prepare_data import Corpus, DataError
 from scoring import bits_report, per_channel_bits, sliding_token_bits, with_conditions
 
@@ -100,6 +117,45 @@ def with_separator(totals: np.ndarray) -> np.ndarray:
     return np.concatenate([totals, [0.0]])
 
 
+def _linear_facts(lb: LinearBaseline, tok, clips: list[dict]) -> dict:
+    return {"fitted_on": f"{len(clips)} train clips, {lb.fit_frames} frames",
+            "history_frames": lb.history,
+            "scale_rule": "median |train residual| / ln 2 per channel",
+            "ridge_per_channel": dict(zip(tok.channel_names, lb.ridge.tolist())),
+            "ridge_holdout_bits_per_frame": {str(k): v for k, v in lb.ridge_grid_bits.items()}}
+
+
+def linear_baselines(corpus: Corpus, train: list[dict], split_fb: list[np.ndarray],
+                     clips: list[dict]) -> dict:
+    """`linear` fitted on all train clips; `linear_same_genre`: each scored clip under the
+    baseline fitted on the train clips of its own genre (all train where it has none),
+    reported when some genre's train clips are fewer than all."""
+    tok = corpus.tokenizer
+    out = {}
+    lb = LinearBaseline.fit(corpus, train)
+    totals, frames = lb.channel_bits(split_fb)
+    out["linear"] = {**bits_report(tok, with_separator(totals), frames),
+                     **_linear_facts(lb, tok, train)}
+    genre = [c["conditions"].get("genre", "none") for c in clips]
+    by_genre = {g: [t for t in train if t["conditions"].get("genre", "none") == g]
+                for g in set(genre)}
+    if not any(0 < len(v) < len(train) for v in by_genre.values()):
+        return out
+    totals, fits = np.zeros(tok.channels), {}
+    for g in sorted(set(genre)):
+        own = by_genre[g]
+        try:
+            model = LinearBaseline.fit(corpus, own) if 0 < len(own) < len(train) else lb
+        except ValueError:  # clips too short to fit on their own
+            model, own = lb, train
+        fits[g] = f"{len(own)} train clips" if model is not lb else "all train clips"
+        t, _ = model.channel_bits([fb for fb, gg in zip(split_fb, genre) if gg == g])
+        totals += t
+    out["linear_same_genre"] = {**bits_report(tok, with_separator(totals), frames),
+                                "fitted_on_per_genre": fits}
+    return out
+
+
 # ----------------------------------------------------------------------------- evaluation
 
 def model_bits(model, corpus: Corpus, clips: list[dict], conditioned: bool, device) -> dict:
@@ -153,12 +209,31 @@ def mean_stats(clips, joints) -> dict:
     return out
 
 
-def generation_stats(native, corpus: Corpus, split: str, args, log) -> dict:
+def steering_values(tok, corpus: Corpus, args) -> tuple[str, list[str]]:
+    """(group, values) whose steering is tested: --steer-values, or every value of the
+    group (but none) that has train clips."""
+    group = args.steer_group
+    if group not in tok.conditions:
+        raise DataError(f"--steer-group {group}: not a conditioning group of the model "
+                        f"({', '.join(tok.conditions)})")
+    known = [v for v in tok.conditions[group] if v != "none"]
+    if args.steer_values:
+        values = [v for v in args.steer_values.split(",") if v]
+        bad = [v for v in values if v not in known]
+        if bad:
+            raise DataError(f"--steer-values: {', '.join(bad)} not among the model's {group} "
+                            f"values ({', '.join(known) or 'none'})")
+        return group, values
+    in_train = {c["conditions"].get(group) for c in corpus.split("train")}
+    return group, [v for v in known if v in in_train]
+
+
+def generation_stats(native, corpus: Corpus, split: str, args, log):
+    """(statistics of generated motion against the split's data, the long generation)."""
     tok = corpus.tokenizer
     joints = kept_joint_indices(tok)
     fps = tok.fps
     data_clips = [tok.decode(corpus.sequence(c)) for c in corpus.split(split)]
-    train_clips = corpus.split("train")
     data = mean_stats(data_clips, joints)
     out = {"data": data}
 
@@ -185,26 +260,15 @@ def generation_stats(native, corpus: Corpus, split: str, args, log) -> dict:
     out["long_speed_trace"] = _speed_trace(long_clip, joints)
     log(f"generated {args.long_seconds:g} s unconditioned in {long_s:.0f} s")
 
-    # Per genre.
-    genres = [g for g in tok.conditions["genre"] if g != "none"]
-    train_genres = {c["conditions"]["genre"] for c in train_clips}
-    genres = [g for g in genres if g in train_genres]
+    # Per steering value (genre by default).
+    group, values = steering_values(tok, corpus, args)
     n_gen = int(round(args.gen_seconds * fps))
-    per_genre, gen_feats, gen_labels = {}, [], []
-    for g in genres:
-        clips = native.generate(n_gen, {"genre": g}, seed=args.seed + 1,
-                                variations=args.gen_variations, temperature=args.temperature,
-                                top_p=args.top_p, threads=args.threads)
-        per_genre[g] = mean_stats(clips, joints)
-        for c in clips:
-            f = window_features(c, joints, args.window_seconds)
-            gen_feats.append(f)
-            gen_labels += [g] * len(f)
-        log(f"generated {args.gen_variations} x {args.gen_seconds:g} s of genre {g}")
-    if not per_genre:  # no genre tokens: unconditioned dances stand for the model
-        per_genre_free = native.generate(n_gen, {}, seed=args.seed + 2,
-                                         variations=args.gen_variations, threads=args.threads)
-        summary = mean_stats(per_genre_free, joints)
+    generated = generate_per_value(native, group, values, n_gen, args.gen_variations, args, log)
+    per_genre = {v: mean_stats(clips, joints) for v, clips in generated.items()}
+    if not per_genre:  # no values to steer with: unconditioned dances stand for the model
+        free = native.generate(n_gen, {}, seed=args.seed + 2, variations=args.gen_variations,
+                               threads=args.threads)
+        summary = mean_stats(free, joints)
     else:
         summary = _weighted(per_genre)
     out["generated"] = summary
@@ -217,39 +281,17 @@ def generation_stats(native, corpus: Corpus, split: str, args, log) -> dict:
         "freeze_ratio_data": data["freeze_ratio"],
     }
 
-    # Genre separability: a classifier fitted on real train windows labels generated ones.
-    tf, tl = [], []
-    if len(genres) >= 2:
-        for c in train_clips:
-            f = window_features(tok.decode(corpus.sequence(c)), joints, args.window_seconds)
-            tf.append(f)
-            tl += [c["conditions"]["genre"]] * len(f)
-    if len(genres) < 2:
-        out["genre_separability"] = {"skipped": f"fewer than two genres in train ({genres})"}
-    elif len(set(tl)) < 2 or not sum(map(len, gen_feats)):
+    # Genre steering: a classifier fitted on real train windows labels generated ones.
+    if len(values) < 2:
         out["genre_separability"] = {
-            "skipped": f"clips too short for {args.window_seconds:g} s windows"}
+            "skipped": f"fewer than two {group} values with train clips ({values})"}
     else:
-        clf = NearestCentroid().fit(np.concatenate(tf), tl)
-        pred = clf.predict(np.concatenate(gen_feats))
-        acc = float(np.mean([p == l for p, l in zip(pred, gen_labels)]))
-        vf, vl = [], []
-        for c in corpus.split(split):
-            if c["conditions"]["genre"] in genres:
-                f = window_features(tok.decode(corpus.sequence(c)), joints, args.window_seconds)
-                vf.append(f)
-                vl += [c["conditions"]["genre"]] * len(f)
-        val_acc = (float(np.mean([p == l for p, l in zip(clf.predict(np.concatenate(vf)), vl)]))
-                   if vf and sum(map(len, vf)) else None)
-        confusion = {g: {h: int(sum(1 for p, l in zip(pred, gen_labels) if l == g and p == h))
-                         for h in clf.labels} for g in genres}
-        out["genre_separability"] = {
-            "classifier": f"nearest centroid on {args.window_seconds:g} s window features, "
-                          "fitted on real train clips",
-            "genres": genres, "windows": len(gen_labels),
-            "accuracy_on_generated": acc, "chance": 1.0 / len(clf.labels),
-            "accuracy_on_real_split": val_acc, "confusion": confusion}
-    return out
+        try:
+            out["genre_separability"] = steering_report(corpus, split, group, values, generated,
+                                                        args.window_seconds)
+        except ValueError as e:
+            out["genre_separability"] = {"skipped": str(e)}
+    return out, long_clip
 
 
 def _weighted(per_genre: dict) -> dict:
@@ -285,14 +327,19 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         raise DataError(f"{corpus_dir}: no train clips to fit the baselines on")
     torch.set_num_threads(args.threads or os.cpu_count() or 1)
     device = "cpu"
+    if not args.no_generate:
+        steering_values(tok, corpus, args)  # a bad --steer-* option fails before any work
 
     t0 = time.time()
+    timings = {}
     result = {"model": os.path.abspath(model_path), "corpus": os.path.abspath(corpus_dir),
               "split": split, "clips": len(clips), "frames": sum(c["frames"] for c in clips),
               "parameters": model.num_params(), "provenance": meta["provenance"]}
     result["model_conditioned"] = model_bits(model, corpus, clips, True, device)
     result["model_unconditioned"] = model_bits(model, corpus, clips, False, device)
-    log(f"model scored in {time.time() - t0:.0f} s")
+    timings["model_scoring"] = round(time.time() - t0, 1)
+    log(f"model scored in {timings['model_scoring']:.0f} s")
+    t1 = time.time()
 
     bins = tok.bins
     train_fb = [corpus.frame_bins(c) for c in train]
@@ -313,7 +360,10 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         "marginal": bits_report(tok, with_separator(tot_m), frames),
         "previous_frame": {**bits_report(tok, with_separator(best[1]), frames),
                            "beta": best[0], "beta_grid": grid},
+        **linear_baselines(corpus, train, split_fb, clips),
     }
+    timings["baselines"] = round(time.time() - t1, 1)
+    log(f"baselines fitted and scored in {timings['baselines']:.0f} s")
     best_name = min(result["baselines"], key=lambda k: result["baselines"][k]["bits_per_frame"])
     best_bpf = result["baselines"][best_name]["bits_per_frame"]
     mb = result["model_conditioned"]["bits_per_frame"]
@@ -324,12 +374,29 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
 
     if not args.no_generate:
         native = dancelm_native.Model.load(model_path)
-        result["generation"] = generation_stats(native, corpus, split, args, log)
+        t1 = time.time()
+        result["generation"], long_clip = generation_stats(native, corpus, split, args, log)
+        timings["generation"] = round(time.time() - t1, 1)
+        if not args.no_plausibility:
+            t1 = time.time()
+            result["plausibility"] = plausibility_report(native, corpus, split, args, log,
+                                                         long_clip=long_clip)
+            timings["plausibility"] = round(time.time() - t1, 1)
+    result["timings_s"] = timings
+    result["threads"] = args.threads
     result["evaluation_s"] = round(time.time() - t0, 1)
     return result
 
 
 # ----------------------------------------------------------------------------- output
+
+def _pct(v) -> str:
+    return "n/a" if v is None or not np.isfinite(v) else f"{100 * v:.0f}%"
+
+
+def _num(v, fmt: str = ".2f") -> str:
+    return "n/a" if v is None or not np.isfinite(v) else format(v, fmt)
+
 
 def summary_lines(r: dict) -> list[str]:
     lines = [f"{r['split']}: {r['clips']} clips, {r['frames']} frames; model "
@@ -347,9 +414,10 @@ def summary_lines(r: dict) -> list[str]:
                  f"({100 * abs(1 - b['model_relative']):.1f}%)")
     pj_m = r["model_conditioned"]["per_joint_bits_per_frame"]
     pj_b = r["baselines"]["previous_frame"]["per_joint_bits_per_frame"]
-    lines.append(f"{'joint':16s}{'model':>9s}{'prev-frame':>12s}")
+    pj_l = r["baselines"]["linear"]["per_joint_bits_per_frame"]
+    lines.append(f"{'joint':16s}{'model':>9s}{'prev-frame':>12s}{'linear':>9s}")
     for j in pj_m:
-        lines.append(f"{j:16s}{pj_m[j]:9.2f}{pj_b[j]:12.2f}")
+        lines.append(f"{j:16s}{pj_m[j]:9.2f}{pj_b[j]:12.2f}{pj_l[j]:9.2f}")
     q = r.get("quantization")
     if q:
         lines.append(f"quantization: mean {q['mean_abs_error_deg']:.3f} deg, max "
@@ -369,13 +437,55 @@ def summary_lines(r: dict) -> list[str]:
                        f"{lg['frames_per_s']:.0f} frames/s")
         gs = g.get("genre_separability")
         if gs and "skipped" in gs:
-            lines.append(f"genre separability: skipped ({gs['skipped']})")
+            lines.append(f"genre steering: skipped ({gs['skipped']})")
         elif gs:
             real = gs["accuracy_on_real_split"]
-            real_text = "" if real is None else f", real {r['split']} windows {100 * real:.0f}%"
-            lines.append(f"genre separability: {100 * gs['accuracy_on_generated']:.0f}% of "
-                         f"{gs['windows']} generated windows classed as their conditioned genre "
-                         f"(chance {100 * gs['chance']:.0f}%{real_text})")
+            cv = gs["cross_validation"]
+            lines.append(f"genre steering: {_pct(gs['accuracy_on_generated'])} of "
+                         f"{gs['windows']} generated windows classed as their {gs['group']} "
+                         f"(chance {_pct(gs['chance'])}; per value "
+                         + ", ".join(f"{v} {_pct(a)}" for v, a in
+                                     gs["per_value_accuracy_on_generated"].items()) + ")")
+            lines.append(f"  classifier on real windows: {r['split']} {_pct(real)}, "
+                         f"train blocks {_pct(cv['blocked']['balanced_accuracy'])}, "
+                         f"train by take {_pct(cv['by_take']['balanced_accuracy'])} (balanced)")
+    p = r.get("plausibility")
+    if p:
+        d = p["data"]
+        lines.append(f"plausibility ({p['frames']} frames after a {p['prompt_frames']}-frame "
+                     f"prompt)     floating  knee median  skating m/s  speed ratio  freeze")
+        lines.append(f"  {'data':32s}{_pct(d['floating_fraction']):>8s}"
+                     f"{_num(d['knee_flexion_median_deg'], '.0f'):>12s}"
+                     f"{_num(d['foot_skating_m_s']):>13s}{'1.00':>13s}"
+                     f"{_num(d['freeze_ratio']):>8s}")
+        cases = []
+        demo = p["cases"].get("demo_arms", {})
+        if "per_seed" in demo:
+            cases.append((f"demo arms ({demo['conditions'].get('genre')})", demo))
+        cases += [(f"prompt {n}", c) for n, c in p["cases"]["real_prompt"]["prompts"].items()
+                  if "per_seed" in c]
+        for name, case in cases:
+            for s in case["per_seed"]:
+                lines.append(f"  {name + ' v' + str(s['variation']):32s}"
+                             f"{_pct(s['floating_fraction']):>8s}"
+                             f"{_num(s['knee_flexion_median_deg'], '.0f'):>12s}"
+                             f"{_num(s['foot_skating_m_s']):>13s}"
+                             f"{_num(s['ratios']['angular_speed']):>13s}"
+                             f"{_num(s['freeze_ratio']):>8s}")
+        if "long" in p:
+            lo = p["long"]
+            label = f"{lo['seconds']:g} s unconditioned"
+            lines.append(f"  {label:32s}"
+                         f"{_pct(lo['overall']['floating_fraction']):>8s}"
+                         f"{_num(lo['overall']['knee_flexion_median_deg'], '.0f'):>12s}"
+                         f"{_num(lo['overall']['foot_skating_m_s']):>13s}"
+                         f"{_num(lo['ratios']['angular_speed']):>13s}"
+                         f"{_num(lo['overall']['freeze_ratio']):>8s}  (freeze by thirds "
+                         + ", ".join(_num(t["freeze_ratio"]) for t in lo["thirds"]) + ")")
+    t = r.get("timings_s")
+    if t:
+        lines.append(f"took {r['evaluation_s']:.0f} s (" + ", ".join(f"{k} {v:.0f} s"
+                                                                   for k, v in t.items()) + ")")
     return lines
 
 
@@ -384,29 +494,38 @@ def plot(r: dict, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from plausibility import plot_plausibility
+
     g = r.get("generation")
-    fig, axes = plt.subplots(1, 3 if g else 2, figsize=(16 if g else 11, 4.5))
+    p = r.get("plausibility")
+    rows = 2 if p else 1
+    fig, axes = plt.subplots(rows, 3 if g else 2, figsize=(17 if g else 11, 4.8 * rows),
+                             squeeze=False)
+    top = axes[0]
     names = ["model\n(cond.)", "model\n(uncond.)"] + [k.replace("_", "\n") for k in r["baselines"]]
     vals = [r["model_conditioned"]["bits_per_frame"], r["model_unconditioned"]["bits_per_frame"]]
     vals += [v["bits_per_frame"] for v in r["baselines"].values()]
-    ax = axes[0]
-    ax.bar(names, vals, color=["C0", "C0", "C7", "C7", "C7"])
+    ax = top[0]
+    ax.bar(names, vals, color=["C0", "C0"] + ["C7"] * len(r["baselines"]))
     for i, v in enumerate(vals):
         ax.text(i, v, f"{v:.0f}", ha="center", va="bottom")
+    ax.tick_params(axis="x", labelsize=7)
     ax.set_ylabel("bits / frame")
     ax.set_title(f"{r['split']} split ({r['frames']} frames)")
-    ax = axes[1]
+    ax = top[1]
     pj_m = r["model_conditioned"]["per_joint_bits_per_frame"]
     pj_b = r["baselines"]["previous_frame"]["per_joint_bits_per_frame"]
+    pj_l = r["baselines"]["linear"]["per_joint_bits_per_frame"]
     xs = np.arange(len(pj_m))
-    ax.bar(xs - 0.2, list(pj_m.values()), 0.4, label="model")
-    ax.bar(xs + 0.2, [pj_b[j] for j in pj_m], 0.4, label="previous frame", color="C7")
+    ax.bar(xs - 0.27, list(pj_m.values()), 0.27, label="model")
+    ax.bar(xs, [pj_b[j] for j in pj_m], 0.27, label="previous frame", color="C7")
+    ax.bar(xs + 0.27, [pj_l[j] for j in pj_m], 0.27, label="linear", color="C2")
     ax.set_xticks(xs, list(pj_m), rotation=60, ha="right")
     ax.set_ylabel("bits / frame")
     ax.set_title("per joint")
     ax.legend()
     if g:
-        ax = axes[2]
+        ax = top[2]
         trace = g["long_speed_trace"]
         ax.plot(np.arange(len(trace)), trace, label="generated (unconditioned)")
         d = g["data"]["angular_speed_deg_s"]
@@ -416,6 +535,8 @@ def plot(r: dict, path: str) -> None:
         ax.set_ylabel("mean joint angular speed (deg/s)")
         ax.set_title(f"{g['long']['seconds']:g} s generation")
         ax.legend()
+    if p:
+        plot_plausibility(axes[1], p)
     fig.tight_layout()
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=110)
@@ -437,6 +558,21 @@ def main(argv=None) -> int:
     p.add_argument("--long-seconds", type=float, default=60.0)
     p.add_argument("--window-seconds", type=float, default=4.0,
                    help="window of the genre features")
+    p.add_argument("--steer-group", default="genre",
+                   help="conditioning group whose steering is tested")
+    p.add_argument("--steer-values",
+                   help="comma-separated values to test (default: all with train clips)")
+    p.add_argument("--plausibility-frames", type=int, default=240,
+                   help="frames generated per plausibility case and seed")
+    p.add_argument("--plausibility-seeds", type=int, default=3,
+                   help="variations (seeded per variation) per plausibility case")
+    p.add_argument("--prompt-seconds", type=float, default=2.0,
+                   help="prompt length of the plausibility cases (the demo's: 60 frames)")
+    p.add_argument("--real-prompts", type=int, default=2,
+                   help="clips of the split whose middle prompts the real-prompt case")
+    p.add_argument("--demo-genre",
+                   help="genre of the demo case (default: the first one, as demo.sh picks)")
+    p.add_argument("--no-plausibility", action="store_true")
     p.add_argument("--no-generate", action="store_true")
     p.add_argument("--temperature", type=float, default=1.0)
     p.add_argument("--top-p", type=float, default=1.0)
@@ -445,7 +581,10 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     log = (lambda s: print(s, file=sys.stderr))
     try:
-        r = evaluate(args.model, args.corpus, args.split, args, log)
+        # numpy's BLAS on one thread: its products here are small, and where the cores are
+        # busy its spinning threads made the baselines 5x slower (421 s against 89 s).
+        with threadpool_limits(limits=1, user_api="blas"):
+            r = evaluate(args.model, args.corpus, args.split, args, log)
     except (DataError, ValueError, OSError) as e:
         print(f"evaluate: {e}", file=sys.stderr)
         return 2

@@ -1,0 +1,96 @@
+"""scripts/evaluate.py end to end on a self-made corpus with an untrained tiny model: the
+linear baselines, the plausibility cases, genre steering, the summary and the plot;
+bad steering options are clear errors."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from corpus_fixtures import write_aist_folder
+from make_model import make_model
+from prepare_data import prepare_corpus
+
+FAST = ["--threads", "1", "--gen-seconds", "4", "--gen-variations", "1", "--long-seconds", "3",
+        "--window-seconds", "2", "--plausibility-frames", "30", "--plausibility-seeds", "3"]
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    root = tmp_path_factory.mktemp("evaluate")
+    aist = write_aist_folder(root / "aist", seconds=8.0)
+    prepare_corpus(str(root / "corpus"), aist=[str(aist)], bins=32, progress=False,
+                   log=lambda s: None)
+    model = root / "tiny.safetensors"
+    make_model("tiny", 0, str(model), (root / "corpus" / "tokenizer.json").read_text())
+    return root, model
+
+
+def run(repo_root, build_dir, *args):
+    return subprocess.run([sys.executable, str(repo_root / "scripts" / "evaluate.py"), *args],
+                          capture_output=True, text=True,
+                          env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"})
+
+
+def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_root,
+                                                                      build_dir):
+    root, model = setup
+    prefix = root / "ev"
+    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--out", str(prefix), *FAST)
+    assert r.returncode == 0, r.stderr
+    result = json.loads((root / "ev.json").read_text())
+    b = result["baselines"]
+    # Sines are linear in their past: the linear baseline is the best one.
+    assert b["linear"]["bits_per_frame"] < b["previous_frame"]["bits_per_frame"]
+    assert result["best_baseline"]["name"].startswith("linear")
+    assert set(b["linear"]["per_joint_bits_per_frame"]) == set(
+        b["previous_frame"]["per_joint_bits_per_frame"])
+    assert b["linear"]["separator_bits_per_frame"] == 0.0
+    assert "linear_same_genre" in b  # two genres: each val clip under its genre's fit
+
+    p = result["plausibility"]
+    demo = p["cases"]["demo_arms"]
+    assert demo["controlled"] == ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow"]
+    assert demo["prompt_frames"] == 60 and demo["frames"] == 30
+    assert [s["variation"] for s in demo["per_seed"]] == [0, 1, 2]
+    assert demo["conditions"] == {"genre": "BR"}  # the first genre, as demo.sh picks
+    real = p["cases"]["real_prompt"]["prompts"]
+    assert len(real) == 2 and {c["conditions"]["genre"] for c in real.values()} == {"BR", "PO"}
+    for case in [demo, *real.values()]:
+        for s in case["per_seed"]:
+            assert 0.0 <= s["floating_fraction"] <= 1.0
+            assert 0.0 <= s["knee_flexion_median_deg"] <= 180.0
+    d = p["data"]
+    assert d["floating_fraction"] == 0.0  # the fixture never leaves the floor
+    assert sum(d["knee_flexion_histogram"]["fraction"]) == pytest.approx(1.0)
+    assert len(p["long"]["thirds"]) == 3
+
+    gs = result["generation"]["genre_separability"]
+    assert gs["values"] == ["BR", "PO"] and gs["chance"] == 0.5
+    assert 0.0 <= gs["accuracy_on_generated"] <= 1.0
+    assert gs["accuracy_on_real_split"] == 1.0  # the classifier itself separates real windows
+    assert set(result["timings_s"]) >= {"model_scoring", "baselines", "generation",
+                                        "plausibility"}
+    assert "plausibility" in r.stdout and "genre steering" in r.stdout
+    assert (root / "ev.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_steering_values_on_the_command_line(setup, repo_root, build_dir):
+    root, model = setup
+    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--out", str(root / "one"),
+            "--steer-values", "PO", "--no-plausibility", *FAST)
+    assert r.returncode == 0, r.stderr
+    result = json.loads((root / "one.json").read_text())
+    assert set(result["generation"]["per_genre"]) == {"PO"}
+    assert "skipped" in result["generation"]["genre_separability"]
+    assert "plausibility" not in result
+
+
+def test_an_unknown_steering_value_is_a_clear_error(setup, repo_root, build_dir):
+    root, model = setup
+    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--steer-values", "BR,XX")
+    assert r.returncode == 2
+    assert "--steer-values: XX not among the model's genre values (BR, PO)" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--steer-group", "mood")
+    assert r.returncode == 2 and "--steer-group mood: not a conditioning group" in r.stderr
