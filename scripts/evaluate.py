@@ -331,15 +331,17 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         steering_values(tok, corpus, args)  # a bad --steer-* option fails before any work
 
     t0 = time.time()
-    timings = {}
+    timings, cpu = {}, {}  # wall-clock and CPU seconds (all threads) per part
+    c0 = c1 = time.process_time()
     result = {"model": os.path.abspath(model_path), "corpus": os.path.abspath(corpus_dir),
               "split": split, "clips": len(clips), "frames": sum(c["frames"] for c in clips),
               "parameters": model.num_params(), "provenance": meta["provenance"]}
     result["model_conditioned"] = model_bits(model, corpus, clips, True, device)
     result["model_unconditioned"] = model_bits(model, corpus, clips, False, device)
     timings["model_scoring"] = round(time.time() - t0, 1)
+    cpu["model_scoring"] = round(time.process_time() - c0, 1)
     log(f"model scored in {timings['model_scoring']:.0f} s")
-    t1 = time.time()
+    t1, c1 = time.time(), time.process_time()
 
     bins = tok.bins
     train_fb = [corpus.frame_bins(c) for c in train]
@@ -363,6 +365,7 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         **linear_baselines(corpus, train, split_fb, clips),
     }
     timings["baselines"] = round(time.time() - t1, 1)
+    cpu["baselines"] = round(time.process_time() - c1, 1)
     log(f"baselines fitted and scored in {timings['baselines']:.0f} s")
     best_name = min(result["baselines"], key=lambda k: result["baselines"][k]["bits_per_frame"])
     best_bpf = result["baselines"][best_name]["bits_per_frame"]
@@ -374,17 +377,21 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
 
     if not args.no_generate:
         native = dancelm_native.Model.load(model_path)
-        t1 = time.time()
+        t1, c1 = time.time(), time.process_time()
         result["generation"], long_clip = generation_stats(native, corpus, split, args, log)
         timings["generation"] = round(time.time() - t1, 1)
+        cpu["generation"] = round(time.process_time() - c1, 1)
         if not args.no_plausibility:
-            t1 = time.time()
+            t1, c1 = time.time(), time.process_time()
             result["plausibility"] = plausibility_report(native, corpus, split, args, log,
                                                          long_clip=long_clip)
             timings["plausibility"] = round(time.time() - t1, 1)
+            cpu["plausibility"] = round(time.process_time() - c1, 1)
     result["timings_s"] = timings
+    result["cpu_s"] = cpu
     result["threads"] = args.threads
     result["evaluation_s"] = round(time.time() - t0, 1)
+    result["evaluation_cpu_s"] = round(time.process_time() - c0, 1)
     return result
 
 
@@ -484,8 +491,11 @@ def summary_lines(r: dict) -> list[str]:
                          + ", ".join(_num(t["freeze_ratio"]) for t in lo["thirds"]) + ")")
     t = r.get("timings_s")
     if t:
-        lines.append(f"took {r['evaluation_s']:.0f} s (" + ", ".join(f"{k} {v:.0f} s"
-                                                                   for k, v in t.items()) + ")")
+        c = r.get("cpu_s", {})
+        parts = ", ".join(f"{k} {v:.0f} s (CPU {c.get(k, float('nan')):.0f} s)"
+                          for k, v in t.items())
+        lines.append(f"took {r['evaluation_s']:.0f} s, CPU {r.get('evaluation_cpu_s', 0):.0f} s: "
+                     f"{parts}")
     return lines
 
 

@@ -13,26 +13,34 @@ Laplace distribution centred on mu with the channel's scale s_c puts on the bin'
 the B probabilities of a channel sum to 1 exactly. Frame t < history uses the t frames it
 has: a separate fit per history length (0 to `history`), each on the same train rows.
 Frame 0 has no previous value, so its target is the value itself (shrunk towards the mean).
+Every frame of a clip is scored; nothing is paid for separators (the grammar implies them).
 
 Fitting (`LinearBaseline.fit`):
 - ridge regression on standardised features (each column z-scored on the fit rows), the
   intercept unpenalised, solved from one Gram matrix of all columns accumulated clip by
   clip (so memory does not grow with the corpus);
-- the ridge penalty is picked per channel from RIDGE_GRID by the bits of a held-out part
-  of train: the last HOLDOUT_FRACTION of every train clip (contiguous, so it is motion the
-  fit has not seen); the split being scored is never looked at. The model is then refitted
-  on all of train with the picked penalties;
+- the ridge penalty is picked per channel from RIDGE_GRID by cross-validation over whole
+  train clips: the takes (motion_stats.take_of) are dealt into CV_FOLDS folds, each fold
+  scored (frames t >= history) under the fit on the others, the bits summed; with a
+  single take the last HOLDOUT_FRACTION of each clip is held out instead. The split being
+  scored is never looked at. The model is then refitted on all of train;
 - each channel's scale is robust: s_c = median(|residual|) / ln 2 over the train rows (the
   median of |x| of a Laplace(0, s) is s ln 2; unlike the mean absolute residual it ignores
   the rare large jumps, e.g. an axis-angle vector flipping near pi), floored at
-  MIN_SCALE_BINS bin widths.
+  MIN_SCALE_BINS bin widths; the models of frames t < history take the larger of that and
+  the same figure over the train clips' own frame t.
 
-Names to import: LinearBaseline, laplace_log2_mass, dequantize, HISTORY, RIDGE_GRID.
+numpy's BLAS should run on one thread on a busy machine (evaluate.py sees to it with
+threadpoolctl): the products are small and spinning BLAS threads made a fit 5x slower.
 
-    lb = LinearBaseline.fit(corpus, corpus.split("train"))
+Names to import: LinearBaseline, laplace_log2_mass, dequantize, spec_ranges, HISTORY,
+RIDGE_GRID.
+
+    lb = LinearBaseline.fit(corpus, "train")            # or a list of the corpus's clips
     bits = lb.token_bits(corpus.frame_bins(clip))       # (frames, channels) bits
-    totals = lb.channel_bits([corpus.frame_bins(c) for c in corpus.split("val")])
+    totals, frames = lb.channel_bits([corpus.frame_bins(c) for c in corpus.split("val")])
     logp = lb.log2_probs(frame_bins)                     # (frames, channels, bins)
+    mu, scale = lb.locations(frame_bins)                 # Laplace centres and scales
     coef = lb.coefficients(units="bins")                 # to initialise linear paths
 """
 from __future__ import annotations
@@ -161,11 +169,11 @@ class LinearBaseline:
     # ------------------------------------------------------------------ fitting
 
     @classmethod
-    def fit(cls, corpus, clips: list[dict] | None = None, history: int = HISTORY,
+    def fit(cls, corpus, clips: list[dict] | str = "train", history: int = HISTORY,
             ridge: float | None = None) -> "LinearBaseline":
-        """Fits on a corpus's clips (default: its train split); the clips of one take
-        (motion_stats.take_of) share a fold when the penalty is picked."""
-        clips = corpus.split("train") if clips is None else clips
+        """Fits on a corpus's clips, or on the clips of a split named by a string; the
+        clips of one take (motion_stats.take_of) share a fold when the penalty is picked."""
+        clips = corpus.split(clips) if isinstance(clips, str) else clips
         lo, hi, bins = spec_ranges(corpus.spec_json)
         return cls.fit_frame_bins([corpus.frame_bins(c) for c in clips], lo, hi, bins,
                                   history=history, ridge=ridge,
