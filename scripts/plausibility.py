@@ -346,7 +346,7 @@ def plot_plausibility(axes, p: dict) -> None:
             labels.append(f"{name}\nv{s['variation']}")
             values.append(s["floating_fraction"])
     if "long" in p:
-        labels.append("60 s")
+        labels.append(f"{p['long']['seconds']:g} s")
         values.append(p["long"]["overall"]["floating_fraction"])
     xs = np.arange(len(values))
     ax.bar(xs, [100 * v for v in values], color=["k"] + ["C3"] * (len(values) - 1))
