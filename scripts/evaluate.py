@@ -55,7 +55,7 @@ from genre_steering import generate_per_value, steering_report
 from linear_baseline import LinearBaseline
 from model_file import read_model_file
 from motion_stats import clip_stats
-from plausibility import plausibility_report
+from plausibility import NoDataPieces, plausibility_report
 from prepare_data import Corpus, DataError
 from scoring import bits_report, per_channel_bits, sliding_token_bits, with_conditions
 
@@ -327,8 +327,12 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         raise DataError(f"{corpus_dir}: no train clips to fit the baselines on")
     torch.set_num_threads(args.threads or os.cpu_count() or 1)
     device = "cpu"
-    if not args.no_generate:
-        steering_values(tok, corpus, args)  # a bad --steer-* option fails before any work
+    if not args.no_generate:  # bad generation options fail before any work
+        steering_values(tok, corpus, args)
+        genres = tok.conditions["genre"]
+        if args.demo_genre and args.demo_genre not in genres:
+            raise DataError(f"--demo-genre {args.demo_genre}: not among the model's genres "
+                            f"({', '.join(genres)})")
 
     t0 = time.time()
     timings, cpu = {}, {}  # wall-clock and CPU seconds (all threads) per part
@@ -383,8 +387,11 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         cpu["generation"] = round(time.process_time() - c1, 1)
         if not args.no_plausibility:
             t1, c1 = time.time(), time.process_time()
-            result["plausibility"] = plausibility_report(native, corpus, split, args, log,
-                                                         long_clip=long_clip)
+            try:
+                result["plausibility"] = plausibility_report(native, corpus, split, args, log,
+                                                             long_clip=long_clip)
+            except NoDataPieces as e:  # no clip of the split longer than the prompt
+                result["plausibility"] = {"skipped": str(e)}
             timings["plausibility"] = round(time.time() - t1, 1)
             cpu["plausibility"] = round(time.process_time() - c1, 1)
     result["timings_s"] = timings
@@ -457,7 +464,9 @@ def summary_lines(r: dict) -> list[str]:
                          f"train blocks {_pct(cv['blocked']['balanced_accuracy'])}, "
                          f"train by take {_pct(cv['by_take']['balanced_accuracy'])} (balanced)")
     p = r.get("plausibility")
-    if p:
+    if p and "skipped" in p:
+        lines.append(f"plausibility: skipped ({p['skipped']})")
+    elif p:
         d = p["data"]
         lines.append(f"plausibility ({p['frames']} frames after a {p['prompt_frames']}-frame "
                      f"prompt)     floating  knee median  skating m/s  speed ratio  freeze")
@@ -508,6 +517,7 @@ def plot(r: dict, path: str) -> None:
 
     g = r.get("generation")
     p = r.get("plausibility")
+    p = p if p and "cases" in p else None
     rows = 2 if p else 1
     fig, axes = plt.subplots(rows, 3 if g else 2, figsize=(17 if g else 11, 4.8 * rows),
                              squeeze=False)

@@ -36,7 +36,7 @@ A 60 s generation is checked for freezing (and the rest) per third; its floor is
 lowest ankle height of its first second, as it has no prompt.
 
 Names to import: demo_arm_clip, ARM_JOINTS, motion_figures, summarise, data_figures,
-plausibility_report, plot_plausibility.
+plausibility_report, plot_plausibility, NoDataPieces.
 """
 from __future__ import annotations
 
@@ -54,6 +54,12 @@ KNEE_HISTOGRAM_EDGES = list(range(0, 181, 10))
 PERCENTILES = (5, 25, 50, 75, 95)
 FIGURE_KEYS = ("floating_fraction", "knee_flexion_median_deg", "foot_skating_m_s",
                "contact_fraction", "angular_speed_deg_s", "freeze_ratio")
+
+
+
+
+class NoDataPieces(ValueError):
+    """The split has no clip longer than the prompt: there is no data to compare with."""
 
 
 # ----------------------------------------------------------------------------- the demo's case
@@ -182,7 +188,7 @@ def data_figures(clips: list, prompt_frames: int, frames: int, joints: list[int]
             raws.append(motion_figures(cont, floor_height(prompt_pos), joints,
                                        before=prompt_pos[-1]))
     if not raws:
-        raise ValueError(f"no clip of the split is longer than the prompt "
+        raise NoDataPieces(f"no clip of the split is longer than the prompt "
                          f"({prompt_frames} frames)")
     return summarise(raws)
 

@@ -77,13 +77,19 @@ def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_
 
 def test_steering_values_on_the_command_line(setup, repo_root, build_dir):
     root, model = setup
+    # A prompt longer than every clip of the split: plausibility is skipped with the reason.
     r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--out", str(root / "one"),
-            "--steer-values", "PO", "--no-plausibility", *FAST)
+            "--steer-values", "PO", *FAST, "--prompt-seconds", "20")
     assert r.returncode == 0, r.stderr
     result = json.loads((root / "one.json").read_text())
     assert set(result["generation"]["per_genre"]) == {"PO"}
     assert "skipped" in result["generation"]["genre_separability"]
-    assert "plausibility" not in result
+    assert "longer than the prompt" in result["plausibility"]["skipped"]
+    assert "plausibility: skipped" in r.stdout
+    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--out", str(root / "two"),
+            "--no-plausibility", *FAST)
+    assert r.returncode == 0, r.stderr
+    assert "plausibility" not in json.loads((root / "two.json").read_text())
 
 
 def test_an_unknown_steering_value_is_a_clear_error(setup, repo_root, build_dir):
@@ -94,3 +100,6 @@ def test_an_unknown_steering_value_is_a_clear_error(setup, repo_root, build_dir)
     assert "Traceback" not in r.stderr
     r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--steer-group", "mood")
     assert r.returncode == 2 and "--steer-group mood: not a conditioning group" in r.stderr
+    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--demo-genre", "tango")
+    assert r.returncode == 2
+    assert "--demo-genre tango: not among the model's genres (none, BR, PO)" in r.stderr
