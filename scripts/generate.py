@@ -3,20 +3,30 @@
     blender --background scene.blend --python scripts/generate.py -- \\
         --armature NAME --frames N [--controlled J1,J2] [--genre G] [--dancer D] [--music M] \\
         [--seed S] [--variations V] [--prompt-start F] [--prompt-end F] [--model FILE] \\
-        --out out.blend [--bvh out.bvh] [--render out.mp4]
+        [--rig-preset NAME] --out out.blend [--bvh out.bvh] [--render out.mp4] \\
+        [--contact-sheet out.png] [--render-frames DIR] [--report out.json]
 
 With Blender as a Python module (pip's bpy) pass the scene with --scene instead:
     python scripts/generate.py --scene scene.blend --armature NAME --frames N --out out.blend
 
 It runs the operator dancelm.generate_continuation (the add-on installed and enabled in
 Blender, else the one in this checkout's addon/ folder), saves the result, and with
---render writes a preview video that renders without a GPU. Bad arguments or input: one
-line on stderr and exit code 2; success prints the written paths and the generation time.
+--render writes a preview video that renders without a GPU (each frame labelled "prompt" or
+"generated"), --contact-sheet a PNG grid of frames spread over the continuation, and
+--render-frames keeps the rendered frames as PNGs. Bad arguments or input: one line on
+stderr and exit code 2; success prints the written paths and the generation time.
+
+Every output is first written under a temporary name beside its final one (<name>.part...)
+and all are renamed only once every one of them is complete, so a process killed half-way
+leaves no half-written file under a final name. --report writes, last, a JSON summary of
+the run (the outputs, the generated range, the generation time) for scripts/batch.py.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import shutil
 import sys
 import time
 
@@ -56,6 +66,16 @@ def size(text: str):
     return w, h
 
 
+def grid(text: str):
+    try:
+        columns, rows = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected COLUMNSxROWS, got '{text}'") from None
+    if columns < 1 or rows < 1 or columns * rows > 100:
+        raise argparse.ArgumentTypeError(f"a grid of {columns}x{rows} frames: expected 1 to 100 tiles")
+    return columns, rows
+
+
 def parse_args(argv):
     p = OneLineParser(prog="generate.py", description=__doc__.splitlines()[0])
     p.add_argument("--scene", help="a .blend to open first (when Blender did not open one)")
@@ -73,6 +93,7 @@ def parse_args(argv):
     p.add_argument("--prompt-start", type=int, help="first prompt frame (default: the scene's start)")
     p.add_argument("--prompt-end", type=int, help="last prompt frame (default: the scene's end)")
     p.add_argument("--model", default="", help="model file (default: preference, else the bundled model)")
+    p.add_argument("--rig-preset", default="", help="rig mapping preset (default: detected from the bone names)")
     p.add_argument("--threads", type=int, default=0, help="sampler threads (0: all cores)")
     p.add_argument("--out", required=True, help="the .blend to write")
     p.add_argument("--bvh", help="also write the generated motion (SMPL space) as BVH")
@@ -81,8 +102,14 @@ def parse_args(argv):
                    help="AUTO: Workbench where it renders (software OpenGL is enough), else Cycles on the CPU")
     p.add_argument("--render-size", type=size, default=(480, 360), help="WIDTHxHEIGHT (default 480x360)")
     p.add_argument("--render-from", type=int, help="first rendered frame (default: the prompt's start)")
+    p.add_argument("--contact-sheet", help="also write a PNG grid of frames spread over the continuation")
+    p.add_argument("--contact-sheet-grid", type=grid, default=(4, 3), help="COLUMNSxROWS (default 4x3)")
+    p.add_argument("--render-frames", help="also keep the rendered frames as PNGs in this folder "
+                   "(frame_NNNNN.png, by scene frame)")
+    p.add_argument("--report", help="write a JSON summary of the run here, after every output")
     args = p.parse_args(argv)
-    for flag, path in (("--out", args.out), ("--bvh", args.bvh), ("--render", args.render)):
+    for flag, path in (("--out", args.out), ("--bvh", args.bvh), ("--render", args.render),
+                       ("--contact-sheet", args.contact_sheet), ("--report", args.report)):
         if path is not None:
             folder = os.path.dirname(os.path.abspath(path))
             if not os.path.isdir(folder):
@@ -91,7 +118,44 @@ def parse_args(argv):
         fail(f"--out must name a .blend file, got '{args.out}'")
     if args.scene is not None and not os.path.isfile(args.scene):
         fail(f"--scene: no such file '{args.scene}'")
+    if args.render_frames is not None and not os.path.isdir(args.render_frames):
+        fail(f"--render-frames: the folder '{os.path.abspath(args.render_frames)}' does not exist")
+    if args.contact_sheet is not None and not args.contact_sheet.lower().endswith(".png"):
+        fail(f"--contact-sheet must name a .png file, got '{args.contact_sheet}'")
+    for flag, path in (("--render", args.render), ("--contact-sheet", args.contact_sheet)):
+        if path and shutil.which("ffmpeg") is None:  # before generating, not after
+            fail(f"{flag}: ffmpeg is not installed (needed to join the preview frames)")
     return args
+
+
+def variation_paths(path: str, variations: int) -> list:
+    """The BVH of each variation, named as the add-on names them (job.GenerationJob.bvh_path):
+    the path itself, then <stem>.v2<ext>, <stem>.v3<ext>, ..."""
+    stem, ext = os.path.splitext(path)
+    return [path] + [f"{stem}.v{k + 1}{ext or '.bvh'}" for k in range(1, variations)]
+
+
+class PendingFiles:
+    """Outputs written under temporary names, renamed to their final names together once
+    all are complete (commit), or removed (discard) when the run fails."""
+
+    def __init__(self):
+        self.pairs = []  # (temporary, final)
+
+    def add(self, final: str, temporary: str = "") -> str:
+        """The temporary name of `final` (default: <final>.part<its extension>)."""
+        temporary = temporary or final + ".part" + os.path.splitext(final)[1]
+        self.pairs.append((temporary, final))
+        return temporary
+
+    def commit(self) -> None:
+        for temporary, final in self.pairs:
+            os.replace(temporary, final)
+
+    def discard(self) -> None:
+        for temporary, _ in self.pairs:
+            if os.path.exists(temporary):
+                os.remove(temporary)
 
 
 def script_argv():
@@ -132,11 +196,27 @@ def main(argv) -> int:
         fail(f"--armature: no armature named '{args.armature}' in the scene "
              f"(armatures: {', '.join(armatures) or 'none'})")
 
+    pending = PendingFiles()
+    try:
+        return generate(args, addon, scene, obj, pending)
+    finally:
+        pending.discard()  # after a commit there is nothing left to remove
+
+
+def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
+    out = os.path.abspath(args.out)
+    bvh_files = variation_paths(os.path.abspath(args.bvh), args.variations) if args.bvh else []
+    # The add-on names the other variations' files after the first one's, so the first
+    # temporary name decides the others.
+    bvh_partial = variation_paths(pending.add(bvh_files[0]), args.variations) if args.bvh else []
+    for final, temporary in list(zip(bvh_files, bvh_partial))[1:]:
+        pending.add(final, temporary)
     props = dict(armature=args.armature, frames=args.frames, controlled=args.controlled,
                  genre=args.genre, dancer=args.dancer, music=args.music, seed=args.seed,
                  variations=args.variations, temperature=args.temperature, top_p=args.top_p,
                  top_k=args.top_k, model_path=os.path.abspath(args.model) if args.model else "",
-                 threads=args.threads, bvh_out=os.path.abspath(args.bvh) if args.bvh else "")
+                 threads=args.threads, bvh_out=bvh_partial[0] if bvh_files else "",
+                 rig_preset=args.rig_preset)
     if args.prompt_start is not None:
         props["prompt_start"] = args.prompt_start
     if args.prompt_end is not None:
@@ -154,27 +234,74 @@ def main(argv) -> int:
     gen_start, gen_end = tuple(info["generated"])
     seconds = float(info.get("seconds", wall))
 
-    out = os.path.abspath(args.out)
-    partial = out + ".part.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=partial, copy=True)
-    os.replace(partial, out)
-    print(f"generate.py: wrote {out} (action '{action.name}', frames {gen_start}-{gen_end})")
-    if args.bvh:
-        print(f"generate.py: wrote {os.path.abspath(args.bvh)}")
-    if args.render:
-        mapping = addon.mapping_store.mapping_for_object(obj)  # the mapping generation used
-        first = args.render_from if args.render_from is not None else int(info["prompt"][0])
+    bpy.ops.wm.save_as_mainfile(filepath=pending.add(out), copy=True)
+    written = [f"{out} (action '{action.name}', frames {gen_start}-{gen_end})"] + bvh_files
+    engine, rendered = None, ""
+    if args.render or args.contact_sheet or args.render_frames:
         t1 = time.perf_counter()
         try:
-            engine = addon.preview.render_video(scene, obj, os.path.abspath(args.render), first, gen_end,
-                                                mapping.bones["pelvis"], args.render_engine, args.render_size)
+            engine, lines, count = render_previews(args, addon, scene, obj, info, pending)
         except RuntimeError as e:
-            fail(f"--render: {e}")
-        print(f"generate.py: wrote {os.path.abspath(args.render)} ({gen_end - first + 1} frames, "
-              f"{engine}, {time.perf_counter() - t1:.1f} s)")
+            flag = "--render" if args.render else "--contact-sheet" if args.contact_sheet else "--render-frames"
+            fail(f"{flag}: {e}")
+        written += lines
+        rendered = f"generate.py: rendered {count} frames with {engine} in {time.perf_counter() - t1:.1f} s"
+    pending.commit()
+    for line in written:
+        print(f"generate.py: wrote {line}")
+    if rendered:
+        print(rendered)
     print(f"generate.py: generation took {seconds:.2f} s for {args.frames} frames x {args.variations} "
           f"variation(s)")
+    if args.report:
+        write_report(os.path.abspath(args.report), {
+            "scene": bpy.data.filepath, "armature": obj.name, "action": action.name,
+            "prompt": list(info["prompt"]), "generated": [gen_start, gen_end], "frames": args.frames,
+            "variations": args.variations, "seed": args.seed, "seconds": seconds,
+            "outputs": [out] + bvh_files + [os.path.abspath(f) for f in (args.render, args.contact_sheet) if f],
+            "preview_engine": engine, "blender": bpy.app.version_string})
     return 0
+
+
+def render_previews(args, addon, scene, obj, info, pending: PendingFiles):
+    """Renders what --render, --contact-sheet and --render-frames ask for, each frame once,
+    under temporary names in `pending`. Returns (the engine used, a line per output, the
+    number of frames rendered)."""
+    import tempfile
+
+    preview = addon.preview
+    prompt, generated = tuple(int(f) for f in info["prompt"]), tuple(int(f) for f in info["generated"])
+    first = args.render_from if args.render_from is not None else prompt[0]
+    video_frames = list(range(first, generated[1] + 1)) if (args.render or args.render_frames) else []
+    columns, rows = args.contact_sheet_grid
+    sheet = preview.sheet_frames(generated[0], generated[1], columns * rows) if args.contact_sheet else []
+    mapping = addon.mapping_store.mapping_for_object(obj)  # the mapping generation used
+    lines = []
+    with tempfile.TemporaryDirectory(prefix="dancelm-preview-") as tmp:
+        engine, pngs = preview.render_frames(scene, obj, tmp, video_frames + sheet, mapping.bones["pelvis"],
+                                             prompt, generated, args.render_engine, args.render_size)
+        if args.render:
+            video = os.path.abspath(args.render)
+            preview.join_video([pngs[f] for f in video_frames], scene.render.fps / scene.render.fps_base,
+                               pending.add(video))
+            lines.append(f"{video} ({len(video_frames)} frames, {first}-{generated[1]})")
+        if args.contact_sheet:
+            path = os.path.abspath(args.contact_sheet)
+            preview.contact_sheet([pngs[f] for f in sheet], (columns, rows), pending.add(path))
+            lines.append(f"{path} ({columns}x{rows} grid, frames {', '.join(map(str, sheet))})")
+        if args.render_frames:
+            folder = os.path.abspath(args.render_frames)
+            for f in video_frames:
+                shutil.copyfile(pngs[f], pending.add(os.path.join(folder, os.path.basename(pngs[f]))))
+            lines.append(f"{folder}/frame_NNNNN.png ({len(video_frames)} PNGs, {first}-{generated[1]})")
+    return engine, lines, len(pngs)
+
+
+def write_report(path: str, report: dict) -> None:
+    partial = path + ".part"
+    with open(partial, "w", encoding="utf-8") as f:
+        json.dump(report, f, indent=1)
+    os.replace(partial, path)
 
 
 if __name__ == "__main__":
