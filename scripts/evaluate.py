@@ -5,14 +5,19 @@ error, and statistics, plausibility and genre steering of generated motion again
                 [--gen-seconds 20] [--gen-variations 2] [--long-seconds 60]
                 [--window-seconds 4] [--steer-group genre] [--steer-values a,b,...]
                 [--plausibility-frames 240] [--plausibility-seeds 3] [--prompt-seconds 2]
-                [--real-prompts 2] [--demo-genre G] [--no-plausibility] [--no-generate]
-                [--seed 0]
+                [--real-prompts 2] [--demo-genre G] [--first-joints a,b,...]
+                [--no-plausibility] [--no-generate] [--seed 0]
 
+Any model file: a flat GPT or a frame-level model (scripts/frame_model.py).
 - Bits/frame of the split's clips under the model (PyTorch, with the native scorer's sliding
-  windows: scoring.sliding_token_bits; identical to `dancelm score` on the same tokens),
-  with each clip's conditioning tokens and with all of them `none`; total, per joint, and
-  the separator's share (the model pays for separators with its full softmax; the
-  baselines know the grammar and pay nothing for them).
+  windows: scoring.sequence_token_bits, which dispatches on the architecture; identical to
+  `dancelm score` on the same tokens), with each clip's conditioning tokens and with all of
+  them `none`; total, per joint, and the separator's share (a flat GPT pays for separators
+  with its full softmax; a frame model and the baselines know the grammar and pay nothing).
+- Controlled-first (scripts/controlled_first.py): bits/frame of the channels that are not
+  --first-joints' (default the demo's arms) in the canonical channel order and with those
+  joints' channels first (the order of native Model.score(first_joints=...) and
+  `dancelm score --first`; frame models only), on the same tokens.
 - Baselines on the same tokens and frames: uniform (channels x log2 bins); per-channel
   marginal histogram fitted on train (add-1/2); smoothed previous-frame model: each
   channel's bin given the previous frame's bin, counts from train smoothed towards the
@@ -35,7 +40,7 @@ error, and statistics, plausibility and genre steering of generated motion again
   held-out windows (the split's, and cross-validated on train) says how far to trust it.
 
 Writes PREFIX.json and PREFIX.png (PREFIX defaults to MODEL without its suffix + "_eval").
-On this project's 2-core machine the demo model takes about TIMING (docs/TRAINING.md 3).
+docs/TRAINING.md section 3 says how each figure is computed and how long each part takes.
 """
 from __future__ import annotations
 
@@ -51,13 +56,14 @@ import torch
 from threadpoolctl import threadpool_limits
 
 import dancelm_native
+from controlled_first import check_joints, controlled_first_report
 from genre_steering import generate_per_value, steering_report
 from linear_baseline import LinearBaseline
 from model_file import read_model_file
 from motion_stats import clip_stats
-from plausibility import NoDataPieces, plausibility_report
+from plausibility import ARM_JOINTS, NoDataPieces, plausibility_report
 from prepare_data import Corpus, DataError
-from scoring import bits_report, per_channel_bits, sliding_token_bits, with_conditions
+from scoring import bits_report, per_channel_bits, sequence_token_bits, with_conditions
 
 
 # ----------------------------------------------------------------------------- baselines
@@ -158,7 +164,11 @@ def linear_baselines(corpus: Corpus, train: list[dict], split_fb: list[np.ndarra
 
 # ----------------------------------------------------------------------------- evaluation
 
-def model_bits(model, corpus: Corpus, clips: list[dict], conditioned: bool, device) -> dict:
+def model_slot_totals(model, corpus: Corpus, clips: list[dict], conditioned: bool,
+                      device) -> tuple[np.ndarray, int]:
+    """(total bits of each slot of the frame: channels..., separator; frames) of the clips
+    under either architecture, the native scorer's sliding windows
+    (scoring.sequence_token_bits dispatches on the model: flat GPT or frame-level)."""
     tok = corpus.tokenizer
     none_prefix = np.asarray(tok.prefix({}), dtype=np.int64)
     totals = np.zeros(tok.tokens_per_frame)
@@ -167,10 +177,15 @@ def model_bits(model, corpus: Corpus, clips: list[dict], conditioned: bool, devi
         seq = corpus.sequence(clip)
         if not conditioned:
             seq = with_conditions(seq, none_prefix)
-        bits = sliding_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device)
+        bits = sequence_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device)
         totals += per_channel_bits(bits, tok.tokens_per_frame)
         frames += len(bits) // tok.tokens_per_frame
-    return bits_report(tok, totals, frames)
+    return totals, frames
+
+
+def model_bits(model, corpus: Corpus, clips: list[dict], conditioned: bool, device) -> dict:
+    return bits_report(corpus.tokenizer,
+                       *model_slot_totals(model, corpus, clips, conditioned, device))
 
 
 def quantization_of(clips: list[dict]) -> dict:
@@ -327,7 +342,9 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         raise DataError(f"{corpus_dir}: no train clips to fit the baselines on")
     torch.set_num_threads(args.threads or os.cpu_count() or 1)
     device = "cpu"
-    if not args.no_generate:  # bad generation options fail before any work
+    first_joints = [j for j in args.first_joints.split(",") if j]
+    check_joints(tok, first_joints)  # bad options fail before any work
+    if not args.no_generate:
         steering_values(tok, corpus, args)
         genres = tok.conditions["genre"]
         if args.demo_genre and args.demo_genre not in genres:
@@ -339,12 +356,21 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
     c0 = c1 = time.process_time()
     result = {"model": os.path.abspath(model_path), "corpus": os.path.abspath(corpus_dir),
               "split": split, "clips": len(clips), "frames": sum(c["frames"] for c in clips),
+              "architecture": meta["model_config"].get("architecture", "gpt"),
               "parameters": model.num_params(), "provenance": meta["provenance"]}
-    result["model_conditioned"] = model_bits(model, corpus, clips, True, device)
+    slots, slot_frames = model_slot_totals(model, corpus, clips, True, device)
+    result["model_conditioned"] = bits_report(tok, slots, slot_frames)
     result["model_unconditioned"] = model_bits(model, corpus, clips, False, device)
     timings["model_scoring"] = round(time.time() - t0, 1)
     cpu["model_scoring"] = round(time.process_time() - c0, 1)
     log(f"model scored in {timings['model_scoring']:.0f} s")
+
+    # Bits of the free channels given the controlled ones, canonical vs controlled-first.
+    t1, c1 = time.time(), time.process_time()
+    result["controlled_first"] = controlled_first_report(model, corpus, clips, first_joints,
+                                                         slots, slot_frames)
+    timings["controlled_first"] = round(time.time() - t1, 1)
+    cpu["controlled_first"] = round(time.process_time() - c1, 1)
     t1, c1 = time.time(), time.process_time()
 
     bins = tok.bins
@@ -414,7 +440,7 @@ def _num(v, fmt: str = ".2f") -> str:
 
 def summary_lines(r: dict) -> list[str]:
     lines = [f"{r['split']}: {r['clips']} clips, {r['frames']} frames; model "
-             f"{r['parameters']:,} parameters",
+             f"({r.get('architecture', 'gpt')}) {r['parameters']:,} parameters",
              f"{'':28s}{'bits/frame':>12s}"]
     rows = [("model (conditioned)", r["model_conditioned"]),
             ("model (unconditioned)", r["model_unconditioned"])]
@@ -432,6 +458,15 @@ def summary_lines(r: dict) -> list[str]:
     lines.append(f"{'joint':16s}{'model':>9s}{'prev-frame':>12s}{'linear':>9s}")
     for j in pj_m:
         lines.append(f"{j:16s}{pj_m[j]:9.2f}{pj_b[j]:12.2f}{pj_l[j]:9.2f}")
+    cf = r.get("controlled_first")
+    if cf:
+        can, first = cf["canonical"], cf["controlled_first"]
+        lines.append(f"uncontrolled channels ({cf['uncontrolled_channels']}) given "
+                     f"{','.join(cf['joints'])}: {can['uncontrolled_bits_per_frame']:.2f} "
+                     f"bits/frame in the canonical order, "
+                     + (f"{first['uncontrolled_bits_per_frame']:.2f} with them first "
+                        f"(gain {cf['uncontrolled_gain_bits_per_frame']:.2f})" if first
+                        else f"controlled-first n/a ({cf['reason']})"))
     q = r.get("quantization")
     if q:
         lines.append(f"quantization: mean {q['mean_abs_error_deg']:.3f} deg, max "
@@ -592,6 +627,9 @@ def main(argv=None) -> int:
                    help="clips of the split whose middle prompts the real-prompt case")
     p.add_argument("--demo-genre",
                    help="genre of the demo case (default: the first one, as demo.sh picks)")
+    p.add_argument("--first-joints", default=",".join(ARM_JOINTS),
+                   help="comma-separated controlled joints ('root' too) of the controlled-"
+                        "first measurement (default: the demo's arms)")
     p.add_argument("--no-plausibility", action="store_true")
     p.add_argument("--no-generate", action="store_true")
     p.add_argument("--temperature", type=float, default=1.0)

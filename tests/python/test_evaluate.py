@@ -1,15 +1,24 @@
-"""scripts/evaluate.py end to end on a self-made corpus with an untrained tiny model: the
-linear baselines, the plausibility cases, genre steering, the summary and the plot;
-bad steering options are clear errors."""
+"""scripts/evaluate.py end to end on a self-made corpus with an untrained tiny flat GPT and a
+tiny frame-level model: the model's bits/frame, the controlled-first measurement, the
+linear baselines, the plausibility cases, genre steering, the summary and the plot; bad
+options are clear errors."""
 import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
+import dancelm_native as dn
+from controlled_first import controlled_mask
 from corpus_fixtures import write_aist_folder
+from frame_model import controlled_first_order
+from frame_model_testing import write_spread_frame_model
+from frame_training import frame_sliding_bits
 from make_model import make_model
-from prepare_data import prepare_corpus
+from model_file import read_model_file
+from plausibility import ARM_JOINTS
+from prepare_data import Corpus, prepare_corpus
 
 FAST = ["--threads", "1", "--gen-seconds", "4", "--gen-variations", "1", "--long-seconds", "3",
         "--window-seconds", "2", "--plausibility-frames", "30", "--plausibility-seeds", "3"]
@@ -24,6 +33,17 @@ def setup(tmp_path_factory):
     model = root / "tiny.safetensors"
     make_model("tiny", 0, str(model), (root / "corpus" / "tokenizer.json").read_text())
     return root, model
+
+
+@pytest.fixture(scope="module")
+def frame_file(setup):
+    """A frame-tiny model on the corpus's tokenizer with weights spread out (far from a
+    fresh initialisation's zero network outputs), as the parity tests make them."""
+    root, _ = setup
+    path = root / "frame.safetensors"
+    write_spread_frame_model(path, "frame-tiny", 3,
+                             (root / "corpus" / "tokenizer.json").read_text())
+    return path
 
 
 def run(repo_root, build_dir, *args):
@@ -74,6 +94,71 @@ def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_
     assert "plausibility" in r.stdout and "genre steering" in r.stdout
     assert (root / "ev.png").read_bytes()[:4] == b"\x89PNG"
 
+    # A flat GPT: the free channels' bits in the canonical order only, from the same scoring.
+    assert result["architecture"] == "gpt"
+    cf = result["controlled_first"]
+    assert cf["joints"] == ARM_JOINTS and cf["controlled_channels"] == 12
+    assert cf["controlled_first"] is None and "canonical order only" in cf["reason"]
+    can = cf["canonical"]
+    assert can["bits_per_frame"] == pytest.approx(result["model_conditioned"]["bits_per_frame"])
+    assert can["controlled_bits_per_frame"] == pytest.approx(sum(
+        result["model_conditioned"]["per_joint_bits_per_frame"][j] for j in ARM_JOINTS))
+    assert "controlled-first n/a" in r.stdout
+
+
+def test_evaluate_a_frame_model(setup, frame_file, repo_root, build_dir):
+    root, _ = setup
+    r = run(repo_root, build_dir, str(frame_file), str(root / "corpus"), "--out",
+            str(root / "frame_ev"), *FAST)
+    assert r.returncode == 0, r.stderr
+    result = json.loads((root / "frame_ev.json").read_text())
+    assert result["architecture"] == "frame"
+    mc = result["model_conditioned"]
+    assert mc["separator_bits_per_frame"] == 0.0  # separators are implied
+    assert mc["bits_per_frame"] != result["model_unconditioned"]["bits_per_frame"]
+
+    # Controlled-first: the canonical order is the model's own figure, each order's parts
+    # add up, the arms-first figure is the model's with that channel order, and that order
+    # is the native scorer's for first_joints (on a decoded clip and its own tokens).
+    cf = result["controlled_first"]
+    assert cf["frames"] == result["frames"]
+    can, first = cf["canonical"], cf["controlled_first"]
+    assert can["bits_per_frame"] == pytest.approx(mc["bits_per_frame"])
+    for part in (can, first):
+        assert part["controlled_bits_per_frame"] + part["uncontrolled_bits_per_frame"] == (
+            pytest.approx(part["bits_per_frame"]))
+    corpus = Corpus(str(root / "corpus"))
+    tok = corpus.tokenizer
+    mask = controlled_mask(tok, ARM_JOINTS)
+    order = controlled_first_order(tok.channels, list(np.flatnonzero(mask)))
+    model, _ = read_model_file(str(frame_file))
+    free = sum(frame_sliding_bits(model, corpus.sequence(c), tok.prefix_length, tok.channels,
+                                  order=order)[:, ~mask].sum() for c in corpus.split("val"))
+    assert first["uncontrolled_bits_per_frame"] == pytest.approx(free / result["frames"],
+                                                                 rel=1e-3)
+    assert abs(cf["uncontrolled_gain_bits_per_frame"]) > 1e-3  # the orders do differ
+    native = dn.Model.load(str(frame_file))
+    clip = corpus.split("val")[0]
+    motion = tok.decode(corpus.sequence(clip))
+    seq = np.asarray(tok.encode(motion, clip["conditions"]), dtype=np.int64)
+    for joints, o in (([], None), (ARM_JOINTS, order)):
+        got = native.score(motion, clip["conditions"], first_joints=joints)["token_bits"]
+        want = frame_sliding_bits(model, seq, tok.prefix_length, tok.channels, order=o)
+        np.testing.assert_allclose(np.reshape(got, (len(want), -1))[:, :-1], want, atol=1e-3)
+    assert cf["uncontrolled_gain_bits_per_frame"] == pytest.approx(
+        can["uncontrolled_bits_per_frame"] - first["uncontrolled_bits_per_frame"])
+    assert "with them first" in r.stdout
+
+    # Every other part runs on the frame model's file.
+    assert result["baselines"]["linear"]["bits_per_frame"] < (
+        result["baselines"]["previous_frame"]["bits_per_frame"])
+    assert len(result["generation"]["long"]["thirds"]) == 3
+    assert result["generation"]["genre_separability"]["values"] == ["BR", "PO"]
+    demo = result["plausibility"]["cases"]["demo_arms"]
+    assert [s["variation"] for s in demo["per_seed"]] == [0, 1, 2]
+    assert len(result["plausibility"]["cases"]["real_prompt"]["prompts"]) == 2
+    assert (root / "frame_ev.png").read_bytes()[:4] == b"\x89PNG"
+
 
 def test_steering_values_on_the_command_line(setup, repo_root, build_dir):
     root, model = setup
@@ -103,3 +188,7 @@ def test_an_unknown_steering_value_is_a_clear_error(setup, repo_root, build_dir)
     r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--demo-genre", "tango")
     assert r.returncode == 2
     assert "--demo-genre tango: not among the model's genres (none, BR, PO)" in r.stderr
+    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--first-joints",
+            "left_elbow,left_wing")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "--first-joints: left_wing not among the model's joints (" in r.stderr
