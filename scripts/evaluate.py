@@ -226,7 +226,8 @@ def mean_stats(clips, joints) -> dict:
 
 def steering_values(tok, corpus: Corpus, args) -> tuple[str, list[str]]:
     """(group, values) whose steering is tested: --steer-values, or every value of the
-    group (but none) that has train clips."""
+    group (but none) with a train clip long enough for one classifier window (a value
+    without one could not be recognised: corpus_all's `run` clips are all shorter than 4 s)."""
     group = args.steer_group
     if group not in tok.conditions:
         raise DataError(f"--steer-group {group}: not a conditioning group of the model "
@@ -239,7 +240,9 @@ def steering_values(tok, corpus: Corpus, args) -> tuple[str, list[str]]:
             raise DataError(f"--steer-values: {', '.join(bad)} not among the model's {group} "
                             f"values ({', '.join(known) or 'none'})")
         return group, values
-    in_train = {c["conditions"].get(group) for c in corpus.split("train")}
+    window = max(4, int(round(args.window_seconds * tok.fps)))  # motion_stats.steering_features
+    in_train = {c["conditions"].get(group) for c in corpus.split("train")
+                if c["frames"] >= window}
     return group, [v for v in known if v in in_train]
 
 
@@ -277,6 +280,13 @@ def generation_stats(native, corpus: Corpus, split: str, args, log):
 
     # Per steering value (genre by default).
     group, values = steering_values(tok, corpus, args)
+    if not args.steer_values:
+        short = sorted({c["conditions"].get(group, "none") for c in corpus.split("train")}
+                       - set(values) - {"none"})
+        if short:
+            out["steer_values_left_out"] = {
+                v: f"no train clip of {args.window_seconds:g} s or more" for v in short}
+            log(f"steering: {', '.join(short)} left out (no train clip as long as a window)")
     n_gen = int(round(args.gen_seconds * fps))
     generated = generate_per_value(native, group, values, n_gen, args.gen_variations, args, log)
     per_genre = {v: mean_stats(clips, joints) for v, clips in generated.items()}

@@ -177,6 +177,21 @@ def test_steering_values_on_the_command_line(setup, repo_root, build_dir):
     assert "plausibility" not in json.loads((root / "two.json").read_text())
 
 
+def test_default_steering_values_have_a_train_window(setup):
+    from argparse import Namespace
+    from evaluate import steering_values
+    root, _ = setup
+    corpus = Corpus(str(root / "corpus"))
+    clip_s = min(c["frames"] for c in corpus.split("train")) / corpus.tokenizer.fps
+    args = Namespace(steer_group="genre", steer_values=None, window_seconds=clip_s)
+    assert steering_values(corpus.tokenizer, corpus, args) == ("genre", ["BR", "PO"])
+    args.window_seconds = 1.5 * max(c["frames"] for c in corpus.split("train")) / (
+        corpus.tokenizer.fps)
+    assert steering_values(corpus.tokenizer, corpus, args) == ("genre", [])
+    args.steer_values = "PO"  # chosen on the command line: tested as asked
+    assert steering_values(corpus.tokenizer, corpus, args) == ("genre", ["PO"])
+
+
 def test_an_unknown_steering_value_is_a_clear_error(setup, repo_root, build_dir):
     root, model = setup
     r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--steer-values", "BR,XX")
