@@ -54,7 +54,7 @@ from frame_model import (FRAME_CONFIGS, FrameConfig, FrameLM, fit_linear_paths,
 from frame_training import FrameSampler
 from model import CONFIGS, GPT, GPTConfig, config_for
 import condition_labels
-from model_file import conditioning_of, write_model_file
+from model_file import conditioning_of, read_model_file, write_model_file
 from prepare_data import Corpus, DataError
 from scoring import per_channel_bits, sequence_token_bits, with_conditions
 
@@ -235,6 +235,30 @@ def make_optimizer(model, args) -> torch.optim.Optimizer:
     return torch.optim.AdamW(groups, lr=args.lr, betas=(0.9, 0.95), eps=1e-8)
 
 
+def init_weights(model, path: str) -> None:
+    """--init-from: the weights of a run's checkpoint.pt or of a model file of the same
+    configuration (a finetuning run that starts from a trained model)."""
+    if path.endswith(".safetensors"):
+        trained, _ = read_model_file(path)
+        weights = trained.state_dict()
+    else:
+        weights = torch.load(path, map_location="cpu", weights_only=False)["model"]
+    try:
+        model.load_state_dict({k: v.float() for k, v in weights.items()})
+    except RuntimeError as e:
+        raise ValueError(f"--init-from {path}: not a model of this configuration ({e})") from None
+
+
+def balanced_weights(clips: list[dict], group: str) -> np.ndarray:
+    """Sampling weights that give every value of a conditioning group (e.g. genre) the same
+    share of the windows, each clip within its value in proportion to its frames."""
+    value = [c["conditions"].get(group, "none") for c in clips]
+    frames = np.array([c["frames"] for c in clips], dtype=np.float64)
+    total = {v: frames[[i for i, x in enumerate(value) if x == v]].sum() for v in set(value)}
+    w = np.array([f / total[v] for f, v in zip(frames, value)])
+    return w / w.sum()
+
+
 def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
     """(model, its config, window in frames) for --config: a flat GPT (CONFIGS) or a
     frame-level model (FRAME_CONFIGS), initialised as the options say."""
@@ -251,7 +275,7 @@ def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
         cfg = frame_config_for(args.config, tok.vocab_size, tok.channels, tok.bins,
                                tok.prefix_length, **overrides)
         model = FrameLM(cfg)
-        if cfg.linear_frames and not args.no_linear_init:
+        if cfg.linear_frames and not args.no_linear_init and not args.init_from:
             fit = fit_linear_paths(model, [corpus.frame_bins(c) for c in train_clips])
             log.line(f"linear location path fitted by ridge on {fit['frames']:,} train frames "
                      f"(median logistic scale {fit['median_scale_bins']:.2f} bins)")
@@ -368,6 +392,9 @@ def train(args) -> dict:
 
     model, cfg, window_frames = build_model(args, corpus, train_clips,
                                             log if state is None else Log(args.out, False))
+    if args.init_from and state is None:
+        init_weights(model, args.init_from)
+        log.line(f"weights from {args.init_from}")
     model = model.to(device)
     optimizer = make_optimizer(model, args)
     if isinstance(model, FrameLM):
@@ -378,6 +405,8 @@ def train(args) -> dict:
             return Sampler(corpus, clips, cfg.block_size, seed)
     pre_sampler = make_sampler(train_clips, args.seed * 1000 + rank)
     fine_sampler = make_sampler(finetune_clips, args.seed * 1000 + 500 + rank)
+    if args.finetune_balance:
+        fine_sampler.weights = balanced_weights(finetune_clips, args.finetune_balance)
     step, elapsed, history = 0, 0.0, []
     if state is not None:
         model.load_state_dict(state["model"])
@@ -605,6 +634,11 @@ def parse_args(argv=None):
     p.add_argument("--pretrain-fraction", type=float, default=0.5)
     p.add_argument("--cond-dropout", type=float, default=0.25)
     p.add_argument("--finetune-source", default=None)
+    p.add_argument("--finetune-balance", choices=["genre", "dancer"], default=None,
+                   help="finetune windows shared equally among the values of this group")
+    p.add_argument("--init-from", metavar="FILE",
+                   help="start from the weights of a checkpoint.pt or model file of the same "
+                        "configuration (no linear fit)")
     p.add_argument("--pretrain-conditions", action="store_true",
                    help="pretrain with each clip's conditioning tokens too (with the same "
                         "dropout), so that values seen only in pretraining (e.g. the genre "

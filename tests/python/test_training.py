@@ -234,3 +234,34 @@ def test_a_bad_labels_file_fails_before_training(corpus_dir, tmp_path, repo_root
     assert r.returncode == 2
     assert f"{labels}: conditioning_labels.genre.tango: 'tango' is not a genre value" in r.stderr
     assert not (tmp_path / "run" / "checkpoint.pt").exists()
+
+
+def test_balanced_weights_share_windows_equally_among_genres():
+    from train import balanced_weights
+    clips = [{"frames": 900, "conditions": {"genre": "salsa"}},
+             {"frames": 100, "conditions": {"genre": "salsa"}},
+             {"frames": 50, "conditions": {"genre": "walk"}}]
+    w = balanced_weights(clips, "genre")
+    assert w.sum() == pytest.approx(1.0)
+    assert w[0] + w[1] == pytest.approx(0.5) and w[2] == pytest.approx(0.5)
+    assert w[0] == pytest.approx(9 * w[1])  # within a genre, in proportion to frames
+
+
+def test_init_from_starts_at_the_trained_weights(trained_frame, corpus_dir, tmp_path):
+    from frame_model import FrameLM, frame_config_for
+    from train import init_weights
+    run, _ = trained_frame
+    tok = Corpus(str(corpus_dir)).tokenizer
+    cfg = frame_config_for("frame-tiny", tok.vocab_size, tok.channels, tok.bins, tok.prefix_length)
+    saved = torch.load(run / "checkpoint.pt", map_location="cpu", weights_only=False)["model"]
+    for source in (run / "checkpoint.pt", run / "frame.safetensors"):
+        model = FrameLM(cfg)
+        init_weights(model, str(source))
+        for name, t in model.state_dict().items():
+            # The model file stores float16: equal to its rounding.
+            want = saved[name].half().float() if source.suffix == ".safetensors" else saved[name]
+            assert torch.equal(t, want), (source, name)
+    other = FrameLM(frame_config_for("frame-tiny", tok.vocab_size, tok.channels, tok.bins,
+                                     tok.prefix_length, n_embd=32))
+    with pytest.raises(ValueError, match="--init-from .*checkpoint.pt: not a model of this configuration"):
+        init_weights(other, str(run / "checkpoint.pt"))
