@@ -26,26 +26,14 @@ import bpy
 import numpy as np
 from mathutils import Matrix
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import blender_addon  # noqa: E402
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def addon_package():
-    import importlib
-
-    import addon_utils
-
-    if hasattr(bpy.types, "DANCELM_OT_generate_continuation"):
-        cls = bpy.types.DANCELM_OT_generate_continuation
-        return sys.modules[cls.__module__.rsplit(".", 1)[0]]
-    for mod in addon_utils.modules():
-        if mod.__name__.split(".")[-1] == "dancelm":
-            addon_utils.enable(mod.__name__, default_set=False)
-            return importlib.import_module(mod.__name__)
-    sys.path.insert(0, os.path.join(REPO, "addon"))
-    os.environ.setdefault("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))
-    package = importlib.import_module("dancelm")
-    package.register()
-    return package
+    return blender_addon.ensure_addon()
 
 
 def key_arm(pose_bone, frame: int, rotation) -> None:

@@ -32,6 +32,9 @@ import time
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import blender_addon  # noqa: E402
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -167,21 +170,7 @@ def script_argv():
 
 def ensure_addon():
     """The add-on's package, enabled: as installed in Blender, else from this checkout."""
-    import importlib
-
-    import addon_utils
-
-    if not hasattr(bpy.types, "DANCELM_OT_generate_continuation"):
-        for mod in addon_utils.modules():
-            if mod.__name__.split(".")[-1] == "dancelm":
-                addon_utils.enable(mod.__name__, default_set=False)
-                break
-    if not hasattr(bpy.types, "DANCELM_OT_generate_continuation"):
-        sys.path.insert(0, os.path.join(REPO, "addon"))
-        os.environ.setdefault("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))
-        importlib.import_module("dancelm").register()
-    cls = bpy.types.DANCELM_OT_generate_continuation
-    return sys.modules[cls.__module__.rsplit(".", 1)[0]]
+    return blender_addon.ensure_addon()
 
 
 def main(argv) -> int:

@@ -26,23 +26,15 @@ import traceback
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import blender_addon  # noqa: E402
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(REPO, "tests", "blender", "scenarios"))
 
 
 def addon_package():
-    import importlib
-
-    import addon_utils
-
-    for mod in addon_utils.modules():
-        if mod.__name__.split(".")[-1] == "dancelm":
-            addon_utils.enable(mod.__name__, default_set=False)
-            return importlib.import_module(mod.__name__)
-    sys.path.insert(0, os.path.join(REPO, "addon"))
-    os.environ.setdefault("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))
-    addon_utils.enable("dancelm", default_set=True)  # from sys.path, with its preferences
-    return importlib.import_module("dancelm")
+    return blender_addon.ensure_addon(with_preferences=True)
 
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
