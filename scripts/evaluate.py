@@ -32,7 +32,7 @@ Any model file: a flat GPT or a frame-level model (scripts/frame_model.py).
   steering value (--steer-group, default genre; --steer-values, default every value with
   train clips) --gen-variations dances of --gen-seconds. Statistics against the split's
   data: mean joint angular speed ratio, freeze ratio, foot skating, jitter.
-- Plausibility (scripts/plausibility.py): floating, knee flexion, foot skating, joint speed
+- Plausibility (scripts/plausibility.py): floating, sinking, knee flexion, foot skating, joint speed
   and freezing of the demo's arms-only case and of real prompts of the split, --
   plausibility-seeds variations of --plausibility-frames frames each, and of the long dance.
 - Genre steering (scripts/genre_steering.py): a classifier fitted on real train windows
@@ -514,8 +514,9 @@ def summary_lines(r: dict) -> list[str]:
     elif p:
         d = p["data"]
         lines.append(f"plausibility ({p['frames']} frames after a {p['prompt_frames']}-frame "
-                     f"prompt)     floating  knee median  skating m/s  speed ratio  freeze")
+                     f"prompt)     floating  sinking  knee median  skating m/s  speed ratio  freeze")
         lines.append(f"  {'data':32s}{_pct(d['floating_fraction']):>8s}"
+                     f"{_pct(d['sinking_fraction']):>9s}"
                      f"{_num(d['knee_flexion_median_deg'], '.0f'):>12s}"
                      f"{_num(d['foot_skating_m_s']):>13s}{'1.00':>13s}"
                      f"{_num(d['freeze_ratio']):>8s}")
@@ -529,6 +530,7 @@ def summary_lines(r: dict) -> list[str]:
             for s in case["per_seed"]:
                 lines.append(f"  {name + ' v' + str(s['variation']):32s}"
                              f"{_pct(s['floating_fraction']):>8s}"
+                             f"{_pct(s['sinking_fraction']):>9s}"
                              f"{_num(s['knee_flexion_median_deg'], '.0f'):>12s}"
                              f"{_num(s['foot_skating_m_s']):>13s}"
                              f"{_num(s['ratios']['angular_speed']):>13s}"
@@ -538,6 +540,7 @@ def summary_lines(r: dict) -> list[str]:
             label = f"{lo['seconds']:g} s unconditioned"
             lines.append(f"  {label:32s}"
                          f"{_pct(lo['overall']['floating_fraction']):>8s}"
+                         f"{_pct(lo['overall']['sinking_fraction']):>9s}"
                          f"{_num(lo['overall']['knee_flexion_median_deg'], '.0f'):>12s}"
                          f"{_num(lo['overall']['foot_skating_m_s']):>13s}"
                          f"{_num(lo['ratios']['angular_speed']):>13s}"

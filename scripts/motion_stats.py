@@ -3,7 +3,7 @@
 All take a dancelm_native.Clip (SMPL space, Y up, metres) and use the native forward
 kinematics for joint positions. Names to import: angular_speed, freeze_ratio, foot_skating,
 jitter, window_features, clip_stats, NearestCentroid; for plausibility (scripts/
-plausibility.py): floor_height, floating_frames, knee_flexion, contact_speeds,
+plausibility.py): floor_height, floating_frames, sunk_frames, knee_flexion, contact_speeds,
 FLOAT_HEIGHT, CONTACT_HEIGHT; for genre steering (scripts/genre_steering.py):
 steering_features, ShrinkageLDA; take_of (the take a corpus clip comes from).
 """
@@ -91,6 +91,12 @@ def floor_height(positions: np.ndarray) -> float:
 def floating_frames(positions: np.ndarray, floor: float, height: float = FLOAT_HEIGHT) -> np.ndarray:
     """(T,) True where both ankles are more than `height` m above `floor`."""
     return positions[:, FEET, 1].min(axis=1) > floor + height
+
+
+def sunk_frames(positions: np.ndarray, floor: float, depth: float = FLOAT_HEIGHT) -> np.ndarray:
+    """(T,) True where the lowest ankle is more than `depth` m below `floor`: the body has
+    sunk through the floor its prompt stood on (the mirror of floating_frames)."""
+    return positions[:, FEET, 1].min(axis=1) < floor - depth
 
 
 def knee_flexion(clip) -> np.ndarray:

@@ -5,6 +5,8 @@ moving? Every figure is computed the same way on the real data of the split.
 Figures of a generated clip, whose floor is the lowest ankle height of its prompt:
 - floating_fraction: frames with both ankles more than FLOAT_HEIGHT (0.25 m) above the
   floor (motion_stats.floating_frames);
+- sinking_fraction: frames whose lowest ankle is more than FLOAT_HEIGHT below the floor
+  (motion_stats.sunk_frames): the body has sunk through it;
 - knee_flexion_deg: per frame and knee, the angle through which the knee swings the shank
   from its rest direction (0 = straight leg; motion_stats.knee_flexion): median,
   percentiles and a histogram;
@@ -47,13 +49,14 @@ import numpy as np
 
 import dancelm_native
 from motion_stats import (CONTACT_HEIGHT, FLOAT_HEIGHT, angular_speed, contact_speeds,
-                          floating_frames, floor_height, freeze_ratio, knee_flexion)
+                          floating_frames, floor_height, freeze_ratio, knee_flexion,
+                          sunk_frames)
 
 ARM_JOINTS = ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow"]
 KNEE_HISTOGRAM_EDGES = list(range(0, 181, 10))
 PERCENTILES = (5, 25, 50, 75, 95)
-FIGURE_KEYS = ("floating_fraction", "knee_flexion_median_deg", "foot_skating_m_s",
-               "contact_fraction", "angular_speed_deg_s", "freeze_ratio")
+FIGURE_KEYS = ("floating_fraction", "sinking_fraction", "knee_flexion_median_deg",
+               "foot_skating_m_s", "contact_fraction", "angular_speed_deg_s", "freeze_ratio")
 
 
 
@@ -142,6 +145,7 @@ def motion_figures(clip, floor: float, joints: list[int], before=None) -> dict:
     pos = clip.joint_positions()
     return {"frames": clip.frames,
             "floating": floating_frames(pos, floor),
+            "sunk": sunk_frames(pos, floor),
             "knee": knee_flexion(clip).ravel(),
             "contact": contact_speeds(pos, clip.fps, floor, CONTACT_HEIGHT, before=before),
             "ankle_frames": 2 * clip.frames,
@@ -154,6 +158,7 @@ def motion_figures(clip, floor: float, joints: list[int], before=None) -> dict:
 def summarise(raws: list[dict]) -> dict:
     """Pools the raw material of several clips into the figures (module notes)."""
     floating = np.concatenate([r["floating"] for r in raws])
+    sunk = np.concatenate([r["sunk"] for r in raws])
     knee = np.concatenate([r["knee"] for r in raws])
     contact = np.concatenate([r["contact"] for r in raws])
     speed = np.concatenate([r["speed"] for r in raws])
@@ -162,6 +167,7 @@ def summarise(raws: list[dict]) -> dict:
     return {
         "frames": int(sum(r["frames"] for r in raws)),
         "floating_fraction": float(floating.mean()) if len(floating) else float("nan"),
+        "sinking_fraction": float(sunk.mean()) if len(sunk) else float("nan"),
         "knee_flexion_median_deg": float(np.median(knee)) if len(knee) else float("nan"),
         "knee_flexion_percentiles_deg": {str(p): float(np.percentile(knee, p))
                                          for p in PERCENTILES} if len(knee) else {},

@@ -41,6 +41,14 @@ def test_a_body_half_a_metre_up_floats_in_every_frame():
     trans[20:35, 1] += 0.5
     s = figures(dn.Clip(FPS, trans, np.zeros((60, 24, 3))), prompt)
     assert s["floating_fraction"] == pytest.approx(0.25)
+    assert s["sinking_fraction"] == 0.0
+
+
+def test_a_body_sunk_through_the_floor_is_counted_as_sinking_not_floating():
+    prompt = standing(30)
+    s = figures(standing(60, lift=-0.5), prompt)
+    assert s["sinking_fraction"] == 1.0 and s["floating_fraction"] == 0.0
+    assert figures(standing(60, lift=-0.2), prompt)["sinking_fraction"] == 0.0
 
 
 def test_straight_legs_have_no_knee_flexion_and_a_bent_knee_its_angle():
