@@ -13,8 +13,12 @@
 namespace dancelm {
 namespace {
 
+// Resource limits, checked as soon as the counts are read, before anything is allocated for
+// them (each parsed pose takes 96 bytes: a translation and a rotation matrix).
 constexpr int kMaxJoints = 10000;       // real rigs have a few hundred at most
-constexpr long kMaxFrames = 100000000;  // and the file must hold the values anyway
+constexpr long kMaxFrames = 1000000;    // 2.3 hours at 120 fps, 9.3 hours at 30 fps
+constexpr long kMaxPoses = 10000000;    // frames x joints: about 1 GB of poses, e.g. 100
+                                        // joints x 100,000 frames (55 minutes at 30 fps)
 constexpr double kPi = 3.14159265358979323846;
 
 // Splits the text into whitespace-separated words, keeping the line of each. Spaces, tabs,
@@ -205,7 +209,21 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
   if (word == "Frames") cursor.expect(":", "':' after 'Frames'");
   else if (word != "Frames:") cursor.fail("'Frames:'", word);
   long frames = cursor.integer("a frame count after 'Frames:'");
-  if (frames < 0 || frames > kMaxFrames) cursor.fail("a frame count from 0 to " + std::to_string(kMaxFrames), std::to_string(frames));
+  if (frames < 0) cursor.fail("a frame count of 0 or more", std::to_string(frames));
+  if (frames > kMaxFrames) {
+    std::ostringstream message;
+    message << cursor.source() << ":" << cursor.line() << ": 'Frames: " << frames << "' is more than the "
+            << kMaxFrames << " frames dancelm reads from one file (2.3 hours at 120 fps); cut the take into parts";
+    throw Error(message.str());
+  }
+  const int joints = bvh->joints();
+  if (frames * joints > kMaxPoses) {
+    std::ostringstream message;
+    message << cursor.source() << ":" << cursor.line() << ": 'Frames: " << frames << "' of " << joints
+            << " joints makes " << frames * joints << " poses, more than the " << kMaxPoses
+            << " (frames x joints) dancelm reads from one file; cut the take into parts";
+    throw Error(message.str());
+  }
   cursor.expect("Frame", "'Frame Time:'");
   word = cursor.next();
   if (word == "Time") cursor.expect(":", "':' after 'Frame Time'");
@@ -215,8 +233,8 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
 
   size_t values_per_frame = 0;
   for (const auto& channels : bvh->channels) values_per_frame += channels.size();
-  // Each value takes at least two characters ("0 "), so a count the file cannot hold is
-  // refused before allocating for it.
+  // Each value takes at least two characters ("0 "), and a frame without values at least
+  // its line break, so a count the file cannot hold is refused before allocating for it.
   const size_t needed = static_cast<size_t>(frames) * values_per_frame;
   if (needed > cursor.remaining() / 2 + values_per_frame) {
     std::ostringstream message;
@@ -225,8 +243,13 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
             << " per frame), more than the rest of the file can hold";
     throw Error(message.str());
   }
+  if (values_per_frame == 0 && static_cast<size_t>(frames) > cursor.remaining() + 1) {
+    std::ostringstream message;
+    message << cursor.source() << ":" << cursor.line() << ": the file is truncated: 'Frames: " << frames
+            << "' needs a line per frame, more than the rest of the file holds";
+    throw Error(message.str());
+  }
 
-  const int joints = bvh->joints();
   bvh->frame_time = frame_time;
   bvh->frames = static_cast<int>(frames);
   bvh->translations.resize(static_cast<size_t>(frames) * joints);
