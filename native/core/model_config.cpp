@@ -1,5 +1,6 @@
 #include "model_config.h"
 
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "error.h"
@@ -74,13 +75,13 @@ std::vector<ExpectedTensor> expected_tensors(const ModelConfig& c) {
 }
 
 int64_t parameter_count(const ModelConfig& config) {
-  int64_t n = 0;
-  for (const auto& t : expected_tensors(config)) {
-    int64_t k = 1;
-    for (auto d : t.shape) k *= d;
-    n += k;
-  }
-  return n;
+  // The tensors of expected_tensors(): embeddings, per layer 12 C^2 + 13 C, final LayerNorm.
+  // In 128 bits: each field may be up to 2^24, so a lying config overflows 64.
+  const __int128 C = config.n_embd;
+  const __int128 n = static_cast<__int128>(config.vocab_size) * C + static_cast<__int128>(config.block_size) * C +
+                     static_cast<__int128>(config.n_layer) * (12 * C * C + 13 * C) + 2 * C;
+  const __int128 most = std::numeric_limits<int64_t>::max();
+  return static_cast<int64_t>(n > most ? most : n);
 }
 
 }  // namespace dancelm

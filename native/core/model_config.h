@@ -29,6 +29,8 @@ struct ExpectedTensor {
 // Every tensor a model of this config stores, with its shape, in file order
 // (scripts/model.py state_dict names; the output layer is tied to transformer.wte.weight).
 std::vector<ExpectedTensor> expected_tensors(const ModelConfig& config);
+// Number of parameters of those tensors, computed without listing them; saturates at
+// INT64_MAX for configs no file could hold (a header that lies).
 int64_t parameter_count(const ModelConfig& config);
 
 }  // namespace dancelm

@@ -163,6 +163,16 @@ SafetensorsFile read_safetensors_header(const std::string& path) {
   return file;
 }
 
+void check_claimed_elements(const SafetensorsFile& file, uint64_t elements, int min_element_bytes,
+                            const std::string& claim) {
+  const uint64_t data_size = file.file_size - file.data_start;
+  const uint64_t per_element = static_cast<uint64_t>(min_element_bytes);
+  if (elements <= data_size / per_element) return;
+  fail(file.path, claim + ", at least " + std::to_string(per_element) +
+                      " bytes each, but the data section holds only " + std::to_string(data_size) +
+                      " bytes (file truncated or header lying about sizes)");
+}
+
 std::vector<float> read_tensor_as_float(const SafetensorsFile& file, const TensorEntry& t) {
   const std::string where = "tensor '" + t.name + "'";
   if (t.dtype != "F32" && t.dtype != "F16" && t.dtype != "BF16")

@@ -38,6 +38,14 @@ int dtype_size(const std::string& dtype);
 // and not overlapping, metadata values all strings.
 SafetensorsFile read_safetensors_header(const std::string& path);
 
+// Refuses, naming the file and `claim` (e.g. "model_config claims N parameters"), a size
+// that the metadata claims when the data section cannot hold it: `elements` values of at
+// least `min_element_bytes` each. Readers
+// call it before they allocate anything for a claimed size, so a header that lies costs
+// nothing.
+void check_claimed_elements(const SafetensorsFile& file, uint64_t elements, int min_element_bytes,
+                            const std::string& claim);
+
 // Reads one tensor's data as float32, converting F16 and BF16; other dtypes are an error
 // naming the tensor.
 std::vector<float> read_tensor_as_float(const SafetensorsFile& file, const TensorEntry& entry);
