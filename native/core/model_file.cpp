@@ -58,6 +58,13 @@ ModelFile read_model_file(const std::string& path) {
   if (model.config.vocab_size != vocab)
     throw Error(path + ": model_config vocab_size " + std::to_string(model.config.vocab_size) +
                 " differs from the tokenizer's vocabulary of " + std::to_string(vocab));
+  // Before expected_tensors() lists what the config implies: a config claiming far more
+  // parameters than the file holds (F16/BF16 at least 2 bytes each) allocates nothing.
+  const ModelConfig& c = model.config;
+  check_claimed_elements(file, static_cast<uint64_t>(parameter_count(c)), 2,
+                         "model_config claims " + std::to_string(parameter_count(c)) + " parameters (n_layer " +
+                             std::to_string(c.n_layer) + ", n_embd " + std::to_string(c.n_embd) + ", vocab_size " +
+                             std::to_string(c.vocab_size) + ", block_size " + std::to_string(c.block_size) + ")");
 
   try {
     auto j = nlohmann::json::parse(metadata_field(file, "conditioning"));
