@@ -1,6 +1,8 @@
 // BVH writer for Clips: the SMPL skeleton with SMPL's joint names, in metres, so any BVH
 // viewer shows generated motion and our reader maps it back onto SMPL one to one.
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -95,20 +97,25 @@ void write_bvh(const Clip& clip, const std::string& path) {
   const std::string text = format_bvh(clip);
   // Temporary name then rename, so a reader never sees half a file and a failed write
   // leaves any earlier file in place.
+  // Failures name the file and the system's reason (a full disk: "No space left on device").
   const std::string temporary = path + ".tmp";
   {
+    errno = 0;
     std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
-    if (!file) throw Error(path + ": cannot open '" + temporary + "' for writing");
+    if (!file) throw Error(path + ": cannot open '" + temporary + "' for writing: " + std::strerror(errno));
     file.write(text.data(), static_cast<std::streamsize>(text.size()));
+    int error = file ? 0 : errno;
     file.close();
+    if (!file && error == 0) error = errno;
     if (!file) {
       std::remove(temporary.c_str());
-      throw Error(path + ": error while writing '" + temporary + "'");
+      throw Error(path + ": cannot write '" + temporary + "': " + std::strerror(error));
     }
   }
   if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+    const int error = errno;
     std::remove(temporary.c_str());
-    throw Error(path + ": cannot rename '" + temporary + "' to the destination");
+    throw Error(path + ": cannot rename '" + temporary + "' to the destination: " + std::strerror(error));
   }
 }
 
