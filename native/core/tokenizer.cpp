@@ -265,7 +265,11 @@ std::vector<int> Tokenizer::from_text(const std::string& text) const {
         if (colon == std::string::npos)
           throw Error("text: '<" + word + ">' at byte " + std::to_string(at) +
                       " is neither <bos> nor <group:value>");
-        ids.push_back(condition_id(word.substr(0, colon), word.substr(colon + 1)));
+        try {
+          ids.push_back(condition_id(word.substr(0, colon), word.substr(colon + 1)));
+        } catch (const Error& e) {  // say where, as every other text error does
+          throw Error("text: '<" + word + ">' at byte " + std::to_string(at) + ": " + e.what());
+        }
       }
       pos = close + 1;
       if (pos < text.size()) {
