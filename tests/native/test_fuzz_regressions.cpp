@@ -1,0 +1,49 @@
+// Inputs on which a libFuzzer harness (tests/fuzz) once found a fault, kept in
+// tests/fixtures/fuzz/<harness>/: each is now refused with the reader's own error, and the
+// error says what and where. (ctest in the fuzz build also replays every one of them
+// through its harness under ASan and UBSan.)
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "../fuzz/fuzz_text_spec.h"
+#include "error.h"
+#include "tokenizer.h"
+
+namespace dancelm {
+namespace {
+
+std::string regression_input(const std::string& harness, const std::string& name) {
+  const std::string path = std::string(DANCELM_FIXTURES) + "/fuzz/" + harness + "/" + name;
+  std::ifstream in(path, std::ios::binary);
+  EXPECT_TRUE(in) << "missing " << path;
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// fuzz_text: an unknown conditioning group in the text form was refused without the
+// "text: ... at byte N" that every other text error carries.
+TEST(FuzzRegressions, TextWithAnUnknownConditionGroupSaysWhere) {
+  const std::string input = regression_input("fuzz_text", "crash-65a9a4f00b68b0e988d3f7647c84c4f0dc7555e1");
+  ASSERT_FALSE(input.empty());
+  const Tokenizer tokenizer(fuzz::text_spec(fuzz::text_bins(static_cast<uint8_t>(input[0]))));
+  const std::string message = error_of([&] { tokenizer.from_text(input.substr(1)); });
+  EXPECT_EQ(message.rfind("text: '<s/urce:cmu>' at byte 48: unknown conditioning group 's/urce'", 0), 0u)
+      << message;
+}
+
+}  // namespace
+}  // namespace dancelm
