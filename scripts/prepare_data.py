@@ -331,17 +331,44 @@ def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Pr
     return json.dumps(spec)
 
 
-def _write_atomic(path: str, write) -> None:
+def _stage(path: str, write) -> str:
+    """Writes a file's new content in full under a temporary name beside `path`; returns
+    that name. A failed write (a full disk) is a DataError naming the file."""
     directory = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=directory)
     try:
         with os.fdopen(fd, "wb") as f:
             write(f)
         os.chmod(tmp, 0o644)  # mkstemp makes it private; a corpus is meant to be shared
-        os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(e, OSError):
+            raise DataError(f"{path}: cannot write: {e.strerror or e}") from None
+        raise
+    return tmp
+
+
+def _write_corpus_files(out_dir: str, files: dict) -> None:
+    """Replaces the corpus files (name -> writer) all or nothing, the index last.
+
+    Every file is first written in full under a temporary name; only then is the old index
+    removed and the files moved into place. A run killed while writing leaves the previous
+    corpus as it was; one killed in the instant of the moves leaves no index (Corpus then
+    refuses the folder), never an index beside tokens it does not describe."""
+    staged = {}
+    try:
+        for name, write in files.items():
+            staged[name] = _stage(os.path.join(out_dir, name), write)
+        index = os.path.join(out_dir, INDEX_FILE)
+        if os.path.exists(index):
+            os.unlink(index)
+        for name in sorted(staged, key=lambda n: n == INDEX_FILE):
+            os.replace(staged.pop(name), os.path.join(out_dir, name))
+    except BaseException:
+        for tmp in staged.values():
+            if os.path.exists(tmp):
+                os.unlink(tmp)
         raise
 
 
@@ -425,10 +452,11 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
         "fit": {"split": "train", "percentile": percentile, "clips": len(train)},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
-    _write_atomic(os.path.join(out_dir, TOKENS_FILE), lambda f: f.write(tokens.astype("<u2").tobytes()))
-    _write_atomic(os.path.join(out_dir, SPEC_FILE), lambda f: f.write(spec_json.encode()))
-    _write_atomic(os.path.join(out_dir, INDEX_FILE),
-                  lambda f: f.write(json.dumps(index, indent=1).encode()))
+    _write_corpus_files(out_dir, {
+        TOKENS_FILE: lambda f: f.write(tokens.astype("<u2").tobytes()),
+        SPEC_FILE: lambda f: f.write(spec_json.encode()),
+        INDEX_FILE: lambda f: f.write(json.dumps(index, indent=1).encode()),
+    })
     log(f"corpus {out_dir}: {len(clips)} clips, {tokens.size:,} tokens; frames "
         + ", ".join(f"{s} {n:,}" for s, n in split_frames.items()))
     log(skips.summary())
