@@ -21,7 +21,7 @@ import os
 import tempfile
 
 import torch
-from safetensors import safe_open
+from safetensors import SafetensorError, safe_open
 from safetensors.torch import save_file
 
 from model import GPT, GPTConfig
@@ -36,9 +36,16 @@ def conditioning_of(tokenizer_spec: dict) -> dict:
     return {group: list(values) for group, values in tokenizer_spec.get("conditions", {}).items()}
 
 
+class ModelWriteError(OSError):
+    """Writing a model file failed (a full disk, a folder that cannot be written): the
+    message names the file, and the previous file under that name is left as it was."""
+
+
 def write_model_file(path: str, model: GPT, tokenizer_spec_json: str,
                      provenance: dict | None = None) -> None:
-    """Writes `model` with its tokenizer spec to `path` (through a temporary file)."""
+    """Writes `model` with its tokenizer spec to `path` through a temporary file renamed
+    into place, so a run killed while writing leaves any earlier file whole. Raises
+    ModelWriteError naming `path` when the write fails."""
     spec = json.loads(tokenizer_spec_json)
     cfg = {k: getattr(model.config, k) for k in MODEL_CONFIG_FIELDS}
     metadata = {
@@ -52,14 +59,19 @@ def write_model_file(path: str, model: GPT, tokenizer_spec_json: str,
     tensors = {name: t.detach().to(torch.float32).contiguous().clone()
                for name, t in model.state_dict().items()}
     directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".safetensors", dir=directory)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".safetensors", dir=directory)
+    except OSError as e:
+        raise ModelWriteError(f"{path}: cannot write the model file: {e.strerror or e}") from None
     os.close(fd)
     try:
         save_file(tensors, tmp, metadata=metadata)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(e, (OSError, SafetensorError)):  # SafetensorError: "I/O error: No space left ..."
+            raise ModelWriteError(f"{path}: cannot write the model file: {getattr(e, 'strerror', None) or e}") from None
         raise
 
 
