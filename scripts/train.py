@@ -511,7 +511,7 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     try:
         result = train(args)
-    except (DataError, ValueError) as e:
+    except (DataError, ValueError, OSError) as e:  # OSError: the export could not be written
         print(f"train: {e}", file=sys.stderr)
         return 2
     print(json.dumps({k: v for k, v in result.items() if k != "history"}))
