@@ -24,6 +24,15 @@ find_package(nlohmann_json 3.10 CONFIG REQUIRED)
 
 set(DANCELM_WARNINGS -Wall -Wextra)
 
+# Sanitizer and fuzz builds (a separate build folder, e.g. build-fuzz; scripts/fuzz.sh and
+# scripts/test.sh configure it): tests/fuzz/sanitizers.cmake sets the flags for every
+# target defined below, so it comes before them.
+option(DANCELM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DANCELM_BUILD_FUZZERS "Build the libFuzzer harnesses of tests/fuzz (clang; implies DANCELM_SANITIZE)" OFF)
+if(DANCELM_SANITIZE OR DANCELM_BUILD_FUZZERS)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/sanitizers.cmake)
+endif()
+
 file(GLOB DANCELM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/core/*.cpp)
 add_library(dancelm_core STATIC ${DANCELM_CORE_SOURCES})
 target_include_directories(dancelm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/core)
@@ -57,4 +66,9 @@ if(DANCELM_BUILD_TESTS)
     DANCELM_FIXTURES="${CMAKE_CURRENT_SOURCE_DIR}/tests/fixtures")
   include(GoogleTest)
   gtest_discover_tests(dancelm_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+if(DANCELM_BUILD_FUZZERS)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

@@ -12,8 +12,11 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 
 # --- Debian packages -------------------------------------------------------------------
 # blender: Debian's Blender 3.4.1 for the headless add-on tests; python3-numpy: numpy for
-# Debian's own Python, which that Blender uses (blender does not pull it in).
-APT_PACKAGES=(g++ libeigen3-dev libgtest-dev nlohmann-json3-dev blender python3-numpy xvfb ffmpeg)
+# Debian's own Python, which that Blender uses (blender does not pull it in). clang,
+# libclang-rt-14-dev (libFuzzer, ASan, UBSan) and libomp-14-dev (OpenMP for clang): the
+# sanitizer and fuzz build (scripts/fuzz.sh).
+APT_PACKAGES=(g++ libeigen3-dev libgtest-dev nlohmann-json3-dev blender python3-numpy xvfb ffmpeg
+              clang libclang-rt-14-dev libomp-14-dev)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")

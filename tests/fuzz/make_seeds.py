@@ -1,0 +1,224 @@
+"""Builds the seed corpora of the libFuzzer harnesses from real files, at run time.
+
+    make_seeds.py --out DIR [--shared-data DIR]
+
+writes DIR/<harness>/ for each harness (fuzz_bvh, fuzz_model_file, fuzz_text). Seeds are
+made small (a few frames, a few kilobytes) so that the fuzzers run fast:
+
+- fuzz_bvh: the hierarchy and first frames of the shared CMU takes (cmu/, and one take of
+  each convention in cmu_general/), the project's BVH fixtures, and SMPL-skeleton files
+  written by write_bvh;
+- fuzz_model_file: tiny models (1-2 layers, 4 wide) that carry the bundled model's
+  metadata (its tokenizer spec, conditioning and provenance), in F32, F16 and BF16, and the
+  bundled model's own header without its data;
+- fuzz_text: the text form of the first frames of the shared CMU takes, and of a clip at
+  rest, under the harness's tokenizer spec (TEXT_CONDITIONS, as in fuzz_text_spec.h).
+
+Nothing of the shared data is copied into the project: the seeds live in the build folder.
+Without the shared data the seeds made from the fixtures and the bundled model remain.
+Needs the native module (PYTHONPATH=build) and numpy.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import pathlib
+import struct
+import sys
+
+import numpy as np
+
+import dancelm_native as dn
+
+REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
+BUNDLED_MODEL = REPO_ROOT / "addon" / "dancelm" / "models" / "demo.safetensors"
+FIXTURES = REPO_ROOT / "tests" / "fixtures"
+
+# fuzz_text's spec (tests/fuzz/fuzz_text_spec.h): the default one with these conditions; its
+# first input byte b picks the bin count as 2 + 2b, so 127 is the default 256 bins.
+TEXT_CONDITIONS = {
+    "dancer": ["none", "cmu5", "cmu60", "cmu61", "cmu94", "cmu131"],
+    "genre": ["none", "indian", "mj_style", "modern", "salsa"],
+    "music": ["none", "mBR0"],
+    "source": ["none", "cmu", "aist"],
+}
+TEXT_BINS_BYTE = 127
+
+BVH_FRAMES = 3      # frames kept from each take
+TEXT_FRAMES = 3
+
+
+def bvh_head(text: str, frames: int) -> str:
+    """The hierarchy and the first `frames` frame lines of a BVH text, 'Frames:' adjusted."""
+    lines = text.splitlines(keepends=True)
+    for k, line in enumerate(lines):
+        if line.strip().startswith("Frames"):
+            frame_time = lines[k + 1]
+            body = [ln for ln in lines[k + 2:] if ln.strip()][:frames]
+            newline = "\r\n" if line.endswith("\r\n") else "\n"
+            return "".join(lines[:k]) + f"Frames: {len(body)}{newline}" + frame_time + "".join(body)
+    raise ValueError("no 'Frames:' line")
+
+
+def shared_takes(shared: pathlib.Path) -> list[pathlib.Path]:
+    """Every take in cmu/, and the first take of each convention in cmu_general/."""
+    takes = sorted((shared / "cmu").glob("*.bvh"))
+    manifest = shared / "cmu_general_manifest.tsv"
+    if manifest.is_file():
+        seen = set()
+        with open(manifest, encoding="utf-8", newline="") as f:
+            for row in csv.DictReader(f, delimiter="\t"):
+                path = shared / "cmu_general" / row["file"]
+                if row["skeleton"] not in seen and path.is_file():
+                    seen.add(row["skeleton"])
+                    takes.append(path)
+    return takes
+
+
+def write(path: pathlib.Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(data)
+
+
+def bvh_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
+    n = 0
+    for take in takes:
+        write(out / f"{take.stem}.head.bvh", bvh_head(take.read_text(encoding="utf-8", errors="replace"),
+                                                     BVH_FRAMES).encode())
+        n += 1
+    for fixture in sorted(FIXTURES.glob("*.bvh")):
+        write(out / fixture.name, fixture.read_bytes())
+        n += 1
+    # SMPL-skeleton files as write_bvh writes them: from a real take, and a clip at rest.
+    clips = {"rest": dn.Clip(30.0, np.zeros((2, 3)), np.zeros((2, 24, 3)))}
+    if takes:
+        clips[takes[0].stem] = dn.read_bvh(str(takes[0])).slice(0, BVH_FRAMES)
+    for name, clip in clips.items():
+        path = out / f"{name}.smpl.bvh"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        dn.write_bvh(clip, str(path))
+        n += 1
+    return n
+
+
+# --- model files ----------------------------------------------------------------------------
+
+def safetensors_bytes(tensors: dict[str, tuple[str, list[int], bytes]], metadata: dict) -> bytes:
+    """A safetensors file: tensors name -> (dtype, shape, raw little-endian bytes)."""
+    header, data = {"__metadata__": metadata}, b""
+    for name, (dtype, shape, raw) in tensors.items():
+        header[name] = {"dtype": dtype, "shape": shape, "data_offsets": [len(data), len(data) + len(raw)]}
+        data += raw
+    text = json.dumps(header, separators=(",", ":")).encode()
+    text += b" " * (-len(text) % 8)  # as the safetensors package pads it
+    return struct.pack("<Q", len(text)) + text + data
+
+
+def tensor_shapes(config: dict) -> dict[str, list[int]]:
+    """Names and shapes of the GPT's tensors (docs/FORMAT.md, "Tensors")."""
+    c = config["n_embd"]
+    shapes = {"transformer.wte.weight": [config["vocab_size"], c],
+              "transformer.wpe.weight": [config["block_size"], c]}
+    for i in range(config["n_layer"]):
+        p = f"transformer.h.{i}."
+        shapes.update({p + "ln_1.weight": [c], p + "ln_1.bias": [c],
+                       p + "attn.c_attn.weight": [3 * c, c], p + "attn.c_attn.bias": [3 * c],
+                       p + "attn.c_proj.weight": [c, c], p + "attn.c_proj.bias": [c],
+                       p + "ln_2.weight": [c], p + "ln_2.bias": [c],
+                       p + "mlp.c_fc.weight": [4 * c, c], p + "mlp.c_fc.bias": [4 * c],
+                       p + "mlp.c_proj.weight": [c, 4 * c], p + "mlp.c_proj.bias": [c]})
+    shapes["transformer.ln_f.weight"] = [c]
+    shapes["transformer.ln_f.bias"] = [c]
+    return shapes
+
+
+def encode(values: np.ndarray, dtype: str) -> bytes:
+    values = values.astype("<f4")
+    if dtype == "F32":
+        return values.tobytes()
+    if dtype == "F16":
+        return values.astype("<f2").tobytes()
+    return (values.view("<u4") >> 16).astype("<u2").tobytes()  # BF16: the high half
+
+
+def tiny_model(metadata: dict, n_layer: int, dtype: str, seed: int) -> bytes:
+    spec = metadata["tokenizer"]
+    config = {"vocab_size": dn.Tokenizer(spec).vocab_size, "block_size": 16, "n_layer": n_layer,
+              "n_head": 2, "n_embd": 4}
+    rng = np.random.default_rng(seed)
+    tensors = {name: (dtype, shape, encode(rng.normal(0, 0.1, size=shape), dtype))
+               for name, shape in tensor_shapes(config).items()}
+    return safetensors_bytes(tensors, {**metadata, "model_config": json.dumps(config)})
+
+
+def bundled_metadata() -> tuple[dict, bytes]:
+    """The bundled model's __metadata__ and its raw header (length prefix included)."""
+    with open(BUNDLED_MODEL, "rb") as f:
+        (length,) = struct.unpack("<Q", f.read(8))
+        header = f.read(length)
+    return json.loads(header)["__metadata__"], struct.pack("<Q", length) + header
+
+
+def model_seeds(out: pathlib.Path) -> int:
+    metadata, header = bundled_metadata()
+    default = {**metadata, "tokenizer": dn.default_spec_json(),
+               "conditioning": json.dumps({g: ["none"] for g in TEXT_CONDITIONS}),
+               "provenance": json.dumps({"kind": "fuzz seed"})}
+    n = 0
+    for name, meta in (("bundled", metadata), ("default", default)):
+        for n_layer, dtype in ((1, "F32"), (2, "F16"), (1, "BF16")):
+            write(out / f"{name}_tiny_{n_layer}layer_{dtype}.safetensors", tiny_model(meta, n_layer, dtype, n))
+            n += 1
+    write(out / "bundled_header_only.safetensors", header)
+    return n + 1
+
+
+# --- text form ------------------------------------------------------------------------------
+
+def text_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
+    spec = json.loads(dn.default_spec_json())
+    spec["conditions"] = TEXT_CONDITIONS
+    tokenizer = dn.Tokenizer(json.dumps(spec))
+    clips = {"rest": (dn.Clip(30.0, np.zeros((TEXT_FRAMES, 3)), np.zeros((TEXT_FRAMES, 24, 3))), {})}
+    for take in takes[:4]:
+        dancer = "cmu" + take.stem.split("_")[0]
+        conditions = {"source": "cmu"}
+        if dancer in TEXT_CONDITIONS["dancer"]:
+            conditions["dancer"] = dancer
+        clips[take.stem] = (dn.read_bvh(str(take)).resample(30.0).slice(0, TEXT_FRAMES), conditions)
+    n = 0
+    for name, (clip, conditions) in clips.items():
+        ids = np.asarray(tokenizer.encode(clip, conditions))
+        whole = tokenizer.to_text(ids).encode()
+        frames_only = tokenizer.to_text(ids[tokenizer.prefix_length:]).encode()
+        write(out / f"{name}.txt", bytes([TEXT_BINS_BYTE]) + whole)
+        write(out / f"{name}.frames.txt", bytes([TEXT_BINS_BYTE]) + frames_only)
+        n += 2
+    return n
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", required=True, help="folder for <harness>/ seed folders")
+    p.add_argument("--shared-data", default=os.environ.get(
+        "DANCELM_SHARED_DATA", str(REPO_ROOT.parent / "shared" / "data")))
+    args = p.parse_args(argv)
+    out = pathlib.Path(args.out)
+    shared = pathlib.Path(args.shared_data)
+    takes = shared_takes(shared) if (shared / "cmu").is_dir() else []
+    if not takes:
+        print(f"make_seeds: no shared data at {shared}: seeds from fixtures and the bundled model only",
+              file=sys.stderr)
+    counts = {"fuzz_bvh": bvh_seeds(out / "fuzz_bvh", takes),
+              "fuzz_model_file": model_seeds(out / "fuzz_model_file"),
+              "fuzz_text": text_seeds(out / "fuzz_text", takes)}
+    # fuzz_architecture (the frame-level model's header) gets architecture_seeds() here when
+    # the `architecture` metadata field lands: tests/fuzz/README.md.
+    print(" ".join(f"{name}: {n} seeds" for name, n in counts.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
