@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs, builds and runs every test suite: GoogleTest (ctest), pytest on the native
-# module and the Python tools, and the Blender tests (headless Blender 3.4 and bpy 5.x).
+# module and the Python tools, the Blender tests (headless Blender 3.4 and bpy 5.x), and
+# under ASan and UBSan (clang, build-fuzz/): each libFuzzer harness for a short run and the
+# GoogleTest suite with the harnesses' regression inputs.
 # Every suite runs even when an earlier one fails; the exit code is non-zero if any failed.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup_env.sh"
@@ -22,4 +24,11 @@ run_suite "native wheel (pip wheel .)" "$DANCELM_ROOT/.venv/bin/python" "$DANCEL
 if [ -d "$DANCELM_ROOT/tests/blender" ] && ls "$DANCELM_ROOT"/tests/blender/test_*.py >/dev/null 2>&1; then
   run_suite "blender (pytest, Blender 3.4 and bpy)" "$DANCELM_ROOT/.venv/bin/python" -m pytest -q "$DANCELM_ROOT/tests/blender"
 fi
+# Sanitizers (scripts/fuzz.sh builds build-fuzz/): each parser harness for
+# DANCELM_CI_FUZZ_SECONDS (default 20), then the native suite once under ASan and UBSan.
+fuzz_seconds="${DANCELM_CI_FUZZ_SECONDS:-20}"
+run_suite "fuzz (libFuzzer, ASan+UBSan, ${fuzz_seconds} s per harness)" \
+  "$DANCELM_ROOT/scripts/fuzz.sh" --seconds "$fuzz_seconds" --build-tests
+run_suite "native under ASan+UBSan (ctest, build-fuzz)" \
+  ctest --test-dir "${DANCELM_FUZZ_BUILD_DIR:-$DANCELM_ROOT/build-fuzz}" --output-on-failure -j2
 exit $status
