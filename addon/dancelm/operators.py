@@ -94,6 +94,9 @@ class DANCELM_OT_generate_continuation(bpy.types.Operator):
         return {"FINISHED"}
 
     def execute(self, context):
+        if status["running"]:  # a script's call while the UI's run samples: never two at once
+            self.report({"ERROR"}, "a generation is already running")
+            return {"CANCELLED"}
         job = self.prepare(context)
         if job is None:
             return {"CANCELLED"}
