@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "error.h"
@@ -170,14 +171,25 @@ std::vector<ExpectedTensor> expected_tensors(const FrameConfig& c) {
   return out;
 }
 
-int64_t parameter_count(const FrameConfig& config) {
-  int64_t n = 0;
-  for (const auto& t : expected_tensors(config)) {
-    int64_t k = 1;
-    for (auto d : t.shape) k *= d;
-    n += k;
-  }
-  return n;
+int64_t parameter_count(const FrameConfig& c) {
+  // The tensors of expected_tensors(), counted without listing them: a header may claim a
+  // million layers, and the reader bounds the claim by the file's size before it lists
+  // anything. In 128 bits, so that no product of fields up to 2^20 overflows.
+  using Wide = __int128;
+  const Wide C = c.channels, D = c.n_embd, d = c.dec_embd, B = c.bins, M = c.mixtures;
+  auto block = [](Wide width) { return 12 * width * width + 13 * width; };
+  Wide n = d;                                                     // dec_start
+  if (c.linear_frames) n += C * Wide(c.linear_frames) * C + C * C;  // loc_hist, loc_intra
+  n += 2 * C;                                                     // loc_bias, log_scale
+  n += Wide(c.vocab_size) * D + B * c.bin_embd + D * C * c.bin_embd + D + D * C +
+       Wide(c.temporal_positions()) * D;                          // temporal inputs
+  n += Wide(c.n_layer) * block(D) + 2 * D;                        // temporal blocks, ln_f
+  n += d * D + d + 3 * C * d + B * d + 2 * C * d;                 // decoder inputs
+  n += Wide(c.dec_layer) * block(d) + 2 * d;                      // decoder blocks, ln_f
+  if (c.mixtures) n += 3 * M * d + 3 * M;
+  if (c.softmax) n += B * d + B;
+  const Wide most = std::numeric_limits<int64_t>::max();
+  return static_cast<int64_t>(n > most ? most : n);
 }
 
 }  // namespace dancelm

@@ -95,6 +95,13 @@ ModelFile read_model_file(const std::string& path) {
     must_equal(fc.channels, tokenizer.channels(), "channels", "the tokenizer's channel count");
     must_equal(fc.bins, tokenizer.bins(), "bins", "the tokenizer's bins");
     must_equal(fc.prefix, tokenizer.prefix_length(), "prefix", "the tokenizer's prefix length");
+    // As for the flat model below: bounded by the file's size before the tensors are listed
+    // (n_layer 2^20 of width 1 passes validate() and would list 12 million names).
+    check_claimed_elements(file, static_cast<uint64_t>(parameter_count(fc)), 2,
+                           "model_config claims " + std::to_string(parameter_count(fc)) +
+                               " parameters (architecture frame, n_layer " + std::to_string(fc.n_layer) +
+                               ", n_embd " + std::to_string(fc.n_embd) + ", dec_layer " +
+                               std::to_string(fc.dec_layer) + ", dec_embd " + std::to_string(fc.dec_embd) + ")");
     expected = expected_tensors(fc);
   } else {
     model.config = ModelConfig::from_json(config_text, path);
