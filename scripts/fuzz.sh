@@ -47,7 +47,8 @@ FUZZ_SRC="$DANCELM_ROOT/tests/fuzz"
 REGRESSIONS="$DANCELM_ROOT/tests/fixtures/fuzz"
 
 # Harnesses: one per tests/fuzz/fuzz_*.cpp. Per harness: the longest input libFuzzer makes
-# (the seeds are at most ~14 KB) and its dictionary tests/fuzz/<harness>.dict.
+# (the BVH and text seeds are at most ~14 KB; the model seeds include frame-tiny in float32,
+# about 0.7 MB, which must not be cut) and its dictionary tests/fuzz/<harness>.dict.
 harnesses=()
 for src in "$FUZZ_SRC"/fuzz_*.cpp; do harnesses+=("$(basename "$src" .cpp)"); done
 [ ${#only[@]} -gt 0 ] && harnesses=("${only[@]}")
@@ -55,6 +56,7 @@ max_len_of() {
   case "$1" in
     fuzz_text) echo 4096 ;;
     fuzz_bvh) echo 16384 ;;
+    fuzz_model_file) echo 1048576 ;;
     *) echo 32768 ;;
   esac
 }

@@ -1,9 +1,11 @@
 // libFuzzer harness: the safetensors container and the model-file reader (metadata JSON,
-// tokenizer spec, model config, conditioning, tensors), then the model built from it.
+// tokenizer spec, model config of either architecture, conditioning and its labels,
+// tensors), then the model built from it.
 //
 // Input: the bytes of a model file. The reader takes a path, so each input is written to
-// an in-memory file (memfd) and read through /proc/self/fd. Seeds: tiny models carrying the
-// bundled model's metadata, the bundled model's header, fixtures (tests/fuzz/make_seeds.py);
+// an in-memory file (memfd) and read through /proc/self/fd. Seeds: tiny flat models carrying
+// the bundled model's metadata, the bundled model's header, frame-level models (frame-tiny
+// in float32 and float16, and narrowed) (tests/fuzz/make_seeds.py);
 // dictionary tests/fuzz/fuzz_model_file.dict.
 //
 // A custom mutator keeps most mutants well-formed containers: it mutates the JSON header
@@ -11,8 +13,9 @@
 // metadata and tokenizer-spec checks instead of failing the length check; one mutation in
 // four is on the raw bytes, which fuzzes the container itself.
 //
-// The frame-level model's architecture header gets its own harness beside this one
-// (fuzz_architecture.cpp) once the `architecture` metadata field exists; see README.md.
+// Both architectures: seeds of format version 2 carry `architecture` "frame" and its config
+// (FrameConfig::from_json, the tensors it implies, FrameModel) and conditioning_labels, so
+// the dispatch in read_model_file and the frame-level header are fuzzed here too.
 #include <sys/mman.h>
 #include <unistd.h>
 

@@ -10,13 +10,17 @@ made small (a few frames, a few kilobytes) so that the fuzzers run fast:
   written by write_bvh;
 - fuzz_model_file: tiny models (1-2 layers, 4 wide) that carry the bundled model's
   metadata (its tokenizer spec, conditioning and provenance), in F32, F16 and BF16, and the
-  bundled model's own header without its data;
+  bundled model's own header without its data; frame-level models (format version 2,
+  `architecture` "frame") written by scripts/model_file.py as train.py exports them, with
+  conditioning_labels: config frame-tiny in float32 and float16 storage (and its header
+  alone), and frame-tiny narrowed to a few kilobytes (mixture head with the linear path,
+  softmax head without it) so that most mutants stay small and fast;
 - fuzz_text: the text form of the first frames of the shared CMU takes, and of a clip at
   rest, under the harness's tokenizer spec (TEXT_CONDITIONS, as in fuzz_text_spec.h).
 
 Nothing of the shared data is copied into the project: the seeds live in the build folder.
 Without the shared data the seeds made from the fixtures and the bundled model remain.
-Needs the native module (PYTHONPATH=build) and numpy.
+Needs the native module and scripts/ (PYTHONPATH=build:scripts), numpy and torch.
 """
 from __future__ import annotations
 
@@ -29,8 +33,11 @@ import struct
 import sys
 
 import numpy as np
+import torch
 
 import dancelm_native as dn
+from frame_model import FrameLM, frame_config_for
+from model_file import write_model_file
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
 BUNDLED_MODEL = REPO_ROOT / "addon" / "dancelm" / "models" / "demo.safetensors"
@@ -175,6 +182,44 @@ def model_seeds(out: pathlib.Path) -> int:
     return n + 1
 
 
+# Frame-level models: frame-tiny as it is (about 0.5 MB in float32), and narrowed so that a
+# seed is a few kilobytes and the fuzzer runs fast on it (FrameConfig fields as overrides).
+FRAME_SEEDS = {
+    "frame_tiny_F32": ("float32", {}),
+    "frame_tiny_F16": ("float16", {}),
+    "frame_narrow_mixtures_F16": ("float16", dict(block_frames=4, n_layer=1, n_head=1, n_embd=2, bin_embd=1,
+                                                  dec_layer=1, dec_head=1, dec_embd=2, mixtures=2,
+                                                  linear_frames=1)),
+    "frame_narrow_softmax_F32": ("float32", dict(block_frames=4, n_layer=1, n_head=1, n_embd=2, bin_embd=1,
+                                                 dec_layer=1, dec_head=1, dec_embd=2, mixtures=0, softmax=True,
+                                                 linear_frames=0)),
+}
+FRAME_LABELS = {"genre": {"salsa": {"label": "Salsa (CMU subjects 60/61)", "description": "Couple dance"},
+                          "mj_style": {"label": "Michael Jackson style"}},
+                "source": {"none": {"label": "Any"}, "aist": {"label": "AIST++"}}}
+
+
+def frame_model_seeds(out: pathlib.Path) -> int:
+    spec = json.loads(dn.default_spec_json())
+    spec["conditions"] = TEXT_CONDITIONS
+    spec_json = json.dumps(spec)
+    tok = dn.Tokenizer(spec_json)
+    n = 0
+    for name, (dtype, overrides) in FRAME_SEEDS.items():
+        cfg = frame_config_for("frame-tiny", tok.vocab_size, tok.channels, tok.bins, tok.prefix_length,
+                               **overrides)
+        torch.manual_seed(n)
+        path = out / f"{name}.safetensors"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_model_file(str(path), FrameLM(cfg).eval(), spec_json, {"kind": "fuzz seed", "config": "frame-tiny"},
+                         dtype=dtype, conditioning_labels=FRAME_LABELS)
+        n += 1
+    raw = (out / "frame_tiny_F16.safetensors").read_bytes()
+    (length,) = struct.unpack("<Q", raw[:8])
+    write(out / "frame_tiny_header_only.safetensors", raw[:8 + length])
+    return n + 1
+
+
 # --- text form ------------------------------------------------------------------------------
 
 def text_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
@@ -212,10 +257,8 @@ def main(argv=None) -> int:
         print(f"make_seeds: no shared data at {shared}: seeds from fixtures and the bundled model only",
               file=sys.stderr)
     counts = {"fuzz_bvh": bvh_seeds(out / "fuzz_bvh", takes),
-              "fuzz_model_file": model_seeds(out / "fuzz_model_file"),
+              "fuzz_model_file": model_seeds(out / "fuzz_model_file") + frame_model_seeds(out / "fuzz_model_file"),
               "fuzz_text": text_seeds(out / "fuzz_text", takes)}
-    # fuzz_architecture (the frame-level model's header) gets architecture_seeds() here when
-    # the `architecture` metadata field lands: tests/fuzz/README.md.
     print(" ".join(f"{name}: {n} seeds" for name, n in counts.items()))
     return 0
 
