@@ -65,7 +65,12 @@ void TokenizerSpec::validate(const std::string& what) const {
   if (joints.empty()) throw Error(what + ": joints is empty");
   int previous = -1;
   for (const auto& j : joints) {
-    const int index = smpl_joint_index(j);  // throws with the list of valid names
+    int index = 0;
+    try {
+      index = smpl_joint_index(j);  // throws with the list of valid names
+    } catch (const Error& e) {  // which says what, not where: the file (or spec) comes first
+      throw Error(what + ": joints: " + e.what());
+    }
     if (index <= previous)
       throw Error(what + ": joints must be distinct and in SMPL order ('" + j + "' is out of place)");
     previous = index;
