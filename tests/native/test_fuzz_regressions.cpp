@@ -10,13 +10,18 @@
 
 #include "../fuzz/fuzz_text_spec.h"
 #include "error.h"
+#include "model_file.h"
 #include "tokenizer.h"
 
 namespace dancelm {
 namespace {
 
+std::string regression_path(const std::string& harness, const std::string& name) {
+  return std::string(DANCELM_FIXTURES) + "/fuzz/" + harness + "/" + name;
+}
+
 std::string regression_input(const std::string& harness, const std::string& name) {
-  const std::string path = std::string(DANCELM_FIXTURES) + "/fuzz/" + harness + "/" + name;
+  const std::string path = regression_path(harness, name);
   std::ifstream in(path, std::ios::binary);
   EXPECT_TRUE(in) << "missing " << path;
   std::ostringstream bytes;
@@ -42,6 +47,18 @@ TEST(FuzzRegressions, TextWithAnUnknownConditionGroupSaysWhere) {
   const Tokenizer tokenizer(fuzz::text_spec(fuzz::text_bins(static_cast<uint8_t>(input[0]))));
   const std::string message = error_of([&] { tokenizer.from_text(input.substr(1)); });
   EXPECT_EQ(message.rfind("text: '<s/urce:cmu>' at byte 48: unknown conditioning group 's/urce'", 0), 0u)
+      << message;
+}
+
+// fuzz_model_file, from a frame-level seed (format version 2, frame-tiny narrowed): a
+// tokenizer spec naming a joint that is not an SMPL joint ('left_shoulder ', a space
+// added) was refused by the joint lookup's own message, which names neither the file nor
+// the field.
+TEST(FuzzRegressions, ModelFileWithAnUnknownTokenizerJointNamesTheFile) {
+  const std::string path = regression_path("fuzz_model_file", "crash-db54d13950ac4ce9f44c3f7e21588fdfa296b80c");
+  ASSERT_FALSE(regression_input("fuzz_model_file", "crash-db54d13950ac4ce9f44c3f7e21588fdfa296b80c").empty());
+  const std::string message = error_of([&] { read_model_file(path); });
+  EXPECT_EQ(message.rfind(path + " (tokenizer): joints: unknown SMPL joint 'left_shoulder ' (valid: pelvis, ", 0), 0u)
       << message;
 }
 
