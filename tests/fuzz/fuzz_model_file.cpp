@@ -19,6 +19,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <random>
@@ -88,7 +89,9 @@ extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max
   if (header_length > size - 8) return LLVMFuzzerMutate(data, size, max_size);
   const std::vector<uint8_t> tensor_data(data + 8 + header_length, data + size);
   if (8 + tensor_data.size() >= max_size) return LLVMFuzzerMutate(data, size, max_size);
-  const size_t room = max_size - 8 - tensor_data.size();
+  // The header may grow by up to 16 KB a mutation: max_size is 1 MiB (frame-tiny seeds must
+  // not be cut), and a buffer of that size zeroed for every mutation was most of the time.
+  const size_t room = std::min<size_t>(max_size - 8 - tensor_data.size(), header_length + 16384);
   std::vector<uint8_t> header(std::max<size_t>(room, header_length));
   std::memcpy(header.data(), data + 8, header_length);
   const size_t new_length = LLVMFuzzerMutate(header.data(), header_length, room);
