@@ -132,7 +132,7 @@ TokenizerSpec TokenizerSpec::from_json(const std::string& text, const std::strin
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a too large number
     throw Error(what + ": tokenizer spec is not valid JSON (" + e.what() + ")");
   }
   const auto field = [&](const char* name) -> const nlohmann::json& {
