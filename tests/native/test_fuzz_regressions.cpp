@@ -62,5 +62,19 @@ TEST(FuzzRegressions, ModelFileWithAnUnknownTokenizerJointNamesTheFile) {
       << message;
 }
 
+// fuzz_model_file: a number in the tokenizer spec too large for a double ('lo':
+// -3.1e308141592653589793) made the JSON parser throw out_of_range, which the spec reader
+// did not catch: not a dancelm::Error, so it escaped as a crash.
+TEST(FuzzRegressions, ModelFileWithAnOverflowingNumberInTheTokenizerSpecIsRefused) {
+  const std::string path = regression_path("fuzz_model_file", "crash-e4e08a9616439498312a37ee12a440d858395249");
+  ASSERT_FALSE(regression_input("fuzz_model_file", "crash-e4e08a9616439498312a37ee12a440d858395249").empty());
+  const std::string message = error_of([&] { read_model_file(path); });
+  EXPECT_EQ(message.rfind(path + " (tokenizer): tokenizer spec is not valid JSON ([json.exception.out_of_range.406] "
+                                 "number overflow parsing '-3.1e308141592653589793'",
+                          0),
+            0u)
+      << message;
+}
+
 }  // namespace
 }  // namespace dancelm
