@@ -30,9 +30,11 @@ def test_faults_lose_nothing(blender, addon_zip, tiny_model, tmp_path):
                "garbage.safetensors": "header", "empty.safetensors": "shorter than the 8-byte header",
                "claims_a_trillion.safetensors": "claims"}
     for name, outcome in r["bad_models"].items():
-        panel = " ".join(outcome["panel"])
-        assert "Model not loaded" in panel, (name, outcome["panel"])
-        assert name in panel and reasons[name] in panel, (name, outcome["panel"])
+        # The sidebar wraps a long message to its width, anywhere in a word or a path: compare
+        # the labels run together, without the spaces.
+        panel = "".join(outcome["panel"]).replace(" ", "")
+        assert "Modelnotloaded" in panel, (name, outcome["panel"])
+        assert name in panel and reasons[name].replace(" ", "") in panel, (name, outcome["panel"])
         assert outcome["panel_again"], name
         assert outcome["run"]["raised"] and name in outcome["run"]["message"], (name, outcome["run"])
         assert outcome["unchanged"], (name, outcome["changes"])
