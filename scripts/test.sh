@@ -25,8 +25,11 @@ if [ -d "$DANCELM_ROOT/tests/blender" ] && ls "$DANCELM_ROOT"/tests/blender/test
   run_suite "blender (pytest, Blender 3.4 and bpy)" "$DANCELM_ROOT/.venv/bin/python" -m pytest -q "$DANCELM_ROOT/tests/blender"
 fi
 # Sanitizers (scripts/fuzz.sh builds build-fuzz/): each parser harness for
-# DANCELM_CI_FUZZ_SECONDS (default 20), then the native suite once under ASan and UBSan.
-fuzz_seconds="${DANCELM_CI_FUZZ_SECONDS:-20}"
+# DANCELM_CI_FUZZ_SECONDS (default 10: a smoke run over the seeds and the regression inputs;
+# scripts/fuzz.sh --seconds 300 and more is the real search), then the native suite once
+# under ASan and UBSan. Together about four minutes on a fresh 2-core machine, most of it
+# the sanitizer build (README, "Reliability").
+fuzz_seconds="${DANCELM_CI_FUZZ_SECONDS:-10}"
 run_suite "fuzz (libFuzzer, ASan+UBSan, ${fuzz_seconds} s per harness)" \
   "$DANCELM_ROOT/scripts/fuzz.sh" --seconds "$fuzz_seconds" --build-tests
 run_suite "native under ASan+UBSan (ctest, build-fuzz)" \

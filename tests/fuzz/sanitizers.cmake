@@ -5,9 +5,10 @@
 #
 # Any undefined behaviour aborts (-fno-sanitize-recover), so a fuzzer or a test sees it as a
 # crash rather than a line in a log. -O1 keeps the suite and the fuzzers fast enough while
-# the stack traces stay readable.
+# the stack traces stay readable; -gline-tables-only gives those traces their file:line at
+# a fraction of full debug info's compile and link time (test.sh builds this in CI).
 set(DANCELM_SANITIZER_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-add_compile_options(${DANCELM_SANITIZER_FLAGS} -O1 -g)
+add_compile_options(${DANCELM_SANITIZER_FLAGS} -O1 -gline-tables-only)
 add_link_options(${DANCELM_SANITIZER_FLAGS})
 
 if(DANCELM_BUILD_FUZZERS)
@@ -21,3 +22,9 @@ if(DANCELM_BUILD_FUZZERS)
   add_compile_options(-fsanitize=fuzzer-no-link
                       -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_LIST_DIR}/coverage_ignorelist.txt)
 endif()
+
+# The matrix-product kernels are unrolled templates (#pragma GCC unroll) that clang at -O1
+# with UBSan takes over six minutes to compile (ASan alone: one); at -O0 they take ten
+# seconds with every check still on, and run fast enough for the suite.
+set_source_files_properties(${CMAKE_CURRENT_LIST_DIR}/../../native/core/kernels_linear.cpp
+                            PROPERTIES COMPILE_OPTIONS -O0)
