@@ -27,7 +27,7 @@ import os
 import tempfile
 
 import torch
-from safetensors import safe_open
+from safetensors import SafetensorError, safe_open
 from safetensors.torch import save_file
 
 import condition_labels
@@ -65,12 +65,19 @@ def conditioning_of(tokenizer_spec: dict) -> dict:
     return {group: list(values) for group, values in tokenizer_spec.get("conditions", {}).items()}
 
 
+class ModelWriteError(OSError):
+    """Writing a model file failed (a full disk, a folder that cannot be written): the
+    message names the file, and the previous file under that name is left as it was."""
+
+
 def write_model_file(path: str, model, tokenizer_spec_json: str,
                      provenance: dict | None = None, conditioning_labels: dict | None = None,
                      dtype: str = "float32") -> None:
-    """Writes `model` (GPT or FrameLM) with its tokenizer spec to `path` (through a temporary
-    file). dtype "float16" halves the file (the native reader widens to float32 on load).
-    conditioning_labels: optional display names of conditioning values (the sidebar's words)."""
+    """Writes `model` (GPT or FrameLM) with its tokenizer spec to `path` through a temporary
+    file renamed into place, so a run killed while writing leaves any earlier file whole.
+    dtype "float16" halves the file (the native reader widens to float32 on load).
+    conditioning_labels: optional display names of conditioning values (the sidebar's words).
+    Raises ModelWriteError naming `path` when the write fails."""
     if dtype not in STORAGE_DTYPES:
         raise ValueError(f"storage dtype must be one of {sorted(STORAGE_DTYPES)}, got {dtype!r}")
     spec = json.loads(tokenizer_spec_json)
@@ -89,15 +96,20 @@ def write_model_file(path: str, model, tokenizer_spec_json: str,
     tensors = {name: t.detach().to(STORAGE_DTYPES[dtype]).contiguous().clone()
                for name, t in model.state_dict().items()}
     directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".safetensors", dir=directory)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".safetensors", dir=directory)
+    except OSError as e:
+        raise ModelWriteError(f"{path}: cannot write the model file: {e.strerror or e}") from None
     os.close(fd)
     try:
         save_file(tensors, tmp, metadata=metadata)
         os.chmod(tmp, 0o644)  # mkstemp makes it private; a model file is meant to be shared
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(e, (OSError, SafetensorError)):  # SafetensorError: "I/O error: No space left ..."
+            raise ModelWriteError(f"{path}: cannot write the model file: {getattr(e, 'strerror', None) or e}") from None
         raise
 
 

@@ -113,6 +113,9 @@ class _Generate:
                                           use_preview=prefs is not None and prefs.extend_range == "PREVIEW")
 
     def execute(self, context):
+        if status["running"]:  # a script's call while the UI's run samples: never two at once
+            self.report({"ERROR"}, "a generation is already running")
+            return {"CANCELLED"}
         job = self.prepare(context)
         if job is None:
             return {"CANCELLED"}

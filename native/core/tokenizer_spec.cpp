@@ -65,7 +65,12 @@ void TokenizerSpec::validate(const std::string& what) const {
   if (joints.empty()) throw Error(what + ": joints is empty");
   int previous = -1;
   for (const auto& j : joints) {
-    const int index = smpl_joint_index(j);  // throws with the list of valid names
+    int index = 0;
+    try {
+      index = smpl_joint_index(j);  // throws with the list of valid names
+    } catch (const Error& e) {  // which says what, not where: the file (or spec) comes first
+      throw Error(what + ": joints: " + e.what());
+    }
     if (index <= previous)
       throw Error(what + ": joints must be distinct and in SMPL order ('" + j + "' is out of place)");
     previous = index;
@@ -127,7 +132,7 @@ TokenizerSpec TokenizerSpec::from_json(const std::string& text, const std::strin
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a too large number
     throw Error(what + ": tokenizer spec is not valid JSON (" + e.what() + ")");
   }
   const auto field = [&](const char* name) -> const nlohmann::json& {

@@ -153,7 +153,7 @@ def labelled_model(native_library, tmp_path_factory) -> Path:
         "spec = json.dumps(s)\n"
         "torch.manual_seed(2)\n"
         "m = GPT(config_for('tiny', d.Tokenizer(spec).vocab_size))\n"
-        "write_model_file(sys.argv[1], m, spec, {'kind': 'test', 'steps': 0}, json.loads(sys.argv[2]))\n")
+        "write_model_file(sys.argv[1], m, spec, {'kind': 'test', 'steps': 0}, conditioning_labels=json.loads(sys.argv[2]))\n")
     done = subprocess.run([sys.executable, "-c", code, str(model), json.dumps(CONDITIONING_LABELS), str(NARROW_ELBOW)],
                           env=_native_env(), capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
