@@ -15,8 +15,9 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 # Debian's own Python, which that Blender uses (blender does not pull it in). clang,
 # libclang-rt-14-dev (libFuzzer, ASan, UBSan) and libomp-14-dev (OpenMP for clang): the
 # sanitizer and fuzz build (scripts/fuzz.sh).
+# nodejs: runs the Flamenco job type's compiler in tests/python/test_batch_cli.py.
 APT_PACKAGES=(g++ libeigen3-dev libgtest-dev nlohmann-json3-dev blender python3-numpy xvfb ffmpeg
-              clang libclang-rt-14-dev libomp-14-dev)
+              clang libclang-rt-14-dev libomp-14-dev nodejs)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
