@@ -9,6 +9,7 @@
 
 #include "bvh.h"
 #include "error.h"
+#include "error_of.h"
 
 namespace dancelm {
 namespace {
@@ -16,17 +17,6 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 std::string fixture(const std::string& name) { return std::string(DANCELM_FIXTURES) + "/" + name; }
-
-// The message of the dancelm::Error that `parse` throws, or "" when it throws none.
-template <typename F>
-std::string error_of(F&& parse) {
-  try {
-    parse();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 std::string two_joint_bvh(const std::string& motion) {
   return "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"

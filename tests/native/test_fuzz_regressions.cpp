@@ -12,6 +12,7 @@
 #include "error.h"
 #include "model_file.h"
 #include "tokenizer.h"
+#include "error_of.h"
 
 namespace dancelm {
 namespace {
@@ -27,16 +28,6 @@ std::string regression_input(const std::string& harness, const std::string& name
   std::ostringstream bytes;
   bytes << in.rdbuf();
   return bytes.str();
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 // fuzz_text: an unknown conditioning group in the text form was refused without the

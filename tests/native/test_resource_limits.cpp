@@ -16,19 +16,10 @@
 #include "error.h"
 #include "frame_config.h"
 #include "model_file.h"
+#include "error_of.h"
 
 namespace dancelm {
 namespace {
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // A root with `channels` rotation channels and `chain` more joints below it, each without
 // channels, then "Frames: <frames>" and `body`.

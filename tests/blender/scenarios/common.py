@@ -33,6 +33,16 @@ def install_addon(zip_path: str):
     return importlib.import_module("dancelm")
 
 
+def install_with_model(args: dict):
+    """install_addon(args["zip"]) with the preferences set to args["model"] on one thread;
+    returns (the add-on's package, its native module, its preferences)."""
+    addon = install_addon(args["zip"])
+    prefs = bpy.context.preferences.addons["dancelm"].preferences
+    prefs.model_path = args["model"]
+    prefs.threads = 1
+    return addon, addon.native_loader.native(), prefs
+
+
 def key_rotation(pb, frame: int, matrix) -> None:
     """Keys a pose bone's rotation (any mode) to a 3x3 rotation matrix."""
     from mathutils import Matrix

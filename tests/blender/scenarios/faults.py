@@ -27,11 +27,7 @@ import bpy  # noqa: E402
 import common  # noqa: E402
 
 args = common.arguments()
-addon = common.install_addon(args["zip"])
-dn = addon.native_loader.native()
-prefs = bpy.context.preferences.addons["dancelm"].preferences
-prefs.model_path = args["model"]
-prefs.threads = 1
+addon, dn, prefs = common.install_with_model(args)
 scene, obj = common.build_scene(addon, fps=30, prompt_end=24, control_end=96, name="Armature")
 scene.dancelm.armature = obj
 # The sidebar is drawn before anyone clicks Generate; drawing it reads the armature's

@@ -33,11 +33,7 @@ import common  # noqa: E402
 import retarget_rigs as rigs  # noqa: E402
 
 args = common.arguments()
-addon = common.install_addon(args["zip"])
-dn = addon.native_loader.native()
-prefs = bpy.context.preferences.addons["dancelm"].preferences
-prefs.model_path = args["model"]
-prefs.threads = 1
+addon, dn, prefs = common.install_with_model(args)
 result = {"blender": bpy.app.version_string}
 texts = []  # every text drawn, with the state it was drawn in
 
