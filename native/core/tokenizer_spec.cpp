@@ -140,17 +140,26 @@ TokenizerSpec TokenizerSpec::from_json(const std::string& text, const std::strin
       throw Error(what + ": tokenizer spec lacks the field '" + std::string(name) + "'");
     return j.at(name);
   };
+  // An integer field within [lo, hi]: a float (6.7e92) or a huge integer converted to int
+  // would be undefined behaviour or a wrapped value, not an error (found by fuzz_model_file).
+  const auto integer_field = [&](const char* name, int64_t lo, int64_t hi) -> int {
+    const nlohmann::json& v = field(name);
+    if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi)
+      throw Error(what + ": tokenizer spec field '" + std::string(name) + "' must be an integer from " +
+                  std::to_string(lo) + " to " + std::to_string(hi) + ", got " + v.dump());
+    return static_cast<int>(v.get<int64_t>());
+  };
   TokenizerSpec spec;
   try {
     if (field("format").get<std::string>() != kSpecFormat)
       throw Error(what + ": field 'format' must be '" + std::string(kSpecFormat) + "'");
-    const int version = field("version").get<int>();
+    const int version = integer_field("version", 1, 1 << 20);
     if (version > kTokenizerFormatVersion || version < 1)
       throw Error(what + ": tokenizer spec version " + std::to_string(version) +
                   " is not supported (this build reads version " +
                   std::to_string(kTokenizerFormatVersion) + ")");
     spec.fps = field("fps").get<double>();
-    spec.bins = field("bins").get<int>();
+    spec.bins = integer_field("bins", 1, 1 << 20);
     spec.joints = field("joints").get<std::vector<std::string>>();
     spec.root_channels = field("root_channels").get<bool>();
     for (const auto& c : field("channels")) {

@@ -67,5 +67,18 @@ TEST(FuzzRegressions, ModelFileWithAnOverflowingNumberInTheTokenizerSpecIsRefuse
       << message;
 }
 
+// Found by `scripts/fuzz.sh --seconds 600`: a tokenizer spec whose 'bins' is the float
+// 6.67e92 was converted to int by the JSON library, which UBSan reported as undefined
+// behaviour; integer fields are now checked to be integers in range first.
+TEST(FuzzRegressions, ModelFileWithAFloatForAnIntegerTokenizerFieldIsRefused) {
+  const std::string name = "crash-9874914b1ae76d85a9f6e44e9e134369593a5f56";
+  const std::string path = regression_path("fuzz_model_file", name);
+  ASSERT_FALSE(regression_input("fuzz_model_file", name).empty());
+  const std::string message = error_of([&] { read_model_file(path); });
+  EXPECT_EQ(message, path + " (tokenizer): tokenizer spec field 'bins' must be an integer from 1 to "
+                            "1048576, got 6.666666666666666e+92")
+      << message;
+}
+
 }  // namespace
 }  // namespace dancelm
