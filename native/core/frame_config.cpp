@@ -16,26 +16,6 @@ constexpr const char* kIntFields[] = {"vocab_size", "channels",  "bins",      "p
                                       "bin_embd",   "dec_layer", "dec_head",  "dec_embd",
                                       "mixtures",   "linear_frames"};
 
-std::vector<ExpectedTensor> block_tensors(const std::string& prefix, int layers, int64_t C) {
-  std::vector<ExpectedTensor> out;
-  for (int i = 0; i < layers; ++i) {
-    const std::string p = prefix + std::to_string(i) + ".";
-    out.push_back({p + "ln_1.weight", {C}});
-    out.push_back({p + "ln_1.bias", {C}});
-    out.push_back({p + "attn.c_attn.weight", {3 * C, C}});
-    out.push_back({p + "attn.c_attn.bias", {3 * C}});
-    out.push_back({p + "attn.c_proj.weight", {C, C}});
-    out.push_back({p + "attn.c_proj.bias", {C}});
-    out.push_back({p + "ln_2.weight", {C}});
-    out.push_back({p + "ln_2.bias", {C}});
-    out.push_back({p + "mlp.c_fc.weight", {4 * C, C}});
-    out.push_back({p + "mlp.c_fc.bias", {4 * C}});
-    out.push_back({p + "mlp.c_proj.weight", {C, 4 * C}});
-    out.push_back({p + "mlp.c_proj.bias", {C}});
-  }
-  return out;
-}
-
 }  // namespace
 
 std::string FrameConfig::to_json() const {

@@ -48,14 +48,10 @@ void ModelConfig::validate(const std::string& what) const {
                 ") is not divisible by n_head (" + std::to_string(n_head) + ")");
 }
 
-std::vector<ExpectedTensor> expected_tensors(const ModelConfig& c) {
-  const int64_t C = c.n_embd;
-  std::vector<ExpectedTensor> out = {
-      {"transformer.wte.weight", {c.vocab_size, C}},
-      {"transformer.wpe.weight", {c.block_size, C}},
-  };
-  for (int i = 0; i < c.n_layer; ++i) {
-    const std::string p = "transformer.h." + std::to_string(i) + ".";
+std::vector<ExpectedTensor> block_tensors(const std::string& prefix, int layers, int64_t C) {
+  std::vector<ExpectedTensor> out;
+  for (int i = 0; i < layers; ++i) {
+    const std::string p = prefix + std::to_string(i) + ".";
     out.push_back({p + "ln_1.weight", {C}});
     out.push_back({p + "ln_1.bias", {C}});
     out.push_back({p + "attn.c_attn.weight", {3 * C, C}});
@@ -69,6 +65,16 @@ std::vector<ExpectedTensor> expected_tensors(const ModelConfig& c) {
     out.push_back({p + "mlp.c_proj.weight", {C, 4 * C}});
     out.push_back({p + "mlp.c_proj.bias", {C}});
   }
+  return out;
+}
+
+std::vector<ExpectedTensor> expected_tensors(const ModelConfig& c) {
+  const int64_t C = c.n_embd;
+  std::vector<ExpectedTensor> out = {
+      {"transformer.wte.weight", {c.vocab_size, C}},
+      {"transformer.wpe.weight", {c.block_size, C}},
+  };
+  for (auto& t : block_tensors("transformer.h.", c.n_layer, C)) out.push_back(std::move(t));
   out.push_back({"transformer.ln_f.weight", {C}});
   out.push_back({"transformer.ln_f.bias", {C}});
   return out;

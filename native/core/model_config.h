@@ -29,6 +29,10 @@ struct ExpectedTensor {
 // Every tensor a model of this config stores, with its shape, in file order
 // (scripts/model.py state_dict names; the output layer is tied to transformer.wte.weight).
 std::vector<ExpectedTensor> expected_tensors(const ModelConfig& config);
+
+// The tensors of `layers` GPT-2 blocks of width C named prefix + "<i>." (both
+// architectures' transformers use them).
+std::vector<ExpectedTensor> block_tensors(const std::string& prefix, int layers, int64_t C);
 // Number of parameters of those tensors, computed without listing them; saturates at
 // INT64_MAX for configs no file could hold (a header that lies).
 int64_t parameter_count(const ModelConfig& config);

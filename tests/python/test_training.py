@@ -21,6 +21,17 @@ TINY = ["--config", "tiny", "--batch", "8", "--lr", "5e-3", "--dropout", "0.0",
         "--warmup-fraction", "0.1", "--threads", "2", "--no-progress"]
 
 
+def score_both_ways(path, corpus_dir):
+    """The exported file loaded natively and in PyTorch, and the native score of one fixture
+    take: (native model, torch model, tokenizer, its token sequence, the native report)."""
+    native = dn.Model.load(str(path))
+    model, _ = read_model_file(str(path))
+    clip = read_aist_pickle(corpus_dir.parent / "aist" / "gPO_sBM_cAll_d10_mPO1_ch08.pkl")
+    cond = {"dancer": "d10", "genre": "PO"}
+    tok = native.tokenizer
+    return native, model, tok, tok.encode(clip, cond).astype(np.int64), native.score(clip, cond)
+
+
 @pytest.fixture(scope="module")
 def corpus_dir(tmp_path_factory):
     root = tmp_path_factory.mktemp("train")
@@ -73,13 +84,7 @@ def test_export_has_provenance_and_tokenizer(trained, corpus_dir):
 def test_native_score_matches_pytorch(trained, corpus_dir):
     run, _ = trained
     path = str(run / "tiny.safetensors")
-    native = dn.Model.load(path)
-    model, _ = read_model_file(path)
-    clip = read_aist_pickle(corpus_dir.parent / "aist" / "gPO_sBM_cAll_d10_mPO1_ch08.pkl")
-    cond = {"dancer": "d10", "genre": "PO"}
-    report = native.score(clip, cond)
-    tok = native.tokenizer
-    seq = tok.encode(clip, cond).astype(np.int64)
+    native, model, tok, seq, report = score_both_ways(path, corpus_dir)
     bits = sliding_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame)
     assert report["window_slides"] > 0  # the comparison covers sliding windows too
     torch_bpf = bits.sum() / report["frames"]
@@ -196,14 +201,8 @@ def test_exported_frame_model_scores_the_same_natively(trained_frame, corpus_dir
     meta = read_metadata(path)
     assert meta["model_config"]["architecture"] == "frame"
     assert meta["provenance"]["architecture"] == "frame"
-    native = dn.Model.load(path)
+    native, model, tok, seq, report = score_both_ways(path, corpus_dir)
     assert native.info()["conditioning_labels"]["genre"]["PO"]["label"] == "Pop"
-    model, _ = read_model_file(path)
-    clip = read_aist_pickle(corpus_dir.parent / "aist" / "gPO_sBM_cAll_d10_mPO1_ch08.pkl")
-    cond = {"dancer": "d10", "genre": "PO"}
-    report = native.score(clip, cond)
-    tok = native.tokenizer
-    seq = tok.encode(clip, cond).astype(np.int64)
     bits = frame_sliding_bits(model, seq, tok.prefix_length, tok.channels)
     assert report["window_slides"] > 0
     got = np.asarray(report["token_bits"]).reshape(report["frames"], -1)[:, :-1]
