@@ -72,6 +72,16 @@ void bind_bvh(py::module_& m) {
           for (const auto& c : bvh_conventions()) all[py::str(c.name)] = c.description;
           return all;
         }, "The BVH skeleton conventions read_bvh knows: name -> description.");
+  m.def("bvh_convention_joints", [](const std::string& name) {
+          const BvhConvention& c = bvh_convention(name);
+          const auto& smpl = smpl_skeleton().names;
+          py::dict joints;
+          for (size_t j = 0; j < c.smpl_to_bvh.size(); ++j)
+            if (!c.smpl_to_bvh[j].empty()) joints[py::str(smpl[j])] = c.smpl_to_bvh[j];
+          return joints;
+        }, py::arg("name"),
+        "SMPL joint -> the joint name that drives it in files of this convention (unmapped joints left "
+        "out). Raises naming the known conventions when `name` is unknown.");
 }
 
 const RegisterBinding registration(10, &bind_bvh);

@@ -125,6 +125,12 @@ void bind_tokenizer(py::module_& m) {
       "Fits each channel's range on clips (robust percentiles); returns the spec as JSON.");
   m.attr("TOKENIZER_FORMAT_VERSION") = kTokenizerFormatVersion;
   m.attr("MAX_BINS") = kMaxBins;
+  // The facts Python code would otherwise copy: the conditioning groups in prefix order and
+  // the channel naming of a spec (root channels, then joint.x/.y/.z).
+  m.attr("CONDITION_GROUPS") = py::tuple(py::cast(std::vector<std::string>(kConditionGroups.begin(),
+                                                                           kConditionGroups.end())));
+  m.def("channel_names", &TokenizerSpec::channel_names, py::arg("joints"), py::arg("root_channels") = true,
+        "The channel names a spec with these joints has: root.* (when root_channels), then joint.x/.y/.z.");
 
   py::class_<Tokenizer>(m, "Tokenizer")
       .def(py::init([](const py::object& spec_json) {

@@ -131,3 +131,18 @@ def test_folding_keeps_world_orientation_of_kept_joints():
         for joint in tok.joints:
             j = names.index(joint)
             assert np.allclose(a[j], b[j], atol=1e-9), joint
+
+
+def test_shared_facts_match_the_tokenizer_and_conventions():
+    """CONDITION_GROUPS, channel_names and bvh_convention_joints are what Python code reads
+    instead of copying the native tables."""
+    tok = dn.Tokenizer()
+    assert len(dn.CONDITION_GROUPS) == tok.prefix_length - 1
+    assert set(dn.CONDITION_GROUPS) == set(tok.conditions)
+    assert dn.channel_names(tok.joints) == tok.channel_names
+    assert dn.channel_names(["head"], root_channels=False) == ["head.x", "head.y", "head.z"]
+    mb = dn.bvh_convention_joints("cgspeed_mb31")
+    assert mb["pelvis"] == "Hips" and mb["left_wrist"] == "LeftFingerBase"
+    assert set(mb) <= set(dn.smpl_joint_names())
+    with pytest.raises(ValueError, match="cgspeed_mb31"):
+        dn.bvh_convention_joints("no_such_convention")
