@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from prepare_data import DataError
+from dancelm_tools.corpus import DataError
 
 
 def check_joints(tok, joints: list[str]) -> None:
@@ -67,8 +67,8 @@ def controlled_first_report(model, corpus, clips: list[dict], joints: list[str],
     """The report (module notes). canonical_slot_totals: the per-slot bit totals (channels...,
     separator) of the clips with their own conditioning over `frames` frames, as
     evaluate.model_slot_totals gives them for the model's bits/frame."""
-    from frame_model import FrameLM, controlled_first_order
-    from frame_training import frame_sliding_bits
+    from dancelm_tools.frame_model import FrameLM, controlled_first_order
+    from dancelm_tools.frame_training import frame_sliding_bits
     tok = corpus.tokenizer
     mask = controlled_mask(tok, joints)
     out = {"joints": list(joints), "controlled_channels": int(mask.sum()),

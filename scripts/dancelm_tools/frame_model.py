@@ -1,6 +1,6 @@
 """The frame-level dance model (the PyTorch reference network of `architecture: frame`).
 
-The same causal language model over the same tokens as the flat GPT (scripts/model.py),
+The same causal language model over the same tokens as the flat GPT (model.py),
 factorised the same way (frame by frame, channel by channel in the frame's order), but
 with one temporal step per frame instead of one per token, as in MEGABYTE (patches =
 frames), the RQ-Transformer and Moshi's depth transformer:
@@ -49,7 +49,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from model import Block, GPTConfig
+from dancelm_tools.model import Block, GPTConfig
 
 # Bounds of the log scale of a mixture component (bin units): 0.0067 .. 403 bins.
 LOG_SCALE_MIN, LOG_SCALE_MAX = -5.0, 6.0
@@ -117,7 +117,7 @@ class FrameConfig:
                          n_head=self.dec_head, n_embd=self.dec_embd, dropout=self.dropout)
 
 
-# Named sizes beside the flat ones (scripts/model.py CONFIGS); the tokenizer sets vocab_size,
+# Named sizes beside the flat ones (model.py CONFIGS); the tokenizer sets vocab_size,
 # channels, bins and prefix.
 FRAME_CONFIGS: dict[str, dict] = {
     # For tests: about 0.1M parameters.

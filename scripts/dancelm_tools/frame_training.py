@@ -1,4 +1,4 @@
-"""Training windows and scoring for the frame-level model (scripts/frame_model.py).
+"""Training windows and scoring for the frame-level model (frame_model.py).
 
 - `FrameSampler`: random training windows of `block_frames` frames from a corpus split, as
   (prefix ids, frame bins, valid frames, channel orders): the same layout the native
@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from frame_model import FrameLM, random_orders
+from dancelm_tools.frame_model import FrameLM, random_orders
 
 
 def joint_groups(tokenizer) -> list[list[int]]:
@@ -37,7 +37,7 @@ class FrameSampler:
 
     def __init__(self, corpus, clips: list[dict], block_frames: int, seed: int,
                  p_canonical: float = 0.5):
-        from prepare_data import DataError
+        from dancelm_tools.corpus import DataError
         if not clips:
             raise DataError(f"{corpus.folder}: no clips to train on")
         self.corpus, self.clips = corpus, clips

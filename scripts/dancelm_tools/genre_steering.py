@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from motion_stats import ShrinkageLDA, steering_features, take_of
+from dancelm_tools.motion_stats import ShrinkageLDA, steering_features, take_of
 
 TRAIN_STRIDE_SECONDS = 1.0
 

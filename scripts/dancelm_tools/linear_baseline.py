@@ -50,7 +50,7 @@ import math
 
 import numpy as np
 
-from motion_stats import take_of
+from dancelm_tools.motion_stats import take_of
 
 HISTORY = 4
 RIDGE_GRID = (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0)

@@ -1,8 +1,8 @@
 """The dancelm model file: one .safetensors file (docs/FORMAT.md, section "Model file").
 
 Tensors: the network's state_dict, float32 or (an option) float16: the flat GPT's
-(scripts/model.py names; the output layer is tied to `transformer.wte.weight` and not
-stored twice) or the frame-level model's (scripts/frame_model.py names).
+(model.py names; the output layer is tied to `transformer.wte.weight` and not
+stored twice) or the frame-level model's (frame_model.py names).
 `__metadata__` (a string -> string map):
 
     format          "dancelm-model"
@@ -15,7 +15,7 @@ stored twice) or the frame-level model's (scripts/frame_model.py names).
     provenance      JSON: free-form facts about how the weights came to be (data, steps,
                     bits_per_frame, seed, created, ...)
     conditioning_labels  (optional) JSON: group -> value -> {"label", "description"},
-                    display names of conditioning values (scripts/condition_labels.py)
+                    display names of conditioning values (condition_labels.py)
 
 The native reader (native/core/model_file.cpp) checks all of this; `read_model_file` here
 checks the same things that Python needs.
@@ -30,9 +30,9 @@ import torch
 from safetensors import SafetensorError, safe_open
 from safetensors.torch import save_file
 
-import condition_labels
-from frame_model import FrameConfig, FrameLM
-from model import GPT, GPTConfig
+from dancelm_tools import condition_labels
+from dancelm_tools.frame_model import FrameConfig, FrameLM
+from dancelm_tools.model import GPT, GPTConfig
 
 FORMAT_NAME = "dancelm-model"
 FORMAT_VERSION = 2

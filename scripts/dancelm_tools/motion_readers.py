@@ -1,7 +1,8 @@
 """Readers for the SMPL motion datasets that come as Python files: AIST++ pickles and AMASS npz.
 
-Both return a `dancelm_native.Clip` (DESIGN.md: fps, root translation (T,3) in metres, local
-rotations (T,24,3) axis-angle in SMPL order and SMPL's frame, Y up).
+Both return a `dancelm_native.Clip` (docs/FORMAT.md section 1, "Clip": fps, root
+translation (T,3) in metres, local rotations (T,24,3) axis-angle in SMPL order and SMPL's
+frame, Y up).
 
 Motion files are untrusted input:
 - AIST++ pickles are read with `RestrictedUnpickler`, which admits only the globals that an

@@ -4,7 +4,7 @@ All take a dancelm_native.Clip (SMPL space, Y up, metres) and use the native for
 kinematics for joint positions. Names to import: angular_speed, freeze_ratio, foot_skating,
 jitter, window_features, clip_stats, NearestCentroid; for plausibility (scripts/
 plausibility.py): floor_height, floating_frames, sunk_frames, knee_flexion, contact_speeds,
-FLOAT_HEIGHT, CONTACT_HEIGHT; for genre steering (scripts/genre_steering.py):
+FLOAT_HEIGHT, CONTACT_HEIGHT; for genre steering (genre_steering.py):
 steering_features, ShrinkageLDA; take_of (the take a corpus clip comes from).
 """
 from __future__ import annotations

@@ -24,7 +24,7 @@ give the floor and the figures are taken over the rest, exactly as for a continu
 
 Cases (each `seeds` variations of one seeded, batched native generation, so any model
 file works):
-1. demo_arms: the demo's own case (scripts/demo_scene.py + scripts/demo.sh): a body at
+1. demo_arms: the demo's own case (scripts/blender/demo_scene.py + scripts/demo.sh): a body at
    rest, legs straight, standing as the add-on's SMPL rig stands, with only the arms
    keyed: both rise from the sides and wave (the gesture demo_scene.py keys every 10
    frames, interpolated between keys as Blender does to within 3 degrees). The first
@@ -48,9 +48,9 @@ import time
 import numpy as np
 
 import dancelm_native
-from motion_stats import (CONTACT_HEIGHT, FLOAT_HEIGHT, angular_speed, contact_speeds,
-                          floating_frames, floor_height, freeze_ratio, knee_flexion,
-                          sunk_frames)
+from dancelm_tools.motion_stats import (CONTACT_HEIGHT, FLOAT_HEIGHT, angular_speed,
+                                        contact_speeds, floating_frames, floor_height,
+                                        freeze_ratio, knee_flexion, sunk_frames)
 
 ARM_JOINTS = ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow"]
 KNEE_HISTOGRAM_EDGES = list(range(0, 181, 10))
@@ -78,11 +78,12 @@ def rig_standing_height() -> float:
     return float(-world[:, 1].min() + 0.02)
 
 
-KEY_STEP = 10  # scripts/demo_scene.py keys the arms every 10 frames
+KEY_STEP = 10  # scripts/blender/demo_scene.py keys the arms every 10 frames
 
 
 def _gesture(t: float) -> dict:
-    """The arm gesture of scripts/demo_scene.py at time t: (angle, Blender axis) per joint."""
+    """The arm gesture of scripts/blender/demo_scene.py at time t: (angle, Blender axis) per
+    joint."""
     rise = min(1.0, t / 1.5)
     lower = math.radians(70) * (1.0 - rise) - math.radians(25) * rise
     wave = math.radians(35) * math.sin(2 * math.pi * t / 1.3) * rise
@@ -113,7 +114,7 @@ def _clamped_hermite(keys: np.ndarray, step: int, frames: int) -> np.ndarray:
 
 def demo_arm_clip(frames: int, fps: float) -> "dancelm_native.Clip":
     """The demo scene's body: everything at rest but the arms, which rise from the sides
-    and wave as scripts/demo_scene.py keys them (every KEY_STEP frames, in between as
+    and wave as scripts/blender/demo_scene.py keys them (every KEY_STEP frames, in between as
     Blender interpolates the keyed quaternions). demo_scene.py gives each rotation about an
     axis u of Blender's armature space (Z up, facing -Y); in SMPL space that is the same
     angle about A u, A = blender_to_smpl_axes()."""

@@ -1,78 +1,29 @@
-"""Prepares a training corpus: motion files -> Clips -> native token ids on disk.
+"""Data preparation: motion files -> Clips -> native token ids in a corpus folder
+(dancelm_tools.corpus). The command is scripts/prepare_data.py, whose help describes the
+sources, splits, categories, trimming and augmentation; docs/TRAINING.md has the details.
 
-    prepare_data.py --out CORPUS [--amass DIR]... [--aist DIR]... [--aist-splits DIR]
-                    [--bvh-manifest TSV]... [--bvh-dir DIR] [--val-files 60_13,61_13]
-                    [--test-files STEM,...] [--no-trim] [--trim-keep-still 0.5]
-                    [--all-phases] [--mirror] [--fps 30] [--bins 256] [--joints a,b,...]
-                    [--max-frames 2000] [--min-seconds 1] [--percentile 0.1] [--strict]
-
-Sources, any mix:
-- AMASS folders (`<root>/<SubDataset>/.../*.npz`): split by sub-dataset with the HuMoR
-  splits; `shape.npz` files (betas only) are skipped.
-- AIST++ motion folders (`*.pkl`): the official splits (crossmodal_train/val/test.txt,
-  ignore_list.txt, read from --aist-splits, default the motion folder itself); the val list
-  falls back to the test list (AIST++ publishes the same 20 names for both). Dancer, genre
-  and music tokens come from the names.
-- BVH sets described by a manifest (tab-separated, header row, columns `file`, `dancer`,
-  `genre`, optional `category`, optional `fps` or `fps_override` (empty = the file's own
-  frame rate), optional `split`, optional `convention`, optional `music`). Files are found
-  beside the manifest in a folder named like its stem before `_manifest` (cmu_manifest.tsv
-  -> cmu/), or in --bvh-dir. `--val-files` (`--test-files`) puts files whose name starts
-  with one of the given stems into val (test).
-
-Categories: every clip has a `category` (walk, run, jump, climb, sports, martial_arts, misc,
-dance, or none when unknown): a manifest's `category` column (a manifest without one holds
-dance takes), dance for AIST++, none for AMASS. The genre token of a non-dance take is its
-category; dance takes keep their style (salsa, modern, ...). Dancer `unknown` becomes none.
-
-Trimming (on unless --no-trim; the rule is in trimming.py): leading and trailing T-pose,
-jump and still frames are cut, keeping --trim-keep-still seconds of stillness next to the
-motion. Augmentation of the train split only (val and test takes never are):
---all-phases makes one clip per subsampling phase (120 -> 30 fps: 4, phase p starting at
-input frame p), --mirror adds the left-right mirror image of each (native mirror_clip).
-
-Every clip is resampled to the tokenizer's fps; clips shorter than --min-seconds are
-dropped and clips longer than --max-frames are cut into parts. The tokenizer's per-channel
-ranges are fitted on the train split only (native fit_spec); every token is made by the
-native tokenizer.
-
-The corpus folder (docs/FORMAT.md, "Corpus"):
-    tokens.u16      every clip's sequence (BOS, conditions, frames with separators), uint16,
-                    back to back: numpy.memmap(path, dtype='<u2', mode='r')
-    index.json      format, version, tokenizer facts, clips [{name, take, source_file,
-                    source, split, category, conditions, augmentation, trim, frames, part,
-                    offset, length, quantization}], skipped [{file, reason}], sources,
-                    frames_by_category, created
-    tokenizer.json  the fitted tokenizer spec
-
-Names to import: prepare_corpus, load_corpus, Corpus, HUMOR_SPLITS, read_manifest,
-DataError.
+Names to import: prepare_corpus, HUMOR_SPLITS, read_manifest (Corpus, load_corpus and
+DataError are in dancelm_tools.corpus).
 """
 from __future__ import annotations
 
-import argparse
 import collections
 import csv
 import datetime
 import json
 import os
 import re
-import sys
-import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
 import dancelm_native
-from motion_readers import MotionFileError, parse_aist_name, read_aist_pickle, read_amass_npz
-from trimming import KEEP_STILL, trim_range
+from dancelm_tools.corpus import (CORPUS_FORMAT, CORPUS_VERSION, INDEX_FILE, SPEC_FILE, SPLITS,
+                                  TOKENS_FILE, DataError, write_corpus_files)
+from dancelm_tools.motion_readers import (MotionFileError, parse_aist_name, read_aist_pickle,
+                                          read_amass_npz)
+from dancelm_tools.trimming import KEEP_STILL, trim_range
 
-CORPUS_FORMAT = "dancelm-corpus"
-CORPUS_VERSION = 1
-TOKENS_FILE = "tokens.u16"
-INDEX_FILE = "index.json"
-SPEC_FILE = "tokenizer.json"
-SPLITS = ("train", "val", "test")
 # What a manifest's `category` column may say (../shared/data/README.md); `none`: unknown.
 CATEGORIES = ("walk", "run", "jump", "climb", "sports", "martial_arts", "misc", "dance", "none")
 # CMU take ids: subject_trial at the start of a file's stem (05_20_cgspeed-mb -> 05_20).
@@ -85,10 +36,6 @@ HUMOR_SPLITS = {
     "val": ["MPI_HDM05", "SFU", "MPI_mosh"],
     "test": ["Transitions_mocap", "HumanEva"],
 }
-
-
-class DataError(ValueError):
-    """Bad data-preparation input; the message names the file."""
 
 
 @dataclass
@@ -431,7 +378,8 @@ def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Pr
         spec["joints"] = sorted(set(joints), key=order.index)
         default = {c["name"]: c for c in spec["channels"]}
         spec["channels"] = [default.get(n, {"name": n, "lo": -np.pi, "hi": np.pi})
-                            for n in _channel_names(spec)]
+                            for n in dancelm_native.channel_names(spec["joints"],
+                                                                 spec.get("root_channels", True))]
     values = {group: set() for group in spec["conditions"]}
     for p in prepared:
         for group, value in p.item.conditions.items():
@@ -440,47 +388,6 @@ def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Pr
             values[group].add(value)
     spec["conditions"] = {g: ["none"] + sorted(v - {"none"}) for g, v in values.items()}
     return json.dumps(spec)
-
-
-def _stage(path: str, write) -> str:
-    """Writes a file's new content in full under a temporary name beside `path`; returns
-    that name. A failed write (a full disk) is a DataError naming the file."""
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a corpus is meant to be shared
-    except BaseException as e:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(e, OSError):
-            raise DataError(f"{path}: cannot write: {e.strerror or e}") from None
-        raise
-    return tmp
-
-
-def _write_corpus_files(out_dir: str, files: dict) -> None:
-    """Replaces the corpus files (name -> writer) all or nothing, the index last.
-
-    Every file is first written in full under a temporary name; only then is the old index
-    removed and the files moved into place. A run killed while writing leaves the previous
-    corpus as it was; one killed in the instant of the moves leaves no index (Corpus then
-    refuses the folder), never an index beside tokens it does not describe."""
-    staged = {}
-    try:
-        for name, write in files.items():
-            staged[name] = _stage(os.path.join(out_dir, name), write)
-        index = os.path.join(out_dir, INDEX_FILE)
-        if os.path.exists(index):
-            os.unlink(index)
-        for name in sorted(staged, key=lambda n: n == INDEX_FILE):
-            os.replace(staged.pop(name), os.path.join(out_dir, name))
-    except BaseException:
-        for tmp in staged.values():
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        raise
 
 
 def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifests=(),
@@ -571,13 +478,14 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
                     "aist": [os.path.abspath(p) for p in aist],
                     "bvh_manifests": [os.path.abspath(p) for p in manifests],
                     "val_files": list(val_files), "test_files": list(test_files)},
-        "trim": {"enabled": bool(trim), "keep_still_s": keep_still, "rule": "scripts/trimming.py"},
+        "trim": {"enabled": bool(trim), "keep_still_s": keep_still,
+                 "rule": "scripts/dancelm_tools/trimming.py"},
         "augmentation": {"all_phases": bool(all_phases), "mirror": bool(mirror),
                          "splits": ["train"]},
         "fit": {"split": "train", "percentile": percentile, "clips": len(train)},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
-    _write_corpus_files(out_dir, {
+    write_corpus_files(out_dir, {
         TOKENS_FILE: lambda f: f.write(tokens.astype("<u2").tobytes()),
         SPEC_FILE: lambda f: f.write(spec_json.encode()),
         INDEX_FILE: lambda f: f.write(json.dumps(index, indent=1).encode()),
@@ -614,112 +522,3 @@ def category_table(by_category: dict, fps: float) -> str:
     return "\n".join(lines)
 
 
-def _channel_names(spec: dict) -> list[str]:
-    names = ["root.heading_delta", "root.forward", "root.sideways", "root.height"] \
-        if spec.get("root_channels", True) else []
-    for j in spec["joints"]:
-        names += [f"{j}.x", f"{j}.y", f"{j}.z"]
-    return names
-
-
-# ----------------------------------------------------------------------------- reading back
-
-class Corpus:
-    """A prepared corpus: tokens memory-mapped, the index, and the native tokenizer."""
-
-    def __init__(self, folder: str):
-        self.folder = folder
-        index_path = os.path.join(folder, INDEX_FILE)
-        try:
-            with open(index_path, encoding="utf-8") as f:
-                self.index = json.load(f)
-        except OSError as e:
-            raise DataError(f"{index_path}: cannot read the corpus index: "
-                            f"{e.strerror or e}") from None
-        except json.JSONDecodeError as e:
-            raise DataError(f"{index_path}: not valid JSON: {e}") from None
-        if self.index.get("format") != CORPUS_FORMAT:
-            raise DataError(f"{index_path}: not a dancelm corpus index")
-        with open(os.path.join(folder, self.index["tokenizer_file"]), encoding="utf-8") as f:
-            self.spec_json = f.read()
-        self.tokenizer = dancelm_native.Tokenizer(self.spec_json)
-        tokens_path = os.path.join(folder, self.index["tokens_file"])
-        expected = self.index["total_tokens"] * 2
-        if os.path.getsize(tokens_path) != expected:
-            raise DataError(f"{tokens_path}: {os.path.getsize(tokens_path)} bytes, the index "
-                            f"says {expected}")
-        self.tokens = (np.memmap(tokens_path, dtype="<u2", mode="r") if expected
-                       else np.zeros(0, np.uint16))
-        self.clips = self.index["clips"]
-
-    def split(self, name: str) -> list[dict]:
-        return [c for c in self.clips if c["split"] == name]
-
-    def sequence(self, clip: dict) -> np.ndarray:
-        """The clip's whole token sequence (int64)."""
-        return np.asarray(self.tokens[clip["offset"]: clip["offset"] + clip["length"]],
-                          dtype=np.int64)
-
-    def frame_bins(self, clip: dict) -> np.ndarray:
-        """(frames, channels) bin ids of a clip."""
-        seq = self.sequence(clip)[self.tokenizer.prefix_length:]
-        tpf = self.tokenizer.tokens_per_frame
-        return seq[: clip["frames"] * tpf].reshape(clip["frames"], tpf)[:, :-1]
-
-
-def load_corpus(folder: str) -> Corpus:
-    return Corpus(folder)
-
-
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog="\n".join(__doc__.splitlines()[1:]))
-    p.add_argument("--out", required=True, help="corpus folder to write")
-    p.add_argument("--amass", action="append", default=[], help="AMASS root folder")
-    p.add_argument("--aist", action="append", default=[], help="AIST++ motions folder")
-    p.add_argument("--aist-splits", help="folder with crossmodal_*.txt and ignore_list.txt")
-    p.add_argument("--bvh-manifest", action="append", default=[], help="BVH manifest (.tsv)")
-    p.add_argument("--bvh-dir", help="folder of the manifest's BVH files")
-    p.add_argument("--val-files", default="", help="comma-separated BVH stems for val")
-    p.add_argument("--test-files", default="", help="comma-separated BVH stems for test")
-    p.add_argument("--no-trim", action="store_true",
-                   help="keep every frame (default: cut T-pose, jump and still ends)")
-    p.add_argument("--trim-keep-still", type=float, default=KEEP_STILL,
-                   help="seconds of stillness kept next to the motion when trimming")
-    p.add_argument("--all-phases", action="store_true",
-                   help="train: one clip per subsampling phase (120 -> 30 fps: 4)")
-    p.add_argument("--mirror", action="store_true",
-                   help="train: add the left-right mirror image of every clip")
-    p.add_argument("--fps", type=float, default=30.0)
-    p.add_argument("--bins", type=int, default=256)
-    p.add_argument("--joints", help="comma-separated SMPL joints (default: the paper's 13)")
-    p.add_argument("--max-frames", type=int, default=2000)
-    p.add_argument("--min-seconds", type=float, default=1.0)
-    p.add_argument("--percentile", type=float, default=0.1)
-    p.add_argument("--strict", action="store_true", help="stop at the first unreadable file")
-    p.add_argument("--no-progress", action="store_true")
-    args = p.parse_args(argv)
-    try:
-        prepare_corpus(
-            args.out, amass=args.amass, aist=args.aist, aist_splits=args.aist_splits,
-            manifests=args.bvh_manifest, bvh_dir=args.bvh_dir,
-            val_files=[s for s in args.val_files.split(",") if s],
-            test_files=[s for s in args.test_files.split(",") if s],
-            trim=not args.no_trim, keep_still=args.trim_keep_still,
-            all_phases=args.all_phases, mirror=args.mirror, fps=args.fps, bins=args.bins,
-            joints=[j for j in (args.joints or "").split(",") if j] or None,
-            max_frames=args.max_frames, min_seconds=args.min_seconds,
-            percentile=args.percentile, strict=args.strict, progress=not args.no_progress,
-            log=lambda s: print(s, file=sys.stderr))
-    except (DataError, MotionFileError) as e:
-        print(f"prepare_data: {e}", file=sys.stderr)
-        return 2
-    except ValueError as e:  # from the native module (bad spec, bad clip)
-        print(f"prepare_data: {e}", file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,4 +1,4 @@
-"""Bits per frame of token sequences under the PyTorch model (scripts/model.py).
+"""Bits per frame of token sequences under the PyTorch model (model.py).
 
 Two ways to cut a long sequence into windows:
 - `sliding_token_bits`: exactly the native scorer's rule (native/core/context_window.h):
@@ -13,7 +13,7 @@ Both score every token after the conditioning prefix (each frame's channels and 
 separator) with the full softmax, in bits. Names to import: window_capacity, sliding_token_bits,
 block_token_bits, with_conditions, per_channel_bits, bits_report, sequence_token_bits.
 
-The frame-level model (scripts/frame_model.py) is scored by `sequence_token_bits` through
+The frame-level model (frame_model.py) is scored by `sequence_token_bits` through
 frame_training's frame-window versions of the same two rules; it pays nothing for
 separators (they are implied), so their slot holds zeros.
 """
@@ -127,9 +127,9 @@ def sequence_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="c
                         sliding: bool = True, max_frames: int | None = None) -> np.ndarray:
     """Bits of every token after the prefix (frames * tpf, separators included) under
     either architecture: the flat GPT or the frame-level model."""
-    from frame_model import FrameLM
+    from dancelm_tools.frame_model import FrameLM
     if isinstance(model, FrameLM):
-        from frame_training import frame_block_bits, frame_sliding_bits
+        from dancelm_tools.frame_training import frame_block_bits, frame_sliding_bits
         channels = tpf - 1
         if sliding:
             bits = frame_sliding_bits(model, seq, prefix, channels)

@@ -13,7 +13,6 @@ Standard library only: batch.py runs with whatever Python a farm worker has.
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import os
 import re
@@ -21,13 +20,16 @@ import struct
 import sys
 from dataclasses import asdict, dataclass, field
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from dancelm_tools import REPO
 
 # Field -> what it holds. Order is the order of docs/FORMAT.md and of a CSV header.
 FIELDS = ("shot", "blend", "armature", "prompt_start", "prompt_end", "frames", "controlled",
           "dancer", "genre", "music", "seed", "variations", "temperature", "top_p", "top_k",
           "rig_preset", "model", "out", "bvh", "preview", "preview_size")
 REQUIRED = ("shot", "blend", "armature", "frames")
+# The fields that set a conditioning group: dancelm_native.CONDITION_GROUPS without "source"
+# (the corpus a take came from, not a choice for a shot). Written out because batch.py runs
+# without the native module; tests/python/test_shot_list.py checks that the two agree.
 CONDITION_FIELDS = ("dancer", "genre", "music")
 SHOT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 
@@ -302,16 +304,23 @@ def model_vocabulary(path: str) -> tuple:
     return _vocabulary_cache[key]
 
 
-def smpl_joint_names() -> tuple:
-    """The SMPL joint names, from the add-on's rig_map (one list for the whole project).
-    rig_map is plain Python; it is loaded from its file, without Blender."""
-    name = "_dancelm_rig_map"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, os.path.join(REPO, "addon", "dancelm", "rig_map.py"))
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name].SMPL_JOINTS
+def smpl_joint_names() -> tuple | None:
+    """The SMPL joint names, from the native module (one list for the whole project): as
+    imported, else from this checkout's build folder ($DANCELM_BUILD_DIR, default build/).
+    None where there is none (a farm worker's own python3 may have no native module): the
+    controlled joints are then checked against the model's joints only, and by generate.py."""
+    try:
+        import dancelm_native
+    except ImportError:
+        build = os.environ.get("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))
+        if not os.path.isdir(build) or build in sys.path:
+            return None
+        sys.path.append(build)
+        try:
+            import dancelm_native
+        except ImportError:
+            return None
+    return tuple(dancelm_native.smpl_joint_names())
 
 
 # --- the whole list ------------------------------------------------------------------------
@@ -383,8 +392,8 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
         row.field_lines.setdefault("model", row.line)
     if v.get("model"):
         _check_against_model(v, where, problems)
-    if "controlled" in v:
-        joints = smpl_joint_names()
+    joints = smpl_joint_names()
+    if "controlled" in v and joints is not None:
         for j in v["controlled"]:
             if j != "root" and j not in joints:
                 problems.append(f"{where('controlled')}: '{j}' is not an SMPL joint (or 'root')")
@@ -412,8 +421,9 @@ def _check_against_model(v: dict, where, problems: list) -> None:
         if value and value not in conditions.get(group, ["none"]):
             problems.append(f"{where(group)}: unknown {group} '{value}' for model {model} "
                             f"(known: {', '.join(conditions.get(group, ['none']))})")
+    smpl = smpl_joint_names()  # an unknown joint is reported as not SMPL, where that is known
     for j in v.get("controlled", []):
-        if j != "root" and j in smpl_joint_names() and j not in joints:
+        if j != "root" and j not in joints and (smpl is None or j in smpl):
             problems.append(f"{where('controlled')}: '{j}' is not a joint model {model} generates "
                             f"(controllable: root, {', '.join(joints)})")
 

@@ -1,10 +1,11 @@
-"""One shot of a batch: its per-shot command (scripts/generate.py in its own Blender
+"""One shot of a batch: its per-shot command (scripts/blender/generate.py in its own Blender
 process), whether its outputs are already up to date, its log, and its done record.
 
 The per-shot command is the documented headless path:
-    blender --background SCENE.blend --python-exit-code 1 --python scripts/generate.py -- FLAGS
+    blender --background SCENE.blend --python-exit-code 1 --python scripts/blender/generate.py \
+        -- FLAGS
 or, with a Python that has the bpy module (its name starts with "python"):
-    PYTHON scripts/generate.py --scene SCENE.blend FLAGS
+    PYTHON scripts/blender/generate.py --scene SCENE.blend FLAGS
 
 generate.py writes every output under a temporary name and renames them all at the end;
 after it succeeds, the shot's done record (<out>.done.json, written last, also under a
@@ -25,9 +26,10 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-from shot_list import REPO, Shot
+from dancelm_tools import REPO
+from dancelm_tools.shot_list import Shot
 
-GENERATE = os.path.join(REPO, "scripts", "generate.py")
+GENERATE = os.path.join(REPO, "scripts", "blender", "generate.py")
 RECORD_FORMAT = "dancelm-shot-record"
 
 

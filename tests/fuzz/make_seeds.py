@@ -11,7 +11,7 @@ made small (a few frames, a few kilobytes) so that the fuzzers run fast:
 - fuzz_model_file: tiny models (1-2 layers, 4 wide) that carry the bundled model's
   metadata (its tokenizer spec, conditioning and provenance), in F32, F16 and BF16, and the
   bundled model's own header without its data; frame-level models (format version 2,
-  `architecture` "frame") written by scripts/model_file.py as train.py exports them, with
+  `architecture` "frame") written by dancelm_tools.model_file as train.py exports them, with
   conditioning_labels: config frame-tiny in float32 and float16 storage (and its header
   alone), and frame-tiny narrowed to a few kilobytes (mixture head with the linear path,
   softmax head without it) so that most mutants stay small and fast;

@@ -11,8 +11,8 @@ import numpy as np
 import torch
 
 import dancelm_native as dn
-from frame_model import FrameLM, frame_config_for
-from model_file import write_model_file
+from dancelm_tools.frame_model import FrameLM, frame_config_for
+from dancelm_tools.model_file import write_model_file
 from model_testing import spec_json
 
 

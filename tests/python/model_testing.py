@@ -9,8 +9,8 @@ import math
 import torch
 
 import dancelm_native as dn
-from model import GPT, config_for
-from model_file import write_model_file
+from dancelm_tools.model import GPT, config_for
+from dancelm_tools.model_file import write_model_file
 
 
 def spec_json(conditions: dict | None = None) -> str:

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-import shot_run
-from shot_list import load_shot_list
+from dancelm_tools import shot_run
+from dancelm_tools.shot_list import load_shot_list
 
 REPO = Path(__file__).resolve().parents[2]
 BATCH = REPO / "scripts" / "batch.py"
@@ -103,7 +103,8 @@ def test_check_prints_each_shots_command_for_either_blender(tmp_path, shots_csv)
     python.symlink_to(sys.executable)
     done = run_batch(shots_csv, "--blender", python, "--check")
     two = done.stdout.splitlines()[2].split()
-    assert two[:5] == ["two:", str(python), str(REPO / "scripts" / "generate.py"), "--scene", str(tmp_path / "a.blend")]
+    assert two[:5] == ["two:", str(python), str(REPO / "scripts" / "blender" / "generate.py"),
+                       "--scene", str(tmp_path / "a.blend")]
     assert "--controlled" not in two and "--bvh" not in two
 
 

@@ -1,13 +1,13 @@
 """The optional model-file metadata key `conditioning_labels` (display names of conditioning
-values): written by scripts/model_file.py, read and checked by the native reader, returned
-by Model.info(); malformed labels are errors naming the file and the field."""
+values): written by scripts/dancelm_tools/model_file.py, read and checked by the native reader,
+returned by Model.info(); malformed labels are errors naming the file and the field."""
 import json
 import struct
 
 import pytest
 
 import dancelm_native as dn
-from model_file import write_model_file
+from dancelm_tools.model_file import write_model_file
 from model_testing import spec_json, spread_model
 
 SPEC = spec_json({"genre": ["salsa", "walk"], "dancer": ["cmu60"]})

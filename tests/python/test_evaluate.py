@@ -10,15 +10,16 @@ import numpy as np
 import pytest
 
 import dancelm_native as dn
-from controlled_first import controlled_mask
+from dancelm_tools.controlled_first import controlled_mask
 from corpus_fixtures import write_aist_folder
-from frame_model import controlled_first_order
+from dancelm_tools.frame_model import controlled_first_order
 from frame_model_testing import write_spread_frame_model
-from frame_training import frame_sliding_bits
-from make_model import make_model
-from model_file import read_model_file
-from plausibility import ARM_JOINTS
-from prepare_data import Corpus, prepare_corpus
+from dancelm_tools.frame_training import frame_sliding_bits
+from dancelm_tools.random_model import make_model
+from dancelm_tools.model_file import read_model_file
+from dancelm_tools.plausibility import ARM_JOINTS
+from dancelm_tools.corpus import Corpus
+from dancelm_tools.prepare import prepare_corpus
 
 FAST = ["--threads", "1", "--gen-seconds", "4", "--gen-variations", "1", "--long-seconds", "3",
         "--window-seconds", "2", "--plausibility-frames", "30", "--plausibility-seeds", "3"]
@@ -179,7 +180,7 @@ def test_steering_values_on_the_command_line(setup, repo_root, build_dir):
 
 def test_default_steering_values_have_a_train_window(setup):
     from argparse import Namespace
-    from evaluate import steering_values
+    from dancelm_tools.evaluation import steering_values
     root, _ = setup
     corpus = Corpus(str(root / "corpus"))
     clip_s = min(c["frames"] for c in corpus.split("train")) / corpus.tokenizer.fps

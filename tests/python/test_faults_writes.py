@@ -1,6 +1,6 @@
 """Faults that lose nothing: a process killed while it writes a BVH (`dancelm convert`), a
-model file (scripts/model_file.py, `train.py --export`) or a corpus (scripts/prepare_data.py),
-and a disk that is full.
+model file (scripts/dancelm_tools/model_file.py, `train.py --export`) or a corpus
+(scripts/prepare_data.py), and a disk that is full.
 
 Killed while writing: the kernel kills the writer at an exact byte. RLIMIT_FSIZE caps the
 size of any file the child writes, and with SIGXFSZ at its default action the write that
@@ -29,7 +29,8 @@ import pytest
 import dancelm_native as dn
 from conftest import BUILD_DIR, REPO_ROOT
 from corpus_fixtures import write_aist_folder
-from prepare_data import DataError, load_corpus, prepare_corpus
+from dancelm_tools.corpus import DataError, load_corpus
+from dancelm_tools.prepare import prepare_corpus
 
 SCRIPTS = REPO_ROOT / "scripts"
 # No .pyc writes in the children: a file-size limit must catch the write under test, not an
@@ -155,20 +156,20 @@ def test_convert_on_a_full_disk_names_the_file_and_keeps_the_previous_bvh(tmp_pa
     assert run.stdout.split("intact\n")[1].split() == ["out.bvh"]
 
 
-# --- model files: scripts/model_file.py and train.py --export ---------------------------------
+# --- model files: scripts/dancelm_tools/model_file.py and train.py --export -----------------
 
 # Python ignores SIGXFSZ from its start (write errors become EFBIG): a child that is to be
 # killed at the limit puts the default action back itself.
 WRITE_MODEL = """
     import signal, sys
-    from make_model import make_model
+    from dancelm_tools.random_model import make_model
     signal.signal(signal.SIGXFSZ, signal.SIG_DFL)
     make_model("tiny", 1, sys.argv[1])
 """
 WRITE_MODEL_REPORTING = """
     import sys
-    from make_model import make_model
-    from model_file import ModelWriteError
+    from dancelm_tools.random_model import make_model
+    from dancelm_tools.model_file import ModelWriteError
     try:
         make_model("tiny", 1, sys.argv[1])
     except ModelWriteError as e:
@@ -223,8 +224,9 @@ def small_corpus(tmp_path_factory):
 
 EXPORT_KILLED = """
     import resource, signal, sys
-    import train
-    real_write = train.write_model_file
+    import train  # scripts/train.py, the command
+    from dancelm_tools import training
+    real_write = training.write_model_file
 
     def write_then_die(*args, **kwargs):  # the limit starts at the export, after the checkpoint
         limit = int(sys.argv[1])
@@ -232,7 +234,7 @@ EXPORT_KILLED = """
         signal.signal(signal.SIGXFSZ, signal.SIG_DFL)
         real_write(*args, **kwargs)
 
-    train.write_model_file = write_then_die
+    training.write_model_file = write_then_die
     sys.exit(train.main(sys.argv[2:]))
 """
 
@@ -272,8 +274,8 @@ def test_model_file_on_a_full_disk_names_the_file(tmp_path, previous_model, tiny
 
 
 def test_train_reports_a_failed_export_in_one_line(monkeypatch, capsys):
-    import train
-    from model_file import ModelWriteError
+    import train  # scripts/train.py, the command
+    from dancelm_tools.model_file import ModelWriteError
 
     def export_fails(args):
         raise ModelWriteError("/full/model.safetensors: cannot write the model file: No space left on device")
@@ -288,7 +290,7 @@ def test_train_reports_a_failed_export_in_one_line(monkeypatch, capsys):
 
 PREPARE_KILLED = """
     import os, resource, signal, sys
-    from prepare_data import prepare_corpus
+    from dancelm_tools.prepare import prepare_corpus
     aist, out, replace_to_die_at, byte_limit = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
     real_replace, calls = os.replace, []
 

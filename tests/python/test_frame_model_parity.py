@@ -12,7 +12,7 @@ import pytest
 import torch
 
 import dancelm_native as dn
-from frame_model import controlled_first_order
+from dancelm_tools.frame_model import controlled_first_order
 from frame_model_testing import history_of, smooth_bins, write_spread_frame_model
 
 CASES = [("frame-tiny", 0, {}), ("frame-tiny", 1, {"softmax": True}),

@@ -14,8 +14,8 @@ import torch
 from safetensors.torch import load_file, save_file
 
 import dancelm_native as dn
-from frame_model import controlled_first_order
-from frame_training import frame_sliding_bits
+from dancelm_tools.frame_model import controlled_first_order
+from dancelm_tools.frame_training import frame_sliding_bits
 from frame_model_testing import write_spread_frame_model
 from model_testing import spec_json, write_spread_model
 

@@ -1,12 +1,13 @@
-"""Genre steering (scripts/genre_steering.py): the classifier separates self-made styles,
-scores real windows standing in for generated ones, and cross-validates on train."""
+"""Genre steering (scripts/dancelm_tools/genre_steering.py): the classifier separates self-made
+styles, scores real windows standing in for generated ones, and cross-validates on train."""
 import numpy as np
 import pytest
 
 from corpus_fixtures import write_aist_folder
-from genre_steering import real_windows, steering_report
-from motion_stats import NearestCentroid, ShrinkageLDA, steering_features, take_of
-from prepare_data import Corpus, prepare_corpus
+from dancelm_tools.genre_steering import real_windows, steering_report
+from dancelm_tools.motion_stats import NearestCentroid, ShrinkageLDA, steering_features, take_of
+from dancelm_tools.corpus import Corpus
+from dancelm_tools.prepare import prepare_corpus
 
 
 @pytest.fixture(scope="module")

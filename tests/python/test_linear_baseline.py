@@ -1,15 +1,16 @@
-"""The linear autoregressive baseline (scripts/linear_baseline.py): discretised Laplace masses
-by hand, coefficients and bits against a direct numpy reference, probabilities that sum to
-1, and a win over the previous-frame baseline on smooth self-made motion."""
+"""The linear autoregressive baseline (scripts/dancelm_tools/linear_baseline.py): discretised
+Laplace masses by hand, coefficients and bits against a direct numpy reference, probabilities
+that sum to 1, and a win over the previous-frame baseline on smooth self-made motion."""
 import math
 
 import numpy as np
 import pytest
 
 from corpus_fixtures import write_aist_folder
-from evaluate import PreviousFrame, baseline_bits, fit_marginal
-from linear_baseline import LinearBaseline, dequantize, laplace_log2_mass
-from prepare_data import Corpus, prepare_corpus
+from dancelm_tools.evaluation import PreviousFrame, baseline_bits, fit_marginal
+from dancelm_tools.linear_baseline import LinearBaseline, dequantize, laplace_log2_mass
+from dancelm_tools.corpus import Corpus
+from dancelm_tools.prepare import prepare_corpus
 
 
 @pytest.fixture(scope="module")

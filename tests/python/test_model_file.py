@@ -1,5 +1,6 @@
-"""The model file: written by the safetensors package, read by the project's own C++ reader
-(and by scripts/model_file.py); every kind of bad file is an error naming file and problem."""
+"""The model file: written by the safetensors package, read by the project's own C++ reader (and
+by scripts/dancelm_tools/model_file.py); every kind of bad file is an error naming file and
+problem."""
 import json
 import struct
 
@@ -9,7 +10,8 @@ import torch
 from safetensors.torch import load_file, save_file
 
 import dancelm_native as dn
-from model_file import FORMAT_VERSION, read_metadata, read_model_file, write_model_file
+from dancelm_tools.model_file import (FORMAT_VERSION, read_metadata, read_model_file,
+                                      write_model_file)
 from model_testing import spec_json, spread_model
 
 

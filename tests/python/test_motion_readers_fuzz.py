@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
-from motion_readers import MotionFileError, read_aist_pickle, read_amass_npz
+from dancelm_tools.motion_readers import MotionFileError, read_aist_pickle, read_amass_npz
 
 EXAMPLES = int(os.environ.get("DANCELM_FUZZ_EXAMPLES", "150"))
 PHASES = [Phase.explicit, Phase.generate] + ([Phase.shrink] if os.environ.get("DANCELM_FUZZ_SHRINK") else [])

@@ -1,15 +1,15 @@
-"""Plausibility figures (scripts/plausibility.py, scripts/motion_stats.py) on self-made clips
-with known answers: floating, knee flexion, foot skating, joint speed, freezing, and the
-demo's arm gesture."""
+"""Plausibility figures (scripts/dancelm_tools/plausibility.py,
+scripts/dancelm_tools/motion_stats.py) on self-made clips with known answers: floating, knee
+flexion, foot skating, joint speed, freezing, and the demo's arm gesture."""
 import math
 
 import numpy as np
 import pytest
 
 import dancelm_native as dn
-from motion_stats import knee_flexion
-from plausibility import (ARM_JOINTS, data_figures, demo_arm_clip, motion_figures,
-                          rig_standing_height, summarise)
+from dancelm_tools.motion_stats import knee_flexion
+from dancelm_tools.plausibility import (ARM_JOINTS, data_figures, demo_arm_clip, motion_figures,
+                                        rig_standing_height, summarise)
 
 NAMES = dn.smpl_joint_names()
 FPS = 30.0

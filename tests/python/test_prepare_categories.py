@@ -8,8 +8,10 @@ import pytest
 
 import dancelm_native as dn
 from motion_fixtures import idle_ended_take
-from prepare_data import Corpus, DataError, main, prepare_corpus
-from trimming import trim_range
+from dancelm_tools.corpus import Corpus, DataError
+from dancelm_tools.prepare import prepare_corpus
+from prepare_data import main
+from dancelm_tools.trimming import trim_range
 
 # Self-made takes named like CMU's (subject_trial): file -> (dancer, genre, category).
 TAKES = {

@@ -1,5 +1,5 @@
-"""The shot list (scripts/shot_list.py, docs/FORMAT.md "Shot list"): .csv and .json read
-alike, paths resolved, every bad row reported with its line and field, checked against
+"""The shot list (scripts/dancelm_tools/shot_list.py, docs/FORMAT.md "Shot list"): .csv and
+.json read alike, paths resolved, every bad row reported with its line and field, checked against
 the model's vocabulary when the row names a model."""
 from __future__ import annotations
 
@@ -10,14 +10,15 @@ import sys
 
 import pytest
 
-from shot_list import FIELDS, ShotListError, load_shot_list
+from conftest import REPO_ROOT
+from dancelm_tools.shot_list import FIELDS, ShotListError, load_shot_list, model_vocabulary
 
 
 @pytest.fixture(scope="module")
 def model(tmp_path_factory):
     """A tiny random model whose vocabulary has genres and dancers (scripts/make_model.py)."""
     import dancelm_native as dn
-    from make_model import make_model
+    from dancelm_tools.random_model import make_model
 
     spec = json.loads(dn.default_spec_json())
     spec["conditions"] = {"dancer": ["none", "d01"], "genre": ["none", "salsa", "hiphop"],
@@ -192,3 +193,29 @@ def test_other_formats_and_empty_lists_refused(tmp_path, model):
     assert problems_of(write(tmp_path, "shots.txt", "x", model))[0].endswith("a shot list is a .json or .csv file")
     assert problems_of(write(tmp_path, "shots.json", "[]", model)) == ["shots.json: no shots in it"]
     assert problems_of(write(tmp_path, "shots.csv", "# nothing\n", model))[0].startswith("shots.csv: no header row")
+
+
+def test_condition_fields_are_the_native_groups_a_shot_chooses():
+    import dancelm_native as dn
+    from dancelm_tools.shot_list import CONDITION_FIELDS
+
+    assert CONDITION_FIELDS == tuple(g for g in dn.CONDITION_GROUPS if g != "source")
+    assert set(CONDITION_FIELDS) <= set(FIELDS)
+
+
+def test_without_the_native_module_joints_are_checked_against_the_model(tmp_path, scene, model):
+    """batch.py on a farm worker's own python3: no dancelm_native to import, none built."""
+    shots = write(tmp_path, "shots.csv", "shot,blend,armature,frames,controlled\n"
+                  "x,scenes/a.blend,A,5,left_elbw\n", model)
+    code = ("import sys; from dancelm_tools.shot_list import ShotListError, load_shot_list\n"
+            "try:\n    load_shot_list(sys.argv[1], None, sys.argv[2])\n"
+            "except ShotListError as e:\n    print('\\n'.join(e.problems))\n")
+    env = {"PATH": os.environ["PATH"], "DANCELM_BUILD_DIR": str(tmp_path / "no-build"),
+           "PYTHONPATH": str(REPO_ROOT / "scripts")}
+    done = subprocess.run([sys.executable, "-c", code, str(shots), str(model)], env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines() == [
+        "shots.csv, line 2, field 'controlled': 'left_elbw' is not a joint model "
+        f"tiny.safetensors generates (controllable: root, "
+        f"{', '.join(model_vocabulary(str(model))[0])})"]

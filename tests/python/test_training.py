@@ -10,12 +10,14 @@ import torch
 
 import dancelm_native as dn
 from corpus_fixtures import write_aist_folder
-from model import GPT, config_for
-from model_file import read_metadata, read_model_file
-from motion_readers import read_aist_pickle
-from prepare_data import Corpus, prepare_corpus
-from scoring import sliding_token_bits
-from train import parse_args, train, validate
+from dancelm_tools.model import GPT, config_for
+from dancelm_tools.model_file import read_metadata, read_model_file
+from dancelm_tools.motion_readers import read_aist_pickle
+from dancelm_tools.corpus import Corpus
+from dancelm_tools.prepare import prepare_corpus
+from dancelm_tools.scoring import sliding_token_bits
+from dancelm_tools.training import train, validate
+from train import parse_args
 
 TINY = ["--config", "tiny", "--batch", "8", "--lr", "5e-3", "--dropout", "0.0",
         "--warmup-fraction", "0.1", "--threads", "2", "--no-progress"]
@@ -148,7 +150,7 @@ def test_evaluate_reports_baselines_and_generation(trained, corpus_dir, repo_roo
 
 
 def test_evaluate_refuses_a_model_of_another_tokenizer(corpus_dir, repo_root, build_dir, tmp_path):
-    from make_model import make_model
+    from dancelm_tools.random_model import make_model
     make_model("tiny", 0, str(tmp_path / "default.safetensors"))  # the default, unfitted spec
     r = subprocess.run([sys.executable, str(repo_root / "scripts" / "evaluate.py"),
                         str(tmp_path / "default.safetensors"), str(corpus_dir), "--no-generate"],
@@ -177,7 +179,7 @@ def trained_frame(corpus_dir, tmp_path_factory):
 
 
 def test_frame_training_starts_at_the_linear_fit_and_improves_on_it(trained_frame, corpus_dir):
-    from frame_model import FrameLM, fit_linear_paths, frame_config_for
+    from dancelm_tools.frame_model import FrameLM, fit_linear_paths, frame_config_for
     run, result = trained_frame
     corpus = Corpus(str(corpus_dir))
     tok = corpus.tokenizer
@@ -195,7 +197,7 @@ def test_frame_training_starts_at_the_linear_fit_and_improves_on_it(trained_fram
 
 
 def test_exported_frame_model_scores_the_same_natively(trained_frame, corpus_dir):
-    from frame_training import frame_sliding_bits
+    from dancelm_tools.frame_training import frame_sliding_bits
     run, result = trained_frame
     path = str(run / "frame.safetensors")
     meta = read_metadata(path)
@@ -236,7 +238,7 @@ def test_a_bad_labels_file_fails_before_training(corpus_dir, tmp_path, repo_root
 
 
 def test_balanced_weights_share_windows_equally_among_genres():
-    from train import balanced_weights
+    from dancelm_tools.training import balanced_weights
     clips = [{"frames": 900, "conditions": {"genre": "salsa"}},
              {"frames": 100, "conditions": {"genre": "salsa"}},
              {"frames": 50, "conditions": {"genre": "walk"}}]
@@ -247,8 +249,8 @@ def test_balanced_weights_share_windows_equally_among_genres():
 
 
 def test_init_from_starts_at_the_trained_weights(trained_frame, corpus_dir, tmp_path):
-    from frame_model import FrameLM, frame_config_for
-    from train import init_weights
+    from dancelm_tools.frame_model import FrameLM, frame_config_for
+    from dancelm_tools.training import init_weights
     run, _ = trained_frame
     tok = Corpus(str(corpus_dir)).tokenizer
     cfg = frame_config_for("frame-tiny", tok.vocab_size, tok.channels, tok.bins, tok.prefix_length)

@@ -1,11 +1,12 @@
-"""Trimming of T-pose, jump and still ends (scripts/trimming.py): a self-made take is cut
-where the rule says, and real takes lose only their idle ends."""
+"""Trimming of T-pose, jump and still ends (scripts/dancelm_tools/trimming.py): a self-made take
+is cut where the rule says, and real takes lose only their idle ends."""
 import numpy as np
 import pytest
 
 import dancelm_native as dn
 from motion_fixtures import dance_pose, idle_ended_take, standing_pose
-from trimming import STILL_EXTENT, jump_frames, still_stretch, tpose_frames, trim_range
+from dancelm_tools.trimming import (STILL_EXTENT, jump_frames, still_stretch, tpose_frames,
+                                    trim_range)
 
 FPS = 120.0
 

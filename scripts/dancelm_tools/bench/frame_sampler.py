@@ -1,49 +1,24 @@
-"""Speed of the native frame-level model against the flat GPT of about the same parameter
-count, in the same run and on the same threads: generated frames/s at batch 1 and 4,
-prefill frames/s (the prompt through the temporal transformer), the cost of a window slide
-(the refill of the kept frames), scoring frames/s, peak memory. Prints one JSON line per
-case, then a summary line with the issue's targets. Each case runs in a fresh process and
-reports the median of --repeats runs (wall clock, and per CPU-second of the process).
-
-    bench_frame_sampler.py [--config frame-demo|frame-paper|frame-tiny] [--threads 1]
-                           [--frames 240] [--flat-frames 12] [--repeats 3] [--json]
-                           [--model FILE]
-
-Without --model the weights are random (make_model.py): speed does not depend on them.
-`scripts/bench_sampler.py --config frame-demo` runs this script.
+"""The native frame-level model against the flat GPT of about the same size, in the same run
+and on the same threads: the logic behind scripts/bench_frame_sampler.py, whose help says
+what it measures. worker() measures one case (in its own process); run() drives them.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import statistics
-import subprocess
-import sys
 import tempfile
-import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+from dancelm_tools.bench.process import peak_rss_bytes, rss_bytes, run_worker, timed
+
 FLAT_OF = {"frame-tiny": "tiny", "frame-demo": "demo", "frame-paper": "paper"}
 TARGETS = {"frame-demo": {"sample_frames_per_s_batch1": 150, "prefill_frames_per_s": 2000},
            "frame-paper": {"sample_frames_per_s_batch1": 30}}
-
-
-def timed(fn, repeats: int) -> tuple[float, float]:
-    walls, cpus = [], []
-    for _ in range(repeats):
-        t, c = time.perf_counter(), time.process_time()
-        fn()
-        walls.append(time.perf_counter() - t)
-        cpus.append(time.process_time() - c)
-    return statistics.median(walls), statistics.median(cpus)
 
 
 def worker(args) -> dict:
     import numpy as np
 
     import dancelm_native as dn
-    from bench_sampler import peak_rss_bytes, rss_bytes
     base = rss_bytes()
     model = dn.Model.load(args.model)
     tok = model.tokenizer
@@ -100,35 +75,15 @@ def worker(args) -> dict:
 
 
 def run_case(path: str, batch: int, frames: int, args) -> dict:
-    import dancelm_native as dn
-    cmd = [sys.executable, os.path.abspath(__file__), "--worker", "--model", path,
-           "--batch", str(batch), "--threads", str(args.threads), "--frames", str(frames),
-           "--repeats", str(args.repeats)]
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([HERE, os.path.dirname(dn.__file__)]))
-    out = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    if out.returncode != 0:
-        raise RuntimeError(out.stderr)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return run_worker("bench_frame_sampler.py", [
+        "--worker", "--model", path, "--batch", str(batch), "--threads", str(args.threads),
+        "--frames", str(frames), "--repeats", str(args.repeats)])
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--config", choices=sorted(FLAT_OF), default="frame-demo")
-    p.add_argument("--model", help="a frame model file to time (default: random weights)")
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--frames", type=int, default=240, help="frames generated per frame-model run")
-    p.add_argument("--flat-frames", type=int, default=12, help="frames per flat-model run")
-    p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
-    p.add_argument("--batch", type=int, default=1, help=argparse.SUPPRESS)
-    args = p.parse_args(argv)
-    if args.worker:
-        print(json.dumps(worker(args)))
-        return 0
-
-    sys.path.insert(0, HERE)
-    from make_model import make_model
+def run(args) -> int:
+    """The frame model's and the flat model's cases, each in a fresh worker process; prints
+    a JSON line per case, then the summary with the targets."""
+    from dancelm_tools.random_model import make_model
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         frame_path = args.model or os.path.join(tmp, "frame.safetensors")
@@ -175,7 +130,3 @@ def main(argv=None) -> int:
     summary["targets_met"] = met
     print(json.dumps(summary), flush=True)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,48 +1,16 @@
-"""Speed of the native sampler against the PyTorch reference decoding (KV cache), on the
-same weights and the same thread count, at batch 1 and 4: tokens/s and frames/s for
-sampling and for prefill, peak memory, and the native decoding rate as a fraction of the
-memory-bandwidth bound measured in the same run (weight bytes read per decoding step
-divided by a large-copy bandwidth). Prints one JSON line per case, then a summary line.
-
-    bench_sampler.py [--config demo|paper] [--json] [--threads N] [--frames F]
-                     [--repeats R] [--bf16]
-
-Each case runs in a fresh process so that its peak memory is its own, and times R runs of
-sampling and of prefill, reporting the median. Besides wall-clock rates it reports the
-rates per CPU-second of the process (cpu_* fields): on a machine shared with other work
-the wall clock also counts the time other programs held the cores. --bf16 adds the
-native sampler with bf16 weights (an option; fp32 is the reference), whose bandwidth
-bound counts its own (halved) weight bytes. This is a figure-printing script, not a
-timed test.
+"""The native sampler against the PyTorch reference decoding (KV cache), on the same weights
+and threads: the logic behind scripts/bench_sampler.py, whose help says what it measures.
+worker() measures one case (in its own process); run() drives them and prints the figures.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import resource
-import statistics
-import subprocess
 import sys
 import tempfile
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def rss_bytes() -> int:
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-
-
-def peak_rss_bytes() -> int:
-    """VmHWM: the peak of this process image (ru_maxrss would carry the parent's peak
-    across fork and exec)."""
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) * 1024
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+from dancelm_tools.bench.process import peak_rss_bytes, rss_bytes, run_worker, timed
 
 
 def copy_bandwidth(megabytes: int = 512, repeats: int = 5) -> float:
@@ -65,8 +33,8 @@ def worker(args) -> dict:
     if args.impl == "pytorch":
         import torch
         torch.set_num_threads(threads)
-        from model_file import read_model_file
-        from model import sample_frames
+        from dancelm_tools.model_file import read_model_file
+        from dancelm_tools.model import sample_frames
         import dancelm_native as dn
         base = rss_bytes()
         model, meta = read_model_file(args.model)
@@ -108,19 +76,9 @@ def worker(args) -> dict:
     sample()  # warm-up: first-touch allocations, thread pools
     args.frames = sample_frames_warm
 
-    def timed(fn, *a):
-        """Median wall and CPU seconds of args.repeats runs."""
-        walls, cpus = [], []
-        for _ in range(args.repeats):
-            t, c = time.perf_counter(), time.process_time()
-            fn(*a)
-            walls.append(time.perf_counter() - t)
-            cpus.append(time.process_time() - c)
-        return statistics.median(walls), statistics.median(cpus)
-
-    sample_s, sample_cpu_s = timed(sample)
+    sample_s, sample_cpu_s = timed(sample, args.repeats)
     prefill(ids[:, :64])
-    prefill_s, prefill_cpu_s = timed(prefill, ids)
+    prefill_s, prefill_cpu_s = timed(prefill, args.repeats, ids)
     sampled_tokens = args.frames * tpf * args.batch
     return {
         "sample_tokens_per_s": sampled_tokens / sample_s,
@@ -137,36 +95,11 @@ def worker(args) -> dict:
     }
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--config", choices=["tiny", "demo", "paper", "frame-tiny", "frame-demo",
-                                        "frame-paper"], default="demo",
-                   help="flat sizes; frame-* runs bench_frame_sampler.py (frame model against "
-                        "the flat one of the same size)")
-    p.add_argument("--json", action="store_true", help="JSON lines only (no table)")
-    p.add_argument("--threads", type=int, default=os.cpu_count())
-    p.add_argument("--frames", type=int, default=12, help="frames sampled per case")
-    p.add_argument("--prefill-tokens", type=int, default=1024)
-    p.add_argument("--repeats", type=int, default=3, help="timed runs per case (median)")
-    p.add_argument("--bf16", action="store_true", help="also native with bf16 weights")
-    p.add_argument("--worker", dest="impl", choices=["native", "native-bf16", "pytorch"],
-                   help=argparse.SUPPRESS)
-    p.add_argument("--model", help=argparse.SUPPRESS)
-    p.add_argument("--batch", type=int, default=1, help=argparse.SUPPRESS)
-    args, rest = p.parse_known_args(argv)
-    if args.config.startswith("frame-"):
-        import bench_frame_sampler
-        return bench_frame_sampler.main(["--config", args.config, "--threads", str(args.threads),
-                                         "--repeats", str(args.repeats)] + rest)
-    if rest:
-        p.error(f"unrecognized arguments: {' '.join(rest)}")
-    if args.impl:
-        print(json.dumps(worker(args)))
-        return 0
-
-    sys.path.insert(0, HERE)
-    from make_model import make_model
-    from model import config_for
+def run(args) -> int:
+    """Every case, each in a fresh worker process; prints a JSON line per case, then the
+    summary."""
+    from dancelm_tools.random_model import make_model
+    from dancelm_tools.model import config_for
     import dancelm_native as dn
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -188,18 +121,15 @@ def main(argv=None) -> int:
         for batch in (1, 4):
             kv_bytes = 2 * 4 * cfg.n_layer * batch * cfg.block_size * cfg.n_embd
             for impl in impls:
-                cmd = [sys.executable, os.path.abspath(__file__), "--worker", impl, "--model", path,
-                       "--batch", str(batch), "--threads", str(args.threads),
-                       "--frames", str(args.frames), "--prefill-tokens", str(args.prefill_tokens),
-                       "--repeats", str(args.repeats)]
-                env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-                    [HERE] + [x for x in sys.path if x and "dancelm" not in x.lower()] +
-                    [os.path.dirname(dn.__file__)]))
-                out = subprocess.run(cmd, capture_output=True, text=True, env=env)
-                if out.returncode != 0:
-                    print(out.stderr, file=sys.stderr)
+                try:
+                    r = run_worker("bench_sampler.py", [
+                        "--worker", impl, "--model", path, "--batch", str(batch),
+                        "--threads", str(args.threads), "--frames", str(args.frames),
+                        "--prefill-tokens", str(args.prefill_tokens),
+                        "--repeats", str(args.repeats)])
+                except RuntimeError as e:
+                    print(e, file=sys.stderr)
                     return 1
-                r = json.loads(out.stdout.strip().splitlines()[-1])
                 results[(impl, batch)] = r
                 for phase in ("sample", "prefill"):
                     line = {
@@ -254,7 +184,3 @@ def main(argv=None) -> int:
                 b1["sample_steps_per_s"] / bounds["native-bf16"], 3)
         print(json.dumps(summary), flush=True)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,11 @@
+"""dancelm's Python tooling as one package: data preparation, the PyTorch models, training,
+evaluation, model files, shot lists and the batch runner, packaging and benchmarks. The
+commands in scripts/ (prepare_data.py, train.py, evaluate.py, ...) are thin: they parse
+their arguments and call into these modules. Importing the package itself needs only the
+standard library (scripts/batch.py runs on a farm worker's own python3); the modules that
+need numpy, torch or dancelm_native import them themselves.
+"""
+import os
+
+SCRIPTS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(SCRIPTS)

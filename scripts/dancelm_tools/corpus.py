@@ -1,0 +1,116 @@
+"""A prepared corpus folder (docs/FORMAT.md, "Corpus"): reading it back (Corpus: tokens
+memory-mapped, the index, the native tokenizer) and replacing its files all or nothing.
+scripts/prepare_data.py (dancelm_tools.prepare) writes it; training and evaluation read it.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+
+import numpy as np
+
+import dancelm_native
+
+CORPUS_FORMAT = "dancelm-corpus"
+CORPUS_VERSION = 1
+TOKENS_FILE = "tokens.u16"
+INDEX_FILE = "index.json"
+SPEC_FILE = "tokenizer.json"
+SPLITS = ("train", "val", "test")
+
+
+class DataError(ValueError):
+    """Bad data-preparation input; the message names the file."""
+
+
+# ----------------------------------------------------------------------------- writing
+
+def _stage(path: str, write) -> str:
+    """Writes a file's new content in full under a temporary name beside `path`; returns
+    that name. A failed write (a full disk) is a DataError naming the file."""
+    directory = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a corpus is meant to be shared
+    except BaseException as e:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if isinstance(e, OSError):
+            raise DataError(f"{path}: cannot write: {e.strerror or e}") from None
+        raise
+    return tmp
+
+
+def write_corpus_files(out_dir: str, files: dict) -> None:
+    """Replaces the corpus files (name -> writer) all or nothing, the index last.
+
+    Every file is first written in full under a temporary name; only then is the old index
+    removed and the files moved into place. A run killed while writing leaves the previous
+    corpus as it was; one killed in the instant of the moves leaves no index (Corpus then
+    refuses the folder), never an index beside tokens it does not describe."""
+    staged = {}
+    try:
+        for name, write in files.items():
+            staged[name] = _stage(os.path.join(out_dir, name), write)
+        index = os.path.join(out_dir, INDEX_FILE)
+        if os.path.exists(index):
+            os.unlink(index)
+        for name in sorted(staged, key=lambda n: n == INDEX_FILE):
+            os.replace(staged.pop(name), os.path.join(out_dir, name))
+    except BaseException:
+        for tmp in staged.values():
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        raise
+
+
+# ----------------------------------------------------------------------------- reading back
+
+class Corpus:
+    """A prepared corpus: tokens memory-mapped, the index, and the native tokenizer."""
+
+    def __init__(self, folder: str):
+        self.folder = folder
+        index_path = os.path.join(folder, INDEX_FILE)
+        try:
+            with open(index_path, encoding="utf-8") as f:
+                self.index = json.load(f)
+        except OSError as e:
+            raise DataError(f"{index_path}: cannot read the corpus index: "
+                            f"{e.strerror or e}") from None
+        except json.JSONDecodeError as e:
+            raise DataError(f"{index_path}: not valid JSON: {e}") from None
+        if self.index.get("format") != CORPUS_FORMAT:
+            raise DataError(f"{index_path}: not a dancelm corpus index")
+        with open(os.path.join(folder, self.index["tokenizer_file"]), encoding="utf-8") as f:
+            self.spec_json = f.read()
+        self.tokenizer = dancelm_native.Tokenizer(self.spec_json)
+        tokens_path = os.path.join(folder, self.index["tokens_file"])
+        expected = self.index["total_tokens"] * 2
+        if os.path.getsize(tokens_path) != expected:
+            raise DataError(f"{tokens_path}: {os.path.getsize(tokens_path)} bytes, the index "
+                            f"says {expected}")
+        self.tokens = (np.memmap(tokens_path, dtype="<u2", mode="r") if expected
+                       else np.zeros(0, np.uint16))
+        self.clips = self.index["clips"]
+
+    def split(self, name: str) -> list[dict]:
+        return [c for c in self.clips if c["split"] == name]
+
+    def sequence(self, clip: dict) -> np.ndarray:
+        """The clip's whole token sequence (int64)."""
+        return np.asarray(self.tokens[clip["offset"]: clip["offset"] + clip["length"]],
+                          dtype=np.int64)
+
+    def frame_bins(self, clip: dict) -> np.ndarray:
+        """(frames, channels) bin ids of a clip."""
+        seq = self.sequence(clip)[self.tokenizer.prefix_length:]
+        tpf = self.tokenizer.tokens_per_frame
+        return seq[: clip["frames"] * tpf].reshape(clip["frames"], tpf)[:, :-1]
+
+
+def load_corpus(folder: str) -> Corpus:
+    return Corpus(folder)
