@@ -67,7 +67,7 @@ if [ -n "$TAKE" ]; then
 else
   echo "demo: no motion capture at $SHARED (set DANCELM_SHARED_DATA or DANCELM_DEMO_TAKE); the prompt is the rest pose"
 fi
-"${BLENDER[@]}" --python "$DANCELM_ROOT/scripts/demo_scene.py" -- --out "$OUT/scene.blend" \
+"${BLENDER[@]}" --python "$DANCELM_ROOT/scripts/blender/demo_scene.py" -- --out "$OUT/scene.blend" \
   --prompt-end 60 --gesture-end $((60 + FRAMES)) "${TAKE_ARGS[@]}" > "$OUT/scene.log" 2>&1 \
   || { grep -v '^Fra:' "$OUT/scene.log" | tail -20 >&2; exit 1; }
 grep '^demo_scene.py:' "$OUT/scene.log"
@@ -92,7 +92,7 @@ PY
 echo "== Generating $FRAMES frames (genre '$GENRE', arms controlled) and rendering the preview"
 MODEL_ARGS=()
 [ "$MODEL" != "$BUNDLED" ] && MODEL_ARGS=(--model "$MODEL")
-blender --background "$OUT/scene.blend" --python "$DANCELM_ROOT/scripts/generate.py" -- \
+blender --background "$OUT/scene.blend" --python "$DANCELM_ROOT/scripts/blender/generate.py" -- \
   --armature SMPL --frames "$FRAMES" --controlled left_shoulder,left_elbow,right_shoulder,right_elbow \
   --genre "$GENRE" --seed 1 "${MODEL_ARGS[@]}" \
   --out "$OUT/demo.blend" --bvh "$OUT/demo.bvh" --render "$OUT/demo.mp4" \

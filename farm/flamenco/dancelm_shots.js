@@ -8,7 +8,7 @@
 // What it does: one Flamenco task per shot of a DanceLM shot list (docs/FORMAT.md, "Shot
 // list"). Each task runs the same per-shot command as scripts/batch.py does locally,
 //     python3 DANCELM/scripts/batch.py SHOTS --shot N --jobs 1 --output-root OUT --model M --blender {blender}
-// which runs scripts/generate.py for row N in headless Blender, writes every output under
+// which runs scripts/blender/generate.py for row N in headless Blender, writes every output under
 // a temporary name and renames it when complete, and skips the shot when its outputs are
 // already up to date (a requeued task redoes only what is missing). The task fails
 // (non-zero exit code) when the shot fails; its log is in OUT/logs/<shot>.log.

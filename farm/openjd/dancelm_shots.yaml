@@ -17,7 +17,7 @@ specificationVersion: jobtemplate-2023-09
 name: "DanceLM shots: {{RawParam.ShotList}}"
 description: >
   Continues the dance of every shot of a DanceLM shot list (docs/FORMAT.md, "Shot list")
-  with scripts/generate.py in headless Blender, one task per shot.
+  with scripts/blender/generate.py in headless Blender, one task per shot.
 parameterDefinitions:
   - name: ShotList
     type: PATH
@@ -45,7 +45,8 @@ parameterDefinitions:
     type: PATH
     objectType: DIRECTORY
     dataFlow: IN
-    description: The dancelm checkout on the workers (its scripts/batch.py and scripts/generate.py run each shot).
+    description: The dancelm checkout on the workers (its scripts/batch.py and
+      scripts/blender/generate.py run each shot).
   - name: Blender
     type: STRING
     default: blender

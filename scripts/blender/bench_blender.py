@@ -1,10 +1,10 @@
 """Times dancelm.generate_continuation in headless Blender: the demo scene's rig and arm
-keys (scripts/demo_scene.py), N frames generated with the arms controlled, several runs;
+keys (scripts/blender/demo_scene.py), N frames generated with the arms controlled, several runs;
 prints the median of the sampler's time and of the whole operator (keys read, sampled,
 written), and the CPU time the operator took (all threads: on a busy machine the wall
 time is longer than the work).
 
-    blender --background --factory-startup --python scripts/bench_blender.py -- \\
+    blender --background --factory-startup --python scripts/blender/bench_blender.py -- \\
         [--frames 300] [--runs 5] [--model FILE] [--threads 0] [--controlled ...]
 """
 from __future__ import annotations
@@ -18,6 +18,7 @@ import time
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import blender_addon  # noqa: E402
 import demo_scene  # noqa: E402
 
 
@@ -57,8 +58,4 @@ def main(argv) -> int:
 
 
 if __name__ == "__main__":
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
-    code = main(argv)
-    sys.modules.pop("__mp_main__", None)
-    if code:
-        sys.exit(code)
+    blender_addon.run_script(main)

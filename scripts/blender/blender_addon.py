@@ -1,7 +1,14 @@
-"""The DanceLM add-on inside a running Blender, for the Blender scripts of scripts/
-(generate.py, demo_scene.py, bench_blender.py, sidebar_screenshots.py): the package as
-installed in Blender, else this checkout's addon/ with the native module of
-$DANCELM_BUILD_DIR (default build/)."""
+"""The one add-on loader of the Blender scripts in scripts/blender/ (generate.py,
+demo_scene.py, bench_blender.py, sidebar_screenshots.py, render_retarget_example.py): the
+DanceLM add-on inside a running Blender, as installed in Blender, else this checkout's addon/
+with the native module of $DANCELM_BUILD_DIR (default build/). Importing it also puts
+scripts/ on sys.path, so a Blender script can import the dancelm_tools package.
+
+A Blender script starts with (Blender's --python does not put the script's folder on
+sys.path):
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import blender_addon  # noqa: E402
+"""
 from __future__ import annotations
 
 import importlib
@@ -10,7 +17,10 @@ import sys
 
 import bpy
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SCRIPTS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+REPO = os.path.dirname(SCRIPTS)
+if SCRIPTS not in sys.path:
+    sys.path.insert(0, SCRIPTS)
 
 
 def ensure_addon(with_preferences: bool = False):
@@ -33,3 +43,22 @@ def ensure_addon(with_preferences: bool = False):
             importlib.import_module("dancelm").register()
     cls = bpy.types.DANCELM_OT_generate_continuation
     return sys.modules[cls.__module__.rsplit(".", 1)[0]]
+
+
+def script_argv() -> list:
+    """A Blender script's own arguments: those after '--' when Blender runs it (`blender ...
+    --python SCRIPT -- ARGS`), else the command line's when Python with the bpy module runs
+    it (`python SCRIPT ARGS`)."""
+    if "--" in sys.argv:
+        return sys.argv[sys.argv.index("--") + 1:]
+    return sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else []
+
+
+def run_script(main) -> None:
+    """A Blender script's entry point: main(script_argv()), exiting with its code unless 0."""
+    code = main(script_argv())
+    # A --python script that imported multiprocessing (torch does) makes Blender segfault at
+    # exit (rc 139) unless __mp_main__ is dropped first.
+    sys.modules.pop("__mp_main__", None)
+    if code:
+        sys.exit(code)

@@ -1,6 +1,6 @@
 """Builds the demo's scene in headless Blender and saves it (scripts/demo.sh runs it):
 
-    blender --background --factory-startup --python scripts/demo_scene.py -- \\
+    blender --background --factory-startup --python scripts/blender/demo_scene.py -- \\
         --out scene.blend [--take ../shared/data/cmu/60_13_scaled.bvh] [--take-start 4] \\
         [--prompt-end 60] [--gesture-end 300] [--fps 30]
 
@@ -28,8 +28,6 @@ from mathutils import Matrix
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import blender_addon  # noqa: E402
-
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def addon_package():
@@ -141,8 +139,4 @@ def main(argv) -> int:
 
 
 if __name__ == "__main__":
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
-    code = main(argv)
-    sys.modules.pop("__mp_main__", None)
-    if code:
-        sys.exit(code)
+    blender_addon.run_script(main)

@@ -1,13 +1,14 @@
 """Headless batch generation with the DanceLM add-on.
 
-    blender --background scene.blend --python scripts/generate.py -- \\
+    blender --background scene.blend --python scripts/blender/generate.py -- \\
         --armature NAME --frames N [--controlled J1,J2] [--genre G] [--dancer D] [--music M] \\
         [--seed S] [--variations V] [--prompt-start F] [--prompt-end F] [--model FILE] \\
         [--rig-preset NAME] --out out.blend [--bvh out.bvh] [--render out.mp4] \\
         [--contact-sheet out.png] [--render-frames DIR] [--report out.json]
 
 With Blender as a Python module (pip's bpy) pass the scene with --scene instead:
-    python scripts/generate.py --scene scene.blend --armature NAME --frames N --out out.blend
+    python scripts/blender/generate.py --scene scene.blend --armature NAME --frames N \
+        --out out.blend
 
 It runs the operator dancelm.generate_continuation (the add-on installed and enabled in
 Blender, else the one in this checkout's addon/ folder), saves the result, and with
@@ -33,30 +34,16 @@ import time
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import blender_addon  # noqa: E402
+import blender_addon  # noqa: E402  (also puts scripts/ on sys.path, for dancelm_tools)
+from dancelm_tools import cli  # noqa: E402
+from dancelm_tools.cli import OneLineParser, positive_int  # noqa: E402
+from dancelm_tools.shot_list import bvh_variation_paths as variation_paths  # noqa: E402
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-class OneLineParser(argparse.ArgumentParser):
-    def error(self, message):
-        fail(message)
+PROG = "generate.py"
 
 
 def fail(message: str):
-    print(f"generate.py: error: {message}", file=sys.stderr, flush=True)
-    sys.modules.pop("__mp_main__", None)
-    sys.exit(2)
-
-
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got '{text}'") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number of at least 1, got {value}")
-    return value
+    cli.fail(PROG, message)
 
 
 def size(text: str):
@@ -80,7 +67,7 @@ def grid(text: str):
 
 
 def parse_args(argv):
-    p = OneLineParser(prog="generate.py", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog=PROG, description=__doc__.splitlines()[0])
     p.add_argument("--scene", help="a .blend to open first (when Blender did not open one)")
     p.add_argument("--armature", required=True, help="name of the armature object")
     p.add_argument("--frames", type=positive_int, required=True, help="scene frames to generate")
@@ -131,13 +118,6 @@ def parse_args(argv):
     return args
 
 
-def variation_paths(path: str, variations: int) -> list:
-    """The BVH of each variation, named as the add-on names them (job.GenerationJob.bvh_path):
-    the path itself, then <stem>.v2<ext>, <stem>.v3<ext>, ..."""
-    stem, ext = os.path.splitext(path)
-    return [path] + [f"{stem}.v{k + 1}{ext or '.bvh'}" for k in range(1, variations)]
-
-
 class PendingFiles:
     """Outputs written under temporary names, renamed to their final names together once
     all are complete (commit), or removed (discard) when the run fails."""
@@ -159,13 +139,6 @@ class PendingFiles:
         for temporary, _ in self.pairs:
             if os.path.exists(temporary):
                 os.remove(temporary)
-
-
-def script_argv():
-    """Arguments after '--' when run by Blender, else the command line's."""
-    if "--" in sys.argv:
-        return sys.argv[sys.argv.index("--") + 1:]
-    return sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else []
 
 
 def ensure_addon():
@@ -294,7 +267,4 @@ def write_report(path: str, report: dict) -> None:
 
 
 if __name__ == "__main__":
-    code = main(script_argv())
-    sys.modules.pop("__mp_main__", None)  # Blender segfaults at exit otherwise (TOOLCHAIN.md)
-    if code:
-        sys.exit(code)
+    blender_addon.run_script(main)

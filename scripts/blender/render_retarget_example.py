@@ -2,7 +2,8 @@
 with the native BVH reader) retargeted onto a Mixamo-named character whose rest pose is an
 A-pose, shown as a strip of poses next to each other.
 
-    xvfb-run -a blender --background --factory-startup --python scripts/render_retarget_example.py -- \
+    xvfb-run -a blender --background --factory-startup \
+        --python scripts/blender/render_retarget_example.py -- \
         --bvh ../shared/data/cmu/05_20_cgspeed-mb.bvh --out docs/images/retarget_mixamo.png
 """
 import argparse
@@ -12,15 +13,12 @@ import sys
 
 import bpy
 
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(REPO, "addon"))
-sys.path.insert(0, os.path.join(REPO, "tests", "blender", "scenarios"))
-import dancelm  # noqa: E402
-import retarget_rigs  # noqa: E402  (the rig builders of the retargeting tests)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import blender_addon  # noqa: E402
+import retarget_rigs  # noqa: E402  (the rig builders, shared with the retargeting tests)
 
 
-def main():
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+def main(argv) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bvh", required=True)
     ap.add_argument("--out", required=True)
@@ -28,7 +26,7 @@ def main():
     ap.add_argument("--step", type=int, default=40, help="frames between the poses shown")
     ap.add_argument("--start", type=int, default=120)
     a = ap.parse_args(argv)
-    dancelm.register()
+    dancelm = blender_addon.ensure_addon()
     dn = dancelm.native_loader.native()
     scene = bpy.context.scene
     for o in list(scene.objects):
@@ -60,7 +58,7 @@ def main():
     scene.render.filepath = os.path.abspath(a.out)
     bpy.ops.render.render(write_still=True)
     print("wrote", scene.render.filepath)
+    return 0
 
 
-main()
-sys.modules.pop("__mp_main__", None)
+blender_addon.run_script(main)

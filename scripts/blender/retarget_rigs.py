@@ -1,9 +1,9 @@
-"""Builds the rig kinds the retargeting tests use, from scratch in headless Blender:
-SMPL-proportioned rigs under other naming conventions (Mixamo with and without the
-namespace, Daz Genesis with bend/twist bones, CMU MotionBuilder names), in T- or A-pose,
-with random bone rolls, longer legs, and an FBX-like armature object (Y-up bones in
-centimetres, rotated 90 degrees and scaled 0.01); Rigify's human metarig, a rig generated
-from it, and the DEF- deform skeleton of that rig as a game-engine export holds it."""
+"""Builds the rig kinds the retargeting tests (and render_retarget_example.py) use, from scratch
+in headless Blender: SMPL-proportioned rigs under other naming conventions (Mixamo with and
+without the namespace, Daz Genesis with bend/twist bones, CMU MotionBuilder names), in T- or
+A-pose, with random bone rolls, longer legs, and an FBX-like armature object (Y-up bones in
+centimetres, rotated 90 degrees and scaled 0.01); Rigify's human metarig, a rig generated from
+it, and the DEF- deform skeleton of that rig as a game-engine export holds it."""
 from __future__ import annotations
 
 import math
@@ -164,15 +164,13 @@ MESHCAPADE = sided({"pelvis": "m_avg_Pelvis", "spine1": "m_avg_Spine1", "spine2"
                     "side_knee": "m_avg_{S}_Knee", "side_ankle": "m_avg_{S}_Ankle", "side_foot": "m_avg_{S}_Foot",
                     "side_collar": "m_avg_{S}_Collar", "side_shoulder": "m_avg_{S}_Shoulder",
                     "side_elbow": "m_avg_{S}_Elbow", "side_wrist": "m_avg_{S}_Wrist", "side_hand": "m_avg_{S}_Hand"})
+# The Daz Genesis rig's bone names (lThighBend, lShldrBend, ...), not those of its BVH export
+# (the native daz43 convention: lThigh, lShldr, ...).
 DAZ = sided({"pelvis": "hip", "spine1": "abdomenLower", "spine2": "abdomenUpper", "spine3": "chestLower",
              "neck": "neckLower", "head": "head", "side_hip": "{s}ThighBend", "side_knee": "{s}Shin",
              "side_ankle": "{s}Foot", "side_foot": "{s}Toe", "side_collar": "{s}Collar",
              "side_shoulder": "{s}ShldrBend", "side_elbow": "{s}ForearmBend", "side_wrist": "{s}Hand",
              "side_hand": "{s}Mid1"})
-CMU_MB = sided({"pelvis": "Hips", "spine1": "LowerBack", "spine2": "Spine", "spine3": "Neck", "neck": "Neck1",
-                "head": "Head", "side_hip": "{side}UpLeg", "side_knee": "{side}Leg", "side_ankle": "{side}Foot",
-                "side_foot": "{side}ToeBase", "side_collar": "{side}Shoulder", "side_shoulder": "{side}Arm",
-                "side_elbow": "{side}ForeArm", "side_wrist": "{side}FingerBase", "side_hand": "{side}HandIndex1"})
 
 
 def mixamo(addon, name, rng, prefix="mixamorig:", skip=(), **kw):
@@ -190,8 +188,11 @@ def daz(addon, name, rng, **kw):
 
 
 def cmu_mb(addon, name, rng, **kw):
+    """A rig named as CMU's MotionBuilder-friendly BVH takes: the native reader's table of
+    that convention (cgspeed_mb31), with the skeleton's Spine1 between Spine and Neck."""
+    names = dict(addon.native_loader.native().bvh_convention_joints("cgspeed_mb31"))
     extras = [("Spine1", "spine2", "spine3", 0.5)]
-    return humanoid(addon, name, CMU_MB, rng, extras=extras, **kw)
+    return humanoid(addon, name, names, rng, extras=extras, **kw)
 
 
 # --- Rigify ------------------------------------------------------------------------------------

@@ -3,10 +3,10 @@ sidebar's default width for the README, and a report of what a click did (the mo
 with its progress, the timeline, the variations; ESC cancelling a second run).
 
     xvfb-run -a -s "-screen 0 1280x1200x24" blender --factory-startup --enable-event-simulate \\
-        scene.blend --python scripts/sidebar_screenshots.py -- --out-dir docs/images \\
+        scene.blend --python scripts/blender/sidebar_screenshots.py -- --out-dir docs/images \\
         [--model FILE] [--frames 120] [--variations 2] [--genre G] [--report report.json] [--escape-run]
 
-scene.blend: e.g. out/demo/scene.blend (scripts/demo_scene.py). The add-on is the one
+scene.blend: e.g. out/demo/scene.blend (scripts/blender/demo_scene.py). The add-on is the one
 installed in Blender, or else this checkout's (addon/, native module from
 $DANCELM_BUILD_DIR, default build/). Needs a window (Blender without --background; Xvfb
 gives one on a machine without a display): Blender as a Python module has none.
@@ -28,16 +28,14 @@ import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import blender_addon  # noqa: E402
-
-REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(REPO, "tests", "blender", "scenarios"))
+import panel_layout  # noqa: E402  (the recording layout gives the button's properties)
 
 
 def addon_package():
     return blender_addon.ensure_addon(with_preferences=True)
 
 
-argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+argv = blender_addon.script_argv()
 ap = argparse.ArgumentParser(prog="sidebar_screenshots.py")
 ap.add_argument("--out-dir", required=True)
 ap.add_argument("--model", default="")
@@ -152,11 +150,9 @@ def step_tab() -> bool:
 
 
 def step_click():
-    import common  # tests/blender/scenarios: the recording layout gives the button's properties
-
     window, area, region = where()
-    log = common.draw_panel(addon.panel.DANCELM_PT_panel)
-    button = common.button(log, "dancelm.generate_from_panel")
+    log = panel_layout.draw_panel(addon.panel.DANCELM_PT_panel)
+    button = panel_layout.button(log, "dancelm.generate_from_panel")
     report["button"] = button
     with bpy.context.temp_override(window=window, area=area, region=region):
         report["click"] = sorted(bpy.ops.dancelm.generate_from_panel("INVOKE_DEFAULT", **button))
@@ -174,12 +170,11 @@ def after_run():
 
 def step_escape():
     window, area, region = where()
-    import common
-
     report["escape_actions_before"] = sorted(x.name for x in bpy.data.actions)
     report["escape_range_before"] = [bpy.context.scene.frame_end, bpy.context.scene.frame_current]
     bpy.context.scene.dancelm.frames = 600  # long enough to be running when ESC comes
-    button = common.button(common.draw_panel(addon.panel.DANCELM_PT_panel), "dancelm.generate_from_panel")
+    button = panel_layout.button(panel_layout.draw_panel(addon.panel.DANCELM_PT_panel),
+                                 "dancelm.generate_from_panel")
     with bpy.context.temp_override(window=window, area=area, region=region):
         report["escape_click"] = sorted(bpy.ops.dancelm.generate_from_panel("INVOKE_DEFAULT", **button))
 

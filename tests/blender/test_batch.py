@@ -1,10 +1,10 @@
-"""scripts/generate.py, the headless batch: a continuation saved as .blend, with a BVH and a
+"""scripts/blender/generate.py, the headless batch: a continuation saved as .blend, with a BVH and a
 preview video rendered without a GPU; bad arguments end with one line and exit code 2."""
 import json
 
 from conftest import REPO, SCENARIOS
 
-GENERATE = REPO / "scripts" / "generate.py"
+GENERATE = REPO / "scripts" / "blender" / "generate.py"
 
 
 def _batch_command(blender, scene, *args):

@@ -1,4 +1,4 @@
-"""scripts/demo_scene.py, the demo's scene: the prompt is a real CMU dance take retargeted
+"""scripts/blender/demo_scene.py, the demo's scene: the prompt is a real CMU dance take retargeted
 onto the SMPL rig with the add-on's rig_io (the take's joint rotations come back from the
 keys), turned to face the camera and moved over the origin, followed by the hand-keyed arm
 gesture; without a take, the rest pose, and the log says so."""

@@ -10,7 +10,7 @@ from PIL import Image
 
 from conftest import REPO
 
-GENERATE = REPO / "scripts" / "generate.py"
+GENERATE = REPO / "scripts" / "generate.py"  # the old path, which runs scripts/blender/generate.py
 WIDTH, HEIGHT = 160, 120
 
 

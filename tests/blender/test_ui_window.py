@@ -9,6 +9,8 @@ import pytest
 
 from conftest import REPO, Blender
 
+BLENDER_SCRIPTS = REPO / "scripts" / "blender"
+
 FRAMES = 24
 
 
@@ -19,11 +21,12 @@ def test_a_click_in_a_window_runs_modally_and_esc_cancels(native_library, tiny_m
         pytest.skip(why)
     home = tmp_path / "home"
     scene = tmp_path / "scene.blend"
-    done = b.run(b.command(REPO / "scripts" / "demo_scene.py", "--out", str(scene)), home)
+    done = b.run(b.command(BLENDER_SCRIPTS / "demo_scene.py", "--out", str(scene)), home)
     assert done.returncode == 0, done.stderr[-2000:]
     report = tmp_path / "report.json"
     cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x1200x24", "blender", "--factory-startup",
-           "--enable-event-simulate", str(scene), "--python", str(REPO / "scripts" / "sidebar_screenshots.py"), "--",
+           "--enable-event-simulate", str(scene),
+           "--python", str(BLENDER_SCRIPTS / "sidebar_screenshots.py"), "--",
            "--out-dir", str(tmp_path / "shots"), "--model", str(tiny_model), "--frames", str(FRAMES),
            "--report", str(report), "--escape-run"]
     done = b.run(cmd, home)

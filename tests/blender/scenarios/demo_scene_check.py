@@ -1,5 +1,5 @@
-"""Scenario: builds the demo's scene with scripts/demo_scene.py (a take as the prompt when
-args["take"] is given, else the rest pose) and reports what it keyed: the prompt read back
+"""Scenario: builds the demo's scene with scripts/blender/demo_scene.py (a take as the prompt
+when args["take"] is given, else the rest pose) and reports what it keyed: the prompt read back
 through the add-on's rig_io against the take read natively, and the arm gesture's keys."""
 import contextlib
 import io
@@ -10,10 +10,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
-import common  # noqa: E402
-
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-sys.path.insert(0, os.path.join(REPO, "scripts"))
+import common  # noqa: E402  (puts scripts/blender on sys.path)
 import demo_scene  # noqa: E402
 
 args = common.arguments()

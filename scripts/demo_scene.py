@@ -1,0 +1,4 @@
+"""Moved to scripts/blender/demo_scene.py; this old path runs it, for commands that name it."""
+import os, runpy  # noqa: E401
+runpy.run_path(os.path.join(os.path.dirname(__file__), "blender", "demo_scene.py"),
+               run_name="__main__")
