@@ -36,8 +36,8 @@ import numpy as np
 import torch
 
 import dancelm_native as dn
-from frame_model import FrameLM, frame_config_for
-from model_file import write_model_file
+from dancelm_tools.frame_model import FrameLM, frame_config_for
+from dancelm_tools.model_file import write_model_file
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
 BUNDLED_MODEL = REPO_ROOT / "addon" / "dancelm" / "models" / "demo.safetensors"
