@@ -142,8 +142,8 @@ def labelled_model(native_library, tmp_path_factory) -> Path:
     model = tmp_path_factory.mktemp("labelled") / "labelled.safetensors"
     code = (
         "import json, sys, torch, dancelm_native as d\n"
-        "from model import GPT, config_for\n"
-        "from model_file import write_model_file\n"
+        "from dancelm_tools.model import GPT, config_for\n"
+        "from dancelm_tools.model_file import write_model_file\n"
         "s = json.loads(d.default_spec_json())\n"
         "s['conditions'] = {'dancer': ['none', 'cmu60', 'cmu61'], 'genre': ['none', 'salsa', 'walk', 'modern'],\n"
         "                   'music': ['none'], 'source': ['none', 'cmu']}\n"
