@@ -11,7 +11,7 @@ import time
 import torch
 
 from dancelm_tools.frame_model import FRAME_CONFIGS, FrameLM, frame_config_for
-from dancelm_tools.model import CONFIGS, GPT, config_for
+from dancelm_tools.model import GPT, config_for
 
 VOCAB, CHANNELS, BINS, PREFIX = 272, 43, 256, 5  # the default tokenizer's sizes
 
