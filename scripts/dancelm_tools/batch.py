@@ -25,7 +25,6 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-
 def select(shots: list, wanted: list) -> list:
     if not wanted:
         return shots
