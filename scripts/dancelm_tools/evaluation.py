@@ -1,0 +1,579 @@
+"""Evaluation of a dance model on a corpus split (the logic behind scripts/evaluate.py,
+whose help and docs/TRAINING.md section 3 say what each figure is and how it is computed):
+evaluate() returns the report, summary_lines() its text, write_results() its .json and
+.png; the baselines (fit_marginal, PreviousFrame, baseline_bits) are importable.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+
+import numpy as np
+import torch
+
+import dancelm_native
+from dancelm_tools.controlled_first import check_joints, controlled_first_report
+from dancelm_tools.genre_steering import generate_per_value, steering_report
+from dancelm_tools.linear_baseline import LinearBaseline
+from dancelm_tools.model_file import read_model_file
+from dancelm_tools.motion_stats import clip_stats
+from dancelm_tools.plausibility import NoDataPieces, plausibility_report
+from dancelm_tools.corpus import Corpus, DataError
+from dancelm_tools.scoring import (bits_report, per_channel_bits, sequence_token_bits,
+                                   with_conditions)
+
+
+# ----------------------------------------------------------------------------- baselines
+
+def fit_marginal(train: list[np.ndarray], bins: int, alpha: float = 0.5) -> np.ndarray:
+    """(channels, bins) log2 probabilities of each channel's bins on train."""
+    channels = train[0].shape[1]
+    counts = np.full((channels, bins), alpha)
+    for fb in train:
+        for c in range(channels):
+            counts[c] += np.bincount(fb[:, c], minlength=bins)
+    return np.log2(counts / counts.sum(axis=1, keepdims=True))
+
+
+class PreviousFrame:
+    """p(bin_t | bin_{t-1}) per channel: transition counts on train, smoothed towards the
+    channel's distribution of bin changes: p = (n[a,b] + beta q(b-a)) / (n[a] + beta)."""
+
+    def __init__(self, train: list[np.ndarray], bins: int):
+        channels = train[0].shape[1]
+        self.bins = bins
+        self.counts = np.zeros((channels, bins, bins))
+        delta = np.full((channels, 2 * bins - 1), 0.5)
+        for fb in train:
+            a, b = fb[:-1], fb[1:]
+            for c in range(channels):
+                np.add.at(self.counts[c], (a[:, c], b[:, c]), 1.0)
+                delta[c] += np.bincount(b[:, c] - a[:, c] + bins - 1, minlength=2 * bins - 1)
+        # q[c, a, b] = delta[c, b - a] renormalised over the bins reachable from a.
+        idx = np.arange(bins)[None, :] - np.arange(bins)[:, None] + bins - 1  # [a, b]
+        q = delta[:, idx]
+        self.q = q / q.sum(axis=2, keepdims=True)
+        self.row = self.counts.sum(axis=2, keepdims=True)
+
+    def log2_table(self, beta: float) -> np.ndarray:
+        return np.log2((self.counts + beta * self.q) / (self.row + beta))
+
+
+def baseline_bits(fb_list: list[np.ndarray], marginal: np.ndarray, prev_table: np.ndarray):
+    """(channel totals of the marginal model, of the previous-frame model, frames)."""
+    channels = marginal.shape[0]
+    cidx = np.arange(channels)
+    tot_m = np.zeros(channels)
+    tot_p = np.zeros(channels)
+    frames = 0
+    for fb in fb_list:
+        lm = -marginal[cidx[None, :], fb]  # (T, C)
+        tot_m += lm.sum(axis=0)
+        tot_p += lm[0]  # the first frame has no previous frame
+        if len(fb) > 1:
+            tot_p += -prev_table[cidx[None, :], fb[:-1], fb[1:]].sum(axis=0)
+        frames += len(fb)
+    return tot_m, tot_p, frames
+
+
+def with_separator(totals: np.ndarray) -> np.ndarray:
+    return np.concatenate([totals, [0.0]])
+
+
+def _linear_facts(lb: LinearBaseline, tok, clips: list[dict]) -> dict:
+    return {"fitted_on": f"{len(clips)} train clips, {lb.fit_frames} frames",
+            "history_frames": lb.history,
+            "scale_rule": "median |train residual| / ln 2 per channel",
+            "ridge_per_channel": dict(zip(tok.channel_names, lb.ridge.tolist())),
+            "ridge_holdout_bits_per_frame": {str(k): v for k, v in lb.ridge_grid_bits.items()}}
+
+
+def linear_baselines(corpus: Corpus, train: list[dict], split_fb: list[np.ndarray],
+                     clips: list[dict]) -> dict:
+    """`linear` fitted on all train clips; `linear_same_genre`: each scored clip under the
+    baseline fitted on the train clips of its own genre (all train where it has none),
+    reported when some genre's train clips are fewer than all."""
+    tok = corpus.tokenizer
+    out = {}
+    lb = LinearBaseline.fit(corpus, train)
+    totals, frames = lb.channel_bits(split_fb)
+    out["linear"] = {**bits_report(tok, with_separator(totals), frames),
+                     **_linear_facts(lb, tok, train)}
+    genre = [c["conditions"].get("genre", "none") for c in clips]
+    by_genre = {g: [t for t in train if t["conditions"].get("genre", "none") == g]
+                for g in set(genre)}
+    if not any(0 < len(v) < len(train) for v in by_genre.values()):
+        return out
+    totals, fits = np.zeros(tok.channels), {}
+    for g in sorted(set(genre)):
+        own = by_genre[g]
+        try:
+            model = LinearBaseline.fit(corpus, own) if 0 < len(own) < len(train) else lb
+        except ValueError:  # clips too short to fit on their own
+            model, own = lb, train
+        fits[g] = f"{len(own)} train clips" if model is not lb else "all train clips"
+        t, _ = model.channel_bits([fb for fb, gg in zip(split_fb, genre) if gg == g])
+        totals += t
+    out["linear_same_genre"] = {**bits_report(tok, with_separator(totals), frames),
+                                "fitted_on_per_genre": fits}
+    return out
+
+
+# ----------------------------------------------------------------------------- evaluation
+
+def model_slot_totals(model, corpus: Corpus, clips: list[dict], conditioned: bool,
+                      device) -> tuple[np.ndarray, int]:
+    """(total bits of each slot of the frame: channels..., separator; frames) of the clips
+    under either architecture, the native scorer's sliding windows
+    (scoring.sequence_token_bits dispatches on the model: flat GPT or frame-level)."""
+    tok = corpus.tokenizer
+    none_prefix = np.asarray(tok.prefix({}), dtype=np.int64)
+    totals = np.zeros(tok.tokens_per_frame)
+    frames = 0
+    for clip in clips:
+        seq = corpus.sequence(clip)
+        if not conditioned:
+            seq = with_conditions(seq, none_prefix)
+        bits = sequence_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device)
+        totals += per_channel_bits(bits, tok.tokens_per_frame)
+        frames += len(bits) // tok.tokens_per_frame
+    return totals, frames
+
+
+def model_bits(model, corpus: Corpus, clips: list[dict], conditioned: bool, device) -> dict:
+    return bits_report(corpus.tokenizer,
+                       *model_slot_totals(model, corpus, clips, conditioned, device))
+
+
+def quantization_of(clips: list[dict]) -> dict:
+    q = [c["quantization"] for c in clips if "quantization" in c]
+    if not q:
+        return {}
+    w = np.array([c["frames"] for c in clips if "quantization" in c], dtype=float)
+    joints = list(q[0]["per_joint_mean_abs_error_deg"])
+    return {
+        "mean_abs_error_deg": float(np.average([x["mean_abs_error_deg"] for x in q], weights=w)),
+        "max_abs_error_deg": float(max(x["max_abs_error_deg"] for x in q)),
+        "max_abs_in_range_error_deg": float(max(x["max_abs_in_range_error_deg"] for x in q)),
+        "clamped_fraction": float(np.average([x["clamped_fraction"] for x in q], weights=w)),
+        "per_joint_mean_abs_error_deg": {
+            j: float(np.average([x["per_joint_mean_abs_error_deg"][j] for x in q], weights=w))
+            for j in joints},
+        "per_joint_max_abs_error_deg": {
+            j: float(max(x["per_joint_max_abs_error_deg"][j] for x in q)) for j in joints},
+    }
+
+
+def kept_joint_indices(tok) -> list[int]:
+    names = dancelm_native.smpl_joint_names()
+    return [names.index(j) for j in tok.joints]
+
+
+def mean_stats(clips, joints) -> dict:
+    stats = [clip_stats(c, joints) for c in clips]
+    w = np.array([s["frames"] for s in stats], dtype=float)
+    out = {}
+    for key in ("angular_speed_deg_s", "freeze_ratio", "foot_skating_m_s", "jitter_m_s3"):
+        v = np.array([s[key] for s in stats])
+        ok = np.isfinite(v)
+        out[key] = float(np.average(v[ok], weights=w[ok])) if ok.any() else float("nan")
+    out["frames"] = int(w.sum())
+    return out
+
+
+def steering_values(tok, corpus: Corpus, args) -> tuple[str, list[str]]:
+    """(group, values) whose steering is tested: --steer-values, or every value of the
+    group (but none) with a train clip long enough for one classifier window (a value
+    without one could not be recognised: corpus_all's `run` clips are all shorter than 4 s)."""
+    group = args.steer_group
+    if group not in tok.conditions:
+        raise DataError(f"--steer-group {group}: not a conditioning group of the model "
+                        f"({', '.join(tok.conditions)})")
+    known = [v for v in tok.conditions[group] if v != "none"]
+    if args.steer_values:
+        values = [v for v in args.steer_values.split(",") if v]
+        bad = [v for v in values if v not in known]
+        if bad:
+            raise DataError(f"--steer-values: {', '.join(bad)} not among the model's {group} "
+                            f"values ({', '.join(known) or 'none'})")
+        return group, values
+    window = max(4, int(round(args.window_seconds * tok.fps)))  # motion_stats.steering_features
+    in_train = {c["conditions"].get(group) for c in corpus.split("train")
+                if c["frames"] >= window}
+    return group, [v for v in known if v in in_train]
+
+
+def generation_stats(native, corpus: Corpus, split: str, args, log):
+    """(statistics of generated motion against the split's data, the long generation)."""
+    tok = corpus.tokenizer
+    joints = kept_joint_indices(tok)
+    fps = tok.fps
+    data_clips = [tok.decode(corpus.sequence(c)) for c in corpus.split(split)]
+    data = mean_stats(data_clips, joints)
+    out = {"data": data}
+
+    # One long unconditioned dance: does it freeze or blow up as it goes on?
+    t0 = time.time()
+    n_long = int(round(args.long_seconds * fps))
+    long_clip = native.generate(n_long, {}, seed=args.seed, temperature=args.temperature,
+                                top_p=args.top_p, threads=args.threads)[0]
+    long_s = time.time() - t0
+    thirds = []
+    for i in range(3):
+        part = long_clip.slice(i * n_long // 3, (i + 1) * n_long // 3)
+        s = clip_stats(part, joints)
+        s["angular_speed_ratio"] = s["angular_speed_deg_s"] / data["angular_speed_deg_s"]
+        thirds.append(s)
+    out["long"] = {"seconds": args.long_seconds, "conditions": "none",
+                   "generation_s": round(long_s, 1),
+                   "frames_per_s": round(n_long / long_s, 1),
+                   "overall": clip_stats(long_clip, joints), "thirds": thirds,
+                   "speed_within_factor_2": bool(all(0.5 <= t["angular_speed_ratio"] <= 2.0
+                                                     for t in thirds))}
+    out["long"]["overall"]["angular_speed_ratio"] = (
+        out["long"]["overall"]["angular_speed_deg_s"] / data["angular_speed_deg_s"])
+    out["long_speed_trace"] = _speed_trace(long_clip, joints)
+    log(f"generated {args.long_seconds:g} s unconditioned in {long_s:.0f} s")
+
+    # Per steering value (genre by default).
+    group, values = steering_values(tok, corpus, args)
+    if not args.steer_values:
+        short = sorted({c["conditions"].get(group, "none") for c in corpus.split("train")}
+                       - set(values) - {"none"})
+        if short:
+            out["steer_values_left_out"] = {
+                v: f"no train clip of {args.window_seconds:g} s or more" for v in short}
+            log(f"steering: {', '.join(short)} left out (no train clip as long as a window)")
+    n_gen = int(round(args.gen_seconds * fps))
+    generated = generate_per_value(native, group, values, n_gen, args.gen_variations, args, log)
+    per_genre = {v: mean_stats(clips, joints) for v, clips in generated.items()}
+    if not per_genre:  # no values to steer with: unconditioned dances stand for the model
+        free = native.generate(n_gen, {}, seed=args.seed + 2, variations=args.gen_variations,
+                               threads=args.threads)
+        summary = mean_stats(free, joints)
+    else:
+        summary = _weighted(per_genre)
+    out["generated"] = summary
+    out["per_genre"] = per_genre
+    out["ratios"] = {
+        "angular_speed": summary["angular_speed_deg_s"] / data["angular_speed_deg_s"],
+        "foot_skating": summary["foot_skating_m_s"] / data["foot_skating_m_s"],
+        "jitter": summary["jitter_m_s3"] / data["jitter_m_s3"],
+        "freeze_ratio_generated": summary["freeze_ratio"],
+        "freeze_ratio_data": data["freeze_ratio"],
+    }
+
+    # Genre steering: a classifier fitted on real train windows labels generated ones.
+    if len(values) < 2:
+        out["genre_separability"] = {
+            "skipped": f"fewer than two {group} values with train clips ({values})"}
+    else:
+        try:
+            out["genre_separability"] = steering_report(corpus, split, group, values, generated,
+                                                        args.window_seconds)
+        except ValueError as e:
+            out["genre_separability"] = {"skipped": str(e)}
+    return out, long_clip
+
+
+def _weighted(per_genre: dict) -> dict:
+    w = np.array([s["frames"] for s in per_genre.values()], dtype=float)
+    out = {}
+    for key in ("angular_speed_deg_s", "freeze_ratio", "foot_skating_m_s", "jitter_m_s3"):
+        v = np.array([s[key] for s in per_genre.values()])
+        ok = np.isfinite(v)
+        out[key] = float(np.average(v[ok], weights=w[ok])) if ok.any() else float("nan")
+    out["frames"] = int(w.sum())
+    return out
+
+
+def _speed_trace(clip, joints, seconds: float = 1.0) -> list[float]:
+    from dancelm_tools.motion_stats import angular_speed
+    s = angular_speed(clip, joints).mean(axis=1)
+    w = max(1, int(round(seconds * clip.fps)))
+    return [float(s[a:a + w].mean()) for a in range(0, len(s) - w + 1, w)]
+
+
+def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> dict:
+    corpus = Corpus(corpus_dir)
+    tok = corpus.tokenizer
+    model, meta = read_model_file(model_path)
+    if meta["tokenizer_spec"] != json.loads(corpus.spec_json):
+        raise DataError(f"{model_path}: its tokenizer spec differs from the corpus's "
+                        f"({corpus_dir}/tokenizer.json): the tokens would not mean the same")
+    clips = corpus.split(split)
+    if not clips:
+        raise DataError(f"{corpus_dir}: no clips in split '{split}'")
+    train = corpus.split("train")
+    if not train:
+        raise DataError(f"{corpus_dir}: no train clips to fit the baselines on")
+    torch.set_num_threads(args.threads or os.cpu_count() or 1)
+    device = "cpu"
+    first_joints = [j for j in args.first_joints.split(",") if j]
+    check_joints(tok, first_joints)  # bad options fail before any work
+    if not args.no_generate:
+        steering_values(tok, corpus, args)
+        genres = tok.conditions["genre"]
+        if args.demo_genre and args.demo_genre not in genres:
+            raise DataError(f"--demo-genre {args.demo_genre}: not among the model's genres "
+                            f"({', '.join(genres)})")
+
+    t0 = time.time()
+    timings, cpu = {}, {}  # wall-clock and CPU seconds (all threads) per part
+    c0 = c1 = time.process_time()
+    result = {"model": os.path.abspath(model_path), "corpus": os.path.abspath(corpus_dir),
+              "split": split, "clips": len(clips), "frames": sum(c["frames"] for c in clips),
+              "architecture": meta["model_config"].get("architecture", "gpt"),
+              "parameters": model.num_params(), "provenance": meta["provenance"]}
+    slots, slot_frames = model_slot_totals(model, corpus, clips, True, device)
+    result["model_conditioned"] = bits_report(tok, slots, slot_frames)
+    result["model_unconditioned"] = model_bits(model, corpus, clips, False, device)
+    timings["model_scoring"] = round(time.time() - t0, 1)
+    cpu["model_scoring"] = round(time.process_time() - c0, 1)
+    log(f"model scored in {timings['model_scoring']:.0f} s")
+
+    # Bits of the free channels given the controlled ones, canonical vs controlled-first.
+    t1, c1 = time.time(), time.process_time()
+    result["controlled_first"] = controlled_first_report(model, corpus, clips, first_joints,
+                                                         slots, slot_frames)
+    timings["controlled_first"] = round(time.time() - t1, 1)
+    cpu["controlled_first"] = round(time.process_time() - c1, 1)
+    t1, c1 = time.time(), time.process_time()
+
+    bins = tok.bins
+    train_fb = [corpus.frame_bins(c) for c in train]
+    split_fb = [corpus.frame_bins(c) for c in clips]
+    marginal = fit_marginal(train_fb, bins)
+    prev = PreviousFrame(train_fb, bins)
+    best = None
+    grid = {}
+    for beta in (0.25, 1.0, 4.0, 16.0, 64.0, 256.0):
+        tot_m, tot_p, frames = baseline_bits(split_fb, marginal, prev.log2_table(beta))
+        grid[beta] = float(tot_p.sum() / frames)
+        if best is None or grid[beta] < grid[best[0]]:
+            best = (beta, tot_p)
+    tot_m, _, frames = baseline_bits(split_fb, marginal, prev.log2_table(best[0]))
+    uniform = np.full(tok.channels, math.log2(bins))
+    result["baselines"] = {
+        "uniform": bits_report(tok, with_separator(uniform * frames), frames),
+        "marginal": bits_report(tok, with_separator(tot_m), frames),
+        "previous_frame": {**bits_report(tok, with_separator(best[1]), frames),
+                           "beta": best[0], "beta_grid": grid},
+        **linear_baselines(corpus, train, split_fb, clips),
+    }
+    timings["baselines"] = round(time.time() - t1, 1)
+    cpu["baselines"] = round(time.process_time() - c1, 1)
+    log(f"baselines fitted and scored in {timings['baselines']:.0f} s")
+    best_name = min(result["baselines"], key=lambda k: result["baselines"][k]["bits_per_frame"])
+    best_bpf = result["baselines"][best_name]["bits_per_frame"]
+    mb = result["model_conditioned"]["bits_per_frame"]
+    result["best_baseline"] = {"name": best_name, "bits_per_frame": best_bpf,
+                               "model_margin_bits": best_bpf - mb,
+                               "model_relative": mb / best_bpf}
+    result["quantization"] = quantization_of(clips)
+
+    if not args.no_generate:
+        native = dancelm_native.Model.load(model_path)
+        t1, c1 = time.time(), time.process_time()
+        result["generation"], long_clip = generation_stats(native, corpus, split, args, log)
+        timings["generation"] = round(time.time() - t1, 1)
+        cpu["generation"] = round(time.process_time() - c1, 1)
+        if not args.no_plausibility:
+            t1, c1 = time.time(), time.process_time()
+            try:
+                result["plausibility"] = plausibility_report(native, corpus, split, args, log,
+                                                             long_clip=long_clip)
+            except NoDataPieces as e:  # no clip of the split longer than the prompt
+                result["plausibility"] = {"skipped": str(e)}
+            timings["plausibility"] = round(time.time() - t1, 1)
+            cpu["plausibility"] = round(time.process_time() - c1, 1)
+    result["timings_s"] = timings
+    result["cpu_s"] = cpu
+    result["threads"] = args.threads
+    result["evaluation_s"] = round(time.time() - t0, 1)
+    result["evaluation_cpu_s"] = round(time.process_time() - c0, 1)
+    return result
+
+
+# ----------------------------------------------------------------------------- output
+
+def _pct(v) -> str:
+    return "n/a" if v is None or not np.isfinite(v) else f"{100 * v:.0f}%"
+
+
+def _num(v, fmt: str = ".2f") -> str:
+    return "n/a" if v is None or not np.isfinite(v) else format(v, fmt)
+
+
+def summary_lines(r: dict) -> list[str]:
+    lines = [f"{r['split']}: {r['clips']} clips, {r['frames']} frames; model "
+             f"({r.get('architecture', 'gpt')}) {r['parameters']:,} parameters",
+             f"{'':28s}{'bits/frame':>12s}"]
+    rows = [("model (conditioned)", r["model_conditioned"]),
+            ("model (unconditioned)", r["model_unconditioned"])]
+    rows += [(f"baseline: {k}", v) for k, v in r["baselines"].items()]
+    for name, rep in rows:
+        lines.append(f"{name:28s}{rep['bits_per_frame']:12.1f}")
+    b = r["best_baseline"]
+    verdict = "better" if b["model_margin_bits"] > 0 else "WORSE"
+    lines.append(f"model vs best baseline ({b['name']}): {verdict} by "
+                 f"{abs(b['model_margin_bits']):.1f} bits/frame "
+                 f"({100 * abs(1 - b['model_relative']):.1f}%)")
+    pj_m = r["model_conditioned"]["per_joint_bits_per_frame"]
+    pj_b = r["baselines"]["previous_frame"]["per_joint_bits_per_frame"]
+    pj_l = r["baselines"]["linear"]["per_joint_bits_per_frame"]
+    lines.append(f"{'joint':16s}{'model':>9s}{'prev-frame':>12s}{'linear':>9s}")
+    for j in pj_m:
+        lines.append(f"{j:16s}{pj_m[j]:9.2f}{pj_b[j]:12.2f}{pj_l[j]:9.2f}")
+    cf = r.get("controlled_first")
+    if cf:
+        can, first = cf["canonical"], cf["controlled_first"]
+        lines.append(f"uncontrolled channels ({cf['uncontrolled_channels']}) given "
+                     f"{','.join(cf['joints'])}: {can['uncontrolled_bits_per_frame']:.2f} "
+                     f"bits/frame in the canonical order, "
+                     + (f"{first['uncontrolled_bits_per_frame']:.2f} with them first "
+                        f"(gain {cf['uncontrolled_gain_bits_per_frame']:.2f})" if first
+                        else f"controlled-first n/a ({cf['reason']})"))
+    q = r.get("quantization")
+    if q:
+        lines.append(f"quantization: mean {q['mean_abs_error_deg']:.3f} deg, max "
+                     f"{q['max_abs_error_deg']:.2f} deg (in range "
+                     f"{q['max_abs_in_range_error_deg']:.3f}), clamped "
+                     f"{100 * q['clamped_fraction']:.2f}%")
+    g = r.get("generation")
+    if g:
+        lines.append(f"generated vs data: angular speed ratio {g['ratios']['angular_speed']:.2f}, "
+                     f"freeze {g['ratios']['freeze_ratio_generated']:.2f} (data "
+                     f"{g['ratios']['freeze_ratio_data']:.2f}), foot skating ratio "
+                     f"{g['ratios']['foot_skating']:.2f}, jitter ratio {g['ratios']['jitter']:.2f}")
+        lg = g["long"]
+        lines.append(f"{lg['seconds']:g} s dance: speed ratio by thirds "
+                     + ", ".join(f"{t['angular_speed_ratio']:.2f}" for t in lg["thirds"])
+                     + f"; freeze {lg['overall']['freeze_ratio']:.2f}; "
+                       f"{lg['frames_per_s']:.0f} frames/s")
+        gs = g.get("genre_separability")
+        if gs and "skipped" in gs:
+            lines.append(f"genre steering: skipped ({gs['skipped']})")
+        elif gs:
+            real = gs["accuracy_on_real_split"]
+            cv = gs["cross_validation"]
+            lines.append(f"genre steering: {_pct(gs['accuracy_on_generated'])} of "
+                         f"{gs['windows']} generated windows classed as their {gs['group']} "
+                         f"(chance {_pct(gs['chance'])}; per value "
+                         + ", ".join(f"{v} {_pct(a)}" for v, a in
+                                     gs["per_value_accuracy_on_generated"].items()) + ")")
+            lines.append(f"  classifier on real windows: {r['split']} {_pct(real)}, "
+                         f"train blocks {_pct(cv['blocked']['balanced_accuracy'])}, "
+                         f"train by take {_pct(cv['by_take']['balanced_accuracy'])} (balanced)")
+    p = r.get("plausibility")
+    if p and "skipped" in p:
+        lines.append(f"plausibility: skipped ({p['skipped']})")
+    elif p:
+        d = p["data"]
+        lines.append(f"plausibility ({p['frames']} frames after a {p['prompt_frames']}-frame "
+                     f"prompt)     floating  sinking  knee median  skating m/s  speed ratio  freeze")
+        lines.append(f"  {'data':32s}{_pct(d['floating_fraction']):>8s}"
+                     f"{_pct(d['sinking_fraction']):>9s}"
+                     f"{_num(d['knee_flexion_median_deg'], '.0f'):>12s}"
+                     f"{_num(d['foot_skating_m_s']):>13s}{'1.00':>13s}"
+                     f"{_num(d['freeze_ratio']):>8s}")
+        cases = []
+        demo = p["cases"].get("demo_arms", {})
+        if "per_seed" in demo:
+            cases.append((f"demo arms ({demo['conditions'].get('genre')})", demo))
+        cases += [(f"prompt {n}", c) for n, c in p["cases"]["real_prompt"]["prompts"].items()
+                  if "per_seed" in c]
+        for name, case in cases:
+            for s in case["per_seed"]:
+                lines.append(f"  {name + ' v' + str(s['variation']):32s}"
+                             f"{_pct(s['floating_fraction']):>8s}"
+                             f"{_pct(s['sinking_fraction']):>9s}"
+                             f"{_num(s['knee_flexion_median_deg'], '.0f'):>12s}"
+                             f"{_num(s['foot_skating_m_s']):>13s}"
+                             f"{_num(s['ratios']['angular_speed']):>13s}"
+                             f"{_num(s['freeze_ratio']):>8s}")
+        if "long" in p:
+            lo = p["long"]
+            label = f"{lo['seconds']:g} s unconditioned"
+            lines.append(f"  {label:32s}"
+                         f"{_pct(lo['overall']['floating_fraction']):>8s}"
+                         f"{_pct(lo['overall']['sinking_fraction']):>9s}"
+                         f"{_num(lo['overall']['knee_flexion_median_deg'], '.0f'):>12s}"
+                         f"{_num(lo['overall']['foot_skating_m_s']):>13s}"
+                         f"{_num(lo['ratios']['angular_speed']):>13s}"
+                         f"{_num(lo['overall']['freeze_ratio']):>8s}  (freeze by thirds "
+                         + ", ".join(_num(t["freeze_ratio"]) for t in lo["thirds"]) + ")")
+    t = r.get("timings_s")
+    if t:
+        c = r.get("cpu_s", {})
+        parts = ", ".join(f"{k} {v:.0f} s (CPU {c.get(k, float('nan')):.0f} s)"
+                          for k, v in t.items())
+        lines.append(f"took {r['evaluation_s']:.0f} s, CPU {r.get('evaluation_cpu_s', 0):.0f} s: "
+                     f"{parts}")
+    return lines
+
+
+def plot(r: dict, path: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from dancelm_tools.plausibility import plot_plausibility
+
+    g = r.get("generation")
+    p = r.get("plausibility")
+    p = p if p and "cases" in p else None
+    rows = 2 if p else 1
+    fig, axes = plt.subplots(rows, 3 if g else 2, figsize=(17 if g else 11, 4.8 * rows),
+                             squeeze=False)
+    top = axes[0]
+    names = ["model\n(cond.)", "model\n(uncond.)"] + [k.replace("_", "\n") for k in r["baselines"]]
+    vals = [r["model_conditioned"]["bits_per_frame"], r["model_unconditioned"]["bits_per_frame"]]
+    vals += [v["bits_per_frame"] for v in r["baselines"].values()]
+    ax = top[0]
+    ax.bar(names, vals, color=["C0", "C0"] + ["C7"] * len(r["baselines"]))
+    for i, v in enumerate(vals):
+        ax.text(i, v, f"{v:.0f}", ha="center", va="bottom")
+    ax.tick_params(axis="x", labelsize=7)
+    ax.set_ylabel("bits / frame")
+    ax.set_title(f"{r['split']} split ({r['frames']} frames)")
+    ax = top[1]
+    pj_m = r["model_conditioned"]["per_joint_bits_per_frame"]
+    pj_b = r["baselines"]["previous_frame"]["per_joint_bits_per_frame"]
+    pj_l = r["baselines"]["linear"]["per_joint_bits_per_frame"]
+    xs = np.arange(len(pj_m))
+    ax.bar(xs - 0.27, list(pj_m.values()), 0.27, label="model")
+    ax.bar(xs, [pj_b[j] for j in pj_m], 0.27, label="previous frame", color="C7")
+    ax.bar(xs + 0.27, [pj_l[j] for j in pj_m], 0.27, label="linear", color="C2")
+    ax.set_xticks(xs, list(pj_m), rotation=60, ha="right")
+    ax.set_ylabel("bits / frame")
+    ax.set_title("per joint")
+    ax.legend()
+    if g:
+        ax = top[2]
+        trace = g["long_speed_trace"]
+        ax.plot(np.arange(len(trace)), trace, label="generated (unconditioned)")
+        d = g["data"]["angular_speed_deg_s"]
+        ax.axhline(d, color="k", ls="--", label="data mean")
+        ax.axhspan(d / 2, d * 2, color="green", alpha=0.08, label="x0.5 .. x2")
+        ax.set_xlabel("seconds")
+        ax.set_ylabel("mean joint angular speed (deg/s)")
+        ax.set_title(f"{g['long']['seconds']:g} s generation")
+        ax.legend()
+    if p:
+        plot_plausibility(axes[1], p)
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def write_results(r: dict, prefix: str) -> None:
+    """PREFIX.json (written under a temporary name, then renamed) and PREFIX.png."""
+    with open(prefix + ".json.tmp", "w", encoding="utf-8") as f:
+        json.dump(r, f, indent=1)
+    os.replace(prefix + ".json.tmp", prefix + ".json")
+    plot(r, prefix + ".png")

@@ -1,0 +1,524 @@
+"""Data preparation: motion files -> Clips -> native token ids in a corpus folder
+(dancelm_tools.corpus). The command is scripts/prepare_data.py, whose help describes the
+sources, splits, categories, trimming and augmentation; docs/TRAINING.md has the details.
+
+Names to import: prepare_corpus, HUMOR_SPLITS, read_manifest (Corpus, load_corpus and
+DataError are in dancelm_tools.corpus).
+"""
+from __future__ import annotations
+
+import collections
+import csv
+import datetime
+import json
+import os
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import dancelm_native
+from dancelm_tools.corpus import (CORPUS_FORMAT, CORPUS_VERSION, INDEX_FILE, SPEC_FILE, SPLITS,
+                                  TOKENS_FILE, DataError, write_corpus_files)
+from dancelm_tools.motion_readers import (MotionFileError, parse_aist_name, read_aist_pickle,
+                                          read_amass_npz)
+from dancelm_tools.trimming import KEEP_STILL, trim_range
+
+# What a manifest's `category` column may say (../shared/data/README.md); `none`: unknown.
+CATEGORIES = ("walk", "run", "jump", "climb", "sports", "martial_arts", "misc", "dance", "none")
+# CMU take ids: subject_trial at the start of a file's stem (05_20_cgspeed-mb -> 05_20).
+CMU_TAKE = re.compile(r"^(\d+_\d+)(?:_|$)")
+
+# HuMoR's splits of AMASS by sub-dataset (../shared/data/README.md).
+HUMOR_SPLITS = {
+    "train": ["CMU", "MPI_Limits", "TotalCapture", "Eyes_Japan_Dataset", "KIT",
+              "BioMotionLab_NTroje", "BMLmovi", "EKUT", "ACCAD"],
+    "val": ["MPI_HDM05", "SFU", "MPI_mosh"],
+    "test": ["Transitions_mocap", "HumanEva"],
+}
+
+
+@dataclass
+class Item:
+    """One motion file on its way into the corpus."""
+    path: str
+    kind: str          # "amass", "aist", "bvh"
+    split: str
+    conditions: dict
+    fps: float | None = None         # BVH frame-rate override
+    convention: str | None = None    # BVH skeleton convention override
+    category: str = "none"           # walk, run, ..., dance; none: unknown
+
+    @property
+    def take(self) -> str:
+        """The source file's stem: every clip made from the file says which take it is."""
+        return os.path.splitext(os.path.basename(self.path))[0]
+
+
+@dataclass
+class Prepared:
+    item: Item
+    clip: object  # dancelm_native.Clip at the tokenizer's fps
+    part: int = 0
+    name: str = ""
+    augmentation: dict = field(default_factory=lambda: {"phase": 0, "mirrored": False})
+    trim: dict | None = None  # Trim.as_index() of the take, None when not trimmed
+
+
+@dataclass
+class Skips:
+    entries: list = field(default_factory=list)
+
+    def add(self, path: str, reason: str) -> None:
+        self.entries.append({"file": path, "reason": reason})
+
+    def summary(self) -> str:
+        if not self.entries:
+            return "skipped nothing"
+        counts = collections.Counter(e["reason"].split(":")[0] for e in self.entries)
+        lines = [f"skipped {len(self.entries)} file(s):"]
+        lines += [f"  {n:5d}  {reason}" for reason, n in counts.most_common()]
+        return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- sources
+
+def humor_split_of(path: str, root: str) -> str | None:
+    """The HuMoR split of an AMASS file, from the sub-dataset folder in its path."""
+    parts = os.path.relpath(path, root).split(os.sep)
+    names = {name.lower(): split for split, names in HUMOR_SPLITS.items() for name in names}
+    for part in [os.path.basename(os.path.normpath(root))] + parts[:-1]:
+        if part.lower() in names:
+            return names[part.lower()]
+    return None
+
+
+def amass_items(root: str, skips: Skips) -> list[Item]:
+    if not os.path.isdir(root):
+        raise DataError(f"{root}: AMASS folder not found")
+    items = []
+    for dirpath, _, files in sorted(os.walk(root)):
+        for name in sorted(files):
+            if not name.endswith(".npz"):
+                continue
+            path = os.path.join(dirpath, name)
+            if name == "shape.npz":
+                skips.add(path, "AMASS shape file: body shape only, no motion")
+                continue
+            split = humor_split_of(path, root)
+            if split is None:
+                skips.add(path, "AMASS sub-dataset not in the HuMoR splits")
+                continue
+            items.append(Item(path, "amass", split, {"source": "amass"}))
+    return items
+
+
+def read_name_list(path: str) -> list[str]:
+    with open(path, encoding="utf-8") as f:
+        return [line.strip() for line in f if line.strip()]
+
+
+def aist_split_lists(split_dir: str) -> tuple[dict, set]:
+    """name -> split, and the ignore list, from AIST++'s split files in `split_dir`."""
+    def path(name):
+        return os.path.join(split_dir, name)
+
+    if not os.path.exists(path("crossmodal_train.txt")):
+        raise DataError(f"{path('crossmodal_train.txt')}: AIST++ split file not found "
+                        f"(pass --aist-splits with the folder holding crossmodal_*.txt)")
+    split_of = {name: "train" for name in read_name_list(path("crossmodal_train.txt"))}
+    val_file = path("crossmodal_val.txt")
+    if not os.path.exists(val_file):
+        val_file = path("crossmodal_test.txt")
+    if os.path.exists(val_file):
+        for name in read_name_list(val_file):
+            split_of[name] = "val"
+    ignore = set(read_name_list(path("ignore_list.txt"))) if os.path.exists(
+        path("ignore_list.txt")) else set()
+    return split_of, ignore
+
+
+def aist_items(root: str, split_dir: str | None, skips: Skips) -> list[Item]:
+    if not os.path.isdir(root):
+        raise DataError(f"{root}: AIST++ folder not found")
+    split_of, ignore = aist_split_lists(split_dir or root)
+    items = []
+    for name in sorted(os.listdir(root)):
+        if not name.endswith(".pkl"):
+            continue
+        path = os.path.join(root, name)
+        stem = name[:-4]
+        if stem in ignore:
+            skips.add(path, "AIST++ ignore list")
+            continue
+        conditions = parse_aist_name(stem)
+        if conditions is None:
+            skips.add(path, "name does not follow the AIST++ pattern g<genre>_s.._c.._d.._m.._ch..")
+            continue
+        split = split_of.get(stem)
+        if split is None:
+            skips.add(path, "AIST++ name not in the official splits")
+            continue
+        items.append(Item(path, "aist", split, {**conditions, "source": "aist"}, category="dance"))
+    return items
+
+
+def read_manifest(path: str) -> list[dict]:
+    """Rows of a BVH manifest (tab-separated, header with at least file, dancer, genre)."""
+    try:
+        with open(path, encoding="utf-8", newline="") as f:
+            rows = list(csv.DictReader(f, delimiter="\t"))
+    except OSError as e:
+        raise DataError(f"{path}: cannot read the manifest: {e.strerror or e}") from None
+    if not rows:
+        raise DataError(f"{path}: the manifest has no rows")
+    missing = {"file", "dancer", "genre"} - set(rows[0])
+    if missing:
+        raise DataError(f"{path}: the manifest lacks column(s) {sorted(missing)} "
+                        f"(found {sorted(rows[0])})")
+    for i, row in enumerate(rows, start=2):
+        if not (row.get("file") or "").strip():
+            raise DataError(f"{path}, line {i}: empty 'file'")
+    return rows
+
+
+def bvh_folder_for(manifest: str) -> str:
+    stem = os.path.splitext(os.path.basename(manifest))[0]
+    if stem.endswith("_manifest"):
+        stem = stem[: -len("_manifest")]
+    return os.path.join(os.path.dirname(os.path.abspath(manifest)), stem)
+
+
+def held_out_split(name: str, val_files: list[str], test_files: list[str]) -> str | None:
+    """val or test when the file name starts with one of the given stems, else None."""
+    val = any(name.startswith(stem) for stem in val_files)
+    test = any(name.startswith(stem) for stem in test_files)
+    if val and test:
+        raise DataError(f"{name}: matches both --val-files and --test-files")
+    return "val" if val else "test" if test else None
+
+
+def bvh_items(manifest: str, bvh_dir: str | None, val_files: list[str],
+              test_files: list[str] = ()) -> list[Item]:
+    rows = read_manifest(manifest)
+    folder = bvh_dir or bvh_folder_for(manifest)
+    source = os.path.basename(folder.rstrip(os.sep)) or "bvh"
+    has_category = "category" in rows[0]
+    items = []
+    for i, row in enumerate(rows, start=2):
+        name = row["file"].strip()
+        path = os.path.join(folder, name)
+        if not os.path.isfile(path):
+            raise DataError(f"{manifest}, line {i}: names '{name}', which is not a file "
+                            f"({path} not found)")
+        fps_text = (row.get("fps_override") or row.get("fps") or "").strip()
+        fps = None
+        if fps_text:
+            try:
+                fps = float(fps_text)
+            except ValueError:
+                raise DataError(f"{manifest}, line {i}: fps '{fps_text}' is not a number") from None
+            if not fps > 0:
+                raise DataError(f"{manifest}, line {i}: fps must be positive, got {fps_text}")
+        split = (row.get("split") or "").strip() or "train"
+        split = held_out_split(name, val_files, list(test_files)) or split
+        if split not in SPLITS:
+            raise DataError(f"{manifest}, line {i}: split '{split}', expected one of {SPLITS}")
+        # A manifest without a category column lists dance takes (cmu_manifest.tsv).
+        category = (row.get("category") or "").strip() or ("none" if has_category else "dance")
+        if category not in CATEGORIES:
+            raise DataError(f"{manifest}, line {i}: category '{category}', expected one of "
+                            f"{CATEGORIES}")
+        style = row["genre"].strip() or "none"
+        dancer = row["dancer"].strip()
+        conditions = {"dancer": "none" if dancer in ("", "unknown") else dancer,
+                      # a non-dance take's genre is its category; dance keeps its style
+                      "genre": style if category in ("dance", "none") else category,
+                      "music": (row.get("music") or "").strip() or "none",
+                      "source": source}
+        convention = (row.get("convention") or "").strip() or None
+        items.append(Item(path, "bvh", split, conditions, fps=fps, convention=convention,
+                          category=category))
+    return items
+
+
+def check_held_out_takes(items: list[Item]) -> None:
+    """A CMU take held out in val or test must not be in train under another file (05_20
+    comes on two skeletons: 05_20_cgspeed-mb and 05_20_cgspeed-daz)."""
+    held_out = {}
+    for item in items:
+        m = CMU_TAKE.match(item.take)
+        if m and item.kind == "bvh" and item.split != "train":
+            held_out.setdefault(m.group(1), item)
+    for item in items:
+        m = CMU_TAKE.match(item.take)
+        if m and item.kind == "bvh" and item.split == "train" and m.group(1) in held_out:
+            other = held_out[m.group(1)]
+            raise DataError(f"{item.path}: CMU take {m.group(1)} is in train, but "
+                            f"{os.path.basename(other.path)} (the same take) is in "
+                            f"{other.split}: hold out every file of a take")
+
+
+# ----------------------------------------------------------------------------- reading
+
+def read_item(item: Item):
+    """The item's Clip at its own frame rate; errors name the file."""
+    if item.kind == "amass":
+        return read_amass_npz(item.path)
+    if item.kind == "aist":
+        return read_aist_pickle(item.path)
+    if item.kind == "bvh":
+        if not hasattr(dancelm_native, "read_bvh"):
+            raise DataError("this build of dancelm_native has no read_bvh: rebuild the module")
+        kwargs = {}
+        if item.fps is not None:
+            kwargs["fps"] = item.fps
+        if item.convention is not None:
+            kwargs["convention"] = item.convention
+        try:
+            return dancelm_native.read_bvh(item.path, **kwargs)
+        except ValueError as e:
+            message = str(e)
+            raise DataError(message if item.path in message else f"{item.path}: {message}") from None
+    raise AssertionError(item.kind)
+
+
+def cut(clip, max_frames: int) -> list:
+    """Parts of at most max_frames, of about equal length (no tiny tail)."""
+    if clip.frames <= max_frames:
+        return [clip]
+    n = -(-clip.frames // max_frames)
+    bounds = np.linspace(0, clip.frames, n + 1).round().astype(int)
+    return [clip.slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def subsampling_phases(source_fps: float, fps: float) -> int:
+    """How many different frame sets subsampling gives: round(source / target), at least 1
+    (120 -> 30 fps: 4; 60 -> 30: 2; 30 -> 30: 1)."""
+    return max(1, round(source_fps / fps))
+
+
+def augmented_versions(clip, fps: float, all_phases: bool, mirror: bool) -> list:
+    """[(augmentation, clip at fps)] of a take at its own frame rate: phase p starts at input
+    frame p (time p / source fps); with mirror, each phase also mirrored."""
+    phases = subsampling_phases(clip.fps, fps) if all_phases else 1
+    out = []
+    for phase in range(phases):
+        if abs(clip.fps - fps) > 1e-9 or phase:
+            at_fps = clip.resample(fps, start=phase / clip.fps)
+        else:
+            at_fps = clip
+        out.append(({"phase": phase, "mirrored": False}, at_fps))
+        if mirror:
+            out.append(({"phase": phase, "mirrored": True}, dancelm_native.mirror_clip(at_fps)))
+    return out
+
+
+def augmented_name(take: str, augmentation: dict) -> str:
+    """The take's stem, then ~p<phase> for phases other than 0 and ~m when mirrored."""
+    return (take + (f"~p{augmentation['phase']}" if augmentation["phase"] else "")
+            + ("~m" if augmentation["mirrored"] else ""))
+
+
+def load_items(items: list[Item], fps: float, min_seconds: float, max_frames: int,
+               skips: Skips, strict: bool, progress: bool, trim: bool = True,
+               keep_still: float = KEEP_STILL, all_phases: bool = False,
+               mirror: bool = False) -> list[Prepared]:
+    from tqdm import tqdm
+
+    out = []
+    for item in tqdm(items, desc="reading motion", unit="file", disable=not progress):
+        try:
+            clip = read_item(item)
+        except (MotionFileError, DataError) as e:
+            if strict:
+                raise DataError(str(e)) from None
+            skips.add(item.path, f"unreadable: {e}")
+            continue
+        trimmed = None
+        if trim:
+            t = trim_range(clip, keep_still)
+            trimmed = t.as_index()
+            if t.motionless:
+                skips.add(item.path, "motionless: no frame moves after trimming its T-pose "
+                                     "and still ends")
+                continue
+            clip = clip.slice(t.start, t.stop)
+        if clip.frames / clip.fps < min_seconds:
+            skips.add(item.path, f"shorter than {min_seconds:g} s"
+                                 f"{' after trimming' if trim else ''}: "
+                                 f"{clip.frames / clip.fps:.2f} s")
+            continue
+        # Val and test takes are never augmented: they are scored as they are.
+        train = item.split == "train"
+        for augmentation, version in augmented_versions(clip, fps, all_phases and train,
+                                                        mirror and train):
+            pieces = cut(version, max_frames)
+            base = augmented_name(item.take, augmentation)
+            for part, piece in enumerate(pieces):
+                out.append(Prepared(item, piece, part,
+                                    name=base if len(pieces) == 1 else f"{base}#{part}",
+                                    augmentation=augmentation, trim=trimmed))
+    return out
+
+
+# ----------------------------------------------------------------------------- writing
+
+def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Prepared]) -> str:
+    """The default spec with the given fps, bins and joints, and every conditioning value
+    that the prepared clips name (each group starting with "none"); ranges not yet fitted."""
+    spec = json.loads(dancelm_native.default_spec_json())
+    spec["fps"] = fps
+    spec["bins"] = bins
+    if joints:
+        order = dancelm_native.smpl_joint_names()
+        unknown = [j for j in joints if j not in order]
+        if unknown:
+            raise DataError(f"--joints: unknown SMPL joint(s) {unknown}; known: {order}")
+        spec["joints"] = sorted(set(joints), key=order.index)
+        default = {c["name"]: c for c in spec["channels"]}
+        spec["channels"] = [default.get(n, {"name": n, "lo": -np.pi, "hi": np.pi})
+                            for n in dancelm_native.channel_names(spec["joints"],
+                                                                 spec.get("root_channels", True))]
+    values = {group: set() for group in spec["conditions"]}
+    for p in prepared:
+        for group, value in p.item.conditions.items():
+            if group not in values:
+                raise DataError(f"{p.item.path}: unknown conditioning group '{group}'")
+            values[group].add(value)
+    spec["conditions"] = {g: ["none"] + sorted(v - {"none"}) for g, v in values.items()}
+    return json.dumps(spec)
+
+
+def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifests=(),
+                   bvh_dir=None, val_files=(), test_files=(), fps=30.0, bins=256, joints=None,
+                   max_frames=2000, min_seconds=1.0, percentile=0.1, strict=False,
+                   trim=True, keep_still=KEEP_STILL, all_phases=False, mirror=False,
+                   progress=True, log=print) -> dict:
+    """Builds the corpus folder; returns its index (as written to index.json)."""
+    if not keep_still >= 0:
+        raise DataError(f"--trim-keep-still must be 0 or more seconds, got {keep_still}")
+    skips = Skips()
+    items: list[Item] = []
+    for root in amass:
+        items += amass_items(root, skips)
+    for root in aist:
+        items += aist_items(root, aist_splits, skips)
+    for manifest in manifests:
+        items += bvh_items(manifest, bvh_dir, list(val_files), list(test_files))
+    if not items:
+        raise DataError("no motion files found in the given sources")
+    check_held_out_takes(items)
+    prepared = load_items(items, fps, min_seconds, max_frames, skips, strict, progress,
+                          trim=trim, keep_still=keep_still, all_phases=all_phases,
+                          mirror=mirror)
+    train = [p.clip for p in prepared if p.item.split == "train"]
+    if not train:
+        raise DataError("no clip in the train split: the tokenizer ranges are fitted on it")
+
+    spec_json = dancelm_native.fit_spec(base_spec(fps, bins, joints, prepared), train, percentile)
+    tokenizer = dancelm_native.Tokenizer(spec_json)
+    if tokenizer.vocab_size > 65536:
+        raise DataError(f"vocabulary of {tokenizer.vocab_size} does not fit uint16 tokens")
+
+    os.makedirs(out_dir, exist_ok=True)
+    clips, chunks, offset = [], [], 0
+    for p in prepared:
+        ids = tokenizer.encode(p.clip, p.item.conditions)
+        chunks.append(ids.astype(np.uint16))
+        q = tokenizer.quantization_report(p.clip)
+        clips.append({
+            "name": p.name,
+            "take": p.item.take,
+            "source_file": os.path.abspath(p.item.path),
+            "source": p.item.conditions.get("source", "none"),
+            "split": p.item.split,
+            "category": p.item.category,
+            "conditions": {g: p.item.conditions.get(g, "none") for g in tokenizer.conditions},
+            "augmentation": p.augmentation,
+            "trim": p.trim,
+            "frames": int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame),
+            "part": p.part,
+            "offset": offset,
+            "length": int(len(ids)),
+            # Quantization error of this clip under the fitted ranges (degrees).
+            "quantization": {
+                "mean_abs_error_deg": q["mean_abs_error_deg"],
+                "max_abs_error_deg": q["max_abs_error_deg"],
+                "max_abs_in_range_error_deg": q["max_abs_in_range_error_deg"],
+                "clamped_fraction": q["clamped_fraction"],
+                "per_joint_mean_abs_error_deg": {
+                    j: e["mean_abs_error_deg"] for j, e in q["per_joint"].items()},
+                "per_joint_max_abs_error_deg": {
+                    j: e["max_abs_error_deg"] for j, e in q["per_joint"].items()},
+            },
+        })
+        offset += len(ids)
+
+    tokens = np.concatenate(chunks) if chunks else np.zeros(0, np.uint16)
+    split_frames = {s: sum(c["frames"] for c in clips if c["split"] == s) for s in SPLITS}
+    by_category = frames_by_category(clips)
+    index = {
+        "format": CORPUS_FORMAT,
+        "version": CORPUS_VERSION,
+        "tokens_file": TOKENS_FILE,
+        "dtype": "uint16",
+        "tokenizer_file": SPEC_FILE,
+        "fps": fps,
+        "vocab_size": tokenizer.vocab_size,
+        "tokens_per_frame": tokenizer.tokens_per_frame,
+        "prefix_length": tokenizer.prefix_length,
+        "total_tokens": int(tokens.size),
+        "frames": split_frames,
+        # split -> category -> {"frames": all clips, "original_frames": phase 0, unmirrored}
+        "frames_by_category": by_category,
+        "clips": clips,
+        "skipped": skips.entries,
+        "sources": {"amass": [os.path.abspath(p) for p in amass],
+                    "aist": [os.path.abspath(p) for p in aist],
+                    "bvh_manifests": [os.path.abspath(p) for p in manifests],
+                    "val_files": list(val_files), "test_files": list(test_files)},
+        "trim": {"enabled": bool(trim), "keep_still_s": keep_still,
+                 "rule": "scripts/dancelm_tools/trimming.py"},
+        "augmentation": {"all_phases": bool(all_phases), "mirror": bool(mirror),
+                         "splits": ["train"]},
+        "fit": {"split": "train", "percentile": percentile, "clips": len(train)},
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+    write_corpus_files(out_dir, {
+        TOKENS_FILE: lambda f: f.write(tokens.astype("<u2").tobytes()),
+        SPEC_FILE: lambda f: f.write(spec_json.encode()),
+        INDEX_FILE: lambda f: f.write(json.dumps(index, indent=1).encode()),
+    })
+    log(f"corpus {out_dir}: {len(clips)} clips, {tokens.size:,} tokens; frames "
+        + ", ".join(f"{s} {n:,}" for s, n in split_frames.items()))
+    log(category_table(by_category, fps))
+    log(skips.summary())
+    return index
+
+
+def frames_by_category(clips: list[dict]) -> dict:
+    """split -> category -> {"frames": every clip's, "original_frames": without the
+    augmented copies (phase 0, not mirrored)}."""
+    out = {}
+    for c in clips:
+        entry = out.setdefault(c["split"], {}).setdefault(c["category"],
+                                                          {"frames": 0, "original_frames": 0})
+        entry["frames"] += c["frames"]
+        if c["augmentation"]["phase"] == 0 and not c["augmentation"]["mirrored"]:
+            entry["original_frames"] += c["frames"]
+    return {s: dict(sorted(cats.items())) for s, cats in out.items()}
+
+
+def category_table(by_category: dict, fps: float) -> str:
+    """Minutes per split and category, without and with the augmented copies."""
+    lines = ["minutes by split and category (original / with augmentation):"]
+    for split, cats in by_category.items():
+        total = [sum(e[k] for e in cats.values()) for k in ("original_frames", "frames")]
+        lines.append(f"  {split:5s}  all {total[0] / fps / 60:7.2f} / {total[1] / fps / 60:7.2f}")
+        for cat, e in cats.items():
+            lines.append(f"         {cat:12s} {e['original_frames'] / fps / 60:7.2f} / "
+                         f"{e['frames'] / fps / 60:7.2f}")
+    return "\n".join(lines)
+
+
