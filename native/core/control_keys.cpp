@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <set>
 
+#include "controlled_channels.h"
 #include "error.h"
-#include "generate.h"
 
 namespace dancelm {
 

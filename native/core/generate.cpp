@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "control_keys.h"
+#include "controlled_channels.h"
 #include "error.h"
 #include "generate_internal.h"
 
@@ -37,15 +38,6 @@ Clip control_clip(const Tokenizer& tok, const GenerateRequest& r, int prompt_fra
 }
 
 }  // namespace
-
-std::vector<int> controlled_channels(const Tokenizer& tok, const std::string& joint) {
-  if (joint == "root") {
-    if (!tok.spec().root_channels)
-      throw Error("cannot control 'root': this model's tokenizer has no root channels");
-    return {0, 1, 2, 3};
-  }
-  return tok.joint_channels(joint);
-}
 
 Generation generate(const Model& model, const GenerateRequest& r,
                     const ProgressCallback& progress, const std::atomic<bool>* cancel) {

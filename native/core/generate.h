@@ -7,20 +7,15 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cancelled.h"
 #include "clip.h"
 #include "model.h"
 #include "sampler.h"
 
 namespace dancelm {
-
-// Thrown when a run is cancelled; no partial result is returned.
-struct Cancelled : std::runtime_error {
-  Cancelled() : std::runtime_error("generation cancelled") {}
-};
 
 struct GenerateRequest {
   int frames = 0;             // frames to generate, at the tokenizer's fps
@@ -55,8 +50,5 @@ using ProgressCallback = std::function<void(int, int)>;
 Generation generate(const Model& model, const GenerateRequest& request,
                     const ProgressCallback& progress = nullptr,
                     const std::atomic<bool>* cancel = nullptr);
-
-// Channel indices of a controllable joint ("root" or a kept SMPL joint).
-std::vector<int> controlled_channels(const Tokenizer& tokenizer, const std::string& joint);
 
 }  // namespace dancelm

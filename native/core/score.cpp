@@ -4,9 +4,10 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "cancelled.h"
 #include "context_window.h"
+#include "controlled_channels.h"
 #include "error.h"
-#include "generate.h"
 
 namespace dancelm {
 

@@ -6,9 +6,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cancelled.h"
 #include "context_window.h"
 #include "error.h"
-#include "generate.h"
 #include "score.h"
 
 namespace dancelm {

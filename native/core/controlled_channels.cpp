@@ -1,0 +1,16 @@
+#include "controlled_channels.h"
+
+#include "error.h"
+
+namespace dancelm {
+
+std::vector<int> controlled_channels(const Tokenizer& tok, const std::string& joint) {
+  if (joint == "root") {
+    if (!tok.spec().root_channels)
+      throw Error("cannot control 'root': this model's tokenizer has no root channels");
+    return {0, 1, 2, 3};
+  }
+  return tok.joint_channels(joint);
+}
+
+}  // namespace dancelm
