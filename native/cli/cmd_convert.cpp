@@ -4,6 +4,7 @@
 
 #include "args.h"
 #include "bvh_conventions.h"
+#include "bvh_writer.h"
 #include "command.h"
 #include "error.h"
 

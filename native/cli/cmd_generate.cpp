@@ -7,8 +7,8 @@
 #include <cstdio>
 
 #include "args.h"
-#include "bvh.h"
 #include "bvh_conventions.h"
+#include "bvh_writer.h"
 #include "cli_conditions.h"
 #include "command.h"
 #include "error.h"

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "bvh.h"
+#include "bvh_reader.h"
 #include "clip.h"
 #include "retarget.h"
 

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "bvh.h"
+#include "bvh_reader.h"
 #include "error.h"
 
 namespace dancelm {

@@ -1,11 +1,10 @@
 // BVH motion files: a native reader for any hierarchy (per-joint channel count and order,
-// End Sites, CRLF, tabs, scientific notation) and a writer for Clips on the SMPL skeleton.
-// The reader keeps the file's own skeleton and units; bvh_conventions.h maps it onto SMPL.
+// End Sites, CRLF, tabs, scientific notation). The reader keeps the file's own skeleton and
+// units; bvh_conventions.h and bvh_clip.h map it onto SMPL. bvh_writer.h writes Clips.
 #pragma once
 #include <string>
 #include <vector>
 
-#include "clip.h"
 #include "rotation.h"
 #include "skeleton.h"
 
@@ -51,12 +50,5 @@ Bvh read_bvh(const std::string& path);
 // The file's own forward kinematics at one frame (world positions and orientations of its
 // joints, in its units), used to check mappings against the source.
 WorldPose bvh_world_pose(const Bvh& bvh, int frame);
-
-// Writes a Clip as BVH on the SMPL skeleton (metres, joints named as SMPL, root with six
-// channels, every other joint with three, ZYX order), with enough digits that reading it
-// back reproduces the Clip to better than 1e-5. Written to a temporary name, then renamed.
-void write_bvh(const Clip& clip, const std::string& path);
-// The same text, without touching the file system.
-std::string format_bvh(const Clip& clip);
 
 }  // namespace dancelm

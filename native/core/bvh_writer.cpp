@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "bvh.h"
+#include "bvh_writer.h"
 #include "error.h"
 
 namespace dancelm {

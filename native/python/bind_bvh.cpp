@@ -2,8 +2,9 @@
 // bvh_info and bvh_conventions. Clips cross as the lead's Clip class (bind_core.cpp).
 #include <pybind11/stl.h>
 
-#include "bvh.h"
 #include "bvh_conventions.h"
+#include "bvh_reader.h"
+#include "bvh_writer.h"
 #include "error.h"
 #include "registry.h"
 

@@ -8,8 +8,9 @@
 #include <cstdint>
 #include <string>
 
-#include "bvh.h"
 #include "bvh_conventions.h"
+#include "bvh_reader.h"
+#include "bvh_writer.h"
 #include "fuzz_support.h"
 
 using namespace dancelm;

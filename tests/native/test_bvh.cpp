@@ -7,7 +7,8 @@
 #include <random>
 #include <string>
 
-#include "bvh.h"
+#include "bvh_reader.h"
+#include "bvh_writer.h"
 #include "error.h"
 #include "error_of.h"
 

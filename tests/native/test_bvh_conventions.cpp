@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "bvh_conventions.h"
+#include "bvh_writer.h"
 #include "error.h"
 
 namespace dancelm {

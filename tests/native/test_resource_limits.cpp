@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "bvh.h"
+#include "bvh_reader.h"
 #include "error.h"
 #include "frame_config.h"
 #include "model_file.h"
