@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "args.h"
+#include "bvh_clip.h"
 #include "bvh_conventions.h"
 #include "bvh_writer.h"
 #include "command.h"

@@ -7,7 +7,7 @@
 #include <cstdio>
 
 #include "args.h"
-#include "bvh_conventions.h"
+#include "bvh_clip.h"
 #include "bvh_writer.h"
 #include "cli_conditions.h"
 #include "command.h"

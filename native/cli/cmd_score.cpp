@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "args.h"
-#include "bvh_conventions.h"
+#include "bvh_clip.h"
 #include "cli_conditions.h"
 #include "command.h"
 #include "model.h"

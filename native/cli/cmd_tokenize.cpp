@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "args.h"
-#include "bvh_conventions.h"
+#include "bvh_clip.h"
 #include "command.h"
 #include "error.h"
 #include "tokenizer.h"

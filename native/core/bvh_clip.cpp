@@ -2,7 +2,7 @@
 // retargeting mechanism (retarget.h) that also serves Blender rigs.
 #include <cmath>
 
-#include "bvh_conventions.h"
+#include "bvh_clip.h"
 #include "error.h"
 
 namespace dancelm {

@@ -1,5 +1,5 @@
-// BVH skeleton conventions (joint names, units, axes) and the mapping of a parsed BVH onto
-// a Clip. Conventions known: the three of the CMU dance takes in ../shared/data/cmu
+// BVH skeleton conventions (joint names, units, axes); bvh_clip.h maps a parsed BVH onto a
+// Clip with them. Conventions known: the three of the CMU dance takes in ../shared/data/cmu
 // (cgspeed MotionBuilder 31-joint, cgspeed 3dsMax 31-joint, Daz/SecondLife 43-joint), the
 // joint names of CMU's own ASF files (31 joints, e.g. cmu_general/16_01.bvh) and SMPL-named
 // files (what write_bvh writes). A file's convention is detected from its joint names; the
@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "bvh_reader.h"
-#include "clip.h"
-#include "retarget.h"
+#include "rotation.h"
+#include "skeleton.h"
 
 namespace dancelm {
 
@@ -42,19 +42,5 @@ void check_bvh_convention(const BvhConvention& convention, const Skeleton& skele
 
 // The unit of `bvh` among the convention's, judged by leg length against SMPL's.
 const BvhUnit& bvh_unit(const BvhConvention& convention, const Bvh& bvh);
-
-struct BvhClipOptions {
-  double fps = 0.0;        // > 0: the frame rate the take really has (overrides the file's)
-  std::string convention;  // "" : detect from joint names
-};
-
-// The retargeting of one file's skeleton onto SMPL (convention, unit, rest alignment).
-Retarget bvh_retarget(const Bvh& bvh, const BvhConvention& convention);
-// The file's motion in the retargeting's terms (rest frames are the world axes in BVH).
-RigMotion bvh_rig_motion(const Bvh& bvh, double fps);
-
-Clip bvh_to_clip(const Bvh& bvh, const BvhClipOptions& options = {});
-// read_bvh + bvh_to_clip; fps_override > 0 replaces the file's frame rate.
-Clip read_bvh_clip(const std::string& path, double fps_override = 0.0);
 
 }  // namespace dancelm

@@ -2,6 +2,7 @@
 // bvh_info and bvh_conventions. Clips cross as the lead's Clip class (bind_core.cpp).
 #include <pybind11/stl.h>
 
+#include "bvh_clip.h"
 #include "bvh_conventions.h"
 #include "bvh_reader.h"
 #include "bvh_writer.h"

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string>
 
-#include "bvh_conventions.h"
+#include "bvh_clip.h"
 #include "bvh_reader.h"
 #include "bvh_writer.h"
 #include "fuzz_support.h"

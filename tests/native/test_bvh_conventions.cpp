@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "bvh_clip.h"
 #include "bvh_conventions.h"
 #include "bvh_writer.h"
 #include "error.h"
