@@ -2,7 +2,7 @@
 
 #include <vector>
 
-#include "tokenizer.h"
+#include "tokenizer_spec.h"
 
 namespace dancelm {
 

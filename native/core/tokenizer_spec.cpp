@@ -1,10 +1,12 @@
 // TokenizerSpec: defaults, validation and JSON (docs/FORMAT.md, "Tokenizer spec").
-#include <nlohmann/json.hpp>
+#include "tokenizer_spec.h"
+
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "error.h"
-#include "tokenizer.h"
+#include "skeleton.h"
 
 namespace dancelm {
 
