@@ -14,13 +14,18 @@ namespace dancelm {
 namespace {
 constexpr double kDegrees = 180.0 / 3.14159265358979323846;
 constexpr int kRootChannels = 4;
+
+// Validated before the channel transform reads its joints.
+TokenizerSpec validated(TokenizerSpec spec) {
+  spec.validate("tokenizer spec");
+  return spec;
+}
 }  // namespace
 
 std::string alphabet_char(int bin) { return utf8_encode(alphabet_code_point(bin)); }
 
-Tokenizer::Tokenizer(TokenizerSpec spec) : spec_(std::move(spec)) {
-  spec_.validate("tokenizer spec");
-  for (const auto& j : spec_.joints) kept_.push_back(smpl_joint_index(j));
+Tokenizer::Tokenizer(TokenizerSpec spec)
+    : spec_(validated(std::move(spec))), transform_(spec_) {
   int offset = spec_.bins + 2;
   for (const char* g : kConditionGroups) {
     group_offset_.push_back(offset);
@@ -74,50 +79,16 @@ std::vector<int> Tokenizer::prefix(const Conditions& conditions) const {
 
 std::vector<int> Tokenizer::joint_channels(const std::string& joint) const {
   const int smpl = smpl_joint_index(joint);
-  auto it = std::find(kept_.begin(), kept_.end(), smpl);
-  if (it == kept_.end()) {
+  const std::vector<int>& kept_joints = transform_.kept();
+  auto it = std::find(kept_joints.begin(), kept_joints.end(), smpl);
+  if (it == kept_joints.end()) {
     std::string kept;
     for (const auto& j : spec_.joints) kept += (kept.empty() ? "" : ", ") + j;
     throw Error("joint '" + joint + "' is not one of the tokenizer's joints (" + kept + ")");
   }
-  const int first = (spec_.root_channels ? kRootChannels : 0) + 3 * static_cast<int>(it - kept_.begin());
+  const int first = (spec_.root_channels ? kRootChannels : 0) +
+                    3 * static_cast<int>(it - kept_joints.begin());
   return {first, first + 1, first + 2};
-}
-
-std::vector<double> Tokenizer::channel_values(const Clip& input) const {
-  validate_clip(input, "clip");
-  const Clip clip = fold_joints(resample(input, spec_.fps), kept_);
-  const int C = channels();
-  std::vector<double> values(static_cast<size_t>(clip.frames()) * C);
-  double prev_heading = 0.0;
-  Vec3 prev_position = Vec3::Zero();
-  for (int t = 0; t < clip.frames(); ++t) {
-    double* row = &values[static_cast<size_t>(t) * C];
-    double heading;
-    Mat3 tilt;
-    split_heading(axis_angle_to_matrix(clip.rotation(t, 0)), &heading, &tilt);
-    if (t == 0) {  // no previous frame: the first step is zero
-      prev_heading = heading;
-      prev_position = clip.trans[0];
-    }
-    int c = 0;
-    if (spec_.root_channels) {
-      const Vec3 step = rotation_about_y(-prev_heading) * (clip.trans[t] - prev_position);
-      row[c++] = wrap_angle(heading - prev_heading);
-      row[c++] = step.z();  // forward
-      row[c++] = step.x();  // sideways (towards the dancer's left)
-      row[c++] = clip.trans[t].y();
-    }
-    for (int j : kept_) {
-      const Vec3 v = (j == 0 && spec_.root_channels) ? matrix_to_axis_angle(tilt) : clip.rotation(t, j);
-      row[c++] = v.x();
-      row[c++] = v.y();
-      row[c++] = v.z();
-    }
-    prev_heading = heading;
-    prev_position = clip.trans[t];
-  }
-  return values;
 }
 
 int Tokenizer::bin_of(int channel, double value) const {
@@ -194,44 +165,6 @@ Clip Tokenizer::decode(const std::vector<int>& ids, const RootState& start) cons
     }
   }
   return clip_from_channels(values, start);
-}
-
-Clip Tokenizer::clip_from_channels(const std::vector<double>& values, const RootState& start) const {
-  const int C = channels();
-  if (values.size() % C != 0)
-    throw Error("channel values: " + std::to_string(values.size()) + " is not a multiple of " +
-                std::to_string(C) + " channels");
-  const int T = static_cast<int>(values.size() / C);
-  Clip clip = Clip::at_rest(T, spec_.fps);
-  double heading = start.heading;
-  double x = start.x, z = start.z;
-  for (int t = 0; t < T; ++t) {
-    const double* row = &values[static_cast<size_t>(t) * C];
-    for (int c = 0; c < C; ++c)
-      if (!std::isfinite(row[c]))
-        throw Error("channel values: frame " + std::to_string(t) + ", channel " +
-                    spec_.channels[c].name + " is NaN or infinite");
-    int c = 0;
-    double height = 0.0;
-    if (spec_.root_channels) {
-      const double previous = heading;
-      heading = wrap_angle(heading + row[c++]);
-      const double forward = row[c++], sideways = row[c++];
-      height = row[c++];
-      const Vec3 step = rotation_about_y(previous) * Vec3(sideways, 0.0, forward);
-      x += step.x();
-      z += step.z();
-    }
-    clip.trans[t] = Vec3(x, height, z);
-    for (int j : kept_) {
-      Vec3 v(row[c], row[c + 1], row[c + 2]);
-      c += 3;
-      if (j == 0 && spec_.root_channels)
-        v = matrix_to_axis_angle(rotation_about_y(heading) * axis_angle_to_matrix(v));
-      clip.rotation(t, j) = v;
-    }
-  }
-  return clip;
 }
 
 std::string Tokenizer::to_text(const std::vector<int>& ids) const {
@@ -322,7 +255,7 @@ QuantizationReport Tokenizer::quantization_report(const Clip& clip) const {
     }
     report.root.push_back(e);
   }
-  for (size_t jk = 0; jk < kept_.size(); ++jk) {
+  for (size_t jk = 0; jk < transform_.kept().size(); ++jk) {
     JointError e;
     e.joint = spec_.joints[jk];
     const int c0 = first_joint_channel + 3 * static_cast<int>(jk);
@@ -350,7 +283,7 @@ QuantizationReport Tokenizer::quantization_report(const Clip& clip) const {
     report.max_abs_in_range_error_deg = std::max(report.max_abs_in_range_error_deg, e.max_abs_in_range_deg);
     report.per_joint.push_back(e);
   }
-  report.mean_abs_error_deg = sum_all / std::max<size_t>(3 * T * kept_.size(), 1);
+  report.mean_abs_error_deg = sum_all / std::max<size_t>(3 * T * transform_.kept().size(), 1);
   return report;
 }
 
@@ -406,15 +339,6 @@ TokenizerSpec Tokenizer::fit(const TokenizerSpec& base, const std::vector<Clip>&
   }
   spec.validate("fitted tokenizer spec");
   return spec;
-}
-
-RootState root_state_at(const Clip& clip, int frame) {
-  if (frame < 0 || frame >= clip.frames())
-    throw Error("root_state_at: frame " + std::to_string(frame) + " out of range");
-  double heading;
-  Mat3 tilt;
-  split_heading(axis_angle_to_matrix(clip.rotation(frame, 0)), &heading, &tilt);
-  return {heading, clip.trans[frame].x(), clip.trans[frame].z()};
 }
 
 }  // namespace dancelm

@@ -1,14 +1,13 @@
 // The tokenizer: one word per frame (docs/FORMAT.md is the normative description).
-// Channels per frame: root channels first (heading change, forward and sideways step in the
-// previous heading frame, height), then x, y, z of each kept joint's axis-angle vector in
-// SMPL order, the pelvis with its heading removed. Each channel is binned uniformly into
-// `bins` between its lo and hi. Vocabulary: bins 0..bins-1, SEP, BOS, then conditioning
+// Channels per frame come from the channel transform (channel_transform.h); each channel
+// is binned uniformly into `bins` between its lo and hi. Vocabulary: bins 0..bins-1, SEP, BOS, then conditioning
 // tokens by group (dancer, genre, music, source), each group starting with "none".
 #pragma once
 #include <map>
 #include <string>
 #include <vector>
 
+#include "channel_transform.h"
 #include "clip.h"
 #include "tokenizer_spec.h"
 
@@ -16,14 +15,6 @@ namespace dancelm {
 
 // Conditioning values by group; a missing group means "none".
 using Conditions = std::map<std::string, std::string>;
-
-// Heading and horizontal position of the frame before the first decoded frame: decoding
-// integrates the root channels from here, so a continuation starts where the dancer stands.
-struct RootState {
-  double heading = 0.0;  // radians about +Y, 0 = facing +Z
-  double x = 0.0;
-  double z = 0.0;
-};
 
 struct JointError {
   std::string joint;
@@ -76,8 +67,11 @@ class Tokenizer {
   // Channel indices of a kept joint (3, x y z); throws naming the joint if not kept.
   std::vector<int> joint_channels(const std::string& joint) const;
 
-  // Channel values of a clip at the spec's fps (resampled, folded): T * channels.
-  std::vector<double> channel_values(const Clip& clip) const;
+  // Channel values of a clip at the spec's fps (resampled, folded): T * channels
+  // (channel_transform.h).
+  std::vector<double> channel_values(const Clip& clip) const {
+    return transform_.channel_values(clip);
+  }
   int bin_of(int channel, double value) const;
   double bin_centre(int channel, int bin) const;
   // Bin ids of every frame, T * channels, no separators.
@@ -90,7 +84,9 @@ class Tokenizer {
   // Conditions named by a sequence's prefix (empty if it has none).
   Conditions decode_conditions(const std::vector<int>& ids) const;
   // Clip from channel values (T * channels), integrating the root channels from `start`.
-  Clip clip_from_channels(const std::vector<double>& values, const RootState& start) const;
+  Clip clip_from_channels(const std::vector<double>& values, const RootState& start) const {
+    return transform_.clip_from_channels(values, start);
+  }
 
   std::string to_text(const std::vector<int>& ids) const;
   std::vector<int> from_text(const std::string& text) const;
@@ -104,12 +100,9 @@ class Tokenizer {
 
  private:
   TokenizerSpec spec_;
-  std::vector<int> kept_;  // SMPL indices of the kept joints, in SMPL order
+  ChannelTransform transform_;  // also holds the kept joints
   std::vector<int> group_offset_;
 };
-
-// The state of the root at `frame` (heading and horizontal position) of a Clip at any fps.
-RootState root_state_at(const Clip& clip, int frame);
 
 // UTF-8 character of bin b in the text alphabet.
 std::string alphabet_char(int bin);
