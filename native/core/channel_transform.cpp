@@ -51,7 +51,8 @@ std::vector<double> ChannelTransform::channel_values(const Clip& input) const {
   return values;
 }
 
-Clip ChannelTransform::clip_from_channels(const std::vector<double>& values, const RootState& start) const {
+Clip ChannelTransform::clip_from_channels(const std::vector<double>& values,
+                                          const RootState& start) const {
   const int C = channels();
   if (values.size() % C != 0)
     throw Error("channel values: " + std::to_string(values.size()) + " is not a multiple of " +

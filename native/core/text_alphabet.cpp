@@ -80,4 +80,6 @@ bool utf8_decode(const std::string& text, size_t* pos, char32_t* code_point) {
   return true;
 }
 
+std::string alphabet_char(int bin) { return utf8_encode(alphabet_code_point(bin)); }
+
 }  // namespace dancelm

@@ -3,11 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "error.h"
 #include "text_alphabet.h"
+#include "text_form.h"
 
 namespace dancelm {
 
@@ -21,8 +21,6 @@ TokenizerSpec validated(TokenizerSpec spec) {
   return spec;
 }
 }  // namespace
-
-std::string alphabet_char(int bin) { return utf8_encode(alphabet_code_point(bin)); }
 
 Tokenizer::Tokenizer(TokenizerSpec spec)
     : spec_(validated(std::move(spec))), transform_(spec_) {
@@ -168,64 +166,11 @@ Clip Tokenizer::decode(const std::vector<int>& ids, const RootState& start) cons
 }
 
 std::string Tokenizer::to_text(const std::vector<int>& ids) const {
-  std::string text;
-  text.reserve(ids.size() * 2);
-  for (int id : ids) {
-    if (is_bin(id)) text += alphabet_char(id);
-    else if (id == sep_id()) text += ' ';
-    else text += token_name(id) + ' ';  // <bos> and <group:value> words (throws if out of range)
-  }
-  return text;
+  return tokens_to_text(*this, ids);
 }
 
 std::vector<int> Tokenizer::from_text(const std::string& text) const {
-  std::vector<int> ids;
-  size_t pos = 0;
-  while (pos < text.size()) {
-    const size_t at = pos;
-    if (text[pos] == ' ') {
-      ids.push_back(sep_id());
-      ++pos;
-    } else if (text[pos] == '<') {
-      const size_t close = text.find('>', pos);
-      if (close == std::string::npos)
-        throw Error("text: '<' at byte " + std::to_string(at) + " is never closed by '>'");
-      const std::string word = text.substr(pos + 1, close - pos - 1);
-      if (word == "bos") {
-        ids.push_back(bos_id());
-      } else {
-        const size_t colon = word.find(':');
-        if (colon == std::string::npos)
-          throw Error("text: '<" + word + ">' at byte " + std::to_string(at) +
-                      " is neither <bos> nor <group:value>");
-        try {
-          ids.push_back(condition_id(word.substr(0, colon), word.substr(colon + 1)));
-        } catch (const Error& e) {  // say where, as every other text error does
-          throw Error("text: '<" + word + ">' at byte " + std::to_string(at) + ": " + e.what());
-        }
-      }
-      pos = close + 1;
-      if (pos < text.size()) {
-        if (text[pos] != ' ')
-          throw Error("text: expected a space after '<" + word + ">' at byte " + std::to_string(pos));
-        ++pos;
-      }
-    } else {
-      char32_t cp;
-      if (!utf8_decode(text, &pos, &cp))
-        throw Error("text: invalid UTF-8 at byte " + std::to_string(at));
-      const int bin = alphabet_bin(cp);
-      if (bin < 0 || bin >= spec_.bins)
-        throw Error("text: character U+" + [&] {
-          char buf[16];
-          std::snprintf(buf, sizeof buf, "%04X", static_cast<unsigned>(cp));
-          return std::string(buf);
-        }() + " at byte " + std::to_string(at) + " is not one of the " + std::to_string(spec_.bins) +
-                    " bin characters");
-      ids.push_back(bin);
-    }
-  }
-  return ids;
+  return tokens_from_text(*this, text);
 }
 
 QuantizationReport Tokenizer::quantization_report(const Clip& clip) const {

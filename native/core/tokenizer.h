@@ -1,7 +1,8 @@
 // The tokenizer: one word per frame (docs/FORMAT.md is the normative description).
 // Channels per frame come from the channel transform (channel_transform.h); each channel
-// is binned uniformly into `bins` between its lo and hi. Vocabulary: bins 0..bins-1, SEP, BOS, then conditioning
-// tokens by group (dancer, genre, music, source), each group starting with "none".
+// is binned uniformly into `bins` between its lo and hi. Vocabulary: bins 0..bins-1, SEP,
+// BOS, then conditioning tokens by group (dancer, genre, music, source), each group
+// starting with "none".
 #pragma once
 #include <map>
 #include <string>
@@ -88,6 +89,7 @@ class Tokenizer {
     return transform_.clip_from_channels(values, start);
   }
 
+  // The text form (text_form.h: tokens_to_text, tokens_from_text).
   std::string to_text(const std::vector<int>& ids) const;
   std::vector<int> from_text(const std::string& text) const;
 
@@ -103,8 +105,5 @@ class Tokenizer {
   ChannelTransform transform_;  // also holds the kept joints
   std::vector<int> group_offset_;
 };
-
-// UTF-8 character of bin b in the text alphabet.
-std::string alphabet_char(int bin);
 
 }  // namespace dancelm
