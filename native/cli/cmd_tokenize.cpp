@@ -8,6 +8,7 @@
 #include "bvh_clip.h"
 #include "command.h"
 #include "error.h"
+#include "quantization_report.h"
 #include "tokenizer.h"
 
 namespace dancelm::cli {

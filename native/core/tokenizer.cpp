@@ -6,13 +6,13 @@
 #include <nlohmann/json.hpp>
 
 #include "error.h"
+#include "quantization_report.h"
 #include "text_alphabet.h"
 #include "text_form.h"
 
 namespace dancelm {
 
 namespace {
-constexpr double kDegrees = 180.0 / 3.14159265358979323846;
 constexpr int kRootChannels = 4;
 
 // Validated before the channel transform reads its joints.
@@ -174,83 +174,7 @@ std::vector<int> Tokenizer::from_text(const std::string& text) const {
 }
 
 QuantizationReport Tokenizer::quantization_report(const Clip& clip) const {
-  const std::vector<double> values = channel_values(clip);
-  const int C = channels();
-  const int T = static_cast<int>(values.size() / C);
-  const int first_joint_channel = spec_.root_channels ? kRootChannels : 0;
-  QuantizationReport report;
-  report.frames = T;
-  report.tokens = prefix_length() + T * (C + 1);
-  std::vector<double> decoded(values.size());
-  size_t clamped = 0;
-  for (size_t k = 0; k < values.size(); ++k) {
-    const int c = static_cast<int>(k % C);
-    decoded[k] = bin_centre(c, bin_of(c, values[k]));
-    if (values[k] < spec_.channels[c].lo || values[k] > spec_.channels[c].hi) ++clamped;
-  }
-  report.clamped_fraction = values.empty() ? 0.0 : static_cast<double>(clamped) / values.size();
-  double sum_all = 0.0;
-  for (int c = 0; c < first_joint_channel; ++c) {
-    ChannelError e{spec_.channels[c].name, c == 0 ? "deg" : "m", 0.0, 0.0};
-    const double scale = c == 0 ? kDegrees : 1.0;
-    for (int t = 0; t < T; ++t) {
-      const double err = std::abs(values[t * C + c] - decoded[t * C + c]) * scale;
-      e.mean_abs += err / std::max(T, 1);
-      e.max_abs = std::max(e.max_abs, err);
-    }
-    report.root.push_back(e);
-  }
-  for (size_t jk = 0; jk < transform_.kept().size(); ++jk) {
-    JointError e;
-    e.joint = spec_.joints[jk];
-    const int c0 = first_joint_channel + 3 * static_cast<int>(jk);
-    for (int c = c0; c < c0 + 3; ++c) {
-      const auto& r = spec_.channels[c];
-      e.half_bin_deg = std::max(e.half_bin_deg, 0.5 * (r.hi - r.lo) / spec_.bins * kDegrees);
-    }
-    for (int t = 0; t < T; ++t) {
-      for (int c = c0; c < c0 + 3; ++c) {
-        const double v = values[t * C + c];
-        const double err = std::abs(v - decoded[t * C + c]) * kDegrees;
-        e.mean_abs_deg += err;
-        e.max_abs_deg = std::max(e.max_abs_deg, err);
-        if (v >= spec_.channels[c].lo && v <= spec_.channels[c].hi)
-          e.max_abs_in_range_deg = std::max(e.max_abs_in_range_deg, err);
-      }
-      const Vec3 a(values[t * C + c0], values[t * C + c0 + 1], values[t * C + c0 + 2]);
-      const Vec3 b(decoded[t * C + c0], decoded[t * C + c0 + 1], decoded[t * C + c0 + 2]);
-      e.mean_angle_deg += rotation_angle_between(axis_angle_to_matrix(a), axis_angle_to_matrix(b)) * kDegrees;
-    }
-    sum_all += e.mean_abs_deg;
-    e.mean_abs_deg /= std::max(3 * T, 1);
-    e.mean_angle_deg /= std::max(T, 1);
-    report.max_abs_error_deg = std::max(report.max_abs_error_deg, e.max_abs_deg);
-    report.max_abs_in_range_error_deg = std::max(report.max_abs_in_range_error_deg, e.max_abs_in_range_deg);
-    report.per_joint.push_back(e);
-  }
-  report.mean_abs_error_deg = sum_all / std::max<size_t>(3 * T * transform_.kept().size(), 1);
-  return report;
-}
-
-std::string QuantizationReport::to_json() const {
-  nlohmann::ordered_json j;
-  j["frames"] = frames;
-  j["tokens"] = tokens;
-  j["mean_abs_error_deg"] = mean_abs_error_deg;
-  j["max_abs_error_deg"] = max_abs_error_deg;
-  j["max_abs_in_range_error_deg"] = max_abs_in_range_error_deg;
-  j["clamped_fraction"] = clamped_fraction;
-  j["per_joint"] = nlohmann::ordered_json::object();
-  for (const auto& e : per_joint)
-    j["per_joint"][e.joint] = {{"mean_abs_error_deg", e.mean_abs_deg},
-                               {"max_abs_error_deg", e.max_abs_deg},
-                               {"max_abs_in_range_error_deg", e.max_abs_in_range_deg},
-                               {"half_bin_deg", e.half_bin_deg},
-                               {"mean_angle_error_deg", e.mean_angle_deg}};
-  j["root"] = nlohmann::ordered_json::object();
-  for (const auto& e : root)
-    j["root"][e.channel] = {{"unit", e.unit}, {"mean_abs_error", e.mean_abs}, {"max_abs_error", e.max_abs}};
-  return j.dump();
+  return dancelm::quantization_report(*this, clip);
 }
 
 TokenizerSpec Tokenizer::fit(const TokenizerSpec& base, const std::vector<Clip>& clips, double percentile) {

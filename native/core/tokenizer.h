@@ -17,33 +17,7 @@ namespace dancelm {
 // Conditioning values by group; a missing group means "none".
 using Conditions = std::map<std::string, std::string>;
 
-struct JointError {
-  std::string joint;
-  double mean_abs_deg = 0.0;  // over its channels and frames
-  double max_abs_deg = 0.0;
-  double max_abs_in_range_deg = 0.0;  // over values inside [lo, hi] only
-  double half_bin_deg = 0.0;          // the largest half bin width of its channels
-  double mean_angle_deg = 0.0;        // geodesic angle between original and decoded
-};
-
-struct ChannelError {
-  std::string channel;  // a root channel
-  std::string unit;     // "deg" for the heading change, "m" for the others
-  double mean_abs = 0.0;
-  double max_abs = 0.0;
-};
-
-struct QuantizationReport {
-  int frames = 0;
-  int tokens = 0;
-  double mean_abs_error_deg = 0.0;
-  double max_abs_error_deg = 0.0;
-  double max_abs_in_range_error_deg = 0.0;
-  double clamped_fraction = 0.0;  // values outside [lo, hi]
-  std::vector<JointError> per_joint;
-  std::vector<ChannelError> root;  // empty when the spec has no root channels
-  std::string to_json() const;
-};
+struct QuantizationReport;  // quantization_report.h
 
 class Tokenizer {
  public:
@@ -93,6 +67,7 @@ class Tokenizer {
   std::string to_text(const std::vector<int>& ids) const;
   std::vector<int> from_text(const std::string& text) const;
 
+  // The same as quantization_report(*this, clip) (quantization_report.h).
   QuantizationReport quantization_report(const Clip& clip) const;
 
   // Per-channel ranges fitted on clips: the `percentile` and 100 - `percentile`

@@ -3,6 +3,7 @@
 
 #include "error.h"
 #include "numpy_convert.h"
+#include "quantization_report.h"
 #include "registry.h"
 
 namespace dancelm::python {

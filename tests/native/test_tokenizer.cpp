@@ -4,6 +4,7 @@
 #include <random>
 
 #include "error.h"
+#include "quantization_report.h"
 #include "tokenizer.h"
 
 using namespace dancelm;
