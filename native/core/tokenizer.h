@@ -71,7 +71,8 @@ class Tokenizer {
   QuantizationReport quantization_report(const Clip& clip) const;
 
   // Per-channel ranges fitted on clips: the `percentile` and 100 - `percentile`
-  // percentiles of each channel's values, widened when degenerate.
+  // percentiles of each channel's values, widened when degenerate (the same as
+  // fit_channel_ranges, range_fitting.h).
   static TokenizerSpec fit(const TokenizerSpec& base, const std::vector<Clip>& clips,
                            double percentile = 0.1);
 
