@@ -1,9 +1,15 @@
 cmake_minimum_required(VERSION 3.18)
 project(dancelm VERSION 0.1.0 LANGUAGES CXX)
 
-# dancelm native code: one static library (native/core), the Python module dancelm_native
-# (native/python), the CLI `dancelm` (native/cli) and a GoogleTest suite (tests/native).
-# Sources are globbed per folder so each part can grow files without editing this file.
+# dancelm native code:
+# - native/core: one static library per layer folder (base, motion, bvh, tokens, kernels,
+#   model, generate), each with its sources listed in native/core/CMakeLists.txt and linked
+#   in dependency order, so that an include of a higher layer fails to build; dancelm_core
+#   links them all.
+# - the Python module dancelm_native (native/python), the CLI `dancelm` (native/cli), the
+#   GoogleTest suite (tests/native) and the libFuzzer harnesses (tests/fuzz) link
+#   dancelm_core. Their sources are globbed per folder (one file per binding, subcommand or
+#   test suite), so each can grow files without editing this file.
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -33,13 +39,7 @@ if(DANCELM_SANITIZE OR DANCELM_BUILD_FUZZERS)
   include(${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/sanitizers.cmake)
 endif()
 
-file(GLOB DANCELM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/core/*.cpp)
-add_library(dancelm_core STATIC ${DANCELM_CORE_SOURCES})
-target_include_directories(dancelm_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/native/core)
-target_link_libraries(dancelm_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
-target_compile_options(dancelm_core PRIVATE ${DANCELM_WARNINGS})
-# Release builds: the decoder's matrix-vector products are what the speed depends on.
-target_compile_options(dancelm_core PUBLIC $<$<CONFIG:Release>:-O3>)
+add_subdirectory(native/core)
 
 file(GLOB DANCELM_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/native/python/*.cpp)
 pybind11_add_module(dancelm_native ${DANCELM_PY_SOURCES})

@@ -44,8 +44,8 @@ def native_library(build_dir: str) -> str:
 
 def newest_source_mtime() -> float:
     paths = [os.path.join(REPO, "pyproject.toml"), os.path.join(REPO, "CMakeLists.txt")]
-    for folder in ("native/core", "native/python"):
-        paths += glob.glob(os.path.join(REPO, folder, "*"))
+    for folder in ("native/core", "native/python"):  # native/core has a folder per layer
+        paths += glob.glob(os.path.join(REPO, folder, "**", "*"), recursive=True)
     return max(os.path.getmtime(p) for p in paths)
 
 

@@ -23,8 +23,5 @@ if(DANCELM_BUILD_FUZZERS)
                       -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_LIST_DIR}/coverage_ignorelist.txt)
 endif()
 
-# The matrix-product kernels are unrolled templates (#pragma GCC unroll) that clang at -O1
-# with UBSan takes over six minutes to compile (ASan alone: one); at -O0 they take ten
-# seconds with every check still on, and run fast enough for the suite.
-set_source_files_properties(${CMAKE_CURRENT_LIST_DIR}/../../native/core/kernels_linear.cpp
-                            PROPERTIES COMPILE_OPTIONS -O0)
+# The matrix-product kernels are built at -O0 in these builds (native/core/CMakeLists.txt):
+# clang at -O1 with UBSan takes minutes over their unrolled templates.

@@ -1,0 +1,107 @@
+# native/core: one static library per layer folder, each listing its sources. A layer's
+# PUBLIC include directory is its own folder only, and it sees lower layers only through
+# the libraries it links, so an include of a higher layer (or of a layer it does not link)
+# does not compile. Layers, lowest first:
+#
+#   base      error.h, aligned.h (header only)
+#   motion    rotation, skeleton, Clip, retargeting, mirroring          -> base
+#   bvh       BVH reader, writer, conventions, BVH -> Clip              -> motion
+#   tokens    tokenizer spec, channel transform, tokenizer, text form,
+#             quantization report, range fitting, condition labels,
+#             controlled channels, control keys                         -> motion
+#   kernels   matrix products, attention (OpenMP, SIMD)                 -> base
+#   model     configs, safetensors, model file, block stack, GPT and
+#             frame-level networks, mixture, Model                      -> tokens, kernels
+#   generate  context window, sampler, generation, scoring              -> model
+#
+# dancelm_core links them all: native/python, native/cli, tests/native and tests/fuzz link
+# that one name.
+
+# dancelm_add_layer(LAYER SOURCES file... [PUBLIC target...] [PRIVATE target...])
+# The static library dancelm_<LAYER> from <LAYER>/<file>...
+function(dancelm_add_layer layer)
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "SOURCES;PUBLIC;PRIVATE")
+  list(TRANSFORM ARG_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/)
+  add_library(dancelm_${layer} STATIC ${ARG_SOURCES})
+  target_include_directories(dancelm_${layer} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/${layer})
+  target_link_libraries(dancelm_${layer} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
+  target_compile_options(dancelm_${layer} PRIVATE ${DANCELM_WARNINGS})
+endfunction()
+
+add_library(dancelm_base INTERFACE)  # base/error.h, base/aligned.h
+target_include_directories(dancelm_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/base)
+# Release builds: the decoder's matrix-vector products are what the speed depends on; every
+# target that links the core (the module, the CLI, the tests) is built the same way.
+target_compile_options(dancelm_base INTERFACE $<$<CONFIG:Release>:-O3>)
+
+dancelm_add_layer(motion
+  SOURCES
+    rotation.h rotation.cpp
+    skeleton.h skeleton.cpp
+    clip.h clip.cpp
+    retarget.h retarget.cpp
+    mirror.h mirror.cpp
+  PUBLIC dancelm_base Eigen3::Eigen)
+
+dancelm_add_layer(bvh
+  SOURCES
+    bvh_reader.h bvh_reader.cpp
+    bvh_writer.h bvh_writer.cpp
+    bvh_conventions.h bvh_conventions.cpp
+    bvh_clip.h bvh_clip.cpp
+  PUBLIC dancelm_motion)
+
+dancelm_add_layer(tokens
+  SOURCES
+    tokenizer_spec.h tokenizer_spec.cpp
+    channel_transform.h channel_transform.cpp
+    tokenizer.h tokenizer.cpp
+    text_alphabet.h text_alphabet.cpp
+    text_form.h text_form.cpp
+    quantization_report.h quantization_report.cpp
+    range_fitting.h range_fitting.cpp
+    condition_labels.h condition_labels.cpp
+    controlled_channels.h controlled_channels.cpp
+    control_keys.h control_keys.cpp
+  PUBLIC dancelm_motion
+  PRIVATE nlohmann_json::nlohmann_json)
+
+dancelm_add_layer(kernels
+  SOURCES
+    kernels.h kernels_simd.h
+    kernels.cpp kernels_attention.cpp kernels_linear.cpp
+  PUBLIC dancelm_base OpenMP::OpenMP_CXX)
+
+dancelm_add_layer(model
+  SOURCES
+    model_config.h model_config.cpp
+    frame_config.h frame_config.cpp
+    safetensors.h safetensors.cpp
+    model_file.h model_file.cpp
+    block_stack.h block_stack.cpp
+    transformer.h transformer.cpp
+    mixture.h mixture.cpp
+    frame_model.h frame_model.cpp
+    model.h model.cpp
+  PUBLIC dancelm_tokens dancelm_kernels
+  PRIVATE nlohmann_json::nlohmann_json)
+
+dancelm_add_layer(generate
+  SOURCES
+    cancelled.h
+    context_window.h context_window.cpp
+    sampler.h sampler.cpp
+    generate.h generate_internal.h generate.cpp generate_gpt.cpp generate_frame.cpp
+    score.h score.cpp score_frame.cpp
+  PUBLIC dancelm_model
+  PRIVATE nlohmann_json::nlohmann_json)
+
+add_library(dancelm_core INTERFACE)
+target_link_libraries(dancelm_core INTERFACE dancelm_generate dancelm_bvh)
+
+if(DANCELM_SANITIZE OR DANCELM_BUILD_FUZZERS)
+  # The matrix-product kernels are unrolled templates (#pragma GCC unroll) that clang at -O1
+  # with UBSan takes over six minutes to compile (ASan alone: one); at -O0 they take ten
+  # seconds with every check still on, and run fast enough for the suite.
+  set_source_files_properties(kernels/kernels_linear.cpp PROPERTIES COMPILE_OPTIONS -O0)
+endif()
