@@ -28,7 +28,14 @@ find_package(Eigen3 3.3 CONFIG REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json 3.10 CONFIG REQUIRED)
 
+# Warnings of our own code; DANCELM_WERROR (scripts/setup_env.sh and scripts/fuzz.sh, so
+# scripts/test.sh, turn it on) makes them fail the build. Off by default, so that a newer
+# compiler's new warning does not stop someone building the wheel.
+option(DANCELM_WERROR "Treat warnings in dancelm's own code as errors" OFF)
 set(DANCELM_WARNINGS -Wall -Wextra)
+if(DANCELM_WERROR)
+  list(APPEND DANCELM_WARNINGS -Werror)
+endif()
 
 # Sanitizer and fuzz builds (a separate build folder, e.g. build-fuzz; scripts/fuzz.sh and
 # scripts/test.sh configure it): tests/fuzz/sanitizers.cmake sets the flags for every

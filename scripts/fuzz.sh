@@ -62,9 +62,11 @@ max_len_of() {
 }
 
 # --- build -----------------------------------------------------------------------------
-if [ ! -f "$FUZZ_BUILD/build.ninja" ]; then
+# DANCELM_WERROR: clang's warnings fail this build as g++'s fail scripts/setup_env.sh's.
+if [ ! -f "$FUZZ_BUILD/build.ninja" ] ||
+   ! grep -q '^DANCELM_WERROR:BOOL=ON' "$FUZZ_BUILD/CMakeCache.txt"; then
   log "configuring $FUZZ_BUILD (clang, ASan + UBSan, libFuzzer)"
-  cmake -S "$DANCELM_ROOT" -B "$FUZZ_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Debug \
+  cmake -S "$DANCELM_ROOT" -B "$FUZZ_BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DDANCELM_WERROR=ON \
     -DCMAKE_CXX_COMPILER=clang++ -DDANCELM_BUILD_FUZZERS=ON -DDANCELM_BUILD_CLI=OFF \
     -DPython_EXECUTABLE="$DANCELM_ROOT/.venv/bin/python" \
     -Dpybind11_DIR="$("$DANCELM_ROOT/.venv/bin/python" -m pybind11 --cmakedir)" >/dev/null

@@ -58,9 +58,12 @@ export PATH="$DANCELM_ROOT/.venv/bin:$PATH"
 # --- Native build ----------------------------------------------------------------------
 BUILD_DIR="${DANCELM_BUILD_DIR:-$DANCELM_ROOT/build}"
 export DANCELM_BUILD_DIR="$BUILD_DIR"
-if [ ! -f "$BUILD_DIR/build.ninja" ]; then
+# DANCELM_WERROR: warnings fail the build (a build folder configured before it is
+# configured again).
+if [ ! -f "$BUILD_DIR/build.ninja" ] ||
+   ! grep -q '^DANCELM_WERROR:BOOL=ON' "$BUILD_DIR/CMakeCache.txt"; then
   log "configuring $BUILD_DIR"
-  cmake -S "$DANCELM_ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  cmake -S "$DANCELM_ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DDANCELM_WERROR=ON \
     -DPython_EXECUTABLE="$DANCELM_ROOT/.venv/bin/python" \
     -Dpybind11_DIR="$("$DANCELM_ROOT/.venv/bin/python" -m pybind11 --cmakedir)" >/dev/null
 fi
