@@ -1,4 +1,5 @@
-// Which tokens the model sees when a dance is longer than its window (DESIGN.md): the
+// Which tokens the model sees when a dance is longer than its window (docs/FORMAT.md 5,
+// "Windows longer than block_size"; generation and scoring follow the same rule): the
 // window holds the prefix (BOS + conditioning), the newest whole frames from
 // `first_frame()` on, and the frame being predicted. The window is chosen per frame: frame
 // k is predicted, all of its tokens, with one window. When frame k's last token would need

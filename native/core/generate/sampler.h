@@ -1,4 +1,4 @@
-// The sampling chain (DESIGN.md), one small step per function, applied to the logits of
+// The sampling chain, one small step per function, applied to the logits of
 // one position of one variation:
 //   grammar mask -> forced token -> temperature -> top-k -> top-p -> draw with the
 //   variation's own seeded generator.

@@ -1,4 +1,5 @@
-// Clip: the canonical motion every reader produces and every writer consumes (DESIGN.md).
+// Clip: the canonical motion every reader produces and every writer consumes
+// (docs/FORMAT.md 1).
 // fps; root translation (T,3) in metres; local joint rotations (T,24,3) as axis-angle in
 // SMPL joint order and SMPL's frame (Y up, the body faces +Z at rest, its left is +X).
 #pragma once
@@ -38,7 +39,7 @@ Clip resample(const Clip& clip, double fps);
 // with p = 0..3 gives the four different frame sets of one take.
 Clip resample(const Clip& clip, double fps, double start);
 
-// Folds dropped joints into their kept descendants (DESIGN.md): each kept joint's new
+// Folds dropped joints into their kept descendants (docs/FORMAT.md 2.1): each kept joint's new
 // local rotation is the product of the local rotations of the dropped joints between it
 // and its nearest kept ancestor, and its own, so the world orientation of every kept joint
 // is unchanged. Dropped joints end at rest. `kept` holds SMPL indices and must include
