@@ -5,9 +5,10 @@
 #include <sstream>
 
 #include "args.h"
-#include "bvh_conventions.h"
+#include "bvh_clip.h"
 #include "command.h"
 #include "error.h"
+#include "quantization_report.h"
 #include "tokenizer.h"
 
 namespace dancelm::cli {

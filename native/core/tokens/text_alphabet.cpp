@@ -2,7 +2,7 @@
 
 #include <vector>
 
-#include "tokenizer.h"
+#include "tokenizer_spec.h"
 
 namespace dancelm {
 
@@ -79,5 +79,7 @@ bool utf8_decode(const std::string& text, size_t* pos, char32_t* code_point) {
   *code_point = c;
   return true;
 }
+
+std::string alphabet_char(int bin) { return utf8_encode(alphabet_code_point(bin)); }
 
 }  // namespace dancelm
