@@ -2,7 +2,7 @@
 `conditioning_labels` (docs/FORMAT.md, section 5), group -> value ->
 {"label": "Salsa (CMU subjects 60/61)", "description": "..."}.
 
-check() applies the rules of the native reader (native/core/condition_labels.cpp) before a
+check() applies the rules of the native reader (native/core/tokens/condition_labels.cpp) before a
 file is written, so a writer fails with the field's name instead of leaving a model file
 that does not load.
 """

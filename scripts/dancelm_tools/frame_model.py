@@ -34,7 +34,7 @@ Values: channel value u = (bin + 0.5) / bins * 2 - 1 in [-1, 1] (an affine map o
 dequantized value, which the linear maps absorb); locations and scales are in bin-index
 units, bin b covering [b, b + 1).
 
-The native implementation (native/core/frame_model.cpp) computes exactly this network
+The native implementation (native/core/model/frame_model.cpp) computes exactly this network
 (parity test to 1e-4). Names to import: FrameConfig, FrameLM, FRAME_CONFIGS,
 frame_config_for, canonical_order, controlled_first_order, random_orders,
 bin_log_probs, fit_linear_paths.

@@ -17,7 +17,7 @@ stored twice) or the frame-level model's (frame_model.py names).
     conditioning_labels  (optional) JSON: group -> value -> {"label", "description"},
                     display names of conditioning values (condition_labels.py)
 
-The native reader (native/core/model_file.cpp) checks all of this; `read_model_file` here
+The native reader (native/core/model/model_file.cpp) checks all of this; `read_model_file` here
 checks the same things that Python needs.
 """
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Bits per frame of token sequences under the PyTorch model (model.py).
 
 Two ways to cut a long sequence into windows:
-- `sliding_token_bits`: exactly the native scorer's rule (native/core/context_window.h):
+- `sliding_token_bits`: exactly the native scorer's rule (native/core/generate/context_window.h):
   frame k is predicted, all its tokens, with one window holding BOS + conditions and the
   newest whole frames; when frame k's last token would need more than block_size inputs
   the window slides to keep the newest `keep` whole frames. So this matches `dancelm score`

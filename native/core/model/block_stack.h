@@ -69,7 +69,7 @@ class BlockStack {
  public:
   BlockStack() = default;
   // Takes `{prefix}{i}.ln_1.weight` ... `{prefix}{i}.mlp.c_proj.bias` for every layer and
-  // `{final_norm}.weight`, `{final_norm}.bias` out of `tensors` (scripts/model.py names).
+  // `{final_norm}.weight`, `{final_norm}.bias` out of `tensors` (scripts/dancelm_tools/model.py names).
   BlockStack(const StackConfig& config, TensorMap& tensors, const std::string& prefix,
              const std::string& final_norm, const std::string& what,
              kernels::Precision weights);

@@ -1,4 +1,4 @@
-// The frame-level model's hyperparameters (scripts/frame_model.py FrameConfig), as stored in
+// The frame-level model's hyperparameters (scripts/dancelm_tools/frame_model.py FrameConfig), as stored in
 // a model file's `model_config` metadata with "architecture": "frame", and the tensors they
 // imply (docs/FORMAT.md, "Model file").
 #pragma once

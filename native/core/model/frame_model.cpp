@@ -8,7 +8,7 @@ namespace dancelm {
 
 namespace {
 
-// The value a bin stands for in the network's inputs, in [-1, 1] (scripts/frame_model.py
+// The value a bin stands for in the network's inputs, in [-1, 1] (scripts/dancelm_tools/frame_model.py
 // FrameLM.values).
 inline float bin_value(int bin, int bins) {
   return (static_cast<float>(bin) + 0.5f) * (2.0f / static_cast<float>(bins)) - 1.0f;

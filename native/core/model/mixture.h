@@ -1,4 +1,4 @@
-// The frame model's per-channel output distribution over the bins (scripts/frame_model.py
+// The frame model's per-channel output distribution over the bins (scripts/dancelm_tools/frame_model.py
 // bin_log_probs): a mixture of K logistics discretised over bins [b, b+1) of the bin index,
 // the edge bins taking the tails, optionally plus free logits (then renormalised).
 // Computed in double: tail log-probabilities reach the hundreds, where float rounding alone

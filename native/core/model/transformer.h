@@ -1,4 +1,4 @@
-// The native flat GPT (scripts/model.py is the reference): token + learned position
+// The native flat GPT (scripts/dancelm_tools/model.py is the reference): token + learned position
 // embeddings, a BlockStack, and the output layer tied to the token embedding. One forward
 // call appends any number of tokens to every sequence of a batch at once (batched prefill;
 // one token each is a decoding step).
