@@ -15,22 +15,35 @@ bl_info = {
     "category": "Animation",
 }
 
-if "bpy" in locals():  # reload support (F3 > Reload Scripts)
+# The bpy-free logic (core/) is importable without Blender (tests/python); the rest is the
+# Blender side: operators, panels and properties, reading and writing keys.
+try:
+    import bpy
+except ImportError:  # plain Python: only dancelm.core is usable
+    bpy = None
+
+if "_modules" in locals():  # reload support (F3 > Reload Scripts): core first, then the glue
     import importlib
 
-    for _m in (action_compat, rotations, rig_map, rig_io, timeline, models, controls, job, preferences,  # noqa: F821
-               condition_words, body_parts, text_fit, armature_target, progress, scene_range,  # noqa: F821
-               variations, operators, panel, smpl_rig, preview):  # noqa: F821
+    for _m in _modules:  # noqa: F821
         importlib.reload(_m)
 
-import bpy  # noqa: E402
+from .core import (body_parts, condition_words, controls, mapping, native_loader,  # noqa: E402,F401
+                   rig_presets, rotations, text_wrap, timeline)
 
-from . import (action_compat, armature_target, body_parts, condition_words, controls, job, models,  # noqa: E402,F401
-               operators, panel, preferences, preview, progress, rig_io, rig_map, rotations, scene_range,
-               smpl_rig, text_fit, timeline, variations)
-from . import mapping_panel, mapping_store, rig_presets  # noqa: E402,F401  (retargeting onto any rig)
+_modules = (native_loader, mapping, rig_presets, rotations, timeline, controls, body_parts,
+            condition_words, text_wrap)
 
-_classes = (preferences.DANCELM_AP_preferences,) + operators.classes + panel.classes + mapping_panel.classes
+if bpy is not None:
+    from . import (action_compat, armature_target, job, mapping_panel, mapping_store,  # noqa: E402,F401
+                   models, operators, panel, preferences, preview, progress, rig_io, scene_range,
+                   smpl_rig, text_fit, variations)
+
+    _modules += (action_compat, models, mapping_store, rig_io, text_fit, armature_target,
+                 progress, scene_range, variations, job, preferences, operators, mapping_panel,
+                 panel, smpl_rig, preview)
+    _classes = ((preferences.DANCELM_AP_preferences,) + operators.classes + panel.classes +
+                mapping_panel.classes)
 
 
 def register():

@@ -21,11 +21,12 @@ import numpy as np
 
 import bpy
 
-from . import controls, mapping_store, models, rig_map
+from . import mapping_store, models
+from .core import controls, mapping
 from .action_compat import assign_action
-from .native_loader import native
+from .core.native_loader import native
 from .rig_io import RigError, RigIO
-from .timeline import make_timeline
+from .core.timeline import make_timeline
 
 CONDITION_GROUPS = ("dancer", "genre", "music")
 
@@ -127,9 +128,9 @@ class GenerationJob:
         except ValueError as e:
             raise JobError(str(e)) from None
         if self.mapping.count == 0:
-            example = ", ".join(f"'{j}'" for j in rig_map.SMPL_JOINTS[:3])
+            example = ", ".join(f"'{j}'" for j in mapping.SMPL_JOINTS[:3])
             raise JobError(f"armature '{obj.name}' has no bones that a rig preset maps to SMPL "
-                           f"(presets: {', '.join(rig_map.PRESETS)}; expected bones such as {example})")
+                           f"(presets: {', '.join(mapping.PRESETS)}; expected bones such as {example})")
         try:
             self.rig = RigIO(obj, self.mapping)
         except (RigError, ValueError) as e:

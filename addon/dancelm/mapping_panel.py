@@ -14,7 +14,7 @@ import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from . import armature_target, mapping_store, text_fit
-from .rig_map import PRESETS, SMPL_JOINTS
+from .core.mapping import PRESETS, SMPL_JOINTS
 
 
 def _preset_items(self, context):

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import rig_map, rig_presets  # noqa: F401  (rig_presets registers the presets)
-from .rig_map import PRESETS, SMPL_JOINTS, RigMapping, map_with_preset, normalise
+from .core import rig_presets  # noqa: F401  (rig_presets registers the presets)
+from .core.mapping import PRESETS, SMPL_JOINTS, RigMapping, map_with_preset, normalise
 
 FORMAT = "dancelm-rig-map"
 VERSION = 1

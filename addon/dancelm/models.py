@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import os
 
-from .native_loader import native
+from .core.native_loader import native
 
 BUNDLED_MODEL = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models", "demo.safetensors")
 

@@ -21,7 +21,7 @@ import bpy
 
 from . import preferences, progress, scene_range, variations
 from .job import CONDITION_GROUPS, GenerationJob, JobError, Settings, parse_joint_list
-from .native_loader import NativeModuleMissing, native
+from .core.native_loader import NativeModuleMissing, native
 
 # What the panel shows while a run is in progress (progress.state).
 status = progress.state

@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import bpy
 
-from . import (armature_target, body_parts, condition_words, mapping_panel, mapping_store, models, preferences,
-               progress, rig_map, text_fit, variations)
+from . import (armature_target, mapping_panel, mapping_store, models, preferences, progress, text_fit,
+               variations)
+from .core import body_parts, condition_words, mapping
+from .core.native_loader import native
 from .job import CONDITION_GROUPS
-from .native_loader import native
 from .rig_io import RigError, RigIO
 
-CONTROLLABLE = ("root",) + rig_map.SMPL_JOINTS
+CONTROLLABLE = ("root",) + mapping.SMPL_JOINTS
 GROUP_TITLES = {"dancer": "Dancer", "genre": "Genre", "music": "Music"}
 
 

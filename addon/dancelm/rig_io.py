@@ -18,9 +18,10 @@ import numpy as np
 
 import bpy
 
-from . import mapping_store, rotations
+from . import mapping_store
+from .core import rotations
 from .action_compat import action_fcurves, new_fcurve
-from .native_loader import native
+from .core.native_loader import native
 
 
 class RigError(ValueError):

@@ -8,7 +8,7 @@ import numpy as np
 
 import bpy
 
-from .native_loader import native
+from .core.native_loader import native
 
 # Children that continue a branching joint's chain (its bone points at them).
 _PRIMARY_CHILD = {"pelvis": "spine1", "spine3": "neck"}

@@ -1,5 +1,5 @@
 """Text that fits the sidebar: measuring a label as Blender draws it and wrapping long
-messages over lines, so that nothing is cut at the sidebar's default width.
+messages over lines (core/text_wrap), so that nothing is cut at the sidebar's default width.
 
 Widths are in pixels at UI scale 1 and scale with the UI. Measured in Blender 3.4.1 (an
 Xvfb window at 72 dpi, View3D sidebar at its default 220 px width): a full-width label
@@ -7,6 +7,8 @@ shows at most 170 px of text unclipped, one inside a box 158, one with an icon 1
 LABEL_MARGIN keeps 2 px spare.
 """
 from __future__ import annotations
+
+from .core.text_wrap import wrap
 
 UI_TEXT_POINTS = 11          # Blender's default UI font size (UI_DEFAULT_TEXT_POINTS)
 SIDEBAR_WIDTH = 220          # the View3D sidebar's default width (UI_SIDEBAR_PANEL_WIDTH)
@@ -40,41 +42,6 @@ def label_width(context, inset: float = 0.0, icon: bool = False) -> float:
     region = getattr(context, "region", None)
     width = region.width if region is not None and region.type == "UI" and region.width > 1 else SIDEBAR_WIDTH * scale
     return width - (LABEL_MARGIN + inset + (ICON_WIDTH if icon else 0)) * scale
-
-
-def _cut(word: str, width: float, measure_text) -> int:
-    """Where to break a word too wide for a line: after the last '/', '_', '-' or '.' that
-    fits (paths, file and bone names), else after the last character that fits."""
-    cut = len(word) - 1
-    while cut > 1 and measure_text(word[:cut]) > width:
-        cut -= 1
-    for k in range(cut, 1, -1):
-        if word[k - 1] in "/_-.:":
-            return k
-    return cut
-
-
-def wrap(text: str, width: float, measure_text) -> list:
-    """Lines of `text`, split at spaces (not at no-break spaces) and inside words too wide
-    for a line (see _cut), each no wider than `width` by `measure_text`."""
-    lines, line = [], ""
-    for word in text.split(" "):
-        if not word:
-            continue
-        candidate = f"{line} {word}" if line else word
-        if measure_text(candidate) <= width:
-            line = candidate
-            continue
-        if line:
-            lines.append(line)
-        while measure_text(word) > width and len(word) > 1:
-            cut = _cut(word, width, measure_text)
-            lines.append(word[:cut])
-            word = word[cut:]
-        line = word
-    if line:
-        lines.append(line)
-    return lines or [""]
 
 
 def wrapped_label(layout, context, text: str, icon: str = "NONE", inset: float = 0.0) -> int:

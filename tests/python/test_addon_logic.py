@@ -1,28 +1,15 @@
 """The add-on's bpy-free logic behind the sidebar and the exact controlled joints, in plain
 Python: controls (what comes back as keyed, which keys the model sees clamped), body parts,
-conditioning values in words, text wrapping. The add-on folder is loaded as a package
-without its __init__ (which needs bpy)."""
-import importlib
+conditioning values in words, text wrapping. dancelm.core imports without bpy."""
 import math
-import sys
-import types
 
 import numpy as np
 import pytest
 
-from conftest import REPO
-
-_package = types.ModuleType("dancelm_logic")
-_package.__path__ = [str(REPO / "addon" / "dancelm")]
-sys.modules["dancelm_logic"] = _package
-controls = importlib.import_module("dancelm_logic.controls")
-body_parts = importlib.import_module("dancelm_logic.body_parts")
-condition_words = importlib.import_module("dancelm_logic.condition_words")
-text_fit = importlib.import_module("dancelm_logic.text_fit")
-rig_map = importlib.import_module("dancelm_logic.rig_map")
+from dancelm.core import body_parts, condition_words, controls, mapping, text_wrap
 
 # SMPL's joints and parents (docs/FORMAT.md section 1), and the default kept joints.
-NAMES = list(rig_map.SMPL_JOINTS)
+NAMES = list(mapping.SMPL_JOINTS)
 PARENTS = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21]
 KEPT = {"pelvis", "left_hip", "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle", "spine3", "neck",
         "left_shoulder", "right_shoulder", "left_elbow", "right_elbow"}
@@ -135,12 +122,12 @@ def test_conditioning_values_in_words_with_fallbacks():
 def test_wrap_keeps_lines_within_the_width():
     measure = lambda t: 6.0 * len(t)  # noqa: E731
     text = "other presets also match: Rigify DEF (24 joints), CMU MotionBuilder (18 joints); pick one"
-    lines = text_fit.wrap(text, 100.0, measure)
+    lines = text_wrap.wrap(text, 100.0, measure)
     assert all(measure(line) <= 100.0 for line in lines) and " ".join(lines) == text
     path = "'/tmp/a_very_long_folder_name/missing-model.safetensors' cannot be read"
-    lines = text_fit.wrap(path, 100.0, measure)
+    lines = text_wrap.wrap(path, 100.0, measure)
     assert all(measure(line) <= 100.0 for line in lines)
     assert "".join(lines).replace(" ", "") == path.replace(" ", "")
     assert lines[0][-1] in "/_-.:", "a long word breaks after a separator that fits"
-    assert text_fit.wrap("30\u00a0fps", 24.0, measure) == ["30\u00a0f", "ps"]  # no-break space: one word
-    assert text_fit.wrap("", 100.0, measure) == [""]
+    assert text_wrap.wrap("30\u00a0fps", 24.0, measure) == ["30\u00a0f", "ps"]  # no-break space: one word
+    assert text_wrap.wrap("", 100.0, measure) == [""]

@@ -1,23 +1,9 @@
 """The add-on's bpy-free modules (rig presets and auto-detection, the timeline between scene
-and model fps), imported straight from their files."""
-import importlib.util
-import sys
-
+and model fps), imported in plain Python."""
 import pytest
 
-from conftest import REPO
-
-
-def _load(name):
-    spec = importlib.util.spec_from_file_location(f"dancelm_{name}", REPO / "addon" / "dancelm" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-rig_map = _load("rig_map")
-timeline = _load("timeline")
+from dancelm.core import mapping as rig_map
+from dancelm.core import timeline
 
 
 def test_smpl_names_and_meshcapade_names_detect_as_smpl():
@@ -43,11 +29,14 @@ def test_partial_and_unknown_rigs_are_reported():
 
 
 def test_presets_can_be_added_without_changing_detection_code():
-    rig_map.add_preset(rig_map.Preset("TestRig", "test", {"pelvis": ("Hips",), "left_hip": ("LeftUpLeg",)},
-                                      prefixes=("mixamorig",)))
+    # Names no shipped preset uses (all of them are registered here).
+    rig_map.add_preset(rig_map.Preset("TestRig", "test", {"pelvis": ("TestHips",),
+                                                          "left_hip": ("TestLeftUpLeg",)},
+                                      prefixes=("testrig",)))
     try:
-        m = rig_map.detect(["mixamorig:Hips", "mixamorig:LeftUpLeg", "Other"])
-        assert m.preset == "TestRig" and m.bones == {"pelvis": "mixamorig:Hips", "left_hip": "mixamorig:LeftUpLeg"}
+        m = rig_map.detect(["testrig:TestHips", "testrig:TestLeftUpLeg", "Other"])
+        assert m.preset == "TestRig"
+        assert m.bones == {"pelvis": "testrig:TestHips", "left_hip": "testrig:TestLeftUpLeg"}
     finally:
         del rig_map.PRESETS["TestRig"]
     with pytest.raises(ValueError, match="unknown SMPL joints"):

@@ -15,7 +15,8 @@ import importlib.util
 import os
 import sys
 
-_HERE = os.path.dirname(os.path.abspath(__file__))
+# The add-on folder (this file is in its core/): the legacy zip puts the .so in its native/.
+_HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 _module = None
 
 

@@ -1,7 +1,7 @@
 """Rig presets beyond SMPL: Mixamo, Rigify (metarig, generated FK controls, DEF- deform
 skeleton), the CMU BVH conventions (native/core/bvh_conventions.cpp) and Daz/Genesis.
 
-A RigPreset adds to rig_map.Preset what some rig families need (see retarget.h):
+A RigPreset adds to mapping.Preset what some rig families need (see retarget.h):
 - chains: further bones sharing an SMPL joint's rotation (Daz's bend/twist bones, a neck
   of two bones), with how they share it ("twist": swing on the first bone, twist spread,
   directions exact; "bend": the whole rotation spread);
@@ -18,13 +18,13 @@ A RigPreset adds to rig_map.Preset what some rig families need (see retarget.h):
 - priority: among presets mapping nearly as many joints, the higher one wins (a generated
   Rigify rig also holds a complete DEF- skeleton, but keys there are overridden by its
   constraints, so the FK controls must win).
-Importing this module registers the presets in rig_map.PRESETS.
+Importing this module registers the presets in mapping.PRESETS.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .rig_map import SMPL_JOINTS, Preset, add_preset
+from .mapping import SMPL_JOINTS, Preset, add_preset
 
 
 @dataclass(frozen=True)
@@ -55,7 +55,7 @@ def _sided(table: dict) -> dict:
     return out
 
 
-# --- Mixamo (mixamorig:Hips ...; the namespace is optional, see rig_map.normalise) -------
+# --- Mixamo (mixamorig:Hips ...; the namespace is optional, see mapping.normalise) -------
 add_preset(RigPreset(
     name="Mixamo",
     description="Mixamo characters (mixamorig:Hips, mixamorig:LeftUpLeg, ...; with or without the prefix)",

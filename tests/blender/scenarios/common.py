@@ -119,8 +119,7 @@ def action_snapshot(addon, action, obj) -> list:
 
 def local_matrices(addon, obj, action, bone: str, frames) -> np.ndarray:
     """(T,3,3) local rotation of a bone evaluated through an action at frames."""
-    rig_map = addon.rig_map
-    rig = addon.rig_io.RigIO(obj, rig_map.detect([b.name for b in obj.data.bones]))
+    rig = addon.rig_io.RigIO(obj, addon.mapping.detect([b.name for b in obj.data.bones]))
     _, local = rig.read_motion(action, frames)
     return local[:, rig.names.index(bone)]
 

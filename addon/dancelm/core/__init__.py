@@ -1,0 +1,16 @@
+"""The add-on's logic that needs no Blender: nothing under core/ imports bpy, so tests/python
+imports it in plain Python (with the native module from the build folder).
+
+- mapping: which bone of a rig drives each SMPL joint (presets, detection, the JSON form);
+  rig_presets: the rig families it knows.
+- params: the generation parameters (defaults and limits) that the panel, the operator and
+  job.Settings are made from.
+- timeline: the model's frames on the scene's timeline; controls: what comes back exactly as
+  keyed; body_parts: control by body part; condition_words: conditioning values in words.
+- rotations: rotation conversions (numpy; only matrix_to_euler needs Blender's mathutils).
+- variation_files: the names of the BVH files of several variations.
+- text_wrap: wrapping a message into lines of a given width.
+- native_loader: finds and imports dancelm_native.
+The Blender side (operators, panels, properties, reading and writing keys) is the add-on's
+top-level modules.
+"""
