@@ -13,7 +13,6 @@ Standard library only: batch.py runs with whatever Python a farm worker has.
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import os
 import re
@@ -303,15 +302,10 @@ def model_vocabulary(path: str) -> tuple:
 
 
 def smpl_joint_names() -> tuple:
-    """The SMPL joint names, from the add-on's rig_map (one list for the whole project).
-    rig_map is plain Python; it is loaded from its file, without Blender."""
-    name = "_dancelm_rig_map"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, os.path.join(REPO, "addon", "dancelm", "rig_map.py"))
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name].SMPL_JOINTS
+    """The SMPL joint names, from the native module (one list for the whole project)."""
+    import dancelm_native
+
+    return tuple(dancelm_native.smpl_joint_names())
 
 
 # --- the whole list ------------------------------------------------------------------------

@@ -14,6 +14,7 @@ import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from . import armature_target, mapping_store, text_fit
+from .core import mapping
 from .core.mapping import PRESETS, SMPL_JOINTS
 
 
@@ -83,8 +84,7 @@ class DANCELM_OT_rig_map_keep(_ArmatureOperator, bpy.types.Operator):
             return {"CANCELLED"}
         name = self.preset or obj.dancelm_rig_map.preset_choice
         try:
-            m = (mapping_store.detect([b.name for b in obj.data.bones]) if name == "AUTO"
-                 else mapping_store.mapping_for_object(obj, name))
+            m = mapping.mapping_for([b.name for b in obj.data.bones], name)
         except ValueError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
@@ -121,7 +121,7 @@ class DANCELM_OT_rig_map_save(_ArmatureOperator, bpy.types.Operator, ExportHelpe
         if obj is None:
             return {"CANCELLED"}
         try:
-            mapping_store.save_json(self.filepath, mapping_store.mapping_for_object(obj))
+            mapping.save_json(self.filepath, mapping_store.mapping_for_object(obj))
         except (OSError, ValueError) as e:
             self.report({"ERROR"}, f"saving the mapping failed: {e}")
             return {"CANCELLED"}
@@ -142,7 +142,7 @@ class DANCELM_OT_rig_map_load(_ArmatureOperator, bpy.types.Operator, ImportHelpe
         if obj is None:
             return {"CANCELLED"}
         try:
-            m = mapping_store.load_json(self.filepath, [b.name for b in obj.data.bones])
+            m = mapping.load_json(self.filepath, [b.name for b in obj.data.bones])
         except ValueError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}

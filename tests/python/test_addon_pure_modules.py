@@ -2,45 +2,45 @@
 and model fps), imported in plain Python."""
 import pytest
 
-from dancelm.core import mapping as rig_map
+from dancelm.core import mapping
 from dancelm.core import timeline
 
 
 def test_smpl_names_and_meshcapade_names_detect_as_smpl():
-    plain = rig_map.detect(rig_map.SMPL_JOINTS)
+    plain = mapping.detect(mapping.SMPL_JOINTS)
     assert plain.preset == "SMPL" and plain.count == 24 and plain.missing == []
     meshcapade = ["m_avg_" + n for n in ("Pelvis", "L_Hip", "R_Hip", "Spine1", "L_Knee", "R_Knee", "Spine2",
                                          "L_Ankle", "R_Ankle", "Spine3", "L_Foot", "R_Foot", "Neck", "L_Collar",
                                          "R_Collar", "Head", "L_Shoulder", "R_Shoulder", "L_Elbow", "R_Elbow",
                                          "L_Wrist", "R_Wrist", "L_Hand", "R_Hand")]
-    m = rig_map.detect(meshcapade)
+    m = mapping.detect(meshcapade)
     assert m.count == 24 and m.bones["left_hip"] == "m_avg_L_Hip"
     assert m.rig_joints()[0] == "m_avg_Pelvis" and len(m.rig_joints()) == 24
 
 
 def test_partial_and_unknown_rigs_are_reported():
-    partial = rig_map.detect(["pelvis", "left_hip", "spine1", "Bone"])
+    partial = mapping.detect(["pelvis", "left_hip", "spine1", "Bone"])
     assert partial.count == 3 and "right_hip" in partial.missing
     assert "3 of 24" in partial.summary()
-    none = rig_map.detect(["Bone", "Bone.001"])
+    none = mapping.detect(["Bone", "Bone.001"])
     assert none.preset == "" and none.count == 0
     with pytest.raises(ValueError, match="unknown rig preset"):
-        rig_map.mapping_for(["pelvis"], "Nope")
+        mapping.mapping_for(["pelvis"], "Nope")
 
 
 def test_presets_can_be_added_without_changing_detection_code():
     # Names no shipped preset uses (all of them are registered here).
-    rig_map.add_preset(rig_map.Preset("TestRig", "test", {"pelvis": ("TestHips",),
+    mapping.add_preset(mapping.Preset("TestRig", "test", {"pelvis": ("TestHips",),
                                                           "left_hip": ("TestLeftUpLeg",)},
                                       prefixes=("testrig",)))
     try:
-        m = rig_map.detect(["testrig:TestHips", "testrig:TestLeftUpLeg", "Other"])
+        m = mapping.detect(["testrig:TestHips", "testrig:TestLeftUpLeg", "Other"])
         assert m.preset == "TestRig"
         assert m.bones == {"pelvis": "testrig:TestHips", "left_hip": "testrig:TestLeftUpLeg"}
     finally:
-        del rig_map.PRESETS["TestRig"]
+        del mapping.PRESETS["TestRig"]
     with pytest.raises(ValueError, match="unknown SMPL joints"):
-        rig_map.add_preset(rig_map.Preset("Bad", "bad", {"tail": ("Tail",)}))
+        mapping.add_preset(mapping.Preset("Bad", "bad", {"tail": ("Tail",)}))
 
 
 def test_timeline_between_scene_and_model_fps():
@@ -59,3 +59,25 @@ def test_timeline_between_scene_and_model_fps():
     for bad in ((10, 5, 10, 30.0), (1, 10, 0, 30.0), (1, 10, 10, 0.0)):
         with pytest.raises(ValueError):
             timeline.make_timeline(*bad, 30.0)
+
+
+def test_one_detect_gives_the_full_mapping_and_its_json_form(tmp_path):
+    """mapping.detect is the only detection: priority among near-equal presets, chains and the
+    JSON form of a rig map (files written before root_motion existed load too)."""
+    daz = ["hip", "abdomenLower", "abdomenUpper", "chestLower", "chestUpper", "neckLower", "neckUpper",
+           "head", "lThighBend", "lThighTwist", "lShin", "lFoot"]
+    m = mapping.detect(daz)
+    assert m.preset == "Daz Genesis" and m.source == "auto"
+    assert m.chains == {"spine3": ["chestUpper"], "neck": ["neckUpper"], "left_hip": ["lThighTwist"]}
+    assert "right_hip" in m.missing and any(n.startswith("not on this rig") for n in m.notes)
+    path = tmp_path / "daz.json"
+    mapping.save_json(str(path), m)
+    back = mapping.load_json(str(path), daz)
+    assert (back.bones, back.chains, back.source) == (m.bones, m.chains, "file")
+    old = mapping.to_dict(m)
+    del old["root_motion"]
+    assert mapping.from_dict(old, daz).bones == m.bones
+    with pytest.raises(ValueError, match="'nope' is not an SMPL joint"):
+        mapping.from_dict(dict(old, joints={"nope": "hip"}))
+    with pytest.raises(ValueError, match="which the armature does not have"):
+        mapping.from_dict(old, ["hip"])

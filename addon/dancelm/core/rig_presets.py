@@ -1,4 +1,4 @@
-"""Rig presets beyond SMPL: Mixamo, Rigify (metarig, generated FK controls, DEF- deform
+"""Rig presets: SMPL (and the Meshcapade add-on's names), Mixamo, Rigify (metarig, generated FK controls, DEF- deform
 skeleton), the CMU BVH conventions (native/core/bvh_conventions.cpp) and Daz/Genesis.
 
 A RigPreset adds to mapping.Preset what some rig families need (see retarget.h):
@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .mapping import SMPL_JOINTS, Preset, add_preset
+from .native_loader import native
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,30 @@ def _sided(table: dict) -> dict:
             out[joint] = tuple(names)
     return out
 
+
+def _with_candidates(table: dict, more: dict) -> dict:
+    """`table` with the names of `more` appended to each joint's candidates (once each)."""
+    out = dict(table)
+    for joint, names in more.items():
+        out[joint] = out.get(joint, ()) + tuple(n for n in names if n not in out.get(joint, ()))
+    return out
+
+
+# --- SMPL: its own joint names (dancelm_native.smpl_joint_names) and the Meshcapade SMPL
+# add-on's (and SMPL's FBX files'): "Pelvis", "L_Hip", ... --------------------------------------
+_MESHCAPADE = _sided({
+    "pelvis": "Pelvis", "spine1": "Spine1", "spine2": "Spine2", "spine3": "Spine3", "neck": "Neck",
+    "head": "Head", "side_hip": "{S}_Hip", "side_knee": "{S}_Knee", "side_ankle": "{S}_Ankle",
+    "side_foot": "{S}_Foot", "side_collar": "{S}_Collar", "side_shoulder": "{S}_Shoulder",
+    "side_elbow": "{S}_Elbow", "side_wrist": "{S}_Wrist", "side_hand": "{S}_Hand",
+})
+add_preset(Preset(
+    name="SMPL",
+    description="SMPL joint names (smplx: pelvis, left_hip, ...) and the Meshcapade SMPL "
+                "add-on's (Pelvis, L_Hip, ...)",
+    joints={j: (j,) + _MESHCAPADE[j] for j in SMPL_JOINTS},
+    prefixes=("m_avg_", "f_avg_", "smpl_", "smplx_"),
+))
 
 # --- Mixamo (mixamorig:Hips ...; the namespace is optional, see mapping.normalise) -------
 add_preset(RigPreset(
@@ -124,26 +149,24 @@ add_preset(RigPreset(
     note="fingers are not keyed (the finger controls hang from constrained DEF- bones)",
 ))
 
-# --- CMU BVH conventions (the names of native/core/bvh_conventions.cpp) -----------------------
+# --- CMU BVH conventions: the native BVH reader's joint names (dancelm_native.
+# bvh_convention_joints), so the add-on maps a rig named like a converted CMU file the same way
+def _convention(name: str) -> dict:
+    """SMPL joint -> (BVH joint name,) of a native BVH convention."""
+    return {joint: (bone,) for joint, bone in native().bvh_convention_joints(name).items()}
+
+
 add_preset(RigPreset(
     name="CMU MotionBuilder",
-    description="CMU cgspeed MotionBuilder-friendly BVH names (Hips, LowerBack, Spine, Neck, Neck1, LeftArm, ...)",
-    joints=_sided({
-        "pelvis": "Hips", "spine1": "LowerBack", "spine2": "Spine", "spine3": "Neck", "neck": "Neck1", "head": "Head",
-        "side_hip": "{side}UpLeg", "side_knee": "{side}Leg", "side_ankle": "{side}Foot", "side_foot": "{side}ToeBase",
-        "side_collar": "{side}Shoulder", "side_shoulder": "{side}Arm", "side_elbow": "{side}ForeArm",
-        "side_wrist": "{side}FingerBase", "side_hand": "{side}HandIndex1",
-    }),
+    description="CMU cgspeed MotionBuilder-friendly BVH names (Hips, LowerBack, Spine, Neck, "
+                "Neck1, LeftArm, ...)",
+    joints=_convention("cgspeed_mb31"),
 ))
 add_preset(RigPreset(
     name="CMU 3dsMax",
-    description="CMU cgspeed 3dsMax-friendly BVH names (Hips, LeftHip, lowerback, Chest, lowerneck, LeftCollar, ...)",
-    joints=_sided({
-        "pelvis": "Hips", "spine1": "lowerback", "spine2": "Chest", "spine3": "lowerneck", "neck": "Neck",
-        "head": "Head", "side_hip": "{side}Hip", "side_knee": "{side}Knee", "side_ankle": "{side}Ankle",
-        "side_foot": "{side}Toe", "side_collar": "{side}Collar", "side_shoulder": "{side}Shoulder",
-        "side_elbow": "{side}Elbow", "side_wrist": "{s}hand", "side_hand": "{S}Fingers",
-    }),
+    description="CMU cgspeed 3dsMax-friendly BVH names (Hips, LeftHip, lowerback, Chest, "
+                "lowerneck, LeftCollar, ...)",
+    joints=_convention("cgspeed_max31"),
 ))
 
 # --- Daz: Genesis 3/8 (bend/twist bones, two-bone chest and neck) and the 43-joint BVH ---------
@@ -151,13 +174,13 @@ add_preset(RigPreset(
     name="Daz Genesis",
     description="Daz Genesis 3/8 (hip, abdomenLower, chestUpper, neckLower, lShldrBend, lThighBend, ...) and the "
                 "Daz/SecondLife BVH (hip, abdomen, chest, lShldr, lThigh, ...)",
-    joints=_sided({
-        "pelvis": "hip", "spine1": ("abdomenLower", "abdomen"), "spine2": ("abdomenUpper", "abdomen2"),
-        "spine3": ("chestLower", "chest"), "neck": ("neckLower", "neck"), "head": "head",
-        "side_hip": ("{s}ThighBend", "{s}Thigh"), "side_knee": "{s}Shin", "side_ankle": "{s}Foot",
-        "side_foot": "{s}Toe", "side_collar": "{s}Collar", "side_shoulder": ("{s}ShldrBend", "{s}Shldr"),
-        "side_elbow": ("{s}ForearmBend", "{s}ForeArm"), "side_wrist": "{s}Hand", "side_hand": "{s}Mid1",
-    }),
+    joints=_with_candidates(_sided({
+        "pelvis": "hip", "spine1": "abdomenLower", "spine2": ("abdomenUpper", "abdomen2"),
+        "spine3": "chestLower", "neck": "neckLower", "head": "head",
+        "side_hip": "{s}ThighBend", "side_knee": "{s}Shin", "side_ankle": "{s}Foot",
+        "side_foot": "{s}Toe", "side_collar": "{s}Collar", "side_shoulder": "{s}ShldrBend",
+        "side_elbow": "{s}ForearmBend", "side_wrist": "{s}Hand", "side_hand": "{s}Mid1",
+    }), _convention("daz43")),
     chains={"spine3": ("chestUpper",), "neck": ("neckUpper",),
             **{f"{side}_{j}": (f"{s}{b}Twist",)
                for side, s in (("left", "l"), ("right", "r"))

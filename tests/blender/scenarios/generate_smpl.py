@@ -44,7 +44,7 @@ result["metadata"] = new["dancelm"].to_dict() if hasattr(new["dancelm"], "to_dic
 
 # Keys over the generated range on every mapped bone (rotation in its own mode) and the root.
 gen = list(range(25, 25 + frames))
-mapping = addon.rig_map.detect([b.name for b in obj.data.bones])
+mapping = addon.mapping.detect([b.name for b in obj.data.bones])
 fcurves = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(new, obj)}
 missing_keys = common.unkeyed_channels(addon, obj, new, list(mapping.bones.values()),
                                        [mapping.bones["pelvis"]], gen)

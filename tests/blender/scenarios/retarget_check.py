@@ -168,7 +168,7 @@ def run_rig(label, obj, judge_preset=None, clip=None, frames=None, in_place_chec
     rio.write_clip(action, clip, scene_frames, 0)
     addon.action_compat.assign_action(obj, action)  # again: 4.4+ assigns the slot made by writing
     if judge_preset:
-        judge_map = store.resolve(names, addon.rig_map.PRESETS[judge_preset])
+        judge_map = addon.mapping.resolve(names, addon.mapping.PRESETS[judge_preset])
         judge = {j: b for j, b in judge_map.bones.items() if j in mapping.bones}  # what the mapping moves
     else:
         judge = {j: mapping.positions.get(j, b) for j, b in mapping.bones.items()}

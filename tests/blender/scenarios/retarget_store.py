@@ -38,7 +38,7 @@ for e in s.entries:
 s.in_place = True
 m = store.mapping_for_object(obj)
 result["kept_source"] = m.source
-result["before_reload"] = store.to_dict(m)
+result["before_reload"] = addon.mapping.to_dict(m)
 path = os.path.join(folder, "mixrig_map.json")
 assert bpy.ops.dancelm.rig_map_save(armature="MixRig", filepath=path) == {"FINISHED"}
 
@@ -46,27 +46,27 @@ blend = os.path.join(folder, "kept.blend")
 bpy.ops.wm.save_as_mainfile(filepath=blend)
 bpy.ops.wm.open_mainfile(filepath=blend)
 obj = bpy.data.objects["MixRig"]
-result["after_reload"] = store.to_dict(store.mapping_for_object(obj))
+result["after_reload"] = addon.mapping.to_dict(store.mapping_for_object(obj))
 
 assert bpy.ops.dancelm.rig_map_load(armature="Other", filepath=path) == {"FINISHED"}
-result["json_loaded_onto_other"] = store.to_dict(store.mapping_for_object(bpy.data.objects["Other"]))["joints"]
+result["json_loaded_onto_other"] = addon.mapping.to_dict(store.mapping_for_object(bpy.data.objects["Other"]))["joints"]
 
 bad = json.load(open(path))
 bad["joints"]["neck"] = {"bone": "not_a_bone"}
 try:
-    store.from_dict(bad, [b.name for b in obj.data.bones])
+    addon.mapping.from_dict(bad, [b.name for b in obj.data.bones])
 except ValueError as e:
     result["bad_bone_error"] = str(e)
 bad["joints"]["neck"] = {"bone": "mixamorig:Neck"}
 bad["root_motion"] = "mixamorig:Hips"
-result["root_motion_round_trip"] = store.to_dict(store.from_dict(bad, [b.name for b in obj.data.bones]))["root_motion"]
+result["root_motion_round_trip"] = addon.mapping.to_dict(addon.mapping.from_dict(bad, [b.name for b in obj.data.bones]))["root_motion"]
 bad["root_motion"] = "no_such_control"
 try:
-    store.from_dict(bad, [b.name for b in obj.data.bones])
+    addon.mapping.from_dict(bad, [b.name for b in obj.data.bones])
 except ValueError as e:
     result["bad_root_motion_error"] = str(e)
 try:
-    store.from_dict({"joints": {}}, None)
+    addon.mapping.from_dict({"joints": {}}, None)
 except ValueError as e:
     result["bad_format_error"] = str(e)
 
