@@ -29,19 +29,19 @@ if "_modules" in locals():  # reload support (F3 > Reload Scripts): core first, 
         importlib.reload(_m)
 
 from .core import (body_parts, condition_words, controls, mapping, native_loader,  # noqa: E402,F401
-                   rig_presets, rotations, text_wrap, timeline)
+                   params, rig_presets, rotations, text_wrap, timeline)
 
-_modules = (native_loader, mapping, rig_presets, rotations, timeline, controls, body_parts,
-            condition_words, text_wrap)
+_modules = (native_loader, mapping, rig_presets, params, rotations, timeline, controls,
+            body_parts, condition_words, text_wrap)
 
 if bpy is not None:
-    from . import (action_compat, armature_target, job, mapping_panel, mapping_store,  # noqa: E402,F401
-                   models, operators, panel, preferences, preview, progress, rig_io, scene_range,
-                   smpl_rig, text_fit, variations)
+    from . import (action_compat, armature_target, job, mapping_panel,  # noqa: E402,F401
+                   mapping_store, models, operators, panel, param_props, preferences, preview,
+                   progress, rig_io, scene_range, smpl_rig, text_fit, variations)
 
     _modules += (action_compat, models, mapping_store, rig_io, text_fit, armature_target,
-                 progress, scene_range, variations, job, preferences, operators, mapping_panel,
-                 panel, smpl_rig, preview)
+                 param_props, progress, scene_range, variations, job, preferences, operators,
+                 mapping_panel, panel, smpl_rig, preview)
     _classes = ((preferences.DANCELM_AP_preferences,) + operators.classes + panel.classes +
                 mapping_panel.classes)
 

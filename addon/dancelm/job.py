@@ -15,43 +15,25 @@ from __future__ import annotations
 import json
 import os
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 import bpy
 
 from . import mapping_store, models
-from .core import controls, mapping
 from .action_compat import assign_action
+from .core import controls, mapping
 from .core.native_loader import native
-from .rig_io import RigError, RigIO
+from .core.params import Settings  # noqa: F401  (job.Settings, as scripts and tests use it)
 from .core.timeline import make_timeline
+from .rig_io import RigError, RigIO
 
-CONDITION_GROUPS = ("dancer", "genre", "music")
+# The conditioning groups in the tokenizer's prefix order (dancer, genre, music, source).
+CONDITION_GROUPS = tuple(native().CONDITION_GROUPS)
 
 
 class JobError(ValueError):
     pass
-
-
-@dataclass
-class Settings:
-    armature: str = ""
-    frames: int = 120
-    prompt_start: int | None = None   # None: the scene's frame range
-    prompt_end: int | None = None
-    controlled: list = field(default_factory=list)
-    conditions: dict = field(default_factory=dict)  # group -> value ("" or missing: none)
-    temperature: float = 1.0
-    top_k: int = 0
-    top_p: float = 1.0
-    seed: int = 0
-    variations: int = 1
-    model_path: str = ""
-    threads: int = 0
-    bvh_out: str = ""
-    rig_preset: str = ""
 
 
 def parse_joint_list(text: str) -> list:
@@ -89,12 +71,7 @@ class GenerationJob:
         if obj.type != "ARMATURE":
             raise JobError(f"object '{s.armature}' is a {obj.type.lower()}, not an armature")
         self.obj = obj
-        if s.variations < 1:
-            raise JobError(f"variations must be at least 1 (got {s.variations})")
-        if not (s.temperature > 0):
-            raise JobError(f"temperature must be positive (got {s.temperature})")
-        if not (0 < s.top_p <= 1):
-            raise JobError(f"top_p must be in (0, 1] (got {s.top_p})")
+        # The sampling settings are the native module's to check (run() reports its error).
 
         self.model_path = models.resolve_path(s.model_path, preference_model)
         try:
@@ -107,6 +84,8 @@ class GenerationJob:
         vocab = tok.conditions
         self.conditions = {}
         for group, value in s.conditions.items():
+            if group not in vocab and not value:  # a group this model lacks, not asked for
+                continue
             if group not in vocab:
                 raise JobError(f"unknown conditioning group '{group}' (the model has {', '.join(vocab)})")
             value = value or "none"

@@ -19,9 +19,10 @@ import time
 
 import bpy
 
-from . import preferences, progress, scene_range, variations
-from .job import CONDITION_GROUPS, GenerationJob, JobError, Settings, parse_joint_list
+from . import param_props, preferences, progress, scene_range, variations
+from .core import params
 from .core.native_loader import NativeModuleMissing, native
+from .job import CONDITION_GROUPS, GenerationJob, JobError, Settings, parse_joint_list
 
 # What the panel shows while a run is in progress (progress.state).
 status = progress.state
@@ -32,8 +33,6 @@ class _Generate:
     shows_result = False  # the panel's button: the timeline on the continuation
 
     armature: bpy.props.StringProperty(name="Armature", description="Name of the armature object")
-    frames: bpy.props.IntProperty(name="Frames", default=120, soft_min=1, soft_max=3000,
-                                  description="Scene frames to generate after the prompt")
     prompt_start: bpy.props.IntProperty(name="Prompt start", default=1,
                                         description="First prompt frame (default: the scene's start)")
     prompt_end: bpy.props.IntProperty(name="Prompt end", default=250,
@@ -43,14 +42,6 @@ class _Generate:
         name="Controlled joints", default="",
         description="Comma-separated SMPL joints (or 'root') whose keys over the generated range "
                     "drive the generation; the others are generated")
-    dancer: bpy.props.StringProperty(name="Dancer", default="")
-    genre: bpy.props.StringProperty(name="Genre", default="")
-    music: bpy.props.StringProperty(name="Music", default="")
-    temperature: bpy.props.FloatProperty(name="Temperature", default=1.0, soft_min=0.05, soft_max=2.0)
-    top_k: bpy.props.IntProperty(name="Top-k", default=0, min=0, description="0: off")
-    top_p: bpy.props.FloatProperty(name="Top-p", default=0.95, soft_min=0.01, soft_max=1.0)
-    seed: bpy.props.IntProperty(name="Seed", default=0, min=0)
-    variations: bpy.props.IntProperty(name="Variations", default=1, soft_min=1, soft_max=16)
     model_path: bpy.props.StringProperty(name="Model", default="", subtype="FILE_PATH",
                                          description="Model file; empty: the preference, else the bundled model")
     threads: bpy.props.IntProperty(name="Threads", default=0, min=0, description="0: the preference")
@@ -62,14 +53,14 @@ class _Generate:
     def settings(self) -> Settings:
         props = self.properties
         return Settings(
-            armature=self.armature, frames=self.frames,
+            armature=self.armature,
             prompt_start=self.prompt_start if props.is_property_set("prompt_start") else None,
             prompt_end=self.prompt_end if props.is_property_set("prompt_end") else None,
             controlled=parse_joint_list(self.controlled),
             conditions={g: getattr(self, g) for g in CONDITION_GROUPS},
-            temperature=self.temperature, top_k=self.top_k, top_p=self.top_p, seed=self.seed,
-            variations=self.variations, model_path=self.model_path, threads=self.threads,
-            bvh_out=self.bvh_out, rig_preset=self.rig_preset)
+            **{p.name: getattr(self, p.name) for p in params.PARAMS},
+            model_path=self.model_path, threads=self.threads, bvh_out=self.bvh_out,
+            rig_preset=self.rig_preset)
 
     def prepare(self, context):
         prefs = preferences.get(context)
@@ -193,6 +184,16 @@ class _Generate:
                 self.report({"ERROR"}, f"generation failed: {self._error}")
             return {"CANCELLED"}
         return self.finish(context, self._job)
+
+
+# The generation parameters (core/params; soft limits, so that a script's bad value gets the
+# native module's error) and one text property per conditioning group.
+_Generate.__annotations__.update(param_props.annotations(hard_limits=False))
+_Generate.__annotations__.update({
+    g: bpy.props.StringProperty(name=g.capitalize(), default="",
+                                description=f"The {g} to condition on (a value of the model's); "
+                                            "empty: none")
+    for g in CONDITION_GROUPS})
 
 
 class DANCELM_OT_generate_continuation(_Generate, bpy.types.Operator):

@@ -15,15 +15,15 @@ from __future__ import annotations
 
 import bpy
 
-from . import (armature_target, mapping_panel, mapping_store, models, preferences, progress, text_fit,
-               variations)
-from .core import body_parts, condition_words, mapping
+from . import (armature_target, mapping_panel, mapping_store, models, param_props, preferences,
+               progress, text_fit, variations)
+from .core import body_parts, condition_words, mapping, params
 from .core.native_loader import native
 from .job import CONDITION_GROUPS
 from .rig_io import RigError, RigIO
 
 CONTROLLABLE = ("root",) + mapping.SMPL_JOINTS
-GROUP_TITLES = {"dancer": "Dancer", "genre": "Genre", "music": "Music"}
+GROUP_TITLES = {g: g.capitalize() for g in CONDITION_GROUPS}  # "Dancer", "Genre", ...
 
 
 def current_model(context):
@@ -99,8 +99,14 @@ GroupsShown = {f"show_{g.id}": bpy.props.BoolProperty(name=f"Show {g.label.lower
                for g in body_parts.GROUPS}
 
 
+# Conditioning values: one list per group the native tokenizer knows (dancer, genre, ...).
+ConditionLists = {g: bpy.props.EnumProperty(name=GROUP_TITLES[g], items=_condition_items(g))
+                  for g in CONDITION_GROUPS}
+
+
 class DANCELM_PG_settings(bpy.types.PropertyGroup):
-    __annotations__ = dict(GroupsShown)
+    # The generation parameters come from core/params (the operator's are made from it too).
+    __annotations__ = {**GroupsShown, **ConditionLists, **param_props.annotations(hard_limits=True)}
     armature: bpy.props.PointerProperty(name="Armature", type=bpy.types.Object,
                                         poll=lambda self, obj: obj.type == "ARMATURE",
                                         update=armature_target.on_armature_picked,
@@ -112,15 +118,7 @@ class DANCELM_PG_settings(bpy.types.PropertyGroup):
                                             description="The prompt is the scene's frame range")
     prompt_start: bpy.props.IntProperty(name="Start", default=1)
     prompt_end: bpy.props.IntProperty(name="End", default=120)
-    frames: bpy.props.IntProperty(name="Frames to generate", default=120, min=1, soft_max=3000)
-    dancer: bpy.props.EnumProperty(name="Dancer", items=_condition_items("dancer"))
-    genre: bpy.props.EnumProperty(name="Genre", items=_condition_items("genre"))
-    music: bpy.props.EnumProperty(name="Music", items=_condition_items("music"))
     controlled: bpy.props.PointerProperty(type=ControlledJoints)
-    temperature: bpy.props.FloatProperty(name="Temperature", default=1.0, min=0.05, max=3.0)
-    top_p: bpy.props.FloatProperty(name="Top-p", default=0.95, min=0.01, max=1.0)
-    seed: bpy.props.IntProperty(name="Seed", default=0, min=0)
-    variations: bpy.props.IntProperty(name="Variations", default=1, min=1, max=16)
     show_mapping: bpy.props.BoolProperty(name="Show joint map", default=False,
                                          description="Show (and, once kept, edit) the rig mapping per joint")
     results: bpy.props.CollectionProperty(type=variations.DANCELM_PG_variation)
@@ -222,7 +220,6 @@ class DANCELM_PT_panel(bpy.types.Panel):
         op = row.operator("dancelm.generate_from_panel", icon="PLAY")
         if obj is not None:
             op.armature = obj.name
-        op.frames = s.frames
         if not s.use_scene_range:
             op.prompt_start = s.prompt_start
             op.prompt_end = s.prompt_end
@@ -231,10 +228,8 @@ class DANCELM_PT_panel(bpy.types.Panel):
         if model is not None:
             for group in CONDITION_GROUPS:
                 setattr(op, group, getattr(s, group))
-        op.temperature = s.temperature
-        op.top_p = s.top_p
-        op.seed = s.seed
-        op.variations = s.variations
+        for param in params.PARAMS:
+            setattr(op, param.name, getattr(s, param.name))
 
 
 class _SubPanel:
@@ -267,9 +262,8 @@ class DANCELM_PT_sampling(_SubPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.dancelm
         col = self.layout.column(align=True)
-        col.prop(s, "temperature")
-        col.prop(s, "top_p")
-        col.prop(s, "seed")
+        for name in ("temperature", "top_k", "top_p", "seed"):
+            col.prop(s, name)
 
 
 class DANCELM_PT_model(_SubPanel, bpy.types.Panel):

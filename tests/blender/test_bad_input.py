@@ -16,6 +16,9 @@ EXPECTED = {
     "unknown_genre": "unknown genre 'polka'",
     "unknown_dancer": "unknown dancer 'nobody'",
     "bvh_folder_missing": "does not exist",
+    "top_p_zero": "generation failed: top_p must be in (0, 1], got 0",
+    "negative_temperature": "generation failed: temperature must be a number >= 0, got -0.5",
+    "too_many_variations": "generation failed: variations must be between 1 and 64, got 65",
 }
 
 
@@ -28,3 +31,4 @@ def test_bad_inputs_report_and_change_nothing(blender, addon_zip, tiny_model, tm
         assert outcome["unchanged"], f"{case}: the file changed"
     assert "unknown genre 'polka'" in r["unknown_genre"]["message"] and "salsa" in r["unknown_genre"]["message"]
     assert r["good_after"]["ret"] == ["FINISHED"]
+    assert r["greedy"]["ret"] == ["FINISHED"]

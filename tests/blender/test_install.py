@@ -1,6 +1,7 @@
 """The zip installs with bpy.ops.preferences.addon_install and enables; the sidebar panel
 and its sub-panels draw everything the issues list and its button runs the generation; a
 run cancels."""
+import pytest
 
 
 def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_path):
@@ -18,8 +19,23 @@ def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_pat
     for prop in ("pin_armature", "use_scene_range", "frames", "dancer", "genre", "music", "group_left_arm",
                  "left_elbow", "variations"):
         assert prop in r["props"], prop
-    for prop in ("temperature", "top_p", "seed", "show_mapping"):
+    for prop in ("temperature", "top_k", "top_p", "seed", "show_mapping"):
         assert prop in r["sub_props"], prop
+    # One definition (core/params) for the panel and the operator: same defaults and labels,
+    # the same limits (hard on the panel, soft on the operator). Top-p and top-k are off by
+    # default, as in the native sampler and `dancelm generate`.
+    params = r["params"]
+    assert set(params) == {"frames", "temperature", "top_k", "top_p", "seed", "variations"}
+    for name, p in params.items():
+        default, low, high, label = p["definition"]
+        for side in ("panel", "operator"):
+            assert p[side][0] == pytest.approx(default) and p[side][3] == label, (name, side, p)
+            if low is not None:
+                assert p[side][1] == pytest.approx(low), (name, side, p)
+            if high is not None:
+                assert p[side][2] == pytest.approx(high), (name, side, p)
+    assert params["top_p"]["panel"][0] == pytest.approx(1.0) and params["top_k"]["panel"][0] == 0
+    assert r["condition_props"] == ["dancer", "genre", "music", "source"]
     assert r["button"]["armature"] == "Armature"
     assert r["button"]["controlled"] == "left_shoulder,left_elbow"
     assert r["button"]["genre"] == "salsa" and r["button"]["variations"] == 2

@@ -73,6 +73,10 @@ cases = {
     "unknown_genre": dict(base, genre="polka"),
     "unknown_dancer": dict(base, dancer="nobody"),
     "bvh_folder_missing": dict(base, bvh_out=os.path.join(garbage + ".dir", "x.bvh")),
+    # Sampling settings are checked by the native module; its errors come back as they are.
+    "top_p_zero": dict(base, top_p=0.0),
+    "negative_temperature": dict(base, temperature=-0.5),
+    "too_many_variations": dict(base, variations=65),
 }
 result = {}
 for name, props in cases.items():
@@ -88,4 +92,6 @@ for name, props in cases.items():
 # The same operator on the good rig still works afterwards (the failures left no state).
 ret = bpy.ops.dancelm.generate_continuation(**base)
 result["good_after"] = {"ret": sorted(ret), "actions": sorted(a.name for a in bpy.data.actions)}
+# Temperature 0 is the native sampler's greedy choice, not an error.
+result["greedy"] = {"ret": sorted(bpy.ops.dancelm.generate_continuation(**dict(base, temperature=0.0)))}
 common.finish(args, result)

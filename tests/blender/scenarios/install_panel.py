@@ -20,6 +20,19 @@ result = {"enabled": "dancelm" in bpy.context.preferences.addons,
 dn = addon.native_loader.native()
 result["native_in_addon"] = os.path.dirname(dn.__file__).startswith(result["addon_dir"])
 
+# The generation parameters as the panel's settings and the operator declare them (both are
+# made from core/params): default, limits (the panel's hard, the operator's soft) and label.
+panel_props = bpy.types.Scene.bl_rna.properties["dancelm"].fixed_type.properties
+op_props = bpy.ops.dancelm.generate_continuation.get_rna_type().properties
+result["params"] = {
+    p.name: {"definition": [p.default, p.min, p.max, p.label],
+             "panel": [panel_props[p.name].default, panel_props[p.name].hard_min,
+                       panel_props[p.name].hard_max, panel_props[p.name].name],
+             "operator": [op_props[p.name].default, op_props[p.name].soft_min,
+                          op_props[p.name].soft_max, op_props[p.name].name]}
+    for p in addon.params.PARAMS}
+result["condition_props"] = [g for g in dn.CONDITION_GROUPS if g in op_props and g in panel_props]
+
 prefs = bpy.context.preferences.addons["dancelm"].preferences
 prefs.model_path = args["model"]
 prefs.threads = 1
