@@ -1,6 +1,7 @@
 // dancelm generate MODEL --frames N --out OUT.bvh [--prompt FILE.bvh]
 //   [--control a,b,... --control-from FILE.bvh] [--dancer D] [--genre G] [--music M]
 //   [--seed S] [--variations V] [--temperature T] [--top-k K] [--top-p P]
+//   [--underscore-names]
 #include <unistd.h>
 
 #include <chrono>
@@ -18,15 +19,17 @@ namespace dancelm::cli {
 
 namespace {
 
-// OUT.bvh -> OUT_2.bvh for variation 2 (1-based) when there are several.
-std::string variation_path(const std::string& out, int v, int count) {
-  if (count == 1) return out;
+// The file of variation v (0-based) of `count`: OUT.bvh, OUT.v2.bvh, OUT.v3.bvh, ... as the
+// add-on and scripts/generate.py name them; with `underscore` (--underscore-names, the CLI's
+// naming before) OUT_1.bvh ... OUT_V.bvh when there are several.
+std::string variation_path(const std::string& out, int v, int count, bool underscore) {
+  if (count == 1 || (v == 0 && !underscore)) return out;
   const auto dot = out.rfind('.');
   const auto slash = out.rfind('/');
   const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
   const std::string stem = has_ext ? out.substr(0, dot) : out;
   const std::string ext = has_ext ? out.substr(dot) : ".bvh";
-  return stem + "_" + std::to_string(v + 1) + ext;
+  return stem + (underscore ? "_" : ".v") + std::to_string(v + 1) + ext;
 }
 
 void draw_progress(int done, int total, double seconds) {
@@ -44,7 +47,7 @@ int run_generate(const std::vector<std::string>& argv) {
   for (const char* o : {"frames", "out", "prompt", "control", "control-from", "seed", "variations",
                         "temperature", "top-k", "top-p", "threads"})
     options.insert(o);
-  Args args(argv, options, {"quiet"});
+  Args args(argv, options, {"quiet", "underscore-names"});
   args.expect_positional(1, "MODEL");
   if (!args.has("frames")) throw Error("--frames N is required");
   if (!args.has("out")) throw Error("--out OUT.bvh is required");
@@ -85,7 +88,7 @@ int run_generate(const std::vector<std::string>& argv) {
   const Generation g = generate(*model, r, progress);
   const std::string out = args.get("out");
   for (int v = 0; v < r.variations; ++v) {
-    const std::string path = variation_path(out, v, r.variations);
+    const std::string path = variation_path(out, v, r.variations, args.flag("underscore-names"));
     write_bvh(g.clips[v], path);
     if (show) std::fprintf(stderr, "wrote %s (%d frames)\n", path.c_str(), g.clips[v].frames());
   }
@@ -96,12 +99,15 @@ RegisterCommand reg({"generate", "generate or continue a dance with a model, wri
                      "usage: dancelm generate MODEL --frames N --out OUT.bvh [--prompt FILE.bvh]\n"
                      "         [--control a,b,... --control-from FILE.bvh] [--dancer D]\n"
                      "         [--genre G] [--music M] [--source S] [--seed S] [--variations V]\n"
-                     "         [--temperature T] [--top-k K] [--top-p P] [--threads N] [--quiet]\n\n"
+                     "         [--temperature T] [--top-k K] [--top-p P] [--threads N] [--quiet]\n"
+                     "         [--underscore-names]\n\n"
                      "Generates N frames at the model's fps (continuing --prompt when given)\n"
                      "and writes them on the SMPL skeleton. --control names joints (SMPL names,\n"
                      "or 'root') whose channels are taken from --control-from over the\n"
                      "generated range; that file's timeline starts with the prompt's first\n"
-                     "frame. With V > 1 variations, OUT.bvh becomes OUT_1.bvh ... OUT_V.bvh.\n"
+                     "frame. With V > 1 variations they are OUT.bvh, OUT.v2.bvh ... OUT.vV.bvh\n"
+                     "(as the Blender add-on names them); --underscore-names writes\n"
+                     "OUT_1.bvh ... OUT_V.bvh instead (the naming before).\n"
                      "Defaults: seed 0, temperature 1, top-k 0 (off), top-p 1 (off).",
                      &run_generate});
 

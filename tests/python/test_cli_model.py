@@ -46,8 +46,8 @@ def test_generate_variations_prompt_control_and_score(dancelm_cli, model_path, t
         "--control", "left_knee,right_knee", "--control-from", take, "--dancer", "alice",
         "--genre", "salsa", "--seed", 3, "--variations", 2, "--temperature", 0.8,
         "--top-k", 40, "--top-p", 0.9, "--quiet")
-    assert not out.exists()
-    a, b = (dn.read_bvh(str(tmp_path / f"out_{i}.bvh")) for i in (1, 2))
+    # The add-on's naming of variation files: out.bvh, out.v2.bvh.
+    a, b = (dn.read_bvh(str(tmp_path / name)) for name in ("out.bvh", "out.v2.bvh"))
     assert a.frames == b.frames == 30
     tok = dn.Model.load(str(model_path)).tokenizer
     knees = tok.joint_channels("left_knee") + tok.joint_channels("right_knee")
@@ -93,3 +93,17 @@ def test_score_with_controlled_joints_first(dancelm_cli, model_path, tmp_path):
         assert "frame-level model" in run(dancelm_cli, "info", model_path).stdout
     else:  # the flat model always predicts in the canonical order
         assert p.returncode == 2 and "frame-level model" in p.stderr
+
+
+def test_generate_underscore_names_keep_the_old_variation_files(dancelm_cli, model_path, tmp_path):
+    """--underscore-names writes OUT_1.bvh ... OUT_V.bvh, the CLI's naming before the add-on's
+    (OUT.bvh, OUT.v2.bvh, ...) became the one naming; the same seed gives the same motion."""
+    run(dancelm_cli, "generate", model_path, "--frames", 8, "--out", tmp_path / "new.bvh",
+        "--seed", 2, "--variations", 3, "--quiet")
+    run(dancelm_cli, "generate", model_path, "--frames", 8, "--out", tmp_path / "old.bvh",
+        "--seed", 2, "--variations", 3, "--underscore-names", "--quiet")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "new.bvh", "new.v2.bvh", "new.v3.bvh", "old_1.bvh", "old_2.bvh", "old_3.bvh"]
+    for new, old in (("new.bvh", "old_1.bvh"), ("new.v3.bvh", "old_3.bvh")):
+        assert np.array_equal(dn.read_bvh(str(tmp_path / new)).rotations,
+                              dn.read_bvh(str(tmp_path / old)).rotations)
