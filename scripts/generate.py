@@ -90,9 +90,10 @@ def parse_args(argv):
     p.add_argument("--music", default="")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--variations", type=positive_int, default=1)
-    p.add_argument("--temperature", type=float, default=1.0)
-    p.add_argument("--top-p", type=float, default=0.95)
-    p.add_argument("--top-k", type=int, default=0)
+    # Sampling: the add-on's defaults (its core/params) unless given.
+    p.add_argument("--temperature", type=float)
+    p.add_argument("--top-p", type=float)
+    p.add_argument("--top-k", type=int)
     p.add_argument("--prompt-start", type=int, help="first prompt frame (default: the scene's start)")
     p.add_argument("--prompt-end", type=int, help="last prompt frame (default: the scene's end)")
     p.add_argument("--model", default="", help="model file (default: preference, else the bundled model)")
@@ -129,13 +130,6 @@ def parse_args(argv):
         if path and shutil.which("ffmpeg") is None:  # before generating, not after
             fail(f"{flag}: ffmpeg is not installed (needed to join the preview frames)")
     return args
-
-
-def variation_paths(path: str, variations: int) -> list:
-    """The BVH of each variation, named as the add-on names them (job.GenerationJob.bvh_path):
-    the path itself, then <stem>.v2<ext>, <stem>.v3<ext>, ..."""
-    stem, ext = os.path.splitext(path)
-    return [path] + [f"{stem}.v{k + 1}{ext or '.bvh'}" for k in range(1, variations)]
 
 
 class PendingFiles:
@@ -194,6 +188,7 @@ def main(argv) -> int:
 
 def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
     out = os.path.abspath(args.out)
+    variation_paths = addon.variation_files.variation_paths  # the add-on's naming of the files
     bvh_files = variation_paths(os.path.abspath(args.bvh), args.variations) if args.bvh else []
     # The add-on names the other variations' files after the first one's, so the first
     # temporary name decides the others.
@@ -206,6 +201,7 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
                  top_k=args.top_k, model_path=os.path.abspath(args.model) if args.model else "",
                  threads=args.threads, bvh_out=bvh_partial[0] if bvh_files else "",
                  rig_preset=args.rig_preset)
+    props = {k: v for k, v in props.items() if v is not None}  # sampling not given: the add-on's
     if args.prompt_start is not None:
         props["prompt_start"] = args.prompt_start
     if args.prompt_end is not None:

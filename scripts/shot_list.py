@@ -363,8 +363,8 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
     if "shot" in v and not SHOT_ID.match(v["shot"]):
         problems.append(f"{where('shot')}: '{v['shot']}' is not a shot name (letters, digits, '.', '_', '-'; "
                         "it names the shot's log and default outputs)")
-    if "temperature" in v and not v["temperature"] > 0:
-        problems.append(f"{where('temperature')}: expected a number above 0, got {v['temperature']:g}")
+    if "temperature" in v and not v["temperature"] >= 0:  # 0: greedy, as the native sampler
+        problems.append(f"{where('temperature')}: expected a number >= 0, got {v['temperature']:g}")
     if "top_p" in v and not 0 < v["top_p"] <= 1:
         problems.append(f"{where('top_p')}: expected a number in (0, 1], got {v['top_p']:g}")
     if "prompt_start" in v and "prompt_end" in v and v["prompt_start"] > v["prompt_end"]:

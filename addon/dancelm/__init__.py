@@ -29,10 +29,10 @@ if "_modules" in locals():  # reload support (F3 > Reload Scripts): core first, 
         importlib.reload(_m)
 
 from .core import (body_parts, condition_words, controls, mapping, native_loader,  # noqa: E402,F401
-                   params, rig_presets, rotations, text_wrap, timeline)
+                   params, rig_presets, rotations, text_wrap, timeline, variation_files)
 
 _modules = (native_loader, mapping, rig_presets, params, rotations, timeline, controls,
-            body_parts, condition_words, text_wrap)
+            body_parts, condition_words, text_wrap, variation_files)
 
 if bpy is not None:
     from . import (action_compat, armature_target, job, mapping_panel,  # noqa: E402,F401

@@ -22,7 +22,7 @@ import bpy
 
 from . import mapping_store, models
 from .action_compat import assign_action
-from .core import controls, mapping
+from .core import controls, mapping, variation_files
 from .core.native_loader import native
 from .core.params import Settings  # noqa: F401  (job.Settings, as scripts and tests use it)
 from .core.timeline import make_timeline
@@ -287,8 +287,5 @@ class GenerationJob:
                 pass
 
     def bvh_path(self, variation: int) -> str:
-        path = os.path.abspath(bpy.path.abspath(self.settings.bvh_out))
-        if variation == 0:
-            return path
-        stem, ext = os.path.splitext(path)
-        return f"{stem}.v{variation + 1}{ext or '.bvh'}"
+        return variation_files.variation_path(os.path.abspath(bpy.path.abspath(self.settings.bvh_out)),
+                                              variation)
