@@ -13,6 +13,7 @@ Standard library only: batch.py runs with whatever Python a farm worker has.
 from __future__ import annotations
 
 import csv
+import glob
 import json
 import os
 import re
@@ -302,9 +303,20 @@ def model_vocabulary(path: str) -> tuple:
 
 
 def smpl_joint_names() -> tuple:
-    """The SMPL joint names, from the native module (one list for the whole project)."""
-    import dancelm_native
-
+    """The SMPL joint names, from the native module (one list for the whole project): the
+    importable dancelm_native, else the one in $DANCELM_BUILD_DIR (default the checkout's
+    build/), as batch.py may run without PYTHONPATH."""
+    try:
+        import dancelm_native
+    except ImportError:
+        build = os.environ.get("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))
+        found = sorted(glob.glob(os.path.join(build, "dancelm_native*.so")))
+        if not found:
+            raise ImportError(f"the native module dancelm_native is needed to check shot lists: "
+                              f"not importable, nor in '{build}' (build it: scripts/setup_env.sh, "
+                              "or set DANCELM_BUILD_DIR)") from None
+        sys.path.insert(0, os.path.dirname(found[0]))
+        import dancelm_native
     return tuple(dancelm_native.smpl_joint_names())
 
 
