@@ -1,18 +1,20 @@
 """The add-on's bpy-free logic behind the sidebar and the exact controlled joints, in plain
 Python: controls (what comes back as keyed, which keys the model sees clamped), body parts,
 conditioning values in words, text wrapping. dancelm.core imports without bpy."""
+import json
 import math
 
+import dancelm_native
 import numpy as np
 import pytest
 
 from dancelm.core import body_parts, condition_words, controls, mapping, text_wrap
 
-# SMPL's joints and parents (docs/FORMAT.md section 1), and the default kept joints.
+# SMPL's joints and parents (docs/FORMAT.md section 1), and the default kept joints, as the
+# native module has them.
 NAMES = list(mapping.SMPL_JOINTS)
-PARENTS = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21]
-KEPT = {"pelvis", "left_hip", "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle", "spine3", "neck",
-        "left_shoulder", "right_shoulder", "left_elbow", "right_elbow"}
+PARENTS = list(dancelm_native.smpl_parents())
+KEPT = set(json.loads(dancelm_native.default_spec_json())["joints"])
 
 
 def random_rotvecs(rng, shape):

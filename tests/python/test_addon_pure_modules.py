@@ -1,5 +1,7 @@
 """The add-on's bpy-free modules (rig presets and auto-detection, the timeline between scene
 and model fps), imported in plain Python."""
+import re
+
 import pytest
 
 from dancelm.core import mapping
@@ -81,3 +83,42 @@ def test_one_detect_gives_the_full_mapping_and_its_json_form(tmp_path):
         mapping.from_dict(dict(old, joints={"nope": "hip"}))
     with pytest.raises(ValueError, match="which the armature does not have"):
         mapping.from_dict(old, ["hip"])
+
+
+def test_generation_parameters_match_the_native_sampler_and_settings():
+    """core/params is the add-on's one definition; its sampling defaults are those of the
+    native Model.generate (read from its signature), and job.Settings defaults to them."""
+    import dancelm_native
+
+    from dancelm.core import params
+
+    signature = dancelm_native.Model.generate.__doc__.splitlines()[0]
+    native_defaults = {name: float(value) for name, value in
+                       re.findall(r"(\w+): [^=,]+ = (-?[\d.]+)", signature)}
+    for name in ("seed", "variations", "temperature", "top_k", "top_p"):
+        assert params.BY_NAME[name].default == pytest.approx(native_defaults[name]), name
+    settings = params.Settings()
+    assert {p.name: getattr(settings, p.name) for p in params.PARAMS} == \
+        {p.name: p.default for p in params.PARAMS}
+
+
+def test_core_imports_without_bpy_and_a_missing_native_module_is_named(repo_root, tmp_path):
+    """Nothing under dancelm/core imports bpy (this interpreter has none); without the native
+    module, importing the add-on says where it looked."""
+    import subprocess
+    import sys
+
+    import dancelm
+
+    assert dancelm.bpy is None
+    core = repo_root / "addon" / "dancelm" / "core"
+    imports_bpy = re.compile(r"^\s*(import|from) bpy", re.M)
+    assert not [f.name for f in core.glob("*.py") if imports_bpy.search(f.read_text())]
+    code = "import sys; sys.path.insert(0, sys.argv[1]); import dancelm"
+    env = {"PATH": "/usr/bin:/bin", "DANCELM_BUILD_DIR": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", code, str(repo_root / "addon")],
+                          capture_output=True, text=True, env=env, cwd=str(tmp_path))
+    assert done.returncode != 0
+    assert "NativeModuleMissing: dancelm: the native module dancelm_native was not found" \
+        in done.stderr
+    assert str(tmp_path) in done.stderr

@@ -1,6 +1,6 @@
 """Controlled joints: what comes back exactly as keyed, and which keys the model sees clamped
-(no bpy and no native module here, so it is testable anywhere; SMPL names and parents are
-passed in).
+(no bpy here, so it is testable in plain Python; SMPL names and parents are passed in, channel
+names come from dancelm_native).
 
 The model sees a controlled joint's keys as tokens (binned and clamped to the tokenizer's
 per-channel range), but the result keeps the animator's own values:
@@ -19,6 +19,8 @@ precision, in their own rotation mode.
 from __future__ import annotations
 
 import numpy as np
+
+from .native_loader import native
 
 ROOT = "root"
 
@@ -115,9 +117,14 @@ def keep_as_keyed(rotations, trans, keyed_rotations, keyed_trans, controlled, ke
 
 # --- keys outside the model's range --------------------------------------------------------
 def channels_of(joint: str, channel_names) -> list:
-    """Channel indices of a controllable joint ("root": the root channels)."""
-    prefix = ("root" if joint == ROOT else joint) + "."
-    return [k for k, name in enumerate(channel_names) if name.startswith(prefix)]
+    """Indices in `channel_names` (a spec's) of a controllable joint's channels ("root": the
+    root channels), named as the native tokenizer names them (dancelm_native.channel_names)."""
+    if joint == ROOT:
+        own = native().channel_names([], root_channels=True)
+    else:
+        own = native().channel_names([joint], root_channels=False)
+    index = {name: k for k, name in enumerate(channel_names)}
+    return [index[name] for name in own if name in index]
 
 
 def clamped_fractions(values: np.ndarray, channels, controlled) -> dict:
