@@ -112,7 +112,7 @@ class _Generate:
             return {"CANCELLED"}
         try:
             job.run()
-        except ValueError as e:
+        except (ValueError, RuntimeError) as e:  # the native module's checks (sampling settings, ...)
             self.report({"ERROR"}, f"generation failed: {e}")
             return {"CANCELLED"}
         return self.finish(context, job)

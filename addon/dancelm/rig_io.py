@@ -17,10 +17,11 @@ from __future__ import annotations
 import numpy as np
 
 import bpy
+from mathutils import Euler, Matrix
 
 from . import mapping_store
-from .core import rotations
 from .action_compat import action_fcurves, new_fcurve
+from .core import rotations
 from .core.native_loader import native
 
 
@@ -40,6 +41,19 @@ def rotation_path(pose_bone):
 
 def bone_path(bone_name: str, attribute: str) -> str:
     return f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{attribute}'
+
+
+def matrix_to_euler(m: np.ndarray, order: str, previous=None) -> np.ndarray:
+    """(N,3,3) -> (N,3) Euler angles in Blender's `order`, each frame compatible with the one
+    before it (the first with `previous`, if given), as Blender keeps Euler curves smooth."""
+    out = np.empty(m.shape[:-2] + (3,))
+    compat = None if previous is None else Euler(tuple(previous), order)
+    for n in range(m.shape[0]):
+        mat = Matrix(m[n].tolist())
+        e = mat.to_euler(order, compat) if compat is not None else mat.to_euler(order)
+        out[n] = tuple(e)
+        compat = e
+    return out
 
 
 def _local_matrices(pose_bone, values: np.ndarray) -> np.ndarray:
@@ -241,7 +255,7 @@ class RigIO:
                 q = rotations.continuous_quats(rotations.matrix_to_quat(local[:, j]), prev_q)
                 values = rotations.quat_to_axis_angle(q)
             else:
-                values = rotations.matrix_to_euler(local[:, j], mode, previous)
+                values = matrix_to_euler(local[:, j], mode, previous)
             written += self._write_channels(fcurves, lookup, pb, attribute, frames, values, after_frame)
         delta = positions - self.rest_positions[0]
         mover = self.pose_bones[self.motion]

@@ -7,7 +7,7 @@ imports it in plain Python (with the native module from the build folder).
   job.Settings are made from.
 - timeline: the model's frames on the scene's timeline; controls: what comes back exactly as
   keyed; body_parts: control by body part; condition_words: conditioning values in words.
-- rotations: rotation conversions (numpy; only matrix_to_euler needs Blender's mathutils).
+- rotations: rotation conversions between Blender's rotation modes and matrices (numpy).
 - variation_files: the names of the BVH files of several variations.
 - text_wrap: wrapping a message into lines of a given width.
 - native_loader: finds and imports dancelm_native.

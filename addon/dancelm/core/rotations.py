@@ -1,6 +1,6 @@
 """Rotation conversions between Blender's pose-bone rotation modes and 3x3 matrices,
-vectorised over frames with numpy (Euler back-conversion uses mathutils for Blender's own
-"compatible Euler" continuity).
+vectorised over frames with numpy (the Euler back-conversion, which uses Blender's mathutils
+for its "compatible Euler" continuity, is rig_io.matrix_to_euler).
 
 Blender's Euler order "XYZ" applies X first: R = Rz @ Ry @ Rx; in general the last letter's
 rotation is leftmost. Quaternions are (w, x, y, z); axis-angle is (angle, x, y, z).
@@ -114,18 +114,3 @@ def quat_to_axis_angle(q: np.ndarray) -> np.ndarray:
     axis = np.where(s[..., None] > 1e-9, q[..., 1:] / np.where(s > 1e-9, s, 1.0)[..., None],
                     np.array([0.0, 1.0, 0.0]))
     return np.concatenate([angle[..., None], axis], axis=-1)
-
-
-def matrix_to_euler(m: np.ndarray, order: str, previous=None) -> np.ndarray:
-    """(N,3,3) -> (N,3) Euler angles in Blender's `order`, each frame compatible with the one
-    before it (the first with `previous`, if given), as Blender keeps Euler curves smooth."""
-    from mathutils import Euler, Matrix
-
-    out = np.empty(m.shape[:-2] + (3,))
-    compat = None if previous is None else Euler(tuple(previous), order)
-    for n in range(m.shape[0]):
-        mat = Matrix(m[n].tolist())
-        e = mat.to_euler(order, compat) if compat is not None else mat.to_euler(order)
-        out[n] = tuple(e)
-        compat = e
-    return out

@@ -105,7 +105,7 @@ for mode in addon.rotations.EULER_ORDERS + ("QUATERNION", "AXIS_ANGLE"):
             v = rng.uniform(-3, 3, size=3)
             pb.rotation_euler = v
             mine = addon.rotations.euler_to_matrix(v[None], mode)[0]
-            back = addon.rotations.matrix_to_euler(mine[None], mode)[0]
+            back = addon.rig_io.matrix_to_euler(mine[None], mode)[0]
             worst = max(worst, float(np.abs(addon.rotations.euler_to_matrix(back[None], mode)[0] - mine).max()))
         theirs = np.array([list(r) for r in pb.matrix_basis.to_3x3()])
         worst = max(worst, float(np.abs(mine - theirs).max()))
