@@ -178,7 +178,7 @@ def step_escape():
 
     report["escape_actions_before"] = sorted(x.name for x in bpy.data.actions)
     report["escape_range_before"] = [bpy.context.scene.frame_end, bpy.context.scene.frame_current]
-    bpy.context.scene.dancelm.frames = 600  # long enough to be running when ESC comes
+    bpy.context.scene.dancelm.frames = 3000  # long enough to be running when ESC comes
     button = common.button(common.draw_panel(addon.panel.DANCELM_PT_panel), "dancelm.generate_from_panel")
     with bpy.context.temp_override(window=window, area=area, region=region):
         report["escape_click"] = sorted(bpy.ops.dancelm.generate_from_panel("INVOKE_DEFAULT", **button))
