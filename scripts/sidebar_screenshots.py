@@ -126,7 +126,8 @@ def step_setup():
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.dancelm.control_keyed_bones()
     report["before"] = [scene.frame_start, scene.frame_end, scene.frame_current]
-    report["controlled"] = sorted(j for j in ("root",) + tuple(addon.mapping.SMPL_JOINTS) if getattr(s.controlled, j))
+    joints = ("root",) + tuple(addon.mapping.SMPL_JOINTS)
+    report["controlled"] = sorted(j for j in joints if getattr(s.controlled, j))
     return 0.5
 
 

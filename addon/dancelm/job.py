@@ -109,7 +109,8 @@ class GenerationJob:
         if self.mapping.count == 0:
             example = ", ".join(f"'{j}'" for j in mapping.SMPL_JOINTS[:3])
             raise JobError(f"armature '{obj.name}' has no bones that a rig preset maps to SMPL "
-                           f"(presets: {', '.join(mapping.PRESETS)}; expected bones such as {example})")
+                           f"(presets: {', '.join(mapping.PRESETS)}; expected bones such as "
+                           f"{example})")
         try:
             self.rig = RigIO(obj, self.mapping)
         except (RigError, ValueError) as e:
@@ -287,5 +288,5 @@ class GenerationJob:
                 pass
 
     def bvh_path(self, variation: int) -> str:
-        return variation_files.variation_path(os.path.abspath(bpy.path.abspath(self.settings.bvh_out)),
-                                              variation)
+        first = os.path.abspath(bpy.path.abspath(self.settings.bvh_out))
+        return variation_files.variation_path(first, variation)

@@ -112,7 +112,7 @@ class _Generate:
             return {"CANCELLED"}
         try:
             job.run()
-        except (ValueError, RuntimeError) as e:  # the native module's checks (sampling settings, ...)
+        except (ValueError, RuntimeError) as e:  # the native module's checks (sampling, ...)
             self.report({"ERROR"}, f"generation failed: {e}")
             return {"CANCELLED"}
         return self.finish(context, job)

@@ -1,5 +1,6 @@
 """Shared pytest set-up: the native module from the build folder, the scripts folder, the
-add-on folder (its bpy-free dancelm.core), and the real data in ../shared/data (tests that need it skip with the reason when absent)."""
+add-on folder (its bpy-free dancelm.core), and the real data in ../shared/data (tests that
+need it skip with the reason when absent)."""
 import os
 import pathlib
 import sys

@@ -131,5 +131,6 @@ def test_wrap_keeps_lines_within_the_width():
     assert all(measure(line) <= 100.0 for line in lines)
     assert "".join(lines).replace(" ", "") == path.replace(" ", "")
     assert lines[0][-1] in "/_-.:", "a long word breaks after a separator that fits"
-    assert text_wrap.wrap("30\u00a0fps", 24.0, measure) == ["30\u00a0f", "ps"]  # no-break space: one word
+    # A no-break space joins one word.
+    assert text_wrap.wrap("30\u00a0fps", 24.0, measure) == ["30\u00a0f", "ps"]
     assert text_wrap.wrap("", 100.0, measure) == [""]

@@ -66,11 +66,12 @@ def test_timeline_between_scene_and_model_fps():
 def test_one_detect_gives_the_full_mapping_and_its_json_form(tmp_path):
     """mapping.detect is the only detection: priority among near-equal presets, chains and the
     JSON form of a rig map (files written before root_motion existed load too)."""
-    daz = ["hip", "abdomenLower", "abdomenUpper", "chestLower", "chestUpper", "neckLower", "neckUpper",
-           "head", "lThighBend", "lThighTwist", "lShin", "lFoot"]
+    daz = ["hip", "abdomenLower", "abdomenUpper", "chestLower", "chestUpper", "neckLower",
+           "neckUpper", "head", "lThighBend", "lThighTwist", "lShin", "lFoot"]
     m = mapping.detect(daz)
     assert m.preset == "Daz Genesis" and m.source == "auto"
-    assert m.chains == {"spine3": ["chestUpper"], "neck": ["neckUpper"], "left_hip": ["lThighTwist"]}
+    assert m.chains == {"spine3": ["chestUpper"], "neck": ["neckUpper"],
+                        "left_hip": ["lThighTwist"]}
     assert "right_hip" in m.missing and any(n.startswith("not on this rig") for n in m.notes)
     path = tmp_path / "daz.json"
     mapping.save_json(str(path), m)

@@ -66,12 +66,12 @@ class Mapping:
     bones: dict                      # SMPL joint -> bone name, mapped joints only
     missing: list = field(default_factory=list)       # SMPL joints with no bone
     alternatives: list = field(default_factory=list)  # (preset, joints mapped), others that matched
-    chains: dict = field(default_factory=dict)       # SMPL joint -> [bone, ...] after the driving bone
+    chains: dict = field(default_factory=dict)       # SMPL joint -> [bone, ...] after its bone
     chain_modes: dict = field(default_factory=dict)  # SMPL joint -> "twist" | "bend"
     positions: dict = field(default_factory=dict)    # SMPL joint -> bone marking its place
     settings: dict = field(default_factory=dict)     # bone -> {custom property: value}
     follows: dict = field(default_factory=dict)      # bone -> bone whose transform it copies
-    root_motion: str = ""                            # bone keyed with the root translation ("": top bone)
+    root_motion: str = ""                            # bone keyed with the root translation
     in_place: bool = False
     scale_root: bool = True
     source: str = "auto"                             # "auto", "preset", "stored", "file"
@@ -182,8 +182,9 @@ def detect(bone_names) -> Mapping:
     best.alternatives = [(m.preset, m.count) for m in sorted(results, key=lambda m: -m.count)
                          if m is not best and m.count >= max(1, best.count // 2)]
     if best.count < top:
-        best.notes.append(f"picked {best.preset} ({best.count} joints) over presets mapping more: " +
-                          ", ".join(f"{p} {n}" for p, n in best.alternatives if n > best.count))
+        more = ", ".join(f"{p} {n}" for p, n in best.alternatives if n > best.count)
+        best.notes.append(f"picked {best.preset} ({best.count} joints) over presets mapping more: "
+                          f"{more}")
     if best.alternatives:
         best.notes.append("other presets also match: " +
                           ", ".join(f"{p} ({n} joints)" for p, n in best.alternatives) +
@@ -199,7 +200,8 @@ def mapping_for(bone_names, preset_name: str = "") -> Mapping:
     if not preset_name or preset_name == "AUTO":
         return detect(bone_names)
     if preset_name not in PRESETS:
-        raise ValueError(f"unknown rig preset '{preset_name}' (known: {', '.join(sorted(PRESETS))})")
+        raise ValueError(f"unknown rig preset '{preset_name}' "
+                         f"(known: {', '.join(sorted(PRESETS))})")
     m = resolve(bone_names, PRESETS[preset_name])
     if m.missing:
         m.notes.append(m.missing_note())

@@ -93,5 +93,6 @@ for name, props in cases.items():
 ret = bpy.ops.dancelm.generate_continuation(**base)
 result["good_after"] = {"ret": sorted(ret), "actions": sorted(a.name for a in bpy.data.actions)}
 # Temperature 0 is the native sampler's greedy choice, not an error.
-result["greedy"] = {"ret": sorted(bpy.ops.dancelm.generate_continuation(**dict(base, temperature=0.0)))}
+greedy = bpy.ops.dancelm.generate_continuation(**dict(base, temperature=0.0))
+result["greedy"] = {"ret": sorted(greedy)}
 common.finish(args, result)

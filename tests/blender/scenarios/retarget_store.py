@@ -49,7 +49,8 @@ obj = bpy.data.objects["MixRig"]
 result["after_reload"] = addon.mapping.to_dict(store.mapping_for_object(obj))
 
 assert bpy.ops.dancelm.rig_map_load(armature="Other", filepath=path) == {"FINISHED"}
-result["json_loaded_onto_other"] = addon.mapping.to_dict(store.mapping_for_object(bpy.data.objects["Other"]))["joints"]
+other_mapping = store.mapping_for_object(bpy.data.objects["Other"])
+result["json_loaded_onto_other"] = addon.mapping.to_dict(other_mapping)["joints"]
 
 bad = json.load(open(path))
 bad["joints"]["neck"] = {"bone": "not_a_bone"}
@@ -59,7 +60,8 @@ except ValueError as e:
     result["bad_bone_error"] = str(e)
 bad["joints"]["neck"] = {"bone": "mixamorig:Neck"}
 bad["root_motion"] = "mixamorig:Hips"
-result["root_motion_round_trip"] = addon.mapping.to_dict(addon.mapping.from_dict(bad, [b.name for b in obj.data.bones]))["root_motion"]
+round_trip = addon.mapping.from_dict(bad, [b.name for b in obj.data.bones])
+result["root_motion_round_trip"] = addon.mapping.to_dict(round_trip)["root_motion"]
 bad["root_motion"] = "no_such_control"
 try:
     addon.mapping.from_dict(bad, [b.name for b in obj.data.bones])
