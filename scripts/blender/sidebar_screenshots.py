@@ -124,7 +124,8 @@ def step_setup():
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.dancelm.control_keyed_bones()
     report["before"] = [scene.frame_start, scene.frame_end, scene.frame_current]
-    report["controlled"] = sorted(j for j in ("root",) + tuple(addon.rig_map.SMPL_JOINTS) if getattr(s.controlled, j))
+    joints = ("root",) + tuple(addon.mapping.SMPL_JOINTS)
+    report["controlled"] = sorted(j for j in joints if getattr(s.controlled, j))
     return 0.5
 
 
@@ -172,7 +173,7 @@ def step_escape():
     window, area, region = where()
     report["escape_actions_before"] = sorted(x.name for x in bpy.data.actions)
     report["escape_range_before"] = [bpy.context.scene.frame_end, bpy.context.scene.frame_current]
-    bpy.context.scene.dancelm.frames = 600  # long enough to be running when ESC comes
+    bpy.context.scene.dancelm.frames = 3000  # long enough to be running when ESC comes
     button = panel_layout.button(panel_layout.draw_panel(addon.panel.DANCELM_PT_panel),
                                  "dancelm.generate_from_panel")
     with bpy.context.temp_override(window=window, area=area, region=region):

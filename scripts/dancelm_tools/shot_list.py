@@ -83,11 +83,20 @@ class Shot:
         return [self.out] + self.bvh_files() + ([self.preview] if self.preview else [])
 
 
-def bvh_variation_paths(path: str, variations: int) -> list:
-    """The add-on's names for the BVH of each variation (job.GenerationJob.bvh_path):
-    the path itself, then <stem>.v2<ext>, <stem>.v3<ext>, ..."""
-    stem, ext = os.path.splitext(path)
-    return [path] + [f"{stem}.v{k + 1}{ext or '.bvh'}" for k in range(1, variations)]
+def _load_addon_core(name: str):
+    """The add-on's bpy-free module addon/dancelm/core/<name>.py, loaded from its file: the
+    add-on package itself needs the native module, which a farm worker may lack."""
+    import importlib.util
+
+    path = os.path.join(REPO, "addon", "dancelm", "core", f"{name}.py")
+    spec = importlib.util.spec_from_file_location(f"dancelm_addon_core_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+# The add-on's names for the BVH of each variation (OUT.bvh, OUT.v2.bvh, ...): one naming.
+bvh_variation_paths = _load_addon_core("variation_files").variation_paths
 
 
 # --- reading rows with their line numbers --------------------------------------------------
@@ -378,8 +387,8 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
     if "shot" in v and not SHOT_ID.match(v["shot"]):
         problems.append(f"{where('shot')}: '{v['shot']}' is not a shot name (letters, digits, '.', '_', '-'; "
                         "it names the shot's log and default outputs)")
-    if "temperature" in v and not v["temperature"] > 0:
-        problems.append(f"{where('temperature')}: expected a number above 0, got {v['temperature']:g}")
+    if "temperature" in v and not v["temperature"] >= 0:  # 0: greedy, as the native sampler
+        problems.append(f"{where('temperature')}: expected a number >= 0, got {v['temperature']:g}")
     if "top_p" in v and not 0 < v["top_p"] <= 1:
         problems.append(f"{where('top_p')}: expected a number in (0, 1], got {v['top_p']:g}")
     if "prompt_start" in v and "prompt_end" in v and v["prompt_start"] > v["prompt_end"]:
