@@ -2,6 +2,7 @@
 architectures."""
 import json
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -104,6 +105,10 @@ def test_generate_underscore_names_keep_the_old_variation_files(dancelm_cli, mod
         "--seed", 2, "--variations", 3, "--underscore-names", "--quiet")
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "new.bvh", "new.v2.bvh", "new.v3.bvh", "old_1.bvh", "old_2.bvh", "old_3.bvh"]
+    # The CLI's C++ naming and the add-on's (core/variation_files, which the scripts use) agree.
+    from dancelm.core.variation_files import variation_paths
+    assert [p.name for p in map(Path, variation_paths(str(tmp_path / "new.bvh"), 3))] == [
+        "new.bvh", "new.v2.bvh", "new.v3.bvh"]
     for new, old in (("new.bvh", "old_1.bvh"), ("new.v3.bvh", "old_3.bvh")):
         assert np.array_equal(dn.read_bvh(str(tmp_path / new)).rotations,
                               dn.read_bvh(str(tmp_path / old)).rotations)
