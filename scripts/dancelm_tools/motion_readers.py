@@ -32,7 +32,7 @@ import dancelm_native
 AIST_FPS = 60.0
 
 # AIST++ names: g<genre>_s<BM|FM>_c<camera>_d<dancer>_m<music>_ch<choreo>, e.g.
-# gBR_sBM_cAll_d04_mBR0_ch01 (../shared/data/README.md).
+# gBR_sBM_cAll_d04_mBR0_ch01 (the AIST++ naming; docs/TRAINING.md, section 1).
 AIST_NAME = re.compile(
     r"^g(?P<genre>[A-Z]{2})_s(?P<situation>BM|FM)_c(?P<camera>[A-Za-z0-9]+)_"
     r"d(?P<dancer>\d{2})_m(?P<music>[A-Z]{2}\d)_ch(?P<choreo>\d{2})$")

@@ -24,12 +24,12 @@ from dancelm_tools.motion_readers import (MotionFileError, parse_aist_name, read
                                           read_amass_npz)
 from dancelm_tools.trimming import KEEP_STILL, trim_range
 
-# What a manifest's `category` column may say (../shared/data/README.md); `none`: unknown.
+# What a manifest's `category` column may say (docs/TRAINING.md, "Categories"); `none`: unknown.
 CATEGORIES = ("walk", "run", "jump", "climb", "sports", "martial_arts", "misc", "dance", "none")
 # CMU take ids: subject_trial at the start of a file's stem (05_20_cgspeed-mb -> 05_20).
 CMU_TAKE = re.compile(r"^(\d+_\d+)(?:_|$)")
 
-# HuMoR's splits of AMASS by sub-dataset (../shared/data/README.md).
+# HuMoR's splits of AMASS by sub-dataset (docs/TRAINING.md, section 1, `--amass`).
 HUMOR_SPLITS = {
     "train": ["CMU", "MPI_Limits", "TotalCapture", "Eyes_Japan_Dataset", "KIT",
               "BioMotionLab_NTroje", "BMLmovi", "EKUT", "ACCAD"],
