@@ -74,7 +74,7 @@ dancelm_add_layer(kernels
 
 dancelm_add_layer(model
   SOURCES
-    model_config.h model_config.cpp
+    model_config.h config_json.h model_config.cpp
     frame_config.h frame_config.cpp
     safetensors.h safetensors.cpp
     model_file.h model_file.cpp

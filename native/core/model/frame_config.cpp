@@ -5,6 +5,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "config_json.h"
 #include "error.h"
 
 namespace dancelm {
@@ -30,13 +31,7 @@ std::string FrameConfig::to_json() const {
 }
 
 FrameConfig FrameConfig::from_json(const std::string& json_text, const std::string& what) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(what + ": model_config is not valid JSON: " + e.what());
-  }
-  if (!j.is_object()) throw Error(what + ": model_config is not a JSON object");
+  nlohmann::json j = parse_model_config(json_text, what);
   if (j.value("architecture", std::string()) != "frame")
     throw Error(what + ": model_config 'architecture' is not \"frame\"");
   FrameConfig c;

@@ -3,9 +3,21 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "config_json.h"
 #include "error.h"
 
 namespace dancelm {
+
+nlohmann::json parse_model_config(const std::string& json_text, const std::string& what) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(json_text);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(what + ": model_config is not valid JSON: " + e.what());
+  }
+  if (!j.is_object()) throw Error(what + ": model_config is not a JSON object");
+  return j;
+}
 
 std::string ModelConfig::to_json() const {
   nlohmann::json j = {{"vocab_size", vocab_size}, {"block_size", block_size},
@@ -15,13 +27,7 @@ std::string ModelConfig::to_json() const {
 }
 
 ModelConfig ModelConfig::from_json(const std::string& json_text, const std::string& what) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(what + ": model_config is not valid JSON: " + e.what());
-  }
-  if (!j.is_object()) throw Error(what + ": model_config is not a JSON object");
+  nlohmann::json j = parse_model_config(json_text, what);
   auto field = [&](const char* name) {
     if (!j.contains(name)) throw Error(what + ": model_config lacks '" + name + "'");
     const auto& v = j[name];
