@@ -20,8 +20,16 @@ import shlex
 import shutil
 import sys
 
-from dancelm_tools.batch import (EXIT_FAILED, EXIT_STOPPED, PROG, available_cores, run_batch,
-                                 select, shown, summary_table)
+from dancelm_tools.batch import (
+    EXIT_FAILED,
+    EXIT_STOPPED,
+    PROG,
+    available_cores,
+    run_batch,
+    select,
+    shown,
+    summary_table,
+)
 from dancelm_tools.cli import EXIT_BAD_INPUT, OneLineParser, fail, positive_int
 from dancelm_tools.shot_list import ShotListError, load_shot_list
 from dancelm_tools.shot_run import Runner, command

@@ -95,7 +95,9 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0)
     args = p.parse_args(argv)
-    log = (lambda s: print(s, file=sys.stderr))
+    def log(s):
+        print(s, file=sys.stderr)
+
     try:
         # numpy's BLAS on one thread: its products here are small, and where the cores are
         # busy its spinning threads made the baselines 5x slower (421 s against 89 s).

@@ -19,8 +19,13 @@ import os
 import sys
 
 from dancelm_tools import REPO
-from dancelm_tools.addon_package import (DEFAULT_MODEL, build_wheel, fail, newest_source_mtime,
-                                         package)
+from dancelm_tools.addon_package import (
+    DEFAULT_MODEL,
+    build_wheel,
+    fail,
+    newest_source_mtime,
+    package,
+)
 
 
 def main(argv=None) -> int:

@@ -28,16 +28,43 @@ if "_modules" in locals():  # reload support (F3 > Reload Scripts): core first, 
     for _m in _modules:  # noqa: F821
         importlib.reload(_m)
 
-from .core import (body_parts, condition_words, controls, mapping, native_loader,  # noqa: E402,F401
-                   params, rig_presets, rotations, text_wrap, timeline, variation_files)
+from .core import (  # noqa: E402,F401
+    body_parts,
+    condition_words,
+    controls,
+    mapping,
+    native_loader,
+    params,
+    rig_presets,
+    rotations,
+    text_wrap,
+    timeline,
+    variation_files,
+)
 
 _modules = (native_loader, mapping, rig_presets, params, rotations, timeline, controls,
             body_parts, condition_words, text_wrap, variation_files)
 
 if bpy is not None:
-    from . import (action_compat, armature_target, job, mapping_panel,  # noqa: E402,F401
-                   mapping_store, models, operators, panel, param_props, preferences, preview,
-                   progress, rig_io, scene_range, smpl_rig, text_fit, variations)
+    from . import (  # noqa: E402,F401
+        action_compat,
+        armature_target,
+        job,
+        mapping_panel,
+        mapping_store,
+        models,
+        operators,
+        panel,
+        param_props,
+        preferences,
+        preview,
+        progress,
+        rig_io,
+        scene_range,
+        smpl_rig,
+        text_fit,
+        variations,
+    )
 
     _modules += (action_compat, models, mapping_store, rig_io, text_fit, armature_target,
                  param_props, progress, scene_range, variations, job, preferences, operators,

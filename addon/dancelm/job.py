@@ -16,9 +16,8 @@ import json
 import os
 import time
 
-import numpy as np
-
 import bpy
+import numpy as np
 
 from . import mapping_store, models
 from .action_compat import assign_action

@@ -15,8 +15,17 @@ from __future__ import annotations
 
 import bpy
 
-from . import (armature_target, mapping_panel, mapping_store, models, param_props, preferences,
-               progress, text_fit, variations)
+from . import (
+    armature_target,
+    mapping_panel,
+    mapping_store,
+    models,
+    param_props,
+    preferences,
+    progress,
+    text_fit,
+    variations,
+)
 from .core import body_parts, condition_words, mapping, params
 from .core.native_loader import native
 from .job import CONDITION_GROUPS

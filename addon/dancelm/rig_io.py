@@ -14,9 +14,8 @@ bone's would.
 """
 from __future__ import annotations
 
-import numpy as np
-
 import bpy
+import numpy as np
 from mathutils import Euler, Matrix
 
 from . import mapping_store

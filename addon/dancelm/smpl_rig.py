@@ -4,9 +4,8 @@ Used by the demo, the headless tests and anyone who wants a rig that maps 1:1 on
 """
 from __future__ import annotations
 
-import numpy as np
-
 import bpy
+import numpy as np
 
 from .core.native_loader import native
 

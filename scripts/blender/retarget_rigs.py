@@ -9,9 +9,8 @@ from __future__ import annotations
 import math
 import random
 
-import numpy as np
-
 import bpy
+import numpy as np
 from mathutils import Matrix, Vector
 
 

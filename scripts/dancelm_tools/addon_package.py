@@ -10,6 +10,7 @@ import sys
 import zipfile
 
 from dancelm_tools import REPO, cli
+
 ADDON = os.path.join(REPO, "addon", "dancelm")
 DEFAULT_MODEL = os.path.join(ADDON, "models", "demo.safetensors")
 # Build outputs inside the add-on folder that the zip gets from elsewhere.

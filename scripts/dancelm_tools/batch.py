@@ -11,8 +11,15 @@ import threading
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 
 from dancelm_tools.cli import fail
-from dancelm_tools.shot_run import (LiveProcesses, Outcome, Runner, remove_partial, run_shot,
-                                    skipped, up_to_date)
+from dancelm_tools.shot_run import (
+    LiveProcesses,
+    Outcome,
+    Runner,
+    remove_partial,
+    run_shot,
+    skipped,
+    up_to_date,
+)
 
 EXIT_FAILED, EXIT_STOPPED = 1, 130
 PROG = "batch.py"

@@ -15,15 +15,18 @@ import torch
 
 import dancelm_native
 from dancelm_tools.controlled_first import check_joints, controlled_first_report
+from dancelm_tools.corpus import Corpus, DataError
 from dancelm_tools.genre_steering import generate_per_value, steering_report
 from dancelm_tools.linear_baseline import LinearBaseline
 from dancelm_tools.model_file import read_model_file
 from dancelm_tools.motion_stats import clip_stats
 from dancelm_tools.plausibility import NoDataPieces, plausibility_report
-from dancelm_tools.corpus import Corpus, DataError
-from dancelm_tools.scoring import (bits_report, per_channel_bits, sequence_token_bits,
-                                   with_conditions)
-
+from dancelm_tools.scoring import (
+    bits_report,
+    per_channel_bits,
+    sequence_token_bits,
+    with_conditions,
+)
 
 # ----------------------------------------------------------------------------- baselines
 

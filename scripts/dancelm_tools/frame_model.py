@@ -465,7 +465,7 @@ def fit_linear_paths(model: FrameLM, clips: list[np.ndarray], ridge: float | Non
     log scale becomes the logistic scale of the final residuals (median absolute residual
     / ln 3, in bins). Returns the fit figures."""
     c = model.config
-    A, C, B = c.linear_frames, c.channels, c.bins
+    A, B = c.linear_frames, c.bins
     if not A:
         return {}
     usable = [fb for fb in clips if len(fb) >= 2]

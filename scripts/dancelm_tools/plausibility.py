@@ -48,9 +48,17 @@ import time
 import numpy as np
 
 import dancelm_native
-from dancelm_tools.motion_stats import (CONTACT_HEIGHT, FLOAT_HEIGHT, angular_speed,
-                                        contact_speeds, floating_frames, floor_height,
-                                        freeze_ratio, knee_flexion, sunk_frames)
+from dancelm_tools.motion_stats import (
+    CONTACT_HEIGHT,
+    FLOAT_HEIGHT,
+    angular_speed,
+    contact_speeds,
+    floating_frames,
+    floor_height,
+    freeze_ratio,
+    knee_flexion,
+    sunk_frames,
+)
 
 ARM_JOINTS = ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow"]
 KNEE_HISTOGRAM_EDGES = list(range(0, 181, 10))

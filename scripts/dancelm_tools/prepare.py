@@ -18,10 +18,22 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import dancelm_native
-from dancelm_tools.corpus import (CORPUS_FORMAT, CORPUS_VERSION, INDEX_FILE, SPEC_FILE, SPLITS,
-                                  TOKENS_FILE, DataError, write_corpus_files)
-from dancelm_tools.motion_readers import (MotionFileError, parse_aist_name, read_aist_pickle,
-                                          read_amass_npz)
+from dancelm_tools.corpus import (
+    CORPUS_FORMAT,
+    CORPUS_VERSION,
+    INDEX_FILE,
+    SPEC_FILE,
+    SPLITS,
+    TOKENS_FILE,
+    DataError,
+    write_corpus_files,
+)
+from dancelm_tools.motion_readers import (
+    MotionFileError,
+    parse_aist_name,
+    read_aist_pickle,
+    read_amass_npz,
+)
 from dancelm_tools.trimming import KEEP_STILL, trim_range
 
 # What a manifest's `category` column may say (docs/TRAINING.md, "Categories"); `none`: unknown.

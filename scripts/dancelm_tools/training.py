@@ -16,13 +16,19 @@ import time
 import numpy as np
 import torch
 
-from dancelm_tools.frame_model import (FRAME_CONFIGS, FrameConfig, FrameLM, fit_linear_paths,
-                                       frame_config_for, linear_path_parameters)
+from dancelm_tools import condition_labels
+from dancelm_tools.corpus import Corpus, DataError
+from dancelm_tools.frame_model import (
+    FRAME_CONFIGS,
+    FrameConfig,
+    FrameLM,
+    fit_linear_paths,
+    frame_config_for,
+    linear_path_parameters,
+)
 from dancelm_tools.frame_training import FrameSampler
 from dancelm_tools.model import GPT, GPTConfig, config_for
-from dancelm_tools import condition_labels
 from dancelm_tools.model_file import conditioning_of, read_model_file, write_model_file
-from dancelm_tools.corpus import Corpus, DataError
 from dancelm_tools.scoring import per_channel_bits, sequence_token_bits, with_conditions
 
 CHECKPOINT = "checkpoint.pt"

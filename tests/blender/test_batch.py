@@ -1,8 +1,7 @@
 """scripts/blender/generate.py, the headless batch: a continuation saved as .blend, with a BVH and a
 preview video rendered without a GPU; bad arguments end with one line and exit code 2."""
-import json
 
-from conftest import REPO, SCENARIOS
+from conftest import REPO
 
 GENERATE = REPO / "scripts" / "blender" / "generate.py"
 

@@ -21,7 +21,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from conftest import BPY_PYTHON, REPO
 
 BATCH = REPO / "scripts" / "batch.py"

@@ -6,7 +6,6 @@ import os
 from pathlib import Path
 
 import pytest
-
 from conftest import REPO
 
 SHARED_DATA = Path(os.environ.get("DANCELM_SHARED_DATA", REPO.parent / "shared" / "data"))

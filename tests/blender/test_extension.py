@@ -3,7 +3,6 @@ native module."""
 import zipfile
 
 import pytest
-
 from conftest import Blender
 
 

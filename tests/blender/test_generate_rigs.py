@@ -5,7 +5,6 @@ bones; failed runs on the Rigify rig change nothing; the demo model, when it exi
 import json
 
 import pytest
-
 from conftest import REPO
 
 DEMO = REPO / "addon" / "dancelm" / "models" / "demo.safetensors"

@@ -6,9 +6,8 @@ contact sheet tiles frames of the continuation only."""
 import re
 
 import numpy as np
-from PIL import Image
-
 from conftest import REPO
+from PIL import Image
 
 GENERATE = REPO / "scripts" / "generate.py"  # the old path, which runs scripts/blender/generate.py
 WIDTH, HEIGHT = 160, 120

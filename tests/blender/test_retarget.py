@@ -2,7 +2,6 @@
 Blender; retarget_check.py writes one SMPL-space dance through the add-on and measures what
 Blender evaluates). Run in both Blenders; the add-on is imported from the checkout."""
 import pytest
-
 from conftest import REPO
 
 ALL_JOINTS = 24

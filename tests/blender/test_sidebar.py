@@ -3,7 +3,6 @@ scenarios/sidebar.py each, read by the tests below."""
 import re
 
 import pytest
-
 from conftest import NARROW_ELBOW
 
 _runs: dict = {}

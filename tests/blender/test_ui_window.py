@@ -6,7 +6,6 @@ import json
 import shutil
 
 import pytest
-
 from conftest import REPO, Blender
 
 BLENDER_SCRIPTS = REPO / "scripts" / "blender"

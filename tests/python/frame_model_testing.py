@@ -9,11 +9,11 @@ import math
 
 import numpy as np
 import torch
+from model_testing import spec_json
 
 import dancelm_native as dn
 from dancelm_tools.frame_model import FrameLM, frame_config_for
 from dancelm_tools.model_file import write_model_file
-from model_testing import spec_json
 
 
 def spread_frame_model(config: str, seed: int, tokenizer_json: str | None = None,
@@ -24,7 +24,7 @@ def spread_frame_model(config: str, seed: int, tokenizer_json: str | None = None
                            **overrides)
     g = torch.Generator().manual_seed(seed)
     model = FrameLM(cfg)
-    C, A = cfg.channels, cfg.linear_frames
+    C = cfg.channels
     with torch.no_grad():
         for name, p in model.named_parameters():
             noise = torch.randn(p.shape, generator=g)

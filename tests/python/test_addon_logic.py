@@ -4,10 +4,10 @@ conditioning values in words, text wrapping. dancelm.core imports without bpy.""
 import json
 import math
 
-import dancelm_native
 import numpy as np
 import pytest
 
+import dancelm_native
 from dancelm.core import body_parts, condition_words, controls, mapping, text_wrap
 
 # SMPL's joints and parents (docs/FORMAT.md section 1), and the default kept joints, as the

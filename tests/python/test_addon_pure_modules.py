@@ -4,8 +4,7 @@ import re
 
 import pytest
 
-from dancelm.core import mapping
-from dancelm.core import timeline
+from dancelm.core import mapping, timeline
 
 
 def test_smpl_names_and_meshcapade_names_detect_as_smpl():
@@ -90,7 +89,6 @@ def test_generation_parameters_match_the_native_sampler_and_settings():
     """core/params is the add-on's one definition; its sampling defaults are those of the
     native Model.generate (read from its signature), and job.Settings defaults to them."""
     import dancelm_native
-
     from dancelm.core import params
 
     signature = dancelm_native.Model.generate.__doc__.splitlines()[0]

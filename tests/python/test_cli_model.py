@@ -6,10 +6,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-import dancelm_native as dn
 from frame_model_testing import write_spread_frame_model
 from model_testing import spec_json, write_spread_model
+
+import dancelm_native as dn
 
 
 @pytest.fixture(scope="module", params=["tiny", "frame-tiny"])

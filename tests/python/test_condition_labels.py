@@ -5,10 +5,10 @@ import json
 import struct
 
 import pytest
+from model_testing import spec_json, spread_model
 
 import dancelm_native as dn
 from dancelm_tools.model_file import write_model_file
-from model_testing import spec_json, spread_model
 
 SPEC = spec_json({"genre": ["salsa", "walk"], "dancer": ["cmu60"]})
 LABELS = {"genre": {"salsa": {"label": "Salsa (CMU subjects 60/61)", "description": "Couple dance, 120 bpm"},

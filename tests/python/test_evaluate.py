@@ -8,18 +8,18 @@ import sys
 
 import numpy as np
 import pytest
+from corpus_fixtures import write_aist_folder
+from frame_model_testing import write_spread_frame_model
 
 import dancelm_native as dn
 from dancelm_tools.controlled_first import controlled_mask
-from corpus_fixtures import write_aist_folder
+from dancelm_tools.corpus import Corpus
 from dancelm_tools.frame_model import controlled_first_order
-from frame_model_testing import write_spread_frame_model
 from dancelm_tools.frame_training import frame_sliding_bits
-from dancelm_tools.random_model import make_model
 from dancelm_tools.model_file import read_model_file
 from dancelm_tools.plausibility import ARM_JOINTS
-from dancelm_tools.corpus import Corpus
 from dancelm_tools.prepare import prepare_corpus
+from dancelm_tools.random_model import make_model
 
 FAST = ["--threads", "1", "--gen-seconds", "4", "--gen-variations", "1", "--long-seconds", "3",
         "--window-seconds", "2", "--plausibility-frames", "30", "--plausibility-seeds", "3"]
@@ -180,6 +180,7 @@ def test_steering_values_on_the_command_line(setup, repo_root, build_dir):
 
 def test_default_steering_values_have_a_train_window(setup):
     from argparse import Namespace
+
     from dancelm_tools.evaluation import steering_values
     root, _ = setup
     corpus = Corpus(str(root / "corpus"))

@@ -14,7 +14,6 @@ possible (/dev/full cannot stand in: every writer writes a temporary file beside
 target). The same write errors with EFBIG (RLIMIT_FSIZE with SIGXFSZ ignored) run
 everywhere. The error must be clear, name the file, and leave the previous file as it was.
 """
-import json
 import os
 import resource
 import shutil
@@ -25,10 +24,10 @@ import textwrap
 
 import numpy as np
 import pytest
-
-import dancelm_native as dn
 from conftest import BUILD_DIR, REPO_ROOT
 from corpus_fixtures import write_aist_folder
+
+import dancelm_native as dn
 from dancelm_tools.corpus import DataError, load_corpus
 from dancelm_tools.prepare import prepare_corpus
 
@@ -275,6 +274,7 @@ def test_model_file_on_a_full_disk_names_the_file(tmp_path, previous_model, tiny
 
 def test_train_reports_a_failed_export_in_one_line(monkeypatch, capsys):
     import train  # scripts/train.py, the command
+
     from dancelm_tools.model_file import ModelWriteError
 
     def export_fails(args):

@@ -10,10 +10,10 @@ on the file's weights, so the differences are the native code's own."""
 import numpy as np
 import pytest
 import torch
+from frame_model_testing import history_of, smooth_bins, write_spread_frame_model
 
 import dancelm_native as dn
 from dancelm_tools.frame_model import controlled_first_order
-from frame_model_testing import history_of, smooth_bins, write_spread_frame_model
 
 CASES = [("frame-tiny", 0, {}), ("frame-tiny", 1, {"softmax": True}),
          ("frame-tiny", 2, {"mixtures": 0, "softmax": True, "linear_frames": 0}),

@@ -5,19 +5,18 @@ channel sees the animator's keys of the same frame), greedy sampling follows the
 position by position, threads do not change results, the model file records and checks the
 architecture, and float16 storage halves the file."""
 import json
-import math
 import os
 
 import numpy as np
 import pytest
 import torch
+from frame_model_testing import write_spread_frame_model
+from model_testing import spec_json, write_spread_model
 from safetensors.torch import load_file, save_file
 
 import dancelm_native as dn
 from dancelm_tools.frame_model import controlled_first_order
 from dancelm_tools.frame_training import frame_sliding_bits
-from frame_model_testing import write_spread_frame_model
-from model_testing import spec_json, write_spread_model
 
 ARMS = ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow"]
 

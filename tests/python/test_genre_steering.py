@@ -2,11 +2,11 @@
 styles, scores real windows standing in for generated ones, and cross-validates on train."""
 import numpy as np
 import pytest
-
 from corpus_fixtures import write_aist_folder
+
+from dancelm_tools.corpus import Corpus
 from dancelm_tools.genre_steering import real_windows, steering_report
 from dancelm_tools.motion_stats import NearestCentroid, ShrinkageLDA, steering_features, take_of
-from dancelm_tools.corpus import Corpus
 from dancelm_tools.prepare import prepare_corpus
 
 
@@ -31,7 +31,9 @@ def test_shrinkage_lda_uses_correlations_that_nearest_centroid_ignores():
     fit, test = slice(0, 400, 2), slice(1, 400, 2)
     lda = ShrinkageLDA(0.05).fit(x[fit], labels[fit])
     nc = NearestCentroid().fit(x[fit], labels[fit])
-    acc = lambda m: np.mean(np.array(m.predict(x[test])) == np.array(labels[test]))
+    def acc(m):
+        return np.mean(np.array(m.predict(x[test])) == np.array(labels[test]))
+
     assert acc(lda) > 0.95 and acc(nc) < 0.7, (acc(lda), acc(nc))
     assert ShrinkageLDA(1.0).fit(x, labels).predict(x) == nc.fit(x, labels).predict(x)
 

@@ -8,9 +8,9 @@ import sys
 import numpy as np
 import pytest
 import torch
+from model_testing import write_spread_model
 
 import dancelm_native as dn
-from model_testing import write_spread_model
 
 WORKER = r"""
 import sys

@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-
 from corpus_fixtures import write_aist_folder
+
+from dancelm_tools.corpus import Corpus
 from dancelm_tools.evaluation import PreviousFrame, baseline_bits, fit_marginal
 from dancelm_tools.linear_baseline import LinearBaseline, dequantize, laplace_log2_mass
-from dancelm_tools.corpus import Corpus
 from dancelm_tools.prepare import prepare_corpus
 
 

@@ -2,9 +2,9 @@
 original's with left and right swapped and the sideways components negated."""
 import numpy as np
 import pytest
+from motion_fixtures import idle_ended_take
 
 import dancelm_native as dn
-from motion_fixtures import idle_ended_take
 
 
 def channel_table(tok, clip):

@@ -6,9 +6,9 @@ fp32 reference they differ by the rounding of the weights (documented bound belo
 import numpy as np
 import pytest
 import torch
+from model_testing import write_spread_model
 
 import dancelm_native as dn
-from model_testing import write_spread_model
 
 TOLERANCE = 1e-4
 # Relative to the largest logit: bf16 keeps 8 significant bits (relative rounding 2^-9);

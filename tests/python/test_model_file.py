@@ -7,12 +7,16 @@ import struct
 import numpy as np
 import pytest
 import torch
+from model_testing import spec_json, spread_model
 from safetensors.torch import load_file, save_file
 
 import dancelm_native as dn
-from dancelm_tools.model_file import (FORMAT_VERSION, read_metadata, read_model_file,
-                                      write_model_file)
-from model_testing import spec_json, spread_model
+from dancelm_tools.model_file import (
+    FORMAT_VERSION,
+    read_metadata,
+    read_model_file,
+    write_model_file,
+)
 
 
 @pytest.fixture(scope="module")

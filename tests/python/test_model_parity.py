@@ -3,9 +3,9 @@ to 1e-4 (max abs) for full prefill and for incremental decoding, tiny and demo, 
 import numpy as np
 import pytest
 import torch
+from model_testing import write_spread_model
 
 import dancelm_native as dn
-from model_testing import write_spread_model
 
 TOLERANCE = 1e-4
 

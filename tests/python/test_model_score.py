@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 import torch
+from model_testing import spec_json, write_spread_model
 
 import dancelm_native as dn
-from model_testing import spec_json, write_spread_model
 
 
 @pytest.fixture(scope="module")

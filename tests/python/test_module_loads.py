@@ -19,7 +19,7 @@ def run_check(cmd, build_dir):
     env = dict(os.environ, PYTHONPATH=str(build_dir))
     result = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
-    line = [l for l in result.stdout.splitlines() if l.startswith("ok ")]
+    line = [s for s in result.stdout.splitlines() if s.startswith("ok ")]
     assert line, result.stdout + result.stderr
     assert line[0].split()[1] == str(5 + 2 * 44)
     return line[0]

@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 import dancelm_native as dn
-from dancelm_tools.motion_readers import (AIST_FPS, MotionFileError, parse_aist_name,
-                                          read_aist_pickle, read_amass_npz)
+from dancelm_tools.motion_readers import (
+    AIST_FPS,
+    MotionFileError,
+    parse_aist_name,
+    read_aist_pickle,
+    read_amass_npz,
+)
 
 
 def write_aist(path, frames=20, scaling=None, seed=0, **overrides):

@@ -24,7 +24,8 @@ import zipfile
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, Phase, given, settings, strategies as st
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
 
 from dancelm_tools.motion_readers import MotionFileError, read_aist_pickle, read_amass_npz
 

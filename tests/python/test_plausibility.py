@@ -8,8 +8,14 @@ import pytest
 
 import dancelm_native as dn
 from dancelm_tools.motion_stats import knee_flexion
-from dancelm_tools.plausibility import (ARM_JOINTS, data_figures, demo_arm_clip, motion_figures,
-                                        rig_standing_height, summarise)
+from dancelm_tools.plausibility import (
+    ARM_JOINTS,
+    data_figures,
+    demo_arm_clip,
+    motion_figures,
+    rig_standing_height,
+    summarise,
+)
 
 NAMES = dn.smpl_joint_names()
 FPS = 30.0

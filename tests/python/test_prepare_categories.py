@@ -5,12 +5,12 @@ import json
 
 import numpy as np
 import pytest
+from motion_fixtures import idle_ended_take
+from prepare_data import main
 
 import dancelm_native as dn
-from motion_fixtures import idle_ended_take
 from dancelm_tools.corpus import Corpus, DataError
 from dancelm_tools.prepare import prepare_corpus
-from prepare_data import main
 from dancelm_tools.trimming import trim_range
 
 # Self-made takes named like CMU's (subject_trial): file -> (dancer, genre, category).
@@ -170,7 +170,7 @@ def test_real_general_takes(shared_data, tmp_path):
     manifest = tmp_path / "general_manifest.tsv"
     lines = (shared_data / "cmu_general_manifest.tsv").read_text().splitlines()
     wanted = ("16_01.bvh", "07_01.bvh", "acrnn_martial_01.bvh", "94_04.bvh")
-    manifest.write_text("\n".join([lines[0]] + [l for l in lines[1:] if l.split("\t")[0] in wanted]) + "\n")
+    manifest.write_text("\n".join([lines[0]] + [row for row in lines[1:] if row.split("\t")[0] in wanted]) + "\n")
     index = prepare_corpus(str(tmp_path / "c"), manifests=[str(manifest)],
                            bvh_dir=str(shared_data / "cmu_general"), val_files=["94_04"],
                            all_phases=True, mirror=True, progress=False, log=lambda s: None)

@@ -7,11 +7,17 @@ import sys
 
 import numpy as np
 import pytest
+from corpus_fixtures import (
+    AIST_IGNORED,
+    AIST_TRAIN,
+    AIST_VAL,
+    write_aist_folder,
+    write_amass_folder,
+)
 
 import dancelm_native as dn
-from corpus_fixtures import AIST_IGNORED, AIST_TRAIN, AIST_VAL, write_aist_folder, write_amass_folder
-from dancelm_tools.motion_readers import read_aist_pickle, read_amass_npz
 from dancelm_tools.corpus import Corpus, DataError
+from dancelm_tools.motion_readers import read_aist_pickle, read_amass_npz
 from dancelm_tools.prepare import prepare_corpus
 
 

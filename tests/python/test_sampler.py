@@ -6,10 +6,10 @@ import time
 
 import numpy as np
 import pytest
-
-import dancelm_native as dn
 from frame_model_testing import write_spread_frame_model
 from model_testing import spec_json, write_spread_model
+
+import dancelm_native as dn
 
 # Joints whose decoded axis-angle re-encodes to the same bins even for the random poses of
 # an untrained model (no folded joints above them; root and pelvis channels are integrated

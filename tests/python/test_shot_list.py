@@ -9,8 +9,8 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import REPO_ROOT
+
 from dancelm_tools.shot_list import FIELDS, ShotListError, load_shot_list, model_vocabulary
 
 

@@ -7,17 +7,17 @@ import sys
 import numpy as np
 import pytest
 import torch
+from corpus_fixtures import write_aist_folder
+from train import parse_args
 
 import dancelm_native as dn
-from corpus_fixtures import write_aist_folder
+from dancelm_tools.corpus import Corpus
 from dancelm_tools.model import GPT, config_for
 from dancelm_tools.model_file import read_metadata, read_model_file
 from dancelm_tools.motion_readers import read_aist_pickle
-from dancelm_tools.corpus import Corpus
 from dancelm_tools.prepare import prepare_corpus
 from dancelm_tools.scoring import sliding_token_bits
 from dancelm_tools.training import train, validate
-from train import parse_args
 
 TINY = ["--config", "tiny", "--batch", "8", "--lr", "5e-3", "--dropout", "0.0",
         "--warmup-fraction", "0.1", "--threads", "2", "--no-progress"]

@@ -2,11 +2,16 @@
 is cut where the rule says, and real takes lose only their idle ends."""
 import numpy as np
 import pytest
+from motion_fixtures import dance_pose, idle_ended_take, standing_pose
 
 import dancelm_native as dn
-from motion_fixtures import dance_pose, idle_ended_take, standing_pose
-from dancelm_tools.trimming import (STILL_EXTENT, jump_frames, still_stretch, tpose_frames,
-                                    trim_range)
+from dancelm_tools.trimming import (
+    STILL_EXTENT,
+    jump_frames,
+    still_stretch,
+    tpose_frames,
+    trim_range,
+)
 
 FPS = 120.0
 

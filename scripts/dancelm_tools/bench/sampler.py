@@ -33,9 +33,9 @@ def worker(args) -> dict:
     if args.impl == "pytorch":
         import torch
         torch.set_num_threads(threads)
-        from dancelm_tools.model_file import read_model_file
-        from dancelm_tools.model import sample_frames
         import dancelm_native as dn
+        from dancelm_tools.model import sample_frames
+        from dancelm_tools.model_file import read_model_file
         base = rss_bytes()
         model, meta = read_model_file(args.model)
         tok = dn.Tokenizer(meta["tokenizer"])
@@ -98,9 +98,9 @@ def worker(args) -> dict:
 def run(args) -> int:
     """Every case, each in a fresh worker process; prints a JSON line per case, then the
     summary."""
-    from dancelm_tools.random_model import make_model
-    from dancelm_tools.model import config_for
     import dancelm_native as dn
+    from dancelm_tools.model import config_for
+    from dancelm_tools.random_model import make_model
 
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, f"{args.config}.safetensors")

@@ -101,9 +101,9 @@ def measure(config: str, batch: int, steps: int, compile_: bool, bf16: bool,
 
 def run(args) -> int:
     """Every setting of args.settings; prints a JSON line each."""
-    from dancelm_tools.training import config_settings
     from dancelm_tools.frame_model import FrameConfig
     from dancelm_tools.model import GPTConfig
+    from dancelm_tools.training import config_settings
     threads = args.threads or os.cpu_count() or 1
     overrides = config_settings(args.set, FrameConfig if args.config in FRAME_CONFIGS else GPTConfig)
     rate = matmul_rate(threads)

@@ -9,9 +9,8 @@ import math
 import os
 import sys
 
-import numpy as np
-
 import bpy
+import numpy as np
 
 # The Blender helpers that scenarios share with the Blender scripts live in scripts/blender:
 # panel_layout (drawing a panel into a recording layout) and retarget_rigs (the rig builders).

@@ -8,10 +8,9 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy  # noqa: E402
-import numpy as np  # noqa: E402
-
 import common  # noqa: E402  (puts scripts/blender on sys.path)
 import demo_scene  # noqa: E402
+import numpy as np  # noqa: E402
 
 args = common.arguments()
 argv = ["--out", args["out"], "--prompt-end", "60", "--gesture-end", "120"]

@@ -20,11 +20,9 @@ import sys
 import threading
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import numpy as np  # noqa: E402
-
 import bpy  # noqa: E402
-
 import common  # noqa: E402
+import numpy as np  # noqa: E402
 
 args = common.arguments()
 addon, dn, prefs = common.install_with_model(args)
@@ -166,7 +164,7 @@ reference.run()
 cancels = []
 before = state()
 total = reference.timeline.model_frames
-for trial in range(4):
+for _trial in range(4):
     job = addon.job.GenerationJob(scene, settings)
     stop_after = rng.randint(1, total - 1)
     calls = []
@@ -177,7 +175,7 @@ for trial in range(4):
         outcome = "cancelled"
     cancels.append({"how": f"progress callback, call {stop_after} of {total}", "outcome": outcome,
                     "unchanged": state() == before})
-for trial in range(4):
+for _trial in range(4):
     job = addon.job.GenerationJob(scene, settings)
     token = dn.CancelToken()
     delay = rng.uniform(0.0, 0.4)

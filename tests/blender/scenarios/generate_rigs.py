@@ -23,13 +23,11 @@ import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import numpy as np  # noqa: E402
-
 import bpy  # noqa: E402
-from mathutils import Matrix  # noqa: E402
-
 import common  # noqa: E402
+import numpy as np  # noqa: E402
 import retarget_rigs as rigs  # noqa: E402
+from mathutils import Matrix  # noqa: E402
 
 args = common.arguments()
 addon = common.install_addon(args["zip"])

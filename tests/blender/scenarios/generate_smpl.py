@@ -7,11 +7,9 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import numpy as np  # noqa: E402
-
 import bpy  # noqa: E402
-
 import common  # noqa: E402
+import numpy as np  # noqa: E402
 
 args = common.arguments()
 addon = common.install_addon(args["zip"])
