@@ -13,6 +13,7 @@ was ended by a signal, 130 when the batch itself was stopped.
 
 Standard library only (a farm worker runs it with its own python3).
 """
+
 from __future__ import annotations
 
 import os
@@ -38,23 +39,47 @@ from dancelm_tools.shot_run import Runner, command
 def parse_args(argv):
     p = OneLineParser(prog=PROG, description=__doc__.splitlines()[0])
     p.add_argument("shots", help="the shot list (.json or .csv)")
-    p.add_argument("--jobs", type=positive_int, help="shots at a time (default: the cores available)")
-    p.add_argument("--threads", type=positive_int,
-                   help="exactly this many sampler threads per shot (default: up to the cores shared out "
-                        "among the jobs, fewer while other programs keep them busy)")
-    p.add_argument("--output-root", help="folder the rows' output paths are relative to "
-                                         "(default: the shot list's folder)")
-    p.add_argument("--model", default="", help="model of the rows that name none "
-                                               "(default: the add-on's preference, else its bundled model)")
-    p.add_argument("--blender", default=os.environ.get("DANCELM_BLENDER", "blender"),
-                   help="Blender executable, or a Python with the bpy module (a name starting with "
-                        "'python'); default $DANCELM_BLENDER, else 'blender'")
+    p.add_argument(
+        "--jobs", type=positive_int, help="shots at a time (default: the cores available)"
+    )
+    p.add_argument(
+        "--threads",
+        type=positive_int,
+        help="exactly this many sampler threads per shot (default: up to the cores shared out "
+        "among the jobs, fewer while other programs keep them busy)",
+    )
+    p.add_argument(
+        "--output-root",
+        help="folder the rows' output paths are relative to (default: the shot list's folder)",
+    )
+    p.add_argument(
+        "--model",
+        default="",
+        help="model of the rows that name none "
+        "(default: the add-on's preference, else its bundled model)",
+    )
+    p.add_argument(
+        "--blender",
+        default=os.environ.get("DANCELM_BLENDER", "blender"),
+        help="Blender executable, or a Python with the bpy module (a name starting with "
+        "'python'); default $DANCELM_BLENDER, else 'blender'",
+    )
     p.add_argument("--logs", help="folder for the shots' logs (default: OUTPUT_ROOT/logs)")
-    p.add_argument("--shot", action="append", default=[], metavar="NAME_OR_NUMBER",
-                   help="run only this shot: its name, or its number in the list (1 = the first); repeatable")
-    p.add_argument("--force", action="store_true", help="run shots even when their outputs are up to date")
-    p.add_argument("--check", action="store_true",
-                   help="check the shot list, print each shot's command, run nothing")
+    p.add_argument(
+        "--shot",
+        action="append",
+        default=[],
+        metavar="NAME_OR_NUMBER",
+        help="run only this shot: its name, or its number in the list (1 = the first); repeatable",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="run shots even when their outputs are up to date"
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="check the shot list, print each shot's command, run nothing",
+    )
     return p.parse_args(argv)
 
 
@@ -69,26 +94,42 @@ def main(argv) -> int:
     except ShotListError as e:
         for problem in e.problems:
             print(f"batch.py: error: {problem}", file=sys.stderr)
-        print(f"batch.py: {len(e.problems)} problem(s) in {args.shots}; nothing was run", file=sys.stderr)
+        print(
+            f"batch.py: {len(e.problems)} problem(s) in {args.shots}; nothing was run",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     shots = select(shots, args.shot)
     if shutil.which(args.blender) is None:
-        fail(PROG, f"--blender: '{args.blender}' is not an executable (install Blender, or name "
-                   "it with --blender)")
+        fail(
+            PROG,
+            f"--blender: '{args.blender}' is not an executable (install Blender, or name "
+            "it with --blender)",
+        )
     cores = available_cores()
     jobs = min(args.jobs or cores, len(shots))
-    root = os.path.abspath(args.output_root) if args.output_root else os.path.dirname(os.path.abspath(args.shots))
-    runner = Runner(blender=args.blender, threads=args.threads or max(1, cores // jobs),
-                    fixed_threads=args.threads is not None,
-                    logs=os.path.abspath(args.logs) if args.logs else os.path.join(root, "logs"))
+    root = (
+        os.path.abspath(args.output_root)
+        if args.output_root
+        else os.path.dirname(os.path.abspath(args.shots))
+    )
+    runner = Runner(
+        blender=args.blender,
+        threads=args.threads or max(1, cores // jobs),
+        fixed_threads=args.threads is not None,
+        logs=os.path.abspath(args.logs) if args.logs else os.path.join(root, "logs"),
+    )
     if args.check:
         print(f"batch.py: {args.shots}: {len(shots)} shot(s), all rows valid")
         for s in shots:
             print(f"{s.shot}: {shlex.join(command(s, runner))}")
         return 0
-    print(f"batch.py: {len(shots)} shot(s) from {args.shots}, {jobs} at a time, "
-          f"{'' if runner.fixed_threads else 'up to '}{runner.threads} sampler thread(s) each; "
-          f"logs in {shown(runner.logs)}", flush=True)
+    print(
+        f"batch.py: {len(shots)} shot(s) from {args.shots}, {jobs} at a time, "
+        f"{'' if runner.fixed_threads else 'up to '}{runner.threads} sampler thread(s) each; "
+        f"logs in {shown(runner.logs)}",
+        flush=True,
+    )
     try:
         outcomes, stopped = run_batch(shots, runner, jobs, args.force)
     except KeyboardInterrupt:  # before any shot started: nothing to end or clean

@@ -12,6 +12,7 @@ reports the median of --repeats runs (wall clock, and per CPU-second of the proc
 Without --model the weights are random (make_model.py): speed does not depend on them.
 `scripts/bench_sampler.py --config frame-demo` runs this script.
 """
+
 from __future__ import annotations
 
 import argparse

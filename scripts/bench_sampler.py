@@ -15,6 +15,7 @@ native sampler with bf16 weights (an option; fp32 is the reference), whose bandw
 bound counts its own (halved) weight bytes. This is a figure-printing script, not a
 timed test.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -27,25 +28,42 @@ from dancelm_tools.bench.sampler import run, worker
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--config", choices=["tiny", "demo", "paper", "frame-tiny", "frame-demo",
-                                        "frame-paper"], default="demo",
-                   help="flat sizes; frame-* runs bench_frame_sampler.py (frame model against "
-                        "the flat one of the same size)")
+    p.add_argument(
+        "--config",
+        choices=["tiny", "demo", "paper", "frame-tiny", "frame-demo", "frame-paper"],
+        default="demo",
+        help="flat sizes; frame-* runs bench_frame_sampler.py (frame model against "
+        "the flat one of the same size)",
+    )
     p.add_argument("--json", action="store_true", help="JSON lines only (no table)")
     p.add_argument("--threads", type=int, default=os.cpu_count())
     p.add_argument("--frames", type=int, default=12, help="frames sampled per case")
     p.add_argument("--prefill-tokens", type=int, default=1024)
     p.add_argument("--repeats", type=int, default=3, help="timed runs per case (median)")
     p.add_argument("--bf16", action="store_true", help="also native with bf16 weights")
-    p.add_argument("--worker", dest="impl", choices=["native", "native-bf16", "pytorch"],
-                   help=argparse.SUPPRESS)
+    p.add_argument(
+        "--worker",
+        dest="impl",
+        choices=["native", "native-bf16", "pytorch"],
+        help=argparse.SUPPRESS,
+    )
     p.add_argument("--model", help=argparse.SUPPRESS)
     p.add_argument("--batch", type=int, default=1, help=argparse.SUPPRESS)
     args, rest = p.parse_known_args(argv)
     if args.config.startswith("frame-"):
         import bench_frame_sampler  # the command beside this one
-        return bench_frame_sampler.main(["--config", args.config, "--threads", str(args.threads),
-                                         "--repeats", str(args.repeats)] + rest)
+
+        return bench_frame_sampler.main(
+            [
+                "--config",
+                args.config,
+                "--threads",
+                str(args.threads),
+                "--repeats",
+                str(args.repeats),
+            ]
+            + rest
+        )
     if rest:
         p.error(f"unrecognized arguments: {' '.join(rest)}")
     if args.impl:

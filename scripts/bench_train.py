@@ -15,6 +15,7 @@ channel decoder and heads per channel. The matrix-product rate is the best of se
 run far slower, which is what limits the frame model's decoder). Run it under
 `LD_PRELOAD=/usr/lib/x86_64-linux-gnu/libjemalloc.so.2` to measure the allocator too.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,8 +33,13 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=6)
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--settings", default="eager,eager-bf16,compile,compile-bf16")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a config field, as train.py --set")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config field, as train.py --set",
+    )
     args = p.parse_args(argv)
     return run(args)
 

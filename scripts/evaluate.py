@@ -43,6 +43,7 @@ Any model file: a flat GPT or a frame-level model (scripts/dancelm_tools/frame_m
 Writes PREFIX.json and PREFIX.png (PREFIX defaults to MODEL without its suffix + "_eval").
 docs/TRAINING.md section 3 says how each figure is computed and how long each part takes.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -58,9 +59,11 @@ from dancelm_tools.plausibility import ARM_JOINTS
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog="\n".join(__doc__.splitlines()[1:]))
+    p = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="\n".join(__doc__.splitlines()[1:]),
+    )
     p.add_argument("model")
     p.add_argument("corpus")
     p.add_argument("--split", default="val", choices=["train", "val", "test"])
@@ -69,25 +72,46 @@ def main(argv=None) -> int:
     p.add_argument("--gen-seconds", type=float, default=20.0)
     p.add_argument("--gen-variations", type=int, default=2)
     p.add_argument("--long-seconds", type=float, default=60.0)
-    p.add_argument("--window-seconds", type=float, default=4.0,
-                   help="window of the genre features")
-    p.add_argument("--steer-group", default="genre",
-                   help="conditioning group whose steering is tested")
-    p.add_argument("--steer-values",
-                   help="comma-separated values to test (default: all with train clips)")
-    p.add_argument("--plausibility-frames", type=int, default=240,
-                   help="frames generated per plausibility case and seed")
-    p.add_argument("--plausibility-seeds", type=int, default=3,
-                   help="variations (seeded per variation) per plausibility case")
-    p.add_argument("--prompt-seconds", type=float, default=2.0,
-                   help="prompt length of the plausibility cases (the demo's: 60 frames)")
-    p.add_argument("--real-prompts", type=int, default=2,
-                   help="clips of the split whose middle prompts the real-prompt case")
-    p.add_argument("--demo-genre",
-                   help="genre of the demo case (default: the first one, as demo.sh picks)")
-    p.add_argument("--first-joints", default=",".join(ARM_JOINTS),
-                   help="comma-separated controlled joints ('root' too) of the controlled-"
-                        "first measurement (default: the demo's arms)")
+    p.add_argument("--window-seconds", type=float, default=4.0, help="window of the genre features")
+    p.add_argument(
+        "--steer-group", default="genre", help="conditioning group whose steering is tested"
+    )
+    p.add_argument(
+        "--steer-values", help="comma-separated values to test (default: all with train clips)"
+    )
+    p.add_argument(
+        "--plausibility-frames",
+        type=int,
+        default=240,
+        help="frames generated per plausibility case and seed",
+    )
+    p.add_argument(
+        "--plausibility-seeds",
+        type=int,
+        default=3,
+        help="variations (seeded per variation) per plausibility case",
+    )
+    p.add_argument(
+        "--prompt-seconds",
+        type=float,
+        default=2.0,
+        help="prompt length of the plausibility cases (the demo's: 60 frames)",
+    )
+    p.add_argument(
+        "--real-prompts",
+        type=int,
+        default=2,
+        help="clips of the split whose middle prompts the real-prompt case",
+    )
+    p.add_argument(
+        "--demo-genre", help="genre of the demo case (default: the first one, as demo.sh picks)"
+    )
+    p.add_argument(
+        "--first-joints",
+        default=",".join(ARM_JOINTS),
+        help="comma-separated controlled joints ('root' too) of the controlled-"
+        "first measurement (default: the demo's arms)",
+    )
     p.add_argument("--no-plausibility", action="store_true")
     p.add_argument("--no-generate", action="store_true")
     p.add_argument("--temperature", type=float, default=1.0)
@@ -95,6 +119,7 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0)
     args = p.parse_args(argv)
+
     def log(s):
         print(s, file=sys.stderr)
 

@@ -6,6 +6,7 @@
 Without --tokenizer the native tokenizer's default spec is used; the vocabulary size comes
 from the tokenizer (dancelm_native.Tokenizer), so model and tokenizer always agree.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,8 +32,10 @@ def main(argv=None) -> int:
             spec = f.read()
         json.loads(spec)  # a clear error for a file that is not JSON
     model = make_model(args.config, args.seed, args.out, spec, dtype=args.dtype)
-    print(f"wrote {args.out}: {args.config}, {model.num_params():,} parameters, seed {args.seed}",
-          file=sys.stderr)
+    print(
+        f"wrote {args.out}: {args.config}, {model.num_params():,} parameters, seed {args.seed}",
+        file=sys.stderr,
+    )
     return 0
 
 

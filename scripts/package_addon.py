@@ -12,6 +12,7 @@ The zip holds one folder, dancelm/, which installs both ways:
 The demo model (addon/dancelm/models/demo.safetensors, or --model) goes into
 dancelm/models/demo.safetensors. The zip is written to a temporary name, then renamed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,16 +32,26 @@ from dancelm_tools.addon_package import (
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="zip file to write")
-    p.add_argument("--build-dir", default=os.environ.get("DANCELM_BUILD_DIR", os.path.join(REPO, "build")),
-                   help="CMake build folder holding dancelm_native*.so (default: $DANCELM_BUILD_DIR or build/)")
+    p.add_argument(
+        "--build-dir",
+        default=os.environ.get("DANCELM_BUILD_DIR", os.path.join(REPO, "build")),
+        help="CMake build folder holding dancelm_native*.so (default: $DANCELM_BUILD_DIR or build/)",
+    )
     m = p.add_mutually_exclusive_group()
-    m.add_argument("--model", help=f"model file to bundle (default: {os.path.relpath(DEFAULT_MODEL, REPO)})")
+    m.add_argument(
+        "--model", help=f"model file to bundle (default: {os.path.relpath(DEFAULT_MODEL, REPO)})"
+    )
     m.add_argument("--no-model", action="store_true", help="bundle no model")
     w = p.add_mutually_exclusive_group()
     w.add_argument("--wheel", help="a built dancelm_native wheel to bundle")
-    w.add_argument("--build-wheel", action="store_true",
-                   help="build the wheel with `pip wheel .` (into dist/wheels, reused while up to date)")
-    w.add_argument("--no-wheel", action="store_true", help="no wheel (legacy install only; the default)")
+    w.add_argument(
+        "--build-wheel",
+        action="store_true",
+        help="build the wheel with `pip wheel .` (into dist/wheels, reused while up to date)",
+    )
+    w.add_argument(
+        "--no-wheel", action="store_true", help="no wheel (legacy install only; the default)"
+    )
     args = p.parse_args(argv)
 
     model = None
@@ -50,7 +61,9 @@ def main(argv=None) -> int:
         model = args.model
     elif not args.no_model:
         if not os.path.isfile(DEFAULT_MODEL):
-            fail(f"the demo model {DEFAULT_MODEL} is missing (train it, pass --model FILE, or --no-model)")
+            fail(
+                f"the demo model {DEFAULT_MODEL} is missing (train it, pass --model FILE, or --no-model)"
+            )
         model = DEFAULT_MODEL
     wheel = None
     if args.wheel:
@@ -59,14 +72,18 @@ def main(argv=None) -> int:
         if os.path.getmtime(args.wheel) < newest_source_mtime():
             # An extension loads the wheel's module: one older than the sources may not match
             # the add-on's Python (new bindings), so it is refused rather than shipped.
-            fail(f"--wheel: '{args.wheel}' is older than the native sources; rebuild it (--build-wheel)")
+            fail(
+                f"--wheel: '{args.wheel}' is older than the native sources; rebuild it (--build-wheel)"
+            )
         wheel = args.wheel
     elif args.build_wheel:
         wheel = build_wheel(os.path.join(REPO, "dist", "wheels"))
     names = package(args.out, args.build_dir, model, wheel)
     size = os.path.getsize(args.out) / 1e6
-    print(f"package_addon.py: wrote {args.out} ({len(names)} files, {size:.1f} MB; model: "
-          f"{'yes' if model else 'no'}, wheel: {os.path.basename(wheel) if wheel else 'no'})")
+    print(
+        f"package_addon.py: wrote {args.out} ({len(names)} files, {size:.1f} MB; model: "
+        f"{'yes' if model else 'no'}, wheel: {os.path.basename(wheel) if wheel else 'no'})"
+    )
     return 0
 
 

@@ -48,6 +48,7 @@ The corpus folder (docs/FORMAT.md, "Corpus"):
 The work is done by dancelm_tools.prepare (prepare_corpus) and dancelm_tools.corpus (the
 folder's files, Corpus to read it back).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -60,9 +61,11 @@ from dancelm_tools.trimming import KEEP_STILL
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog="\n".join(__doc__.splitlines()[1:]))
+    p = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="\n".join(__doc__.splitlines()[1:]),
+    )
     p.add_argument("--out", required=True, help="corpus folder to write")
     p.add_argument("--amass", action="append", default=[], help="AMASS root folder")
     p.add_argument("--aist", action="append", default=[], help="AIST++ motions folder")
@@ -71,14 +74,25 @@ def main(argv=None) -> int:
     p.add_argument("--bvh-dir", help="folder of the manifest's BVH files")
     p.add_argument("--val-files", default="", help="comma-separated BVH stems for val")
     p.add_argument("--test-files", default="", help="comma-separated BVH stems for test")
-    p.add_argument("--no-trim", action="store_true",
-                   help="keep every frame (default: cut T-pose, jump and still ends)")
-    p.add_argument("--trim-keep-still", type=float, default=KEEP_STILL,
-                   help="seconds of stillness kept next to the motion when trimming")
-    p.add_argument("--all-phases", action="store_true",
-                   help="train: one clip per subsampling phase (120 -> 30 fps: 4)")
-    p.add_argument("--mirror", action="store_true",
-                   help="train: add the left-right mirror image of every clip")
+    p.add_argument(
+        "--no-trim",
+        action="store_true",
+        help="keep every frame (default: cut T-pose, jump and still ends)",
+    )
+    p.add_argument(
+        "--trim-keep-still",
+        type=float,
+        default=KEEP_STILL,
+        help="seconds of stillness kept next to the motion when trimming",
+    )
+    p.add_argument(
+        "--all-phases",
+        action="store_true",
+        help="train: one clip per subsampling phase (120 -> 30 fps: 4)",
+    )
+    p.add_argument(
+        "--mirror", action="store_true", help="train: add the left-right mirror image of every clip"
+    )
     p.add_argument("--fps", type=float, default=30.0)
     p.add_argument("--bins", type=int, default=256)
     p.add_argument("--joints", help="comma-separated SMPL joints (default: the paper's 13)")
@@ -90,16 +104,28 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     try:
         prepare_corpus(
-            args.out, amass=args.amass, aist=args.aist, aist_splits=args.aist_splits,
-            manifests=args.bvh_manifest, bvh_dir=args.bvh_dir,
+            args.out,
+            amass=args.amass,
+            aist=args.aist,
+            aist_splits=args.aist_splits,
+            manifests=args.bvh_manifest,
+            bvh_dir=args.bvh_dir,
             val_files=[s for s in args.val_files.split(",") if s],
             test_files=[s for s in args.test_files.split(",") if s],
-            trim=not args.no_trim, keep_still=args.trim_keep_still,
-            all_phases=args.all_phases, mirror=args.mirror, fps=args.fps, bins=args.bins,
+            trim=not args.no_trim,
+            keep_still=args.trim_keep_still,
+            all_phases=args.all_phases,
+            mirror=args.mirror,
+            fps=args.fps,
+            bins=args.bins,
             joints=[j for j in (args.joints or "").split(",") if j] or None,
-            max_frames=args.max_frames, min_seconds=args.min_seconds,
-            percentile=args.percentile, strict=args.strict, progress=not args.no_progress,
-            log=lambda s: print(s, file=sys.stderr))
+            max_frames=args.max_frames,
+            min_seconds=args.min_seconds,
+            percentile=args.percentile,
+            strict=args.strict,
+            progress=not args.no_progress,
+            log=lambda s: print(s, file=sys.stderr),
+        )
     except (DataError, MotionFileError) as e:
         print(f"prepare_data: {e}", file=sys.stderr)
         return 2

@@ -35,6 +35,7 @@ uses the native scorer's sliding windows (scoring.sliding_token_bits).
 Several GPUs: `torchrun --nproc_per_node N scripts/train.py ... --device cuda` runs
 DistributedDataParallel, one sampler per rank, rank 0 validating and writing.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,38 +49,80 @@ from dancelm_tools.training import train
 
 
 def parse_args(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog="\n".join(__doc__.splitlines()[1:]))
+    p = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="\n".join(__doc__.splitlines()[1:]),
+    )
     p.add_argument("--corpus", required=True)
     p.add_argument("--out", required=True, help="run folder (log, checkpoint, plot)")
-    p.add_argument("--config", choices=sorted(CONFIGS) + sorted(FRAME_CONFIGS), default="tiny",
-                   help="flat GPT sizes (tiny, demo, paper) or frame-level model sizes "
-                        "(frame-tiny, frame-demo, frame-paper)")
+    p.add_argument(
+        "--config",
+        choices=sorted(CONFIGS) + sorted(FRAME_CONFIGS),
+        default="tiny",
+        help="flat GPT sizes (tiny, demo, paper) or frame-level model sizes "
+        "(frame-tiny, frame-demo, frame-paper)",
+    )
     p.add_argument("--steps", type=int, default=0, help="total steps (0: set by --max-minutes)")
     p.add_argument("--max-minutes", type=float, default=0.0)
-    p.add_argument("--stop-after", type=int, default=0,
-                   help="stop (with a checkpoint) after this step, as if interrupted")
+    p.add_argument(
+        "--stop-after",
+        type=int,
+        default=0,
+        help="stop (with a checkpoint) after this step, as if interrupted",
+    )
     p.add_argument("--batch", type=int, default=8)
     p.add_argument("--block-size", type=int, default=0, help="override the config's window")
-    p.add_argument("--block-frames", type=int, default=None,
-                   help="frame model: override the config's window in frames")
-    p.add_argument("--mixtures", type=int, default=None,
-                   help="frame model: logistic components per channel (0: softmax only)")
-    p.add_argument("--softmax", choices=["on", "off"], default=None,
-                   help="frame model: free logits over the bins (with mixtures: added to them)")
-    p.add_argument("--linear-frames", type=int, default=None,
-                   help="frame model: previous frames in the linear location path (0: none)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a field of the model config (e.g. dec_layer=1, n_embd=192)")
-    p.add_argument("--no-linear-init", action="store_true",
-                   help="frame model: start the location path at the previous value instead "
-                        "of a ridge fit on the train split")
-    p.add_argument("--linear-lr-scale", type=float, default=0.01,
-                   help="frame model: learning-rate factor of the linear location path")
-    p.add_argument("--canonical-fraction", type=float, default=0.5,
-                   help="frame model: share of training windows in canonical channel order "
-                        "(the others put a random subset of joints first)")
+    p.add_argument(
+        "--block-frames",
+        type=int,
+        default=None,
+        help="frame model: override the config's window in frames",
+    )
+    p.add_argument(
+        "--mixtures",
+        type=int,
+        default=None,
+        help="frame model: logistic components per channel (0: softmax only)",
+    )
+    p.add_argument(
+        "--softmax",
+        choices=["on", "off"],
+        default=None,
+        help="frame model: free logits over the bins (with mixtures: added to them)",
+    )
+    p.add_argument(
+        "--linear-frames",
+        type=int,
+        default=None,
+        help="frame model: previous frames in the linear location path (0: none)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a field of the model config (e.g. dec_layer=1, n_embd=192)",
+    )
+    p.add_argument(
+        "--no-linear-init",
+        action="store_true",
+        help="frame model: start the location path at the previous value instead "
+        "of a ridge fit on the train split",
+    )
+    p.add_argument(
+        "--linear-lr-scale",
+        type=float,
+        default=0.01,
+        help="frame model: learning-rate factor of the linear location path",
+    )
+    p.add_argument(
+        "--canonical-fraction",
+        type=float,
+        default=0.5,
+        help="frame model: share of training windows in canonical channel order "
+        "(the others put a random subset of joints first)",
+    )
     p.add_argument("--lr", type=float, default=6e-4)
     p.add_argument("--min-lr-fraction", type=float, default=0.1)
     p.add_argument("--warmup-fraction", type=float, default=0.05)
@@ -90,39 +133,66 @@ def parse_args(argv=None):
     p.add_argument("--pretrain-fraction", type=float, default=0.5)
     p.add_argument("--cond-dropout", type=float, default=0.25)
     p.add_argument("--finetune-source", default=None)
-    p.add_argument("--finetune-balance", choices=["genre", "dancer"], default=None,
-                   help="finetune windows shared equally among the values of this group")
-    p.add_argument("--init-from", metavar="FILE",
-                   help="start from the weights of a checkpoint.pt or model file of the same "
-                        "configuration (no linear fit)")
-    p.add_argument("--pretrain-conditions", action="store_true",
-                   help="pretrain with each clip's conditioning tokens too (with the same "
-                        "dropout), so that values seen only in pretraining (e.g. the genre "
-                        "'walk' of non-dance takes) still steer after finetuning")
-    p.add_argument("--finetune-category", default=None,
-                   help="finetune on the train clips of this category only (e.g. dance)")
+    p.add_argument(
+        "--finetune-balance",
+        choices=["genre", "dancer"],
+        default=None,
+        help="finetune windows shared equally among the values of this group",
+    )
+    p.add_argument(
+        "--init-from",
+        metavar="FILE",
+        help="start from the weights of a checkpoint.pt or model file of the same "
+        "configuration (no linear fit)",
+    )
+    p.add_argument(
+        "--pretrain-conditions",
+        action="store_true",
+        help="pretrain with each clip's conditioning tokens too (with the same "
+        "dropout), so that values seen only in pretraining (e.g. the genre "
+        "'walk' of non-dance takes) still steer after finetuning",
+    )
+    p.add_argument(
+        "--finetune-category",
+        default=None,
+        help="finetune on the train clips of this category only (e.g. dance)",
+    )
     p.add_argument("--val-every", type=int, default=200)
     p.add_argument("--val-frames", type=int, default=0, help="validation frames (0: all)")
     p.add_argument("--log-every", type=int, default=10)
     p.add_argument("--ckpt-every", type=int, default=200)
     p.add_argument("--resume", action="store_true")
     p.add_argument("--export", help="model file to write at the end (.safetensors)")
-    p.add_argument("--export-dtype", choices=["float32", "float16"], default="float32",
-                   help="storage of the exported weights (float16 halves the file)")
-    p.add_argument("--conditioning-labels", metavar="FILE",
-                   help="display names of the conditioning values to store in the exported file "
-                        "(JSON; e.g. scripts/data/cmu_conditioning_labels.json)")
-    p.add_argument("--no-final-eval", action="store_true",
-                   help="skip the final sliding-window validation")
-    p.add_argument("--final-unconditioned", action="store_true",
-                   help="also validate with all conditions none at the end")
+    p.add_argument(
+        "--export-dtype",
+        choices=["float32", "float16"],
+        default="float32",
+        help="storage of the exported weights (float16 halves the file)",
+    )
+    p.add_argument(
+        "--conditioning-labels",
+        metavar="FILE",
+        help="display names of the conditioning values to store in the exported file "
+        "(JSON; e.g. scripts/data/cmu_conditioning_labels.json)",
+    )
+    p.add_argument(
+        "--no-final-eval", action="store_true", help="skip the final sliding-window validation"
+    )
+    p.add_argument(
+        "--final-unconditioned",
+        action="store_true",
+        help="also validate with all conditions none at the end",
+    )
     p.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     p.add_argument("--threads", type=int, default=0, help="CPU threads (0: all cores)")
     p.add_argument("--compile", action="store_true", help="torch.compile the model")
     p.add_argument("--bf16", action="store_true", help="bfloat16 autocast")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--plain-init", action="store_true",
-                   help="GPT-2 initialisation only (no frame layout in the position embeddings)")
+    p.add_argument(
+        "--plain-init",
+        action="store_true",
+        help="GPT-2 initialisation only (no frame layout in the position embeddings)",
+    )
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     args.val_frames = args.val_frames or None

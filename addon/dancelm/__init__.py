@@ -42,8 +42,19 @@ from .core import (  # noqa: E402,F401
     variation_files,
 )
 
-_modules = (native_loader, mapping, rig_presets, params, rotations, timeline, controls,
-            body_parts, condition_words, text_wrap, variation_files)
+_modules = (
+    native_loader,
+    mapping,
+    rig_presets,
+    params,
+    rotations,
+    timeline,
+    controls,
+    body_parts,
+    condition_words,
+    text_wrap,
+    variation_files,
+)
 
 if bpy is not None:
     from . import (  # noqa: E402,F401
@@ -66,11 +77,31 @@ if bpy is not None:
         variations,
     )
 
-    _modules += (action_compat, models, mapping_store, rig_io, text_fit, armature_target,
-                 param_props, progress, scene_range, variations, job, preferences, operators,
-                 mapping_panel, panel, smpl_rig, preview)
-    _classes = ((preferences.DANCELM_AP_preferences,) + operators.classes + panel.classes +
-                mapping_panel.classes)
+    _modules += (
+        action_compat,
+        models,
+        mapping_store,
+        rig_io,
+        text_fit,
+        armature_target,
+        param_props,
+        progress,
+        scene_range,
+        variations,
+        job,
+        preferences,
+        operators,
+        mapping_panel,
+        panel,
+        smpl_rig,
+        preview,
+    )
+    _classes = (
+        (preferences.DANCELM_AP_preferences,)
+        + operators.classes
+        + panel.classes
+        + mapping_panel.classes
+    )
 
 
 def register():

@@ -5,6 +5,7 @@ slotted actions (``action.slots``, ``action.layers[].strips[].channelbag(slot)``
 removed ``action.fcurves``. Every other module reaches F-curves through ``action_fcurves``
 and assigns actions through ``assign_action``, so the rest of the add-on is version-free.
 """
+
 from __future__ import annotations
 
 import bpy

@@ -5,6 +5,7 @@ Scene settings (panel.DANCELM_PG_settings): `armature` (the pinned one) and `pin
 Picking an armature in the panel's field pins it; pinning with the pin button pins the one
 shown.
 """
+
 from __future__ import annotations
 
 

@@ -10,6 +10,7 @@ apply (main thread): resamples the results onto scene frames and writes each var
     does the armature get the rig settings its mapping needs (a generated Rigify rig's
     limbs to FK); a failure on the way puts everything back.
 """
+
 from __future__ import annotations
 
 import json
@@ -55,7 +56,9 @@ def leaf_joints(kept) -> list:
 
 
 class GenerationJob:
-    def __init__(self, scene, settings: Settings, preference_model: str = "", preference_threads: int = 0):
+    def __init__(
+        self, scene, settings: Settings, preference_model: str = "", preference_threads: int = 0
+    ):
         self.settings = s = settings
         self.scene = scene
         self.warnings: list = []
@@ -86,11 +89,15 @@ class GenerationJob:
             if group not in vocab and not value:  # a group this model lacks, not asked for
                 continue
             if group not in vocab:
-                raise JobError(f"unknown conditioning group '{group}' (the model has {', '.join(vocab)})")
+                raise JobError(
+                    f"unknown conditioning group '{group}' (the model has {', '.join(vocab)})"
+                )
             value = value or "none"
             if value not in vocab[group]:
-                raise JobError(f"unknown {group} '{value}' for model {os.path.basename(self.model_path)} "
-                               f"(known: {', '.join(vocab[group])})")
+                raise JobError(
+                    f"unknown {group} '{value}' for model {os.path.basename(self.model_path)} "
+                    f"(known: {', '.join(vocab[group])})"
+                )
             self.conditions[group] = value
 
         scene_fps = scene.render.fps / scene.render.fps_base
@@ -107,24 +114,30 @@ class GenerationJob:
             raise JobError(str(e)) from None
         if self.mapping.count == 0:
             example = ", ".join(f"'{j}'" for j in mapping.SMPL_JOINTS[:3])
-            raise JobError(f"armature '{obj.name}' has no bones that a rig preset maps to SMPL "
-                           f"(presets: {', '.join(mapping.PRESETS)}; expected bones such as "
-                           f"{example})")
+            raise JobError(
+                f"armature '{obj.name}' has no bones that a rig preset maps to SMPL "
+                f"(presets: {', '.join(mapping.PRESETS)}; expected bones such as "
+                f"{example})"
+            )
         try:
             self.rig = RigIO(obj, self.mapping)
         except (RigError, ValueError) as e:
             raise JobError(str(e)) from None
         missing_kept = [j for j in tok.joints if j not in self.mapping.bones]
         if missing_kept:
-            self.warnings.append(f"armature '{obj.name}' lacks bones for {', '.join(missing_kept)}; "
-                                 "they are generated but not written")
+            self.warnings.append(
+                f"armature '{obj.name}' lacks bones for {', '.join(missing_kept)}; "
+                "they are generated but not written"
+            )
 
         controllable = ["root"] + list(tok.joints)
         self.controlled = []
         for joint in s.controlled:
             if joint not in controllable:
-                raise JobError(f"controlled joint '{joint}' is not one the model generates "
-                               f"(controllable: {', '.join(controllable)})")
+                raise JobError(
+                    f"controlled joint '{joint}' is not one the model generates "
+                    f"(controllable: {', '.join(controllable)})"
+                )
             if joint != "root" and joint not in self.mapping.bones:
                 raise JobError(f"controlled joint '{joint}' has no bone on armature '{obj.name}'")
             if joint not in self.controlled:
@@ -133,8 +146,10 @@ class GenerationJob:
         ad = obj.animation_data
         self.source_action = ad.action if ad is not None else None
         if self.source_action is None:
-            raise JobError(f"armature '{obj.name}' has no action: key the prompt (and any controlled "
-                           "joints) first")
+            raise JobError(
+                f"armature '{obj.name}' has no action: key the prompt (and any controlled "
+                "joints) first"
+            )
         keyed = self.rig.keyed_bones(self.source_action)
         last_frame = self.timeline.prompt_end + self.timeline.frames
         for joint in self.controlled:
@@ -142,11 +157,15 @@ class GenerationJob:
             if joint == "root":
                 continue
             if bone not in keyed:
-                raise JobError(f"controlled joint '{joint}': bone '{bone}' has no rotation keys in "
-                               f"action '{self.source_action.name}'")
+                raise JobError(
+                    f"controlled joint '{joint}': bone '{bone}' has no rotation keys in "
+                    f"action '{self.source_action.name}'"
+                )
             if keyed[bone] < last_frame:
-                self.warnings.append(f"controlled joint '{joint}': keys end at frame {keyed[bone]:g}, "
-                                     f"it holds that pose up to frame {last_frame}")
+                self.warnings.append(
+                    f"controlled joint '{joint}': keys end at frame {keyed[bone]:g}, "
+                    f"it holds that pose up to frame {last_frame}"
+                )
 
         if s.bvh_out:
             folder = os.path.dirname(os.path.abspath(bpy.path.abspath(s.bvh_out)))
@@ -176,17 +195,31 @@ class GenerationJob:
         values = np.asarray(tok.channel_values(control))[prompt_frames:]
         found = controls.clamped_fractions(values, spec["channels"], self.controlled)
         name = os.path.basename(self.model_path)
-        return [controls.clamp_warning(joint, found[joint], name) for joint in self.controlled if joint in found]
+        return [
+            controls.clamp_warning(joint, found[joint], name)
+            for joint in self.controlled
+            if joint in found
+        ]
 
     # --- the native sampler ------------------------------------------------------------
     def run(self, progress=None, cancel=None) -> None:
         s = self.settings
         t0 = time.perf_counter()
         self.results = self.model.generate(
-            frames=self.timeline.model_frames, conditions=self.conditions, prompt=self.prompt,
-            control=self.control, control_joints=self.controlled, seed=s.seed,
-            variations=s.variations, temperature=s.temperature, top_k=s.top_k, top_p=s.top_p,
-            progress=progress, cancel=cancel, threads=self.threads)
+            frames=self.timeline.model_frames,
+            conditions=self.conditions,
+            prompt=self.prompt,
+            control=self.control,
+            control_joints=self.controlled,
+            seed=s.seed,
+            variations=s.variations,
+            temperature=s.temperature,
+            top_k=s.top_k,
+            top_p=s.top_p,
+            progress=progress,
+            cancel=cancel,
+            threads=self.threads,
+        )
         self.seconds = time.perf_counter() - t0
 
     # --- writing back ------------------------------------------------------------------
@@ -195,7 +228,9 @@ class GenerationJob:
         dropped leaf joints (feet, head, hands) kept from the rig's own keys."""
         dn = native()
         tl = self.timeline
-        joined = dn.concatenate([self.prompt.slice(tl.prompt_frames - 1, tl.prompt_frames), generated])
+        joined = dn.concatenate(
+            [self.prompt.slice(tl.prompt_frames - 1, tl.prompt_frames), generated]
+        )
         joined = dn.Clip(tl.model_fps, joined.trans, joined.rotations).resample(tl.scene_fps)
         if joined.frames < tl.frames + 1:
             raise RuntimeError(f"resampling gave {joined.frames} frames, expected {tl.frames + 1}")
@@ -205,16 +240,27 @@ class GenerationJob:
         leaves = leaf_joints(kept)
         rotations[:, leaves] = np.asarray(self.keep.rotations)[:, leaves]
         rotations, trans = controls.keep_as_keyed(
-            rotations, out.trans, self.keep.rotations, self.keep.trans, self.controlled, kept,
-            list(dn.smpl_joint_names()), list(dn.smpl_parents()))
+            rotations,
+            out.trans,
+            self.keep.rotations,
+            self.keep.trans,
+            self.controlled,
+            kept,
+            list(dn.smpl_joint_names()),
+            list(dn.smpl_parents()),
+        )
         return dn.Clip(tl.scene_fps, trans, rotations)
 
     def bones_kept_as_keyed(self) -> list:
         """Bones whose rotation keys are copied from the source action (the controlled
         joints' bones and chains, and those of the dropped joints folded into them)."""
         dn = native()
-        joints = controls.joints_kept_as_keyed(self.controlled, set(self.model.tokenizer.joints),
-                                               list(dn.smpl_joint_names()), list(dn.smpl_parents()))
+        joints = controls.joints_kept_as_keyed(
+            self.controlled,
+            set(self.model.tokenizer.joints),
+            list(dn.smpl_joint_names()),
+            list(dn.smpl_parents()),
+        )
         bones = []
         for joint in joints:
             if joint in self.mapping.bones:
@@ -248,14 +294,22 @@ class GenerationJob:
                 actions.append(action)
                 action.name = self.action_name(k)
                 action.use_fake_user = True
-                self.rig.write_clip(action, clip, tl.output_frames(), tl.prompt_end,
-                                    keyed_from=self.source_action, keyed_bones=self.bones_kept_as_keyed(),
-                                    keyed_location=controls.ROOT in self.controlled)
+                self.rig.write_clip(
+                    action,
+                    clip,
+                    tl.output_frames(),
+                    tl.prompt_end,
+                    keyed_from=self.source_action,
+                    keyed_bones=self.bones_kept_as_keyed(),
+                    keyed_location=controls.ROOT in self.controlled,
+                )
                 # An ID property keeps the source action alive (it loses its user below) without
                 # touching the source action itself.
                 action["dancelm_source_action"] = self.source_action
                 action["dancelm"] = {
-                    "seed": self.settings.seed, "variation": k + 1, "seconds": round(self.seconds, 3),
+                    "seed": self.settings.seed,
+                    "variation": k + 1,
+                    "seconds": round(self.seconds, 3),
                     "model": os.path.basename(self.model_path),
                     "prompt": [tl.prompt_start, tl.prompt_end],
                     "generated": [tl.prompt_end + 1, tl.prompt_end + tl.frames],
@@ -263,7 +317,9 @@ class GenerationJob:
                     "rig": self.mapping.summary(),
                     **{g: v for g, v in self.conditions.items()},
                 }
-            self.warnings += mapping_store.apply_rig_settings(self.obj, self.mapping)  # e.g. Rigify limbs to FK
+            self.warnings += mapping_store.apply_rig_settings(
+                self.obj, self.mapping
+            )  # e.g. Rigify limbs to FK
             assign_action(self.obj, actions[0])
         except BaseException:
             self._undo_apply(actions, settings_before)

@@ -8,6 +8,7 @@ map, editable once kept) and the tools: preset, keep/forget, save/load, root opt
 Until the animator keeps a mapping ("Keep on armature"), the auto-detected one is shown and
 used; once kept, the per-joint fields are what the add-on uses (mapping_store).
 """
+
 from __future__ import annotations
 
 import bpy
@@ -27,30 +28,51 @@ def _preset_items(self, context):
 
 class DANCELM_PG_joint_entry(bpy.types.PropertyGroup):
     joint: bpy.props.StringProperty(name="SMPL joint")
-    bone: bpy.props.StringProperty(name="Bone", description="Bone driven by this SMPL joint ('' : not on this rig)")
+    bone: bpy.props.StringProperty(
+        name="Bone", description="Bone driven by this SMPL joint ('' : not on this rig)"
+    )
     position: bpy.props.StringProperty(
-        name="Place", description="Bone whose head marks the joint's place, when the keyed bone is a control "
-                                  "that sits elsewhere ('' : the bone itself)")
+        name="Place",
+        description="Bone whose head marks the joint's place, when the keyed bone is a control "
+        "that sits elsewhere ('' : the bone itself)",
+    )
     chain: bpy.props.StringProperty(
-        name="Chain", description="Further bones (comma-separated, down the hierarchy) sharing this joint's rotation")
+        name="Chain",
+        description="Further bones (comma-separated, down the hierarchy) sharing this joint's rotation",
+    )
     chain_mode: bpy.props.EnumProperty(
-        name="Chain mode", items=[("twist", "Twist", "Swing on the first bone, twist spread along the chain"),
-                                  ("bend", "Bend", "The whole rotation spread along the chain")])
+        name="Chain mode",
+        items=[
+            ("twist", "Twist", "Swing on the first bone, twist spread along the chain"),
+            ("bend", "Bend", "The whole rotation spread along the chain"),
+        ],
+    )
 
 
 class DANCELM_PG_rig_map(bpy.types.PropertyGroup):
-    use_stored: bpy.props.BoolProperty(name="Use kept mapping", default=False,
-                                       description="Use the mapping kept on this armature instead of auto-detection")
+    use_stored: bpy.props.BoolProperty(
+        name="Use kept mapping",
+        default=False,
+        description="Use the mapping kept on this armature instead of auto-detection",
+    )
     preset: bpy.props.StringProperty(name="Preset")
     entries: bpy.props.CollectionProperty(type=DANCELM_PG_joint_entry)
-    in_place: bpy.props.BoolProperty(name="In place", default=False,
-                                     description="Keep the root at its place horizontally; only its height moves")
-    scale_root: bpy.props.BoolProperty(name="Scale root by leg length", default=True,
-                                       description="Scale root motion by the rig's leg length relative to SMPL's")
+    in_place: bpy.props.BoolProperty(
+        name="In place",
+        default=False,
+        description="Keep the root at its place horizontally; only its height moves",
+    )
+    scale_root: bpy.props.BoolProperty(
+        name="Scale root by leg length",
+        default=True,
+        description="Scale root motion by the rig's leg length relative to SMPL's",
+    )
     settings_json: bpy.props.StringProperty(name="Rig settings", default="{}")
     root_motion: bpy.props.StringProperty(
-        name="Root motion bone", default="",
-        description="Bone keyed with the root translation ('': the top bone of the pelvis's hierarchy)")
+        name="Root motion bone",
+        default="",
+        description="Bone keyed with the root translation ('': the top bone of the pelvis's hierarchy)",
+    )
     preset_choice: bpy.props.EnumProperty(name="Preset", items=_preset_items)
     show_all: bpy.props.BoolProperty(name="Show chains and places", default=False)
 
@@ -61,22 +83,29 @@ def target_armature(context):
 
 
 class _ArmatureOperator:
-    armature: bpy.props.StringProperty(name="Armature", description="Armature object (default: the panel's)")
+    armature: bpy.props.StringProperty(
+        name="Armature", description="Armature object (default: the panel's)"
+    )
 
     def target(self, context):
         obj = bpy.data.objects.get(self.armature) if self.armature else target_armature(context)
         if obj is None or obj.type != "ARMATURE":
-            self.report({"ERROR"}, f"no armature{' named ' + repr(self.armature) if self.armature else ''}")
+            self.report(
+                {"ERROR"}, f"no armature{' named ' + repr(self.armature) if self.armature else ''}"
+            )
             return None
         return obj
 
 
 class DANCELM_OT_rig_map_keep(_ArmatureOperator, bpy.types.Operator):
     """Keep a mapping on the armature (from a preset or auto-detection) so it can be edited per joint"""
+
     bl_idname = "dancelm.rig_map_keep"
     bl_label = "Keep on armature"
     bl_options = {"REGISTER", "UNDO"}
-    preset: bpy.props.StringProperty(name="Preset", default="", description="Preset name; empty: the panel's choice")
+    preset: bpy.props.StringProperty(
+        name="Preset", default="", description="Preset name; empty: the panel's choice"
+    )
 
     def execute(self, context):
         obj = self.target(context)
@@ -97,6 +126,7 @@ class DANCELM_OT_rig_map_keep(_ArmatureOperator, bpy.types.Operator):
 
 class DANCELM_OT_rig_map_forget(_ArmatureOperator, bpy.types.Operator):
     """Stop using the kept mapping: auto-detect again"""
+
     bl_idname = "dancelm.rig_map_forget"
     bl_label = "Auto-detect again"
     bl_options = {"REGISTER", "UNDO"}
@@ -111,6 +141,7 @@ class DANCELM_OT_rig_map_forget(_ArmatureOperator, bpy.types.Operator):
 
 class DANCELM_OT_rig_map_save(_ArmatureOperator, bpy.types.Operator, ExportHelper):
     """Save the armature's rig mapping as a JSON file"""
+
     bl_idname = "dancelm.rig_map_save"
     bl_label = "Save mapping"
     filename_ext = ".json"
@@ -131,6 +162,7 @@ class DANCELM_OT_rig_map_save(_ArmatureOperator, bpy.types.Operator, ExportHelpe
 
 class DANCELM_OT_rig_map_load(_ArmatureOperator, bpy.types.Operator, ImportHelper):
     """Load a rig mapping from a JSON file and keep it on the armature"""
+
     bl_idname = "dancelm.rig_map_load"
     bl_label = "Load mapping"
     bl_options = {"REGISTER", "UNDO"}
@@ -152,10 +184,10 @@ class DANCELM_OT_rig_map_load(_ArmatureOperator, bpy.types.Operator, ImportHelpe
 
 
 def short_joint(joint: str) -> str:
-    """"L shoulder" for left_shoulder: short enough for the joint map's rows."""
+    """ "L shoulder" for left_shoulder: short enough for the joint map's rows."""
     for side, short in (("left_", "L "), ("right_", "R ")):
         if joint.startswith(side):
-            return short + joint[len(side):]
+            return short + joint[len(side) :]
     return joint
 
 
@@ -185,10 +217,16 @@ def draw_mapping(layout, context, obj, settings) -> None:
     if m is not None:
         text_fit.wrapped_label(layout, context, m.summary())
         for note in m.notes:
-            text_fit.wrapped_label(layout, context, note, icon="ERROR" if note.startswith("picked") else "INFO")
+            text_fit.wrapped_label(
+                layout, context, note, icon="ERROR" if note.startswith("picked") else "INFO"
+            )
         if m.root_motion:
-            text_fit.wrapped_label(layout, context, f"Root motion on {m.root_motion}", icon="CON_LOCLIKE")
-    layout.prop(settings, "show_mapping", icon="TRIA_DOWN" if settings.show_mapping else "TRIA_RIGHT")
+            text_fit.wrapped_label(
+                layout, context, f"Root motion on {m.root_motion}", icon="CON_LOCLIKE"
+            )
+    layout.prop(
+        settings, "show_mapping", icon="TRIA_DOWN" if settings.show_mapping else "TRIA_RIGHT"
+    )
     if not settings.show_mapping:
         return
     col = layout.column(align=True)
@@ -198,16 +236,24 @@ def draw_mapping(layout, context, obj, settings) -> None:
         text_fit.wrapped_label(col, context, f"Root motion on: {s.root_motion or '(the top bone)'}")
         col.prop_search(s, "root_motion", obj.data, "bones", text="")
         for e in s.entries:
-            text_fit.wrapped_label(col, context, f"{short_joint(e.joint)}: {e.bone or '(not mapped)'}")
+            text_fit.wrapped_label(
+                col, context, f"{short_joint(e.joint)}: {e.bone or '(not mapped)'}"
+            )
             col.prop_search(e, "bone", obj.data, "bones", text="")
             if s.show_all:
-                text_fit.wrapped_label(col, context, f"place: {e.position or '(the bone)'}; chain: "
-                                                     f"{e.chain or '(none)'} ({e.chain_mode})")
+                text_fit.wrapped_label(
+                    col,
+                    context,
+                    f"place: {e.position or '(the bone)'}; chain: "
+                    f"{e.chain or '(none)'} ({e.chain_mode})",
+                )
                 col.prop_search(e, "position", obj.data, "bones", text="", icon="PIVOT_CURSOR")
                 col.prop(e, "chain", text="", icon="LINKED")
                 col.prop(e, "chain_mode", text="")
     elif m is not None:
-        text_fit.wrapped_label(col, context, "Auto-detected: 'Keep on armature' below to edit", icon="INFO")
+        text_fit.wrapped_label(
+            col, context, "Auto-detected: 'Keep on armature' below to edit", icon="INFO"
+        )
         for joint in SMPL_JOINTS:
             chain = m.chains.get(joint, [])
             bone = m.bones.get(joint, "(missing)") + (" + " + ", ".join(chain) if chain else "")
@@ -216,6 +262,7 @@ def draw_mapping(layout, context, obj, settings) -> None:
 
 class DANCELM_PT_rig_mapping(bpy.types.Panel):
     """Tools for the armature's mapping (the mapping itself is shown in the main panel)."""
+
     bl_label = "Rig mapping"
     bl_idname = "DANCELM_PT_rig_mapping"
     bl_space_type = "VIEW_3D"
@@ -246,8 +293,15 @@ class DANCELM_PT_rig_mapping(bpy.types.Panel):
         row.operator("dancelm.rig_map_load", text="Load", icon="IMPORT").armature = obj.name
 
 
-classes = (DANCELM_PG_joint_entry, DANCELM_PG_rig_map, DANCELM_OT_rig_map_keep, DANCELM_OT_rig_map_forget,
-           DANCELM_OT_rig_map_save, DANCELM_OT_rig_map_load, DANCELM_PT_rig_mapping)
+classes = (
+    DANCELM_PG_joint_entry,
+    DANCELM_PG_rig_map,
+    DANCELM_OT_rig_map_keep,
+    DANCELM_OT_rig_map_forget,
+    DANCELM_OT_rig_map_save,
+    DANCELM_OT_rig_map_load,
+    DANCELM_PT_rig_mapping,
+)
 
 
 def register_properties():

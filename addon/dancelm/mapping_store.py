@@ -6,6 +6,7 @@ Which mapping a rig gets (mapping_for_object): the one stored on the armature wh
 animator has kept one (Object.dancelm_rig_map, edited in the sidebar), else the named
 preset, else auto-detection (mapping.detect).
 """
+
 from __future__ import annotations
 
 import json
@@ -65,9 +66,17 @@ def stored_dict(s) -> dict:
         extra = json.loads(s.settings_json) if s.settings_json else {}
     except json.JSONDecodeError:
         extra = {}
-    return {"format": FORMAT, "version": VERSION, "preset": s.preset, "in_place": s.in_place,
-            "scale_root": s.scale_root, "joints": joints, "settings": extra.get("settings", {}),
-            "follows": extra.get("follows", {}), "root_motion": s.root_motion}
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "preset": s.preset,
+        "in_place": s.in_place,
+        "scale_root": s.scale_root,
+        "joints": joints,
+        "settings": extra.get("settings", {}),
+        "follows": extra.get("follows", {}),
+        "root_motion": s.root_motion,
+    }
 
 
 # --- hooks used by rig_io.RigIO and job.GenerationJob ----------------------------------------
@@ -75,9 +84,14 @@ def retarget_options(mapping, names, obj) -> dict:
     """Keyword options of the native Retarget for this mapping on a rig whose joints are
     `names` (RigIO's order): position bones, chains, rest bone directions, root options."""
     bones = obj.data.bones
-    directions = np.array([tuple(bones[n].tail_local - bones[n].head_local) for n in names], dtype=np.float64)
-    options = {"rest_directions": directions, "scale_root_by_legs": bool(getattr(mapping, "scale_root", True)),
-               "in_place": bool(getattr(mapping, "in_place", False))}
+    directions = np.array(
+        [tuple(bones[n].tail_local - bones[n].head_local) for n in names], dtype=np.float64
+    )
+    options = {
+        "rest_directions": directions,
+        "scale_root_by_legs": bool(getattr(mapping, "scale_root", True)),
+        "in_place": bool(getattr(mapping, "in_place", False)),
+    }
     if getattr(mapping, "positions", None):
         options["position_joints"] = [mapping.positions.get(j, "") for j in SMPL_JOINTS]
     if getattr(mapping, "follows", None):
@@ -86,13 +100,18 @@ def retarget_options(mapping, names, obj) -> dict:
         options["chains"] = {j: list(c) for j, c in mapping.chains.items() if c}
         options["chain_modes"] = {j: mapping.chain_modes.get(j, "twist") for j in options["chains"]}
     if options["scale_root_by_legs"]:
-        legs = [all(j in mapping.bones for j in (f"{s}_hip", f"{s}_knee", f"{s}_ankle")) for s in ("left", "right")]
+        legs = [
+            all(j in mapping.bones for j in (f"{s}_hip", f"{s}_knee", f"{s}_ankle"))
+            for s in ("left", "right")
+        ]
         options["scale_root_by_legs"] = any(legs)  # a rig without legs keeps SMPL's translation
     return options
 
 
 def keyed_bones(mapping) -> list:
-    return mapping.keyed_bones() if hasattr(mapping, "keyed_bones") else list(mapping.bones.values())
+    return (
+        mapping.keyed_bones() if hasattr(mapping, "keyed_bones") else list(mapping.bones.values())
+    )
 
 
 def apply_rig_settings(obj, mapping) -> list:

@@ -3,13 +3,16 @@
 The model is the operator's `model_path` if given, else the add-on preference, else the
 bundled demo model (models/demo.safetensors inside the add-on).
 """
+
 from __future__ import annotations
 
 import os
 
 from .core.native_loader import native
 
-BUNDLED_MODEL = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models", "demo.safetensors")
+BUNDLED_MODEL = os.path.join(
+    os.path.dirname(os.path.abspath(__file__)), "models", "demo.safetensors"
+)
 
 _cache: dict = {}
 

@@ -12,6 +12,7 @@ The panel's button is dancelm.generate_from_panel: the same properties and stage
 jumps to its first frame (scene_range), in the same undo step; in background mode it runs
 synchronously too, so the click can be tested headless.
 """
+
 from __future__ import annotations
 
 import threading
@@ -30,25 +31,45 @@ status = progress.state
 
 class _Generate:
     """The properties and stages both operators share (see the module notes)."""
+
     shows_result = False  # the panel's button: the timeline on the continuation
 
     armature: bpy.props.StringProperty(name="Armature", description="Name of the armature object")
-    prompt_start: bpy.props.IntProperty(name="Prompt start", default=1,
-                                        description="First prompt frame (default: the scene's start)")
-    prompt_end: bpy.props.IntProperty(name="Prompt end", default=250,
-                                      description="Last prompt frame (default: the scene's end); "
-                                                  "the continuation starts on the frame after it")
+    prompt_start: bpy.props.IntProperty(
+        name="Prompt start",
+        default=1,
+        description="First prompt frame (default: the scene's start)",
+    )
+    prompt_end: bpy.props.IntProperty(
+        name="Prompt end",
+        default=250,
+        description="Last prompt frame (default: the scene's end); "
+        "the continuation starts on the frame after it",
+    )
     controlled: bpy.props.StringProperty(
-        name="Controlled joints", default="",
+        name="Controlled joints",
+        default="",
         description="Comma-separated SMPL joints (or 'root') whose keys over the generated range "
-                    "drive the generation; the others are generated")
-    model_path: bpy.props.StringProperty(name="Model", default="", subtype="FILE_PATH",
-                                         description="Model file; empty: the preference, else the bundled model")
-    threads: bpy.props.IntProperty(name="Threads", default=0, min=0, description="0: the preference")
-    bvh_out: bpy.props.StringProperty(name="BVH output", default="", subtype="FILE_PATH",
-                                      description="Also write the generated motion (SMPL space) as BVH")
-    rig_preset: bpy.props.StringProperty(name="Rig preset", default="",
-                                         description="Rig mapping preset; empty: auto-detect")
+        "drive the generation; the others are generated",
+    )
+    model_path: bpy.props.StringProperty(
+        name="Model",
+        default="",
+        subtype="FILE_PATH",
+        description="Model file; empty: the preference, else the bundled model",
+    )
+    threads: bpy.props.IntProperty(
+        name="Threads", default=0, min=0, description="0: the preference"
+    )
+    bvh_out: bpy.props.StringProperty(
+        name="BVH output",
+        default="",
+        subtype="FILE_PATH",
+        description="Also write the generated motion (SMPL space) as BVH",
+    )
+    rig_preset: bpy.props.StringProperty(
+        name="Rig preset", default="", description="Rig mapping preset; empty: auto-detect"
+    )
 
     def settings(self) -> Settings:
         props = self.properties
@@ -59,15 +80,22 @@ class _Generate:
             controlled=parse_joint_list(self.controlled),
             conditions={g: getattr(self, g) for g in CONDITION_GROUPS},
             **{p.name: getattr(self, p.name) for p in params.PARAMS},
-            model_path=self.model_path, threads=self.threads, bvh_out=self.bvh_out,
-            rig_preset=self.rig_preset)
+            model_path=self.model_path,
+            threads=self.threads,
+            bvh_out=self.bvh_out,
+            rig_preset=self.rig_preset,
+        )
 
     def prepare(self, context):
         prefs = preferences.get(context)
         try:
             native()
-            job = GenerationJob(context.scene, self.settings(),
-                                prefs.model_path if prefs else "", prefs.threads if prefs else 0)
+            job = GenerationJob(
+                context.scene,
+                self.settings(),
+                prefs.model_path if prefs else "",
+                prefs.threads if prefs else 0,
+            )
         except (JobError, NativeModuleMissing) as e:
             self.report({"ERROR"}, str(e))
             return None
@@ -79,16 +107,22 @@ class _Generate:
         try:
             actions = job.apply()
         except ReferenceError:
-            self.report({"ERROR"}, "the armature or its action was deleted while generating; nothing written")
+            self.report(
+                {"ERROR"},
+                "the armature or its action was deleted while generating; nothing written",
+            )
             return {"CANCELLED"}
         except (ValueError, RuntimeError, OSError) as e:
             self.report({"ERROR"}, f"writing the result failed: {e}")
             return {"CANCELLED"}
         self.show_result(context, job, actions)
         tl = job.timeline
-        self.report({"INFO"}, f"generated frames {tl.prompt_end + 1}-{tl.prompt_end + tl.frames} "
-                              f"({len(actions)} variation(s)) in {job.seconds:.2f} s; action "
-                              f"'{actions[0].name}'")
+        self.report(
+            {"INFO"},
+            f"generated frames {tl.prompt_end + 1}-{tl.prompt_end + tl.frames} "
+            f"({len(actions)} variation(s)) in {job.seconds:.2f} s; action "
+            f"'{actions[0].name}'",
+        )
         return {"FINISHED"}
 
     def show_result(self, context, job, actions) -> None:
@@ -100,8 +134,12 @@ class _Generate:
         if self.shows_result:
             prefs = preferences.get(context)
             tl = job.timeline
-            scene_range.show_continuation(context.scene, tl.prompt_end + 1, tl.prompt_end + tl.frames,
-                                          use_preview=prefs is not None and prefs.extend_range == "PREVIEW")
+            scene_range.show_continuation(
+                context.scene,
+                tl.prompt_end + 1,
+                tl.prompt_end + tl.frames,
+                use_preview=prefs is not None and prefs.extend_range == "PREVIEW",
+            )
 
     def execute(self, context):
         if status["running"]:  # a script's call while the UI's run samples: never two at once
@@ -189,15 +227,21 @@ class _Generate:
 # The generation parameters (core/params; soft limits, so that a script's bad value gets the
 # native module's error) and one text property per conditioning group.
 _Generate.__annotations__.update(param_props.annotations(hard_limits=False))
-_Generate.__annotations__.update({
-    g: bpy.props.StringProperty(name=g.capitalize(), default="",
-                                description=f"The {g} to condition on (a value of the model's); "
-                                            "empty: none")
-    for g in CONDITION_GROUPS})
+_Generate.__annotations__.update(
+    {
+        g: bpy.props.StringProperty(
+            name=g.capitalize(),
+            default="",
+            description=f"The {g} to condition on (a value of the model's); empty: none",
+        )
+        for g in CONDITION_GROUPS
+    }
+)
 
 
 class DANCELM_OT_generate_continuation(_Generate, bpy.types.Operator):
     """Continue the armature's dance with the DanceLM model: writes each variation as a new action"""
+
     bl_idname = "dancelm.generate_continuation"
     bl_label = "Generate continuation"
     bl_options = {"REGISTER", "UNDO"}
@@ -205,6 +249,7 @@ class DANCELM_OT_generate_continuation(_Generate, bpy.types.Operator):
 
 class DANCELM_OT_generate_from_panel(_Generate, bpy.types.Operator):
     """Continue the armature's dance (each variation a new action) and show it: range to its end, frame at its start"""
+
     bl_idname = "dancelm.generate_from_panel"
     bl_label = "Generate continuation"
     bl_options = {"REGISTER", "UNDO", "INTERNAL"}

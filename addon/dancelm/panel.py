@@ -11,6 +11,7 @@ long ones are wrapped (text_fit), and tests/blender measures each one.
 The settings live on the scene (scene.dancelm); the button passes them to the operator as
 properties, so the panel and scripts go through the same code.
 """
+
 from __future__ import annotations
 
 import bpy
@@ -75,6 +76,7 @@ def _condition_items(group):
         if key not in _items_cache:
             _items_cache[key] = words
         return _items_cache[key]
+
     return items
 
 
@@ -82,6 +84,7 @@ def _group_getter(group):
     def get(self):
         joints = body_parts.members(group, _cached_controllable())
         return bool(joints) and all(getattr(self, j) for j in joints)
+
     return get
 
 
@@ -89,49 +92,91 @@ def _group_setter(group):
     def set_(self, value):
         for j in body_parts.members(group, _cached_controllable()):
             setattr(self, j, bool(value))
+
     return set_
 
 
-ControlledJoints = type("DANCELM_PG_controlled_joints", (bpy.types.PropertyGroup,), {"__annotations__": {
-    **{j: bpy.props.BoolProperty(
-        name=j, default=False,
-        description=(f"SMPL {j}: drive the generation with this bone's keys" if j != "root" else
-                     "SMPL root: drive the whole body's path (translation and turning) with the keys "
-                     "of the root motion bone"))
-       for j in CONTROLLABLE},
-    **{f"group_{g.id}": bpy.props.BoolProperty(name=g.label, description=f"{g.description}: their keys drive "
-                                               "the generation", get=_group_getter(g), set=_group_setter(g))
-       for g in body_parts.GROUPS}}})
+ControlledJoints = type(
+    "DANCELM_PG_controlled_joints",
+    (bpy.types.PropertyGroup,),
+    {
+        "__annotations__": {
+            **{
+                j: bpy.props.BoolProperty(
+                    name=j,
+                    default=False,
+                    description=(
+                        f"SMPL {j}: drive the generation with this bone's keys"
+                        if j != "root"
+                        else "SMPL root: drive the whole body's path (translation and turning) with the keys "
+                        "of the root motion bone"
+                    ),
+                )
+                for j in CONTROLLABLE
+            },
+            **{
+                f"group_{g.id}": bpy.props.BoolProperty(
+                    name=g.label,
+                    description=f"{g.description}: their keys drive the generation",
+                    get=_group_getter(g),
+                    set=_group_setter(g),
+                )
+                for g in body_parts.GROUPS
+            },
+        }
+    },
+)
 
-GroupsShown = {f"show_{g.id}": bpy.props.BoolProperty(name=f"Show {g.label.lower()}", default=False,
-                                                      description=f"Show the joints of the {g.label.lower()}")
-               for g in body_parts.GROUPS}
+GroupsShown = {
+    f"show_{g.id}": bpy.props.BoolProperty(
+        name=f"Show {g.label.lower()}",
+        default=False,
+        description=f"Show the joints of the {g.label.lower()}",
+    )
+    for g in body_parts.GROUPS
+}
 
 
 # Conditioning values: one list per group the native tokenizer knows (dancer, genre, ...).
-ConditionLists = {g: bpy.props.EnumProperty(name=GROUP_TITLES[g], items=_condition_items(g))
-                  for g in CONDITION_GROUPS}
+ConditionLists = {
+    g: bpy.props.EnumProperty(name=GROUP_TITLES[g], items=_condition_items(g))
+    for g in CONDITION_GROUPS
+}
 
 
 class DANCELM_PG_settings(bpy.types.PropertyGroup):
     # The generation parameters come from core/params (the operator's are made from it too).
     __annotations__ = {**GroupsShown, **ConditionLists, **param_props.annotations(hard_limits=True)}
-    armature: bpy.props.PointerProperty(name="Armature", type=bpy.types.Object,
-                                        poll=lambda self, obj: obj.type == "ARMATURE",
-                                        update=armature_target.on_armature_picked,
-                                        description="The armature to generate for (picking one pins it)")
-    pin_armature: bpy.props.BoolProperty(name="Pin armature", default=False, update=armature_target.on_pin,
-                                         description="Keep this armature; unpinned, the panel follows the "
-                                                     "active armature")
-    use_scene_range: bpy.props.BoolProperty(name="Scene range as prompt", default=True,
-                                            description="The prompt is the scene's frame range")
+    armature: bpy.props.PointerProperty(
+        name="Armature",
+        type=bpy.types.Object,
+        poll=lambda self, obj: obj.type == "ARMATURE",
+        update=armature_target.on_armature_picked,
+        description="The armature to generate for (picking one pins it)",
+    )
+    pin_armature: bpy.props.BoolProperty(
+        name="Pin armature",
+        default=False,
+        update=armature_target.on_pin,
+        description="Keep this armature; unpinned, the panel follows the active armature",
+    )
+    use_scene_range: bpy.props.BoolProperty(
+        name="Scene range as prompt",
+        default=True,
+        description="The prompt is the scene's frame range",
+    )
     prompt_start: bpy.props.IntProperty(name="Start", default=1)
     prompt_end: bpy.props.IntProperty(name="End", default=120)
     controlled: bpy.props.PointerProperty(type=ControlledJoints)
-    show_mapping: bpy.props.BoolProperty(name="Show joint map", default=False,
-                                         description="Show (and, once kept, edit) the rig mapping per joint")
+    show_mapping: bpy.props.BoolProperty(
+        name="Show joint map",
+        default=False,
+        description="Show (and, once kept, edit) the rig mapping per joint",
+    )
     results: bpy.props.CollectionProperty(type=variations.DANCELM_PG_variation)
-    results_armature: bpy.props.PointerProperty(name="Armature of the last run", type=bpy.types.Object)
+    results_armature: bpy.props.PointerProperty(
+        name="Armature of the last run", type=bpy.types.Object
+    )
 
 
 def prompt_end(scene) -> int:
@@ -160,7 +205,9 @@ def draw_armature(layout, context, s, obj) -> None:
 def draw_body_parts(layout, s, model, mapping) -> None:
     layout.label(text="Control by body part")
     row = layout.row(align=True)
-    row.operator("dancelm.control_keyed_bones", text="Keyed bones")  # two halves of the row: no icons
+    row.operator(
+        "dancelm.control_keyed_bones", text="Keyed bones"
+    )  # two halves of the row: no icons
     row.operator("dancelm.control_none", text="None")
     col = layout.column(align=True)
     joints = controllable(model)
@@ -170,7 +217,13 @@ def draw_body_parts(layout, s, model, mapping) -> None:
             continue
         shown = getattr(s, f"show_{group.id}")
         row = col.row(align=True)
-        row.prop(s, f"show_{group.id}", text="", emboss=False, icon="TRIA_DOWN" if shown else "TRIA_RIGHT")
+        row.prop(
+            s,
+            f"show_{group.id}",
+            text="",
+            emboss=False,
+            icon="TRIA_DOWN" if shown else "TRIA_RIGHT",
+        )
         on = sum(bool(getattr(s.controlled, j)) for j in members)
         partly = f" ({on}/{len(members)})" if 0 < on < len(members) else ""
         row.prop(s.controlled, f"group_{group.id}", text=group.label + partly)
@@ -250,6 +303,7 @@ class _SubPanel:
 
 class DANCELM_PT_variations(_SubPanel, bpy.types.Panel):
     """The last run's variations, one click to put each on the armature."""
+
     bl_label = "Variations"
     bl_idname = "DANCELM_PT_variations"
     bl_order = 0
@@ -277,6 +331,7 @@ class DANCELM_PT_sampling(_SubPanel, bpy.types.Panel):
 
 class DANCELM_PT_model(_SubPanel, bpy.types.Panel):
     """What the loaded model is: file, size, frame rate, window, training."""
+
     bl_label = "Model"
     bl_idname = "DANCELM_PT_model"
     bl_order = 3
@@ -304,14 +359,21 @@ class DANCELM_PT_model(_SubPanel, bpy.types.Panel):
 # --- control presets -------------------------------------------------------------------
 class DANCELM_OT_control_keyed_bones(bpy.types.Operator):
     """Control exactly the joints whose bones carry keys over the generated range (after the prompt's last frame)"""
+
     bl_idname = "dancelm.control_keyed_bones"
     bl_label = "Keyed bones"
     bl_options = {"REGISTER", "UNDO"}
 
-    armature: bpy.props.StringProperty(name="Armature", description="Armature object (default: the panel's)")
+    armature: bpy.props.StringProperty(
+        name="Armature", description="Armature object (default: the panel's)"
+    )
 
     def execute(self, context):
-        obj = bpy.data.objects.get(self.armature) if self.armature else armature_target.panel_armature(context)
+        obj = (
+            bpy.data.objects.get(self.armature)
+            if self.armature
+            else armature_target.panel_armature(context)
+        )
         if obj is None or obj.type != "ARMATURE":
             self.report({"ERROR"}, "no armature to read keys from (select one)")
             return {"CANCELLED"}
@@ -329,8 +391,14 @@ class DANCELM_OT_control_keyed_bones(bpy.types.Operator):
         model, _ = current_model(context)
         after = prompt_end(context.scene)
         joints = controllable(model)
-        keyed = body_parts.keyed_joints(joints, mapping, rig.keyed_bones(action), rig.keyed_locations(action),
-                                        after, rig.root_bones)
+        keyed = body_parts.keyed_joints(
+            joints,
+            mapping,
+            rig.keyed_bones(action),
+            rig.keyed_locations(action),
+            after,
+            rig.root_bones,
+        )
         controlled = context.scene.dancelm.controlled
         for joint in joints:
             setattr(controlled, joint, joint in keyed)
@@ -343,6 +411,7 @@ class DANCELM_OT_control_keyed_bones(bpy.types.Operator):
 
 class DANCELM_OT_control_none(bpy.types.Operator):
     """Control no joint: the model generates every one"""
+
     bl_idname = "dancelm.control_none"
     bl_label = "None"
     bl_options = {"REGISTER", "UNDO"}
@@ -354,10 +423,19 @@ class DANCELM_OT_control_none(bpy.types.Operator):
         return {"FINISHED"}
 
 
-classes = (ControlledJoints, variations.DANCELM_PG_variation, DANCELM_PG_settings, DANCELM_PT_panel,
-           DANCELM_PT_variations, DANCELM_PT_sampling, DANCELM_PT_model, DANCELM_OT_control_keyed_bones,
-           DANCELM_OT_control_none, variations.DANCELM_OT_use_variation,
-           variations.DANCELM_OT_delete_other_variations)
+classes = (
+    ControlledJoints,
+    variations.DANCELM_PG_variation,
+    DANCELM_PG_settings,
+    DANCELM_PT_panel,
+    DANCELM_PT_variations,
+    DANCELM_PT_sampling,
+    DANCELM_PT_model,
+    DANCELM_OT_control_keyed_bones,
+    DANCELM_OT_control_none,
+    variations.DANCELM_OT_use_variation,
+    variations.DANCELM_OT_delete_other_variations,
+)
 
 
 def register_properties():

@@ -2,6 +2,7 @@
 settings (hard limits: the sidebar cannot leave them) and the operator (the same limits as
 soft ones: a script's value outside them reaches the native module, whose error is reported,
 instead of being clamped silently)."""
+
 from __future__ import annotations
 
 import bpy

@@ -6,6 +6,7 @@ sampler's progress callback calls update() from its thread. Blender 4.0+ draws t
 UILayout.progress; Blender 3.4 with a read-only percentage slider
 (WindowManager.dancelm_progress).
 """
+
 from __future__ import annotations
 
 import math
@@ -16,13 +17,33 @@ import bpy
 from . import text_fit
 
 # The run in progress (one at a time). `total`: model frames; `frames`: scene frames asked.
-state = {"running": False, "done": 0, "total": 0, "frames": 0, "step": 1.0, "started": 0.0,
-         "first_at": None, "last_at": None, "message": "", "cancel": None}
+state = {
+    "running": False,
+    "done": 0,
+    "total": 0,
+    "frames": 0,
+    "step": 1.0,
+    "started": 0.0,
+    "first_at": None,
+    "last_at": None,
+    "message": "",
+    "cancel": None,
+}
 
 
 def begin(total: int, frames: int, step: float, cancel=None) -> None:
-    state.update(running=True, done=0, total=max(1, int(total)), frames=int(frames), step=float(step),
-                 started=time.perf_counter(), first_at=None, last_at=None, message="", cancel=cancel)
+    state.update(
+        running=True,
+        done=0,
+        total=max(1, int(total)),
+        frames=int(frames),
+        step=float(step),
+        started=time.perf_counter(),
+        first_at=None,
+        last_at=None,
+        message="",
+        cancel=cancel,
+    )
 
 
 def update(done: int, total: int) -> None:
@@ -67,7 +88,7 @@ def time_text(seconds) -> str:
 
 
 def summary() -> str:
-    """"36/120 frames, 12 s left"."""
+    """ "36/120 frames, 12 s left"."""
     if state["message"]:
         return state["message"]
     return f"{scene_frames_done()}/{state['frames']} frames, {time_text(seconds_left())}"
@@ -103,7 +124,9 @@ def draw_status_bar(self, context) -> None:
         bar.ui_units_x = 4
         bar.prop(context.window_manager, "dancelm_progress", text="", slider=True)
         label = row.row()  # a header guesses a label's width: give it the text's
-        label.ui_units_x = (text_fit.measure(text, text_fit.ui_scale(context)) / text_fit.ui_scale(context) + 24) / 20
+        label.ui_units_x = (
+            text_fit.measure(text, text_fit.ui_scale(context)) / text_fit.ui_scale(context) + 24
+        ) / 20
         label.label(text=text)
     row.operator("dancelm.cancel_generation", text="", icon="CANCEL")
 
@@ -121,6 +144,7 @@ def redraw(context) -> None:
 
 class DANCELM_OT_cancel_generation(bpy.types.Operator):
     """Stop the running generation; nothing in the scene changes"""
+
     bl_idname = "dancelm.cancel_generation"
     bl_label = "Cancel generation"
 
@@ -140,8 +164,14 @@ classes = (DANCELM_OT_cancel_generation,)
 
 def register() -> None:
     bpy.types.WindowManager.dancelm_progress = bpy.props.FloatProperty(
-        name="Progress", subtype="PERCENTAGE", min=0.0, max=100.0, precision=0,
-        get=lambda self: 100.0 * fraction(), description="Frames generated so far")
+        name="Progress",
+        subtype="PERCENTAGE",
+        min=0.0,
+        max=100.0,
+        precision=0,
+        get=lambda self: 100.0 * fraction(),
+        description="Frames generated so far",
+    )
     bpy.types.STATUSBAR_HT_header.append(draw_status_bar)
 
 

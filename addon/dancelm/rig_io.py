@@ -12,6 +12,7 @@ is the hidden MCH-torso.parent; the keys go on its torso control). That bone's a
 take no rotation keys, so they stay at rest and its location moves the rig as the top
 bone's would.
 """
+
 from __future__ import annotations
 
 import bpy
@@ -73,8 +74,10 @@ class RigIO:
         bones = obj.data.bones
         pelvis = mapping.bones.get("pelvis")
         if pelvis is None or pelvis not in bones:
-            raise RigError(f"armature '{obj.name}' has no bone for SMPL's pelvis (rig preset "
-                           f"{mapping.preset or 'none'})")
+            raise RigError(
+                f"armature '{obj.name}' has no bone for SMPL's pelvis (rig preset "
+                f"{mapping.preset or 'none'})"
+            )
         # The rig is the tree holding the pelvis bone, parents before children.
         top = bones[pelvis]
         while top.parent is not None:
@@ -89,11 +92,15 @@ class RigIO:
         index = {n: i for i, n in enumerate(self.names)}
         for joint, bone in mapping.bones.items():
             if bone not in index:
-                raise RigError(f"armature '{obj.name}': bone '{bone}' (SMPL {joint}) is not in the "
-                               f"hierarchy under '{top.name}'")
+                raise RigError(
+                    f"armature '{obj.name}': bone '{bone}' (SMPL {joint}) is not in the "
+                    f"hierarchy under '{top.name}'"
+                )
         self.parents = [index[b.parent.name] if b.parent is not None else -1 for b in order]
         self.rest_positions = np.array([tuple(b.head_local) for b in order], dtype=np.float64)
-        rest = np.array([[tuple(r) for r in b.matrix_local.to_3x3()] for b in order], dtype=np.float64)
+        rest = np.array(
+            [[tuple(r) for r in b.matrix_local.to_3x3()] for b in order], dtype=np.float64
+        )
         # Bone rest matrices are rotations up to rounding; orthonormalise so the native check holds.
         u, _, vt = np.linalg.svd(rest)
         self.rest_orientations = u @ vt
@@ -108,11 +115,17 @@ class RigIO:
             raise RigError(f"armature '{obj.name}' is mirrored (negative scale)")
         dn = native()
         self.axis_conversion = np.asarray(dn.blender_to_smpl_axes()) @ object_rotation
-        self.retarget = dn.Retarget(self.names, self.parents, self.rest_positions,
-                                    self.rest_orientations, mapping.rig_joints(),
-                                    self.axis_conversion, self.unit_scale,
-                                    f"armature '{obj.name}'",
-                                    **mapping_store.retarget_options(mapping, self.names, obj))
+        self.retarget = dn.Retarget(
+            self.names,
+            self.parents,
+            self.rest_positions,
+            self.rest_orientations,
+            mapping.rig_joints(),
+            self.axis_conversion,
+            self.unit_scale,
+            f"armature '{obj.name}'",
+            **mapping_store.retarget_options(mapping, self.names, obj),
+        )
         self.pose_bones = [obj.pose.bones[n] for n in self.names]
         # Bones that receive rotation keys: the mapped ones and their chains (mapping_store).
         self.mapped = sorted(index[b] for b in mapping_store.keyed_bones(mapping))
@@ -123,14 +136,18 @@ class RigIO:
         if not bone:
             return 0
         if bone not in index:
-            raise RigError(f"armature '{self.obj.name}': root motion bone '{bone}' is not in the hierarchy "
-                           f"under '{self.names[0]}'")
+            raise RigError(
+                f"armature '{self.obj.name}': root motion bone '{bone}' is not in the hierarchy "
+                f"under '{self.names[0]}'"
+            )
         keyed = set(self.mapped)
         j = self.parents[index[bone]]
         while j >= 0:
             if j in keyed:
-                raise RigError(f"armature '{self.obj.name}': root motion bone '{bone}' hangs from "
-                               f"'{self.names[j]}', which takes rotation keys (its translation would turn with it)")
+                raise RigError(
+                    f"armature '{self.obj.name}': root motion bone '{bone}' hangs from "
+                    f"'{self.names[j]}', which takes rotation keys (its translation would turn with it)"
+                )
             j = self.parents[j]
         return index[bone]
 
@@ -155,8 +172,10 @@ class RigIO:
         bad = ~np.isfinite(out)
         if bad.any():
             t, i = np.argwhere(bad)[0]
-            raise RigError(f"armature '{self.obj.name}': bone '{pose_bone.name}' {attribute}[{i}] is "
-                           f"not a number at frame {frames[t]:g}")
+            raise RigError(
+                f"armature '{self.obj.name}': bone '{pose_bone.name}' {attribute}[{i}] is "
+                f"not a number at frame {frames[t]:g}"
+            )
         return out
 
     def keyed_bones(self, action) -> dict:
@@ -199,7 +218,9 @@ class RigIO:
         local = np.empty((T, J, 3, 3))
         for j, pb in enumerate(self.pose_bones):
             attribute, count = rotation_path(pb)
-            values = self._evaluate(lookup, pb, attribute, count, frames, tuple(getattr(pb, attribute)))
+            values = self._evaluate(
+                lookup, pb, attribute, count, frames, tuple(getattr(pb, attribute))
+            )
             local[:, j] = _local_matrices(pb, values)
         root = self.pose_bones[0]
         loc = self._evaluate(lookup, root, "location", 3, frames, tuple(root.location))
@@ -216,8 +237,16 @@ class RigIO:
         return self.retarget.to_smpl(fps, positions, local)
 
     # --- writing -----------------------------------------------------------------------
-    def write_clip(self, action, clip, frames, after_frame: int, keyed_from=None, keyed_bones=(),
-                   keyed_location: bool = False) -> int:
+    def write_clip(
+        self,
+        action,
+        clip,
+        frames,
+        after_frame: int,
+        keyed_from=None,
+        keyed_bones=(),
+        keyed_location: bool = False,
+    ) -> int:
         """Writes a Clip (one frame per entry of the integer scene `frames`) onto `action`:
         rotation keys on every mapped bone in its own rotation mode, location keys on the
         root motion bone (see the module notes). Keys already on those channels within the written frames are replaced;
@@ -232,7 +261,9 @@ class RigIO:
         positions, local = self.retarget.from_smpl(clip)
         frames = np.asarray(frames, dtype=np.float64)
         if positions.shape[0] != len(frames):
-            raise ValueError(f"write_clip: {positions.shape[0]} clip frames for {len(frames)} scene frames")
+            raise ValueError(
+                f"write_clip: {positions.shape[0]} clip frames for {len(frames)} scene frames"
+            )
         source = self._fcurve_lookup(keyed_from) if keyed_from is not None else None
         keyed_bones = set(keyed_bones) if source is not None else set()
         fcurves = action_fcurves(action, self.obj, ensure=True)
@@ -242,8 +273,12 @@ class RigIO:
             pb = self.pose_bones[j]
             attribute, count = rotation_path(pb)
             if pb.name in keyed_bones:
-                values = self._evaluate(source, pb, attribute, count, frames, tuple(getattr(pb, attribute)))
-                written += self._write_channels(fcurves, lookup, pb, attribute, frames, values, after_frame)
+                values = self._evaluate(
+                    source, pb, attribute, count, frames, tuple(getattr(pb, attribute))
+                )
+                written += self._write_channels(
+                    fcurves, lookup, pb, attribute, frames, values, after_frame
+                )
                 continue
             previous = self._value_at(lookup, pb, attribute, count, after_frame)
             mode = pb.rotation_mode
@@ -255,26 +290,45 @@ class RigIO:
                 values = rotations.quat_to_axis_angle(q)
             else:
                 values = matrix_to_euler(local[:, j], mode, previous)
-            written += self._write_channels(fcurves, lookup, pb, attribute, frames, values, after_frame)
+            written += self._write_channels(
+                fcurves, lookup, pb, attribute, frames, values, after_frame
+            )
         delta = positions - self.rest_positions[0]
         mover = self.pose_bones[self.motion]
         as_keyed = source is not None and keyed_location
-        location = (self._evaluate(source, mover, "location", 3, frames, tuple(mover.location)) if as_keyed
-                    else delta @ self.rest_orientations[self.motion])
-        written += self._write_channels(fcurves, lookup, mover, "location", frames, location, after_frame)
+        location = (
+            self._evaluate(source, mover, "location", 3, frames, tuple(mover.location))
+            if as_keyed
+            else delta @ self.rest_orientations[self.motion]
+        )
+        written += self._write_channels(
+            fcurves, lookup, mover, "location", frames, location, after_frame
+        )
         top = self.pose_bones[0]
-        if self.motion != 0 and any((bone_path(top.name, "location"), i) in lookup for i in range(3)):
+        if self.motion != 0 and any(
+            (bone_path(top.name, "location"), i) in lookup for i in range(3)
+        ):
             # The top bone's own location keys (read into the prompt) would add to the result.
-            location = (self._evaluate(source, top, "location", 3, frames, tuple(top.location)) if as_keyed
-                        else np.zeros_like(delta))
-            written += self._write_channels(fcurves, lookup, top, "location", frames, location, after_frame)
+            location = (
+                self._evaluate(source, top, "location", 3, frames, tuple(top.location))
+                if as_keyed
+                else np.zeros_like(delta)
+            )
+            written += self._write_channels(
+                fcurves, lookup, top, "location", frames, location, after_frame
+            )
         return written
 
     def _value_at(self, lookup, pb, attribute, count, frame):
         static = tuple(getattr(pb, attribute))
-        return np.array([lookup[(bone_path(pb.name, attribute), i)].evaluate(frame)
-                         if (bone_path(pb.name, attribute), i) in lookup else static[i]
-                         for i in range(count)])
+        return np.array(
+            [
+                lookup[(bone_path(pb.name, attribute), i)].evaluate(frame)
+                if (bone_path(pb.name, attribute), i) in lookup
+                else static[i]
+                for i in range(count)
+            ]
+        )
 
     def _write_channels(self, fcurves, lookup, pb, attribute, frames, values, after_frame) -> int:
         """Keys `values` (T, channels) at `frames` on one property of a pose bone.
@@ -303,9 +357,15 @@ class RigIO:
                 before = np.nonzero(key_frames <= after_frame + 1e-6)[0]
                 if len(before):
                     last = int(before[np.argmax(key_frames[before])])
-                    fill = np.arange(np.floor(key_frames[last] + 1e-6) + 1, after_frame + 1, dtype=np.float64)
+                    fill = np.arange(
+                        np.floor(key_frames[last] + 1e-6) + 1, after_frame + 1, dtype=np.float64
+                    )
                     kp = points[last]
-                    frozen = (float(key_frames[last]), tuple(kp.handle_left), tuple(kp.handle_right))
+                    frozen = (
+                        float(key_frames[last]),
+                        tuple(kp.handle_left),
+                        tuple(kp.handle_right),
+                    )
                     kp.handle_left_type = "FREE"
                     kp.handle_right_type = "FREE"
                 else:
@@ -321,8 +381,8 @@ class RigIO:
             points.add(len(new_frames))
             co = np.empty(2 * len(points))
             points.foreach_get("co", co)
-            co[2 * start::2] = new_frames
-            co[2 * start + 1::2] = new_values
+            co[2 * start :: 2] = new_frames
+            co[2 * start + 1 :: 2] = new_values
             points.foreach_set("co", co)
             fc.update()
             if frozen is not None:

@@ -6,6 +6,7 @@ Which range: the scene's end frame, or (preference "Extend the preview range", o
 range already in use, which is what playback follows) the preview range. A range that
 already reaches further is left as it is.
 """
+
 from __future__ import annotations
 
 

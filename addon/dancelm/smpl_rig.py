@@ -2,6 +2,7 @@
 offsets, in Blender's axes: Z up, facing -Y), standing on the ground at the origin.
 Used by the demo, the headless tests and anyone who wants a rig that maps 1:1 onto SMPL.
 """
+
 from __future__ import annotations
 
 import bpy
@@ -12,8 +13,13 @@ from .core.native_loader import native
 # Children that continue a branching joint's chain (its bone points at them).
 _PRIMARY_CHILD = {"pelvis": "spine1", "spine3": "neck"}
 # Leaf bones point along these directions (Blender axes), with these lengths (metres).
-_LEAF_TAILS = {"head": ((0, 0, 1), 0.2), "left_foot": ((0, -1, 0), 0.08), "right_foot": ((0, -1, 0), 0.08),
-               "left_hand": ((1, 0, 0), 0.08), "right_hand": ((-1, 0, 0), 0.08)}
+_LEAF_TAILS = {
+    "head": ((0, 0, 1), 0.2),
+    "left_foot": ((0, -1, 0), 0.08),
+    "right_foot": ((0, -1, 0), 0.08),
+    "left_hand": ((1, 0, 0), 0.08),
+    "right_hand": ((-1, 0, 0), 0.08),
+}
 
 
 def smpl_rest_positions_blender() -> dict:

@@ -6,15 +6,16 @@ Xvfb window at 72 dpi, View3D sidebar at its default 220 px width): a full-width
 shows at most 170 px of text unclipped, one inside a box 158, one with an icon 142.
 LABEL_MARGIN keeps 2 px spare.
 """
+
 from __future__ import annotations
 
 from .core.text_wrap import wrap
 
-UI_TEXT_POINTS = 11          # Blender's default UI font size (UI_DEFAULT_TEXT_POINTS)
-SIDEBAR_WIDTH = 220          # the View3D sidebar's default width (UI_SIDEBAR_PANEL_WIDTH)
-LABEL_MARGIN = 52            # region width minus the text a full-width label shows
-BOX_INSET = 12               # what a box takes from its labels' width
-ICON_WIDTH = 28              # what an icon takes from a label's text
+UI_TEXT_POINTS = 11  # Blender's default UI font size (UI_DEFAULT_TEXT_POINTS)
+SIDEBAR_WIDTH = 220  # the View3D sidebar's default width (UI_SIDEBAR_PANEL_WIDTH)
+LABEL_MARGIN = 52  # region width minus the text a full-width label shows
+BOX_INSET = 12  # what a box takes from its labels' width
+ICON_WIDTH = 28  # what an icon takes from a label's text
 
 
 def ui_scale(context=None) -> float:
@@ -40,7 +41,11 @@ def label_width(context, inset: float = 0.0, icon: bool = False) -> float:
     width where there is none, e.g. headless)."""
     scale = ui_scale(context)
     region = getattr(context, "region", None)
-    width = region.width if region is not None and region.type == "UI" and region.width > 1 else SIDEBAR_WIDTH * scale
+    width = (
+        region.width
+        if region is not None and region.type == "UI" and region.width > 1
+        else SIDEBAR_WIDTH * scale
+    )
     return width - (LABEL_MARGIN + inset + (ICON_WIDTH if icon else 0)) * scale
 
 

@@ -6,6 +6,7 @@ own action is never touched.
 The list lives on the scene (scene.dancelm.results, results_armature); the operator records
 it after every successful run (record()).
 """
+
 from __future__ import annotations
 
 import bpy
@@ -16,8 +17,9 @@ from .action_compat import assign_action
 class DANCELM_PG_variation(bpy.types.PropertyGroup):
     action: bpy.props.PointerProperty(name="Action", type=bpy.types.Action)
     label: bpy.props.StringProperty(name="Label", description="Short name shown in the list")
-    keep: bpy.props.BoolProperty(name="Keep", default=False,
-                                 description="Keep this variation when deleting the others")
+    keep: bpy.props.BoolProperty(
+        name="Keep", default=False, description="Keep this variation when deleting the others"
+    )
 
 
 def record(settings, obj, actions, seed: int) -> None:
@@ -51,8 +53,12 @@ def draw(layout, settings) -> None:
     for k, item in items:
         row = col.split(factor=0.7, align=True)  # a row would give "Keep" half the width
         on = item.action == active
-        op = row.operator("dancelm.use_variation", text=item.label, depress=on,
-                          icon="RADIOBUT_ON" if on else "RADIOBUT_OFF")
+        op = row.operator(
+            "dancelm.use_variation",
+            text=item.label,
+            depress=on,
+            icon="RADIOBUT_ON" if on else "RADIOBUT_OFF",
+        )
         op.index = k
         row.prop(item, "keep", text="Keep", toggle=True)
     layout.operator("dancelm.delete_other_variations", icon="TRASH")
@@ -60,6 +66,7 @@ def draw(layout, settings) -> None:
 
 class DANCELM_OT_use_variation(bpy.types.Operator):
     """Put this variation on the armature"""
+
     bl_idname = "dancelm.use_variation"
     bl_label = "Use variation"
     bl_options = {"REGISTER", "UNDO"}
@@ -69,7 +76,10 @@ class DANCELM_OT_use_variation(bpy.types.Operator):
     @classmethod
     def description(cls, context, properties):
         settings = context.scene.dancelm
-        if 0 <= properties.index < len(settings.results) and settings.results[properties.index].action:
+        if (
+            0 <= properties.index < len(settings.results)
+            and settings.results[properties.index].action
+        ):
             return f"Put action '{settings.results[properties.index].action.name}' on the armature"
         return cls.__doc__
 
@@ -89,6 +99,7 @@ class DANCELM_OT_use_variation(bpy.types.Operator):
 
 class DANCELM_OT_delete_other_variations(bpy.types.Operator):
     """Delete the variations of the last run that are neither kept nor on the armature"""
+
     bl_idname = "dancelm.delete_other_variations"
     bl_label = "Delete the others"
     bl_options = {"REGISTER", "UNDO"}
@@ -96,7 +107,9 @@ class DANCELM_OT_delete_other_variations(bpy.types.Operator):
     def execute(self, context):
         settings = context.scene.dancelm
         active = assigned_action(settings)
-        doomed = [item.action for _, item in listed(settings) if not item.keep and item.action != active]
+        doomed = [
+            item.action for _, item in listed(settings) if not item.keep and item.action != active
+        ]
         names = [a.name for a in doomed]
         for action in doomed:
             bpy.data.actions.remove(action)

@@ -7,6 +7,7 @@ time is longer than the work).
     blender --background --factory-startup --python scripts/blender/bench_blender.py -- \\
         [--frames 300] [--runs 5] [--model FILE] [--threads 0] [--controlled ...]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,28 +33,41 @@ def main(argv) -> int:
     args = p.parse_args(argv)
 
     scene_file = os.path.join(bpy.app.tempdir or "/tmp", "dancelm_bench_scene.blend")
-    demo_scene.main(["--out", scene_file, "--prompt-end", "60", "--gesture-end", str(60 + args.frames)])
+    demo_scene.main(
+        ["--out", scene_file, "--prompt-end", "60", "--gesture-end", str(60 + args.frames)]
+    )
     bpy.ops.wm.open_mainfile(filepath=scene_file)
     addon = demo_scene.addon_package()
     sampler, operator, cpu = [], [], []
     for run in range(args.runs):
         t0, c0 = time.perf_counter(), time.process_time()
-        ret = bpy.ops.dancelm.generate_continuation(armature="SMPL", frames=args.frames,
-                                                    controlled=args.controlled, seed=run,
-                                                    model_path=args.model, threads=args.threads)
+        ret = bpy.ops.dancelm.generate_continuation(
+            armature="SMPL",
+            frames=args.frames,
+            controlled=args.controlled,
+            seed=run,
+            model_path=args.model,
+            threads=args.threads,
+        )
         operator.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         assert ret == {"FINISHED"}, ret
         sampler.append(float(bpy.data.objects["SMPL"].animation_data.action["dancelm"]["seconds"]))
     model = addon.models.load(addon.models.resolve_path(args.model))
-    print(f"bench_blender.py: Blender {bpy.app.version_string}, model {os.path.basename(model.path)} "
-          f"({model.parameters / 1e6:.2f}M parameters), {args.frames} frames, {args.runs} runs, "
-          f"threads {args.threads or 'all'}")
-    print(f"bench_blender.py: sampler median {statistics.median(sampler):.2f} s "
-          f"(min {min(sampler):.2f}, max {max(sampler):.2f}); whole operator median "
-          f"{statistics.median(operator):.2f} s, its CPU time median {statistics.median(cpu):.2f} s")
+    print(
+        f"bench_blender.py: Blender {bpy.app.version_string}, model {os.path.basename(model.path)} "
+        f"({model.parameters / 1e6:.2f}M parameters), {args.frames} frames, {args.runs} runs, "
+        f"threads {args.threads or 'all'}"
+    )
+    print(
+        f"bench_blender.py: sampler median {statistics.median(sampler):.2f} s "
+        f"(min {min(sampler):.2f}, max {max(sampler):.2f}); whole operator median "
+        f"{statistics.median(operator):.2f} s, its CPU time median {statistics.median(cpu):.2f} s"
+    )
     if hasattr(os, "getloadavg"):
-        print(f"bench_blender.py: load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+        print(
+            f"bench_blender.py: load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs"
+        )
     return 0
 
 

@@ -9,6 +9,7 @@ sys.path):
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import blender_addon  # noqa: E402
 """
+
 from __future__ import annotations
 
 import importlib
@@ -50,7 +51,7 @@ def script_argv() -> list:
     --python SCRIPT -- ARGS`), else the command line's when Python with the bpy module runs
     it (`python SCRIPT ARGS`)."""
     if "--" in sys.argv:
-        return sys.argv[sys.argv.index("--") + 1:]
+        return sys.argv[sys.argv.index("--") + 1 :]
     return sys.argv[1:] if sys.argv and sys.argv[0].endswith(".py") else []
 
 

@@ -15,6 +15,7 @@ frame 1 with the rest-pose prompt, after the prompt with a take); the keys after
 prompt drive the arms of the continuation, the rest of the body is generated.
 The scene's frame range is the prompt.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -58,8 +59,10 @@ def prompt_from_take(dn, path: str, start_s: float, frames: int, fps: float):
     clip = dn.read_bvh(path).resample(float(fps))
     first = int(round(start_s * fps))
     if first < 0 or first + frames > clip.frames:
-        raise ValueError(f"{path}: {clip.frames / fps:.1f} s at {fps:g} fps, too short for {frames} frames "
-                         f"from {start_s:g} s")
+        raise ValueError(
+            f"{path}: {clip.frames / fps:.1f} s at {fps:g} fps, too short for {frames} frames "
+            f"from {start_s:g} s"
+        )
     clip = clip.slice(first, first + frames)
     trans, rotations = np.array(clip.trans), np.array(clip.rotations)
     root = [np.asarray(dn.axis_angle_to_matrix(r)) for r in rotations[:, 0]]
@@ -87,7 +90,9 @@ def main(argv) -> int:
     p.add_argument("--prompt-end", type=int, default=60)
     p.add_argument("--gesture-end", type=int, default=300)
     p.add_argument("--take", help="a BVH take whose motion is the prompt (default: the rest pose)")
-    p.add_argument("--take-start", type=float, default=4.0, help="seconds into the take (default 4)")
+    p.add_argument(
+        "--take-start", type=float, default=4.0, help="seconds into the take (default 4)"
+    )
     args = p.parse_args(argv)
     if args.take is not None and not os.path.isfile(args.take):
         print(f"demo_scene.py: error: --take: no such file '{args.take}'", file=sys.stderr)
@@ -110,8 +115,10 @@ def main(argv) -> int:
         key_prompt(addon, rig, clip)
         scene.frame_set(args.prompt_end)  # the gesture's first keys turn from the take's last pose
         gesture_from = args.prompt_end
-        prompt_text = (f"prompt 1-{args.prompt_end}: {os.path.basename(args.take)} from "
-                       f"{args.take_start:g} s, retargeted")
+        prompt_text = (
+            f"prompt 1-{args.prompt_end}: {os.path.basename(args.take)} from "
+            f"{args.take_start:g} s, retargeted"
+        )
     else:
         gesture_from = 1
         prompt_text = f"prompt 1-{args.prompt_end}: the rest pose"
@@ -133,8 +140,10 @@ def main(argv) -> int:
     bpy.ops.wm.save_as_mainfile(filepath=out + ".part.blend")
     os.replace(out + ".part.blend", out)
     print(f"demo_scene.py: {prompt_text}")
-    print(f"demo_scene.py: wrote {out} (armature 'SMPL', prompt 1-{args.prompt_end}, "
-          f"arm gesture keys {first_key}-{args.gesture_end})")
+    print(
+        f"demo_scene.py: wrote {out} (armature 'SMPL', prompt 1-{args.prompt_end}, "
+        f"arm gesture keys {first_key}-{args.gesture_end})"
+    )
     return 0
 
 

@@ -22,6 +22,7 @@ and all are renamed only once every one of them is complete, so a process killed
 leaves no half-written file under a final name. --report writes, last, a JSON summary of
 the run (the outputs, the generated range, the generation time) for scripts/batch.py.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -62,7 +63,9 @@ def grid(text: str):
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected COLUMNSxROWS, got '{text}'") from None
     if columns < 1 or rows < 1 or columns * rows > 100:
-        raise argparse.ArgumentTypeError(f"a grid of {columns}x{rows} frames: expected 1 to 100 tiles")
+        raise argparse.ArgumentTypeError(
+            f"a grid of {columns}x{rows} frames: expected 1 to 100 tiles"
+        )
     return columns, rows
 
 
@@ -71,7 +74,9 @@ def parse_args(argv):
     p.add_argument("--scene", help="a .blend to open first (when Blender did not open one)")
     p.add_argument("--armature", required=True, help="name of the armature object")
     p.add_argument("--frames", type=positive_int, required=True, help="scene frames to generate")
-    p.add_argument("--controlled", default="", help="comma-separated SMPL joints driven by their keys")
+    p.add_argument(
+        "--controlled", default="", help="comma-separated SMPL joints driven by their keys"
+    )
     p.add_argument("--genre", default="")
     p.add_argument("--dancer", default="")
     p.add_argument("--music", default="")
@@ -81,26 +86,54 @@ def parse_args(argv):
     p.add_argument("--temperature", type=float)
     p.add_argument("--top-p", type=float)
     p.add_argument("--top-k", type=int)
-    p.add_argument("--prompt-start", type=int, help="first prompt frame (default: the scene's start)")
+    p.add_argument(
+        "--prompt-start", type=int, help="first prompt frame (default: the scene's start)"
+    )
     p.add_argument("--prompt-end", type=int, help="last prompt frame (default: the scene's end)")
-    p.add_argument("--model", default="", help="model file (default: preference, else the bundled model)")
-    p.add_argument("--rig-preset", default="", help="rig mapping preset (default: detected from the bone names)")
+    p.add_argument(
+        "--model", default="", help="model file (default: preference, else the bundled model)"
+    )
+    p.add_argument(
+        "--rig-preset",
+        default="",
+        help="rig mapping preset (default: detected from the bone names)",
+    )
     p.add_argument("--threads", type=int, default=0, help="sampler threads (0: all cores)")
     p.add_argument("--out", required=True, help="the .blend to write")
     p.add_argument("--bvh", help="also write the generated motion (SMPL space) as BVH")
     p.add_argument("--render", help="also render a preview video (.mp4)")
-    p.add_argument("--render-engine", choices=("AUTO", "BLENDER_WORKBENCH", "CYCLES"), default="AUTO",
-                   help="AUTO: Workbench where it renders (software OpenGL is enough), else Cycles on the CPU")
-    p.add_argument("--render-size", type=size, default=(480, 360), help="WIDTHxHEIGHT (default 480x360)")
-    p.add_argument("--render-from", type=int, help="first rendered frame (default: the prompt's start)")
-    p.add_argument("--contact-sheet", help="also write a PNG grid of frames spread over the continuation")
-    p.add_argument("--contact-sheet-grid", type=grid, default=(4, 3), help="COLUMNSxROWS (default 4x3)")
-    p.add_argument("--render-frames", help="also keep the rendered frames as PNGs in this folder "
-                   "(frame_NNNNN.png, by scene frame)")
+    p.add_argument(
+        "--render-engine",
+        choices=("AUTO", "BLENDER_WORKBENCH", "CYCLES"),
+        default="AUTO",
+        help="AUTO: Workbench where it renders (software OpenGL is enough), else Cycles on the CPU",
+    )
+    p.add_argument(
+        "--render-size", type=size, default=(480, 360), help="WIDTHxHEIGHT (default 480x360)"
+    )
+    p.add_argument(
+        "--render-from", type=int, help="first rendered frame (default: the prompt's start)"
+    )
+    p.add_argument(
+        "--contact-sheet", help="also write a PNG grid of frames spread over the continuation"
+    )
+    p.add_argument(
+        "--contact-sheet-grid", type=grid, default=(4, 3), help="COLUMNSxROWS (default 4x3)"
+    )
+    p.add_argument(
+        "--render-frames",
+        help="also keep the rendered frames as PNGs in this folder "
+        "(frame_NNNNN.png, by scene frame)",
+    )
     p.add_argument("--report", help="write a JSON summary of the run here, after every output")
     args = p.parse_args(argv)
-    for flag, path in (("--out", args.out), ("--bvh", args.bvh), ("--render", args.render),
-                       ("--contact-sheet", args.contact_sheet), ("--report", args.report)):
+    for flag, path in (
+        ("--out", args.out),
+        ("--bvh", args.bvh),
+        ("--render", args.render),
+        ("--contact-sheet", args.contact_sheet),
+        ("--report", args.report),
+    ):
         if path is not None:
             folder = os.path.dirname(os.path.abspath(path))
             if not os.path.isdir(folder):
@@ -156,8 +189,10 @@ def main(argv) -> int:
     obj = bpy.data.objects.get(args.armature)
     if obj is None or obj.type != "ARMATURE":
         armatures = [o.name for o in bpy.data.objects if o.type == "ARMATURE"]
-        fail(f"--armature: no armature named '{args.armature}' in the scene "
-             f"(armatures: {', '.join(armatures) or 'none'})")
+        fail(
+            f"--armature: no armature named '{args.armature}' in the scene "
+            f"(armatures: {', '.join(armatures) or 'none'})"
+        )
 
     pending = PendingFiles()
     try:
@@ -175,12 +210,23 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
     bvh_partial = variation_paths(pending.add(bvh_files[0]), args.variations) if args.bvh else []
     for final, temporary in list(zip(bvh_files, bvh_partial))[1:]:
         pending.add(final, temporary)
-    props = dict(armature=args.armature, frames=args.frames, controlled=args.controlled,
-                 genre=args.genre, dancer=args.dancer, music=args.music, seed=args.seed,
-                 variations=args.variations, temperature=args.temperature, top_p=args.top_p,
-                 top_k=args.top_k, model_path=os.path.abspath(args.model) if args.model else "",
-                 threads=args.threads, bvh_out=bvh_partial[0] if bvh_files else "",
-                 rig_preset=args.rig_preset)
+    props = dict(
+        armature=args.armature,
+        frames=args.frames,
+        controlled=args.controlled,
+        genre=args.genre,
+        dancer=args.dancer,
+        music=args.music,
+        seed=args.seed,
+        variations=args.variations,
+        temperature=args.temperature,
+        top_p=args.top_p,
+        top_k=args.top_k,
+        model_path=os.path.abspath(args.model) if args.model else "",
+        threads=args.threads,
+        bvh_out=bvh_partial[0] if bvh_files else "",
+        rig_preset=args.rig_preset,
+    )
     props = {k: v for k, v in props.items() if v is not None}  # sampling not given: the add-on's
     if args.prompt_start is not None:
         props["prompt_start"] = args.prompt_start
@@ -207,7 +253,13 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
         try:
             engine, lines, count = render_previews(args, addon, scene, obj, info, pending)
         except RuntimeError as e:
-            flag = "--render" if args.render else "--contact-sheet" if args.contact_sheet else "--render-frames"
+            flag = (
+                "--render"
+                if args.render
+                else "--contact-sheet"
+                if args.contact_sheet
+                else "--render-frames"
+            )
             fail(f"{flag}: {e}")
         written += lines
         rendered = f"generate.py: rendered {count} frames with {engine} in {time.perf_counter() - t1:.1f} s"
@@ -216,15 +268,30 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
         print(f"generate.py: wrote {line}")
     if rendered:
         print(rendered)
-    print(f"generate.py: generation took {seconds:.2f} s for {args.frames} frames x {args.variations} "
-          f"variation(s)")
+    print(
+        f"generate.py: generation took {seconds:.2f} s for {args.frames} frames x {args.variations} "
+        f"variation(s)"
+    )
     if args.report:
-        write_report(os.path.abspath(args.report), {
-            "scene": bpy.data.filepath, "armature": obj.name, "action": action.name,
-            "prompt": list(info["prompt"]), "generated": [gen_start, gen_end], "frames": args.frames,
-            "variations": args.variations, "seed": args.seed, "seconds": seconds,
-            "outputs": [out] + bvh_files + [os.path.abspath(f) for f in (args.render, args.contact_sheet) if f],
-            "preview_engine": engine, "blender": bpy.app.version_string})
+        write_report(
+            os.path.abspath(args.report),
+            {
+                "scene": bpy.data.filepath,
+                "armature": obj.name,
+                "action": action.name,
+                "prompt": list(info["prompt"]),
+                "generated": [gen_start, gen_end],
+                "frames": args.frames,
+                "variations": args.variations,
+                "seed": args.seed,
+                "seconds": seconds,
+                "outputs": [out]
+                + bvh_files
+                + [os.path.abspath(f) for f in (args.render, args.contact_sheet) if f],
+                "preview_engine": engine,
+                "blender": bpy.app.version_string,
+            },
+        )
     return 0
 
 
@@ -235,20 +302,41 @@ def render_previews(args, addon, scene, obj, info, pending: PendingFiles):
     import tempfile
 
     preview = addon.preview
-    prompt, generated = tuple(int(f) for f in info["prompt"]), tuple(int(f) for f in info["generated"])
+    prompt, generated = (
+        tuple(int(f) for f in info["prompt"]),
+        tuple(int(f) for f in info["generated"]),
+    )
     first = args.render_from if args.render_from is not None else prompt[0]
-    video_frames = list(range(first, generated[1] + 1)) if (args.render or args.render_frames) else []
+    video_frames = (
+        list(range(first, generated[1] + 1)) if (args.render or args.render_frames) else []
+    )
     columns, rows = args.contact_sheet_grid
-    sheet = preview.sheet_frames(generated[0], generated[1], columns * rows) if args.contact_sheet else []
+    sheet = (
+        preview.sheet_frames(generated[0], generated[1], columns * rows)
+        if args.contact_sheet
+        else []
+    )
     mapping = addon.mapping_store.mapping_for_object(obj)  # the mapping generation used
     lines = []
     with tempfile.TemporaryDirectory(prefix="dancelm-preview-") as tmp:
-        engine, pngs = preview.render_frames(scene, obj, tmp, video_frames + sheet, mapping.bones["pelvis"],
-                                             prompt, generated, args.render_engine, args.render_size)
+        engine, pngs = preview.render_frames(
+            scene,
+            obj,
+            tmp,
+            video_frames + sheet,
+            mapping.bones["pelvis"],
+            prompt,
+            generated,
+            args.render_engine,
+            args.render_size,
+        )
         if args.render:
             video = os.path.abspath(args.render)
-            preview.join_video([pngs[f] for f in video_frames], scene.render.fps / scene.render.fps_base,
-                               pending.add(video))
+            preview.join_video(
+                [pngs[f] for f in video_frames],
+                scene.render.fps / scene.render.fps_base,
+                pending.add(video),
+            )
             lines.append(f"{video} ({len(video_frames)} frames, {first}-{generated[1]})")
         if args.contact_sheet:
             path = os.path.abspath(args.contact_sheet)
@@ -257,8 +345,12 @@ def render_previews(args, addon, scene, obj, info, pending: PendingFiles):
         if args.render_frames:
             folder = os.path.abspath(args.render_frames)
             for f in video_frames:
-                shutil.copyfile(pngs[f], pending.add(os.path.join(folder, os.path.basename(pngs[f]))))
-            lines.append(f"{folder}/frame_NNNNN.png ({len(video_frames)} PNGs, {first}-{generated[1]})")
+                shutil.copyfile(
+                    pngs[f], pending.add(os.path.join(folder, os.path.basename(pngs[f])))
+                )
+            lines.append(
+                f"{folder}/frame_NNNNN.png ({len(video_frames)} PNGs, {first}-{generated[1]})"
+            )
     return engine, lines, len(pngs)
 
 

@@ -3,6 +3,7 @@ properties, operator buttons with their properties) and, by a model of Blender's
 layout, the width each text gets at the sidebar's default width. Used by
 sidebar_screenshots.py (the button to click and its properties) and by the sidebar tests
 (tests/blender/scenarios, through their common.py). Runs inside Blender."""
+
 from __future__ import annotations
 
 import bpy
@@ -22,14 +23,32 @@ import bpy
 SIDEBAR_WIDTH = 220
 LAYOUT_WIDTH = 180
 BOX_INSET = 12
-OVERHEAD = {"label": 10, "checkbox": 34, "button": 15, "dropdown": 32, "number": 30, "text": 20, "search": 63}
-ICON = {"label": 28, "checkbox": 0, "button": 18, "dropdown": 18, "number": 0, "text": 18, "search": 0}
+OVERHEAD = {
+    "label": 10,
+    "checkbox": 34,
+    "button": 15,
+    "dropdown": 32,
+    "number": 30,
+    "text": 20,
+    "search": 63,
+}
+ICON = {
+    "label": 28,
+    "checkbox": 0,
+    "button": 18,
+    "dropdown": 18,
+    "number": 0,
+    "text": 18,
+    "search": 0,
+}
 FIELDS = ("search", "text")
-UNIT = 20                  # UI_UNIT_X at UI scale 1
+UNIT = 20  # UI_UNIT_X at UI scale 1
 TEXT_ESTIMATE = 10 * UNIT  # what a row's layout reckons an item with text needs
-ICON_ONLY = 1.5 * UNIT     # ... an icon-only button or label
-ICON_ONLY_UNEMBOSSED = 1 * UNIT  # ... an icon-only toggle drawn without emboss (a disclosure triangle)
-ROW_GAP = 4                # between the items of a row that is not aligned
+ICON_ONLY = 1.5 * UNIT  # ... an icon-only button or label
+ICON_ONLY_UNEMBOSSED = (
+    1 * UNIT
+)  # ... an icon-only toggle drawn without emboss (a disclosure triangle)
+ROW_GAP = 4  # between the items of a row that is not aligned
 
 
 def text_width(text: str) -> float:
@@ -46,9 +65,14 @@ def text_width(text: str) -> float:
 class _Item:
     """A drawn item: the width its text needs (`need`) and what a row reckons it needs
     (`estimate`); `fixed`: an icon-only item's estimate."""
+
     def __init__(self, kind, text, icon=False, fixed=None, where=""):
         self.kind, self.text, self.icon, self.fixed, self.where = kind, text, icon, fixed, where
-        self.need = fixed if fixed is not None else text_width(text) + OVERHEAD[kind] + (ICON[kind] if icon else 0)
+        self.need = (
+            fixed
+            if fixed is not None
+            else text_width(text) + OVERHEAD[kind] + (ICON[kind] if icon else 0)
+        )
         self.estimate = fixed if fixed is not None else TEXT_ESTIMATE
 
 
@@ -56,6 +80,7 @@ class Recorder:
     """Stands in for a UILayout: records labels, props (with the text shown) and operator
     buttons, so a test can read what a panel draws, and lays them out with the model above
     so that fits() can tell which texts would be cut at the sidebar's default width."""
+
     def __init__(self, log, kind="column", factor=0.5, columns=1, inset=0):
         self.log = log
         self.kind, self.factor, self.columns, self.inset = kind, factor, columns, inset
@@ -98,10 +123,30 @@ class Recorder:
     def label(self, text="", icon="NONE", **k):
         self.log["labels"].append(text)
         has_icon = icon not in ("NONE", "")
-        self._add(_Item("label", text, has_icon, fixed=ICON_ONLY if not text and has_icon else None,
-                        where=f"label '{text}'") if (text or has_icon) else _Item("label", "", fixed=0))
+        self._add(
+            _Item(
+                "label",
+                text,
+                has_icon,
+                fixed=ICON_ONLY if not text and has_icon else None,
+                where=f"label '{text}'",
+            )
+            if (text or has_icon)
+            else _Item("label", "", fixed=0)
+        )
 
-    def prop(self, data, name, text=None, icon="NONE", toggle=None, emboss=True, slider=False, expand=False, **k):
+    def prop(
+        self,
+        data,
+        name,
+        text=None,
+        icon="NONE",
+        toggle=None,
+        emboss=True,
+        slider=False,
+        expand=False,
+        **k,
+    ):
         self.log["props"].append(name)
         rna = data.bl_rna.properties[name]
         shown = rna.name if text is None else text
@@ -109,12 +154,28 @@ class Recorder:
         where = f"prop {name} '{shown}'"
         if rna.type == "BOOLEAN":
             if not shown:
-                self._add(_Item("button", "", fixed=ICON_ONLY if emboss else ICON_ONLY_UNEMBOSSED, where=where))
+                self._add(
+                    _Item(
+                        "button",
+                        "",
+                        fixed=ICON_ONLY if emboss else ICON_ONLY_UNEMBOSSED,
+                        where=where,
+                    )
+                )
             else:
-                self._add(_Item("button" if toggle else "checkbox", shown, has_icon and bool(toggle), where=where))
+                self._add(
+                    _Item(
+                        "button" if toggle else "checkbox",
+                        shown,
+                        has_icon and bool(toggle),
+                        where=where,
+                    )
+                )
         elif rna.type == "ENUM" and not expand:
             value = getattr(data, name)
-            item = bpy.types.UILayout.enum_item_name(data, name, value) if value else ""  # dynamic items too
+            item = (
+                bpy.types.UILayout.enum_item_name(data, name, value) if value else ""
+            )  # dynamic items too
             target = self
             if shown:  # the name beside the drop-down
                 target = self._add(Recorder(self.log, "row"))
@@ -127,25 +188,44 @@ class Recorder:
             self._add(_Item("number", (shown + " " + value) if shown else value, where=where))
         elif rna.type == "POINTER":
             value = getattr(data, name)
-            self._add(_Item("search", getattr(value, "name", "") if value is not None else "", True, where=where))
+            self._add(
+                _Item(
+                    "search",
+                    getattr(value, "name", "") if value is not None else "",
+                    True,
+                    where=where,
+                )
+            )
         else:
             value = str(getattr(data, name))
             self._add(_Item("text", value or shown, has_icon, where=where))
 
     def prop_search(self, data, name, search_data, search_name, text=None, icon="NONE", **k):
         self.log["searches"].append([getattr(data, "joint", name), getattr(data, name)])
-        self._add(_Item("search", str(getattr(data, name)), icon not in ("NONE", ""), where=f"search {name}"))
+        self._add(
+            _Item(
+                "search", str(getattr(data, name)), icon not in ("NONE", ""), where=f"search {name}"
+            )
+        )
 
     def operator(self, idname, text=None, icon="NONE", **k):
         props = OperatorProps(idname)
         self.log["operators"].append(props)
         shown = props.label if text is None else text
         has_icon = icon not in ("NONE", "")
-        self._add(_Item("button", shown, has_icon, fixed=ICON_ONLY if not shown else None,
-                        where=f"operator {idname} '{shown}'"))
+        self._add(
+            _Item(
+                "button",
+                shown,
+                has_icon,
+                fixed=ICON_ONLY if not shown else None,
+                where=f"operator {idname} '{shown}'",
+            )
+        )
         return props
 
     if "progress" in bpy.types.UILayout.bl_rna.functions:  # Blender 4.0+
+
         def progress(self, factor=0.0, type="BAR", text=""):
             self.log["progress"].append({"factor": float(factor), "text": text})
             self._add(_Item("button", text, where=f"progress '{text}'"))
@@ -177,9 +257,16 @@ class Recorder:
         for child, w in pairs:
             if isinstance(child, _Item):
                 if child.text:
-                    out.append({"where": child.where, "text": child.text, "need": round(child.need, 1),
-                                "width": round(w, 1), "cut": child.need > w + 1e-6,
-                                "field": child.kind in FIELDS})
+                    out.append(
+                        {
+                            "where": child.where,
+                            "text": child.text,
+                            "need": round(child.need, 1),
+                            "width": round(w, 1),
+                            "cut": child.need > w + 1e-6,
+                            "field": child.kind in FIELDS,
+                        }
+                    )
             else:
                 child.fits(w, out)
         return out
@@ -187,6 +274,7 @@ class Recorder:
 
 class OperatorProps:
     """An operator button's properties, refusing names the operator does not have."""
+
     def __init__(self, idname):
         module, name = idname.split(".")
         rna = getattr(getattr(bpy.ops, module), name).get_rna_type()
@@ -216,4 +304,6 @@ def button(log, idname: str) -> dict:
     for op in log["operators"]:
         if op.idname == idname:
             return op.values
-    raise KeyError(f"the panel has no {idname} button (it has {[o.idname for o in log['operators']]})")
+    raise KeyError(
+        f"the panel has no {idname} button (it has {[o.idname for o in log['operators']]})"
+    )

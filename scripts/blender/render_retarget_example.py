@@ -6,6 +6,7 @@ A-pose, shown as a strip of poses next to each other.
         --python scripts/blender/render_retarget_example.py -- \
         --bvh ../shared/data/cmu/05_20_cgspeed-mb.bvh --out docs/images/retarget_mixamo.png
 """
+
 import argparse
 import os
 import random

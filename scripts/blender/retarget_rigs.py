@@ -4,6 +4,7 @@ without the namespace, Daz Genesis with bend/twist bones, CMU MotionBuilder name
 A-pose, with random bone rolls, longer legs, and an FBX-like armature object (Y-up bones in
 centimetres, rotated 90 degrees and scaled 0.01); Rigify's human metarig, a rig generated from
 it, and the DEF- deform skeleton of that rig as a game-engine export holds it."""
+
 from __future__ import annotations
 
 import math
@@ -17,7 +18,9 @@ from mathutils import Matrix, Vector
 def smpl_joints(addon, leg_scale: float = 1.0, arm_down_deg: float = 0.0) -> dict:
     """SMPL joint -> rest position (Blender axes, metres), feet on the ground, with the legs
     stretched by `leg_scale` and the arms lowered by `arm_down_deg` (an A-pose)."""
-    pos = {k: np.array(v, dtype=float) for k, v in addon.smpl_rig.smpl_rest_positions_blender().items()}
+    pos = {
+        k: np.array(v, dtype=float) for k, v in addon.smpl_rig.smpl_rest_positions_blender().items()
+    }
     for side in ("left", "right"):
         hip = pos[f"{side}_hip"].copy()
         for j in (f"{side}_knee", f"{side}_ankle", f"{side}_foot"):
@@ -84,8 +87,19 @@ def _leaf_tail(joint, pos):
     raise KeyError(joint)
 
 
-def humanoid(addon, name: str, names: dict, rng, *, extras=(), skip=(), leg_scale=1.0, arm_down_deg=0.0,
-             fbx_like=False, matrix_world=None):
+def humanoid(
+    addon,
+    name: str,
+    names: dict,
+    rng,
+    *,
+    extras=(),
+    skip=(),
+    leg_scale=1.0,
+    arm_down_deg=0.0,
+    fbx_like=False,
+    matrix_world=None,
+):
     """An SMPL-shaped rig whose bone for SMPL joint j is names[j]. `extras`: (bone, parent
     joint-or-bone, child joint, fraction) inserts a bone part-way from the parent's joint to
     the child joint, which then hangs from it (chains, twist and in-between bones); `skip`:
@@ -120,7 +134,9 @@ def humanoid(addon, name: str, names: dict, rng, *, extras=(), skip=(), leg_scal
             tail = pos[target]
         else:
             smpl_kids = [smpl_names[k] for k, q in enumerate(parents) if q == j]
-            tail = pos[smpl_kids[0]] if smpl_kids else _leaf_tail(n, pos)  # a skipped child: point at it
+            tail = (
+                pos[smpl_kids[0]] if smpl_kids else _leaf_tail(n, pos)
+            )  # a skipped child: point at it
         parent = parent_of[n]
         parent_bone = names[parent] if parent else None
         if n in inserted and inserted[n][2] == parent:
@@ -154,22 +170,65 @@ def sided(table: dict) -> dict:
     return out
 
 
-MIXAMO = sided({"pelvis": "Hips", "spine1": "Spine", "spine2": "Spine1", "spine3": "Spine2", "neck": "Neck",
-                "head": "Head", "side_hip": "{side}UpLeg", "side_knee": "{side}Leg", "side_ankle": "{side}Foot",
-                "side_foot": "{side}ToeBase", "side_collar": "{side}Shoulder", "side_shoulder": "{side}Arm",
-                "side_elbow": "{side}ForeArm", "side_wrist": "{side}Hand", "side_hand": "{side}HandMiddle1"})
-MESHCAPADE = sided({"pelvis": "m_avg_Pelvis", "spine1": "m_avg_Spine1", "spine2": "m_avg_Spine2",
-                    "spine3": "m_avg_Spine3", "neck": "m_avg_Neck", "head": "m_avg_Head", "side_hip": "m_avg_{S}_Hip",
-                    "side_knee": "m_avg_{S}_Knee", "side_ankle": "m_avg_{S}_Ankle", "side_foot": "m_avg_{S}_Foot",
-                    "side_collar": "m_avg_{S}_Collar", "side_shoulder": "m_avg_{S}_Shoulder",
-                    "side_elbow": "m_avg_{S}_Elbow", "side_wrist": "m_avg_{S}_Wrist", "side_hand": "m_avg_{S}_Hand"})
+MIXAMO = sided(
+    {
+        "pelvis": "Hips",
+        "spine1": "Spine",
+        "spine2": "Spine1",
+        "spine3": "Spine2",
+        "neck": "Neck",
+        "head": "Head",
+        "side_hip": "{side}UpLeg",
+        "side_knee": "{side}Leg",
+        "side_ankle": "{side}Foot",
+        "side_foot": "{side}ToeBase",
+        "side_collar": "{side}Shoulder",
+        "side_shoulder": "{side}Arm",
+        "side_elbow": "{side}ForeArm",
+        "side_wrist": "{side}Hand",
+        "side_hand": "{side}HandMiddle1",
+    }
+)
+MESHCAPADE = sided(
+    {
+        "pelvis": "m_avg_Pelvis",
+        "spine1": "m_avg_Spine1",
+        "spine2": "m_avg_Spine2",
+        "spine3": "m_avg_Spine3",
+        "neck": "m_avg_Neck",
+        "head": "m_avg_Head",
+        "side_hip": "m_avg_{S}_Hip",
+        "side_knee": "m_avg_{S}_Knee",
+        "side_ankle": "m_avg_{S}_Ankle",
+        "side_foot": "m_avg_{S}_Foot",
+        "side_collar": "m_avg_{S}_Collar",
+        "side_shoulder": "m_avg_{S}_Shoulder",
+        "side_elbow": "m_avg_{S}_Elbow",
+        "side_wrist": "m_avg_{S}_Wrist",
+        "side_hand": "m_avg_{S}_Hand",
+    }
+)
 # The Daz Genesis rig's bone names (lThighBend, lShldrBend, ...), not those of its BVH export
 # (the native daz43 convention: lThigh, lShldr, ...).
-DAZ = sided({"pelvis": "hip", "spine1": "abdomenLower", "spine2": "abdomenUpper", "spine3": "chestLower",
-             "neck": "neckLower", "head": "head", "side_hip": "{s}ThighBend", "side_knee": "{s}Shin",
-             "side_ankle": "{s}Foot", "side_foot": "{s}Toe", "side_collar": "{s}Collar",
-             "side_shoulder": "{s}ShldrBend", "side_elbow": "{s}ForearmBend", "side_wrist": "{s}Hand",
-             "side_hand": "{s}Mid1"})
+DAZ = sided(
+    {
+        "pelvis": "hip",
+        "spine1": "abdomenLower",
+        "spine2": "abdomenUpper",
+        "spine3": "chestLower",
+        "neck": "neckLower",
+        "head": "head",
+        "side_hip": "{s}ThighBend",
+        "side_knee": "{s}Shin",
+        "side_ankle": "{s}Foot",
+        "side_foot": "{s}Toe",
+        "side_collar": "{s}Collar",
+        "side_shoulder": "{s}ShldrBend",
+        "side_elbow": "{s}ForearmBend",
+        "side_wrist": "{s}Hand",
+        "side_hand": "{s}Mid1",
+    }
+)
 
 
 def mixamo(addon, name, rng, prefix="mixamorig:", skip=(), **kw):
@@ -180,9 +239,11 @@ def mixamo(addon, name, rng, prefix="mixamorig:", skip=(), **kw):
 def daz(addon, name, rng, **kw):
     extras = [("chestUpper", "spine3", "neck", 0.5), ("neckUpper", "neck", "head", 0.5)]
     for side, s in (("left", "l"), ("right", "r")):
-        extras += [(f"{s}ShldrTwist", f"{side}_shoulder", f"{side}_elbow", 0.5),
-                   (f"{s}ForearmTwist", f"{side}_elbow", f"{side}_wrist", 0.5),
-                   (f"{s}ThighTwist", f"{side}_hip", f"{side}_knee", 0.5)]
+        extras += [
+            (f"{s}ShldrTwist", f"{side}_shoulder", f"{side}_elbow", 0.5),
+            (f"{s}ForearmTwist", f"{side}_elbow", f"{side}_wrist", 0.5),
+            (f"{s}ThighTwist", f"{side}_hip", f"{side}_knee", 0.5),
+        ]
     return humanoid(addon, name, DAZ, rng, extras=extras, **kw)
 
 
@@ -238,7 +299,11 @@ def def_skeleton(rig, meta, name="game_skeleton"):
 
     def parent_of(n):
         base = n[4:]
-        if base not in meta_names and base.rsplit(".", 1)[0] in meta_names and "DEF-" + base.rsplit(".", 1)[0] in present:
+        if (
+            base not in meta_names
+            and base.rsplit(".", 1)[0] in meta_names
+            and "DEF-" + base.rsplit(".", 1)[0] in present
+        ):
             return "DEF-" + base.rsplit(".", 1)[0]
         mp = meta.data.bones[base].parent if base in meta_names else None
         while mp is not None and "DEF-" + mp.name not in present:
@@ -246,10 +311,20 @@ def def_skeleton(rig, meta, name="game_skeleton"):
         if mp is None:
             return None
         twist = f"DEF-{mp.name}.001"
-        return twist if twist in present and f"{mp.name}.001" not in meta_names else "DEF-" + mp.name
+        return (
+            twist if twist in present and f"{mp.name}.001" not in meta_names else "DEF-" + mp.name
+        )
 
-    bones = [(n, parent_of(n), rig.matrix_world @ rig.data.bones[n].head_local,
-              rig.matrix_world @ rig.data.bones[n].tail_local, rig.data.bones[n]) for n in def_names]
+    bones = [
+        (
+            n,
+            parent_of(n),
+            rig.matrix_world @ rig.data.bones[n].head_local,
+            rig.matrix_world @ rig.data.bones[n].tail_local,
+            rig.data.bones[n],
+        )
+        for n in def_names
+    ]
     arm = bpy.data.armatures.new(name)
     obj = bpy.data.objects.new(name, arm)
     bpy.context.scene.collection.objects.link(obj)

@@ -16,6 +16,7 @@ scale 1), where the sidebar is 220 px wide. Writes sidebar-<blender>.png (the pa
 sidebar-progress-<blender>.png (during the run), statusbar-progress-<blender>.png (the
 status bar then) and sidebar-after-<blender>.png (the variations, the timeline).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,10 +42,16 @@ ap.add_argument("--out-dir", required=True)
 ap.add_argument("--model", default="")
 ap.add_argument("--frames", type=int, default=120)
 ap.add_argument("--variations", type=int, default=2)
-ap.add_argument("--genre", default="", help="a genre of the model's vocabulary to pick in the panel")
+ap.add_argument(
+    "--genre", default="", help="a genre of the model's vocabulary to pick in the panel"
+)
 ap.add_argument("--report", default="")
-ap.add_argument("--height", type=int, default=720, help="pixels of the sidebar's top kept in a screenshot")
-ap.add_argument("--escape-run", action="store_true", help="then start a second run and cancel it with ESC")
+ap.add_argument(
+    "--height", type=int, default=720, help="pixels of the sidebar's top kept in a screenshot"
+)
+ap.add_argument(
+    "--escape-run", action="store_true", help="then start a second run and cancel it with ESC"
+)
 ap.add_argument("--tag", default=f"blender-{bpy.app.version[0]}.{bpy.app.version[1]}")
 a = ap.parse_args(argv)
 os.makedirs(a.out_dir, exist_ok=True)
@@ -80,9 +87,11 @@ def crop(shot: str, out: str, x: int, y: int, w: int, h: int) -> None:
     W, H = image.size
     pixels = np.empty(W * H * 4, dtype=np.float32)
     image.pixels.foreach_get(pixels)
-    part = pixels.reshape(H, W, 4)[y:y + h, x:x + w].copy()
+    part = pixels.reshape(H, W, 4)[y : y + h, x : x + w].copy()
     bpy.data.images.remove(image)
-    piece = bpy.data.images.new(os.path.basename(out), width=part.shape[1], height=part.shape[0], alpha=True)
+    piece = bpy.data.images.new(
+        os.path.basename(out), width=part.shape[1], height=part.shape[0], alpha=True
+    )
     piece.pixels.foreach_set(part.ravel())
     piece.filepath_raw = out
     piece.file_format = "PNG"
@@ -96,9 +105,23 @@ def screenshot(name: str, status_bar: str = "") -> None:
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.screen.screenshot(filepath=full)
     h = min(region.height, a.height)  # the top of the sidebar: the panels, not the viewport below
-    crop(full, os.path.join(a.out_dir, f"{name}-{a.tag}.png"), region.x, region.y + region.height - h, region.width, h)
+    crop(
+        full,
+        os.path.join(a.out_dir, f"{name}-{a.tag}.png"),
+        region.x,
+        region.y + region.height - h,
+        region.width,
+        h,
+    )
     if status_bar:
-        crop(full, os.path.join(a.out_dir, f"{status_bar}-{a.tag}.png"), window.width - 640, 0, 640, 26)
+        crop(
+            full,
+            os.path.join(a.out_dir, f"{status_bar}-{a.tag}.png"),
+            window.width - 640,
+            0,
+            640,
+            26,
+        )
     os.remove(full)
     report["steps"].append(name)
 
@@ -174,10 +197,13 @@ def step_escape():
     report["escape_actions_before"] = sorted(x.name for x in bpy.data.actions)
     report["escape_range_before"] = [bpy.context.scene.frame_end, bpy.context.scene.frame_current]
     bpy.context.scene.dancelm.frames = 3000  # long enough to be running when ESC comes
-    button = panel_layout.button(panel_layout.draw_panel(addon.panel.DANCELM_PT_panel),
-                                 "dancelm.generate_from_panel")
+    button = panel_layout.button(
+        panel_layout.draw_panel(addon.panel.DANCELM_PT_panel), "dancelm.generate_from_panel"
+    )
     with bpy.context.temp_override(window=window, area=area, region=region):
-        report["escape_click"] = sorted(bpy.ops.dancelm.generate_from_panel("INVOKE_DEFAULT", **button))
+        report["escape_click"] = sorted(
+            bpy.ops.dancelm.generate_from_panel("INVOKE_DEFAULT", **button)
+        )
 
 
 def finish():
@@ -240,7 +266,10 @@ def tick():
             done = not addon.progress.state["running"]
             if done:
                 report["escape_actions_after"] = sorted(x.name for x in bpy.data.actions)
-                report["escape_range_after"] = [bpy.context.scene.frame_end, bpy.context.scene.frame_current]
+                report["escape_range_after"] = [
+                    bpy.context.scene.frame_end,
+                    bpy.context.scene.frame_current,
+                ]
         if done:
             state["k"] += 1
             state["ticks"] = 0

@@ -5,6 +5,7 @@ their arguments and call into these modules. Importing the package itself needs 
 standard library (scripts/batch.py runs on a farm worker's own python3); the modules that
 need numpy, torch or dancelm_native import them themselves.
 """
+
 import os
 
 SCRIPTS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

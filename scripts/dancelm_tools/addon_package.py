@@ -1,5 +1,6 @@
 """Building the installable DanceLM add-on zip: the logic behind scripts/package_addon.py,
 whose help says what the zip holds and how it installs (legacy add-on and 4.2+ extension)."""
+
 from __future__ import annotations
 
 import glob
@@ -24,8 +25,10 @@ def fail(message: str):
 def native_library(build_dir: str) -> str:
     found = sorted(glob.glob(os.path.join(build_dir, "dancelm_native*.so")))
     if not found:
-        fail(f"no dancelm_native*.so in '{build_dir}' (build the native code first: scripts/setup_env.sh, "
-             "or pass --build-dir)")
+        fail(
+            f"no dancelm_native*.so in '{build_dir}' (build the native code first: scripts/setup_env.sh, "
+            "or pass --build-dir)"
+        )
     return found[0]
 
 
@@ -39,14 +42,20 @@ def newest_source_mtime() -> float:
 def build_wheel(wheel_dir: str) -> str:
     """`pip wheel .` into wheel_dir, unless a wheel there is newer than every native source."""
     os.makedirs(wheel_dir, exist_ok=True)
-    existing = sorted(glob.glob(os.path.join(wheel_dir, "dancelm_native-*.whl")), key=os.path.getmtime)
+    existing = sorted(
+        glob.glob(os.path.join(wheel_dir, "dancelm_native-*.whl")), key=os.path.getmtime
+    )
     if existing and os.path.getmtime(existing[-1]) > newest_source_mtime():
         return existing[-1]
     print("package_addon.py: building the native wheel (pip wheel .)", file=sys.stderr)
-    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", wheel_dir, REPO])
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", wheel_dir, REPO]
+    )
     if done.returncode != 0:
         fail("pip wheel . failed")
-    existing = sorted(glob.glob(os.path.join(wheel_dir, "dancelm_native-*.whl")), key=os.path.getmtime)
+    existing = sorted(
+        glob.glob(os.path.join(wheel_dir, "dancelm_native-*.whl")), key=os.path.getmtime
+    )
     if not existing:
         fail(f"pip wheel . wrote no dancelm_native wheel into '{wheel_dir}'")
     return existing[-1]
@@ -76,7 +85,9 @@ def package(out: str, build_dir: str, model: str | None, wheel: str | None) -> l
             path = os.path.join(root, f)
             if rel_root == "." and f == "blender_manifest.toml":
                 with open(path, encoding="utf-8") as fh:
-                    text = manifest_with_wheels(fh.read(), [os.path.basename(wheel)] if wheel else [])
+                    text = manifest_with_wheels(
+                        fh.read(), [os.path.basename(wheel)] if wheel else []
+                    )
                 entries.append((arc, text.encode("utf-8")))
             else:
                 entries.append((arc, path))

@@ -2,6 +2,7 @@
 headless Blender process (dancelm_tools.shot_run): the logic behind scripts/batch.py, whose
 help says what a run does and its exit codes. Standard library only.
 """
+
 from __future__ import annotations
 
 import os
@@ -39,9 +40,17 @@ def select(shots: list, wanted: list) -> list:
     chosen = []
     for w in wanted:
         number = int(w) if w.isdigit() else None
-        if w in by_name and number is not None and 1 <= number <= len(shots) and shots[number - 1].shot != w:
-            fail(PROG, f"--shot {w}: both the name of a shot and the number of shot "
-                       f"'{shots[number - 1].shot}'")
+        if (
+            w in by_name
+            and number is not None
+            and 1 <= number <= len(shots)
+            and shots[number - 1].shot != w
+        ):
+            fail(
+                PROG,
+                f"--shot {w}: both the name of a shot and the number of shot "
+                f"'{shots[number - 1].shot}'",
+            )
         if w in by_name:
             shot = by_name[w]
         elif number is not None and 1 <= number <= len(shots):
@@ -67,8 +76,10 @@ def progress_line(done: int, total: int, o) -> str:
     name = f"[{done}/{total}] {o.shot.shot}"
     if o.status == "ok":
         rate = "-" if o.frames_per_s is None else f"{o.frames_per_s:.1f}"
-        return (f"{name} ok: {o.shot.frames} frames x {o.shot.variations} in {o.seconds:.2f} s "
-                f"({rate} frames/s), {o.wall:.1f} s in Blender")
+        return (
+            f"{name} ok: {o.shot.frames} frames x {o.shot.variations} in {o.seconds:.2f} s "
+            f"({rate} frames/s), {o.wall:.1f} s in Blender"
+        )
     if o.status == "skipped":
         return f"{name} skipped: {o.reason}"
     if o.status == "failed":
@@ -87,14 +98,24 @@ def summary_table(outcomes: list) -> str:
             outputs = log or "-"
         else:
             outputs = ", ".join(shown(p) for p in o.outputs) or "-"
-        rows.append((o.shot.shot, o.status.upper() if o.status == "failed" else o.status,
-                     seconds_text(o.seconds), "-" if o.frames_per_s is None else f"{o.frames_per_s:.1f}",
-                     "-" if o.wall is None else f"{o.wall:.1f} s", outputs))
+        rows.append(
+            (
+                o.shot.shot,
+                o.status.upper() if o.status == "failed" else o.status,
+                seconds_text(o.seconds),
+                "-" if o.frames_per_s is None else f"{o.frames_per_s:.1f}",
+                "-" if o.wall is None else f"{o.wall:.1f} s",
+                outputs,
+            )
+        )
     widths = [max(len(r[k]) for r in rows + [head]) for k in range(len(head) - 1)]
     lines = []
     for r in [head] + rows:
         lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1])
-    counts = {s: sum(o.status == s for o in outcomes) for s in ("ok", "skipped", "failed", "interrupted", "not run")}
+    counts = {
+        s: sum(o.status == s for o in outcomes)
+        for s in ("ok", "skipped", "failed", "interrupted", "not run")
+    }
     told = [f"{n} {s}" for s, n in counts.items() if n or s in ("ok", "failed")]
     lines.append(f"{len(outcomes)} shot{'s' * (len(outcomes) != 1)}: {', '.join(told)}")
     return "\n".join(lines)
@@ -119,20 +140,29 @@ def run_batch(shots: list, runner: Runner, jobs: int, force: bool) -> tuple:
     def one(shot):
         with print_lock:
             if not live.stopping.is_set():
-                print(f"[start] {shot.shot}: {shot.frames} frames on '{shot.armature}' in {shown(shot.blend)}",
-                      flush=True)
+                print(
+                    f"[start] {shot.shot}: {shot.frames} frames on '{shot.armature}' in {shown(shot.blend)}",
+                    flush=True,
+                )
         try:
             return run_shot(shot, runner, live)
-        except OSError as e:  # e.g. an output folder that cannot be made: this shot fails, not the batch
-            return Outcome(shot, "failed", reason=f"{e.strerror}: {e.filename}" if e.filename else str(e))
+        except (
+            OSError
+        ) as e:  # e.g. an output folder that cannot be made: this shot fails, not the batch
+            return Outcome(
+                shot, "failed", reason=f"{e.strerror}: {e.filename}" if e.filename else str(e)
+            )
 
     def stop(signum, frame):  # Ctrl+C (SIGINT) or SIGTERM: no new shot starts from now on
         live.stopping.set()
         raise KeyboardInterrupt
 
     stopped = False
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)} \
-        if threading.current_thread() is threading.main_thread() else {}
+    previous = (
+        {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+        if threading.current_thread() is threading.main_thread()
+        else {}
+    )
     pool = ThreadPoolExecutor(max_workers=max(1, jobs))
     futures = {pool.submit(one, s): s for s in todo}
     pending = set(futures)
@@ -147,8 +177,11 @@ def run_batch(shots: list, runner: Runner, jobs: int, force: bool) -> tuple:
                     print(progress_line(done, len(shots), o), flush=True)
     except KeyboardInterrupt:
         stopped = True
-        print("batch.py: stopping: ending the running shots (their partial files are removed)",
-              file=sys.stderr, flush=True)
+        print(
+            "batch.py: stopping: ending the running shots (their partial files are removed)",
+            file=sys.stderr,
+            flush=True,
+        )
         live.stop_all()
         for f in pending:
             f.cancel()

@@ -2,6 +2,7 @@
 scripts/blender/generate.py) share: errors as one line, "PROG: error: MESSAGE", with exit code 2
 and no usage text, so a log names the problem in its last line. Standard library only (batch.py
 runs on a farm worker's own python3, generate.py inside Blender)."""
+
 from __future__ import annotations
 
 import argparse

@@ -6,6 +6,7 @@ check() applies the rules of the native reader (native/core/tokens/condition_lab
 file is written, so a writer fails with the field's name instead of leaving a model file
 that does not load.
 """
+
 from __future__ import annotations
 
 
@@ -13,20 +14,26 @@ def check(labels: dict, conditioning: dict) -> dict:
     """The labels, normalised to {"label", "description"} entries; raises ValueError naming
     the field when a group or value is not in `conditioning` or an entry is malformed."""
     if not isinstance(labels, dict):
-        raise ValueError("conditioning_labels must be a dict: group -> value -> {label, description}")
+        raise ValueError(
+            "conditioning_labels must be a dict: group -> value -> {label, description}"
+        )
     out = {}
     for group, values in labels.items():
         field = f"conditioning_labels.{group}"
         if group not in conditioning:
-            raise ValueError(f"{field}: '{group}' is not a conditioning group "
-                             f"(expected one of {', '.join(sorted(conditioning))})")
+            raise ValueError(
+                f"{field}: '{group}' is not a conditioning group "
+                f"(expected one of {', '.join(sorted(conditioning))})"
+            )
         if not isinstance(values, dict):
             raise ValueError(f"{field} must be a dict mapping values to {{label, description}}")
         out[group] = {}
         for value, entry in values.items():
             if value not in conditioning[group]:
-                raise ValueError(f"{field}.{value}: '{value}' is not a {group} value of this model "
-                                 f"(its values: {', '.join(conditioning[group])})")
+                raise ValueError(
+                    f"{field}.{value}: '{value}' is not a {group} value of this model "
+                    f"(its values: {', '.join(conditioning[group])})"
+                )
             if not isinstance(entry, dict):
                 raise ValueError(f"{field}.{value} must be a dict {{label, description}}")
             label, description = entry.get("label"), entry.get("description", "")
@@ -42,6 +49,7 @@ def load(path: str, conditioning: dict) -> dict:
     """Reads a labels file (JSON, the same layout as the metadata key) and checks it against
     a model's `conditioning`; raises ValueError naming the file and the field."""
     import json
+
     try:
         with open(path, encoding="utf-8") as f:
             labels = json.load(f)

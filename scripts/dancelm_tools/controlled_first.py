@@ -23,6 +23,7 @@ are null with the reason.
 
 Names to import: controlled_mask, check_joints, split_bits, controlled_first_report.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,11 +34,14 @@ from dancelm_tools.corpus import DataError
 def check_joints(tok, joints: list[str]) -> None:
     """A clear error for a joint that is not among the tokenizer's ('root' included)."""
     known = (["root"] if any(n.startswith("root.") for n in tok.channel_names) else []) + list(
-        tok.joints)
+        tok.joints
+    )
     bad = [j for j in joints if j not in known]
     if bad or not joints:
-        raise DataError(f"--first-joints: {', '.join(bad) or '(none given)'} not among the "
-                        f"model's joints ({', '.join(known)})")
+        raise DataError(
+            f"--first-joints: {', '.join(bad) or '(none given)'} not among the "
+            f"model's joints ({', '.join(known)})"
+        )
 
 
 def controlled_mask(tok, joints: list[str]) -> np.ndarray:
@@ -57,24 +61,37 @@ def split_bits(slot_totals: np.ndarray, mask: np.ndarray, frames: int) -> dict:
     channels = slot_totals[: len(mask)]
     controlled = float(channels[mask].sum() / frames)
     uncontrolled = float(channels[~mask].sum() / frames)
-    return {"uncontrolled_bits_per_frame": uncontrolled,
-            "controlled_bits_per_frame": controlled,
-            "bits_per_frame": float(slot_totals.sum() / frames)}
+    return {
+        "uncontrolled_bits_per_frame": uncontrolled,
+        "controlled_bits_per_frame": controlled,
+        "bits_per_frame": float(slot_totals.sum() / frames),
+    }
 
 
-def controlled_first_report(model, corpus, clips: list[dict], joints: list[str],
-                            canonical_slot_totals: np.ndarray, frames: int) -> dict:
+def controlled_first_report(
+    model,
+    corpus,
+    clips: list[dict],
+    joints: list[str],
+    canonical_slot_totals: np.ndarray,
+    frames: int,
+) -> dict:
     """The report (module notes). canonical_slot_totals: the per-slot bit totals (channels...,
     separator) of the clips with their own conditioning over `frames` frames, as
     evaluate.model_slot_totals gives them for the model's bits/frame."""
     from dancelm_tools.frame_model import FrameLM, controlled_first_order
     from dancelm_tools.frame_training import frame_sliding_bits
+
     tok = corpus.tokenizer
     mask = controlled_mask(tok, joints)
-    out = {"joints": list(joints), "controlled_channels": int(mask.sum()),
-           "uncontrolled_channels": int((~mask).sum()), "conditions": "each clip's own",
-           "frames": int(frames),
-           "canonical": split_bits(canonical_slot_totals, mask, frames)}
+    out = {
+        "joints": list(joints),
+        "controlled_channels": int(mask.sum()),
+        "uncontrolled_channels": int((~mask).sum()),
+        "conditions": "each clip's own",
+        "frames": int(frames),
+        "canonical": split_bits(canonical_slot_totals, mask, frames),
+    }
     if not isinstance(model, FrameLM):
         out["controlled_first"] = None
         out["uncontrolled_gain_bits_per_frame"] = None
@@ -84,13 +101,15 @@ def controlled_first_report(model, corpus, clips: list[dict], joints: list[str],
     totals = np.zeros(tok.tokens_per_frame)  # the separator slot stays 0: implied
     scored = 0
     for clip in clips:
-        bits = frame_sliding_bits(model, corpus.sequence(clip), tok.prefix_length,
-                                  tok.channels, order=order)
+        bits = frame_sliding_bits(
+            model, corpus.sequence(clip), tok.prefix_length, tok.channels, order=order
+        )
         totals[: tok.channels] += bits.sum(axis=0)
         scored += len(bits)
     out["order"] = [tok.channel_names[c] for c in order]
     out["controlled_first"] = split_bits(totals, mask, scored)
-    out["uncontrolled_gain_bits_per_frame"] = (out["canonical"]["uncontrolled_bits_per_frame"]
-                                               - out["controlled_first"]
-                                               ["uncontrolled_bits_per_frame"])
+    out["uncontrolled_gain_bits_per_frame"] = (
+        out["canonical"]["uncontrolled_bits_per_frame"]
+        - out["controlled_first"]["uncontrolled_bits_per_frame"]
+    )
     return out

@@ -2,6 +2,7 @@
 memory-mapped, the index, the native tokenizer) and replacing its files all or nothing.
 scripts/prepare_data.py (dancelm_tools.prepare) writes it; training and evaluation read it.
 """
+
 from __future__ import annotations
 
 import json
@@ -25,6 +26,7 @@ class DataError(ValueError):
 
 
 # ----------------------------------------------------------------------------- writing
+
 
 def _stage(path: str, write) -> str:
     """Writes a file's new content in full under a temporary name beside `path`; returns
@@ -69,6 +71,7 @@ def write_corpus_files(out_dir: str, files: dict) -> None:
 
 # ----------------------------------------------------------------------------- reading back
 
+
 class Corpus:
     """A prepared corpus: tokens memory-mapped, the index, and the native tokenizer."""
 
@@ -79,8 +82,9 @@ class Corpus:
             with open(index_path, encoding="utf-8") as f:
                 self.index = json.load(f)
         except OSError as e:
-            raise DataError(f"{index_path}: cannot read the corpus index: "
-                            f"{e.strerror or e}") from None
+            raise DataError(
+                f"{index_path}: cannot read the corpus index: {e.strerror or e}"
+            ) from None
         except json.JSONDecodeError as e:
             raise DataError(f"{index_path}: not valid JSON: {e}") from None
         if self.index.get("format") != CORPUS_FORMAT:
@@ -91,10 +95,12 @@ class Corpus:
         tokens_path = os.path.join(folder, self.index["tokens_file"])
         expected = self.index["total_tokens"] * 2
         if os.path.getsize(tokens_path) != expected:
-            raise DataError(f"{tokens_path}: {os.path.getsize(tokens_path)} bytes, the index "
-                            f"says {expected}")
-        self.tokens = (np.memmap(tokens_path, dtype="<u2", mode="r") if expected
-                       else np.zeros(0, np.uint16))
+            raise DataError(
+                f"{tokens_path}: {os.path.getsize(tokens_path)} bytes, the index says {expected}"
+            )
+        self.tokens = (
+            np.memmap(tokens_path, dtype="<u2", mode="r") if expected else np.zeros(0, np.uint16)
+        )
         self.clips = self.index["clips"]
 
     def split(self, name: str) -> list[dict]:
@@ -102,12 +108,13 @@ class Corpus:
 
     def sequence(self, clip: dict) -> np.ndarray:
         """The clip's whole token sequence (int64)."""
-        return np.asarray(self.tokens[clip["offset"]: clip["offset"] + clip["length"]],
-                          dtype=np.int64)
+        return np.asarray(
+            self.tokens[clip["offset"] : clip["offset"] + clip["length"]], dtype=np.int64
+        )
 
     def frame_bins(self, clip: dict) -> np.ndarray:
         """(frames, channels) bin ids of a clip."""
-        seq = self.sequence(clip)[self.tokenizer.prefix_length:]
+        seq = self.sequence(clip)[self.tokenizer.prefix_length :]
         tpf = self.tokenizer.tokens_per_frame
         return seq[: clip["frames"] * tpf].reshape(clip["frames"], tpf)[:, :-1]
 

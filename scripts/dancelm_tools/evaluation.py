@@ -3,6 +3,7 @@ whose help and docs/TRAINING.md section 3 say what each figure is and how it is 
 evaluate() returns the report, summary_lines() its text, write_results() its .json and
 .png; the baselines (fit_marginal, PreviousFrame, baseline_bits) are importable.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,6 +30,7 @@ from dancelm_tools.scoring import (
 )
 
 # ----------------------------------------------------------------------------- baselines
+
 
 def fit_marginal(train: list[np.ndarray], bins: int, alpha: float = 0.5) -> np.ndarray:
     """(channels, bins) log2 probabilities of each channel's bins on train."""
@@ -86,15 +88,18 @@ def with_separator(totals: np.ndarray) -> np.ndarray:
 
 
 def _linear_facts(lb: LinearBaseline, tok, clips: list[dict]) -> dict:
-    return {"fitted_on": f"{len(clips)} train clips, {lb.fit_frames} frames",
-            "history_frames": lb.history,
-            "scale_rule": "median |train residual| / ln 2 per channel",
-            "ridge_per_channel": dict(zip(tok.channel_names, lb.ridge.tolist())),
-            "ridge_holdout_bits_per_frame": {str(k): v for k, v in lb.ridge_grid_bits.items()}}
+    return {
+        "fitted_on": f"{len(clips)} train clips, {lb.fit_frames} frames",
+        "history_frames": lb.history,
+        "scale_rule": "median |train residual| / ln 2 per channel",
+        "ridge_per_channel": dict(zip(tok.channel_names, lb.ridge.tolist())),
+        "ridge_holdout_bits_per_frame": {str(k): v for k, v in lb.ridge_grid_bits.items()},
+    }
 
 
-def linear_baselines(corpus: Corpus, train: list[dict], split_fb: list[np.ndarray],
-                     clips: list[dict]) -> dict:
+def linear_baselines(
+    corpus: Corpus, train: list[dict], split_fb: list[np.ndarray], clips: list[dict]
+) -> dict:
     """`linear` fitted on all train clips; `linear_same_genre`: each scored clip under the
     baseline fitted on the train clips of its own genre (all train where it has none),
     reported when some genre's train clips are fewer than all."""
@@ -102,11 +107,14 @@ def linear_baselines(corpus: Corpus, train: list[dict], split_fb: list[np.ndarra
     out = {}
     lb = LinearBaseline.fit(corpus, train)
     totals, frames = lb.channel_bits(split_fb)
-    out["linear"] = {**bits_report(tok, with_separator(totals), frames),
-                     **_linear_facts(lb, tok, train)}
+    out["linear"] = {
+        **bits_report(tok, with_separator(totals), frames),
+        **_linear_facts(lb, tok, train),
+    }
     genre = [c["conditions"].get("genre", "none") for c in clips]
-    by_genre = {g: [t for t in train if t["conditions"].get("genre", "none") == g]
-                for g in set(genre)}
+    by_genre = {
+        g: [t for t in train if t["conditions"].get("genre", "none") == g] for g in set(genre)
+    }
     if not any(0 < len(v) < len(train) for v in by_genre.values()):
         return out
     totals, fits = np.zeros(tok.channels), {}
@@ -119,15 +127,19 @@ def linear_baselines(corpus: Corpus, train: list[dict], split_fb: list[np.ndarra
         fits[g] = f"{len(own)} train clips" if model is not lb else "all train clips"
         t, _ = model.channel_bits([fb for fb, gg in zip(split_fb, genre) if gg == g])
         totals += t
-    out["linear_same_genre"] = {**bits_report(tok, with_separator(totals), frames),
-                                "fitted_on_per_genre": fits}
+    out["linear_same_genre"] = {
+        **bits_report(tok, with_separator(totals), frames),
+        "fitted_on_per_genre": fits,
+    }
     return out
 
 
 # ----------------------------------------------------------------------------- evaluation
 
-def model_slot_totals(model, corpus: Corpus, clips: list[dict], conditioned: bool,
-                      device) -> tuple[np.ndarray, int]:
+
+def model_slot_totals(
+    model, corpus: Corpus, clips: list[dict], conditioned: bool, device
+) -> tuple[np.ndarray, int]:
     """(total bits of each slot of the frame: channels..., separator; frames) of the clips
     under either architecture, the native scorer's sliding windows
     (scoring.sequence_token_bits dispatches on the model: flat GPT or frame-level)."""
@@ -146,8 +158,9 @@ def model_slot_totals(model, corpus: Corpus, clips: list[dict], conditioned: boo
 
 
 def model_bits(model, corpus: Corpus, clips: list[dict], conditioned: bool, device) -> dict:
-    return bits_report(corpus.tokenizer,
-                       *model_slot_totals(model, corpus, clips, conditioned, device))
+    return bits_report(
+        corpus.tokenizer, *model_slot_totals(model, corpus, clips, conditioned, device)
+    )
 
 
 def quantization_of(clips: list[dict]) -> dict:
@@ -163,9 +176,11 @@ def quantization_of(clips: list[dict]) -> dict:
         "clamped_fraction": float(np.average([x["clamped_fraction"] for x in q], weights=w)),
         "per_joint_mean_abs_error_deg": {
             j: float(np.average([x["per_joint_mean_abs_error_deg"][j] for x in q], weights=w))
-            for j in joints},
+            for j in joints
+        },
         "per_joint_max_abs_error_deg": {
-            j: float(max(x["per_joint_max_abs_error_deg"][j] for x in q)) for j in joints},
+            j: float(max(x["per_joint_max_abs_error_deg"][j] for x in q)) for j in joints
+        },
     }
 
 
@@ -192,19 +207,22 @@ def steering_values(tok, corpus: Corpus, args) -> tuple[str, list[str]]:
     without one could not be recognised: corpus_all's `run` clips are all shorter than 4 s)."""
     group = args.steer_group
     if group not in tok.conditions:
-        raise DataError(f"--steer-group {group}: not a conditioning group of the model "
-                        f"({', '.join(tok.conditions)})")
+        raise DataError(
+            f"--steer-group {group}: not a conditioning group of the model "
+            f"({', '.join(tok.conditions)})"
+        )
     known = [v for v in tok.conditions[group] if v != "none"]
     if args.steer_values:
         values = [v for v in args.steer_values.split(",") if v]
         bad = [v for v in values if v not in known]
         if bad:
-            raise DataError(f"--steer-values: {', '.join(bad)} not among the model's {group} "
-                            f"values ({', '.join(known) or 'none'})")
+            raise DataError(
+                f"--steer-values: {', '.join(bad)} not among the model's {group} "
+                f"values ({', '.join(known) or 'none'})"
+            )
         return group, values
     window = max(4, int(round(args.window_seconds * tok.fps)))  # motion_stats.steering_features
-    in_train = {c["conditions"].get(group) for c in corpus.split("train")
-                if c["frames"] >= window}
+    in_train = {c["conditions"].get(group) for c in corpus.split("train") if c["frames"] >= window}
     return group, [v for v in known if v in in_train]
 
 
@@ -220,8 +238,14 @@ def generation_stats(native, corpus: Corpus, split: str, args, log):
     # One long unconditioned dance: does it freeze or blow up as it goes on?
     t0 = time.time()
     n_long = int(round(args.long_seconds * fps))
-    long_clip = native.generate(n_long, {}, seed=args.seed, temperature=args.temperature,
-                                top_p=args.top_p, threads=args.threads)[0]
+    long_clip = native.generate(
+        n_long,
+        {},
+        seed=args.seed,
+        temperature=args.temperature,
+        top_p=args.top_p,
+        threads=args.threads,
+    )[0]
     long_s = time.time() - t0
     thirds = []
     for i in range(3):
@@ -229,32 +253,41 @@ def generation_stats(native, corpus: Corpus, split: str, args, log):
         s = clip_stats(part, joints)
         s["angular_speed_ratio"] = s["angular_speed_deg_s"] / data["angular_speed_deg_s"]
         thirds.append(s)
-    out["long"] = {"seconds": args.long_seconds, "conditions": "none",
-                   "generation_s": round(long_s, 1),
-                   "frames_per_s": round(n_long / long_s, 1),
-                   "overall": clip_stats(long_clip, joints), "thirds": thirds,
-                   "speed_within_factor_2": bool(all(0.5 <= t["angular_speed_ratio"] <= 2.0
-                                                     for t in thirds))}
+    out["long"] = {
+        "seconds": args.long_seconds,
+        "conditions": "none",
+        "generation_s": round(long_s, 1),
+        "frames_per_s": round(n_long / long_s, 1),
+        "overall": clip_stats(long_clip, joints),
+        "thirds": thirds,
+        "speed_within_factor_2": bool(all(0.5 <= t["angular_speed_ratio"] <= 2.0 for t in thirds)),
+    }
     out["long"]["overall"]["angular_speed_ratio"] = (
-        out["long"]["overall"]["angular_speed_deg_s"] / data["angular_speed_deg_s"])
+        out["long"]["overall"]["angular_speed_deg_s"] / data["angular_speed_deg_s"]
+    )
     out["long_speed_trace"] = _speed_trace(long_clip, joints)
     log(f"generated {args.long_seconds:g} s unconditioned in {long_s:.0f} s")
 
     # Per steering value (genre by default).
     group, values = steering_values(tok, corpus, args)
     if not args.steer_values:
-        short = sorted({c["conditions"].get(group, "none") for c in corpus.split("train")}
-                       - set(values) - {"none"})
+        short = sorted(
+            {c["conditions"].get(group, "none") for c in corpus.split("train")}
+            - set(values)
+            - {"none"}
+        )
         if short:
             out["steer_values_left_out"] = {
-                v: f"no train clip of {args.window_seconds:g} s or more" for v in short}
+                v: f"no train clip of {args.window_seconds:g} s or more" for v in short
+            }
             log(f"steering: {', '.join(short)} left out (no train clip as long as a window)")
     n_gen = int(round(args.gen_seconds * fps))
     generated = generate_per_value(native, group, values, n_gen, args.gen_variations, args, log)
     per_genre = {v: mean_stats(clips, joints) for v, clips in generated.items()}
     if not per_genre:  # no values to steer with: unconditioned dances stand for the model
-        free = native.generate(n_gen, {}, seed=args.seed + 2, variations=args.gen_variations,
-                               threads=args.threads)
+        free = native.generate(
+            n_gen, {}, seed=args.seed + 2, variations=args.gen_variations, threads=args.threads
+        )
         summary = mean_stats(free, joints)
     else:
         summary = _weighted(per_genre)
@@ -271,11 +304,13 @@ def generation_stats(native, corpus: Corpus, split: str, args, log):
     # Genre steering: a classifier fitted on real train windows labels generated ones.
     if len(values) < 2:
         out["genre_separability"] = {
-            "skipped": f"fewer than two {group} values with train clips ({values})"}
+            "skipped": f"fewer than two {group} values with train clips ({values})"
+        }
     else:
         try:
-            out["genre_separability"] = steering_report(corpus, split, group, values, generated,
-                                                        args.window_seconds)
+            out["genre_separability"] = steering_report(
+                corpus, split, group, values, generated, args.window_seconds
+            )
         except ValueError as e:
             out["genre_separability"] = {"skipped": str(e)}
     return out, long_clip
@@ -294,9 +329,10 @@ def _weighted(per_genre: dict) -> dict:
 
 def _speed_trace(clip, joints, seconds: float = 1.0) -> list[float]:
     from dancelm_tools.motion_stats import angular_speed
+
     s = angular_speed(clip, joints).mean(axis=1)
     w = max(1, int(round(seconds * clip.fps)))
-    return [float(s[a:a + w].mean()) for a in range(0, len(s) - w + 1, w)]
+    return [float(s[a : a + w].mean()) for a in range(0, len(s) - w + 1, w)]
 
 
 def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> dict:
@@ -304,8 +340,10 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
     tok = corpus.tokenizer
     model, meta = read_model_file(model_path)
     if meta["tokenizer_spec"] != json.loads(corpus.spec_json):
-        raise DataError(f"{model_path}: its tokenizer spec differs from the corpus's "
-                        f"({corpus_dir}/tokenizer.json): the tokens would not mean the same")
+        raise DataError(
+            f"{model_path}: its tokenizer spec differs from the corpus's "
+            f"({corpus_dir}/tokenizer.json): the tokens would not mean the same"
+        )
     clips = corpus.split(split)
     if not clips:
         raise DataError(f"{corpus_dir}: no clips in split '{split}'")
@@ -320,16 +358,24 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         steering_values(tok, corpus, args)
         genres = tok.conditions["genre"]
         if args.demo_genre and args.demo_genre not in genres:
-            raise DataError(f"--demo-genre {args.demo_genre}: not among the model's genres "
-                            f"({', '.join(genres)})")
+            raise DataError(
+                f"--demo-genre {args.demo_genre}: not among the model's genres "
+                f"({', '.join(genres)})"
+            )
 
     t0 = time.time()
     timings, cpu = {}, {}  # wall-clock and CPU seconds (all threads) per part
     c0 = c1 = time.process_time()
-    result = {"model": os.path.abspath(model_path), "corpus": os.path.abspath(corpus_dir),
-              "split": split, "clips": len(clips), "frames": sum(c["frames"] for c in clips),
-              "architecture": meta["model_config"].get("architecture", "gpt"),
-              "parameters": model.num_params(), "provenance": meta["provenance"]}
+    result = {
+        "model": os.path.abspath(model_path),
+        "corpus": os.path.abspath(corpus_dir),
+        "split": split,
+        "clips": len(clips),
+        "frames": sum(c["frames"] for c in clips),
+        "architecture": meta["model_config"].get("architecture", "gpt"),
+        "parameters": model.num_params(),
+        "provenance": meta["provenance"],
+    }
     slots, slot_frames = model_slot_totals(model, corpus, clips, True, device)
     result["model_conditioned"] = bits_report(tok, slots, slot_frames)
     result["model_unconditioned"] = model_bits(model, corpus, clips, False, device)
@@ -339,8 +385,9 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
 
     # Bits of the free channels given the controlled ones, canonical vs controlled-first.
     t1, c1 = time.time(), time.process_time()
-    result["controlled_first"] = controlled_first_report(model, corpus, clips, first_joints,
-                                                         slots, slot_frames)
+    result["controlled_first"] = controlled_first_report(
+        model, corpus, clips, first_joints, slots, slot_frames
+    )
     timings["controlled_first"] = round(time.time() - t1, 1)
     cpu["controlled_first"] = round(time.process_time() - c1, 1)
     t1, c1 = time.time(), time.process_time()
@@ -362,8 +409,11 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
     result["baselines"] = {
         "uniform": bits_report(tok, with_separator(uniform * frames), frames),
         "marginal": bits_report(tok, with_separator(tot_m), frames),
-        "previous_frame": {**bits_report(tok, with_separator(best[1]), frames),
-                           "beta": best[0], "beta_grid": grid},
+        "previous_frame": {
+            **bits_report(tok, with_separator(best[1]), frames),
+            "beta": best[0],
+            "beta_grid": grid,
+        },
         **linear_baselines(corpus, train, split_fb, clips),
     }
     timings["baselines"] = round(time.time() - t1, 1)
@@ -372,9 +422,12 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
     best_name = min(result["baselines"], key=lambda k: result["baselines"][k]["bits_per_frame"])
     best_bpf = result["baselines"][best_name]["bits_per_frame"]
     mb = result["model_conditioned"]["bits_per_frame"]
-    result["best_baseline"] = {"name": best_name, "bits_per_frame": best_bpf,
-                               "model_margin_bits": best_bpf - mb,
-                               "model_relative": mb / best_bpf}
+    result["best_baseline"] = {
+        "name": best_name,
+        "bits_per_frame": best_bpf,
+        "model_margin_bits": best_bpf - mb,
+        "model_relative": mb / best_bpf,
+    }
     result["quantization"] = quantization_of(clips)
 
     if not args.no_generate:
@@ -386,8 +439,9 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         if not args.no_plausibility:
             t1, c1 = time.time(), time.process_time()
             try:
-                result["plausibility"] = plausibility_report(native, corpus, split, args, log,
-                                                             long_clip=long_clip)
+                result["plausibility"] = plausibility_report(
+                    native, corpus, split, args, log, long_clip=long_clip
+                )
             except NoDataPieces as e:  # no clip of the split longer than the prompt
                 result["plausibility"] = {"skipped": str(e)}
             timings["plausibility"] = round(time.time() - t1, 1)
@@ -402,6 +456,7 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
 
 # ----------------------------------------------------------------------------- output
 
+
 def _pct(v) -> str:
     return "n/a" if v is None or not np.isfinite(v) else f"{100 * v:.0f}%"
 
@@ -411,19 +466,25 @@ def _num(v, fmt: str = ".2f") -> str:
 
 
 def summary_lines(r: dict) -> list[str]:
-    lines = [f"{r['split']}: {r['clips']} clips, {r['frames']} frames; model "
-             f"({r.get('architecture', 'gpt')}) {r['parameters']:,} parameters",
-             f"{'':28s}{'bits/frame':>12s}"]
-    rows = [("model (conditioned)", r["model_conditioned"]),
-            ("model (unconditioned)", r["model_unconditioned"])]
+    lines = [
+        f"{r['split']}: {r['clips']} clips, {r['frames']} frames; model "
+        f"({r.get('architecture', 'gpt')}) {r['parameters']:,} parameters",
+        f"{'':28s}{'bits/frame':>12s}",
+    ]
+    rows = [
+        ("model (conditioned)", r["model_conditioned"]),
+        ("model (unconditioned)", r["model_unconditioned"]),
+    ]
     rows += [(f"baseline: {k}", v) for k, v in r["baselines"].items()]
     for name, rep in rows:
         lines.append(f"{name:28s}{rep['bits_per_frame']:12.1f}")
     b = r["best_baseline"]
     verdict = "better" if b["model_margin_bits"] > 0 else "WORSE"
-    lines.append(f"model vs best baseline ({b['name']}): {verdict} by "
-                 f"{abs(b['model_margin_bits']):.1f} bits/frame "
-                 f"({100 * abs(1 - b['model_relative']):.1f}%)")
+    lines.append(
+        f"model vs best baseline ({b['name']}): {verdict} by "
+        f"{abs(b['model_margin_bits']):.1f} bits/frame "
+        f"({100 * abs(1 - b['model_relative']):.1f}%)"
+    )
     pj_m = r["model_conditioned"]["per_joint_bits_per_frame"]
     pj_b = r["baselines"]["previous_frame"]["per_joint_bits_per_frame"]
     pj_l = r["baselines"]["linear"]["per_joint_bits_per_frame"]
@@ -433,93 +494,125 @@ def summary_lines(r: dict) -> list[str]:
     cf = r.get("controlled_first")
     if cf:
         can, first = cf["canonical"], cf["controlled_first"]
-        lines.append(f"uncontrolled channels ({cf['uncontrolled_channels']}) given "
-                     f"{','.join(cf['joints'])}: {can['uncontrolled_bits_per_frame']:.2f} "
-                     f"bits/frame in the canonical order, "
-                     + (f"{first['uncontrolled_bits_per_frame']:.2f} with them first "
-                        f"(gain {cf['uncontrolled_gain_bits_per_frame']:.2f})" if first
-                        else f"controlled-first n/a ({cf['reason']})"))
+        lines.append(
+            f"uncontrolled channels ({cf['uncontrolled_channels']}) given "
+            f"{','.join(cf['joints'])}: {can['uncontrolled_bits_per_frame']:.2f} "
+            f"bits/frame in the canonical order, "
+            + (
+                f"{first['uncontrolled_bits_per_frame']:.2f} with them first "
+                f"(gain {cf['uncontrolled_gain_bits_per_frame']:.2f})"
+                if first
+                else f"controlled-first n/a ({cf['reason']})"
+            )
+        )
     q = r.get("quantization")
     if q:
-        lines.append(f"quantization: mean {q['mean_abs_error_deg']:.3f} deg, max "
-                     f"{q['max_abs_error_deg']:.2f} deg (in range "
-                     f"{q['max_abs_in_range_error_deg']:.3f}), clamped "
-                     f"{100 * q['clamped_fraction']:.2f}%")
+        lines.append(
+            f"quantization: mean {q['mean_abs_error_deg']:.3f} deg, max "
+            f"{q['max_abs_error_deg']:.2f} deg (in range "
+            f"{q['max_abs_in_range_error_deg']:.3f}), clamped "
+            f"{100 * q['clamped_fraction']:.2f}%"
+        )
     g = r.get("generation")
     if g:
-        lines.append(f"generated vs data: angular speed ratio {g['ratios']['angular_speed']:.2f}, "
-                     f"freeze {g['ratios']['freeze_ratio_generated']:.2f} (data "
-                     f"{g['ratios']['freeze_ratio_data']:.2f}), foot skating ratio "
-                     f"{g['ratios']['foot_skating']:.2f}, jitter ratio {g['ratios']['jitter']:.2f}")
+        lines.append(
+            f"generated vs data: angular speed ratio {g['ratios']['angular_speed']:.2f}, "
+            f"freeze {g['ratios']['freeze_ratio_generated']:.2f} (data "
+            f"{g['ratios']['freeze_ratio_data']:.2f}), foot skating ratio "
+            f"{g['ratios']['foot_skating']:.2f}, jitter ratio {g['ratios']['jitter']:.2f}"
+        )
         lg = g["long"]
-        lines.append(f"{lg['seconds']:g} s dance: speed ratio by thirds "
-                     + ", ".join(f"{t['angular_speed_ratio']:.2f}" for t in lg["thirds"])
-                     + f"; freeze {lg['overall']['freeze_ratio']:.2f}; "
-                       f"{lg['frames_per_s']:.0f} frames/s")
+        lines.append(
+            f"{lg['seconds']:g} s dance: speed ratio by thirds "
+            + ", ".join(f"{t['angular_speed_ratio']:.2f}" for t in lg["thirds"])
+            + f"; freeze {lg['overall']['freeze_ratio']:.2f}; "
+            f"{lg['frames_per_s']:.0f} frames/s"
+        )
         gs = g.get("genre_separability")
         if gs and "skipped" in gs:
             lines.append(f"genre steering: skipped ({gs['skipped']})")
         elif gs:
             real = gs["accuracy_on_real_split"]
             cv = gs["cross_validation"]
-            lines.append(f"genre steering: {_pct(gs['accuracy_on_generated'])} of "
-                         f"{gs['windows']} generated windows classed as their {gs['group']} "
-                         f"(chance {_pct(gs['chance'])}; per value "
-                         + ", ".join(f"{v} {_pct(a)}" for v, a in
-                                     gs["per_value_accuracy_on_generated"].items()) + ")")
-            lines.append(f"  classifier on real windows: {r['split']} {_pct(real)}, "
-                         f"train blocks {_pct(cv['blocked']['balanced_accuracy'])}, "
-                         f"train by take {_pct(cv['by_take']['balanced_accuracy'])} (balanced)")
+            lines.append(
+                f"genre steering: {_pct(gs['accuracy_on_generated'])} of "
+                f"{gs['windows']} generated windows classed as their {gs['group']} "
+                f"(chance {_pct(gs['chance'])}; per value "
+                + ", ".join(
+                    f"{v} {_pct(a)}" for v, a in gs["per_value_accuracy_on_generated"].items()
+                )
+                + ")"
+            )
+            lines.append(
+                f"  classifier on real windows: {r['split']} {_pct(real)}, "
+                f"train blocks {_pct(cv['blocked']['balanced_accuracy'])}, "
+                f"train by take {_pct(cv['by_take']['balanced_accuracy'])} (balanced)"
+            )
     p = r.get("plausibility")
     if p and "skipped" in p:
         lines.append(f"plausibility: skipped ({p['skipped']})")
     elif p:
         d = p["data"]
-        lines.append(f"plausibility ({p['frames']} frames after a {p['prompt_frames']}-frame "
-                     f"prompt)     floating  sinking  knee median  skating m/s  speed ratio  freeze")
-        lines.append(f"  {'data':32s}{_pct(d['floating_fraction']):>8s}"
-                     f"{_pct(d['sinking_fraction']):>9s}"
-                     f"{_num(d['knee_flexion_median_deg'], '.0f'):>12s}"
-                     f"{_num(d['foot_skating_m_s']):>13s}{'1.00':>13s}"
-                     f"{_num(d['freeze_ratio']):>8s}")
+        lines.append(
+            f"plausibility ({p['frames']} frames after a {p['prompt_frames']}-frame "
+            f"prompt)     floating  sinking  knee median  skating m/s  speed ratio  freeze"
+        )
+        lines.append(
+            f"  {'data':32s}{_pct(d['floating_fraction']):>8s}"
+            f"{_pct(d['sinking_fraction']):>9s}"
+            f"{_num(d['knee_flexion_median_deg'], '.0f'):>12s}"
+            f"{_num(d['foot_skating_m_s']):>13s}{'1.00':>13s}"
+            f"{_num(d['freeze_ratio']):>8s}"
+        )
         cases = []
         demo = p["cases"].get("demo_arms", {})
         if "per_seed" in demo:
             cases.append((f"demo arms ({demo['conditions'].get('genre')})", demo))
-        cases += [(f"prompt {n}", c) for n, c in p["cases"]["real_prompt"]["prompts"].items()
-                  if "per_seed" in c]
+        cases += [
+            (f"prompt {n}", c)
+            for n, c in p["cases"]["real_prompt"]["prompts"].items()
+            if "per_seed" in c
+        ]
         for name, case in cases:
             for s in case["per_seed"]:
-                lines.append(f"  {name + ' v' + str(s['variation']):32s}"
-                             f"{_pct(s['floating_fraction']):>8s}"
-                             f"{_pct(s['sinking_fraction']):>9s}"
-                             f"{_num(s['knee_flexion_median_deg'], '.0f'):>12s}"
-                             f"{_num(s['foot_skating_m_s']):>13s}"
-                             f"{_num(s['ratios']['angular_speed']):>13s}"
-                             f"{_num(s['freeze_ratio']):>8s}")
+                lines.append(
+                    f"  {name + ' v' + str(s['variation']):32s}"
+                    f"{_pct(s['floating_fraction']):>8s}"
+                    f"{_pct(s['sinking_fraction']):>9s}"
+                    f"{_num(s['knee_flexion_median_deg'], '.0f'):>12s}"
+                    f"{_num(s['foot_skating_m_s']):>13s}"
+                    f"{_num(s['ratios']['angular_speed']):>13s}"
+                    f"{_num(s['freeze_ratio']):>8s}"
+                )
         if "long" in p:
             lo = p["long"]
             label = f"{lo['seconds']:g} s unconditioned"
-            lines.append(f"  {label:32s}"
-                         f"{_pct(lo['overall']['floating_fraction']):>8s}"
-                         f"{_pct(lo['overall']['sinking_fraction']):>9s}"
-                         f"{_num(lo['overall']['knee_flexion_median_deg'], '.0f'):>12s}"
-                         f"{_num(lo['overall']['foot_skating_m_s']):>13s}"
-                         f"{_num(lo['ratios']['angular_speed']):>13s}"
-                         f"{_num(lo['overall']['freeze_ratio']):>8s}  (freeze by thirds "
-                         + ", ".join(_num(t["freeze_ratio"]) for t in lo["thirds"]) + ")")
+            lines.append(
+                f"  {label:32s}"
+                f"{_pct(lo['overall']['floating_fraction']):>8s}"
+                f"{_pct(lo['overall']['sinking_fraction']):>9s}"
+                f"{_num(lo['overall']['knee_flexion_median_deg'], '.0f'):>12s}"
+                f"{_num(lo['overall']['foot_skating_m_s']):>13s}"
+                f"{_num(lo['ratios']['angular_speed']):>13s}"
+                f"{_num(lo['overall']['freeze_ratio']):>8s}  (freeze by thirds "
+                + ", ".join(_num(t["freeze_ratio"]) for t in lo["thirds"])
+                + ")"
+            )
     t = r.get("timings_s")
     if t:
         c = r.get("cpu_s", {})
-        parts = ", ".join(f"{k} {v:.0f} s (CPU {c.get(k, float('nan')):.0f} s)"
-                          for k, v in t.items())
-        lines.append(f"took {r['evaluation_s']:.0f} s, CPU {r.get('evaluation_cpu_s', 0):.0f} s: "
-                     f"{parts}")
+        parts = ", ".join(
+            f"{k} {v:.0f} s (CPU {c.get(k, float('nan')):.0f} s)" for k, v in t.items()
+        )
+        lines.append(
+            f"took {r['evaluation_s']:.0f} s, CPU {r.get('evaluation_cpu_s', 0):.0f} s: {parts}"
+        )
     return lines
 
 
 def plot(r: dict, path: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -529,8 +622,9 @@ def plot(r: dict, path: str) -> None:
     p = r.get("plausibility")
     p = p if p and "cases" in p else None
     rows = 2 if p else 1
-    fig, axes = plt.subplots(rows, 3 if g else 2, figsize=(17 if g else 11, 4.8 * rows),
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        rows, 3 if g else 2, figsize=(17 if g else 11, 4.8 * rows), squeeze=False
+    )
     top = axes[0]
     names = ["model\n(cond.)", "model\n(uncond.)"] + [k.replace("_", "\n") for k in r["baselines"]]
     vals = [r["model_conditioned"]["bits_per_frame"], r["model_unconditioned"]["bits_per_frame"]]

@@ -39,6 +39,7 @@ The native implementation (native/core/model/frame_model.cpp) computes exactly t
 frame_config_for, canonical_order, controlled_first_order, random_orders,
 bin_log_probs, fit_linear_paths.
 """
+
 from __future__ import annotations
 
 import math
@@ -58,22 +59,22 @@ LOG_SCALE_MIN, LOG_SCALE_MAX = -5.0, 6.0
 @dataclass
 class FrameConfig:
     architecture: str = "frame"
-    vocab_size: int = 300     # the tokenizer's (conditioning tokens are embedded by id)
-    channels: int = 43        # the tokenizer's channels per frame
-    bins: int = 256           # the tokenizer's bins
-    prefix: int = 5           # BOS + conditioning tokens
-    block_frames: int = 256   # frames the temporal window holds (after the prefix)
-    n_layer: int = 6          # temporal transformer
+    vocab_size: int = 300  # the tokenizer's (conditioning tokens are embedded by id)
+    channels: int = 43  # the tokenizer's channels per frame
+    bins: int = 256  # the tokenizer's bins
+    prefix: int = 5  # BOS + conditioning tokens
+    block_frames: int = 256  # frames the temporal window holds (after the prefix)
+    n_layer: int = 6  # temporal transformer
     n_head: int = 8
     n_embd: int = 256
-    bin_embd: int = 16        # width of each channel's bin embedding in the frame input
-    dec_layer: int = 2        # channel decoder
+    bin_embd: int = 16  # width of each channel's bin embedding in the frame input
+    dec_layer: int = 2  # channel decoder
     dec_head: int = 4
     dec_embd: int = 128
-    mixtures: int = 4         # logistic components per channel (0: none)
-    softmax: bool = False     # free logits over the bins (the paper's head)
-    linear_frames: int = 4    # previous frames in the linear location path (0: absolute)
-    dropout: float = 0.0      # training only
+    mixtures: int = 4  # logistic components per channel (0: none)
+    softmax: bool = False  # free logits over the bins (the paper's head)
+    linear_frames: int = 4  # previous frames in the linear location path (0: absolute)
+    dropout: float = 0.0  # training only
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -89,8 +90,20 @@ class FrameConfig:
     def validate(self) -> None:
         if self.architecture != "frame":
             raise ValueError(f"frame model config: architecture is {self.architecture!r}")
-        for name in ("vocab_size", "channels", "bins", "prefix", "block_frames", "n_layer",
-                     "n_head", "n_embd", "bin_embd", "dec_layer", "dec_head", "dec_embd"):
+        for name in (
+            "vocab_size",
+            "channels",
+            "bins",
+            "prefix",
+            "block_frames",
+            "n_layer",
+            "n_head",
+            "n_embd",
+            "bin_embd",
+            "dec_layer",
+            "dec_head",
+            "dec_embd",
+        ):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
                 raise ValueError(f"frame model config: {name} must be a positive integer")
@@ -108,43 +121,86 @@ class FrameConfig:
             raise ValueError("frame model config: needs mixtures > 0 or softmax")
 
     def temporal(self) -> GPTConfig:
-        return GPTConfig(vocab_size=self.vocab_size, block_size=self.prefix + self.block_frames,
-                         n_layer=self.n_layer, n_head=self.n_head, n_embd=self.n_embd,
-                         dropout=self.dropout)
+        return GPTConfig(
+            vocab_size=self.vocab_size,
+            block_size=self.prefix + self.block_frames,
+            n_layer=self.n_layer,
+            n_head=self.n_head,
+            n_embd=self.n_embd,
+            dropout=self.dropout,
+        )
 
     def decoder(self) -> GPTConfig:
-        return GPTConfig(vocab_size=self.bins, block_size=self.channels, n_layer=self.dec_layer,
-                         n_head=self.dec_head, n_embd=self.dec_embd, dropout=self.dropout)
+        return GPTConfig(
+            vocab_size=self.bins,
+            block_size=self.channels,
+            n_layer=self.dec_layer,
+            n_head=self.dec_head,
+            n_embd=self.dec_embd,
+            dropout=self.dropout,
+        )
 
 
 # Named sizes beside the flat ones (model.py CONFIGS); the tokenizer sets vocab_size,
 # channels, bins and prefix.
 FRAME_CONFIGS: dict[str, dict] = {
     # For tests: about 0.1M parameters.
-    "frame-tiny": dict(block_frames=32, n_layer=2, n_head=4, n_embd=64, bin_embd=4,
-                       dec_layer=1, dec_head=2, dec_embd=32, mixtures=2),
+    "frame-tiny": dict(
+        block_frames=32,
+        n_layer=2,
+        n_head=4,
+        n_embd=64,
+        bin_embd=4,
+        dec_layer=1,
+        dec_head=2,
+        dec_embd=32,
+        mixtures=2,
+    ),
     # Ships in the add-on: about the flat demo's parameter count (5M). One decoder layer:
     # on a CPU budget it trains 1.6x the steps of two and reached a lower validation
     # bits/frame in the same 12 minutes (docs/MODEL_CARD.md).
-    "frame-demo": dict(block_frames=256, n_layer=6, n_head=8, n_embd=256, bin_embd=16,
-                       dec_layer=1, dec_head=4, dec_embd=128),
+    "frame-demo": dict(
+        block_frames=256,
+        n_layer=6,
+        n_head=8,
+        n_embd=256,
+        bin_embd=16,
+        dec_layer=1,
+        dec_head=4,
+        dec_embd=128,
+    ),
     # The paper's size: about 26M parameters.
-    "frame-paper": dict(block_frames=512, n_layer=8, n_head=8, n_embd=512, bin_embd=24,
-                        dec_layer=2, dec_head=4, dec_embd=256),
+    "frame-paper": dict(
+        block_frames=512,
+        n_layer=8,
+        n_head=8,
+        n_embd=512,
+        bin_embd=24,
+        dec_layer=2,
+        dec_head=4,
+        dec_embd=256,
+    ),
 }
 
 
-def frame_config_for(name: str, vocab_size: int, channels: int, bins: int, prefix: int,
-                     **overrides) -> FrameConfig:
+def frame_config_for(
+    name: str, vocab_size: int, channels: int, bins: int, prefix: int, **overrides
+) -> FrameConfig:
     if name not in FRAME_CONFIGS:
         raise ValueError(f"unknown frame config '{name}', expected one of {sorted(FRAME_CONFIGS)}")
-    cfg = FrameConfig(vocab_size=vocab_size, channels=channels, bins=bins, prefix=prefix,
-                      **{**FRAME_CONFIGS[name], **overrides})
+    cfg = FrameConfig(
+        vocab_size=vocab_size,
+        channels=channels,
+        bins=bins,
+        prefix=prefix,
+        **{**FRAME_CONFIGS[name], **overrides},
+    )
     cfg.validate()
     return cfg
 
 
 # ----------------------------------------------------------------------------- orders
+
 
 def canonical_order(channels: int) -> list[int]:
     return list(range(channels))
@@ -156,8 +212,13 @@ def controlled_first_order(channels: int, controlled: list[int]) -> list[int]:
     return first + [c for c in range(channels) if c not in set(first)]
 
 
-def random_orders(batch: int, groups: list[list[int]], channels: int,
-                  rng: np.random.Generator, p_canonical: float = 0.5) -> np.ndarray:
+def random_orders(
+    batch: int,
+    groups: list[list[int]],
+    channels: int,
+    rng: np.random.Generator,
+    p_canonical: float = 0.5,
+) -> np.ndarray:
     """(batch, channels) orders for training: canonical with probability p_canonical, else a
     random non-empty proper subset of the joint groups (channels of one joint, or the root
     channels) first."""
@@ -173,19 +234,21 @@ def random_orders(batch: int, groups: list[list[int]], channels: int,
 
 # ----------------------------------------------------------------------------- distribution
 
+
 def log_sigmoid(x: torch.Tensor) -> torch.Tensor:
     return torch.minimum(x, torch.zeros_like(x)) - torch.log1p(torch.exp(-x.abs()))
 
 
-def logistic_bin_log_probs(mu: torch.Tensor, log_s: torch.Tensor, b: torch.Tensor,
-                           bins: int) -> torch.Tensor:
+def logistic_bin_log_probs(
+    mu: torch.Tensor, log_s: torch.Tensor, b: torch.Tensor, bins: int
+) -> torch.Tensor:
     """log P(bin b) of a logistic(mu, e^log_s) discretised over bins [b, b+1), the edge bins
     taking the tails. Broadcasts mu, log_s (..., K) against b (..., K) or (..., 1, ...).
     Uses sigma(a) - sigma(c) = sigma(a) sigma(-c) (1 - e^(c - a)) with a - c = 1/s, so every
     term is a stable log-sigmoid and one constant per component."""
     inv_s = torch.exp(-log_s)
-    a = (b + 1.0 - mu) * inv_s     # upper edge
-    c = (b - mu) * inv_s           # lower edge
+    a = (b + 1.0 - mu) * inv_s  # upper edge
+    c = (b - mu) * inv_s  # lower edge
     upper = torch.where(b < bins - 1, log_sigmoid(a), torch.zeros_like(a))
     lower = torch.where(b > 0, log_sigmoid(-c), torch.zeros_like(c))
     width = torch.log(-torch.expm1(-inv_s))
@@ -193,8 +256,14 @@ def logistic_bin_log_probs(mu: torch.Tensor, log_s: torch.Tensor, b: torch.Tenso
     return upper + lower + middle
 
 
-def bin_log_probs(mix: torch.Tensor | None, logits: torch.Tensor | None, mu_lin: torch.Tensor,
-                  log_scale: torch.Tensor, bins: int, targets: torch.Tensor | None = None):
+def bin_log_probs(
+    mix: torch.Tensor | None,
+    logits: torch.Tensor | None,
+    mu_lin: torch.Tensor,
+    log_scale: torch.Tensor,
+    bins: int,
+    targets: torch.Tensor | None = None,
+):
     """Per-channel output distribution over the bins.
 
     mix: (..., 3K) raw head outputs (weight logits, location offsets in base scales, log-scale
@@ -203,9 +272,9 @@ def bin_log_probs(mix: torch.Tensor | None, logits: torch.Tensor | None, mu_lin:
     otherwise (..., bins) log-probabilities of every bin."""
     if mix is not None:
         K = mix.shape[-1] // 3
-        w, d, ds = mix[..., :K], mix[..., K:2 * K], mix[..., 2 * K:]
+        w, d, ds = mix[..., :K], mix[..., K : 2 * K], mix[..., 2 * K :]
         base = log_scale[..., None]
-        mu = mu_lin[..., None] + torch.exp(base) * d              # (..., K)
+        mu = mu_lin[..., None] + torch.exp(base) * d  # (..., K)
         log_s = (base + ds).clamp(LOG_SCALE_MIN, LOG_SCALE_MAX)
         log_w = F.log_softmax(w, dim=-1)
     if logits is None and targets is not None:
@@ -225,6 +294,7 @@ def bin_log_probs(mix: torch.Tensor | None, logits: torch.Tensor | None, mu_lin:
 
 # ----------------------------------------------------------------------------- network
 
+
 class FrameLM(nn.Module):
     def __init__(self, config: FrameConfig):
         super().__init__()
@@ -232,28 +302,32 @@ class FrameLM(nn.Module):
         self.config = c = config
         tcfg, dcfg = c.temporal(), c.decoder()
         C, D, d = c.channels, c.n_embd, c.dec_embd
-        self.temporal = nn.ModuleDict(dict(
-            wte=nn.Embedding(c.vocab_size, D),                 # prefix tokens
-            bin_emb=nn.Embedding(c.bins, c.bin_embd),           # frame input: bins ...
-            frame_in=nn.Linear(C * c.bin_embd, D),              # ... of every channel
-            value_in=nn.Linear(C, D, bias=False),               # ... and their values
-            wpe=nn.Embedding(tcfg.block_size, D),
-            drop=nn.Dropout(c.dropout),
-            h=nn.ModuleList([Block(tcfg) for _ in range(c.n_layer)]),
-            ln_f=nn.LayerNorm(D),
-        ))
-        self.decoder = nn.ModuleDict(dict(
-            ctx_in=nn.Linear(D, d),                 # the temporal output
-            query=nn.Embedding(C, d),               # the channel this position predicts
-            wpe=nn.Embedding(C, d),                 # the position in the frame's order
-            loc_in=nn.Embedding(C, d),              # x its linear location (normalised)
-            prev_bin=nn.Embedding(c.bins, d),       # the previous position's bin ...
-            prev_chan=nn.Embedding(C, d),           # ... its channel ...
-            prev_value=nn.Embedding(C, d),          # ... x its value
-            h=nn.ModuleList([Block(dcfg) for _ in range(c.dec_layer)]),
-            ln_f=nn.LayerNorm(d),
-        ))
-        self.dec_start = nn.Parameter(torch.zeros(d))    # "previous" input of position 0
+        self.temporal = nn.ModuleDict(
+            dict(
+                wte=nn.Embedding(c.vocab_size, D),  # prefix tokens
+                bin_emb=nn.Embedding(c.bins, c.bin_embd),  # frame input: bins ...
+                frame_in=nn.Linear(C * c.bin_embd, D),  # ... of every channel
+                value_in=nn.Linear(C, D, bias=False),  # ... and their values
+                wpe=nn.Embedding(tcfg.block_size, D),
+                drop=nn.Dropout(c.dropout),
+                h=nn.ModuleList([Block(tcfg) for _ in range(c.n_layer)]),
+                ln_f=nn.LayerNorm(D),
+            )
+        )
+        self.decoder = nn.ModuleDict(
+            dict(
+                ctx_in=nn.Linear(D, d),  # the temporal output
+                query=nn.Embedding(C, d),  # the channel this position predicts
+                wpe=nn.Embedding(C, d),  # the position in the frame's order
+                loc_in=nn.Embedding(C, d),  # x its linear location (normalised)
+                prev_bin=nn.Embedding(c.bins, d),  # the previous position's bin ...
+                prev_chan=nn.Embedding(C, d),  # ... its channel ...
+                prev_value=nn.Embedding(C, d),  # ... x its value
+                h=nn.ModuleList([Block(dcfg) for _ in range(c.dec_layer)]),
+                ln_f=nn.LayerNorm(d),
+            )
+        )
+        self.dec_start = nn.Parameter(torch.zeros(d))  # "previous" input of position 0
         if c.mixtures:
             self.head_mix = nn.Linear(d, 3 * c.mixtures)
         if c.softmax:
@@ -286,7 +360,7 @@ class FrameLM(nn.Module):
             with torch.no_grad():
                 K = c.mixtures
                 self.head_mix.bias.zero_()
-                self.head_mix.bias[K:2 * K] = torch.linspace(-0.5, 0.5, K) if K > 1 else 0.0
+                self.head_mix.bias[K : 2 * K] = torch.linspace(-0.5, 0.5, K) if K > 1 else 0.0
         if c.softmax:
             nn.init.zeros_(self.head_logits.weight)
         if c.linear_frames:
@@ -313,8 +387,10 @@ class FrameLM(nn.Module):
         x = torch.cat([t.wte(prefix), self.frame_embedding(bins)], dim=1)
         n = x.size(1)
         if start + n > self.config.prefix + self.config.block_frames:
-            raise ValueError(f"{start + n} temporal positions exceed the window of "
-                             f"{self.config.prefix + self.config.block_frames}")
+            raise ValueError(
+                f"{start + n} temporal positions exceed the window of "
+                f"{self.config.prefix + self.config.block_frames}"
+            )
         pos = torch.arange(start, start + n, device=x.device)
         return t.drop(x + t.wpe(pos))
 
@@ -341,12 +417,18 @@ class FrameLM(nn.Module):
         z = self.loc_bias.expand_as(u)
         if c.linear_frames:
             z = z + self.history(u) @ self.loc_hist.T
-            w = self.loc_intra[None] * self.intra_mask(order)     # (B, C, C)
+            w = self.loc_intra[None] * self.intra_mask(order)  # (B, C, C)
             z = z + torch.einsum("bfj,bcj->bfc", u - z, w)
         return (z + 1.0) * (c.bins / 2.0)
 
-    def decoder_inputs(self, ctx: torch.Tensor, bins: torch.Tensor, u: torch.Tensor,
-                       mu_lin: torch.Tensor, order: torch.Tensor) -> torch.Tensor:
+    def decoder_inputs(
+        self,
+        ctx: torch.Tensor,
+        bins: torch.Tensor,
+        u: torch.Tensor,
+        mu_lin: torch.Tensor,
+        order: torch.Tensor,
+    ) -> torch.Tensor:
         """Decoder inputs (B, F, C, d) in order positions. ctx (B, F, D) predicts frame f,
         whose bins (B, F, C), values u and locations mu_lin are in canonical order."""
         dec, c = self.decoder, self.config
@@ -357,13 +439,21 @@ class FrameLM(nn.Module):
         x = dec.ctx_in(ctx)[:, :, None, :]
         x = x + dec.query(order)[:, None] + dec.wpe.weight[None, None]
         x = x + loc_o[..., None] * dec.loc_in(order)[:, None]
-        prev = (dec.prev_bin(bins_o[:, :, :-1]) + dec.prev_chan(order[:, :-1])[:, None]
-                + u_o[:, :, :-1, None] * dec.prev_value(order[:, :-1])[:, None])
+        prev = (
+            dec.prev_bin(bins_o[:, :, :-1])
+            + dec.prev_chan(order[:, :-1])[:, None]
+            + u_o[:, :, :-1, None] * dec.prev_value(order[:, :-1])[:, None]
+        )
         start = self.dec_start.expand(B, Fr, 1, -1)
         return x + torch.cat([start, prev], dim=2)
 
-    def head(self, y: torch.Tensor, mu_lin_o: torch.Tensor, log_scale_o: torch.Tensor,
-             targets: torch.Tensor | None = None) -> torch.Tensor:
+    def head(
+        self,
+        y: torch.Tensor,
+        mu_lin_o: torch.Tensor,
+        log_scale_o: torch.Tensor,
+        targets: torch.Tensor | None = None,
+    ) -> torch.Tensor:
         c = self.config
         mix = self.head_mix(y) if c.mixtures else None
         logits = self.head_logits(y) if c.softmax else None
@@ -371,8 +461,13 @@ class FrameLM(nn.Module):
 
     # --------------------------------------------------------------------- whole windows
 
-    def forward(self, prefix: torch.Tensor, bins: torch.Tensor, order: torch.Tensor | None = None,
-                all_bins: bool = False) -> torch.Tensor:
+    def forward(
+        self,
+        prefix: torch.Tensor,
+        bins: torch.Tensor,
+        order: torch.Tensor | None = None,
+        all_bins: bool = False,
+    ) -> torch.Tensor:
         """prefix (B, P) ids, bins (B, F, C) of the window's frames, order (B, C) (default
         canonical). Returns log p (nats) of every channel of every frame, (B, F, C) in
         canonical channel order; with all_bins, (B, F, C, bins) log-probabilities of every
@@ -384,7 +479,7 @@ class FrameLM(nn.Module):
         x = self.temporal_inputs(prefix, bins[:, :-1])
         for block in self.temporal.h:
             x = block(x)
-        ctx = self.temporal.ln_f(x)[:, c.prefix - 1:]              # (B, F, D)
+        ctx = self.temporal.ln_f(x)[:, c.prefix - 1 :]  # (B, F, D)
         u = self.values(bins)
         mu_lin = self.linear_location(u, order)
         y = self.decoder_inputs(ctx, bins, u, mu_lin, order).reshape(B * Fr, C, -1)
@@ -454,8 +549,9 @@ def _innovation_predict(R: np.ndarray, W: np.ndarray) -> np.ndarray:
     return R @ W.T  # row c: sum over c' < c (W is strictly lower triangular)
 
 
-def fit_linear_paths(model: FrameLM, clips: list[np.ndarray], ridge: float | None = None,
-                     max_frames: int = 200_000) -> dict:
+def fit_linear_paths(
+    model: FrameLM, clips: list[np.ndarray], ridge: float | None = None, max_frames: int = 200_000
+) -> dict:
     """Initialises the linear location path from ridge fits on training clips (bins, (T, C)
     arrays): h, each channel on the previous linear_frames frames; then, in canonical
     order, each channel's innovation (value - h) on the earlier channels' innovations. The
@@ -503,8 +599,12 @@ def fit_linear_paths(model: FrameLM, clips: list[np.ndarray], ridge: float | Non
         model.loc_intra.copy_(torch.from_numpy(Wi).float())
         model.loc_bias.copy_(torch.from_numpy(Wh[-1]).float())
         model.log_scale.copy_(torch.from_numpy(np.log(scales)).float())
-    return {"frames": int(len(X)), "ridge": ridge, "ridge_grid_mae_bins": grid,
-            "median_scale_bins": float(np.median(scales))}
+    return {
+        "frames": int(len(X)),
+        "ridge": ridge,
+        "ridge_grid_mae_bins": grid,
+        "median_scale_bins": float(np.median(scales)),
+    }
 
 
 def linear_path_parameters(model: FrameLM) -> list[nn.Parameter]:

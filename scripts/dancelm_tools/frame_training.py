@@ -12,6 +12,7 @@
 Names to import: FrameSampler, joint_groups, frame_sliding_bits, frame_block_bits,
 frame_window_capacity.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -35,9 +36,11 @@ def joint_groups(tokenizer) -> list[list[int]]:
 class FrameSampler:
     """Random windows of whole frames from a corpus split."""
 
-    def __init__(self, corpus, clips: list[dict], block_frames: int, seed: int,
-                 p_canonical: float = 0.5):
+    def __init__(
+        self, corpus, clips: list[dict], block_frames: int, seed: int, p_canonical: float = 0.5
+    ):
         from dancelm_tools.corpus import DataError
+
         if not clips:
             raise DataError(f"{corpus.folder}: no clips to train on")
         self.corpus, self.clips = corpus, clips
@@ -68,7 +71,7 @@ class FrameSampler:
             i = int(self.rng.choice(len(self.clips), p=self.weights))
             pre, fb = self._clip(i)
             start = int(self.rng.integers(0, max(1, len(fb) - F + 1)))
-            piece = fb[start: start + F]
+            piece = fb[start : start + F]
             bins[b, : len(piece)] = piece
             valid[b, : len(piece)] = True
             if not conditioned:
@@ -78,8 +81,12 @@ class FrameSampler:
                 drop = self.rng.random(P - 1) < cond_dropout
                 prefix[b, 1:][drop] = self.none_prefix[1:][drop]
         orders = random_orders(size, self.groups, C, self.rng, self.p_canonical)
-        return (torch.from_numpy(prefix), torch.from_numpy(bins), torch.from_numpy(valid),
-                torch.from_numpy(orders))
+        return (
+            torch.from_numpy(prefix),
+            torch.from_numpy(bins),
+            torch.from_numpy(valid),
+            torch.from_numpy(orders),
+        )
 
 
 def frame_window_capacity(block_frames: int, keep: int = 0) -> tuple[int, int]:
@@ -93,17 +100,18 @@ def frame_window_capacity(block_frames: int, keep: int = 0) -> tuple[int, int]:
 def _split_sequence(seq: np.ndarray, P: int, C: int):
     tpf = C + 1
     frames = (len(seq) - P) // tpf
-    bins = seq[P: P + frames * tpf].reshape(frames, tpf)[:, :C]
+    bins = seq[P : P + frames * tpf].reshape(frames, tpf)[:, :C]
     return np.asarray(seq[:P], dtype=np.int64), np.asarray(bins, dtype=np.int64)
 
 
 @torch.no_grad()
-def _window_bits(model: FrameLM, prefix: np.ndarray, windows: list[np.ndarray], order,
-                 batch: int) -> list[np.ndarray]:
+def _window_bits(
+    model: FrameLM, prefix: np.ndarray, windows: list[np.ndarray], order, batch: int
+) -> list[np.ndarray]:
     out = []
     C = model.config.channels
     for s in range(0, len(windows), batch):
-        group = windows[s: s + batch]
+        group = windows[s : s + batch]
         width = max(len(w) for w in group)
         x = np.zeros((len(group), width, C), dtype=np.int64)
         for i, w in enumerate(group):
@@ -115,8 +123,15 @@ def _window_bits(model: FrameLM, prefix: np.ndarray, windows: list[np.ndarray], 
     return out
 
 
-def frame_sliding_bits(model: FrameLM, seq: np.ndarray, prefix_length: int, channels: int,
-                       keep: int = 0, order=None, batch: int = 4) -> np.ndarray:
+def frame_sliding_bits(
+    model: FrameLM,
+    seq: np.ndarray,
+    prefix_length: int,
+    channels: int,
+    keep: int = 0,
+    order=None,
+    batch: int = 4,
+) -> np.ndarray:
     """(frames, channels) bits of a token sequence, native sliding-window rule."""
     prefix, bins = _split_sequence(seq, prefix_length, channels)
     frames = len(bins)
@@ -125,23 +140,29 @@ def frame_sliding_bits(model: FrameLM, seq: np.ndarray, prefix_length: int, chan
     first, k = 0, 0
     while k < frames:
         kend = min(frames - 1, first + capacity)
-        windows.append(bins[first: kend + 1])
+        windows.append(bins[first : kend + 1])
         spans.append((first, k, kend))
         k = kend + 1
         first = max(first, k - keep)
     out = np.zeros((frames, channels))
     for (first, k, kend), bits in zip(spans, _window_bits(model, prefix, windows, order, batch)):
-        out[k: kend + 1] = bits[k - first:]
+        out[k : kend + 1] = bits[k - first :]
     return out
 
 
-def frame_block_bits(model: FrameLM, seq: np.ndarray, prefix_length: int, channels: int,
-                     max_frames: int | None = None, batch: int = 4) -> np.ndarray:
+def frame_block_bits(
+    model: FrameLM,
+    seq: np.ndarray,
+    prefix_length: int,
+    channels: int,
+    max_frames: int | None = None,
+    batch: int = 4,
+) -> np.ndarray:
     """(frames, channels) bits with consecutive non-overlapping windows."""
     prefix, bins = _split_sequence(seq, prefix_length, channels)
     if max_frames is not None:
         bins = bins[:max_frames]
     F = model.config.block_frames
-    windows = [bins[a: a + F] for a in range(0, len(bins), F)]
+    windows = [bins[a : a + F] for a in range(0, len(bins), F)]
     bits = _window_bits(model, prefix, windows, None, batch)
     return np.concatenate(bits) if bits else np.zeros((0, channels))

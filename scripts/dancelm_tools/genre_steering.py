@@ -21,6 +21,7 @@ Both report the mean per-value accuracy (balanced) beside the plain one.
 
 Names to import: real_windows, cross_validate, generate_per_value, steering_report.
 """
+
 from __future__ import annotations
 
 import time
@@ -32,9 +33,15 @@ from dancelm_tools.motion_stats import ShrinkageLDA, steering_features, take_of
 TRAIN_STRIDE_SECONDS = 1.0
 
 
-def real_windows(tok, decoded: list, labels: list[str], seconds: float,
-                 stride: float | None = None, blocks: tuple[int, int] | None = None,
-                 inside: bool = True):
+def real_windows(
+    tok,
+    decoded: list,
+    labels: list[str],
+    seconds: float,
+    stride: float | None = None,
+    blocks: tuple[int, int] | None = None,
+    inside: bool = True,
+):
     """Feature rows of decoded clips. With blocks=(f, folds), only windows wholly inside
     (inside=True) or wholly outside (False) block f of each clip."""
     rows, out_labels = [], []
@@ -43,8 +50,11 @@ def real_windows(tok, decoded: list, labels: list[str], seconds: float,
         if blocks is not None:
             f, folds = blocks
             edges = [clip.frames * i // folds for i in range(folds + 1)]
-            spans = ([(edges[f], edges[f + 1])] if inside else
-                     [(edges[i], edges[i + 1]) for i in range(folds) if i != f])
+            spans = (
+                [(edges[f], edges[f + 1])]
+                if inside
+                else [(edges[i], edges[i + 1]) for i in range(folds) if i != f]
+            )
             # Outside block f, a window may span neighbouring blocks that are both outside.
             if not inside:
                 spans = _merge(spans)
@@ -68,23 +78,34 @@ def _merge(spans):
 
 def _scores(pred: list[str], truth: list[str], values: list[str]) -> dict:
     pred, truth = np.array(pred), np.array(truth)
-    per = {v: (float(np.mean(pred[truth == v] == v)) if np.any(truth == v) else None)
-           for v in values}
+    per = {
+        v: (float(np.mean(pred[truth == v] == v)) if np.any(truth == v) else None) for v in values
+    }
     known = [a for a in per.values() if a is not None]
-    return {"accuracy": float(np.mean(pred == truth)) if len(truth) else None,
-            "balanced_accuracy": float(np.mean(known)) if known else None,
-            "per_value": per,
-            "windows": {v: int(np.sum(truth == v)) for v in values}}
+    return {
+        "accuracy": float(np.mean(pred == truth)) if len(truth) else None,
+        "balanced_accuracy": float(np.mean(known)) if known else None,
+        "per_value": per,
+        "windows": {v: int(np.sum(truth == v)) for v in values},
+    }
 
 
-def cross_validate(tok, decoded: list, labels: list[str], takes: list[str],
-                   values: list[str], seconds: float, folds: int = 2,
-                   take_folds: int = 4) -> dict:
+def cross_validate(
+    tok,
+    decoded: list,
+    labels: list[str],
+    takes: list[str],
+    values: list[str],
+    seconds: float,
+    folds: int = 2,
+    take_folds: int = 4,
+) -> dict:
     """Blocked and by-take cross-validation of the classifier on real clips."""
     preds, truth = [], []
     for f in range(folds):
-        xt, lt = real_windows(tok, decoded, labels, seconds, TRAIN_STRIDE_SECONDS,
-                              (f, folds), inside=False)
+        xt, lt = real_windows(
+            tok, decoded, labels, seconds, TRAIN_STRIDE_SECONDS, (f, folds), inside=False
+        )
         xh, lh = real_windows(tok, decoded, labels, seconds, None, (f, folds), inside=True)
         if len(set(lt)) < 2 or not len(xh):
             continue
@@ -103,10 +124,10 @@ def cross_validate(tok, decoded: list, labels: list[str], takes: list[str],
     for f in range(k):
         fit = [i for i, t in enumerate(takes) if fold_of[t] != f]
         held = [i for i, t in enumerate(takes) if fold_of[t] == f]
-        xt, lt = real_windows(tok, [decoded[i] for i in fit], [labels[i] for i in fit],
-                              seconds, TRAIN_STRIDE_SECONDS)
-        xh, lh = real_windows(tok, [decoded[i] for i in held], [labels[i] for i in held],
-                              seconds)
+        xt, lt = real_windows(
+            tok, [decoded[i] for i in fit], [labels[i] for i in fit], seconds, TRAIN_STRIDE_SECONDS
+        )
+        xh, lh = real_windows(tok, [decoded[i] for i in held], [labels[i] for i in held], seconds)
         if len(set(lt)) < 2 or not len(xh):
             continue
         preds += ShrinkageLDA().fit(xt, lt).predict(xh)
@@ -115,21 +136,35 @@ def cross_validate(tok, decoded: list, labels: list[str], takes: list[str],
     return {"blocked": blocked, "by_take": by_take}
 
 
-def generate_per_value(native, group: str, values: list[str], frames: int, variations: int,
-                       args, log=print) -> dict:
+def generate_per_value(
+    native, group: str, values: list[str], frames: int, variations: int, args, log=print
+) -> dict:
     """value -> list of generated Clips (one batched, seeded generation per value)."""
     out = {}
     for v in values:
         t0 = time.time()
-        out[v] = native.generate(frames, {group: v}, seed=args.seed + 1, variations=variations,
-                                 temperature=args.temperature, top_p=args.top_p,
-                                 threads=args.threads)
+        out[v] = native.generate(
+            frames,
+            {group: v},
+            seed=args.seed + 1,
+            variations=variations,
+            temperature=args.temperature,
+            top_p=args.top_p,
+            threads=args.threads,
+        )
         log(f"generated {variations} x {frames} frames of {group} {v} in {time.time() - t0:.0f} s")
     return out
 
 
-def steering_report(corpus, split: str, group: str, values: list[str], generated: dict,
-                    seconds: float, folds: int = 2) -> dict:
+def steering_report(
+    corpus,
+    split: str,
+    group: str,
+    values: list[str],
+    generated: dict,
+    seconds: float,
+    folds: int = 2,
+) -> dict:
     """The classifier on real train windows, its accuracy on real held-out windows, and
     on the generated windows of each value (module notes)."""
     tok = corpus.tokenizer
@@ -139,8 +174,10 @@ def steering_report(corpus, split: str, group: str, values: list[str], generated
     x, lab = real_windows(tok, decoded, labels, seconds, TRAIN_STRIDE_SECONDS)
     missing = [v for v in values if v not in lab]
     if missing:
-        raise ValueError(f"genre steering: no {seconds:g} s window of {group} {missing} in the "
-                         f"train clips; values with train windows: {sorted(set(lab))}")
+        raise ValueError(
+            f"genre steering: no {seconds:g} s window of {group} {missing} in the "
+            f"train clips; values with train windows: {sorted(set(lab))}"
+        )
     clf = ShrinkageLDA().fit(x, lab)
 
     gen_x, gen_lab = [], []
@@ -157,23 +194,32 @@ def steering_report(corpus, split: str, group: str, values: list[str], generated
     held = [c for c in corpus.split(split) if c["conditions"].get(group) in values]
     real_split = None
     if held:
-        xh, lh = real_windows(tok, [tok.decode(corpus.sequence(c)) for c in held],
-                              [c["conditions"][group] for c in held], seconds)
+        xh, lh = real_windows(
+            tok,
+            [tok.decode(corpus.sequence(c)) for c in held],
+            [c["conditions"][group] for c in held],
+            seconds,
+        )
         if len(xh):
             real_split = _scores(clf.predict(xh), lh, values)
-    confusion = {v: {w: int(sum(1 for p, t in zip(pred, gen_lab) if t == v and p == w))
-                     for w in values} for v in values}
+    confusion = {
+        v: {w: int(sum(1 for p, t in zip(pred, gen_lab) if t == v and p == w)) for w in values}
+        for v in values
+    }
     return {
         "classifier": f"shrinkage LDA (shrink {clf.shrink:g}, equal priors) on {seconds:g} s "
-                      f"window features (motion_stats.steering_features), fitted on "
-                      f"{len(lab)} windows of {len(train)} real train clips",
-        "group": group, "values": values, "chance": 1.0 / len(values),
+        f"window features (motion_stats.steering_features), fitted on "
+        f"{len(lab)} windows of {len(train)} real train clips",
+        "group": group,
+        "values": values,
+        "chance": 1.0 / len(values),
         "windows": len(gen_lab),
         "accuracy_on_generated": gen["balanced_accuracy"],
         "per_value_accuracy_on_generated": gen["per_value"],
         "confusion": confusion,
         "accuracy_on_real_split": real_split["accuracy"] if real_split else None,
         "real_split": real_split,
-        "cross_validation": cross_validate(tok, decoded, labels, [take_of(c) for c in train],
-                                           values, seconds, folds),
+        "cross_validation": cross_validate(
+            tok, decoded, labels, [take_of(c) for c in train], values, seconds, folds
+        ),
     }

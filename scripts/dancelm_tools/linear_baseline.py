@@ -43,6 +43,7 @@ RIDGE_GRID.
     mu, scale = lb.locations(frame_bins)                 # Laplace centres and scales
     coef = lb.coefficients(units="bins")                 # to initialise linear paths
 """
+
 from __future__ import annotations
 
 import json
@@ -137,7 +138,7 @@ def _rows(values: np.ndarray, history: int) -> np.ndarray:
     T = len(values)
     if T <= history:
         return np.zeros((0, values.shape[1] * (history + 1)))
-    blocks = [values[history - k: T - k] for k in range(1, history + 1)] + [values[history:]]
+    blocks = [values[history - k : T - k] for k in range(1, history + 1)] + [values[history:]]
     return np.concatenate(blocks, axis=1)
 
 
@@ -169,20 +170,38 @@ class LinearBaseline:
     # ------------------------------------------------------------------ fitting
 
     @classmethod
-    def fit(cls, corpus, clips: list[dict] | str = "train", history: int = HISTORY,
-            ridge: float | None = None) -> "LinearBaseline":
+    def fit(
+        cls,
+        corpus,
+        clips: list[dict] | str = "train",
+        history: int = HISTORY,
+        ridge: float | None = None,
+    ) -> "LinearBaseline":
         """Fits on a corpus's clips, or on the clips of a split named by a string; the
         clips of one take (motion_stats.take_of) share a fold when the penalty is picked."""
         clips = corpus.split(clips) if isinstance(clips, str) else clips
         lo, hi, bins = spec_ranges(corpus.spec_json)
-        return cls.fit_frame_bins([corpus.frame_bins(c) for c in clips], lo, hi, bins,
-                                  history=history, ridge=ridge,
-                                  groups=[take_of(c) for c in clips])
+        return cls.fit_frame_bins(
+            [corpus.frame_bins(c) for c in clips],
+            lo,
+            hi,
+            bins,
+            history=history,
+            ridge=ridge,
+            groups=[take_of(c) for c in clips],
+        )
 
     @classmethod
-    def fit_frame_bins(cls, train: list[np.ndarray], lo, hi, bins: int,
-                       history: int = HISTORY, ridge: float | None = None,
-                       groups: list | None = None) -> "LinearBaseline":
+    def fit_frame_bins(
+        cls,
+        train: list[np.ndarray],
+        lo,
+        hi,
+        bins: int,
+        history: int = HISTORY,
+        ridge: float | None = None,
+        groups: list | None = None,
+    ) -> "LinearBaseline":
         """Fits on a list of (frames, channels) bin arrays. `ridge` fixes the penalty;
         None picks it per channel by cross-validation over whole clips (module notes);
         `groups` (one key per array, e.g. the take) keeps related clips in one fold."""
@@ -224,8 +243,9 @@ class LinearBaseline:
             for v in values:
                 cut = int(round(len(v) * (1.0 - HOLDOUT_FRACTION)))
                 if cut > H and len(v) > cut:
-                    splits.append(([v[:cut]], _Gram(self.channels, H).add(v[:cut]),
-                                   [v[cut - H:]]))  # held-out rows start at cut
+                    splits.append(
+                        ([v[:cut]], _Gram(self.channels, H).add(v[:cut]), [v[cut - H :]])
+                    )  # held-out rows start at cut
             if not splits:
                 raise ValueError("clips too short to hold out a part for the ridge penalty")
         grid_bits = np.zeros((len(RIDGE_GRID), self.channels))
@@ -239,8 +259,9 @@ class LinearBaseline:
                 for v in held:
                     grid_bits[i] += trial._row_bits(v, H).sum(axis=0)
         self.ridge_folds = len(splits)
-        self.ridge_grid_bits = {lam: float(grid_bits[i].sum() / frames)
-                                for i, lam in enumerate(RIDGE_GRID)}
+        self.ridge_grid_bits = {
+            lam: float(grid_bits[i].sum() / frames) for i, lam in enumerate(RIDGE_GRID)
+        }
         return np.array(RIDGE_GRID)[grid_bits.argmin(axis=0)]
 
     def _solve(self, g: _Gram, ridge: np.ndarray, ks) -> None:
@@ -302,14 +323,14 @@ class LinearBaseline:
     def _features(self, values: np.ndarray, k: int, start: int) -> np.ndarray:
         """Rows t = start.. of [v[t-1], ..., v[t-k], v[t]] (needs start >= k)."""
         T = len(values)
-        blocks = [values[start - j: T - j] for j in range(1, k + 1)] + [values[start:]]
+        blocks = [values[start - j : T - j] for j in range(1, k + 1)] + [values[start:]]
         return np.concatenate(blocks, axis=1)
 
     def _location(self, values: np.ndarray, k: int, start: int) -> np.ndarray:
         x = self._features(values, k, start)
         mu = x @ self.weights[k].T + self.intercept[k]
         if k >= 1:
-            mu += values[start - 1: len(values) - 1]
+            mu += values[start - 1 : len(values) - 1]
         return mu
 
     def _residuals(self, values: np.ndarray, k: int) -> np.ndarray:
@@ -332,8 +353,8 @@ class LinearBaseline:
             mu[t] = self._location(v[: t + 1], t, t)[0]
             s[t] = self.scale[t]
         if T > self.history:
-            mu[self.history:] = self._location(v, self.history, self.history)
-            s[self.history:] = self.scale[self.history]
+            mu[self.history :] = self._location(v, self.history, self.history)
+            s[self.history :] = self.scale[self.history]
         return mu, s
 
     def token_bits(self, frame_bins: np.ndarray) -> np.ndarray:
@@ -348,8 +369,9 @@ class LinearBaseline:
         frame's true history and earlier channels (teacher forcing)."""
         mu, s = self.locations(np.asarray(frame_bins))
         b = np.arange(self.bins)
-        a, e = _bin_edges(b[None, None, :], self.lo[None, :, None], self.width[None, :, None],
-                          self.bins)
+        a, e = _bin_edges(
+            b[None, None, :], self.lo[None, :, None], self.width[None, :, None], self.bins
+        )
         return laplace_log2_mass(a, e, mu[..., None], s[..., None])
 
     def channel_bits(self, frame_bins_list: list[np.ndarray]) -> tuple[np.ndarray, int]:
@@ -372,8 +394,8 @@ class LinearBaseline:
         indices u = (v - lo) / w - 1/2 (bin b's centre is u = b)."""
         H, C = self.history, self.channels
         w = self.weights[H]
-        hist = [w[:, (k - 1) * C: k * C].copy() for k in range(1, H + 1)]
-        same = w[:, H * C:].copy()
+        hist = [w[:, (k - 1) * C : k * C].copy() for k in range(1, H + 1)]
+        same = w[:, H * C :].copy()
         icpt = self.intercept[H].copy()
         scale = self.scale[H].copy()
         if units == "bins":
@@ -388,5 +410,11 @@ class LinearBaseline:
             scale = scale / self.width
         elif units != "value":
             raise ValueError(f"units must be 'value' or 'bins', not {units!r}")
-        return {"units": units, "history": hist, "same_frame": same, "intercept": icpt,
-                "scale": scale, "ridge": self.ridge.copy()}
+        return {
+            "units": units,
+            "history": hist,
+            "same_frame": same,
+            "intercept": icpt,
+            "scale": scale,
+            "ridge": self.ridge.copy(),
+        }

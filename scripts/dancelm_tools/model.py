@@ -18,6 +18,7 @@ Two ways to run it:
 
 Names to import: GPTConfig, GPT, KVCache, CONFIGS, config_for.
 """
+
 from __future__ import annotations
 
 import math
@@ -30,12 +31,12 @@ import torch.nn.functional as F
 
 @dataclass
 class GPTConfig:
-    vocab_size: int = 300   # set from the tokenizer (Tokenizer.vocab_size)
+    vocab_size: int = 300  # set from the tokenizer (Tokenizer.vocab_size)
     block_size: int = 1024  # context window in tokens
     n_layer: int = 6
     n_head: int = 8
     n_embd: int = 256
-    dropout: float = 0.0    # training only; the model file does not need it
+    dropout: float = 0.0  # training only; the model file does not need it
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -106,17 +107,19 @@ class CausalSelfAttention(nn.Module):
         B, T, C = x.shape
         q, k, v = self._heads(x)
         y = F.scaled_dot_product_attention(
-            q, k, v, is_causal=True, dropout_p=self.dropout if self.training else 0.0)
+            q, k, v, is_causal=True, dropout_p=self.dropout if self.training else 0.0
+        )
         return self.c_proj(y.transpose(1, 2).contiguous().view(B, T, C))
 
-    def forward_cached(self, x: torch.Tensor, k_cache: torch.Tensor, v_cache: torch.Tensor,
-                       start: int) -> torch.Tensor:
+    def forward_cached(
+        self, x: torch.Tensor, k_cache: torch.Tensor, v_cache: torch.Tensor, start: int
+    ) -> torch.Tensor:
         """Attention of the new positions start..start+T-1 over the cache and themselves."""
         B, T, C = x.shape
         q, k, v = self._heads(x)
-        k_cache[:, :, start:start + T] = k
-        v_cache[:, :, start:start + T] = v
-        keys, values = k_cache[:, :, :start + T], v_cache[:, :, :start + T]
+        k_cache[:, :, start : start + T] = k
+        v_cache[:, :, start : start + T] = v
+        keys, values = k_cache[:, :, : start + T], v_cache[:, :, : start + T]
         att = (q @ keys.transpose(-2, -1)) / math.sqrt(q.size(-1))  # (B, H, T, start+T)
         # New position i sees cached positions and new positions up to itself.
         mask = torch.ones(T, start + T, dtype=torch.bool, device=x.device).tril(diagonal=start)
@@ -158,13 +161,15 @@ class GPT(nn.Module):
         super().__init__()
         config.validate()
         self.config = config
-        self.transformer = nn.ModuleDict(dict(
-            wte=nn.Embedding(config.vocab_size, config.n_embd),
-            wpe=nn.Embedding(config.block_size, config.n_embd),
-            drop=nn.Dropout(config.dropout),
-            h=nn.ModuleList([Block(config) for _ in range(config.n_layer)]),
-            ln_f=nn.LayerNorm(config.n_embd),
-        ))
+        self.transformer = nn.ModuleDict(
+            dict(
+                wte=nn.Embedding(config.vocab_size, config.n_embd),
+                wpe=nn.Embedding(config.block_size, config.n_embd),
+                drop=nn.Dropout(config.dropout),
+                h=nn.ModuleList([Block(config) for _ in range(config.n_layer)]),
+                ln_f=nn.LayerNorm(config.n_embd),
+            )
+        )
         self.apply(self._init_weights)
         # GPT-2: residual projections scaled down by depth.
         for name, p in self.named_parameters():
@@ -185,8 +190,9 @@ class GPT(nn.Module):
     def _embed(self, idx: torch.Tensor, start: int) -> torch.Tensor:
         T = idx.size(1)
         if start + T > self.config.block_size:
-            raise ValueError(f"sequence of {start + T} tokens exceeds the window of "
-                             f"{self.config.block_size}")
+            raise ValueError(
+                f"sequence of {start + T} tokens exceeds the window of {self.config.block_size}"
+            )
         pos = torch.arange(start, start + T, device=idx.device)
         return self.transformer.drop(self.transformer.wte(idx) + self.transformer.wpe(pos))
 
@@ -202,8 +208,9 @@ class GPT(nn.Module):
         logits = self._logits(x)
         if targets is None:
             return logits
-        loss = F.cross_entropy(logits.view(-1, logits.size(-1)), targets.reshape(-1),
-                               ignore_index=-1)
+        loss = F.cross_entropy(
+            logits.view(-1, logits.size(-1)), targets.reshape(-1), ignore_index=-1
+        )
         return logits, loss
 
     def new_cache(self, batch: int) -> KVCache:
@@ -228,9 +235,19 @@ class GPT(nn.Module):
 
 
 @torch.no_grad()
-def sample_frames(model: GPT, prefix: list[int], frames: int, channels: int, bins: int,
-                  sep_id: int, batch: int = 1, temperature: float = 1.0, top_k: int = 0,
-                  top_p: float = 1.0, generator: torch.Generator | None = None) -> torch.Tensor:
+def sample_frames(
+    model: GPT,
+    prefix: list[int],
+    frames: int,
+    channels: int,
+    bins: int,
+    sep_id: int,
+    batch: int = 1,
+    temperature: float = 1.0,
+    top_k: int = 0,
+    top_p: float = 1.0,
+    generator: torch.Generator | None = None,
+) -> torch.Tensor:
     """The reference sampler (KV cache, no window sliding): `frames` frames of `channels`
     bin tokens, each followed by SEP, after `prefix`, for `batch` sequences at once. Same
     chain as the native sampler (grammar mask -> temperature -> top-k -> top-p -> draw),
@@ -251,9 +268,13 @@ def sample_frames(model: GPT, prefix: list[int], frames: int, channels: int, bin
                 if top_p < 1.0:
                     sorted_logits, order = logits.sort(dim=-1, descending=True)
                     cumulative = sorted_logits.softmax(-1).cumsum(-1)
-                    drop = cumulative - sorted_logits.softmax(-1) >= top_p  # keep the first to reach p
+                    drop = (
+                        cumulative - sorted_logits.softmax(-1) >= top_p
+                    )  # keep the first to reach p
                     sorted_logits = sorted_logits.masked_fill(drop, float("-inf"))
-                    logits = torch.full_like(logits, float("-inf")).scatter(-1, order, sorted_logits)
+                    logits = torch.full_like(logits, float("-inf")).scatter(
+                        -1, order, sorted_logits
+                    )
                 token = torch.multinomial(logits.softmax(-1), 1, generator=generator)
             out.append(token)
             pending = token

@@ -20,6 +20,7 @@ stored twice) or the frame-level model's (frame_model.py names).
 The native reader (native/core/model/model_file.cpp) checks all of this; `read_model_file` here
 checks the same things that Python needs.
 """
+
 from __future__ import annotations
 
 import json
@@ -70,9 +71,14 @@ class ModelWriteError(OSError):
     message names the file, and the previous file under that name is left as it was."""
 
 
-def write_model_file(path: str, model, tokenizer_spec_json: str,
-                     provenance: dict | None = None, conditioning_labels: dict | None = None,
-                     dtype: str = "float32") -> None:
+def write_model_file(
+    path: str,
+    model,
+    tokenizer_spec_json: str,
+    provenance: dict | None = None,
+    conditioning_labels: dict | None = None,
+    dtype: str = "float32",
+) -> None:
     """Writes `model` (GPT or FrameLM) with its tokenizer spec to `path` through a temporary
     file renamed into place, so a run killed while writing leaves any earlier file whole.
     dtype "float16" halves the file (the native reader widens to float32 on load).
@@ -92,9 +98,12 @@ def write_model_file(path: str, model, tokenizer_spec_json: str,
     }
     if conditioning_labels is not None:
         metadata["conditioning_labels"] = json.dumps(
-            condition_labels.check(conditioning_labels, conditioning_of(spec)))
-    tensors = {name: t.detach().to(STORAGE_DTYPES[dtype]).contiguous().clone()
-               for name, t in model.state_dict().items()}
+            condition_labels.check(conditioning_labels, conditioning_of(spec))
+        )
+    tensors = {
+        name: t.detach().to(STORAGE_DTYPES[dtype]).contiguous().clone()
+        for name, t in model.state_dict().items()
+    }
     directory = os.path.dirname(os.path.abspath(path))
     try:
         fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".safetensors", dir=directory)
@@ -108,8 +117,12 @@ def write_model_file(path: str, model, tokenizer_spec_json: str,
     except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
-        if isinstance(e, (OSError, SafetensorError)):  # SafetensorError: "I/O error: No space left ..."
-            raise ModelWriteError(f"{path}: cannot write the model file: {getattr(e, 'strerror', None) or e}") from None
+        if isinstance(
+            e, (OSError, SafetensorError)
+        ):  # SafetensorError: "I/O error: No space left ..."
+            raise ModelWriteError(
+                f"{path}: cannot write the model file: {getattr(e, 'strerror', None) or e}"
+            ) from None
         raise
 
 
@@ -119,15 +132,19 @@ def read_metadata(path: str) -> dict:
     with safe_open(path, framework="pt") as f:
         meta = f.metadata() or {}
     if meta.get("format") != FORMAT_NAME:
-        raise ValueError(f"{path}: not a dancelm model file (metadata 'format' is "
-                         f"{meta.get('format')!r}, expected {FORMAT_NAME!r})")
+        raise ValueError(
+            f"{path}: not a dancelm model file (metadata 'format' is "
+            f"{meta.get('format')!r}, expected {FORMAT_NAME!r})"
+        )
     try:
         version = int(meta.get("format_version", ""))
     except ValueError:
         raise ValueError(f"{path}: metadata 'format_version' is not an integer") from None
     if version > FORMAT_VERSION:
-        raise ValueError(f"{path}: format version {version} is newer than this reader "
-                         f"({FORMAT_VERSION}); update dancelm")
+        raise ValueError(
+            f"{path}: format version {version} is newer than this reader "
+            f"({FORMAT_VERSION}); update dancelm"
+        )
     out = {"format_version": version, "tokenizer": meta.get("tokenizer", "")}
     for key in ("tokenizer", "model_config", "conditioning", "provenance"):
         if key not in meta:
@@ -152,7 +169,8 @@ def read_model_file(path: str):
             state[name] = f.get_tensor(name).to(torch.float32)
     missing, unexpected = model.load_state_dict(state, strict=False)
     if missing or unexpected:
-        raise ValueError(f"{path}: tensors missing {sorted(missing)}, unexpected "
-                         f"{sorted(unexpected)}")
+        raise ValueError(
+            f"{path}: tensors missing {sorted(missing)}, unexpected {sorted(unexpected)}"
+        )
     model.eval()
     return model, meta

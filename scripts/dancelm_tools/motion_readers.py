@@ -16,6 +16,7 @@ Every error is a `MotionFileError` (a ValueError) that names the file and the fi
 Names to import: read_aist_pickle, read_amass_npz, parse_aist_name, MotionFileError,
 RestrictedUnpickler, AIST_FPS.
 """
+
 from __future__ import annotations
 
 import io
@@ -35,7 +36,8 @@ AIST_FPS = 60.0
 # gBR_sBM_cAll_d04_mBR0_ch01 (the AIST++ naming; docs/TRAINING.md, section 1).
 AIST_NAME = re.compile(
     r"^g(?P<genre>[A-Z]{2})_s(?P<situation>BM|FM)_c(?P<camera>[A-Za-z0-9]+)_"
-    r"d(?P<dancer>\d{2})_m(?P<music>[A-Z]{2}\d)_ch(?P<choreo>\d{2})$")
+    r"d(?P<dancer>\d{2})_m(?P<music>[A-Z]{2}\d)_ch(?P<choreo>\d{2})$"
+)
 
 
 class MotionFileError(ValueError):
@@ -50,18 +52,28 @@ class _Refused:
         self.source, self.name = source, name
 
     def __call__(self, *args, **kwargs):
-        raise MotionFileError(f"{self.source}: refused pickle call of {self.name}: AIST++ files "
-                              f"only name it for numpy's own array reconstruction")
+        raise MotionFileError(
+            f"{self.source}: refused pickle call of {self.name}: AIST++ files "
+            f"only name it for numpy's own array reconstruction"
+        )
 
 
 def _numeric_dtype(dtype, source: str) -> np.dtype:
     """`dtype` if it is a plain number type (bool, int, float) with a size, else refused:
     object, string and structured arrays are not in AIST++ files, and object arrays of a
     claimed shape make numpy fill memory before it looks at any data."""
-    if not isinstance(dtype, np.dtype) or dtype.kind not in "biuf" or dtype.hasobject \
-            or dtype.fields is not None or dtype.subdtype is not None or dtype.itemsize == 0:
-        raise MotionFileError(f"{source}: refused pickled array of dtype {dtype!r}: AIST++ files hold "
-                              f"numeric arrays only")
+    if (
+        not isinstance(dtype, np.dtype)
+        or dtype.kind not in "biuf"
+        or dtype.hasobject
+        or dtype.fields is not None
+        or dtype.subdtype is not None
+        or dtype.itemsize == 0
+    ):
+        raise MotionFileError(
+            f"{source}: refused pickled array of dtype {dtype!r}: AIST++ files hold "
+            f"numeric arrays only"
+        )
     return dtype
 
 
@@ -87,11 +99,15 @@ class _CheckedArray(np.ndarray):
         shape, dtype, raw = state[-4], state[-3], state[-1]
         dtype = _numeric_dtype(dtype, self.source)
         if not isinstance(raw, (bytes, bytearray)):
-            raise MotionFileError(f"{self.source}: refused pickled array data of type {type(raw).__name__}")
+            raise MotionFileError(
+                f"{self.source}: refused pickled array data of type {type(raw).__name__}"
+            )
         need = _elements(shape, self.source) * dtype.itemsize
         if need != len(raw):
-            raise MotionFileError(f"{self.source}: a pickled array claims shape {shape} of {dtype} "
-                                  f"({need} bytes) but holds {len(raw)} bytes")
+            raise MotionFileError(
+                f"{self.source}: a pickled array claims shape {shape} of {dtype} "
+                f"({need} bytes) but holds {len(raw)} bytes"
+            )
         super().__setstate__(state)
 
 
@@ -130,14 +146,17 @@ class RestrictedUnpickler(pickle.Unpickler):
             raise MotionFileError(
                 f"{self.source}: refused to load pickle global '{module}.{name}': AIST++ "
                 f"motion files contain only dicts, lists, numbers, strings and numpy arrays, "
-                f"so this file is not one (and could run code)")
+                f"so this file is not one (and could run code)"
+            )
         return getattr(self, "_" + name.lstrip("_"))
 
     def _reconstruct(self, subtype, shape, dtype_code):
         if subtype is not self._ndarray:
             raise MotionFileError(f"{self.source}: refused pickled array of type {subtype!r}")
         if _elements(shape, self.source) != 0:  # numpy pickles an empty array, then its state
-            raise MotionFileError(f"{self.source}: refused pickled array reconstruction of shape {shape}")
+            raise MotionFileError(
+                f"{self.source}: refused pickled array reconstruction of shape {shape}"
+            )
         return np.ndarray.__new__(self._array_type, shape, np.uint8)
 
     def _dtype(self, spec, align=False, copy=False):
@@ -157,14 +176,18 @@ class RestrictedUnpickler(pickle.Unpickler):
         dtype = _numeric_dtype(dtype, self.source)
         data = bytes(buffer)
         if _elements(shape, self.source) * dtype.itemsize != len(data) or order not in ("C", "F"):
-            raise MotionFileError(f"{self.source}: a pickled array claims shape {shape} of {dtype} "
-                                  f"but holds {len(data)} bytes")
+            raise MotionFileError(
+                f"{self.source}: a pickled array claims shape {shape} of {dtype} "
+                f"but holds {len(data)} bytes"
+            )
         return np.frombuffer(data, dtype=dtype).reshape(shape, order=order).copy()
 
     def _encode(self, text, encoding="utf-8", errors="strict"):
         if not isinstance(text, str) or encoding not in ("latin1", "latin-1") or errors != "strict":
-            raise MotionFileError(f"{self.source}: refused pickled _codecs.encode({type(text).__name__}, "
-                                  f"{encoding!r})")
+            raise MotionFileError(
+                f"{self.source}: refused pickled _codecs.encode({type(text).__name__}, "
+                f"{encoding!r})"
+            )
         return text.encode("latin1")
 
     def persistent_load(self, pid):
@@ -217,16 +240,20 @@ def _count_values(value, budget: int, path: str, field: str) -> None:
         if isinstance(item, (list, tuple)):
             count += len(item)
             if count > budget:
-                raise MotionFileError(f"{path}: field '{field}' holds more values than the file has "
-                                      f"bytes ({budget}): its rows are repeated references")
+                raise MotionFileError(
+                    f"{path}: field '{field}' holds more values than the file has "
+                    f"bytes ({budget}): its rows are repeated references"
+                )
             stack.extend(x for x in item if isinstance(x, (list, tuple)))
 
 
-def _float_array(value, path: str, field: str, shape_text: str, ndim: int,
-                 budget: int | None = None) -> np.ndarray:
+def _float_array(
+    value, path: str, field: str, shape_text: str, ndim: int, budget: int | None = None
+) -> np.ndarray:
     if not isinstance(value, np.ndarray) and not isinstance(value, (list, tuple)):
-        raise MotionFileError(f"{path}: field '{field}' must be an array {shape_text}, "
-                              f"got {type(value).__name__}")
+        raise MotionFileError(
+            f"{path}: field '{field}' must be an array {shape_text}, got {type(value).__name__}"
+        )
     if budget is not None and isinstance(value, (list, tuple)):
         _count_values(value, budget, path, field)
     try:
@@ -234,19 +261,23 @@ def _float_array(value, path: str, field: str, shape_text: str, ndim: int,
     except (TypeError, ValueError):
         raise MotionFileError(f"{path}: field '{field}' is not numeric") from None
     if a.ndim != ndim:
-        raise MotionFileError(f"{path}: field '{field}' must have shape {shape_text}, "
-                              f"got {a.shape}")
+        raise MotionFileError(
+            f"{path}: field '{field}' must have shape {shape_text}, got {a.shape}"
+        )
     if not np.all(np.isfinite(a)):
         bad = np.argwhere(~np.isfinite(a))[0]
-        raise MotionFileError(f"{path}: field '{field}' has a NaN or infinite value at "
-                              f"index {tuple(int(i) for i in bad)}")
+        raise MotionFileError(
+            f"{path}: field '{field}' has a NaN or infinite value at "
+            f"index {tuple(int(i) for i in bad)}"
+        )
     return a
 
 
 def _make_clip(path: str, fps: float, trans: np.ndarray, rotations: np.ndarray):
     try:
-        return dancelm_native.Clip(float(fps), np.ascontiguousarray(trans),
-                                   np.ascontiguousarray(rotations))
+        return dancelm_native.Clip(
+            float(fps), np.ascontiguousarray(trans), np.ascontiguousarray(rotations)
+        )
     except ValueError as e:
         raise MotionFileError(f"{path}: {e}") from None
 
@@ -260,32 +291,41 @@ def read_aist_pickle(path: str):
     path = os.fspath(path)
     data = restricted_load(path)
     if not isinstance(data, dict):
-        raise MotionFileError(f"{path}: expected a dict with 'smpl_poses' and 'smpl_trans', "
-                              f"got {type(data).__name__}")
+        raise MotionFileError(
+            f"{path}: expected a dict with 'smpl_poses' and 'smpl_trans', got {type(data).__name__}"
+        )
     for field in ("smpl_poses", "smpl_trans"):
         if field not in data:
-            raise MotionFileError(f"{path}: missing field '{field}' (found "
-                                  f"{sorted(map(str, data))})")
+            raise MotionFileError(
+                f"{path}: missing field '{field}' (found {sorted(map(str, data))})"
+            )
     budget = os.path.getsize(path)  # every value costs a pickle at least a byte
     poses = _float_array(data["smpl_poses"], path, "smpl_poses", "(N, 72)", 2, budget)
     trans = _float_array(data["smpl_trans"], path, "smpl_trans", "(N, 3)", 2, budget)
     if poses.shape[1] != 72:
-        raise MotionFileError(f"{path}: field 'smpl_poses' must have shape (N, 72) "
-                              f"(24 joints x axis-angle), got {poses.shape}")
+        raise MotionFileError(
+            f"{path}: field 'smpl_poses' must have shape (N, 72) "
+            f"(24 joints x axis-angle), got {poses.shape}"
+        )
     if trans.shape[1] != 3:
-        raise MotionFileError(f"{path}: field 'smpl_trans' must have shape (N, 3), "
-                              f"got {trans.shape}")
+        raise MotionFileError(
+            f"{path}: field 'smpl_trans' must have shape (N, 3), got {trans.shape}"
+        )
     if trans.shape[0] != poses.shape[0]:
-        raise MotionFileError(f"{path}: 'smpl_trans' has {trans.shape[0]} frames but "
-                              f"'smpl_poses' has {poses.shape[0]}")
+        raise MotionFileError(
+            f"{path}: 'smpl_trans' has {trans.shape[0]} frames but "
+            f"'smpl_poses' has {poses.shape[0]}"
+        )
     if poses.shape[0] == 0:
         raise MotionFileError(f"{path}: 'smpl_poses' has no frames")
     if data.get("smpl_scaling") is not None:
-        scaling = _float_array(np.atleast_1d(data["smpl_scaling"]), path, "smpl_scaling",
-                               "a scalar", 1, budget)
+        scaling = _float_array(
+            np.atleast_1d(data["smpl_scaling"]), path, "smpl_scaling", "a scalar", 1, budget
+        )
         if scaling.size != 1 or not scaling[0] > 0:
-            raise MotionFileError(f"{path}: field 'smpl_scaling' must be one positive number, "
-                                  f"got {scaling.tolist()}")
+            raise MotionFileError(
+                f"{path}: field 'smpl_scaling' must be one positive number, got {scaling.tolist()}"
+            )
         trans = trans / scaling[0]
     return _make_clip(path, AIST_FPS, trans, poses.reshape(-1, 24, 3))
 
@@ -337,17 +377,26 @@ def _npz_member(npz, key: str, path: str) -> np.ndarray:
             values *= d
         claimed = values * dtype.itemsize
         if dtype.hasobject:
-            raise MotionFileError(f"{path}: field '{key}' is an object array (it would need pickle)")
+            raise MotionFileError(
+                f"{path}: field '{key}' is an object array (it would need pickle)"
+            )
         if values > AMASS_MAX_VALUES or claimed > holds - header_bytes:
             raise MotionFileError(
                 f"{path}: field '{key}' claims shape {tuple(shape)} of {dtype} ({claimed} bytes), but its "
                 f"archive member holds {max(0, holds - header_bytes)} bytes"
-                + (f" and a field may hold at most {AMASS_MAX_VALUES} values" if values > AMASS_MAX_VALUES else ""))
+                + (
+                    f" and a field may hold at most {AMASS_MAX_VALUES} values"
+                    if values > AMASS_MAX_VALUES
+                    else ""
+                )
+            )
         return npz[key]
     except MotionFileError:
         raise
     except Exception as e:  # corrupt archives and members raise many kinds of errors
-        raise MotionFileError(f"{path}: field '{key}' is not readable ({type(e).__name__}: {e})") from None
+        raise MotionFileError(
+            f"{path}: field '{key}' is not readable ({type(e).__name__}: {e})"
+        ) from None
 
 
 def read_amass_npz(path: str):
@@ -382,23 +431,31 @@ def read_amass_npz(path: str):
             raise MotionFileError(f"{path}: missing field 'trans' (found {sorted(keys)})")
         fps_key = next((k for k in ("mocap_framerate", "mocap_frame_rate") if k in keys), None)
         if fps_key is None:
-            raise MotionFileError(f"{path}: missing the frame rate (field 'mocap_framerate' or "
-                                  f"'mocap_frame_rate'; found {sorted(keys)})")
-        poses_raw, trans_raw, fps_raw = [_npz_member(npz, key, path) for key in ("poses", "trans", fps_key)]
+            raise MotionFileError(
+                f"{path}: missing the frame rate (field 'mocap_framerate' or "
+                f"'mocap_frame_rate'; found {sorted(keys)})"
+            )
+        poses_raw, trans_raw, fps_raw = [
+            _npz_member(npz, key, path) for key in ("poses", "trans", fps_key)
+        ]
     poses = _float_array(poses_raw, path, "poses", "(T, 72 or more)", 2)
     trans = _float_array(trans_raw, path, "trans", "(T, 3)", 2)
     fps_arr = _float_array(np.atleast_1d(fps_raw), path, fps_key, "a scalar", 1)
     if fps_arr.size != 1 or not fps_arr[0] > 0:
-        raise MotionFileError(f"{path}: field '{fps_key}' must be one positive number, "
-                              f"got {fps_arr.tolist()}")
+        raise MotionFileError(
+            f"{path}: field '{fps_key}' must be one positive number, got {fps_arr.tolist()}"
+        )
     if poses.shape[1] < 72:
-        raise MotionFileError(f"{path}: field 'poses' must have at least 72 columns "
-                              f"(24 SMPL joints), got {poses.shape}")
+        raise MotionFileError(
+            f"{path}: field 'poses' must have at least 72 columns "
+            f"(24 SMPL joints), got {poses.shape}"
+        )
     if trans.shape[1] != 3:
         raise MotionFileError(f"{path}: field 'trans' must have shape (T, 3), got {trans.shape}")
     if trans.shape[0] != poses.shape[0]:
-        raise MotionFileError(f"{path}: 'trans' has {trans.shape[0]} frames but 'poses' has "
-                              f"{poses.shape[0]}")
+        raise MotionFileError(
+            f"{path}: 'trans' has {trans.shape[0]} frames but 'poses' has {poses.shape[0]}"
+        )
     if poses.shape[0] == 0:
         raise MotionFileError(f"{path}: 'poses' has no frames")
     rotations = np.zeros((poses.shape[0], 24, 3))

@@ -7,6 +7,7 @@ plausibility.py): floor_height, floating_frames, sunk_frames, knee_flexion, cont
 FLOAT_HEIGHT, CONTACT_HEIGHT; for genre steering (genre_steering.py):
 steering_features, ShrinkageLDA; take_of (the take a corpus clip comes from).
 """
+
 from __future__ import annotations
 
 import re
@@ -48,8 +49,9 @@ def _speeds(positions: np.ndarray, fps: float) -> np.ndarray:
     return np.linalg.norm(np.diff(positions, axis=0), axis=-1) * fps  # (T-1, J)
 
 
-def freeze_ratio(positions: np.ndarray, fps: float, joints: list[int],
-                 threshold: float = 0.05) -> float:
+def freeze_ratio(
+    positions: np.ndarray, fps: float, joints: list[int], threshold: float = 0.05
+) -> float:
     """Fraction of 1 s windows in which the mean joint speed is below `threshold` m/s."""
     speed = _speeds(positions[:, joints], fps).mean(axis=1)
     w = max(1, int(round(fps)))
@@ -59,8 +61,9 @@ def freeze_ratio(positions: np.ndarray, fps: float, joints: list[int],
     return float((speed[: n * w].reshape(n, w).mean(axis=1) < threshold).mean())
 
 
-def foot_skating(positions: np.ndarray, fps: float, contact: float = CONTACT_HEIGHT,
-                 floor: float | None = None) -> float:
+def foot_skating(
+    positions: np.ndarray, fps: float, contact: float = CONTACT_HEIGHT, floor: float | None = None
+) -> float:
     """Mean horizontal ankle speed (m/s) in frames where that ankle is within `contact` m
     of the floor; the floor is given, or the 5th percentile of the lower ankle's height."""
     if floor is None:
@@ -69,8 +72,13 @@ def foot_skating(positions: np.ndarray, fps: float, contact: float = CONTACT_HEI
     return float(speeds.mean()) if len(speeds) else float("nan")
 
 
-def contact_speeds(positions: np.ndarray, fps: float, floor: float,
-                   contact: float = CONTACT_HEIGHT, before: np.ndarray | None = None) -> np.ndarray:
+def contact_speeds(
+    positions: np.ndarray,
+    fps: float,
+    floor: float,
+    contact: float = CONTACT_HEIGHT,
+    before: np.ndarray | None = None,
+) -> np.ndarray:
     """Horizontal speed (m/s) of each ankle in each frame where it is within `contact` m of
     `floor` (its height at the frame), one value per ankle and frame. Speeds are frame
     differences; `before` (the (24, 3) positions of the frame before the first, e.g. the
@@ -88,7 +96,9 @@ def floor_height(positions: np.ndarray) -> float:
     return float(positions[:, FEET, 1].min())
 
 
-def floating_frames(positions: np.ndarray, floor: float, height: float = FLOAT_HEIGHT) -> np.ndarray:
+def floating_frames(
+    positions: np.ndarray, floor: float, height: float = FLOAT_HEIGHT
+) -> np.ndarray:
     """(T,) True where both ankles are more than `height` m above `floor`."""
     return positions[:, FEET, 1].min(axis=1) > floor + height
 
@@ -117,7 +127,7 @@ def jitter(positions: np.ndarray, fps: float, joints: list[int]) -> float:
     p = positions[:, joints]
     if len(p) < 4:
         return float("nan")
-    jerk = np.diff(p, n=3, axis=0) * fps ** 3
+    jerk = np.diff(p, n=3, axis=0) * fps**3
     return float(np.linalg.norm(jerk, axis=-1).mean())
 
 
@@ -129,21 +139,31 @@ def window_features(clip, joints: list[int], seconds: float = 4.0) -> np.ndarray
     rot, trans = clip.rotations[:, joints], clip.trans
     speed = angular_speed(clip, joints)
     for a in range(0, clip.frames - w + 1, w):
-        root_v = np.linalg.norm(np.diff(trans[a:a + w, [0, 2]], axis=0), axis=-1).mean() * clip.fps
-        rows.append(np.concatenate([speed[a:a + w - 1].mean(axis=0),
-                                    rot[a:a + w].mean(axis=0).ravel(),
-                                    [root_v, trans[a:a + w, 1].std()]]))
+        root_v = (
+            np.linalg.norm(np.diff(trans[a : a + w, [0, 2]], axis=0), axis=-1).mean() * clip.fps
+        )
+        rows.append(
+            np.concatenate(
+                [
+                    speed[a : a + w - 1].mean(axis=0),
+                    rot[a : a + w].mean(axis=0).ravel(),
+                    [root_v, trans[a : a + w, 1].std()],
+                ]
+            )
+        )
     return np.array(rows).reshape(-1, len(joints) * 4 + 2)
 
 
 def clip_stats(clip, joints: list[int]) -> dict:
     """Mean angular speed (deg/s), freeze ratio, foot skating (m/s), jitter (m/s^3)."""
     pos = clip.joint_positions()
-    return {"frames": clip.frames,
-            "angular_speed_deg_s": float(angular_speed(clip, joints).mean()),
-            "freeze_ratio": freeze_ratio(pos, clip.fps, joints),
-            "foot_skating_m_s": foot_skating(pos, clip.fps),
-            "jitter_m_s3": jitter(pos, clip.fps, joints)}
+    return {
+        "frames": clip.frames,
+        "angular_speed_deg_s": float(angular_speed(clip, joints).mean()),
+        "freeze_ratio": freeze_ratio(pos, clip.fps, joints),
+        "foot_skating_m_s": foot_skating(pos, clip.fps),
+        "jitter_m_s3": jitter(pos, clip.fps, joints),
+    }
 
 
 class NearestCentroid:
@@ -167,12 +187,19 @@ class NearestCentroid:
 # Frequency bands (Hz) of the body's mean angular speed: the rhythm of a style.
 SPEED_BANDS = ((0.25, 0.75), (0.75, 1.5), (1.5, 3.0), (3.0, 6.0), (6.0, 15.0))
 # Joints whose height above the pelvis tells poses apart (arms up, a foot raised, bowing).
-HEIGHT_JOINTS = [SMPL.index(n) for n in ("left_wrist", "right_wrist", "left_ankle",
-                                         "right_ankle", "head")]
+HEIGHT_JOINTS = [
+    SMPL.index(n) for n in ("left_wrist", "right_wrist", "left_ankle", "right_ankle", "head")
+]
 
 
-def steering_features(clip, tokenizer, seconds: float = 4.0, stride_seconds: float | None = None,
-                      start: int = 0, stop: int | None = None) -> np.ndarray:
+def steering_features(
+    clip,
+    tokenizer,
+    seconds: float = 4.0,
+    stride_seconds: float | None = None,
+    start: int = 0,
+    stop: int | None = None,
+) -> np.ndarray:
     """One feature row per window of `seconds` (every `stride_seconds`, default
     non-overlapping) within frames [start, stop): mean and spread of every token channel
     (the tokenizer's values: root steps and height, joint rotations with the heading
@@ -196,9 +223,19 @@ def steering_features(clip, tokenizer, seconds: float = 4.0, stride_seconds: flo
         freq = np.fft.rfftfreq(len(body), 1.0 / clip.fps)
         bands = [power[(freq >= lo) & (freq < hi)].sum() for lo, hi in SPEED_BANDS]
         share = np.log(np.array(bands) + 1e-6) - np.log(power.sum() + 1e-6)
-        rows.append(np.concatenate([values.mean(axis=0), values.std(axis=0),
-                                    speed.mean(axis=0), speed.std(axis=0),
-                                    height.mean(axis=0), height.std(axis=0), share]))
+        rows.append(
+            np.concatenate(
+                [
+                    values.mean(axis=0),
+                    values.std(axis=0),
+                    speed.mean(axis=0),
+                    speed.std(axis=0),
+                    height.mean(axis=0),
+                    height.std(axis=0),
+                    share,
+                ]
+            )
+        )
     width = 2 * tokenizer.channels + 2 * len(joints) + 2 * len(HEIGHT_JOINTS) + len(SPEED_BANDS)
     return np.array(rows).reshape(-1, width)
 

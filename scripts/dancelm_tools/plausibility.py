@@ -40,6 +40,7 @@ lowest ankle height of its first second, as it has no prompt.
 Names to import: demo_arm_clip, ARM_JOINTS, motion_figures, summarise, data_figures,
 plausibility_report, plot_plausibility, NoDataPieces.
 """
+
 from __future__ import annotations
 
 import math
@@ -63,10 +64,15 @@ from dancelm_tools.motion_stats import (
 ARM_JOINTS = ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow"]
 KNEE_HISTOGRAM_EDGES = list(range(0, 181, 10))
 PERCENTILES = (5, 25, 50, 75, 95)
-FIGURE_KEYS = ("floating_fraction", "sinking_fraction", "knee_flexion_median_deg",
-               "foot_skating_m_s", "contact_fraction", "angular_speed_deg_s", "freeze_ratio")
-
-
+FIGURE_KEYS = (
+    "floating_fraction",
+    "sinking_fraction",
+    "knee_flexion_median_deg",
+    "foot_skating_m_s",
+    "contact_fraction",
+    "angular_speed_deg_s",
+    "freeze_ratio",
+)
 
 
 class NoDataPieces(ValueError):
@@ -74,6 +80,7 @@ class NoDataPieces(ValueError):
 
 
 # ----------------------------------------------------------------------------- the demo's case
+
 
 def rig_standing_height() -> float:
     """Pelvis height of the add-on's SMPL rig at rest (addon/dancelm/smpl_rig.py stands its
@@ -95,9 +102,12 @@ def _gesture(t: float) -> dict:
     rise = min(1.0, t / 1.5)
     lower = math.radians(70) * (1.0 - rise) - math.radians(25) * rise
     wave = math.radians(35) * math.sin(2 * math.pi * t / 1.3) * rise
-    return {"left_shoulder": (lower, 1), "right_shoulder": (-lower, 1),
-            "left_elbow": (-math.radians(30) - wave, 2),
-            "right_elbow": (math.radians(30) + wave, 2)}
+    return {
+        "left_shoulder": (lower, 1),
+        "right_shoulder": (-lower, 1),
+        "left_elbow": (-math.radians(30) - wave, 2),
+        "right_elbow": (math.radians(30) + wave, 2),
+    }
 
 
 def _clamped_hermite(keys: np.ndarray, step: int, frames: int) -> np.ndarray:
@@ -115,8 +125,12 @@ def _clamped_hermite(keys: np.ndarray, step: int, frames: int) -> np.ndarray:
             out[f] = keys[-1]
             continue
         u = (f - i * step) / step
-        out[f] = ((2 * u ** 3 - 3 * u ** 2 + 1) * keys[i] + (u ** 3 - 2 * u ** 2 + u) * step * slope[i]
-                  + (3 * u ** 2 - 2 * u ** 3) * keys[i + 1] + (u ** 3 - u ** 2) * step * slope[i + 1])
+        out[f] = (
+            (2 * u**3 - 3 * u**2 + 1) * keys[i]
+            + (u**3 - 2 * u**2 + u) * step * slope[i]
+            + (3 * u**2 - 2 * u**3) * keys[i + 1]
+            + (u**3 - u**2) * step * slope[i + 1]
+        )
     return out
 
 
@@ -148,20 +162,22 @@ def demo_arm_clip(frames: int, fps: float) -> "dancelm_native.Clip":
 
 # ----------------------------------------------------------------------------- figures
 
+
 def motion_figures(clip, floor: float, joints: list[int], before=None) -> dict:
     """Raw per-frame material of one clip, to be pooled by `summarise`. `before` is the
     (24, 3) joint positions of the frame before the clip (the prompt's last), if any."""
     pos = clip.joint_positions()
-    return {"frames": clip.frames,
-            "floating": floating_frames(pos, floor),
-            "sunk": sunk_frames(pos, floor),
-            "knee": knee_flexion(clip).ravel(),
-            "contact": contact_speeds(pos, clip.fps, floor, CONTACT_HEIGHT, before=before),
-            "ankle_frames": 2 * clip.frames,
-            "speed": (angular_speed(clip, joints) if clip.frames > 1
-                      else np.zeros((0, len(joints)))),
-            "freeze": freeze_ratio(pos, clip.fps, joints),
-            "freeze_frames": clip.frames}
+    return {
+        "frames": clip.frames,
+        "floating": floating_frames(pos, floor),
+        "sunk": sunk_frames(pos, floor),
+        "knee": knee_flexion(clip).ravel(),
+        "contact": contact_speeds(pos, clip.fps, floor, CONTACT_HEIGHT, before=before),
+        "ankle_frames": 2 * clip.frames,
+        "speed": (angular_speed(clip, joints) if clip.frames > 1 else np.zeros((0, len(joints)))),
+        "freeze": freeze_ratio(pos, clip.fps, joints),
+        "freeze_frames": clip.frames,
+    }
 
 
 def summarise(raws: list[dict]) -> dict:
@@ -178,16 +194,22 @@ def summarise(raws: list[dict]) -> dict:
         "floating_fraction": float(floating.mean()) if len(floating) else float("nan"),
         "sinking_fraction": float(sunk.mean()) if len(sunk) else float("nan"),
         "knee_flexion_median_deg": float(np.median(knee)) if len(knee) else float("nan"),
-        "knee_flexion_percentiles_deg": {str(p): float(np.percentile(knee, p))
-                                         for p in PERCENTILES} if len(knee) else {},
-        "knee_flexion_histogram": {"edges_deg": KNEE_HISTOGRAM_EDGES,
-                                   "fraction": (hist / max(1, len(knee))).tolist()},
+        "knee_flexion_percentiles_deg": {str(p): float(np.percentile(knee, p)) for p in PERCENTILES}
+        if len(knee)
+        else {},
+        "knee_flexion_histogram": {
+            "edges_deg": KNEE_HISTOGRAM_EDGES,
+            "fraction": (hist / max(1, len(knee))).tolist(),
+        },
         "foot_skating_m_s": float(contact.mean()) if len(contact) else float("nan"),
         "contact_fraction": float(len(contact) / max(1, sum(r["ankle_frames"] for r in raws))),
         "angular_speed_deg_s": float(speed.mean()) if speed.size else float("nan"),
         "per_joint_angular_speed_deg_s": speed.mean(axis=0).tolist() if speed.size else [],
-        "freeze_ratio": (float(np.average([f for f, _ in fr], weights=[w for _, w in fr]))
-                         if fr else float("nan")),
+        "freeze_ratio": (
+            float(np.average([f for f, _ in fr], weights=[w for _, w in fr]))
+            if fr
+            else float("nan")
+        ),
     }
 
 
@@ -200,11 +222,13 @@ def data_figures(clips: list, prompt_frames: int, frames: int, joints: list[int]
             b = min(clip.frames, a + piece)
             prompt_pos = clip.slice(a, a + prompt_frames).joint_positions()
             cont = clip.slice(a + prompt_frames, b)
-            raws.append(motion_figures(cont, floor_height(prompt_pos), joints,
-                                       before=prompt_pos[-1]))
+            raws.append(
+                motion_figures(cont, floor_height(prompt_pos), joints, before=prompt_pos[-1])
+            )
     if not raws:
-        raise NoDataPieces(f"no clip of the split is longer than the prompt "
-                         f"({prompt_frames} frames)")
+        raise NoDataPieces(
+            f"no clip of the split is longer than the prompt ({prompt_frames} frames)"
+        )
     return summarise(raws)
 
 
@@ -212,26 +236,49 @@ def _ratios(gen: dict, data: dict) -> dict:
     def ratio(key):
         d = data[key]
         return float(gen[key] / d) if d and np.isfinite(d) and np.isfinite(gen[key]) else None
-    return {"angular_speed": ratio("angular_speed_deg_s"),
-            "foot_skating": ratio("foot_skating_m_s")}
+
+    return {
+        "angular_speed": ratio("angular_speed_deg_s"),
+        "foot_skating": ratio("foot_skating_m_s"),
+    }
 
 
 # ----------------------------------------------------------------------------- cases
+
 
 def _generated_joints(tok, controlled: list[str]) -> list[int]:
     names = dancelm_native.smpl_joint_names()
     return [names.index(j) for j in tok.joints if j not in controlled]
 
 
-def _case(native, name: str, prompt, conditions: dict, control, controlled: list[str],
-          frames: int, seeds: int, args, data_for, log) -> dict:
+def _case(
+    native,
+    name: str,
+    prompt,
+    conditions: dict,
+    control,
+    controlled: list[str],
+    frames: int,
+    seeds: int,
+    args,
+    data_for,
+    log,
+) -> dict:
     tok = native.tokenizer
     joints = _generated_joints(tok, controlled)
     t0 = time.time()
-    clips = native.generate(frames, conditions, prompt=prompt, control=control,
-                            control_joints=controlled, seed=args.seed, variations=seeds,
-                            temperature=args.temperature, top_p=args.top_p,
-                            threads=args.threads)
+    clips = native.generate(
+        frames,
+        conditions,
+        prompt=prompt,
+        control=control,
+        control_joints=controlled,
+        seed=args.seed,
+        variations=seeds,
+        temperature=args.temperature,
+        top_p=args.top_p,
+        threads=args.threads,
+    )
     took = time.time() - t0
     prompt_pos = prompt.joint_positions()
     floor = floor_height(prompt_pos)
@@ -240,16 +287,31 @@ def _case(native, name: str, prompt, conditions: dict, control, controlled: list
     per_seed = []
     for v, raw in enumerate(raws):
         s = summarise([raw])
-        per_seed.append({"seed": args.seed, "variation": v,
-                         **{k: s[k] for k in FIGURE_KEYS}, "ratios": _ratios(s, data)})
+        per_seed.append(
+            {
+                "seed": args.seed,
+                "variation": v,
+                **{k: s[k] for k in FIGURE_KEYS},
+                "ratios": _ratios(s, data),
+            }
+        )
     pooled = summarise(raws)
-    log(f"plausibility {name}: {seeds} x {frames} frames in {took:.0f} s, floating "
-        + ", ".join(f"{100 * p['floating_fraction']:.0f}%" for p in per_seed))
-    return {"conditions": conditions, "controlled": controlled,
-            "prompt_frames": prompt.frames, "frames": frames, "floor_m": floor,
-            "generation_s": round(took, 1), "per_seed": per_seed, "pooled": pooled,
-            "ratios": _ratios(pooled, data),
-            "max_floating_fraction": max(p["floating_fraction"] for p in per_seed)}
+    log(
+        f"plausibility {name}: {seeds} x {frames} frames in {took:.0f} s, floating "
+        + ", ".join(f"{100 * p['floating_fraction']:.0f}%" for p in per_seed)
+    )
+    return {
+        "conditions": conditions,
+        "controlled": controlled,
+        "prompt_frames": prompt.frames,
+        "frames": frames,
+        "floor_m": floor,
+        "generation_s": round(took, 1),
+        "per_seed": per_seed,
+        "pooled": pooled,
+        "ratios": _ratios(pooled, data),
+        "max_floating_fraction": max(p["floating_fraction"] for p in per_seed),
+    }
 
 
 def _real_prompt_clips(corpus, split: str, count: int) -> list[dict]:
@@ -282,9 +344,14 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
         return cache[key]
 
     all_joints = _generated_joints(tok, [])
-    out = {"float_height_m": FLOAT_HEIGHT, "contact_height_m": CONTACT_HEIGHT,
-           "prompt_frames": prompt_frames, "frames": frames,
-           "data": data_for(all_joints), "cases": {}}
+    out = {
+        "float_height_m": FLOAT_HEIGHT,
+        "contact_height_m": CONTACT_HEIGHT,
+        "prompt_frames": prompt_frames,
+        "frames": frames,
+        "data": data_for(all_joints),
+        "cases": {},
+    }
 
     # 1. The demo's case.
     missing = [j for j in ARM_JOINTS if j not in tok.joints]
@@ -295,8 +362,18 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
         genre = args.demo_genre or (genres[0] if genres else "none")
         keyed = demo_arm_clip(prompt_frames + frames, fps)
         out["cases"]["demo_arms"] = _case(
-            native, "demo_arms", keyed.slice(0, prompt_frames), {"genre": genre}, keyed,
-            ARM_JOINTS, frames, args.plausibility_seeds, args, data_for, log)
+            native,
+            "demo_arms",
+            keyed.slice(0, prompt_frames),
+            {"genre": genre},
+            keyed,
+            ARM_JOINTS,
+            frames,
+            args.plausibility_seeds,
+            args,
+            data_for,
+            log,
+        )
         out["data_without_arms"] = data_for(_generated_joints(tok, ARM_JOINTS))
 
     # 2. Real dance of the split as the prompt.
@@ -307,15 +384,26 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
             real[c["name"]] = {"skipped": f"{clip.frames} frames, shorter than the prompt"}
             continue
         end = max(prompt_frames, clip.frames // 2)
-        case = _case(native, f"real_prompt {c['name']}", clip.slice(end - prompt_frames, end),
-                     dict(c["conditions"]), None, [], frames, args.plausibility_seeds, args,
-                     data_for, log)
+        case = _case(
+            native,
+            f"real_prompt {c['name']}",
+            clip.slice(end - prompt_frames, end),
+            dict(c["conditions"]),
+            None,
+            [],
+            frames,
+            args.plausibility_seeds,
+            args,
+            data_for,
+            log,
+        )
         case["prompt_clip"], case["prompt_start_frame"] = c["name"], end - prompt_frames
         real[c["name"]] = case
     done = [v for v in real.values() if "pooled" in v]
     out["cases"]["real_prompt"] = {
         "prompts": real,
-        "max_floating_fraction": max((v["max_floating_fraction"] for v in done), default=None)}
+        "max_floating_fraction": max((v["max_floating_fraction"] for v in done), default=None),
+    }
 
     if long_clip is not None:
         pos = long_clip.joint_positions()
@@ -326,13 +414,18 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
             s = summarise([motion_figures(long_clip.slice(a, b), floor, all_joints)])
             thirds.append({k: s[k] for k in FIGURE_KEYS})
         whole = summarise([motion_figures(long_clip, floor, all_joints)])
-        out["long"] = {"seconds": long_clip.frames / fps, "floor_m": floor,
-                       "overall": {k: whole[k] for k in FIGURE_KEYS}, "thirds": thirds,
-                       "ratios": _ratios(whole, out["data"])}
+        out["long"] = {
+            "seconds": long_clip.frames / fps,
+            "floor_m": floor,
+            "overall": {k: whole[k] for k in FIGURE_KEYS},
+            "thirds": thirds,
+            "ratios": _ratios(whole, out["data"]),
+        }
     return out
 
 
 # ----------------------------------------------------------------------------- plot
+
 
 def plot_plausibility(axes, p: dict) -> None:
     """Three panels: knee flexion histograms, floating fraction per case and seed, speed
@@ -348,9 +441,13 @@ def plot_plausibility(axes, p: dict) -> None:
         if "pooled" in case:
             series.append((f"prompt {name}", case["pooled"]))
     for label, s in series:
-        ax.plot(centres, s["knee_flexion_histogram"]["fraction"], marker=".",
-                label=f"{label} (median {s['knee_flexion_median_deg']:.0f})",
-                color="k" if label == "data" else None)
+        ax.plot(
+            centres,
+            s["knee_flexion_histogram"]["fraction"],
+            marker=".",
+            label=f"{label} (median {s['knee_flexion_median_deg']:.0f})",
+            color="k" if label == "data" else None,
+        )
     ax.set_xlabel("knee flexion (degrees)")
     ax.set_ylabel("fraction of knee-frames")
     ax.set_title("knee flexion")

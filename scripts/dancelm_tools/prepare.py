@@ -5,6 +5,7 @@ sources, splits, categories, trimming and augmentation; docs/TRAINING.md has the
 Names to import: prepare_corpus, HUMOR_SPLITS, read_manifest (Corpus, load_corpus and
 DataError are in dancelm_tools.corpus).
 """
+
 from __future__ import annotations
 
 import collections
@@ -43,8 +44,17 @@ CMU_TAKE = re.compile(r"^(\d+_\d+)(?:_|$)")
 
 # HuMoR's splits of AMASS by sub-dataset (docs/TRAINING.md, section 1, `--amass`).
 HUMOR_SPLITS = {
-    "train": ["CMU", "MPI_Limits", "TotalCapture", "Eyes_Japan_Dataset", "KIT",
-              "BioMotionLab_NTroje", "BMLmovi", "EKUT", "ACCAD"],
+    "train": [
+        "CMU",
+        "MPI_Limits",
+        "TotalCapture",
+        "Eyes_Japan_Dataset",
+        "KIT",
+        "BioMotionLab_NTroje",
+        "BMLmovi",
+        "EKUT",
+        "ACCAD",
+    ],
     "val": ["MPI_HDM05", "SFU", "MPI_mosh"],
     "test": ["Transitions_mocap", "HumanEva"],
 }
@@ -53,13 +63,14 @@ HUMOR_SPLITS = {
 @dataclass
 class Item:
     """One motion file on its way into the corpus."""
+
     path: str
-    kind: str          # "amass", "aist", "bvh"
+    kind: str  # "amass", "aist", "bvh"
     split: str
     conditions: dict
-    fps: float | None = None         # BVH frame-rate override
-    convention: str | None = None    # BVH skeleton convention override
-    category: str = "none"           # walk, run, ..., dance; none: unknown
+    fps: float | None = None  # BVH frame-rate override
+    convention: str | None = None  # BVH skeleton convention override
+    category: str = "none"  # walk, run, ..., dance; none: unknown
 
     @property
     def take(self) -> str:
@@ -94,6 +105,7 @@ class Skips:
 
 
 # ----------------------------------------------------------------------------- sources
+
 
 def humor_split_of(path: str, root: str) -> str | None:
     """The HuMoR split of an AMASS file, from the sub-dataset folder in its path."""
@@ -132,12 +144,15 @@ def read_name_list(path: str) -> list[str]:
 
 def aist_split_lists(split_dir: str) -> tuple[dict, set]:
     """name -> split, and the ignore list, from AIST++'s split files in `split_dir`."""
+
     def path(name):
         return os.path.join(split_dir, name)
 
     if not os.path.exists(path("crossmodal_train.txt")):
-        raise DataError(f"{path('crossmodal_train.txt')}: AIST++ split file not found "
-                        f"(pass --aist-splits with the folder holding crossmodal_*.txt)")
+        raise DataError(
+            f"{path('crossmodal_train.txt')}: AIST++ split file not found "
+            f"(pass --aist-splits with the folder holding crossmodal_*.txt)"
+        )
     split_of = {name: "train" for name in read_name_list(path("crossmodal_train.txt"))}
     val_file = path("crossmodal_val.txt")
     if not os.path.exists(val_file):
@@ -145,8 +160,11 @@ def aist_split_lists(split_dir: str) -> tuple[dict, set]:
     if os.path.exists(val_file):
         for name in read_name_list(val_file):
             split_of[name] = "val"
-    ignore = set(read_name_list(path("ignore_list.txt"))) if os.path.exists(
-        path("ignore_list.txt")) else set()
+    ignore = (
+        set(read_name_list(path("ignore_list.txt")))
+        if os.path.exists(path("ignore_list.txt"))
+        else set()
+    )
     return split_of, ignore
 
 
@@ -186,8 +204,9 @@ def read_manifest(path: str) -> list[dict]:
         raise DataError(f"{path}: the manifest has no rows")
     missing = {"file", "dancer", "genre"} - set(rows[0])
     if missing:
-        raise DataError(f"{path}: the manifest lacks column(s) {sorted(missing)} "
-                        f"(found {sorted(rows[0])})")
+        raise DataError(
+            f"{path}: the manifest lacks column(s) {sorted(missing)} (found {sorted(rows[0])})"
+        )
     for i, row in enumerate(rows, start=2):
         if not (row.get("file") or "").strip():
             raise DataError(f"{path}, line {i}: empty 'file'")
@@ -210,8 +229,9 @@ def held_out_split(name: str, val_files: list[str], test_files: list[str]) -> st
     return "val" if val else "test" if test else None
 
 
-def bvh_items(manifest: str, bvh_dir: str | None, val_files: list[str],
-              test_files: list[str] = ()) -> list[Item]:
+def bvh_items(
+    manifest: str, bvh_dir: str | None, val_files: list[str], test_files: list[str] = ()
+) -> list[Item]:
     rows = read_manifest(manifest)
     folder = bvh_dir or bvh_folder_for(manifest)
     source = os.path.basename(folder.rstrip(os.sep)) or "bvh"
@@ -221,8 +241,9 @@ def bvh_items(manifest: str, bvh_dir: str | None, val_files: list[str],
         name = row["file"].strip()
         path = os.path.join(folder, name)
         if not os.path.isfile(path):
-            raise DataError(f"{manifest}, line {i}: names '{name}', which is not a file "
-                            f"({path} not found)")
+            raise DataError(
+                f"{manifest}, line {i}: names '{name}', which is not a file ({path} not found)"
+            )
         fps_text = (row.get("fps_override") or row.get("fps") or "").strip()
         fps = None
         if fps_text:
@@ -239,18 +260,22 @@ def bvh_items(manifest: str, bvh_dir: str | None, val_files: list[str],
         # A manifest without a category column lists dance takes (cmu_manifest.tsv).
         category = (row.get("category") or "").strip() or ("none" if has_category else "dance")
         if category not in CATEGORIES:
-            raise DataError(f"{manifest}, line {i}: category '{category}', expected one of "
-                            f"{CATEGORIES}")
+            raise DataError(
+                f"{manifest}, line {i}: category '{category}', expected one of {CATEGORIES}"
+            )
         style = row["genre"].strip() or "none"
         dancer = row["dancer"].strip()
-        conditions = {"dancer": "none" if dancer in ("", "unknown") else dancer,
-                      # a non-dance take's genre is its category; dance keeps its style
-                      "genre": style if category in ("dance", "none") else category,
-                      "music": (row.get("music") or "").strip() or "none",
-                      "source": source}
+        conditions = {
+            "dancer": "none" if dancer in ("", "unknown") else dancer,
+            # a non-dance take's genre is its category; dance keeps its style
+            "genre": style if category in ("dance", "none") else category,
+            "music": (row.get("music") or "").strip() or "none",
+            "source": source,
+        }
         convention = (row.get("convention") or "").strip() or None
-        items.append(Item(path, "bvh", split, conditions, fps=fps, convention=convention,
-                          category=category))
+        items.append(
+            Item(path, "bvh", split, conditions, fps=fps, convention=convention, category=category)
+        )
     return items
 
 
@@ -266,12 +291,15 @@ def check_held_out_takes(items: list[Item]) -> None:
         m = CMU_TAKE.match(item.take)
         if m and item.kind == "bvh" and item.split == "train" and m.group(1) in held_out:
             other = held_out[m.group(1)]
-            raise DataError(f"{item.path}: CMU take {m.group(1)} is in train, but "
-                            f"{os.path.basename(other.path)} (the same take) is in "
-                            f"{other.split}: hold out every file of a take")
+            raise DataError(
+                f"{item.path}: CMU take {m.group(1)} is in train, but "
+                f"{os.path.basename(other.path)} (the same take) is in "
+                f"{other.split}: hold out every file of a take"
+            )
 
 
 # ----------------------------------------------------------------------------- reading
+
 
 def read_item(item: Item):
     """The item's Clip at its own frame rate; errors name the file."""
@@ -291,7 +319,9 @@ def read_item(item: Item):
             return dancelm_native.read_bvh(item.path, **kwargs)
         except ValueError as e:
             message = str(e)
-            raise DataError(message if item.path in message else f"{item.path}: {message}") from None
+            raise DataError(
+                message if item.path in message else f"{item.path}: {message}"
+            ) from None
     raise AssertionError(item.kind)
 
 
@@ -328,14 +358,26 @@ def augmented_versions(clip, fps: float, all_phases: bool, mirror: bool) -> list
 
 def augmented_name(take: str, augmentation: dict) -> str:
     """The take's stem, then ~p<phase> for phases other than 0 and ~m when mirrored."""
-    return (take + (f"~p{augmentation['phase']}" if augmentation["phase"] else "")
-            + ("~m" if augmentation["mirrored"] else ""))
+    return (
+        take
+        + (f"~p{augmentation['phase']}" if augmentation["phase"] else "")
+        + ("~m" if augmentation["mirrored"] else "")
+    )
 
 
-def load_items(items: list[Item], fps: float, min_seconds: float, max_frames: int,
-               skips: Skips, strict: bool, progress: bool, trim: bool = True,
-               keep_still: float = KEEP_STILL, all_phases: bool = False,
-               mirror: bool = False) -> list[Prepared]:
+def load_items(
+    items: list[Item],
+    fps: float,
+    min_seconds: float,
+    max_frames: int,
+    skips: Skips,
+    strict: bool,
+    progress: bool,
+    trim: bool = True,
+    keep_still: float = KEEP_STILL,
+    all_phases: bool = False,
+    mirror: bool = False,
+) -> list[Prepared]:
     from tqdm import tqdm
 
     out = []
@@ -352,29 +394,42 @@ def load_items(items: list[Item], fps: float, min_seconds: float, max_frames: in
             t = trim_range(clip, keep_still)
             trimmed = t.as_index()
             if t.motionless:
-                skips.add(item.path, "motionless: no frame moves after trimming its T-pose "
-                                     "and still ends")
+                skips.add(
+                    item.path, "motionless: no frame moves after trimming its T-pose and still ends"
+                )
                 continue
             clip = clip.slice(t.start, t.stop)
         if clip.frames / clip.fps < min_seconds:
-            skips.add(item.path, f"shorter than {min_seconds:g} s"
-                                 f"{' after trimming' if trim else ''}: "
-                                 f"{clip.frames / clip.fps:.2f} s")
+            skips.add(
+                item.path,
+                f"shorter than {min_seconds:g} s"
+                f"{' after trimming' if trim else ''}: "
+                f"{clip.frames / clip.fps:.2f} s",
+            )
             continue
         # Val and test takes are never augmented: they are scored as they are.
         train = item.split == "train"
-        for augmentation, version in augmented_versions(clip, fps, all_phases and train,
-                                                        mirror and train):
+        for augmentation, version in augmented_versions(
+            clip, fps, all_phases and train, mirror and train
+        ):
             pieces = cut(version, max_frames)
             base = augmented_name(item.take, augmentation)
             for part, piece in enumerate(pieces):
-                out.append(Prepared(item, piece, part,
-                                    name=base if len(pieces) == 1 else f"{base}#{part}",
-                                    augmentation=augmentation, trim=trimmed))
+                out.append(
+                    Prepared(
+                        item,
+                        piece,
+                        part,
+                        name=base if len(pieces) == 1 else f"{base}#{part}",
+                        augmentation=augmentation,
+                        trim=trimmed,
+                    )
+                )
     return out
 
 
 # ----------------------------------------------------------------------------- writing
+
 
 def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Prepared]) -> str:
     """The default spec with the given fps, bins and joints, and every conditioning value
@@ -389,9 +444,10 @@ def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Pr
             raise DataError(f"--joints: unknown SMPL joint(s) {unknown}; known: {order}")
         spec["joints"] = sorted(set(joints), key=order.index)
         default = {c["name"]: c for c in spec["channels"]}
-        spec["channels"] = [default.get(n, {"name": n, "lo": -np.pi, "hi": np.pi})
-                            for n in dancelm_native.channel_names(spec["joints"],
-                                                                 spec.get("root_channels", True))]
+        spec["channels"] = [
+            default.get(n, {"name": n, "lo": -np.pi, "hi": np.pi})
+            for n in dancelm_native.channel_names(spec["joints"], spec.get("root_channels", True))
+        ]
     values = {group: set() for group in spec["conditions"]}
     for p in prepared:
         for group, value in p.item.conditions.items():
@@ -402,11 +458,30 @@ def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Pr
     return json.dumps(spec)
 
 
-def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifests=(),
-                   bvh_dir=None, val_files=(), test_files=(), fps=30.0, bins=256, joints=None,
-                   max_frames=2000, min_seconds=1.0, percentile=0.1, strict=False,
-                   trim=True, keep_still=KEEP_STILL, all_phases=False, mirror=False,
-                   progress=True, log=print) -> dict:
+def prepare_corpus(
+    out_dir: str,
+    *,
+    amass=(),
+    aist=(),
+    aist_splits=None,
+    manifests=(),
+    bvh_dir=None,
+    val_files=(),
+    test_files=(),
+    fps=30.0,
+    bins=256,
+    joints=None,
+    max_frames=2000,
+    min_seconds=1.0,
+    percentile=0.1,
+    strict=False,
+    trim=True,
+    keep_still=KEEP_STILL,
+    all_phases=False,
+    mirror=False,
+    progress=True,
+    log=print,
+) -> dict:
     """Builds the corpus folder; returns its index (as written to index.json)."""
     if not keep_still >= 0:
         raise DataError(f"--trim-keep-still must be 0 or more seconds, got {keep_still}")
@@ -421,9 +496,19 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
     if not items:
         raise DataError("no motion files found in the given sources")
     check_held_out_takes(items)
-    prepared = load_items(items, fps, min_seconds, max_frames, skips, strict, progress,
-                          trim=trim, keep_still=keep_still, all_phases=all_phases,
-                          mirror=mirror)
+    prepared = load_items(
+        items,
+        fps,
+        min_seconds,
+        max_frames,
+        skips,
+        strict,
+        progress,
+        trim=trim,
+        keep_still=keep_still,
+        all_phases=all_phases,
+        mirror=mirror,
+    )
     train = [p.clip for p in prepared if p.item.split == "train"]
     if not train:
         raise DataError("no clip in the train split: the tokenizer ranges are fitted on it")
@@ -439,32 +524,36 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
         ids = tokenizer.encode(p.clip, p.item.conditions)
         chunks.append(ids.astype(np.uint16))
         q = tokenizer.quantization_report(p.clip)
-        clips.append({
-            "name": p.name,
-            "take": p.item.take,
-            "source_file": os.path.abspath(p.item.path),
-            "source": p.item.conditions.get("source", "none"),
-            "split": p.item.split,
-            "category": p.item.category,
-            "conditions": {g: p.item.conditions.get(g, "none") for g in tokenizer.conditions},
-            "augmentation": p.augmentation,
-            "trim": p.trim,
-            "frames": int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame),
-            "part": p.part,
-            "offset": offset,
-            "length": int(len(ids)),
-            # Quantization error of this clip under the fitted ranges (degrees).
-            "quantization": {
-                "mean_abs_error_deg": q["mean_abs_error_deg"],
-                "max_abs_error_deg": q["max_abs_error_deg"],
-                "max_abs_in_range_error_deg": q["max_abs_in_range_error_deg"],
-                "clamped_fraction": q["clamped_fraction"],
-                "per_joint_mean_abs_error_deg": {
-                    j: e["mean_abs_error_deg"] for j, e in q["per_joint"].items()},
-                "per_joint_max_abs_error_deg": {
-                    j: e["max_abs_error_deg"] for j, e in q["per_joint"].items()},
-            },
-        })
+        clips.append(
+            {
+                "name": p.name,
+                "take": p.item.take,
+                "source_file": os.path.abspath(p.item.path),
+                "source": p.item.conditions.get("source", "none"),
+                "split": p.item.split,
+                "category": p.item.category,
+                "conditions": {g: p.item.conditions.get(g, "none") for g in tokenizer.conditions},
+                "augmentation": p.augmentation,
+                "trim": p.trim,
+                "frames": int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame),
+                "part": p.part,
+                "offset": offset,
+                "length": int(len(ids)),
+                # Quantization error of this clip under the fitted ranges (degrees).
+                "quantization": {
+                    "mean_abs_error_deg": q["mean_abs_error_deg"],
+                    "max_abs_error_deg": q["max_abs_error_deg"],
+                    "max_abs_in_range_error_deg": q["max_abs_in_range_error_deg"],
+                    "clamped_fraction": q["clamped_fraction"],
+                    "per_joint_mean_abs_error_deg": {
+                        j: e["mean_abs_error_deg"] for j, e in q["per_joint"].items()
+                    },
+                    "per_joint_max_abs_error_deg": {
+                        j: e["max_abs_error_deg"] for j, e in q["per_joint"].items()
+                    },
+                },
+            }
+        )
         offset += len(ids)
 
     tokens = np.concatenate(chunks) if chunks else np.zeros(0, np.uint16)
@@ -486,24 +575,38 @@ def prepare_corpus(out_dir: str, *, amass=(), aist=(), aist_splits=None, manifes
         "frames_by_category": by_category,
         "clips": clips,
         "skipped": skips.entries,
-        "sources": {"amass": [os.path.abspath(p) for p in amass],
-                    "aist": [os.path.abspath(p) for p in aist],
-                    "bvh_manifests": [os.path.abspath(p) for p in manifests],
-                    "val_files": list(val_files), "test_files": list(test_files)},
-        "trim": {"enabled": bool(trim), "keep_still_s": keep_still,
-                 "rule": "scripts/dancelm_tools/trimming.py"},
-        "augmentation": {"all_phases": bool(all_phases), "mirror": bool(mirror),
-                         "splits": ["train"]},
+        "sources": {
+            "amass": [os.path.abspath(p) for p in amass],
+            "aist": [os.path.abspath(p) for p in aist],
+            "bvh_manifests": [os.path.abspath(p) for p in manifests],
+            "val_files": list(val_files),
+            "test_files": list(test_files),
+        },
+        "trim": {
+            "enabled": bool(trim),
+            "keep_still_s": keep_still,
+            "rule": "scripts/dancelm_tools/trimming.py",
+        },
+        "augmentation": {
+            "all_phases": bool(all_phases),
+            "mirror": bool(mirror),
+            "splits": ["train"],
+        },
         "fit": {"split": "train", "percentile": percentile, "clips": len(train)},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
-    write_corpus_files(out_dir, {
-        TOKENS_FILE: lambda f: f.write(tokens.astype("<u2").tobytes()),
-        SPEC_FILE: lambda f: f.write(spec_json.encode()),
-        INDEX_FILE: lambda f: f.write(json.dumps(index, indent=1).encode()),
-    })
-    log(f"corpus {out_dir}: {len(clips)} clips, {tokens.size:,} tokens; frames "
-        + ", ".join(f"{s} {n:,}" for s, n in split_frames.items()))
+    write_corpus_files(
+        out_dir,
+        {
+            TOKENS_FILE: lambda f: f.write(tokens.astype("<u2").tobytes()),
+            SPEC_FILE: lambda f: f.write(spec_json.encode()),
+            INDEX_FILE: lambda f: f.write(json.dumps(index, indent=1).encode()),
+        },
+    )
+    log(
+        f"corpus {out_dir}: {len(clips)} clips, {tokens.size:,} tokens; frames "
+        + ", ".join(f"{s} {n:,}" for s, n in split_frames.items())
+    )
     log(category_table(by_category, fps))
     log(skips.summary())
     return index
@@ -514,8 +617,9 @@ def frames_by_category(clips: list[dict]) -> dict:
     augmented copies (phase 0, not mirrored)}."""
     out = {}
     for c in clips:
-        entry = out.setdefault(c["split"], {}).setdefault(c["category"],
-                                                          {"frames": 0, "original_frames": 0})
+        entry = out.setdefault(c["split"], {}).setdefault(
+            c["category"], {"frames": 0, "original_frames": 0}
+        )
         entry["frames"] += c["frames"]
         if c["augmentation"]["phase"] == 0 and not c["augmentation"]["mirrored"]:
             entry["original_frames"] += c["frames"]
@@ -529,8 +633,8 @@ def category_table(by_category: dict, fps: float) -> str:
         total = [sum(e[k] for e in cats.values()) for k in ("original_frames", "frames")]
         lines.append(f"  {split:5s}  all {total[0] / fps / 60:7.2f} / {total[1] / fps / 60:7.2f}")
         for cat, e in cats.items():
-            lines.append(f"         {cat:12s} {e['original_frames'] / fps / 60:7.2f} / "
-                         f"{e['frames'] / fps / 60:7.2f}")
+            lines.append(
+                f"         {cat:12s} {e['original_frames'] / fps / 60:7.2f} / "
+                f"{e['frames'] / fps / 60:7.2f}"
+            )
     return "\n".join(lines)
-
-

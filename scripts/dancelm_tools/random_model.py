@@ -1,5 +1,6 @@
 """A randomly initialised (untrained) dancelm model file, for tests and benchmarks: the logic
 behind scripts/make_model.py. make_model() writes one and returns the PyTorch model."""
+
 from __future__ import annotations
 
 import datetime
@@ -11,8 +12,14 @@ from dancelm_tools.model import GPT, config_for
 from dancelm_tools.model_file import write_model_file
 
 
-def make_model(config: str, seed: int, out: str, tokenizer_json: str | None = None,
-               dtype: str = "float32", **overrides):
+def make_model(
+    config: str,
+    seed: int,
+    out: str,
+    tokenizer_json: str | None = None,
+    dtype: str = "float32",
+    **overrides,
+):
     import dancelm_native
 
     if tokenizer_json is None:
@@ -20,8 +27,11 @@ def make_model(config: str, seed: int, out: str, tokenizer_json: str | None = No
     tok = dancelm_native.Tokenizer(tokenizer_json)
     torch.manual_seed(seed)
     if config in FRAME_CONFIGS:
-        model = FrameLM(frame_config_for(config, tok.vocab_size, tok.channels, tok.bins,
-                                         tok.prefix_length, **overrides))
+        model = FrameLM(
+            frame_config_for(
+                config, tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, **overrides
+            )
+        )
     else:
         model = GPT(config_for(config, tok.vocab_size, **overrides))
     provenance = {

@@ -17,6 +17,7 @@ The frame-level model (frame_model.py) is scored by `sequence_token_bits` throug
 frame_training's frame-window versions of the same two rules; it pays nothing for
 separators (they are implied), so their slot holds zeros.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,8 +33,9 @@ def window_capacity(block_size: int, prefix: int, tpf: int, keep: int = 0) -> tu
     native ContextWindow's numbers."""
     capacity = (block_size - prefix - (tpf - 1)) // tpf
     if capacity < 1:
-        raise ValueError(f"a window of {block_size} tokens cannot hold the prefix and two "
-                         f"frames of {tpf} tokens")
+        raise ValueError(
+            f"a window of {block_size} tokens cannot hold the prefix and two frames of {tpf} tokens"
+        )
     keep = min(keep, capacity) if keep > 0 else max(1, capacity - max(1, capacity // 4))
     return capacity, keep
 
@@ -50,7 +52,7 @@ def _bits_of_windows(model, windows: list[np.ndarray], device, batch: int) -> li
     """-log2 p(window[i+1] | window[:i+1]) for each window, as arrays of len(window)-1."""
     out = []
     for s in range(0, len(windows), batch):
-        group = windows[s: s + batch]
+        group = windows[s : s + batch]
         width = max(len(w) for w in group)
         x = np.zeros((len(group), width), dtype=np.int64)
         for i, w in enumerate(group):
@@ -63,8 +65,9 @@ def _bits_of_windows(model, windows: list[np.ndarray], device, batch: int) -> li
     return out
 
 
-def sliding_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cpu",
-                       keep: int = 0, batch: int = 8) -> np.ndarray:
+def sliding_token_bits(
+    model, seq: np.ndarray, prefix: int, tpf: int, device="cpu", keep: int = 0, batch: int = 8
+) -> np.ndarray:
     """Bits of every token after the prefix (frames * tpf), native sliding-window rule."""
     block = model.config.block_size
     frames = (len(seq) - prefix) // tpf
@@ -73,7 +76,7 @@ def sliding_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cp
     first, k = 0, 0
     while k < frames:
         kend = min(frames - 1, first + capacity)
-        body = seq[prefix + first * tpf: prefix + (kend + 1) * tpf]
+        body = seq[prefix + first * tpf : prefix + (kend + 1) * tpf]
         windows.append(np.concatenate([seq[:prefix], body]))
         spans.append((first, k, kend))
         k = kend + 1
@@ -83,12 +86,19 @@ def sliding_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cp
         # Window position p holds seq[prefix + first*tpf + (p - prefix)]; nll[p-1] is its bits.
         lo = prefix + (k - first) * tpf
         hi = prefix + (kend + 1 - first) * tpf
-        bits[k * tpf: (kend + 1) * tpf] = nll[lo - 1: hi - 1]
+        bits[k * tpf : (kend + 1) * tpf] = nll[lo - 1 : hi - 1]
     return bits
 
 
-def block_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cpu",
-                     batch: int = 8, max_frames: int | None = None) -> np.ndarray:
+def block_token_bits(
+    model,
+    seq: np.ndarray,
+    prefix: int,
+    tpf: int,
+    device="cpu",
+    batch: int = 8,
+    max_frames: int | None = None,
+) -> np.ndarray:
     """Bits of every token after the prefix, with consecutive non-overlapping windows."""
     block = model.config.block_size
     frames = (len(seq) - prefix) // tpf
@@ -97,10 +107,12 @@ def block_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cpu"
     per = (block + 1 - prefix) // tpf  # whole frames whose tokens fit as targets
     if per < 1:
         raise ValueError(f"a window of {block} tokens cannot hold the prefix and one frame")
-    windows = [np.concatenate([seq[:prefix], seq[prefix + a * tpf: prefix + min(frames, a + per) * tpf]])
-               for a in range(0, frames, per)]
+    windows = [
+        np.concatenate([seq[:prefix], seq[prefix + a * tpf : prefix + min(frames, a + per) * tpf]])
+        for a in range(0, frames, per)
+    ]
     nll = _bits_of_windows(model, windows, device, batch)
-    return np.concatenate([n[prefix - 1:] for n in nll]) if nll else np.zeros(0)
+    return np.concatenate([n[prefix - 1 :] for n in nll]) if nll else np.zeros(0)
 
 
 def per_channel_bits(token_bits: np.ndarray, tpf: int) -> np.ndarray:
@@ -117,19 +129,30 @@ def bits_report(tokenizer, channel_totals: np.ndarray, frames: int) -> dict:
     for c, name in enumerate(names):
         joint = "root" if name.startswith("root.") else name.rsplit(".", 1)[0]
         per_joint[joint] = per_joint.get(joint, 0.0) + channel_totals[c] / frames
-    return {"frames": int(frames),
-            "bits_per_frame": float(channel_totals.sum() / frames),
-            "per_joint_bits_per_frame": {k: float(v) for k, v in per_joint.items()},
-            "separator_bits_per_frame": float(channel_totals[len(names)] / frames)}
+    return {
+        "frames": int(frames),
+        "bits_per_frame": float(channel_totals.sum() / frames),
+        "per_joint_bits_per_frame": {k: float(v) for k, v in per_joint.items()},
+        "separator_bits_per_frame": float(channel_totals[len(names)] / frames),
+    }
 
 
-def sequence_token_bits(model, seq: np.ndarray, prefix: int, tpf: int, device="cpu",
-                        sliding: bool = True, max_frames: int | None = None) -> np.ndarray:
+def sequence_token_bits(
+    model,
+    seq: np.ndarray,
+    prefix: int,
+    tpf: int,
+    device="cpu",
+    sliding: bool = True,
+    max_frames: int | None = None,
+) -> np.ndarray:
     """Bits of every token after the prefix (frames * tpf, separators included) under
     either architecture: the flat GPT or the frame-level model."""
     from dancelm_tools.frame_model import FrameLM
+
     if isinstance(model, FrameLM):
         from dancelm_tools.frame_training import frame_block_bits, frame_sliding_bits
+
         channels = tpf - 1
         if sliding:
             bits = frame_sliding_bits(model, seq, prefix, channels)

@@ -10,6 +10,7 @@ checked when the shot runs.
 
 Standard library only: batch.py runs with whatever Python a farm worker has.
 """
+
 from __future__ import annotations
 
 import csv
@@ -23,9 +24,29 @@ from dataclasses import asdict, dataclass, field
 from dancelm_tools import REPO
 
 # Field -> what it holds. Order is the order of docs/FORMAT.md and of a CSV header.
-FIELDS = ("shot", "blend", "armature", "prompt_start", "prompt_end", "frames", "controlled",
-          "dancer", "genre", "music", "seed", "variations", "temperature", "top_p", "top_k",
-          "rig_preset", "model", "out", "bvh", "preview", "preview_size")
+FIELDS = (
+    "shot",
+    "blend",
+    "armature",
+    "prompt_start",
+    "prompt_end",
+    "frames",
+    "controlled",
+    "dancer",
+    "genre",
+    "music",
+    "seed",
+    "variations",
+    "temperature",
+    "top_p",
+    "top_k",
+    "rig_preset",
+    "model",
+    "out",
+    "bvh",
+    "preview",
+    "preview_size",
+)
 REQUIRED = ("shot", "blend", "armature", "frames")
 # The fields that set a conditioning group: dancelm_native.CONDITION_GROUPS without "source"
 # (the corpus a take came from, not a choice for a shot). Written out because batch.py runs
@@ -43,6 +64,7 @@ class ShotListError(ValueError):
 @dataclass
 class Shot:
     """One row, checked, with every path absolute."""
+
     shot: str
     line: int
     blend: str
@@ -56,11 +78,11 @@ class Shot:
     music: str = ""
     seed: int = 0
     variations: int = 1
-    temperature: float | None = None   # None: generate.py's default
+    temperature: float | None = None  # None: generate.py's default
     top_p: float | None = None
     top_k: int | None = None
     rig_preset: str = ""
-    model: str = ""                    # "": the add-on's model (preference, else bundled)
+    model: str = ""  # "": the add-on's model (preference, else bundled)
     out: str = ""
     bvh: str = ""
     preview: str = ""
@@ -103,8 +125,8 @@ bvh_variation_paths = _load_addon_core("variation_files").variation_paths
 @dataclass
 class RawRow:
     line: int
-    values: dict                       # field -> value as written (str, or JSON's types)
-    field_lines: dict                  # field -> line where it is written
+    values: dict  # field -> value as written (str, or JSON's types)
+    field_lines: dict  # field -> line where it is written
 
 
 def read_rows(path: str) -> tuple:
@@ -133,10 +155,13 @@ def _json_rows(text: str, name: str) -> list:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
-        raise ShotListError([f"{name}, line {e.lineno}, column {e.colno}: not valid JSON ({e.msg})"]) from None
+        raise ShotListError(
+            [f"{name}, line {e.lineno}, column {e.colno}: not valid JSON ({e.msg})"]
+        ) from None
     if not isinstance(data, list):
-        raise ShotListError([f"{name}, line 1: expected a JSON array of shot objects, got a "
-                             f"{type(data).__name__}"])
+        raise ShotListError(
+            [f"{name}, line 1: expected a JSON array of shot objects, got a {type(data).__name__}"]
+        )
 
     def no_duplicates(pairs):
         seen = {}
@@ -149,7 +174,7 @@ def _json_rows(text: str, name: str) -> list:
     # Walk the array again to learn where each row starts (json gives no positions).
     decoder = json.JSONDecoder(object_pairs_hook=no_duplicates)
     rows, problems = [], []
-    i = _skip_space(text, 0) + 1           # past '['
+    i = _skip_space(text, 0) + 1  # past '['
     for _ in data:
         start = i = _skip_space(text, i)
         line = _line_of(text, start)
@@ -160,8 +185,9 @@ def _json_rows(text: str, name: str) -> list:
             value, end = json.JSONDecoder().raw_decode(text, i)
             value = None
         if value is not None and not isinstance(value, dict):
-            problems.append(f"{name}, line {line}: expected a shot object {{...}}, got "
-                            f"{json.dumps(value)[:40]}")
+            problems.append(
+                f"{name}, line {line}: expected a shot object {{...}}, got {json.dumps(value)[:40]}"
+            )
         elif value is not None:
             span = text[start:end]
             lines = {}
@@ -187,29 +213,40 @@ def _csv_rows(text: str, name: str) -> list:
     header, header_line, rows, problems = None, 0, [], []
     previous_end = 0
     for cells in reader:
-        line = previous_end + 1            # where this row starts (a quoted cell may span lines)
+        line = previous_end + 1  # where this row starts (a quoted cell may span lines)
         previous_end = reader.line_num
         if not any(c.strip() for c in cells) or cells[0].lstrip().startswith("#"):
-            continue                       # blank lines and # comments
+            continue  # blank lines and # comments
         if header is None:
             header, header_line = [c.strip() for c in cells], line
             for k, column in enumerate(header):
                 if not column:
-                    problems.append(f"{name}, line {line}, column {k + 1}: the header names no field")
+                    problems.append(
+                        f"{name}, line {line}, column {k + 1}: the header names no field"
+                    )
                 elif header.index(column) != k:
-                    problems.append(f"{name}, line {line}, field '{column}': named twice in the header")
+                    problems.append(
+                        f"{name}, line {line}, field '{column}': named twice in the header"
+                    )
                 elif column not in FIELDS:
                     problems.append(f"{name}, line {line}, field '{column}': {unknown_field()}")
             continue
-        if len(cells) > len(header) and any(c.strip() for c in cells[len(header):]):
-            problems.append(f"{name}, line {line}: {len(cells)} cells, but the header (line {header_line}) "
-                            f"names {len(header)} fields")
+        if len(cells) > len(header) and any(c.strip() for c in cells[len(header) :]):
+            problems.append(
+                f"{name}, line {line}: {len(cells)} cells, but the header (line {header_line}) "
+                f"names {len(header)} fields"
+            )
             continue
-        values = {header[k]: c.strip() for k, c in enumerate(cells[:len(header)])
-                  if c.strip() and header[k] in FIELDS}  # an unknown column is reported once, above
+        values = {
+            header[k]: c.strip()
+            for k, c in enumerate(cells[: len(header)])
+            if c.strip() and header[k] in FIELDS
+        }  # an unknown column is reported once, above
         rows.append(RawRow(line, values, {k: line for k in values}))
     if header is None:
-        raise ShotListError([f"{name}: no header row (the first line names the fields: {', '.join(REQUIRED)}, ...)"])
+        raise ShotListError(
+            [f"{name}: no header row (the first line names the fields: {', '.join(REQUIRED)}, ...)"]
+        )
     return rows, problems
 
 
@@ -303,13 +340,17 @@ def model_vocabulary(path: str) -> tuple:
                 raise ValueError("shorter than a safetensors header")
             (n,) = struct.unpack("<Q", head)
             if n > 100_000_000 or n + 8 > st.st_size:
-                raise ValueError("its header length does not fit the file (not a safetensors file?)")
+                raise ValueError(
+                    "its header length does not fit the file (not a safetensors file?)"
+                )
             try:
                 meta = json.loads(f.read(n))["__metadata__"]
                 spec = json.loads(meta["tokenizer"])
                 _vocabulary_cache[key] = (list(spec["joints"]), dict(spec["conditions"]))
             except (ValueError, KeyError, TypeError) as e:
-                raise ValueError(f"not a dancelm model file (its header lacks the tokenizer spec: {e})") from None
+                raise ValueError(
+                    f"not a dancelm model file (its header lacks the tokenizer spec: {e})"
+                ) from None
     return _vocabulary_cache[key]
 
 
@@ -365,17 +406,32 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
             problems.append(f"{where(f)}: {unknown_field()}")
     for f in REQUIRED:
         if f not in row.values:
-            problems.append(f"{name}, line {row.line}, field '{f}': missing (every shot needs "
-                            f"{', '.join(REQUIRED)})")
+            problems.append(
+                f"{name}, line {row.line}, field '{f}': missing (every shot needs "
+                f"{', '.join(REQUIRED)})"
+            )
     v = {}
     parsers = {
-        "shot": _text, "armature": _text, "rig_preset": _text,
-        "frames": lambda x: _int(x, 1), "variations": lambda x: _int(x, 1), "seed": lambda x: _int(x, 0),
-        "top_k": lambda x: _int(x, 0), "prompt_start": _int, "prompt_end": _int,
-        "temperature": _float, "top_p": _float, "controlled": _joints,
-        "dancer": _condition, "genre": _condition, "music": _condition, "preview_size": _size,
-        "blend": lambda x: _path(x, here, ".blend"), "model": lambda x: _path(x, here),
-        "out": lambda x: _path(x, root, ".blend"), "bvh": lambda x: _path(x, root, ".bvh"),
+        "shot": _text,
+        "armature": _text,
+        "rig_preset": _text,
+        "frames": lambda x: _int(x, 1),
+        "variations": lambda x: _int(x, 1),
+        "seed": lambda x: _int(x, 0),
+        "top_k": lambda x: _int(x, 0),
+        "prompt_start": _int,
+        "prompt_end": _int,
+        "temperature": _float,
+        "top_p": _float,
+        "controlled": _joints,
+        "dancer": _condition,
+        "genre": _condition,
+        "music": _condition,
+        "preview_size": _size,
+        "blend": lambda x: _path(x, here, ".blend"),
+        "model": lambda x: _path(x, here),
+        "out": lambda x: _path(x, root, ".blend"),
+        "bvh": lambda x: _path(x, root, ".bvh"),
         "preview": lambda x: _path(x, root, ".mp4"),
     }
     for f, parse in parsers.items():
@@ -385,15 +441,19 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
             except ValueError as e:
                 problems.append(f"{where(f)}: {e}")
     if "shot" in v and not SHOT_ID.match(v["shot"]):
-        problems.append(f"{where('shot')}: '{v['shot']}' is not a shot name (letters, digits, '.', '_', '-'; "
-                        "it names the shot's log and default outputs)")
+        problems.append(
+            f"{where('shot')}: '{v['shot']}' is not a shot name (letters, digits, '.', '_', '-'; "
+            "it names the shot's log and default outputs)"
+        )
     if "temperature" in v and not v["temperature"] >= 0:  # 0: greedy, as the native sampler
         problems.append(f"{where('temperature')}: expected a number >= 0, got {v['temperature']:g}")
     if "top_p" in v and not 0 < v["top_p"] <= 1:
         problems.append(f"{where('top_p')}: expected a number in (0, 1], got {v['top_p']:g}")
     if "prompt_start" in v and "prompt_end" in v and v["prompt_start"] > v["prompt_end"]:
-        problems.append(f"{where('prompt_end')}: the prompt ends (frame {v['prompt_end']}) before it "
-                        f"starts (frame {v['prompt_start']})")
+        problems.append(
+            f"{where('prompt_end')}: the prompt ends (frame {v['prompt_end']}) before it "
+            f"starts (frame {v['prompt_start']})"
+        )
     if "blend" in v and not os.path.isfile(v["blend"]):
         problems.append(f"{where('blend')}: no such file '{v['blend']}'")
     if "model" not in v and default_model:
@@ -428,32 +488,45 @@ def _check_against_model(v: dict, where, problems: list) -> None:
     for group in CONDITION_FIELDS:
         value = v.get(group, "")
         if value and value not in conditions.get(group, ["none"]):
-            problems.append(f"{where(group)}: unknown {group} '{value}' for model {model} "
-                            f"(known: {', '.join(conditions.get(group, ['none']))})")
+            problems.append(
+                f"{where(group)}: unknown {group} '{value}' for model {model} "
+                f"(known: {', '.join(conditions.get(group, ['none']))})"
+            )
     smpl = smpl_joint_names()  # an unknown joint is reported as not SMPL, where that is known
     for j in v.get("controlled", []):
         if j != "root" and j not in joints and (smpl is None or j in smpl):
-            problems.append(f"{where('controlled')}: '{j}' is not a joint model {model} generates "
-                            f"(controllable: root, {', '.join(joints)})")
+            problems.append(
+                f"{where('controlled')}: '{j}' is not a joint model {model} generates "
+                f"(controllable: root, {', '.join(joints)})"
+            )
 
 
 def _check_across_rows(shots: list, name: str, problems: list) -> None:
     first_line, writer = {}, {}
     for s in shots:
         if s.shot in first_line:
-            problems.append(f"{name}, line {s.line}, field 'shot': '{s.shot}' is already the name of the "
-                            f"shot on line {first_line[s.shot]}")
+            problems.append(
+                f"{name}, line {s.line}, field 'shot': '{s.shot}' is already the name of the "
+                f"shot on line {first_line[s.shot]}"
+            )
         first_line.setdefault(s.shot, s.line)
     inputs = {os.path.realpath(p): s for s in shots for p in [s.blend]}
     for s in shots:
-        for label, path in [("out", s.out)] + [("bvh", p) for p in s.bvh_files()] + \
-                [("preview", s.preview)] * bool(s.preview):
+        for label, path in (
+            [("out", s.out)]
+            + [("bvh", p) for p in s.bvh_files()]
+            + [("preview", s.preview)] * bool(s.preview)
+        ):
             real = os.path.realpath(path)
             if real in inputs:
-                problems.append(f"{name}, line {s.line}, field '{label}': '{path}' is the scene of shot "
-                                f"'{inputs[real].shot}' (an input is never overwritten)")
+                problems.append(
+                    f"{name}, line {s.line}, field '{label}': '{path}' is the scene of shot "
+                    f"'{inputs[real].shot}' (an input is never overwritten)"
+                )
             elif real in writer and writer[real] != (s.shot, label):
                 other, other_label = writer[real]
-                problems.append(f"{name}, line {s.line}, field '{label}': '{path}' is also written by shot "
-                                f"'{other}' ({other_label})")
+                problems.append(
+                    f"{name}, line {s.line}, field '{label}': '{path}' is also written by shot "
+                    f"'{other}' ({other_label})"
+                )
             writer.setdefault(real, (s.shot, label))

@@ -13,6 +13,7 @@ temporary name first) states what produced the outputs. A shot is up to date whe
 record matches its settings, every output exists, and none of them is older than the
 shot's inputs (the scene and the model).
 """
+
 from __future__ import annotations
 
 import datetime
@@ -35,21 +36,21 @@ RECORD_FORMAT = "dancelm-shot-record"
 
 @dataclass
 class Runner:
-    blender: str = "blender"   # a Blender executable, or a Python with the bpy module
-    threads: int = 1           # each shot's share of the cores: its OMP_NUM_THREADS
+    blender: str = "blender"  # a Blender executable, or a Python with the bpy module
+    threads: int = 1  # each shot's share of the cores: its OMP_NUM_THREADS
     fixed_threads: bool = False  # exactly `threads` sampler threads; else at most (fewer when
     #                              the cores are busy: OpenMP's dynamic adjustment, generate.py --threads 0)
-    logs: str = ""             # folder of the shots' logs
+    logs: str = ""  # folder of the shots' logs
 
 
 @dataclass
 class Outcome:
     shot: Shot
-    status: str                # ok, skipped, failed, interrupted, not run
+    status: str  # ok, skipped, failed, interrupted, not run
     reason: str = ""
-    seconds: float | None = None       # the sampler's generation time
+    seconds: float | None = None  # the sampler's generation time
     frames_per_s: float | None = None  # frames generated (all variations) per second of it
-    wall: float | None = None          # the whole Blender process, start-up and preview included
+    wall: float | None = None  # the whole Blender process, start-up and preview included
     outputs: list = field(default_factory=list)
     log: str = ""
 
@@ -61,15 +62,38 @@ def uses_bpy_module(executable: str) -> bool:
 def generate_flags(shot: Shot, threads: int, report: str) -> list:
     """generate.py's flags for a shot (everything but the scene); threads 0: the sampler's
     own choice, up to OMP_NUM_THREADS."""
-    flags = ["--armature", shot.armature, "--frames", str(shot.frames), "--seed", str(shot.seed),
-             "--variations", str(shot.variations), "--threads", str(threads), "--out", shot.out,
-             "--report", report]
-    optional = [("--prompt-start", shot.prompt_start), ("--prompt-end", shot.prompt_end),
-                ("--controlled", ",".join(shot.controlled)), ("--dancer", shot.dancer),
-                ("--genre", shot.genre), ("--music", shot.music), ("--temperature", shot.temperature),
-                ("--top-p", shot.top_p), ("--top-k", shot.top_k), ("--rig-preset", shot.rig_preset),
-                ("--model", shot.model), ("--bvh", shot.bvh), ("--render", shot.preview),
-                ("--render-size", shot.preview_size)]
+    flags = [
+        "--armature",
+        shot.armature,
+        "--frames",
+        str(shot.frames),
+        "--seed",
+        str(shot.seed),
+        "--variations",
+        str(shot.variations),
+        "--threads",
+        str(threads),
+        "--out",
+        shot.out,
+        "--report",
+        report,
+    ]
+    optional = [
+        ("--prompt-start", shot.prompt_start),
+        ("--prompt-end", shot.prompt_end),
+        ("--controlled", ",".join(shot.controlled)),
+        ("--dancer", shot.dancer),
+        ("--genre", shot.genre),
+        ("--music", shot.music),
+        ("--temperature", shot.temperature),
+        ("--top-p", shot.top_p),
+        ("--top-k", shot.top_k),
+        ("--rig-preset", shot.rig_preset),
+        ("--model", shot.model),
+        ("--bvh", shot.bvh),
+        ("--render", shot.preview),
+        ("--render-size", shot.preview_size),
+    ]
     for flag, value in optional:
         if value not in (None, ""):
             flags += [flag, f"{value:g}" if isinstance(value, float) else str(value)]
@@ -78,12 +102,24 @@ def generate_flags(shot: Shot, threads: int, report: str) -> list:
 
 def command(shot: Shot, runner: Runner, report: str = "") -> list:
     """The per-shot command line."""
-    flags = generate_flags(shot, runner.threads if runner.fixed_threads else 0,
-                           report or report_path(shot, runner.logs))
+    flags = generate_flags(
+        shot,
+        runner.threads if runner.fixed_threads else 0,
+        report or report_path(shot, runner.logs),
+    )
     if uses_bpy_module(runner.blender):
         return [runner.blender, GENERATE, "--scene", shot.blend, *flags]
-    return [runner.blender, "--background", shot.blend, "--python-exit-code", "1",
-            "--python", GENERATE, "--", *flags]
+    return [
+        runner.blender,
+        "--background",
+        shot.blend,
+        "--python-exit-code",
+        "1",
+        "--python",
+        GENERATE,
+        "--",
+        *flags,
+    ]
 
 
 def child_environment(runner: Runner, environ) -> dict:
@@ -95,8 +131,11 @@ def child_environment(runner: Runner, environ) -> dict:
     pyenv = env.get("PYENV_ROOT")
     if pyenv and not uses_bpy_module(runner.blender):
         versions = os.path.join(os.path.realpath(pyenv), "versions") + os.sep
-        env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
-                                      if not os.path.realpath(p).startswith(versions))
+        env["PATH"] = os.pathsep.join(
+            p
+            for p in env.get("PATH", "").split(os.pathsep)
+            if not os.path.realpath(p).startswith(versions)
+        )
     return env
 
 
@@ -162,10 +201,12 @@ def failure_reason(log: str, returncode: int) -> str:
         lines = []
     for line in reversed(lines):
         if line.startswith("generate.py: error: "):
-            return line[len("generate.py: error: "):]
+            return line[len("generate.py: error: ") :]
     for line in reversed(lines):
-        if line.startswith(("Error:", "RuntimeError:", "ValueError:", "Exception:", "OSError:")) or \
-                "Error: " in line[:40]:
+        if (
+            line.startswith(("Error:", "RuntimeError:", "ValueError:", "Exception:", "OSError:"))
+            or "Error: " in line[:40]
+        ):
             return line.strip()
     if returncode < 0:
         return f"Blender was killed by signal {-returncode}"
@@ -212,7 +253,11 @@ class LiveProcesses:
 
 def run_shot(shot: Shot, runner: Runner, live: LiveProcesses) -> Outcome:
     """Runs one shot to the end (the caller skips shots that are up to date)."""
-    log, report, record = log_path(shot, runner.logs), report_path(shot, runner.logs), record_path(shot)
+    log, report, record = (
+        log_path(shot, runner.logs),
+        report_path(shot, runner.logs),
+        record_path(shot),
+    )
     for stale in (record, report):
         if os.path.exists(stale):
             os.remove(stale)
@@ -221,14 +266,18 @@ def run_shot(shot: Shot, runner: Runner, live: LiveProcesses) -> Outcome:
         try:
             os.makedirs(folder, exist_ok=True)
         except OSError as e:
-            return Outcome(shot, "failed", reason=f"the folder '{folder}' cannot be made ({e.strerror})")
+            return Outcome(
+                shot, "failed", reason=f"the folder '{folder}' cannot be made ({e.strerror})"
+            )
     cmd = command(shot, runner, report)
     env = child_environment(runner, os.environ)
     t0 = time.perf_counter()
     with open(log, "w", encoding="utf-8") as f:
         f.write(f"# shot {shot.shot}: {shlex.join(cmd)}\n")
         f.flush()
-        process = live.start(cmd, stdout=f, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
+        process = live.start(
+            cmd, stdout=f, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env
+        )
         if process is None:
             return Outcome(shot, "not run", reason="the batch was stopped first", log=log)
         try:
@@ -259,15 +308,34 @@ def run_shot(shot: Shot, runner: Runner, live: LiveProcesses) -> Outcome:
         outcome.reason = f"generate.py did not write {', '.join(missing)}"
         return outcome
     frames_per_s = shot.frames * shot.variations / seconds if seconds > 0 else None
-    write_record(shot, {
-        "format": RECORD_FORMAT, "version": 1, "shot": shot.shot, "settings": shot.settings(),
-        "command": cmd, "outputs": shot.outputs(), "seconds": seconds, "frames_per_s": frames_per_s,
-        "wall_seconds": round(wall, 3), "action": done.get("action"), "generated": done.get("generated"),
-        "blender": done.get("blender"),
-        "finished": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")})
+    write_record(
+        shot,
+        {
+            "format": RECORD_FORMAT,
+            "version": 1,
+            "shot": shot.shot,
+            "settings": shot.settings(),
+            "command": cmd,
+            "outputs": shot.outputs(),
+            "seconds": seconds,
+            "frames_per_s": frames_per_s,
+            "wall_seconds": round(wall, 3),
+            "action": done.get("action"),
+            "generated": done.get("generated"),
+            "blender": done.get("blender"),
+            "finished": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        },
+    )
     os.remove(report)
-    return Outcome(shot, "ok", seconds=seconds, frames_per_s=frames_per_s, wall=wall,
-                   outputs=shot.outputs(), log=log)
+    return Outcome(
+        shot,
+        "ok",
+        seconds=seconds,
+        frames_per_s=frames_per_s,
+        wall=wall,
+        outputs=shot.outputs(),
+        log=log,
+    )
 
 
 def write_record(shot: Shot, record: dict) -> None:
@@ -279,5 +347,11 @@ def write_record(shot: Shot, record: dict) -> None:
 
 
 def skipped(shot: Shot, record: dict) -> Outcome:
-    return Outcome(shot, "skipped", reason="outputs up to date", seconds=record.get("seconds"),
-                   frames_per_s=record.get("frames_per_s"), outputs=shot.outputs())
+    return Outcome(
+        shot,
+        "skipped",
+        reason="outputs up to date",
+        seconds=record.get("seconds"),
+        frames_per_s=record.get("frames_per_s"),
+        outputs=shot.outputs(),
+    )

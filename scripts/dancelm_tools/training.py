@@ -3,6 +3,7 @@ scripts/train.py, whose help and docs/TRAINING.md section 2 describe the phases,
 the schedules and the run folder): train(args) runs it; validate, init_weights,
 balanced_weights and config_settings are its parts that tests and benchmarks use.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -36,6 +37,7 @@ CHECKPOINT = "checkpoint.pt"
 
 # ----------------------------------------------------------------------------- data
 
+
 class Sampler:
     """Random training windows from a corpus split, with conditioning control."""
 
@@ -60,7 +62,7 @@ class Sampler:
             clip = self.clips[self.rng.choice(len(self.clips), p=self.weights)]
             seq = self.corpus.sequence(clip)
             start = int(self.rng.integers(0, max(1, clip["frames"] - window_frames + 1)))
-            body = seq[self.P + start * self.tpf: self.P + start * self.tpf + body_len]
+            body = seq[self.P + start * self.tpf : self.P + start * self.tpf + body_len]
             prefix = seq[: self.P].copy()
             if not conditioned:
                 prefix = self.none_prefix.copy()
@@ -68,9 +70,9 @@ class Sampler:
                 drop = self.rng.random(self.P - 1) < cond_dropout
                 prefix[1:][drop] = self.none_prefix[1:][drop]
             n = self.P + len(body)
-            x[b, : self.P], x[b, self.P: n] = prefix, body
+            x[b, : self.P], x[b, self.P : n] = prefix, body
             # Targets: every token after the prefix (the conditioning tokens are given).
-            y[b, self.P - 1: n - 1] = x[b, self.P: n]
+            y[b, self.P - 1 : n - 1] = x[b, self.P : n]
         return torch.from_numpy(x[:, :-1]), torch.from_numpy(y)
 
 
@@ -89,11 +91,17 @@ def init_frame_layout(model: GPT, prefix: int, tpf: int, bins: int, seed: int) -
     n, C = wpe.shape
     half = C // 2
     pos = torch.arange(prefix, n).double() - prefix
-    slot_h = torch.arange(1, half // 2 + 1).double()           # harmonics of the frame
+    slot_h = torch.arange(1, half // 2 + 1).double()  # harmonics of the frame
     slot_h = ((slot_h - 1) % max(1, tpf // 2)) + 1
     slot_ang = 2 * math.pi * pos[:, None] * slot_h[None, :] / tpf
-    slow = torch.exp(-torch.arange(half - half // 2).double() / max(1, half - half // 2)
-                     * math.log(n / tpf)) * 2 * math.pi / (2 * tpf)
+    slow = (
+        torch.exp(
+            -torch.arange(half - half // 2).double() / max(1, half - half // 2) * math.log(n / tpf)
+        )
+        * 2
+        * math.pi
+        / (2 * tpf)
+    )
     slow_ang = pos[:, None] * slow[None, :]
     feats = torch.cat([slot_ang.cos(), slot_ang.sin(), slow_ang.cos(), slow_ang.sin()], dim=1)
     feats = feats[:, :C]
@@ -103,13 +111,16 @@ def init_frame_layout(model: GPT, prefix: int, tpf: int, bins: int, seed: int) -
     bin_feats = torch.cos(math.pi * b[:, None] * k[None, :] / bins)
     g = torch.Generator().manual_seed(seed + 4242)
     with torch.no_grad():
-        wpe[prefix:] = (0.04 * feats + 0.01 * torch.randn(n - prefix, C, generator=g,
-                                                          dtype=torch.float64)).to(wpe)
-        wte[:bins] = (0.04 * bin_feats + 0.01 * torch.randn(bins, C, generator=g,
-                                                            dtype=torch.float64)).to(wte)
+        wpe[prefix:] = (
+            0.04 * feats + 0.01 * torch.randn(n - prefix, C, generator=g, dtype=torch.float64)
+        ).to(wpe)
+        wte[:bins] = (
+            0.04 * bin_feats + 0.01 * torch.randn(bins, C, generator=g, dtype=torch.float64)
+        ).to(wte)
 
 
 # ----------------------------------------------------------------------------- schedule
+
 
 def lr_at(progress: float, args) -> tuple[float, str]:
     """Learning rate and phase at overall progress 0..1 (two phases, each warmup+cosine)."""
@@ -130,8 +141,16 @@ def lr_at(progress: float, args) -> tuple[float, str]:
 
 # ----------------------------------------------------------------------------- evaluation
 
-def validate(model, corpus: Corpus, clips: list[dict], conditioned: bool, device,
-             max_frames: int | None, sliding: bool = False) -> float:
+
+def validate(
+    model,
+    corpus: Corpus,
+    clips: list[dict],
+    conditioned: bool,
+    device,
+    max_frames: int | None,
+    sliding: bool = False,
+) -> float:
     """bits/frame over the clips (all conditions `none` unless conditioned)."""
     tok = corpus.tokenizer
     none_prefix = np.asarray(tok.prefix({}), dtype=np.int64)
@@ -143,8 +162,15 @@ def validate(model, corpus: Corpus, clips: list[dict], conditioned: bool, device
         seq = corpus.sequence(clip)
         if not conditioned:
             seq = with_conditions(seq, none_prefix)
-        bits = sequence_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device,
-                                   sliding=sliding, max_frames=None if sliding else budget)
+        bits = sequence_token_bits(
+            model,
+            seq,
+            tok.prefix_length,
+            tok.tokens_per_frame,
+            device,
+            sliding=sliding,
+            max_frames=None if sliding else budget,
+        )
         frames = len(bits) // tok.tokens_per_frame
         total_bits += float(per_channel_bits(bits, tok.tokens_per_frame).sum())
         total_frames += frames
@@ -158,8 +184,10 @@ def validate(model, corpus: Corpus, clips: list[dict], conditioned: bool, device
 
 # ----------------------------------------------------------------------------- plotting
 
+
 def plot(history: list[dict], path: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -187,6 +215,7 @@ def plot(history: list[dict], path: str) -> None:
 
 # ----------------------------------------------------------------------------- training
 
+
 def setup_threads(args) -> None:
     if args.device == "cpu":
         # torch.get_num_threads() may start at 1 (seen with this PyTorch build): use every
@@ -201,11 +230,18 @@ def make_optimizer(model, args) -> torch.optim.Optimizer:
     params = [(n, p) for n, p in model.named_parameters() if id(p) not in linear]
     decay = [p for n, p in params if p.dim() >= 2]
     no_decay = [p for n, p in params if p.dim() < 2]
-    groups = [{"params": decay, "weight_decay": args.weight_decay, "lr_scale": 1.0},
-              {"params": no_decay, "weight_decay": 0.0, "lr_scale": 1.0}]
+    groups = [
+        {"params": decay, "weight_decay": args.weight_decay, "lr_scale": 1.0},
+        {"params": no_decay, "weight_decay": 0.0, "lr_scale": 1.0},
+    ]
     if linear:
-        groups.append({"params": linear_path_parameters(model), "weight_decay": 0.0,
-                       "lr_scale": args.linear_lr_scale})
+        groups.append(
+            {
+                "params": linear_path_parameters(model),
+                "weight_decay": 0.0,
+                "lr_scale": args.linear_lr_scale,
+            }
+        )
     return torch.optim.AdamW(groups, lr=args.lr, betas=(0.9, 0.95), eps=1e-8)
 
 
@@ -246,13 +282,16 @@ def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
         if args.softmax is not None:
             overrides["softmax"] = args.softmax == "on"
         overrides.update(config_settings(args.set, FrameConfig))
-        cfg = frame_config_for(args.config, tok.vocab_size, tok.channels, tok.bins,
-                               tok.prefix_length, **overrides)
+        cfg = frame_config_for(
+            args.config, tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, **overrides
+        )
         model = FrameLM(cfg)
         if cfg.linear_frames and not args.no_linear_init and not args.init_from:
             fit = fit_linear_paths(model, [corpus.frame_bins(c) for c in train_clips])
-            log.line(f"linear location path fitted by ridge on {fit['frames']:,} train frames "
-                     f"(median logistic scale {fit['median_scale_bins']:.2f} bins)")
+            log.line(
+                f"linear location path fitted by ridge on {fit['frames']:,} train frames "
+                f"(median logistic scale {fit['median_scale_bins']:.2f} bins)"
+            )
         return model, cfg, cfg.block_frames
     overrides = {"dropout": args.dropout}
     if args.block_size:
@@ -262,7 +301,9 @@ def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
     model = GPT(cfg)
     if not args.plain_init:
         init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, args.seed)
-    capacity = (cfg.block_size - tok.prefix_length - (tok.tokens_per_frame - 1)) // tok.tokens_per_frame
+    capacity = (
+        cfg.block_size - tok.prefix_length - (tok.tokens_per_frame - 1)
+    ) // tok.tokens_per_frame
     return model, cfg, capacity
 
 
@@ -273,8 +314,10 @@ def config_settings(settings: list[str], config_class) -> dict:
     for item in settings or []:
         key, sep, value = item.partition("=")
         if not sep or key not in known or key in ("vocab_size", "architecture"):
-            raise ValueError(f"--set {item!r}: expected KEY=VALUE with KEY one of "
-                             f"{sorted(k for k in known if k not in ('vocab_size', 'architecture'))}")
+            raise ValueError(
+                f"--set {item!r}: expected KEY=VALUE with KEY one of "
+                f"{sorted(k for k in known if k not in ('vocab_size', 'architecture'))}"
+            )
         if value.lower() in ("true", "false"):
             out[key] = value.lower() == "true"
         else:
@@ -308,8 +351,12 @@ def save_checkpoint(path: str, state: dict) -> None:
 class Log:
     def __init__(self, run_dir: str, active: bool):
         self.active = active
-        self.text = open(os.path.join(run_dir, "train.log"), "a", encoding="utf-8") if active else None
-        self.metrics = open(os.path.join(run_dir, "metrics.jsonl"), "a", encoding="utf-8") if active else None
+        self.text = (
+            open(os.path.join(run_dir, "train.log"), "a", encoding="utf-8") if active else None
+        )
+        self.metrics = (
+            open(os.path.join(run_dir, "metrics.jsonl"), "a", encoding="utf-8") if active else None
+        )
 
     def line(self, s: str) -> None:
         if self.active:
@@ -330,6 +377,7 @@ def train(args) -> dict:
     rank, world = 0, 1
     if distributed:
         import torch.distributed as dist
+
         dist.init_process_group("nccl" if args.device == "cuda" else "gloo")
         rank, world = dist.get_rank(), dist.get_world_size()
     device = torch.device(args.device)
@@ -346,12 +394,17 @@ def train(args) -> dict:
     tok = corpus.tokenizer
     train_clips = corpus.split("train")
     val_clips = corpus.split("val")
-    finetune_clips = [c for c in train_clips
-                      if args.finetune_source in (None, c["source"])
-                      and args.finetune_category in (None, c.get("category"))]
+    finetune_clips = [
+        c
+        for c in train_clips
+        if args.finetune_source in (None, c["source"])
+        and args.finetune_category in (None, c.get("category"))
+    ]
     if not finetune_clips:
-        raise DataError(f"{args.corpus}: no train clips from source '{args.finetune_source}'"
-                        f" and category '{args.finetune_category}'")
+        raise DataError(
+            f"{args.corpus}: no train clips from source '{args.finetune_source}'"
+            f" and category '{args.finetune_category}'"
+        )
 
     export_labels(args, corpus)  # a bad labels file fails now, not after the training
 
@@ -364,19 +417,23 @@ def train(args) -> dict:
             if getattr(args, key) != saved.get(key):
                 log.line(f"resume: --{key} {getattr(args, key)} replaces {saved.get(key)}")
 
-    model, cfg, window_frames = build_model(args, corpus, train_clips,
-                                            log if state is None else Log(args.out, False))
+    model, cfg, window_frames = build_model(
+        args, corpus, train_clips, log if state is None else Log(args.out, False)
+    )
     if args.init_from and state is None:
         init_weights(model, args.init_from)
         log.line(f"weights from {args.init_from}")
     model = model.to(device)
     optimizer = make_optimizer(model, args)
     if isinstance(model, FrameLM):
+
         def make_sampler(clips, seed):
             return FrameSampler(corpus, clips, cfg.block_frames, seed, args.canonical_fraction)
     else:
+
         def make_sampler(clips, seed):
             return Sampler(corpus, clips, cfg.block_size, seed)
+
     pre_sampler = make_sampler(train_clips, args.seed * 1000 + rank)
     fine_sampler = make_sampler(finetune_clips, args.seed * 1000 + 500 + rank)
     if args.finetune_balance:
@@ -396,16 +453,22 @@ def train(args) -> dict:
         fwd = torch.compile(model)
     if distributed:
         from torch.nn.parallel import DistributedDataParallel as DDP
+
         fwd = DDP(fwd, device_ids=[device.index] if device.type == "cuda" else None)
-    autocast = (torch.autocast(device.type, dtype=torch.bfloat16) if args.bf16
-                else torch.autocast(device.type, enabled=False))
+    autocast = (
+        torch.autocast(device.type, dtype=torch.bfloat16)
+        if args.bf16
+        else torch.autocast(device.type, enabled=False)
+    )
 
     if main_rank:
-        log.line(f"config {args.config}: {model.num_params():,} parameters, window "
-                 f"{window_frames} frames, vocab {cfg.vocab_size}; {len(train_clips)} train clips "
-                 f"({sum(c['frames'] for c in train_clips):,} frames), {len(val_clips)} val "
-                 f"clips; device {device}, threads {torch.get_num_threads()}, compile "
-                 f"{args.compile}, bf16 {args.bf16}, world {world}")
+        log.line(
+            f"config {args.config}: {model.num_params():,} parameters, window "
+            f"{window_frames} frames, vocab {cfg.vocab_size}; {len(train_clips)} train clips "
+            f"({sum(c['frames'] for c in train_clips):,} frames), {len(val_clips)} val "
+            f"clips; device {device}, threads {torch.get_num_threads()}, compile "
+            f"{args.compile}, bf16 {args.bf16}, world {world}"
+        )
     budget_s = args.max_minutes * 60.0 if args.max_minutes else None
     if not args.steps and budget_s is None:
         raise ValueError("give --steps or --max-minutes")
@@ -418,9 +481,13 @@ def train(args) -> dict:
     # Frames (and tokens, separators included) one step trains on, for the throughput log.
     frames_per_step = args.batch * window_frames * world
     tokens_per_step = frames_per_step * tok.tokens_per_frame
-    bar = tqdm(total=args.steps or int(budget_s), initial=step if args.steps else int(elapsed),
-               unit="step" if args.steps else "s", disable=not main_rank or args.no_progress,
-               desc="training")
+    bar = tqdm(
+        total=args.steps or int(budget_s),
+        initial=step if args.steps else int(elapsed),
+        unit="step" if args.steps else "s",
+        disable=not main_rank or args.no_progress,
+        desc="training",
+    )
     model.train()
     t_last = time.time()
     window_bits, window_n = 0.0, 0
@@ -437,9 +504,14 @@ def train(args) -> dict:
             g["lr"] = lr * g.get("lr_scale", 1.0)
         sampler = pre_sampler if phase == "pretrain" else fine_sampler
         with autocast:
-            loss, bpf = batch_loss(fwd, sampler, args,
-                                   phase == "finetune" or args.pretrain_conditions, device,
-                                   tok.tokens_per_frame)
+            loss, bpf = batch_loss(
+                fwd,
+                sampler,
+                args,
+                phase == "finetune" or args.pretrain_conditions,
+                device,
+                tok.tokens_per_frame,
+            )
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         grad_norm = torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)
@@ -458,18 +530,29 @@ def train(args) -> dict:
         bar.set_postfix(phase=phase, bpf=f"{bpf:.1f}", lr=f"{lr:.1e}")
 
         stopping = bool(args.stop_after) and step >= args.stop_after
-        last = (progress_of(step, elapsed) >= 1.0 or stopping
-                or (budget_s is not None and elapsed >= budget_s))
+        last = (
+            progress_of(step, elapsed) >= 1.0
+            or stopping
+            or (budget_s is not None and elapsed >= budget_s)
+        )
         if main_rank and (step % args.log_every == 0 or last):
-            rec = {"step": step, "phase": phase, "lr": lr, "train_bpf": window_bits / window_n,
-                   "grad_norm": float(grad_norm), "elapsed_s": elapsed,
-                   "tokens_per_s": tokens_per_step * step / max(elapsed, 1e-9),
-                   "frames_per_s": frames_per_step * step / max(elapsed, 1e-9)}
+            rec = {
+                "step": step,
+                "phase": phase,
+                "lr": lr,
+                "train_bpf": window_bits / window_n,
+                "grad_norm": float(grad_norm),
+                "elapsed_s": elapsed,
+                "tokens_per_s": tokens_per_step * step / max(elapsed, 1e-9),
+                "frames_per_s": frames_per_step * step / max(elapsed, 1e-9),
+            }
             history.append(rec)
             log.metric(rec)
-            log.line(f"step {step} {phase} lr {lr:.2e} train {rec['train_bpf']:.2f} bits/frame "
-                     f"grad {rec['grad_norm']:.2f} ({rec['tokens_per_s']:.0f} tokens/s, "
-                     f"{rec['frames_per_s']:.0f} frames/s)")
+            log.line(
+                f"step {step} {phase} lr {lr:.2e} train {rec['train_bpf']:.2f} bits/frame "
+                f"grad {rec['grad_norm']:.2f} ({rec['tokens_per_s']:.0f} tokens/s, "
+                f"{rec['frames_per_s']:.0f} frames/s)"
+            )
             window_bits, window_n = 0.0, 0
         if main_rank and val_clips and (step % args.val_every == 0 or last):
             t0 = time.time()
@@ -477,17 +560,29 @@ def train(args) -> dict:
             rec = {"step": step, "phase": phase, "val_bpf": vb, "elapsed_s": elapsed}
             history.append(rec)
             log.metric(rec)
-            log.line(f"step {step} validation {vb:.2f} bits/frame ({phase} conditioning, "
-                     f"{time.time() - t0:.1f} s)")
+            log.line(
+                f"step {step} validation {vb:.2f} bits/frame ({phase} conditioning, "
+                f"{time.time() - t0:.1f} s)"
+            )
             t_last = time.time()  # validation time is not training time
         if main_rank and (step % args.ckpt_every == 0 or last):
-            save_checkpoint(ckpt_path, {
-                "model": model.state_dict(), "optimizer": optimizer.state_dict(),
-                "step": step, "elapsed": elapsed, "history": history, "args": vars(args),
-                "rng": {"pretrain": pre_sampler.rng.bit_generator.state,
+            save_checkpoint(
+                ckpt_path,
+                {
+                    "model": model.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "step": step,
+                    "elapsed": elapsed,
+                    "history": history,
+                    "args": vars(args),
+                    "rng": {
+                        "pretrain": pre_sampler.rng.bit_generator.state,
                         "finetune": fine_sampler.rng.bit_generator.state,
-                        "torch": torch.get_rng_state()},
-                "tokenizer": corpus.spec_json})
+                        "torch": torch.get_rng_state(),
+                    },
+                    "tokenizer": corpus.spec_json,
+                },
+            )
             plot(history, os.path.join(args.out, "train.png"))
             t_last = time.time()
         if stopping:
@@ -495,14 +590,20 @@ def train(args) -> dict:
             break
     bar.close()
 
-    result = {"steps": step, "elapsed_s": elapsed, "stop": stop_reason,
-              "parameters": model.num_params(), "history": history}
+    result = {
+        "steps": step,
+        "elapsed_s": elapsed,
+        "stop": stop_reason,
+        "parameters": model.num_params(),
+        "history": history,
+    }
     if main_rank:
         log.line(f"stopped at step {step} ({stop_reason}), {elapsed / 60:.1f} min")
         if args.export:
             result.update(export(model, corpus, args, step, elapsed, log, device))
     if distributed:
         import torch.distributed as dist
+
         dist.destroy_process_group()
     return result
 
@@ -511,7 +612,9 @@ def export_labels(args, corpus: Corpus) -> dict | None:
     """--conditioning-labels, checked against the corpus's conditioning values."""
     if not args.conditioning_labels:
         return None
-    return condition_labels.load(args.conditioning_labels, conditioning_of(json.loads(corpus.spec_json)))
+    return condition_labels.load(
+        args.conditioning_labels, conditioning_of(json.loads(corpus.spec_json))
+    )
 
 
 def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, device) -> dict:
@@ -521,15 +624,23 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
     figures = {}
     if val_clips and not args.no_final_eval:
         t0 = time.time()
-        figures["val_bits_per_frame"] = validate(model, corpus, val_clips, True, device, None,
-                                                 sliding=True)
+        figures["val_bits_per_frame"] = validate(
+            model, corpus, val_clips, True, device, None, sliding=True
+        )
         if args.final_unconditioned:
             figures["val_bits_per_frame_unconditioned"] = validate(
-                model, corpus, val_clips, False, device, None, sliding=True)
-        log.line(f"final validation (sliding windows, as `dancelm score`): "
-                 f"{figures['val_bits_per_frame']:.2f} bits/frame conditioned"
-                 + (f", {figures['val_bits_per_frame_unconditioned']:.2f} unconditioned"
-                    if args.final_unconditioned else "") + f" ({time.time() - t0:.0f} s)")
+                model, corpus, val_clips, False, device, None, sliding=True
+            )
+        log.line(
+            f"final validation (sliding windows, as `dancelm score`): "
+            f"{figures['val_bits_per_frame']:.2f} bits/frame conditioned"
+            + (
+                f", {figures['val_bits_per_frame_unconditioned']:.2f} unconditioned"
+                if args.final_unconditioned
+                else ""
+            )
+            + f" ({time.time() - t0:.0f} s)"
+        )
     index = corpus.index
     provenance = {
         "kind": "trained",
@@ -540,26 +651,41 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
         "batch": args.batch,
         "wall_time_s": round(elapsed, 1),
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip()
-                   + f", {torch.get_num_threads()} threads, device {args.device}",
+        + f", {torch.get_num_threads()} threads, device {args.device}",
         "torch": torch.__version__,
         "seed": args.seed,
-        "data": {"corpus": os.path.abspath(corpus.folder), "sources": index["sources"],
-                 "frames": index["frames"], "fps": index["fps"],
-                 "val_clips": [c["name"] for c in val_clips]},
-        "training": {"pretrain_fraction": args.pretrain_fraction, "cond_dropout": args.cond_dropout,
-                     "lr": args.lr, "finetune_lr_scale": args.finetune_lr_scale,
-                     "weight_decay": args.weight_decay, "dropout": args.dropout,
-                     "finetune_source": args.finetune_source,
-                     "finetune_category": args.finetune_category,
-                     "pretrain_conditions": args.pretrain_conditions,
-                     "config_overrides": args.set},
+        "data": {
+            "corpus": os.path.abspath(corpus.folder),
+            "sources": index["sources"],
+            "frames": index["frames"],
+            "fps": index["fps"],
+            "val_clips": [c["name"] for c in val_clips],
+        },
+        "training": {
+            "pretrain_fraction": args.pretrain_fraction,
+            "cond_dropout": args.cond_dropout,
+            "lr": args.lr,
+            "finetune_lr_scale": args.finetune_lr_scale,
+            "weight_decay": args.weight_decay,
+            "dropout": args.dropout,
+            "finetune_source": args.finetune_source,
+            "finetune_category": args.finetune_category,
+            "pretrain_conditions": args.pretrain_conditions,
+            "config_overrides": args.set,
+        },
         "architecture": "frame" if isinstance(model, FrameLM) else "gpt",
         "bits_per_frame": figures.get("val_bits_per_frame"),
         "bits_per_frame_unconditioned": figures.get("val_bits_per_frame_unconditioned"),
         "bits_per_frame_split": "val",
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
-    write_model_file(args.export, model, corpus.spec_json, provenance, dtype=args.export_dtype,
-                     conditioning_labels=export_labels(args, corpus))
+    write_model_file(
+        args.export,
+        model,
+        corpus.spec_json,
+        provenance,
+        dtype=args.export_dtype,
+        conditioning_labels=export_labels(args, corpus),
+    )
     log.line(f"exported {args.export}")
     return figures

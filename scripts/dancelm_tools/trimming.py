@@ -28,6 +28,7 @@ resampling, so every subsampling phase of a take starts from the same trimmed mo
 Names to import: trim_range, tpose_frames, jump_frames, still_stretch, Trim, TPOSE_MAX_DEG,
 JUMP_SPEED, STILL_EXTENT, KEEP_STILL.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -37,20 +38,21 @@ import numpy as np
 import dancelm_native
 
 TPOSE_MAX_DEG = 15.0
-JUMP_SPEED = 3.0      # m/s, mean over the joints, relative to the pelvis
-STILL_EXTENT = 0.10   # m, what any joint may span within a still stretch
-KEEP_STILL = 0.5      # s of still frames kept next to the motion
+JUMP_SPEED = 3.0  # m/s, mean over the joints, relative to the pelvis
+STILL_EXTENT = 0.10  # m, what any joint may span within a still stretch
+KEEP_STILL = 0.5  # s of still frames kept next to the motion
 
 
 @dataclass
 class Trim:
     """Frames [start, stop) of a take of `frames` frames at `fps` are kept."""
+
     start: int
     stop: int
     frames: int
     fps: float
-    head_pose: int = 0    # leading frames cut as T-pose or jump
-    head_still: int = 0   # leading frames cut as still
+    head_pose: int = 0  # leading frames cut as T-pose or jump
+    head_still: int = 0  # leading frames cut as still
     tail_pose: int = 0
     tail_still: int = 0
 
@@ -60,10 +62,13 @@ class Trim:
 
     def as_index(self) -> dict:
         """What the corpus index records about the trim (seconds of the source take)."""
-        return {"start_s": round(self.start / self.fps, 4), "stop_s": round(self.stop / self.fps, 4),
-                "source_s": round(self.frames / self.fps, 4),
-                "cut_pose_s": round((self.head_pose + self.tail_pose) / self.fps, 4),
-                "cut_still_s": round((self.head_still + self.tail_still) / self.fps, 4)}
+        return {
+            "start_s": round(self.start / self.fps, 4),
+            "stop_s": round(self.stop / self.fps, 4),
+            "source_s": round(self.frames / self.fps, 4),
+            "cut_pose_s": round((self.head_pose + self.tail_pose) / self.fps, 4),
+            "cut_still_s": round((self.head_still + self.tail_still) / self.fps, 4),
+        }
 
 
 _JOINTS = dancelm_native.smpl_joint_names()
@@ -125,5 +130,13 @@ def trim_range(clip, keep_still: float = KEEP_STILL) -> Trim:
     keep = max(0, round(keep_still * fps))
     start = a0 + max(0, head - keep)
     stop = b0 - max(0, tail - keep)
-    return Trim(start, stop, n, fps, head_pose=a0, head_still=start - a0,
-                tail_pose=n - b0, tail_still=b0 - stop)
+    return Trim(
+        start,
+        stop,
+        n,
+        fps,
+        head_pose=a0,
+        head_still=start - a0,
+        tail_pose=n - b0,
+        tail_still=b0 - stop,
+    )

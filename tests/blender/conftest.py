@@ -8,6 +8,7 @@ from the native build in $DANCELM_BUILD_DIR, default build/) and a tiny random m
 tokenizer has genre and dancer values (scripts/make_model.py), and one whose file names
 its conditioning values in words (labelled_model).
 """
+
 from __future__ import annotations
 
 import json
@@ -39,15 +40,28 @@ class Blender:
     def command(self, script: Path, *args: str) -> list:
         """The command line that runs a Python script inside this Blender."""
         if self.name == "blender-3.4":
-            return ["blender", "--background", "--factory-startup", "--python-exit-code", "1",
-                    "--python", str(script), "--", *args]
+            return [
+                "blender",
+                "--background",
+                "--factory-startup",
+                "--python-exit-code",
+                "1",
+                "--python",
+                str(script),
+                "--",
+                *args,
+            ]
         return [str(BPY_PYTHON), str(script), *args]
 
     def env(self, home: Path) -> dict:
         env = dict(os.environ)
-        for var, sub in (("BLENDER_USER_CONFIG", "config"), ("BLENDER_USER_SCRIPTS", "scripts"),
-                         ("BLENDER_USER_DATAFILES", "datafiles"), ("BLENDER_USER_RESOURCES", "resources"),
-                         ("BLENDER_USER_EXTENSIONS", "extensions")):
+        for var, sub in (
+            ("BLENDER_USER_CONFIG", "config"),
+            ("BLENDER_USER_SCRIPTS", "scripts"),
+            ("BLENDER_USER_DATAFILES", "datafiles"),
+            ("BLENDER_USER_RESOURCES", "resources"),
+            ("BLENDER_USER_EXTENSIONS", "extensions"),
+        ):
             env[var] = str(home / sub)
         env["DANCELM_BUILD_DIR"] = str(BUILD_DIR)
         env["OMP_NUM_THREADS"] = "1"
@@ -56,17 +70,22 @@ class Blender:
 
     def run(self, cmd: list, home: Path, timeout: int = TIMEOUT) -> subprocess.CompletedProcess:
         home.mkdir(parents=True, exist_ok=True)
-        return subprocess.run(cmd, env=self.env(home), capture_output=True, text=True, timeout=timeout,
-                              cwd=str(home))
+        return subprocess.run(
+            cmd, env=self.env(home), capture_output=True, text=True, timeout=timeout, cwd=str(home)
+        )
 
     def scenario(self, name: str, args: dict, tmp_path: Path) -> dict:
         """Runs scenarios/NAME.py with `args` (JSON); returns the JSON it reports."""
         result = tmp_path / f"{name}.{self.name}.json"
         args = dict(args, result=str(result))
-        done = self.run(self.command(SCENARIOS / f"{name}.py", json.dumps(args)), tmp_path / f"home-{self.name}")
+        done = self.run(
+            self.command(SCENARIOS / f"{name}.py", json.dumps(args)), tmp_path / f"home-{self.name}"
+        )
         if done.returncode != 0 or not result.exists():
-            pytest.fail(f"{name} in {self.name} exited {done.returncode}\n--- stdout\n{done.stdout[-4000:]}"
-                        f"\n--- stderr\n{done.stderr[-4000:]}")
+            pytest.fail(
+                f"{name} in {self.name} exited {done.returncode}\n--- stdout\n{done.stdout[-4000:]}"
+                f"\n--- stderr\n{done.stderr[-4000:]}"
+            )
         return json.loads(result.read_text())
 
     def __repr__(self):
@@ -100,8 +119,14 @@ def _native_env() -> dict:
 def addon_zip(native_library, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("addon") / "dancelm-addon.zip"
     demo = REPO / "addon" / "dancelm" / "models" / "demo.safetensors"
-    cmd = [sys.executable, str(REPO / "scripts" / "package_addon.py"), "--out", str(out),
-           "--build-dir", str(BUILD_DIR)] + ([] if demo.exists() else ["--no-model"])
+    cmd = [
+        sys.executable,
+        str(REPO / "scripts" / "package_addon.py"),
+        "--out",
+        str(out),
+        "--build-dir",
+        str(BUILD_DIR),
+    ] + ([] if demo.exists() else ["--no-model"])
     done = subprocess.run(cmd, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     return out
@@ -112,23 +137,49 @@ def tiny_model(native_library, tmp_path_factory) -> Path:
     """A tiny random model (untrained) whose vocabulary has genres and dancers."""
     folder = tmp_path_factory.mktemp("model")
     spec_file, model = folder / "spec.json", folder / "tiny.safetensors"
-    code = ("import json, sys, dancelm_native as d; s = json.loads(d.default_spec_json()); "
-            "s['conditions'] = {'dancer': ['none', 'd01', 'd02'], 'genre': ['none', 'salsa', 'hiphop'], "
-            "'music': ['none'], 'source': ['none', 'cmu']}; open(sys.argv[1], 'w').write(json.dumps(s))")
-    done = subprocess.run([sys.executable, "-c", code, str(spec_file)], env=_native_env(),
-                          capture_output=True, text=True)
+    code = (
+        "import json, sys, dancelm_native as d; s = json.loads(d.default_spec_json()); "
+        "s['conditions'] = {'dancer': ['none', 'd01', 'd02'], 'genre': ['none', 'salsa', 'hiphop'], "
+        "'music': ['none'], 'source': ['none', 'cmu']}; open(sys.argv[1], 'w').write(json.dumps(s))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(spec_file)],
+        env=_native_env(),
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
-    done = subprocess.run([sys.executable, str(REPO / "scripts" / "make_model.py"), "--config", "tiny",
-                           "--seed", "1", "--tokenizer", str(spec_file), "--out", str(model)],
-                          env=_native_env(), capture_output=True, text=True)
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "scripts" / "make_model.py"),
+            "--config",
+            "tiny",
+            "--seed",
+            "1",
+            "--tokenizer",
+            str(spec_file),
+            "--out",
+            str(model),
+        ],
+        env=_native_env(),
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
     return model
 
 
 # Display names for the labelled model's conditioning values (some values left without one).
 CONDITIONING_LABELS = {
-    "genre": {"salsa": {"label": "Salsa (CMU subjects 60/61)", "description": "Couple dance from the CMU takes"},
-              "walk": {"label": "Walk"}, "modern": {"label": "Modern dance"}},
+    "genre": {
+        "salsa": {
+            "label": "Salsa (CMU subjects 60/61)",
+            "description": "Couple dance from the CMU takes",
+        },
+        "walk": {"label": "Walk"},
+        "modern": {"label": "Modern dance"},
+    },
     "dancer": {"cmu60": {"label": "CMU subject 60", "description": "Salsa, leading"}},
 }
 # Its left elbow's channels span only this (radians), so keys can leave the model's range.
@@ -153,9 +204,21 @@ def labelled_model(native_library, tmp_path_factory) -> Path:
         "spec = json.dumps(s)\n"
         "torch.manual_seed(2)\n"
         "m = GPT(config_for('tiny', d.Tokenizer(spec).vocab_size))\n"
-        "write_model_file(sys.argv[1], m, spec, {'kind': 'test', 'steps': 0}, conditioning_labels=json.loads(sys.argv[2]))\n")
-    done = subprocess.run([sys.executable, "-c", code, str(model), json.dumps(CONDITIONING_LABELS), str(NARROW_ELBOW)],
-                          env=_native_env(), capture_output=True, text=True)
+        "write_model_file(sys.argv[1], m, spec, {'kind': 'test', 'steps': 0}, conditioning_labels=json.loads(sys.argv[2]))\n"
+    )
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            code,
+            str(model),
+            json.dumps(CONDITIONING_LABELS),
+            str(NARROW_ELBOW),
+        ],
+        env=_native_env(),
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
     return model
 
@@ -164,16 +227,37 @@ def labelled_model(native_library, tmp_path_factory) -> Path:
 def extension_zip(native_library, tmp_path_factory) -> Path:
     """The zip with the native wheel, for Blender 4.2+ extensions. The wheel comes from
     $DANCELM_WHEEL or dist/wheels (scripts/package_addon.py --build-wheel builds it there)."""
-    wheels = [Path(os.environ["DANCELM_WHEEL"])] if os.environ.get("DANCELM_WHEEL") else \
-        sorted((REPO / "dist" / "wheels").glob("dancelm_native-*.whl"), key=lambda p: p.stat().st_mtime)
+    wheels = (
+        [Path(os.environ["DANCELM_WHEEL"])]
+        if os.environ.get("DANCELM_WHEEL")
+        else sorted(
+            (REPO / "dist" / "wheels").glob("dancelm_native-*.whl"), key=lambda p: p.stat().st_mtime
+        )
+    )
     if not wheels or not wheels[-1].exists():
-        pytest.skip("no dancelm_native wheel (build one: scripts/package_addon.py --build-wheel, or set DANCELM_WHEEL)")
+        pytest.skip(
+            "no dancelm_native wheel (build one: scripts/package_addon.py --build-wheel, or set DANCELM_WHEEL)"
+        )
     out = tmp_path_factory.mktemp("extension") / "dancelm-extension.zip"
-    done = subprocess.run([sys.executable, str(REPO / "scripts" / "package_addon.py"), "--out", str(out),
-                           "--build-dir", str(BUILD_DIR), "--no-model", "--wheel", str(wheels[-1])],
-                          capture_output=True, text=True)
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "scripts" / "package_addon.py"),
+            "--out",
+            str(out),
+            "--build-dir",
+            str(BUILD_DIR),
+            "--no-model",
+            "--wheel",
+            str(wheels[-1]),
+        ],
+        capture_output=True,
+        text=True,
+    )
     if "older than the native sources" in done.stderr:
-        pytest.skip(f"the wheel {wheels[-1]} is older than the native sources (rebuild it: "
-                    "scripts/package_addon.py --build-wheel)")
+        pytest.skip(
+            f"the wheel {wheels[-1]} is older than the native sources (rebuild it: "
+            "scripts/package_addon.py --build-wheel)"
+        )
     assert done.returncode == 0, done.stderr
     return out

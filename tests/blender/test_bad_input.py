@@ -29,6 +29,9 @@ def test_bad_inputs_report_and_change_nothing(blender, addon_zip, tiny_model, tm
         assert outcome["raised"], f"{case}: no error reported"
         assert expected in outcome["message"], f"{case}: {outcome['message']}"
         assert outcome["unchanged"], f"{case}: the file changed"
-    assert "unknown genre 'polka'" in r["unknown_genre"]["message"] and "salsa" in r["unknown_genre"]["message"]
+    assert (
+        "unknown genre 'polka'" in r["unknown_genre"]["message"]
+        and "salsa" in r["unknown_genre"]["message"]
+    )
     assert r["good_after"]["ret"] == ["FINISHED"]
     assert r["greedy"]["ret"] == ["FINISHED"]

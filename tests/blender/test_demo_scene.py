@@ -2,6 +2,7 @@
 onto the SMPL rig with the add-on's rig_io (the take's joint rotations come back from the
 keys), turned to face the camera and moved over the origin, followed by the hand-keyed arm
 gesture; without a take, the rest pose, and the log says so."""
+
 import os
 from pathlib import Path
 
@@ -16,8 +17,11 @@ ARMS = ("left_shoulder", "right_shoulder", "left_elbow", "right_elbow")
 def test_demo_scene_prompt_is_the_take(blender, native_library, tmp_path):
     if not TAKE.exists():
         pytest.skip(f"real mocap not found at {TAKE} (set DANCELM_SHARED_DATA)")
-    r = blender.scenario("demo_scene_check", {"out": str(tmp_path / "scene.blend"), "take": str(TAKE),
-                                               "take_start": 4.0}, tmp_path)
+    r = blender.scenario(
+        "demo_scene_check",
+        {"out": str(tmp_path / "scene.blend"), "take": str(TAKE), "take_start": 4.0},
+        tmp_path,
+    )
     assert r["code"] == 0, r["log"]
     assert "60_13_scaled.bvh from 4 s" in r["log"]
     assert r["scene_range"] == [1, 60]
@@ -47,8 +51,9 @@ def test_demo_scene_without_a_take_is_the_rest_pose(blender, native_library, tmp
 
 def test_demo_scene_missing_take(blender, native_library, tmp_path):
     missing = tmp_path / "nowhere.bvh"
-    r = blender.scenario("demo_scene_check", {"out": str(tmp_path / "scene.blend"), "take": str(missing)},
-                         tmp_path)
+    r = blender.scenario(
+        "demo_scene_check", {"out": str(tmp_path / "scene.blend"), "take": str(missing)}, tmp_path
+    )
     assert r["code"] == 2
     assert f"--take: no such file '{missing}'" in r["log"]
     assert not (tmp_path / "scene.blend").exists()

@@ -1,5 +1,6 @@
 """Blender 4.2+ installs the same zip as an extension: the manifest's wheel provides the
 native module."""
+
 import zipfile
 
 import pytest
@@ -19,7 +20,9 @@ def test_install_as_extension_uses_the_wheel(extension_zip, tiny_model, tmp_path
     blender = Blender("bpy-5")
     if blender.available():
         pytest.skip(blender.available())
-    r = blender.scenario("install_extension", {"zip": str(extension_zip), "model": str(tiny_model)}, tmp_path)
+    r = blender.scenario(
+        "install_extension", {"zip": str(extension_zip), "model": str(tiny_model)}, tmp_path
+    )
     assert r["ret"] == ["FINISHED"] and r["operator"]
     assert r["package"] == "bl_ext.user_default.dancelm"
     assert "site-packages" in r["native_file"], r["native_file"]

@@ -4,13 +4,18 @@ cancelling at random points changes nothing, a second run while one is in flight
 without disturbing the first, and a broken model file in the preferences shows its error in
 the panel while Blender keeps working."""
 
+
 def test_faults_lose_nothing(blender, addon_zip, tiny_model, tmp_path):
-    r = blender.scenario("faults", {"zip": str(addon_zip), "model": str(tiny_model), "seed": 13}, tmp_path)
+    r = blender.scenario(
+        "faults", {"zip": str(addon_zip), "model": str(tiny_model), "seed": 13}, tmp_path
+    )
 
     for stage, outcome in r["faults"].items():
         assert outcome["raised"], f"{stage}: the injected fault was not reported ({outcome})"
         assert "injected fault: " + stage in outcome["message"], f"{stage}: {outcome['message']}"
-        assert outcome["unchanged"], f"{stage}: the scene or its actions changed: {outcome['changes']}"
+        assert outcome["unchanged"], (
+            f"{stage}: the scene or its actions changed: {outcome['changes']}"
+        )
         assert outcome["undo_steps"] <= 1, f"{stage}: {outcome['undo_steps']} undo steps"
     assert r["left_no_action"] == ["ArmatureAction"]
 
@@ -26,9 +31,13 @@ def test_faults_lose_nothing(blender, addon_zip, tiny_model, tmp_path):
     assert r["first_result_as_if_alone"]
     assert len(r["first_actions"]) == 2
 
-    reasons = {"truncated.safetensors": "truncated", "truncated_header.safetensors": "header",
-               "garbage.safetensors": "header", "empty.safetensors": "shorter than the 8-byte header",
-               "claims_a_trillion.safetensors": "claims"}
+    reasons = {
+        "truncated.safetensors": "truncated",
+        "truncated_header.safetensors": "header",
+        "garbage.safetensors": "header",
+        "empty.safetensors": "shorter than the 8-byte header",
+        "claims_a_trillion.safetensors": "claims",
+    }
     for name, outcome in r["bad_models"].items():
         # The sidebar wraps a long message to its width, anywhere in a word or a path: compare
         # the labels run together, without the spaces.
@@ -36,7 +45,10 @@ def test_faults_lose_nothing(blender, addon_zip, tiny_model, tmp_path):
         assert "Modelnotloaded" in panel, (name, outcome["panel"])
         assert name in panel and reasons[name].replace(" ", "") in panel, (name, outcome["panel"])
         assert outcome["panel_again"], name
-        assert outcome["run"]["raised"] and name in outcome["run"]["message"], (name, outcome["run"])
+        assert outcome["run"]["raised"] and name in outcome["run"]["message"], (
+            name,
+            outcome["run"],
+        )
         assert outcome["unchanged"], (name, outcome["changes"])
     assert r["good_after"] == ["FINISHED"]
     assert not any("Model not loaded" in label for label in r["panel_after"])

@@ -2,6 +2,7 @@
 (the model runs at 30): new actions with keys on every mapped bone over the generated
 range, controlled joints exactly as keyed (to float precision), the source action
 and the prompt's frames untouched, undo back to the exact previous state."""
+
 import pytest
 
 FRAMES = 48
@@ -10,8 +11,18 @@ FRAMES = 48
 @pytest.mark.parametrize("fps", [24, 30])
 def test_generate_continuation(blender, addon_zip, tiny_model, tmp_path, fps):
     bvh = tmp_path / "generated.bvh"
-    r = blender.scenario("generate_smpl", {"zip": str(addon_zip), "model": str(tiny_model), "fps": fps,
-                                           "frames": FRAMES, "variations": 2, "bvh": str(bvh)}, tmp_path)
+    r = blender.scenario(
+        "generate_smpl",
+        {
+            "zip": str(addon_zip),
+            "model": str(tiny_model),
+            "fps": fps,
+            "frames": FRAMES,
+            "variations": 2,
+            "bvh": str(bvh),
+        },
+        tmp_path,
+    )
     assert r["ret"] == ["FINISHED"]
     names = ["ArmatureAction.dancelm.s3.v1", "ArmatureAction.dancelm.s3.v2"]
     assert r["actions"] == ["ArmatureAction"] + names

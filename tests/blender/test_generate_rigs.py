@@ -2,6 +2,7 @@
 one Blender launch for all of it): a Mixamo A-pose rig under a rotated armature object with
 a kept mapping, and a generated Rigify rig keyed on its FK controls and judged on its DEF-
 bones; failed runs on the Rigify rig change nothing; the demo model, when it exists."""
+
 import json
 
 import pytest
@@ -38,7 +39,10 @@ def check_good_run(r, source, root_bone, whole_rotation_shown=True):
     # Controlled joints come back exactly as keyed (issue 10): their bones' rotation keys
     # are the source action's values to float precision, and so is what Blender shows,
     # read back through the native Retarget on the bones that render.
-    assert r["exact_bones"] and r["exact_keys_max_abs_diff"] < 1e-6, (r["exact_bones"], r["exact_keys_max_abs_diff"])
+    assert r["exact_bones"] and r["exact_keys_max_abs_diff"] < 1e-6, (
+        r["exact_bones"],
+        r["exact_keys_max_abs_diff"],
+    )
     for joint, e in r["controlled"].items():
         assert e["input_outside_model_range"] == [], (joint, e)
         assert e["keys_max_deg"] < 1e-3, (joint, e)
@@ -74,10 +78,18 @@ def test_panel_shows_the_mapping_generation_uses(run):
     # joint map, editable (the mapping is kept), each field under a label naming its bone.
     assert summary in " ".join(p["tools_labels"]), p["tools_labels"]
     searches = dict((j, b) for j, b in p["tools_searches"] if j != "root_motion")
-    assert len(searches) == 24 and searches["right_hand"] == "" and searches["left_elbow"] == "mixamorig:LeftForeArm"
+    assert (
+        len(searches) == 24
+        and searches["right_hand"] == ""
+        and searches["left_elbow"] == "mixamorig:LeftForeArm"
+    )
     assert "L elbow: mixamorig:LeftForeArm" in " ".join(p["tools_labels"])
-    assert {"dancelm.rig_map_keep", "dancelm.rig_map_forget", "dancelm.rig_map_save",
-            "dancelm.rig_map_load"} <= set(p["tools_operators"])
+    assert {
+        "dancelm.rig_map_keep",
+        "dancelm.rig_map_forget",
+        "dancelm.rig_map_save",
+        "dancelm.rig_map_load",
+    } <= set(p["tools_operators"])
 
 
 def test_failed_runs_on_a_rigify_rig_change_nothing(run):
@@ -89,7 +101,9 @@ def test_failed_runs_on_a_rigify_rig_change_nothing(run):
     assert f["cancelled"]["error"] == "cancelled"
     for case, outcome in f.items():
         assert outcome["ret"] == ["CANCELLED"], case
-        assert outcome["unchanged"], f"{case}: custom properties, actions or the source action changed"
+        assert outcome["unchanged"], (
+            f"{case}: custom properties, actions or the source action changed"
+        )
 
 
 def test_generated_rigify_rig_keys_fk_controls_and_def_bones_follow(run):

@@ -1,11 +1,14 @@
 """The zip installs with bpy.ops.preferences.addon_install and enables; the sidebar panel
 and its sub-panels draw everything the issues list and its button runs the generation; a
 run cancels."""
+
 import pytest
 
 
 def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_path):
-    r = blender.scenario("install_panel", {"zip": str(addon_zip), "model": str(tiny_model)}, tmp_path)
+    r = blender.scenario(
+        "install_panel", {"zip": str(addon_zip), "model": str(tiny_model)}, tmp_path
+    )
     assert r["enabled"] and r["operator"] and r["panel"]
     assert r["native_in_addon"], "the native module must load from the add-on's own folder"
     assert r["rotation_modes_max_error"] < 1e-5  # Blender stores float32
@@ -16,8 +19,17 @@ def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_pat
     assert "Model: tiny.safetensors" in r["labels"]
     assert any("30 fps" in label for label in r["sub_labels"])
     assert any(label.startswith("SMPL: 24 of 24 joints") for label in r["sub_labels"])
-    for prop in ("pin_armature", "use_scene_range", "frames", "dancer", "genre", "music", "group_left_arm",
-                 "left_elbow", "variations"):
+    for prop in (
+        "pin_armature",
+        "use_scene_range",
+        "frames",
+        "dancer",
+        "genre",
+        "music",
+        "group_left_arm",
+        "left_elbow",
+        "variations",
+    ):
         assert prop in r["props"], prop
     for prop in ("temperature", "top_k", "top_p", "seed", "show_mapping"):
         assert prop in r["sub_props"], prop

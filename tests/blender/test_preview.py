@@ -3,6 +3,7 @@ few frames around the end of the prompt, measured in the PNGs. The body (its own
 apart from the ground's and the sky's) is at least half the picture's height with all of it
 in view, and the label at the top left tells a prompt frame from a generated one; the
 contact sheet tiles frames of the continuation only."""
+
 import re
 
 import numpy as np
@@ -44,14 +45,42 @@ def label_colour(rgb: np.ndarray, rows: int, columns: int) -> str:
 
 def test_preview_frames_body_height_and_labels(blender, addon_zip, tiny_model, tmp_path):
     scene = tmp_path / "scene.blend"
-    blender.scenario("make_scene", {"zip": str(addon_zip), "blend": str(scene), "fps": 30}, tmp_path)
+    blender.scenario(
+        "make_scene", {"zip": str(addon_zip), "blend": str(scene), "fps": 30}, tmp_path
+    )
     frames_dir, sheet = tmp_path / "frames", tmp_path / "sheet.png"
     frames_dir.mkdir()
-    done = blender.run(_batch_command(
-        blender, scene, "--armature", "Armature", "--frames", "6", "--controlled", "left_shoulder,left_elbow",
-        "--seed", "1", "--model", str(tiny_model), "--threads", "1", "--out", str(tmp_path / "out.blend"),
-        "--render-frames", str(frames_dir), "--render-from", "22", "--render-size", f"{WIDTH}x{HEIGHT}",
-        "--contact-sheet", str(sheet), "--contact-sheet-grid", "3x2"), tmp_path / f"home-{blender.name}")
+    done = blender.run(
+        _batch_command(
+            blender,
+            scene,
+            "--armature",
+            "Armature",
+            "--frames",
+            "6",
+            "--controlled",
+            "left_shoulder,left_elbow",
+            "--seed",
+            "1",
+            "--model",
+            str(tiny_model),
+            "--threads",
+            "1",
+            "--out",
+            str(tmp_path / "out.blend"),
+            "--render-frames",
+            str(frames_dir),
+            "--render-from",
+            "22",
+            "--render-size",
+            f"{WIDTH}x{HEIGHT}",
+            "--contact-sheet",
+            str(sheet),
+            "--contact-sheet-grid",
+            "3x2",
+        ),
+        tmp_path / f"home-{blender.name}",
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     # The prompt is frames 1-24 of the scene, the continuation 25-30.
     written = sorted(p.name for p in frames_dir.iterdir())
@@ -73,11 +102,21 @@ def test_preview_frames_body_height_and_labels(blender, addon_zip, tiny_model, t
         assert columns[0] > 0 and columns[-1] < WIDTH - 1, (frame, columns[0], columns[-1])
         assert label_colour(rgb, label_rows, label_columns) == "blue", frame
 
-    prompt, generated = pixels(frames_dir / "frame_00024.png"), pixels(frames_dir / "frame_00025.png")
-    corner = np.abs(prompt[:label_rows, :label_columns] - generated[:label_rows, :label_columns]).sum(axis=2)
-    assert np.mean(corner > 100) > 0.3, "the label region should differ between prompt and generated frames"
+    prompt, generated = (
+        pixels(frames_dir / "frame_00024.png"),
+        pixels(frames_dir / "frame_00025.png"),
+    )
+    corner = np.abs(
+        prompt[:label_rows, :label_columns] - generated[:label_rows, :label_columns]
+    ).sum(axis=2)
+    assert np.mean(corner > 100) > 0.3, (
+        "the label region should differ between prompt and generated frames"
+    )
     for frame in range(25, 31):
-        assert label_colour(pixels(frames_dir / f"frame_{frame:05d}.png"), label_rows, label_columns) == "green"
+        assert (
+            label_colour(pixels(frames_dir / f"frame_{frame:05d}.png"), label_rows, label_columns)
+            == "green"
+        )
 
     # The contact sheet: 3x2 tiles with a 6-pixel margin and padding, frames of the
     # continuation only (labelled as generated), spread from its first to its last frame.
@@ -88,7 +127,7 @@ def test_preview_frames_body_height_and_labels(blender, addon_zip, tiny_model, t
     for row in range(2):
         for column in range(3):
             top, left = 6 + row * (HEIGHT + 6), 6 + column * (WIDTH + 6)
-            tile = tiles[top:top + HEIGHT, left:left + WIDTH]
+            tile = tiles[top : top + HEIGHT, left : left + WIDTH]
             assert label_colour(tile, label_rows, label_columns) == "green", (row, column)
 
 
@@ -97,15 +136,29 @@ def test_contact_sheet_bad_arguments(blender, tmp_path):
     home = tmp_path / f"home-{blender.name}"
     out = str(tmp_path / "o.blend")
     cases = {
-        "grid without tiles": (["--contact-sheet", str(tmp_path / "s.png"), "--contact-sheet-grid", "0x3"],
-                               "expected 1 to 100 tiles"),
-        "not a png": (["--contact-sheet", str(tmp_path / "s.jpg")], "--contact-sheet must name a .png file"),
-        "frames folder missing": (["--render-frames", str(tmp_path / "nowhere")], "--render-frames: the folder"),
+        "grid without tiles": (
+            ["--contact-sheet", str(tmp_path / "s.png"), "--contact-sheet-grid", "0x3"],
+            "expected 1 to 100 tiles",
+        ),
+        "not a png": (
+            ["--contact-sheet", str(tmp_path / "s.jpg")],
+            "--contact-sheet must name a .png file",
+        ),
+        "frames folder missing": (
+            ["--render-frames", str(tmp_path / "nowhere")],
+            "--render-frames: the folder",
+        ),
     }
     for case, (args, expected) in cases.items():
-        done = blender.run(blender.command(GENERATE, "--armature", "Armature", "--frames", "5", "--out", out,
-                                           *args), home)
+        done = blender.run(
+            blender.command(
+                GENERATE, "--armature", "Armature", "--frames", "5", "--out", out, *args
+            ),
+            home,
+        )
         assert done.returncode == 2, (case, done.returncode, done.stderr[-2000:])
-        errors = [line for line in done.stderr.splitlines() if line.startswith("generate.py: error:")]
+        errors = [
+            line for line in done.stderr.splitlines() if line.startswith("generate.py: error:")
+        ]
         assert len(errors) == 1 and expected in errors[0], (case, done.stderr[-2000:])
         assert not (tmp_path / "o.blend").exists()

@@ -1,6 +1,7 @@
 """Retargeting onto every rig kind (retarget_rigs.py builds them from scratch in headless
 Blender; retarget_check.py writes one SMPL-space dance through the add-on and measures what
 Blender evaluates). Run in both Blenders; the add-on is imported from the checkout."""
+
 import pytest
 from conftest import REPO
 
@@ -14,14 +15,25 @@ _rigs: dict = {}
 def rigs(blender, native_library, tmp_path_factory):
     """The rig check's report, once per Blender for the whole module."""
     if blender.name not in _rigs:
-        _rigs[blender.name] = blender.scenario("retarget_check", {"addon_parent": str(REPO / "addon"), "rigs": None},
-                                               tmp_path_factory.mktemp(f"retarget-{blender.name}"))
+        _rigs[blender.name] = blender.scenario(
+            "retarget_check",
+            {"addon_parent": str(REPO / "addon"), "rigs": None},
+            tmp_path_factory.mktemp(f"retarget-{blender.name}"),
+        )
     return _rigs[blender.name]
 
 
-EXPECTED_PRESET = {"smpl_tpose": "SMPL", "mixamo_apose_fbx": "Mixamo", "mixamo_plain_rotated": "Mixamo",
-                   "daz_apose": "Daz Genesis", "cmu_mb": "CMU MotionBuilder", "mixamo_missing": "Mixamo",
-                   "metarig": "Rigify metarig", "rigify_generated": "Rigify FK", "rigify_def": "Rigify DEF"}
+EXPECTED_PRESET = {
+    "smpl_tpose": "SMPL",
+    "mixamo_apose_fbx": "Mixamo",
+    "mixamo_plain_rotated": "Mixamo",
+    "daz_apose": "Daz Genesis",
+    "cmu_mb": "CMU MotionBuilder",
+    "mixamo_missing": "Mixamo",
+    "metarig": "Rigify metarig",
+    "rigify_generated": "Rigify FK",
+    "rigify_def": "Rigify DEF",
+}
 
 
 def test_every_rig_kind_follows_the_smpl_motion(rigs):
@@ -45,13 +57,20 @@ def test_detection_reports_counts_alternatives_and_missing_joints(rigs):
     for label in ("smpl_tpose", "mixamo_apose_fbx", "daz_apose", "cmu_mb", "metarig", "rigify_def"):
         assert found[label]["count"] == ALL_JOINTS and not found[label]["missing"], label
     # Mixamo and CMU MotionBuilder names overlap: the other candidate is shown, not hidden.
-    assert ("CMU MotionBuilder", 18) in [tuple(a) for a in found["mixamo_apose_fbx"]["alternatives"]]
-    assert "Mixamo: 24 of 24 joints (also close: CMU MotionBuilder 18)" == found["mixamo_apose_fbx"]["summary"]
+    assert ("CMU MotionBuilder", 18) in [
+        tuple(a) for a in found["mixamo_apose_fbx"]["alternatives"]
+    ]
+    assert (
+        "Mixamo: 24 of 24 joints (also close: CMU MotionBuilder 18)"
+        == found["mixamo_apose_fbx"]["summary"]
+    )
     # A rig with missing bones says exactly which ones and still animates the rest.
     missing = found["mixamo_missing"]
     assert sorted(missing["missing"]) == ["left_collar", "left_foot", "right_hand", "spine2"]
     assert missing["count"] == 20 and len(missing["cosine"]) == 20
-    assert any("not on this rig: spine2, left_foot, left_collar, right_hand" in n for n in missing["notes"])
+    assert any(
+        "not on this rig: spine2, left_foot, left_collar, right_hand" in n for n in missing["notes"]
+    )
     assert missing["folded"] == ["spine1"]  # spine2's bend goes into the bone above
     # A generated Rigify rig: the FK controls win over its (complete) DEF- skeleton, the
     # limbs are switched to FK, and it is judged on the DEF- bones.
@@ -77,15 +96,19 @@ def test_detection_reports_counts_alternatives_and_missing_joints(rigs):
 def test_root_scale_and_in_place(rigs):
     found = rigs["rigs"]
     assert found["smpl_tpose"]["root_scale"] == pytest.approx(1.0, abs=1e-6)
-    assert found["mixamo_apose_fbx"]["root_scale"] == pytest.approx(1.15, abs=0.01)  # legs 15% longer
+    assert found["mixamo_apose_fbx"]["root_scale"] == pytest.approx(
+        1.15, abs=0.01
+    )  # legs 15% longer
     assert found["cmu_mb"]["root_scale"] == pytest.approx(0.9, abs=0.01)
     fbx = found["mixamo_apose_fbx"]
     assert fbx["in_place_horizontal_range_m"] < 1e-4  # the dance travels 1 m; in place it does not
-    assert fbx["in_place_vertical_range_m"] > 0.05    # but it still bobs
+    assert fbx["in_place_vertical_range_m"] > 0.05  # but it still bobs
 
 
 def test_mapping_is_kept_saved_loaded_and_survives_reload(blender, native_library, tmp_path):
-    r = blender.scenario("retarget_store", {"addon_parent": str(REPO / "addon"), "folder": str(tmp_path)}, tmp_path)
+    r = blender.scenario(
+        "retarget_store", {"addon_parent": str(REPO / "addon"), "folder": str(tmp_path)}, tmp_path
+    )
     assert r["detected"].startswith("Mixamo: 24 of 24")
     assert r["kept_source"] == "stored" and r["edited_bone"] == "mixamorig:Spine2"
     assert r["after_reload"] == r["before_reload"]
@@ -96,6 +119,8 @@ def test_mapping_is_kept_saved_loaded_and_survives_reload(blender, native_librar
     assert r["root_motion_round_trip"] == "mixamorig:Hips"
     assert "root_motion is 'no_such_control'" in r["bad_root_motion_error"]
     assert "Rig: Mixamo, 23/24 joints (kept)" in " ".join(r["panel_labels"]), r["panel_labels"]
-    assert "Mixamo: 23 of 24 joints [kept on the armature]" in " ".join(r["mapping_labels"]), r["mapping_labels"]
+    assert "Mixamo: 23 of 24 joints [kept on the armature]" in " ".join(r["mapping_labels"]), r[
+        "mapping_labels"
+    ]
     searches = dict(r["mapping_searches"])
     assert searches["neck"] == "" and searches["spine3"] == "mixamorig:Spine2"

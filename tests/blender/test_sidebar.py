@@ -1,5 +1,6 @@
 """The sidebar as an animator meets it (issue 11), in both Blenders: one launch of
 scenarios/sidebar.py each, read by the tests below."""
+
 import re
 
 import pytest
@@ -12,8 +13,10 @@ _runs: dict = {}
 def run(blender, addon_zip, labelled_model, tiny_model, tmp_path_factory):
     if blender.name not in _runs:
         _runs[blender.name] = blender.scenario(
-            "sidebar", {"zip": str(addon_zip), "model": str(labelled_model), "old_model": str(tiny_model)},
-            tmp_path_factory.mktemp(f"sidebar-{blender.name}"))
+            "sidebar",
+            {"zip": str(addon_zip), "model": str(labelled_model), "old_model": str(tiny_model)},
+            tmp_path_factory.mktemp(f"sidebar-{blender.name}"),
+        )
     return _runs[blender.name]
 
 
@@ -30,7 +33,14 @@ def test_the_panel_follows_the_active_armature_and_pins(run):
 
 def test_control_by_body_part_with_the_rigs_bone_names(run):
     p = run["parts"]
-    assert p["group_labels"] == ["Left arm", "Right arm", "Left leg", "Right leg", "Spine and head", "Root"]
+    assert p["group_labels"] == [
+        "Left arm",
+        "Right arm",
+        "Left leg",
+        "Right leg",
+        "Spine and head",
+        "Root",
+    ]
     assert p["groups"]["Left arm"] == ["left_shoulder", "left_elbow"]
     assert p["groups"]["Spine and head"] == ["spine3", "neck"]
     assert p["groups"]["Root"] == ["root", "pelvis"]
@@ -71,18 +81,25 @@ def test_every_label_fits_the_default_sidebar_width(run):
     assert run["text_count"] > 300 and len(run["states"]) >= 10
     assert {"DanceLM", "Variations", "Rig mapping", "Sampling", "Model"} <= set(run["panels"])
     labels = {t["text"] for t in run["texts"] if not t["field"]}
-    cut = [t for t in run["cut"]
-           # an editable field may scroll its value if a label shows all of it
-           if not (t["field"] and any(t["text"] in label for label in labels))]
-    assert cut == [], "\n".join(f"{t['state']} / {t['panel']}: {t['where']} needs {t['need']} px, gets "
-                                f"{t['width']}" for t in cut)
+    cut = [
+        t
+        for t in run["cut"]
+        # an editable field may scroll its value if a label shows all of it
+        if not (t["field"] and any(t["text"] in label for label in labels))
+    ]
+    assert cut == [], "\n".join(
+        f"{t['state']} / {t['panel']}: {t['where']} needs {t['need']} px, gets {t['width']}"
+        for t in cut
+    )
 
 
 def test_a_click_shows_the_continuation_on_the_timeline_in_one_undo_step(run):
     c = run["click"]
     assert c["before"] == [1, 24, 1]
     assert c["ret"] == ["FINISHED"]
-    assert c["after"] == [1, 24 + 36, 25], "end frame at the continuation's end, current frame on its first"
+    assert c["after"] == [1, 24 + 36, 25], (
+        "end frame at the continuation's end, current frame on its first"
+    )
     assert not c["preview"]
     assert c["listed"] == [f"ArmatureAction.dancelm.s7.v{k}" for k in (1, 2, 3)]
     assert c["assigned"] == "ArmatureAction.dancelm.s7.v1"
@@ -99,15 +116,30 @@ def test_a_click_shows_the_continuation_on_the_timeline_in_one_undo_step(run):
 def test_variations_side_by_side_keep_and_delete_the_others(run):
     v = run["variations"]
     assert v["ret"] == ["FINISHED"]
-    assert v["listed"] == [[f"v{k} \u00b7 seed 7", f"ArmatureAction.dancelm.s7.v{k}"] for k in (1, 2, 3)]
-    assert v["use_ret"] == ["FINISHED"] and v["assigned_after_use"] == "ArmatureAction.dancelm.s7.v2"
-    assert v["rows"] == [["dancelm.use_variation", 0], ["dancelm.use_variation", 1], ["dancelm.use_variation", 2],
-                         ["dancelm.delete_other_variations", None]]
+    assert v["listed"] == [
+        [f"v{k} \u00b7 seed 7", f"ArmatureAction.dancelm.s7.v{k}"] for k in (1, 2, 3)
+    ]
+    assert (
+        v["use_ret"] == ["FINISHED"] and v["assigned_after_use"] == "ArmatureAction.dancelm.s7.v2"
+    )
+    assert v["rows"] == [
+        ["dancelm.use_variation", 0],
+        ["dancelm.use_variation", 1],
+        ["dancelm.use_variation", 2],
+        ["dancelm.delete_other_variations", None],
+    ]
     assert v["panel_texts"].count("Keep") == 3 and "Delete the others" in v["panel_texts"]
     # v3 kept, v2 on the armature: v1 goes; the animator's action stays.
     assert v["delete_ret"] == ["FINISHED"]
-    assert v["left"] == ["ArmatureAction", "ArmatureAction.dancelm.s7.v2", "ArmatureAction.dancelm.s7.v3"]
-    assert v["listed_after_delete"] == ["ArmatureAction.dancelm.s7.v2", "ArmatureAction.dancelm.s7.v3"]
+    assert v["left"] == [
+        "ArmatureAction",
+        "ArmatureAction.dancelm.s7.v2",
+        "ArmatureAction.dancelm.s7.v3",
+    ]
+    assert v["listed_after_delete"] == [
+        "ArmatureAction.dancelm.s7.v2",
+        "ArmatureAction.dancelm.s7.v3",
+    ]
     assert v["assigned_after_delete"] == "ArmatureAction.dancelm.s7.v2"
 
 
@@ -119,10 +151,15 @@ def test_progress_in_the_panel_and_the_status_bar_and_cancel(run, blender):
     assert p["fraction"] == pytest.approx(3 / (total + 1))  # 91 model frames for 90 scene frames
     if blender.name == "blender-3.4":  # no UILayout.progress: a percentage bar and a label
         assert "dancelm_progress" in p["panel_props"] and p["summary"] in p["panel_labels"]
-        assert "dancelm_progress" in p["status_bar"]["props"] and p["summary"] in p["status_bar"]["labels"]
+        assert (
+            "dancelm_progress" in p["status_bar"]["props"]
+            and p["summary"] in p["status_bar"]["labels"]
+        )
         assert p["bar_percent"] == pytest.approx(100 * 3 / (total + 1), abs=1e-3)
     else:
-        assert p["panel_progress"] == [{"factor": pytest.approx(3 / (total + 1)), "text": p["summary"]}]
+        assert p["panel_progress"] == [
+            {"factor": pytest.approx(3 / (total + 1)), "text": p["summary"]}
+        ]
         assert p["status_bar"]["progress"] == p["panel_progress"]
     assert "dancelm.cancel_generation" in p["panel_buttons"] and p["generate_button_hidden"]
     assert "dancelm.cancel_generation" in p["status_bar"]["buttons"]
@@ -135,11 +172,13 @@ def test_keys_outside_the_models_range_are_named_and_kept_exactly(run):
     c = run["clamp"]
     # The left elbow is keyed at 0.1 rad, then (from frame 40, constant) at 1.0 rad: beyond
     # the model's +-NARROW_ELBOW on the model frames from 40 on.
-    assert 0.1 < NARROW_ELBOW < 1.0 / 3 ** 0.5
+    assert 0.1 < NARROW_ELBOW < 1.0 / 3**0.5
     share = c["expected_frames"] / c["model_frames"]
     warning = [w for w in c["warnings"] if "leave the range" in w]
     assert len(warning) == 1 and "'left_elbow'" in warning[0], c["warnings"]
-    assert f"on {100 * share:.0f}% of the generated frames ({c['expected_frames']})" in warning[0], warning
+    assert (
+        f"on {100 * share:.0f}% of the generated frames ({c['expected_frames']})" in warning[0]
+    ), warning
     # No clamping of the keys: 1 rad comes back as 1 rad, to the bit.
     assert c["keys_max_abs_diff"] == 0.0 and c["keyed_on_every_frame"]
     assert c["max_angle_deg"] == pytest.approx(57.2958, abs=1e-3)

@@ -2,6 +2,7 @@
 has no window): scripts/sidebar_screenshots.py opens the demo scene, switches the sidebar to
 the DanceLM tab, clicks Generate (the modal run with its background thread and timer),
 checks the timeline and the variations, then cancels a second run with ESC."""
+
 import json
 import shutil
 
@@ -23,20 +24,46 @@ def test_a_click_in_a_window_runs_modally_and_esc_cancels(native_library, tiny_m
     done = b.run(b.command(BLENDER_SCRIPTS / "demo_scene.py", "--out", str(scene)), home)
     assert done.returncode == 0, done.stderr[-2000:]
     report = tmp_path / "report.json"
-    cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x1200x24", "blender", "--factory-startup",
-           "--enable-event-simulate", str(scene),
-           "--python", str(BLENDER_SCRIPTS / "sidebar_screenshots.py"), "--",
-           "--out-dir", str(tmp_path / "shots"), "--model", str(tiny_model), "--frames", str(FRAMES),
-           "--report", str(report), "--escape-run"]
+    cmd = [
+        "xvfb-run",
+        "-a",
+        "-s",
+        "-screen 0 1280x1200x24",
+        "blender",
+        "--factory-startup",
+        "--enable-event-simulate",
+        str(scene),
+        "--python",
+        str(BLENDER_SCRIPTS / "sidebar_screenshots.py"),
+        "--",
+        "--out-dir",
+        str(tmp_path / "shots"),
+        "--model",
+        str(tiny_model),
+        "--frames",
+        str(FRAMES),
+        "--report",
+        str(report),
+        "--escape-run",
+    ]
     done = b.run(cmd, home)
-    assert report.exists(), f"no report; exit {done.returncode}\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    assert report.exists(), (
+        f"no report; exit {done.returncode}\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+    )
     r = json.loads(report.read_text())
     assert "error" not in r, r["error"]
     assert r["region_width"] == 220, "the sidebar at its default width (72 dpi)"
-    assert r["controlled"] == ["left_elbow", "left_shoulder", "right_elbow", "right_shoulder"]  # "Keyed bones"
+    assert r["controlled"] == [
+        "left_elbow",
+        "left_shoulder",
+        "right_elbow",
+        "right_shoulder",
+    ]  # "Keyed bones"
     assert r["click"] == ["RUNNING_MODAL"] and r["running_after_click"]
     assert r["before"] == [1, 60, 1]
-    assert r["after"] == [1, 60 + FRAMES, 61], "end frame at the continuation's end, current frame on its first"
+    assert r["after"] == [1, 60 + FRAMES, 61], (
+        "end frame at the continuation's end, current frame on its first"
+    )
     assert r["listed"] == ["SMPLAction.dancelm.s3.v1", "SMPLAction.dancelm.s3.v2"]
     assert r["assigned"] == "SMPLAction.dancelm.s3.v1"
     # ESC during the second run: no new action, the range and frame as they were.

@@ -22,6 +22,7 @@ Nothing of the shared data is copied into the project: the seeds live in the bui
 Without the shared data the seeds made from the fixtures and the bundled model remain.
 Needs the native module and scripts/ (PYTHONPATH=build:scripts), numpy and torch.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -53,7 +54,7 @@ TEXT_CONDITIONS = {
 }
 TEXT_BINS_BYTE = 127
 
-BVH_FRAMES = 3      # frames kept from each take
+BVH_FRAMES = 3  # frames kept from each take
 TEXT_FRAMES = 3
 
 
@@ -63,7 +64,7 @@ def bvh_head(text: str, frames: int) -> str:
     for k, line in enumerate(lines):
         if line.strip().startswith("Frames"):
             frame_time = lines[k + 1]
-            body = [ln for ln in lines[k + 2:] if ln.strip()][:frames]
+            body = [ln for ln in lines[k + 2 :] if ln.strip()][:frames]
             newline = "\r\n" if line.endswith("\r\n") else "\n"
             return "".join(lines[:k]) + f"Frames: {len(body)}{newline}" + frame_time + "".join(body)
     raise ValueError("no 'Frames:' line")
@@ -92,8 +93,10 @@ def write(path: pathlib.Path, data: bytes) -> None:
 def bvh_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
     n = 0
     for take in takes:
-        write(out / f"{take.stem}.head.bvh", bvh_head(take.read_text(encoding="utf-8", errors="replace"),
-                                                     BVH_FRAMES).encode())
+        write(
+            out / f"{take.stem}.head.bvh",
+            bvh_head(take.read_text(encoding="utf-8", errors="replace"), BVH_FRAMES).encode(),
+        )
         n += 1
     for fixture in sorted(FIXTURES.glob("*.bvh")):
         write(out / fixture.name, fixture.read_bytes())
@@ -112,11 +115,16 @@ def bvh_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
 
 # --- model files ----------------------------------------------------------------------------
 
+
 def safetensors_bytes(tensors: dict[str, tuple[str, list[int], bytes]], metadata: dict) -> bytes:
     """A safetensors file: tensors name -> (dtype, shape, raw little-endian bytes)."""
     header, data = {"__metadata__": metadata}, b""
     for name, (dtype, shape, raw) in tensors.items():
-        header[name] = {"dtype": dtype, "shape": shape, "data_offsets": [len(data), len(data) + len(raw)]}
+        header[name] = {
+            "dtype": dtype,
+            "shape": shape,
+            "data_offsets": [len(data), len(data) + len(raw)],
+        }
         data += raw
     text = json.dumps(header, separators=(",", ":")).encode()
     text += b" " * (-len(text) % 8)  # as the safetensors package pads it
@@ -126,16 +134,28 @@ def safetensors_bytes(tensors: dict[str, tuple[str, list[int], bytes]], metadata
 def tensor_shapes(config: dict) -> dict[str, list[int]]:
     """Names and shapes of the GPT's tensors (docs/FORMAT.md, "Tensors")."""
     c = config["n_embd"]
-    shapes = {"transformer.wte.weight": [config["vocab_size"], c],
-              "transformer.wpe.weight": [config["block_size"], c]}
+    shapes = {
+        "transformer.wte.weight": [config["vocab_size"], c],
+        "transformer.wpe.weight": [config["block_size"], c],
+    }
     for i in range(config["n_layer"]):
         p = f"transformer.h.{i}."
-        shapes.update({p + "ln_1.weight": [c], p + "ln_1.bias": [c],
-                       p + "attn.c_attn.weight": [3 * c, c], p + "attn.c_attn.bias": [3 * c],
-                       p + "attn.c_proj.weight": [c, c], p + "attn.c_proj.bias": [c],
-                       p + "ln_2.weight": [c], p + "ln_2.bias": [c],
-                       p + "mlp.c_fc.weight": [4 * c, c], p + "mlp.c_fc.bias": [4 * c],
-                       p + "mlp.c_proj.weight": [c, 4 * c], p + "mlp.c_proj.bias": [c]})
+        shapes.update(
+            {
+                p + "ln_1.weight": [c],
+                p + "ln_1.bias": [c],
+                p + "attn.c_attn.weight": [3 * c, c],
+                p + "attn.c_attn.bias": [3 * c],
+                p + "attn.c_proj.weight": [c, c],
+                p + "attn.c_proj.bias": [c],
+                p + "ln_2.weight": [c],
+                p + "ln_2.bias": [c],
+                p + "mlp.c_fc.weight": [4 * c, c],
+                p + "mlp.c_fc.bias": [4 * c],
+                p + "mlp.c_proj.weight": [c, 4 * c],
+                p + "mlp.c_proj.bias": [c],
+            }
+        )
     shapes["transformer.ln_f.weight"] = [c]
     shapes["transformer.ln_f.bias"] = [c]
     return shapes
@@ -152,11 +172,18 @@ def encode(values: np.ndarray, dtype: str) -> bytes:
 
 def tiny_model(metadata: dict, n_layer: int, dtype: str, seed: int) -> bytes:
     spec = metadata["tokenizer"]
-    config = {"vocab_size": dn.Tokenizer(spec).vocab_size, "block_size": 16, "n_layer": n_layer,
-              "n_head": 2, "n_embd": 4}
+    config = {
+        "vocab_size": dn.Tokenizer(spec).vocab_size,
+        "block_size": 16,
+        "n_layer": n_layer,
+        "n_head": 2,
+        "n_embd": 4,
+    }
     rng = np.random.default_rng(seed)
-    tensors = {name: (dtype, shape, encode(rng.normal(0, 0.1, size=shape), dtype))
-               for name, shape in tensor_shapes(config).items()}
+    tensors = {
+        name: (dtype, shape, encode(rng.normal(0, 0.1, size=shape), dtype))
+        for name, shape in tensor_shapes(config).items()
+    }
     return safetensors_bytes(tensors, {**metadata, "model_config": json.dumps(config)})
 
 
@@ -170,13 +197,19 @@ def bundled_metadata() -> tuple[dict, bytes]:
 
 def model_seeds(out: pathlib.Path) -> int:
     metadata, header = bundled_metadata()
-    default = {**metadata, "tokenizer": dn.default_spec_json(),
-               "conditioning": json.dumps({g: ["none"] for g in TEXT_CONDITIONS}),
-               "provenance": json.dumps({"kind": "fuzz seed"})}
+    default = {
+        **metadata,
+        "tokenizer": dn.default_spec_json(),
+        "conditioning": json.dumps({g: ["none"] for g in TEXT_CONDITIONS}),
+        "provenance": json.dumps({"kind": "fuzz seed"}),
+    }
     n = 0
     for name, meta in (("bundled", metadata), ("default", default)):
         for n_layer, dtype in ((1, "F32"), (2, "F16"), (1, "BF16")):
-            write(out / f"{name}_tiny_{n_layer}layer_{dtype}.safetensors", tiny_model(meta, n_layer, dtype, n))
+            write(
+                out / f"{name}_tiny_{n_layer}layer_{dtype}.safetensors",
+                tiny_model(meta, n_layer, dtype, n),
+            )
             n += 1
     write(out / "bundled_header_only.safetensors", header)
     return n + 1
@@ -187,16 +220,45 @@ def model_seeds(out: pathlib.Path) -> int:
 FRAME_SEEDS = {
     "frame_tiny_F32": ("float32", {}),
     "frame_tiny_F16": ("float16", {}),
-    "frame_narrow_mixtures_F16": ("float16", dict(block_frames=4, n_layer=1, n_head=1, n_embd=2, bin_embd=1,
-                                                  dec_layer=1, dec_head=1, dec_embd=2, mixtures=2,
-                                                  linear_frames=1)),
-    "frame_narrow_softmax_F32": ("float32", dict(block_frames=4, n_layer=1, n_head=1, n_embd=2, bin_embd=1,
-                                                 dec_layer=1, dec_head=1, dec_embd=2, mixtures=0, softmax=True,
-                                                 linear_frames=0)),
+    "frame_narrow_mixtures_F16": (
+        "float16",
+        dict(
+            block_frames=4,
+            n_layer=1,
+            n_head=1,
+            n_embd=2,
+            bin_embd=1,
+            dec_layer=1,
+            dec_head=1,
+            dec_embd=2,
+            mixtures=2,
+            linear_frames=1,
+        ),
+    ),
+    "frame_narrow_softmax_F32": (
+        "float32",
+        dict(
+            block_frames=4,
+            n_layer=1,
+            n_head=1,
+            n_embd=2,
+            bin_embd=1,
+            dec_layer=1,
+            dec_head=1,
+            dec_embd=2,
+            mixtures=0,
+            softmax=True,
+            linear_frames=0,
+        ),
+    ),
 }
-FRAME_LABELS = {"genre": {"salsa": {"label": "Salsa (CMU subjects 60/61)", "description": "Couple dance"},
-                          "mj_style": {"label": "Michael Jackson style"}},
-                "source": {"none": {"label": "Any"}, "aist": {"label": "AIST++"}}}
+FRAME_LABELS = {
+    "genre": {
+        "salsa": {"label": "Salsa (CMU subjects 60/61)", "description": "Couple dance"},
+        "mj_style": {"label": "Michael Jackson style"},
+    },
+    "source": {"none": {"label": "Any"}, "aist": {"label": "AIST++"}},
+}
 
 
 def frame_model_seeds(out: pathlib.Path) -> int:
@@ -206,27 +268,37 @@ def frame_model_seeds(out: pathlib.Path) -> int:
     tok = dn.Tokenizer(spec_json)
     n = 0
     for name, (dtype, overrides) in FRAME_SEEDS.items():
-        cfg = frame_config_for("frame-tiny", tok.vocab_size, tok.channels, tok.bins, tok.prefix_length,
-                               **overrides)
+        cfg = frame_config_for(
+            "frame-tiny", tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, **overrides
+        )
         torch.manual_seed(n)
         path = out / f"{name}.safetensors"
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_model_file(str(path), FrameLM(cfg).eval(), spec_json, {"kind": "fuzz seed", "config": "frame-tiny"},
-                         dtype=dtype, conditioning_labels=FRAME_LABELS)
+        write_model_file(
+            str(path),
+            FrameLM(cfg).eval(),
+            spec_json,
+            {"kind": "fuzz seed", "config": "frame-tiny"},
+            dtype=dtype,
+            conditioning_labels=FRAME_LABELS,
+        )
         n += 1
     raw = (out / "frame_tiny_F16.safetensors").read_bytes()
     (length,) = struct.unpack("<Q", raw[:8])
-    write(out / "frame_tiny_header_only.safetensors", raw[:8 + length])
+    write(out / "frame_tiny_header_only.safetensors", raw[: 8 + length])
     return n + 1
 
 
 # --- text form ------------------------------------------------------------------------------
 
+
 def text_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
     spec = json.loads(dn.default_spec_json())
     spec["conditions"] = TEXT_CONDITIONS
     tokenizer = dn.Tokenizer(json.dumps(spec))
-    clips = {"rest": (dn.Clip(30.0, np.zeros((TEXT_FRAMES, 3)), np.zeros((TEXT_FRAMES, 24, 3))), {})}
+    clips = {
+        "rest": (dn.Clip(30.0, np.zeros((TEXT_FRAMES, 3)), np.zeros((TEXT_FRAMES, 24, 3))), {})
+    }
     for take in takes[:4]:
         dancer = "cmu" + take.stem.split("_")[0]
         conditions = {"source": "cmu"}
@@ -237,7 +309,7 @@ def text_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
     for name, (clip, conditions) in clips.items():
         ids = np.asarray(tokenizer.encode(clip, conditions))
         whole = tokenizer.to_text(ids).encode()
-        frames_only = tokenizer.to_text(ids[tokenizer.prefix_length:]).encode()
+        frames_only = tokenizer.to_text(ids[tokenizer.prefix_length :]).encode()
         write(out / f"{name}.txt", bytes([TEXT_BINS_BYTE]) + whole)
         write(out / f"{name}.frames.txt", bytes([TEXT_BINS_BYTE]) + frames_only)
         n += 2
@@ -247,18 +319,25 @@ def text_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="folder for <harness>/ seed folders")
-    p.add_argument("--shared-data", default=os.environ.get(
-        "DANCELM_SHARED_DATA", str(REPO_ROOT.parent / "shared" / "data")))
+    p.add_argument(
+        "--shared-data",
+        default=os.environ.get("DANCELM_SHARED_DATA", str(REPO_ROOT.parent / "shared" / "data")),
+    )
     args = p.parse_args(argv)
     out = pathlib.Path(args.out)
     shared = pathlib.Path(args.shared_data)
     takes = shared_takes(shared) if (shared / "cmu").is_dir() else []
     if not takes:
-        print(f"make_seeds: no shared data at {shared}: seeds from fixtures and the bundled model only",
-              file=sys.stderr)
-    counts = {"fuzz_bvh": bvh_seeds(out / "fuzz_bvh", takes),
-              "fuzz_model_file": model_seeds(out / "fuzz_model_file") + frame_model_seeds(out / "fuzz_model_file"),
-              "fuzz_text": text_seeds(out / "fuzz_text", takes)}
+        print(
+            f"make_seeds: no shared data at {shared}: seeds from fixtures and the bundled model only",
+            file=sys.stderr,
+        )
+    counts = {
+        "fuzz_bvh": bvh_seeds(out / "fuzz_bvh", takes),
+        "fuzz_model_file": model_seeds(out / "fuzz_model_file")
+        + frame_model_seeds(out / "fuzz_model_file"),
+        "fuzz_text": text_seeds(out / "fuzz_text", takes),
+    }
     print(" ".join(f"{name}: {n} seeds" for name, n in counts.items()))
     return 0
 

@@ -1,6 +1,7 @@
 """Shared pytest set-up: the native module from the build folder, the scripts folder, the
 add-on folder (its bpy-free dancelm.core), and the real data in ../shared/data (tests that
 need it skip with the reason when absent)."""
+
 import os
 import pathlib
 import sys
@@ -9,7 +10,9 @@ import pytest
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
 BUILD_DIR = pathlib.Path(os.environ.get("DANCELM_BUILD_DIR", REPO_ROOT / "build"))
-SHARED_DATA = pathlib.Path(os.environ.get("DANCELM_SHARED_DATA", REPO_ROOT.parent / "shared" / "data"))
+SHARED_DATA = pathlib.Path(
+    os.environ.get("DANCELM_SHARED_DATA", REPO_ROOT.parent / "shared" / "data")
+)
 FIXTURES = REPO_ROOT / "tests" / "fixtures"
 
 for path in (BUILD_DIR, REPO_ROOT / "scripts", REPO_ROOT / "addon"):  # addon: dancelm.core

@@ -3,6 +3,7 @@ distributions are far from uniform and the network's outputs reach realistic mag
 (a fresh initialisation starts at the linear predictor with zero network outputs, which
 would make a parity check meaningless), smooth random frames, and the reference
 computations the native code must match."""
+
 from __future__ import annotations
 
 import math
@@ -16,12 +17,14 @@ from dancelm_tools.frame_model import FrameLM, frame_config_for
 from dancelm_tools.model_file import write_model_file
 
 
-def spread_frame_model(config: str, seed: int, tokenizer_json: str | None = None,
-                       **overrides) -> FrameLM:
+def spread_frame_model(
+    config: str, seed: int, tokenizer_json: str | None = None, **overrides
+) -> FrameLM:
     tokenizer_json = tokenizer_json or spec_json()
     tok = dn.Tokenizer(tokenizer_json)
-    cfg = frame_config_for(config, tok.vocab_size, tok.channels, tok.bins, tok.prefix_length,
-                           **overrides)
+    cfg = frame_config_for(
+        config, tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, **overrides
+    )
     g = torch.Generator().manual_seed(seed)
     model = FrameLM(cfg)
     C = cfg.channels
@@ -41,9 +44,14 @@ def spread_frame_model(config: str, seed: int, tokenizer_json: str | None = None
                 p.copy_(1.0 + 0.2 * noise)
             elif name.endswith("bias") or name == "dec_start":
                 p.copy_(0.1 * noise)
-            elif p.dim() == 2 and ("wte" in name or "wpe" in name or "emb" in name
-                                   or name.startswith("decoder.") and "h." not in name
-                                   and "ctx_in" not in name):
+            elif p.dim() == 2 and (
+                "wte" in name
+                or "wpe" in name
+                or "emb" in name
+                or name.startswith("decoder.")
+                and "h." not in name
+                and "ctx_in" not in name
+            ):
                 p.copy_(0.5 * noise)  # embeddings
             else:  # Linear weights: unit gain, so activations stay O(1) through the depth
                 p.copy_(noise / math.sqrt(p.shape[1]))
@@ -53,8 +61,14 @@ def spread_frame_model(config: str, seed: int, tokenizer_json: str | None = None
     return model
 
 
-def write_spread_frame_model(path, config: str, seed: int, tokenizer_json: str | None = None,
-                             dtype: str = "float32", **overrides) -> FrameLM:
+def write_spread_frame_model(
+    path,
+    config: str,
+    seed: int,
+    tokenizer_json: str | None = None,
+    dtype: str = "float32",
+    **overrides,
+) -> FrameLM:
     tokenizer_json = tokenizer_json or spec_json()
     model = spread_frame_model(config, seed, tokenizer_json, **overrides)
     write_model_file(str(path), model, tokenizer_json, {"kind": "test", "seed": seed}, dtype=dtype)

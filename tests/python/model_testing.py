@@ -1,6 +1,7 @@
 """Helpers for the model tests: model files with weights spread out enough that logits
 reach realistic magnitudes (a fresh GPT-2 initialisation gives logits near zero, which
 would make a 1e-4 parity check meaningless), and tokenizer specs with conditioning values."""
+
 from __future__ import annotations
 
 import json
@@ -40,8 +41,9 @@ def spread_model(config: str, seed: int, tokenizer_json: str | None = None, **ov
     return model
 
 
-def write_spread_model(path, config: str, seed: int, tokenizer_json: str | None = None,
-                       **overrides) -> GPT:
+def write_spread_model(
+    path, config: str, seed: int, tokenizer_json: str | None = None, **overrides
+) -> GPT:
     tokenizer_json = tokenizer_json or spec_json()
     model = spread_model(config, seed, tokenizer_json, **overrides)
     write_model_file(str(path), model, tokenizer_json, {"kind": "test", "seed": seed})

@@ -1,5 +1,6 @@
 """The add-on's bpy-free modules (rig presets and auto-detection, the timeline between scene
 and model fps), imported in plain Python."""
+
 import re
 
 import pytest
@@ -10,10 +11,35 @@ from dancelm.core import mapping, timeline
 def test_smpl_names_and_meshcapade_names_detect_as_smpl():
     plain = mapping.detect(mapping.SMPL_JOINTS)
     assert plain.preset == "SMPL" and plain.count == 24 and plain.missing == []
-    meshcapade = ["m_avg_" + n for n in ("Pelvis", "L_Hip", "R_Hip", "Spine1", "L_Knee", "R_Knee", "Spine2",
-                                         "L_Ankle", "R_Ankle", "Spine3", "L_Foot", "R_Foot", "Neck", "L_Collar",
-                                         "R_Collar", "Head", "L_Shoulder", "R_Shoulder", "L_Elbow", "R_Elbow",
-                                         "L_Wrist", "R_Wrist", "L_Hand", "R_Hand")]
+    meshcapade = [
+        "m_avg_" + n
+        for n in (
+            "Pelvis",
+            "L_Hip",
+            "R_Hip",
+            "Spine1",
+            "L_Knee",
+            "R_Knee",
+            "Spine2",
+            "L_Ankle",
+            "R_Ankle",
+            "Spine3",
+            "L_Foot",
+            "R_Foot",
+            "Neck",
+            "L_Collar",
+            "R_Collar",
+            "Head",
+            "L_Shoulder",
+            "R_Shoulder",
+            "L_Elbow",
+            "R_Elbow",
+            "L_Wrist",
+            "R_Wrist",
+            "L_Hand",
+            "R_Hand",
+        )
+    ]
     m = mapping.detect(meshcapade)
     assert m.count == 24 and m.bones["left_hip"] == "m_avg_L_Hip"
     assert m.rig_joints()[0] == "m_avg_Pelvis" and len(m.rig_joints()) == 24
@@ -31,9 +57,14 @@ def test_partial_and_unknown_rigs_are_reported():
 
 def test_presets_can_be_added_without_changing_detection_code():
     # Names no shipped preset uses (all of them are registered here).
-    mapping.add_preset(mapping.Preset("TestRig", "test", {"pelvis": ("TestHips",),
-                                                          "left_hip": ("TestLeftUpLeg",)},
-                                      prefixes=("testrig",)))
+    mapping.add_preset(
+        mapping.Preset(
+            "TestRig",
+            "test",
+            {"pelvis": ("TestHips",), "left_hip": ("TestLeftUpLeg",)},
+            prefixes=("testrig",),
+        )
+    )
     try:
         m = mapping.detect(["testrig:TestHips", "testrig:TestLeftUpLeg", "Other"])
         assert m.preset == "TestRig"
@@ -49,7 +80,9 @@ def test_timeline_between_scene_and_model_fps():
     assert t.step == pytest.approx(0.8)
     times = t.prompt_times()
     assert times[-1] == 24 and times[0] >= 1 and t.prompt_frames == 29
-    assert t.model_frames == 61  # 48 scene frames = 60 model frames, plus one to interpolate the last
+    assert (
+        t.model_frames == 61
+    )  # 48 scene frames = 60 model frames, plus one to interpolate the last
     control = t.control_times()
     assert len(control) == t.prompt_frames + t.model_frames
     assert control[t.prompt_frames] == pytest.approx(24.8)
@@ -65,12 +98,27 @@ def test_timeline_between_scene_and_model_fps():
 def test_one_detect_gives_the_full_mapping_and_its_json_form(tmp_path):
     """mapping.detect is the only detection: priority among near-equal presets, chains and the
     JSON form of a rig map (files written before root_motion existed load too)."""
-    daz = ["hip", "abdomenLower", "abdomenUpper", "chestLower", "chestUpper", "neckLower",
-           "neckUpper", "head", "lThighBend", "lThighTwist", "lShin", "lFoot"]
+    daz = [
+        "hip",
+        "abdomenLower",
+        "abdomenUpper",
+        "chestLower",
+        "chestUpper",
+        "neckLower",
+        "neckUpper",
+        "head",
+        "lThighBend",
+        "lThighTwist",
+        "lShin",
+        "lFoot",
+    ]
     m = mapping.detect(daz)
     assert m.preset == "Daz Genesis" and m.source == "auto"
-    assert m.chains == {"spine3": ["chestUpper"], "neck": ["neckUpper"],
-                        "left_hip": ["lThighTwist"]}
+    assert m.chains == {
+        "spine3": ["chestUpper"],
+        "neck": ["neckUpper"],
+        "left_hip": ["lThighTwist"],
+    }
     assert "right_hip" in m.missing and any(n.startswith("not on this rig") for n in m.notes)
     path = tmp_path / "daz.json"
     mapping.save_json(str(path), m)
@@ -92,13 +140,15 @@ def test_generation_parameters_match_the_native_sampler_and_settings():
     from dancelm.core import params
 
     signature = dancelm_native.Model.generate.__doc__.splitlines()[0]
-    native_defaults = {name: float(value) for name, value in
-                       re.findall(r"(\w+): [^=,]+ = (-?[\d.]+)", signature)}
+    native_defaults = {
+        name: float(value) for name, value in re.findall(r"(\w+): [^=,]+ = (-?[\d.]+)", signature)
+    }
     for name in ("seed", "variations", "temperature", "top_k", "top_p"):
         assert params.BY_NAME[name].default == pytest.approx(native_defaults[name]), name
     settings = params.Settings()
-    assert {p.name: getattr(settings, p.name) for p in params.PARAMS} == \
-        {p.name: p.default for p in params.PARAMS}
+    assert {p.name: getattr(settings, p.name) for p in params.PARAMS} == {
+        p.name: p.default for p in params.PARAMS
+    }
 
 
 def test_core_imports_without_bpy_and_a_missing_native_module_is_named(repo_root, tmp_path):
@@ -115,9 +165,16 @@ def test_core_imports_without_bpy_and_a_missing_native_module_is_named(repo_root
     assert not [f.name for f in core.glob("*.py") if imports_bpy.search(f.read_text())]
     code = "import sys; sys.path.insert(0, sys.argv[1]); import dancelm"
     env = {"PATH": "/usr/bin:/bin", "DANCELM_BUILD_DIR": str(tmp_path)}
-    done = subprocess.run([sys.executable, "-c", code, str(repo_root / "addon")],
-                          capture_output=True, text=True, env=env, cwd=str(tmp_path))
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(repo_root / "addon")],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=str(tmp_path),
+    )
     assert done.returncode != 0
-    assert "NativeModuleMissing: dancelm: the native module dancelm_native was not found" \
+    assert (
+        "NativeModuleMissing: dancelm: the native module dancelm_native was not found"
         in done.stderr
+    )
     assert str(tmp_path) in done.stderr

@@ -1,5 +1,6 @@
 """The model subcommands of the CLI: info, generate, score (flags of issue 3), for both
 architectures."""
+
 import json
 import subprocess
 from pathlib import Path
@@ -43,10 +44,36 @@ def test_generate_variations_prompt_control_and_score(dancelm_cli, model_path, t
     dn.write_bvh(dn.read_bvh(str(take)).slice(0, 10), str(prompt))
 
     out = tmp_path / "out.bvh"
-    run(dancelm_cli, "generate", model_path, "--frames", 30, "--out", out, "--prompt", prompt,
-        "--control", "left_knee,right_knee", "--control-from", take, "--dancer", "alice",
-        "--genre", "salsa", "--seed", 3, "--variations", 2, "--temperature", 0.8,
-        "--top-k", 40, "--top-p", 0.9, "--quiet")
+    run(
+        dancelm_cli,
+        "generate",
+        model_path,
+        "--frames",
+        30,
+        "--out",
+        out,
+        "--prompt",
+        prompt,
+        "--control",
+        "left_knee,right_knee",
+        "--control-from",
+        take,
+        "--dancer",
+        "alice",
+        "--genre",
+        "salsa",
+        "--seed",
+        3,
+        "--variations",
+        2,
+        "--temperature",
+        0.8,
+        "--top-k",
+        40,
+        "--top-p",
+        0.9,
+        "--quiet",
+    )
     # The add-on's naming of variation files: out.bvh, out.v2.bvh.
     a, b = (dn.read_bvh(str(tmp_path / name)) for name in ("out.bvh", "out.v2.bvh"))
     assert a.frames == b.frames == 30
@@ -66,10 +93,32 @@ def test_generate_variations_prompt_control_and_score(dancelm_cli, model_path, t
 
 def test_bad_input_exits_2_with_one_line(dancelm_cli, model_path, tmp_path):
     cases = [
-        (["generate", model_path, "--frames", 5, "--out", tmp_path / "x.bvh", "--genre", "polka"],
-         "salsa"),
-        (["generate", model_path, "--frames", 5, "--out", tmp_path / "x.bvh", "--control", "neck"],
-         "--control-from"),
+        (
+            [
+                "generate",
+                model_path,
+                "--frames",
+                5,
+                "--out",
+                tmp_path / "x.bvh",
+                "--genre",
+                "polka",
+            ],
+            "salsa",
+        ),
+        (
+            [
+                "generate",
+                model_path,
+                "--frames",
+                5,
+                "--out",
+                tmp_path / "x.bvh",
+                "--control",
+                "neck",
+            ],
+            "--control-from",
+        ),
         (["generate", model_path, "--out", tmp_path / "x.bvh"], "--frames"),
         (["info", tmp_path / "missing.safetensors"], "missing.safetensors"),
         (["score", model_path, tmp_path / "missing.bvh"], "missing.bvh"),
@@ -83,8 +132,9 @@ def test_bad_input_exits_2_with_one_line(dancelm_cli, model_path, tmp_path):
 def test_score_with_controlled_joints_first(dancelm_cli, model_path, tmp_path):
     take = tmp_path / "take.bvh"
     run(dancelm_cli, "generate", model_path, "--frames", 20, "--out", take, "--seed", 2, "--quiet")
-    p = run(dancelm_cli, "score", model_path, take, "--first", "left_elbow,root", "--json",
-            ok=False)
+    p = run(
+        dancelm_cli, "score", model_path, take, "--first", "left_elbow,root", "--json", ok=False
+    )
     if dn.Model.load(str(model_path)).architecture == "frame":
         assert p.returncode == 0, p.stderr
         first = json.loads(p.stdout)
@@ -99,16 +149,52 @@ def test_score_with_controlled_joints_first(dancelm_cli, model_path, tmp_path):
 def test_generate_underscore_names_keep_the_old_variation_files(dancelm_cli, model_path, tmp_path):
     """--underscore-names writes OUT_1.bvh ... OUT_V.bvh, the CLI's naming before the add-on's
     (OUT.bvh, OUT.v2.bvh, ...) became the one naming; the same seed gives the same motion."""
-    run(dancelm_cli, "generate", model_path, "--frames", 8, "--out", tmp_path / "new.bvh",
-        "--seed", 2, "--variations", 3, "--quiet")
-    run(dancelm_cli, "generate", model_path, "--frames", 8, "--out", tmp_path / "old.bvh",
-        "--seed", 2, "--variations", 3, "--underscore-names", "--quiet")
+    run(
+        dancelm_cli,
+        "generate",
+        model_path,
+        "--frames",
+        8,
+        "--out",
+        tmp_path / "new.bvh",
+        "--seed",
+        2,
+        "--variations",
+        3,
+        "--quiet",
+    )
+    run(
+        dancelm_cli,
+        "generate",
+        model_path,
+        "--frames",
+        8,
+        "--out",
+        tmp_path / "old.bvh",
+        "--seed",
+        2,
+        "--variations",
+        3,
+        "--underscore-names",
+        "--quiet",
+    )
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "new.bvh", "new.v2.bvh", "new.v3.bvh", "old_1.bvh", "old_2.bvh", "old_3.bvh"]
+        "new.bvh",
+        "new.v2.bvh",
+        "new.v3.bvh",
+        "old_1.bvh",
+        "old_2.bvh",
+        "old_3.bvh",
+    ]
     # The CLI's C++ naming and the add-on's (core/variation_files, which the scripts use) agree.
     from dancelm.core.variation_files import variation_paths
+
     assert [p.name for p in map(Path, variation_paths(str(tmp_path / "new.bvh"), 3))] == [
-        "new.bvh", "new.v2.bvh", "new.v3.bvh"]
+        "new.bvh",
+        "new.v2.bvh",
+        "new.v3.bvh",
+    ]
     for new, old in (("new.bvh", "old_1.bvh"), ("new.v3.bvh", "old_3.bvh")):
-        assert np.array_equal(dn.read_bvh(str(tmp_path / new)).rotations,
-                              dn.read_bvh(str(tmp_path / old)).rotations)
+        assert np.array_equal(
+            dn.read_bvh(str(tmp_path / new)).rotations, dn.read_bvh(str(tmp_path / old)).rotations
+        )

@@ -1,4 +1,5 @@
 """The core bindings: Clip, rotations, tokenizer, text form, errors as ValueError."""
+
 import json
 import unicodedata
 
@@ -26,11 +27,14 @@ def test_clip_holds_what_it_was_given():
     assert c.joint_positions().shape == (60, 24, 3)
 
 
-@pytest.mark.parametrize("trans,rot,needle", [
-    (np.zeros((5, 2)), np.zeros((5, 24, 3)), "trans must have shape"),
-    (np.zeros((5, 3)), np.zeros((5, 23, 3)), "rotations must have shape"),
-    (np.zeros((5, 3)), np.zeros((4, 24, 3)), "5 frames but rotations has 4"),
-])
+@pytest.mark.parametrize(
+    "trans,rot,needle",
+    [
+        (np.zeros((5, 2)), np.zeros((5, 24, 3)), "trans must have shape"),
+        (np.zeros((5, 3)), np.zeros((5, 23, 3)), "rotations must have shape"),
+        (np.zeros((5, 3)), np.zeros((4, 24, 3)), "5 frames but rotations has 4"),
+    ],
+)
 def test_clip_shape_errors_name_the_field(trans, rot, needle):
     with pytest.raises(ValueError, match=needle):
         dn.Clip(30.0, trans, rot)
@@ -52,7 +56,9 @@ def test_rotation_conversions_agree_with_each_other():
         assert np.allclose(m @ m.T, np.eye(3), atol=1e-12)
         assert np.allclose(dn.matrix_to_axis_angle(m), v, atol=1e-9)
         for order in ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"):
-            assert np.allclose(dn.euler_to_matrix(dn.matrix_to_euler(m, order), order), m, atol=1e-9)
+            assert np.allclose(
+                dn.euler_to_matrix(dn.matrix_to_euler(m, order), order), m, atol=1e-9
+            )
     with pytest.raises(ValueError, match="invalid Euler order"):
         dn.euler_to_matrix([0, 0, 0], "XYX")
 
@@ -76,7 +82,7 @@ def test_encode_decode_and_text_round_trip():
     assert ids[0] == tok.bos_id and tok.token_name(int(ids[2])) == "<genre:salsa>"
     assert len(ids) == tok.prefix_length + 90 * tok.tokens_per_frame
     text = tok.to_text(ids)
-    assert text.split(" ")[5] == tok.to_text(ids[5:5 + tok.channels])  # one word per frame
+    assert text.split(" ")[5] == tok.to_text(ids[5 : 5 + tok.channels])  # one word per frame
     assert np.array_equal(tok.from_text(text), ids)
     decoded = tok.decode(ids, dn.root_state_at(clip, 0))
     assert decoded.frames == 90

@@ -2,6 +2,7 @@
 tiny frame-level model: the model's bits/frame, the controlled-first measurement, the
 linear baselines, the plausibility cases, genre steering, the summary and the plot; bad
 options are clear errors."""
+
 import json
 import subprocess
 import sys
@@ -21,16 +22,31 @@ from dancelm_tools.plausibility import ARM_JOINTS
 from dancelm_tools.prepare import prepare_corpus
 from dancelm_tools.random_model import make_model
 
-FAST = ["--threads", "1", "--gen-seconds", "4", "--gen-variations", "1", "--long-seconds", "3",
-        "--window-seconds", "2", "--plausibility-frames", "30", "--plausibility-seeds", "3"]
+FAST = [
+    "--threads",
+    "1",
+    "--gen-seconds",
+    "4",
+    "--gen-variations",
+    "1",
+    "--long-seconds",
+    "3",
+    "--window-seconds",
+    "2",
+    "--plausibility-frames",
+    "30",
+    "--plausibility-seeds",
+    "3",
+]
 
 
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
     root = tmp_path_factory.mktemp("evaluate")
     aist = write_aist_folder(root / "aist", seconds=8.0)
-    prepare_corpus(str(root / "corpus"), aist=[str(aist)], bins=32, progress=False,
-                   log=lambda s: None)
+    prepare_corpus(
+        str(root / "corpus"), aist=[str(aist)], bins=32, progress=False, log=lambda s: None
+    )
     model = root / "tiny.safetensors"
     make_model("tiny", 0, str(model), (root / "corpus" / "tokenizer.json").read_text())
     return root, model
@@ -42,19 +58,22 @@ def frame_file(setup):
     fresh initialisation's zero network outputs), as the parity tests make them."""
     root, _ = setup
     path = root / "frame.safetensors"
-    write_spread_frame_model(path, "frame-tiny", 3,
-                             (root / "corpus" / "tokenizer.json").read_text())
+    write_spread_frame_model(
+        path, "frame-tiny", 3, (root / "corpus" / "tokenizer.json").read_text()
+    )
     return path
 
 
 def run(repo_root, build_dir, *args):
-    return subprocess.run([sys.executable, str(repo_root / "scripts" / "evaluate.py"), *args],
-                          capture_output=True, text=True,
-                          env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"})
+    return subprocess.run(
+        [sys.executable, str(repo_root / "scripts" / "evaluate.py"), *args],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"},
+    )
 
 
-def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_root,
-                                                                      build_dir):
+def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_root, build_dir):
     root, model = setup
     prefix = root / "ev"
     r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--out", str(prefix), *FAST)
@@ -65,7 +84,8 @@ def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_
     assert b["linear"]["bits_per_frame"] < b["previous_frame"]["bits_per_frame"]
     assert result["best_baseline"]["name"].startswith("linear")
     assert set(b["linear"]["per_joint_bits_per_frame"]) == set(
-        b["previous_frame"]["per_joint_bits_per_frame"])
+        b["previous_frame"]["per_joint_bits_per_frame"]
+    )
     assert b["linear"]["separator_bits_per_frame"] == 0.0
     assert "linear_same_genre" in b  # two genres: each val clip under its genre's fit
 
@@ -90,8 +110,7 @@ def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_
     assert gs["values"] == ["BR", "PO"] and gs["chance"] == 0.5
     assert 0.0 <= gs["accuracy_on_generated"] <= 1.0
     assert gs["accuracy_on_real_split"] == 1.0  # the classifier itself separates real windows
-    assert set(result["timings_s"]) >= {"model_scoring", "baselines", "generation",
-                                        "plausibility"}
+    assert set(result["timings_s"]) >= {"model_scoring", "baselines", "generation", "plausibility"}
     assert "plausibility" in r.stdout and "genre steering" in r.stdout
     assert (root / "ev.png").read_bytes()[:4] == b"\x89PNG"
 
@@ -102,15 +121,23 @@ def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_
     assert cf["controlled_first"] is None and "canonical order only" in cf["reason"]
     can = cf["canonical"]
     assert can["bits_per_frame"] == pytest.approx(result["model_conditioned"]["bits_per_frame"])
-    assert can["controlled_bits_per_frame"] == pytest.approx(sum(
-        result["model_conditioned"]["per_joint_bits_per_frame"][j] for j in ARM_JOINTS))
+    assert can["controlled_bits_per_frame"] == pytest.approx(
+        sum(result["model_conditioned"]["per_joint_bits_per_frame"][j] for j in ARM_JOINTS)
+    )
     assert "controlled-first n/a" in r.stdout
 
 
 def test_evaluate_a_frame_model(setup, frame_file, repo_root, build_dir):
     root, _ = setup
-    r = run(repo_root, build_dir, str(frame_file), str(root / "corpus"), "--out",
-            str(root / "frame_ev"), *FAST)
+    r = run(
+        repo_root,
+        build_dir,
+        str(frame_file),
+        str(root / "corpus"),
+        "--out",
+        str(root / "frame_ev"),
+        *FAST,
+    )
     assert r.returncode == 0, r.stderr
     result = json.loads((root / "frame_ev.json").read_text())
     assert result["architecture"] == "frame"
@@ -127,16 +154,20 @@ def test_evaluate_a_frame_model(setup, frame_file, repo_root, build_dir):
     assert can["bits_per_frame"] == pytest.approx(mc["bits_per_frame"])
     for part in (can, first):
         assert part["controlled_bits_per_frame"] + part["uncontrolled_bits_per_frame"] == (
-            pytest.approx(part["bits_per_frame"]))
+            pytest.approx(part["bits_per_frame"])
+        )
     corpus = Corpus(str(root / "corpus"))
     tok = corpus.tokenizer
     mask = controlled_mask(tok, ARM_JOINTS)
     order = controlled_first_order(tok.channels, list(np.flatnonzero(mask)))
     model, _ = read_model_file(str(frame_file))
-    free = sum(frame_sliding_bits(model, corpus.sequence(c), tok.prefix_length, tok.channels,
-                                  order=order)[:, ~mask].sum() for c in corpus.split("val"))
-    assert first["uncontrolled_bits_per_frame"] == pytest.approx(free / result["frames"],
-                                                                 rel=1e-3)
+    free = sum(
+        frame_sliding_bits(model, corpus.sequence(c), tok.prefix_length, tok.channels, order=order)[
+            :, ~mask
+        ].sum()
+        for c in corpus.split("val")
+    )
+    assert first["uncontrolled_bits_per_frame"] == pytest.approx(free / result["frames"], rel=1e-3)
     assert abs(cf["uncontrolled_gain_bits_per_frame"]) > 1e-3  # the orders do differ
     native = dn.Model.load(str(frame_file))
     clip = corpus.split("val")[0]
@@ -147,12 +178,15 @@ def test_evaluate_a_frame_model(setup, frame_file, repo_root, build_dir):
         want = frame_sliding_bits(model, seq, tok.prefix_length, tok.channels, order=o)
         np.testing.assert_allclose(np.reshape(got, (len(want), -1))[:, :-1], want, atol=1e-3)
     assert cf["uncontrolled_gain_bits_per_frame"] == pytest.approx(
-        can["uncontrolled_bits_per_frame"] - first["uncontrolled_bits_per_frame"])
+        can["uncontrolled_bits_per_frame"] - first["uncontrolled_bits_per_frame"]
+    )
     assert "with them first" in r.stdout
 
     # Every other part runs on the frame model's file.
-    assert result["baselines"]["linear"]["bits_per_frame"] < (
-        result["baselines"]["previous_frame"]["bits_per_frame"])
+    assert (
+        result["baselines"]["linear"]["bits_per_frame"]
+        < (result["baselines"]["previous_frame"]["bits_per_frame"])
+    )
     assert len(result["generation"]["long"]["thirds"]) == 3
     assert result["generation"]["genre_separability"]["values"] == ["BR", "PO"]
     demo = result["plausibility"]["cases"]["demo_arms"]
@@ -164,16 +198,35 @@ def test_evaluate_a_frame_model(setup, frame_file, repo_root, build_dir):
 def test_steering_values_on_the_command_line(setup, repo_root, build_dir):
     root, model = setup
     # A prompt longer than every clip of the split: plausibility is skipped with the reason.
-    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--out", str(root / "one"),
-            "--steer-values", "PO", *FAST, "--prompt-seconds", "20")
+    r = run(
+        repo_root,
+        build_dir,
+        str(model),
+        str(root / "corpus"),
+        "--out",
+        str(root / "one"),
+        "--steer-values",
+        "PO",
+        *FAST,
+        "--prompt-seconds",
+        "20",
+    )
     assert r.returncode == 0, r.stderr
     result = json.loads((root / "one.json").read_text())
     assert set(result["generation"]["per_genre"]) == {"PO"}
     assert "skipped" in result["generation"]["genre_separability"]
     assert "longer than the prompt" in result["plausibility"]["skipped"]
     assert "plausibility: skipped" in r.stdout
-    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--out", str(root / "two"),
-            "--no-plausibility", *FAST)
+    r = run(
+        repo_root,
+        build_dir,
+        str(model),
+        str(root / "corpus"),
+        "--out",
+        str(root / "two"),
+        "--no-plausibility",
+        *FAST,
+    )
     assert r.returncode == 0, r.stderr
     assert "plausibility" not in json.loads((root / "two.json").read_text())
 
@@ -182,13 +235,15 @@ def test_default_steering_values_have_a_train_window(setup):
     from argparse import Namespace
 
     from dancelm_tools.evaluation import steering_values
+
     root, _ = setup
     corpus = Corpus(str(root / "corpus"))
     clip_s = min(c["frames"] for c in corpus.split("train")) / corpus.tokenizer.fps
     args = Namespace(steer_group="genre", steer_values=None, window_seconds=clip_s)
     assert steering_values(corpus.tokenizer, corpus, args) == ("genre", ["BR", "PO"])
-    args.window_seconds = 1.5 * max(c["frames"] for c in corpus.split("train")) / (
-        corpus.tokenizer.fps)
+    args.window_seconds = (
+        1.5 * max(c["frames"] for c in corpus.split("train")) / (corpus.tokenizer.fps)
+    )
     assert steering_values(corpus.tokenizer, corpus, args) == ("genre", [])
     args.steer_values = "PO"  # chosen on the command line: tested as asked
     assert steering_values(corpus.tokenizer, corpus, args) == ("genre", ["PO"])
@@ -205,7 +260,13 @@ def test_an_unknown_steering_value_is_a_clear_error(setup, repo_root, build_dir)
     r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--demo-genre", "tango")
     assert r.returncode == 2
     assert "--demo-genre tango: not among the model's genres (none, BR, PO)" in r.stderr
-    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--first-joints",
-            "left_elbow,left_wing")
+    r = run(
+        repo_root,
+        build_dir,
+        str(model),
+        str(root / "corpus"),
+        "--first-joints",
+        "left_elbow,left_wing",
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "--first-joints: left_wing not among the model's joints (" in r.stderr

@@ -14,6 +14,7 @@ possible (/dev/full cannot stand in: every writer writes a temporary file beside
 target). The same write errors with EFBIG (RLIMIT_FSIZE with SIGXFSZ ignored) run
 everywhere. The error must be clear, name the file, and leave the previous file as it was.
 """
+
 import os
 import resource
 import shutil
@@ -34,29 +35,42 @@ from dancelm_tools.prepare import prepare_corpus
 SCRIPTS = REPO_ROOT / "scripts"
 # No .pyc writes in the children: a file-size limit must catch the write under test, not an
 # import's cache file.
-ENV = {**os.environ, "PYTHONPATH": f"{BUILD_DIR}:{SCRIPTS}:{REPO_ROOT / 'tests' / 'python'}",
-       "PYTHONDONTWRITEBYTECODE": "1"}
+ENV = {
+    **os.environ,
+    "PYTHONPATH": f"{BUILD_DIR}:{SCRIPTS}:{REPO_ROOT / 'tests' / 'python'}",
+    "PYTHONDONTWRITEBYTECODE": "1",
+}
 
 
 def killed_at(limit):
     """preexec_fn: the write that takes any file past `limit` bytes kills the process."""
+
     def set_limit():
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
         signal.signal(signal.SIGXFSZ, signal.SIG_DFL)
+
     return set_limit
 
 
 def refused_past(limit):
     """preexec_fn: writes past `limit` bytes fail with EFBIG ("File too large")."""
+
     def set_limit():
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+
     return set_limit
 
 
 def run_python(code, preexec_fn=None, args=()):
-    return subprocess.run([sys.executable, "-c", textwrap.dedent(code), *map(str, args)], env=ENV,
-                          capture_output=True, text=True, preexec_fn=preexec_fn, timeout=600)
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code), *map(str, args)],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        preexec_fn=preexec_fn,
+        timeout=600,
+    )
 
 
 def unshare_prefix():
@@ -67,16 +81,29 @@ def unshare_prefix():
 def tiny_disk():
     """Runs a shell script with a tiny tmpfs mounted at $DISK in a private mount namespace
     (the mount is gone when the script ends, so the script checks what it needs)."""
-    probe = subprocess.run(unshare_prefix() + ["sh", "-c", "mount -t tmpfs -o size=64k tmpfs /mnt"],
-                           capture_output=True, text=True)
+    probe = subprocess.run(
+        unshare_prefix() + ["sh", "-c", "mount -t tmpfs -o size=64k tmpfs /mnt"],
+        capture_output=True,
+        text=True,
+    )
     if probe.returncode != 0:
-        pytest.skip(f"cannot mount a tiny tmpfs in a private mount namespace ({probe.stderr.strip()}): "
-                    f"the EFBIG tests cover the write errors")
+        pytest.skip(
+            f"cannot mount a tiny tmpfs in a private mount namespace ({probe.stderr.strip()}): "
+            f"the EFBIG tests cover the write errors"
+        )
 
     def run(script, size_kb, directory, **env):
-        wrapped = f'mount -t tmpfs -o size={size_kb}k tmpfs "$DISK" || exit 99\n' + textwrap.dedent(script)
-        return subprocess.run(unshare_prefix() + ["sh", "-c", wrapped], env={**ENV, "DISK": str(directory), **env},
-                              capture_output=True, text=True, timeout=600)
+        wrapped = f'mount -t tmpfs -o size={size_kb}k tmpfs "$DISK" || exit 99\n' + textwrap.dedent(
+            script
+        )
+        return subprocess.run(
+            unshare_prefix() + ["sh", "-c", wrapped],
+            env={**ENV, "DISK": str(directory), **env},
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+
     return run
 
 
@@ -86,6 +113,7 @@ def listing(folder):
 
 # --- BVH: dancelm convert ---------------------------------------------------------------------
 
+
 @pytest.fixture(scope="module")
 def bvh_case(tmp_path_factory, dancelm_cli, shared_data_or_none):
     """(input take, the output it converts to, a different previous output)."""
@@ -94,7 +122,10 @@ def bvh_case(tmp_path_factory, dancelm_cli, shared_data_or_none):
     if take is None or not take.is_file():  # a self-made SMPL take
         rng = np.random.default_rng(0)
         take = root / "take.bvh"
-        dn.write_bvh(dn.Clip(30.0, rng.normal(size=(400, 3)), rng.normal(scale=0.4, size=(400, 24, 3))), str(take))
+        dn.write_bvh(
+            dn.Clip(30.0, rng.normal(size=(400, 3)), rng.normal(scale=0.4, size=(400, 24, 3))),
+            str(take),
+        )
     expected = root / "expected.bvh"
     subprocess.run([dancelm_cli, "convert", take, expected, "--fps", "30", "--quiet"], check=True)
     previous = root / "previous.bvh"
@@ -105,6 +136,7 @@ def bvh_case(tmp_path_factory, dancelm_cli, shared_data_or_none):
 @pytest.fixture(scope="session")
 def shared_data_or_none():
     from conftest import SHARED_DATA
+
     return SHARED_DATA if (SHARED_DATA / "cmu").is_dir() else None
 
 
@@ -114,8 +146,11 @@ def test_convert_killed_while_writing_leaves_the_previous_bvh(tmp_path, dancelm_
     out = tmp_path / "out.bvh"
     out.write_bytes(previous)
     limit = len(expected) // 2 if at == "half" else at
-    run = subprocess.run([dancelm_cli, "convert", take, out, "--fps", "30", "--quiet"],
-                         preexec_fn=killed_at(limit), capture_output=True)
+    run = subprocess.run(
+        [dancelm_cli, "convert", take, out, "--fps", "30", "--quiet"],
+        preexec_fn=killed_at(limit),
+        capture_output=True,
+    )
     assert run.returncode == -signal.SIGXFSZ, (run.returncode, run.stderr)
     assert out.read_bytes() == previous  # whole, and nothing half-written under its name
     # The next run completes the job and tidies its temporary file.
@@ -124,32 +159,48 @@ def test_convert_killed_while_writing_leaves_the_previous_bvh(tmp_path, dancelm_
     assert listing(tmp_path) == ["out.bvh"]
 
 
-def test_convert_write_error_names_the_file_and_keeps_the_previous_bvh(tmp_path, dancelm_cli, bvh_case):
+def test_convert_write_error_names_the_file_and_keeps_the_previous_bvh(
+    tmp_path, dancelm_cli, bvh_case
+):
     take, expected, previous = bvh_case
     out = tmp_path / "out.bvh"
     out.write_bytes(previous)
-    run = subprocess.run([dancelm_cli, "convert", take, out, "--fps", "30"],
-                         preexec_fn=refused_past(4096), capture_output=True, text=True)
+    run = subprocess.run(
+        [dancelm_cli, "convert", take, out, "--fps", "30"],
+        preexec_fn=refused_past(4096),
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 2, run.stderr
-    assert run.stderr.count("\n") == 1 and f"{out}: cannot write '{out}.tmp': File too large" in run.stderr
+    assert (
+        run.stderr.count("\n") == 1
+        and f"{out}: cannot write '{out}.tmp': File too large" in run.stderr
+    )
     assert out.read_bytes() == previous
     assert listing(tmp_path) == ["out.bvh"]
 
 
-def test_convert_on_a_full_disk_names_the_file_and_keeps_the_previous_bvh(tmp_path, dancelm_cli, bvh_case,
-                                                                          tiny_disk):
+def test_convert_on_a_full_disk_names_the_file_and_keeps_the_previous_bvh(
+    tmp_path, dancelm_cli, bvh_case, tiny_disk
+):
     take, expected, previous = bvh_case
     (tmp_path / "previous.bvh").write_bytes(previous)
     disk = tmp_path / "disk"
     disk.mkdir()
-    run = tiny_disk(f'''
+    run = tiny_disk(
+        f'''
         cp "{tmp_path}/previous.bvh" "$DISK/out.bvh"
         "{dancelm_cli}" convert "{take}" "$DISK/out.bvh" --fps 30; echo "rc=$?"
         cmp -s "{tmp_path}/previous.bvh" "$DISK/out.bvh" && echo intact
         ls -A "$DISK"
-    ''', 64, disk)
+    ''',
+        64,
+        disk,
+    )
     assert "rc=2" in run.stdout, (run.stdout, run.stderr)
-    assert f"{disk}/out.bvh: cannot write '{disk}/out.bvh.tmp': No space left on device" in run.stderr
+    assert (
+        f"{disk}/out.bvh: cannot write '{disk}/out.bvh.tmp': No space left on device" in run.stderr
+    )
     assert run.stderr.count("\n") == 1, run.stderr
     assert "intact" in run.stdout
     assert run.stdout.split("intact\n")[1].split() == ["out.bvh"]
@@ -217,7 +268,9 @@ def small_corpus(tmp_path_factory):
     """(AIST++-style folder, a corpus made from it with 32 bins)."""
     root = tmp_path_factory.mktemp("corpus")
     aist = write_aist_folder(root / "aist", seconds=3.0)
-    prepare_corpus(str(root / "corpus"), aist=[str(aist)], bins=32, progress=False, log=lambda s: None)
+    prepare_corpus(
+        str(root / "corpus"), aist=[str(aist)], bins=32, progress=False, log=lambda s: None
+    )
     return aist, root / "corpus"
 
 
@@ -239,11 +292,29 @@ EXPORT_KILLED = """
 
 
 def train_args(corpus, run, export):
-    return ["--corpus", corpus, "--out", run, "--config", "tiny", "--steps", "1", "--batch", "2",
-            "--no-final-eval", "--no-progress", "--threads", "1", "--export", export]
+    return [
+        "--corpus",
+        corpus,
+        "--out",
+        run,
+        "--config",
+        "tiny",
+        "--steps",
+        "1",
+        "--batch",
+        "2",
+        "--no-final-eval",
+        "--no-progress",
+        "--threads",
+        "1",
+        "--export",
+        export,
+    ]
 
 
-def test_train_export_killed_while_writing_leaves_the_previous_model(tmp_path, small_corpus, previous_model):
+def test_train_export_killed_while_writing_leaves_the_previous_model(
+    tmp_path, small_corpus, previous_model
+):
     _, corpus = small_corpus
     export = tmp_path / "export" / "model.safetensors"
     export.parent.mkdir()
@@ -259,12 +330,16 @@ def test_model_file_on_a_full_disk_names_the_file(tmp_path, previous_model, tiny
     disk = tmp_path / "disk"
     disk.mkdir()
     (tmp_path / "write.py").write_text(textwrap.dedent(WRITE_MODEL_REPORTING))
-    run = tiny_disk(f'''
+    run = tiny_disk(
+        f'''
         cp "{tmp_path}/previous.safetensors" "$DISK/model.safetensors"
         "{sys.executable}" "{tmp_path}/write.py" "$DISK/model.safetensors"; echo "rc=$?"
         cmp -s "{tmp_path}/previous.safetensors" "$DISK/model.safetensors" && echo intact
         ls -A "$DISK"
-    ''', len(previous_model) // 1024 + 64, disk)
+    ''',
+        len(previous_model) // 1024 + 64,
+        disk,
+    )
     assert "rc=0" in run.stdout, (run.stdout, run.stderr[-2000:])
     assert f"{disk}/model.safetensors: cannot write the model file: " in run.stdout, run.stdout
     assert "No space left on device" in run.stdout
@@ -278,12 +353,16 @@ def test_train_reports_a_failed_export_in_one_line(monkeypatch, capsys):
     from dancelm_tools.model_file import ModelWriteError
 
     def export_fails(args):
-        raise ModelWriteError("/full/model.safetensors: cannot write the model file: No space left on device")
+        raise ModelWriteError(
+            "/full/model.safetensors: cannot write the model file: No space left on device"
+        )
 
     monkeypatch.setattr(train, "train", export_fails)
     assert train.main(["--corpus", "c", "--out", "o", "--export", "/full/model.safetensors"]) == 2
-    assert capsys.readouterr().err == \
-        "train: /full/model.safetensors: cannot write the model file: No space left on device\n"
+    assert (
+        capsys.readouterr().err
+        == "train: /full/model.safetensors: cannot write the model file: No space left on device\n"
+    )
 
 
 # --- corpora: scripts/prepare_data.py ---------------------------------------------------------
@@ -331,50 +410,86 @@ def test_prepare_killed_never_pairs_an_index_with_other_tokens(tmp_path, small_c
     assert old[0] == new[0] == "loaded" and len(old[1]) == len(new[1]) and old[1] != new[1]
 
     tokens_bytes = len(new[1])
-    at_rename, at_byte = (0, tokens_bytes // 2) if kill == "tokens half written" else (int(kill[-1]), 0)
+    at_rename, at_byte = (
+        (0, tokens_bytes // 2) if kill == "tokens half written" else (int(kill[-1]), 0)
+    )
     run = run_python(PREPARE_KILLED, args=[aist, out, at_rename, at_byte])
-    assert run.returncode in (-signal.SIGKILL, -signal.SIGXFSZ), (run.returncode, run.stderr[-2000:])
+    assert run.returncode in (-signal.SIGKILL, -signal.SIGXFSZ), (
+        run.returncode,
+        run.stderr[-2000:],
+    )
     state = corpus_state(out)
     if kill == "tokens half written":
         assert state == old  # killed while writing: the previous corpus, whole
     else:  # killed among the renames: the old corpus, the new one, or a folder that says it lacks its index
-        assert state in (old, new) or (state[0] == "refused" and "index.json" in state[1]), state[:2]
+        assert state in (old, new) or (state[0] == "refused" and "index.json" in state[1]), state[
+            :2
+        ]
     # No file under a final name is half written.
     for name in ("tokens.u16", "tokenizer.json", "index.json"):
         if (out / name).exists():
-            assert (out / name).read_bytes() in ((made / name).read_bytes(), (new_folder / name).read_bytes())
+            assert (out / name).read_bytes() in (
+                (made / name).read_bytes(),
+                (new_folder / name).read_bytes(),
+            )
     # Preparing again repairs whatever the kill left.
     prepare_corpus(str(out), aist=[str(aist)], bins=16, progress=False, log=lambda s: None)
     assert corpus_state(out)[1:3] == new[1:3]
 
 
-def test_prepare_on_a_full_disk_names_the_file_and_keeps_the_previous_corpus(tmp_path, small_corpus, tiny_disk):
+def test_prepare_on_a_full_disk_names_the_file_and_keeps_the_previous_corpus(
+    tmp_path, small_corpus, tiny_disk
+):
     aist, made = small_corpus
     size = sum(p.stat().st_size for p in made.iterdir())
     disk = tmp_path / "disk"
     disk.mkdir()
-    run = tiny_disk(f'''
+    run = tiny_disk(
+        f'''
         cp -r "{made}" "$DISK/corpus"
         "{sys.executable}" "{SCRIPTS}/prepare_data.py" --out "$DISK/corpus" --aist "{aist}" --bins 16 --no-progress
         echo "rc=$?"
         for f in tokens.u16 tokenizer.json index.json; do cmp -s "{made}/$f" "$DISK/corpus/$f" && echo "intact $f"; done
         ls -A "$DISK/corpus"
-    ''', size // 1024 + 48, disk)
+    ''',
+        size // 1024 + 48,
+        disk,
+    )
     assert "rc=2" in run.stdout, (run.stdout, run.stderr[-2000:])
-    assert f"prepare_data: {disk}/corpus/tokens.u16: cannot write: No space left on device" in run.stderr, \
-        run.stderr[-2000:]
+    assert (
+        f"prepare_data: {disk}/corpus/tokens.u16: cannot write: No space left on device"
+        in run.stderr
+    ), run.stderr[-2000:]
     for name in ("tokens.u16", "tokenizer.json", "index.json"):
         assert f"intact {name}" in run.stdout
-    assert sorted(run.stdout.split("intact index.json\n")[1].split()) == ["index.json", "tokenizer.json", "tokens.u16"]
+    assert sorted(run.stdout.split("intact index.json\n")[1].split()) == [
+        "index.json",
+        "tokenizer.json",
+        "tokens.u16",
+    ]
 
 
 def test_prepare_write_error_names_the_file(tmp_path, small_corpus):
     aist, made = small_corpus
     out = tmp_path / "corpus"
     shutil.copytree(made, out)
-    run = subprocess.run([sys.executable, SCRIPTS / "prepare_data.py", "--out", out, "--aist", aist,
-                          "--bins", "16", "--no-progress"], env=ENV, capture_output=True, text=True,
-                         preexec_fn=refused_past(4096))
+    run = subprocess.run(
+        [
+            sys.executable,
+            SCRIPTS / "prepare_data.py",
+            "--out",
+            out,
+            "--aist",
+            aist,
+            "--bins",
+            "16",
+            "--no-progress",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        preexec_fn=refused_past(4096),
+    )
     assert run.returncode == 2, run.stderr[-2000:]
     assert f"prepare_data: {out}/tokens.u16: cannot write: File too large" in run.stderr
     for name in ("tokens.u16", "tokenizer.json", "index.json"):

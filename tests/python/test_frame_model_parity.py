@@ -7,6 +7,7 @@ Tolerance: 1e-4 (max abs) on log-probabilities above -20 (the bins sampling and 
 meet); in the far tails, where log-probabilities reach the hundreds and float32 network
 outputs alone move them by more than 1e-4, 1e-5 relative. The reference runs in float64
 on the file's weights, so the differences are the native code's own."""
+
 import numpy as np
 import pytest
 import torch
@@ -15,14 +16,24 @@ from frame_model_testing import history_of, smooth_bins, write_spread_frame_mode
 import dancelm_native as dn
 from dancelm_tools.frame_model import controlled_first_order
 
-CASES = [("frame-tiny", 0, {}), ("frame-tiny", 1, {"softmax": True}),
-         ("frame-tiny", 2, {"mixtures": 0, "softmax": True, "linear_frames": 0}),
-         ("frame-demo", 0, {}), ("frame-demo", 1, {}), ("frame-demo", 2, {"softmax": True}),
-         ("frame-paper", 0, {})]
+CASES = [
+    ("frame-tiny", 0, {}),
+    ("frame-tiny", 1, {"softmax": True}),
+    ("frame-tiny", 2, {"mixtures": 0, "softmax": True, "linear_frames": 0}),
+    ("frame-demo", 0, {}),
+    ("frame-demo", 1, {}),
+    ("frame-demo", 2, {"softmax": True}),
+    ("frame-paper", 0, {}),
+]
 
 
-@pytest.fixture(scope="module", params=CASES,
-                ids=lambda p: f"{p[0]}-seed{p[1]}" + ("-" + "-".join(f"{k}{v}" for k, v in p[2].items()) if p[2] else ""))
+@pytest.fixture(
+    scope="module",
+    params=CASES,
+    ids=lambda p: (
+        f"{p[0]}-seed{p[1]}" + ("-" + "-".join(f"{k}{v}" for k, v in p[2].items()) if p[2] else "")
+    ),
+)
 def pair(request, tmp_path_factory):
     config, seed, overrides = request.param
     path = tmp_path_factory.mktemp("frame-parity") / f"{config}-{seed}.safetensors"
@@ -32,8 +43,12 @@ def pair(request, tmp_path_factory):
 
 def reference(ref, prefix, bins, order):
     with torch.no_grad():
-        return ref(torch.as_tensor(prefix), torch.as_tensor(bins),
-                   torch.as_tensor(order)[None].expand(len(bins), -1), all_bins=True).numpy()
+        return ref(
+            torch.as_tensor(prefix),
+            torch.as_tensor(bins),
+            torch.as_tensor(order)[None].expand(len(bins), -1),
+            all_bins=True,
+        ).numpy()
 
 
 def assert_log_probs_close(got, want):
@@ -62,8 +77,8 @@ def test_distributions_are_not_trivial(pair):
     prefix = np.asarray([native.tokenizer.prefix({})])
     lp = reference(ref, prefix, bins, list(range(cfg.channels)))
     best = lp.max(-1)
-    assert np.median(best) > np.log(0.05)       # peaked, not uniform (log 1/256 = -5.5)
-    assert np.median(best) < np.log(0.999)      # and not degenerate
+    assert np.median(best) > np.log(0.05)  # peaked, not uniform (log 1/256 = -5.5)
+    assert np.median(best) < np.log(0.999)  # and not degenerate
 
 
 @pytest.mark.parametrize("ordering", ["canonical", "controlled-first"])
@@ -74,10 +89,15 @@ def test_decoding_matches_pytorch(pair, ordering):
     F = min(cfg.block_frames, 20)
     bins = smooth_bins(F, cfg.channels, cfg.bins, 10 + seed)
     prefix = np.asarray([tok.prefix({})])
-    order = (list(range(cfg.channels)) if ordering == "canonical" else
-             controlled_first_order(cfg.channels, tok.joint_channels("left_elbow")
-                                    + tok.joint_channels("right_shoulder") + [0, 1, 2, 3]))
-    want = reference(ref, prefix, bins, order)[0]          # (F, C, bins)
+    order = (
+        list(range(cfg.channels))
+        if ordering == "canonical"
+        else controlled_first_order(
+            cfg.channels,
+            tok.joint_channels("left_elbow") + tok.joint_channels("right_shoulder") + [0, 1, 2, 3],
+        )
+    )
+    want = reference(ref, prefix, bins, order)[0]  # (F, C, bins)
     ctx = native_rows(native, prefix, bins)
     hist, has = history_of(bins[0], cfg.linear_frames)
     dec = native.frame_decoder(1)
@@ -99,13 +119,13 @@ def test_temporal_prefill_equals_steps(pair):
     batched = dec.feed_frames(bins)
     dec.reset()
     dec.feed_prefix(prefix)
-    stepped = np.concatenate([dec.feed_frames(bins[:, i:i + 1]) for i in range(9)], axis=1)
+    stepped = np.concatenate([dec.feed_frames(bins[:, i : i + 1]) for i in range(9)], axis=1)
     assert np.array_equal(batched, stepped)  # bit-identical, as the flat model's prefill
     with torch.no_grad():
         x = ref.temporal_inputs(torch.as_tensor(prefix), torch.as_tensor(bins))
         for block in ref.temporal.h:
             x = block(x)
-        want = ref.temporal.ln_f(x)[:, cfg.prefix:].numpy()
+        want = ref.temporal.ln_f(x)[:, cfg.prefix :].numpy()
     assert np.abs(batched - want).max() <= 1e-4
 
 

@@ -4,6 +4,7 @@ sliding windows, controlled joints come first in each frame's order (so every sa
 channel sees the animator's keys of the same frame), greedy sampling follows the reference
 position by position, threads do not change results, the model file records and checks the
 architecture, and float16 storage halves the file."""
+
 import json
 import os
 
@@ -68,16 +69,18 @@ def test_greedy_generation_with_controlled_arms_follows_the_reference(pair):
     ref, model, _ = pair
     tok = model.tokenizer
     keys = model.generate(25, seed=8)[0]
-    clips, tokens = model.generate(25, control=keys, control_joints=ARMS, temperature=0,
-                                   return_tokens=True)
+    clips, tokens = model.generate(
+        25, control=keys, control_joints=ARMS, temperature=0, return_tokens=True
+    )
     bins = np.asarray(tokens[0]).reshape(25, -1)[:, :-1]
     arms = arm_channels(tok)
     assert np.array_equal(bins[:, arms], tok.encode_frames(keys).reshape(25, -1)[:, arms])
     order = controlled_first_order(tok.channels, arms)
     prefix = torch.as_tensor(np.asarray([tok.prefix({})]))
     with torch.no_grad():
-        lp = ref(prefix, torch.as_tensor(bins)[None], torch.as_tensor(order)[None],
-                 all_bins=True)[0].numpy()
+        lp = ref(prefix, torch.as_tensor(bins)[None], torch.as_tensor(order)[None], all_bins=True)[
+            0
+        ].numpy()
     free = [c for c in range(tok.channels) if c not in arms]
     assert np.array_equal(lp.argmax(-1)[:, free], bins[:, free])
     # In the canonical order the arms would come after some of those channels: the choices
@@ -133,7 +136,7 @@ def test_a_flat_model_refuses_a_channel_order(tmp_path):
 
 def edited(src, dst, change):
     raw = src.read_bytes()
-    meta = json.loads(raw[8: 8 + int.from_bytes(raw[:8], "little")])["__metadata__"]
+    meta = json.loads(raw[8 : 8 + int.from_bytes(raw[:8], "little")])["__metadata__"]
     cfg = json.loads(meta["model_config"])
     change(cfg)
     meta["model_config"] = json.dumps(cfg)
@@ -141,18 +144,21 @@ def edited(src, dst, change):
     return dst
 
 
-@pytest.mark.parametrize("change,words", [
-    (lambda c: c.pop("dec_embd"), ["lacks", "'dec_embd'"]),
-    (lambda c: c.update(mixtures="four"), ["'mixtures'", "integer"]),
-    (lambda c: c.update(softmax=1), ["'softmax'", "true or false"]),
-    (lambda c: c.update(channels=40), ["channels", "40", "43"]),
-    (lambda c: c.update(prefix=4), ["prefix"]),
-    (lambda c: c.update(mixtures=0, softmax=False), ["mixtures", "softmax"]),
-    (lambda c: c.update(dec_head=5), ["dec_embd", "dec_head"]),
-    (lambda c: c.update(n_layer=2 ** 21), ["'n_layer'"]),
-    (lambda c: c.update(extra=1), ["unknown field", "'extra'"]),
-    (lambda c: c.update(block_frames=64), ["temporal.wpe.weight", "shape"]),
-])
+@pytest.mark.parametrize(
+    "change,words",
+    [
+        (lambda c: c.pop("dec_embd"), ["lacks", "'dec_embd'"]),
+        (lambda c: c.update(mixtures="four"), ["'mixtures'", "integer"]),
+        (lambda c: c.update(softmax=1), ["'softmax'", "true or false"]),
+        (lambda c: c.update(channels=40), ["channels", "40", "43"]),
+        (lambda c: c.update(prefix=4), ["prefix"]),
+        (lambda c: c.update(mixtures=0, softmax=False), ["mixtures", "softmax"]),
+        (lambda c: c.update(dec_head=5), ["dec_embd", "dec_head"]),
+        (lambda c: c.update(n_layer=2**21), ["'n_layer'"]),
+        (lambda c: c.update(extra=1), ["unknown field", "'extra'"]),
+        (lambda c: c.update(block_frames=64), ["temporal.wpe.weight", "shape"]),
+    ],
+)
 def test_a_bad_architecture_header_is_an_error_naming_the_field(pair, tmp_path, change, words):
     _, _, path = pair
     bad = edited(path, tmp_path / "bad.safetensors", change)

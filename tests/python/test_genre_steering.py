@@ -1,5 +1,6 @@
 """Genre steering (scripts/dancelm_tools/genre_steering.py): the classifier separates self-made
 styles, scores real windows standing in for generated ones, and cross-validates on train."""
+
 import numpy as np
 import pytest
 from corpus_fixtures import write_aist_folder
@@ -14,8 +15,9 @@ from dancelm_tools.prepare import prepare_corpus
 def corpus(tmp_path_factory):
     root = tmp_path_factory.mktemp("steer")
     aist = write_aist_folder(root / "aist", seconds=8.0)  # genres BR (1 Hz) and PO (2 Hz)
-    prepare_corpus(str(root / "corpus"), aist=[str(aist)], bins=64, progress=False,
-                   log=lambda s: None)
+    prepare_corpus(
+        str(root / "corpus"), aist=[str(aist)], bins=64, progress=False, log=lambda s: None
+    )
     return Corpus(str(root / "corpus"))
 
 
@@ -31,6 +33,7 @@ def test_shrinkage_lda_uses_correlations_that_nearest_centroid_ignores():
     fit, test = slice(0, 400, 2), slice(1, 400, 2)
     lda = ShrinkageLDA(0.05).fit(x[fit], labels[fit])
     nc = NearestCentroid().fit(x[fit], labels[fit])
+
     def acc(m):
         return np.mean(np.array(m.predict(x[test])) == np.array(labels[test]))
 
@@ -51,8 +54,7 @@ def test_real_windows_standing_in_for_generated_ones_are_recognised(corpus):
     tok = corpus.tokenizer
     generated = {}
     for c in corpus.split("val"):
-        generated.setdefault(c["conditions"]["genre"], []).append(
-            tok.decode(corpus.sequence(c)))
+        generated.setdefault(c["conditions"]["genre"], []).append(tok.decode(corpus.sequence(c)))
     r = steering_report(corpus, "val", "genre", ["BR", "PO"], generated, seconds=2.0)
     assert r["accuracy_on_generated"] == 1.0 and r["chance"] == 0.5
     assert r["per_value_accuracy_on_generated"] == {"BR": 1.0, "PO": 1.0}

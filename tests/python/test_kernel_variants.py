@@ -1,6 +1,7 @@
 """Every compiled kernel variant (kernels.h: avx512, avx2, base; DANCELM_KERNELS picks a
 lesser one) gives the PyTorch reference's logits to 1e-4, for a full prefill and for a
 prefill followed by single steps, and the steps give exactly the prefill's logits."""
+
 import os
 import subprocess
 import sys
@@ -31,7 +32,9 @@ def reference(tmp_path_factory):
     folder = tmp_path_factory.mktemp("variants")
     path = folder / "demo.safetensors"
     ref = write_spread_model(path, "demo", 3)
-    ids = torch.randint(0, ref.config.vocab_size, (2, 70), generator=torch.Generator().manual_seed(7))
+    ids = torch.randint(
+        0, ref.config.vocab_size, (2, 70), generator=torch.Generator().manual_seed(7)
+    )
     with torch.no_grad():
         expected = ref(ids).numpy()
     ids_path = folder / "ids.npy"
@@ -43,10 +46,17 @@ def reference(tmp_path_factory):
 def test_variant_matches_pytorch(reference, variant):
     folder, path, ids_path, expected = reference
     out = folder / f"{variant}.npz"
-    env = dict(os.environ, DANCELM_KERNELS=variant,
-               PYTHONPATH=os.pathsep.join([os.path.dirname(dn.__file__)] + sys.path))
-    p = subprocess.run([sys.executable, "-c", WORKER, str(path), str(ids_path), str(out)],
-                       capture_output=True, text=True, env=env)
+    env = dict(
+        os.environ,
+        DANCELM_KERNELS=variant,
+        PYTHONPATH=os.pathsep.join([os.path.dirname(dn.__file__)] + sys.path),
+    )
+    p = subprocess.run(
+        [sys.executable, "-c", WORKER, str(path), str(ids_path), str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert p.returncode == 0, p.stderr
     got = np.load(out)
     if str(got["variant"]) != variant:

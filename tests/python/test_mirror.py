@@ -1,5 +1,6 @@
 """dancelm_native.mirror_clip through the tokenizer: the mirrored dance's channels are the
 original's with left and right swapped and the sideways components negated."""
+
 import numpy as np
 import pytest
 from motion_fixtures import idle_ended_take
@@ -15,7 +16,7 @@ def channel_table(tok, clip):
 def partner(name):
     for a, b in (("left_", "right_"), ("right_", "left_")):
         if name.startswith(a):
-            return b + name[len(a):]
+            return b + name[len(a) :]
     return name
 
 
@@ -35,8 +36,12 @@ def check_mirrored_channels(clip):
     for joint in tok.joints:
         sign = {"x": 1.0, "y": -1.0, "z": -1.0}
         for axis in "xyz":
-            np.testing.assert_allclose(b[f"{partner(joint)}.{axis}"], sign[axis] * a[f"{joint}.{axis}"],
-                                       atol=1e-7, err_msg=f"{joint}.{axis}")
+            np.testing.assert_allclose(
+                b[f"{partner(joint)}.{axis}"],
+                sign[axis] * a[f"{joint}.{axis}"],
+                atol=1e-7,
+                err_msg=f"{joint}.{axis}",
+            )
 
 
 def test_mirrored_self_made_dance_swaps_left_and_right():

@@ -3,6 +3,7 @@ the reference). The matrices and the tied embedding are rounded to bf16 and ever
 else is computed in fp32, so the logits must equal, to the fp32 parity tolerance of 1e-4,
 the PyTorch reference run with those same weights rounded to bf16; against the unrounded
 fp32 reference they differ by the rounding of the weights (documented bound below)."""
+
 import numpy as np
 import pytest
 import torch
@@ -15,11 +16,18 @@ TOLERANCE = 1e-4
 # measured 0.3% on these models (max abs 0.08-0.15 on logits up to 50), bounded at 2%.
 BF16_VS_FP32_RELATIVE = 0.02
 
-ROUNDED = ("attn.c_attn.weight", "attn.c_proj.weight", "mlp.c_fc.weight", "mlp.c_proj.weight",
-           "wte.weight")
+ROUNDED = (
+    "attn.c_attn.weight",
+    "attn.c_proj.weight",
+    "mlp.c_fc.weight",
+    "mlp.c_proj.weight",
+    "wte.weight",
+)
 
 
-@pytest.fixture(scope="module", params=[("tiny", 0), ("demo", 1)], ids=lambda p: f"{p[0]}-seed{p[1]}")
+@pytest.fixture(
+    scope="module", params=[("tiny", 0), ("demo", 1)], ids=lambda p: f"{p[0]}-seed{p[1]}"
+)
 def models(request, tmp_path_factory):
     config, seed = request.param
     path = tmp_path_factory.mktemp("bf16") / f"{config}.safetensors"
@@ -56,7 +64,7 @@ def test_bf16_incremental_decoding_equals_its_prefill(models):
     ids = ids_for(native, 2, 60, seed).numpy().astype(np.int32)
     full = native.decoder(2).feed(ids)
     dec = native.decoder(2)
-    steps = [dec.feed(ids[:, :10])] + [dec.feed(ids[:, i:i + 1]) for i in range(10, 60)]
+    steps = [dec.feed(ids[:, :10])] + [dec.feed(ids[:, i : i + 1]) for i in range(10, 60)]
     assert np.array_equal(np.concatenate(steps, 1), full)
 
 

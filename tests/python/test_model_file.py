@@ -1,6 +1,7 @@
 """The model file: written by the safetensors package, read by the project's own C++ reader (and
 by scripts/dancelm_tools/model_file.py); every kind of bad file is an error naming file and
 problem."""
+
 import json
 import struct
 
@@ -23,15 +24,19 @@ from dancelm_tools.model_file import (
 def good(tmp_path_factory):
     path = tmp_path_factory.mktemp("model_file") / "good.safetensors"
     model = spread_model("tiny", 3, spec_json({"dancer": ["alice"]}))
-    write_model_file(str(path), model, spec_json({"dancer": ["alice"]}),
-                     {"data": "test", "steps": 12, "bits_per_frame": 99.5})
+    write_model_file(
+        str(path),
+        model,
+        spec_json({"dancer": ["alice"]}),
+        {"data": "test", "steps": 12, "bits_per_frame": 99.5},
+    )
     return path
 
 
 def parts(path):
     raw = path.read_bytes()
     n = struct.unpack("<Q", raw[:8])[0]
-    return json.loads(raw[8:8 + n]), raw[8 + n:]
+    return json.loads(raw[8 : 8 + n]), raw[8 + n :]
 
 
 def rewrite(path, header, data):
@@ -61,8 +66,14 @@ def test_round_trip_native_and_python(good):
     info = m.info()
     assert info["format_version"] == FORMAT_VERSION == dn.MODEL_FORMAT_VERSION
     assert info["architecture"] == m.architecture == "gpt"
-    assert info["config"] == {"architecture": "gpt", "vocab_size": m.vocab_size,
-                              "block_size": 256, "n_layer": 2, "n_head": 4, "n_embd": 64}
+    assert info["config"] == {
+        "architecture": "gpt",
+        "vocab_size": m.vocab_size,
+        "block_size": 256,
+        "n_layer": 2,
+        "n_head": 4,
+        "n_embd": 64,
+    }
     assert info["parameters"] == sum(t.numel() for t in load_file(str(good)).values())
     assert info["vocabulary"]["conditioning"]["dancer"] == ["none", "alice"]
     assert info["provenance"] == {"bits_per_frame": 99.5, "data": "test", "steps": 12}
@@ -157,8 +168,15 @@ def test_not_a_dancelm_model(good, tmp_path):
     assert "not a dancelm model file" in load_error(bad)
 
 
-@pytest.mark.parametrize("content", [b"", b"abc", b"HIERARCHY\nROOT Hips\n{\n" * 20,
-                                     struct.pack("<Q", 10) + b"not json!!" + b"\0" * 8])
+@pytest.mark.parametrize(
+    "content",
+    [
+        b"",
+        b"abc",
+        b"HIERARCHY\nROOT Hips\n{\n" * 20,
+        struct.pack("<Q", 10) + b"not json!!" + b"\0" * 8,
+    ],
+)
 def test_not_safetensors_at_all(tmp_path, content):
     bad = tmp_path / "garbage.safetensors"
     bad.write_bytes(content)
@@ -168,8 +186,11 @@ def test_not_safetensors_at_all(tmp_path, content):
 
 def test_vocabulary_disagreeing_with_the_tokenizer(good, tmp_path):
     bad = tmp_path / "vocab.safetensors"
-    resave(good, bad, change_meta=lambda m: m.update(
-        {"tokenizer": spec_json({"dancer": ["alice", "bob"]})}))
+    resave(
+        good,
+        bad,
+        change_meta=lambda m: m.update({"tokenizer": spec_json({"dancer": ["alice", "bob"]})}),
+    )
     assert "vocab" in load_error(bad)
 
 
@@ -185,6 +206,7 @@ def test_version_1_files_still_load(good, tmp_path):
         cfg = json.loads(meta["model_config"])
         cfg.pop("architecture")
         meta.update({"format_version": "1", "model_config": json.dumps(cfg)})
+
     resave(good, old, change_meta=as_v1)
     a, b = dn.Model.load(str(good)), dn.Model.load(str(old))
     assert b.info()["format_version"] == 1 and b.architecture == "gpt"
@@ -201,6 +223,7 @@ def test_unknown_architecture(good, tmp_path):
         cfg = json.loads(meta["model_config"])
         cfg["architecture"] = "rnn"
         meta["model_config"] = json.dumps(cfg)
+
     resave(good, bad, change_meta=change)
     msg = load_error(bad)
     assert "'architecture'" in msg and "rnn" in msg

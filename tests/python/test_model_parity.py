@@ -1,5 +1,6 @@
 """The native transformer against the PyTorch reference on the same weights: logits agree
 to 1e-4 (max abs) for full prefill and for incremental decoding, tiny and demo, 3 seeds."""
+
 import numpy as np
 import pytest
 import torch
@@ -10,9 +11,11 @@ import dancelm_native as dn
 TOLERANCE = 1e-4
 
 
-@pytest.fixture(scope="module", params=[("tiny", 0), ("tiny", 1), ("tiny", 2),
-                                        ("demo", 0), ("demo", 1), ("demo", 2)],
-                ids=lambda p: f"{p[0]}-seed{p[1]}")
+@pytest.fixture(
+    scope="module",
+    params=[("tiny", 0), ("tiny", 1), ("tiny", 2), ("demo", 0), ("demo", 1), ("demo", 2)],
+    ids=lambda p: f"{p[0]}-seed{p[1]}",
+)
 def pair(request, tmp_path_factory):
     config, seed = request.param
     path = tmp_path_factory.mktemp("parity") / f"{config}-{seed}.safetensors"
@@ -54,7 +57,7 @@ def test_incremental_decoding_matches_pytorch(pair):
     pieces, pos = [], 0
     # A prefill, then single tokens, then a run of known tokens, then single tokens again.
     for step in [40] + [1] * 30 + [50] + [1] * (length - 120):
-        pieces.append(dec.feed(ids[:, pos:pos + step].numpy().astype(np.int32)))
+        pieces.append(dec.feed(ids[:, pos : pos + step].numpy().astype(np.int32)))
         pos += step
     assert pos == length and dec.length == length
     got = np.concatenate(pieces, axis=1)
@@ -67,8 +70,11 @@ def test_pytorch_cached_path_matches_its_full_forward(pair):
     with torch.no_grad():
         expected = ref(ids)
         cache = ref.new_cache(2)
-        got = torch.cat([ref.forward_cached(ids[:, :30], cache)] +
-                        [ref.forward_cached(ids[:, i:i + 1], cache) for i in range(30, 90)], 1)
+        got = torch.cat(
+            [ref.forward_cached(ids[:, :30], cache)]
+            + [ref.forward_cached(ids[:, i : i + 1], cache) for i in range(30, 90)],
+            1,
+        )
     assert (got - expected).abs().max() <= TOLERANCE
 
 

@@ -1,5 +1,6 @@
 """Scoring: the native bits equal the PyTorch reference's per-token log-probabilities on
 the same weights, inside one window and across sliding windows."""
+
 import math
 
 import numpy as np
@@ -28,7 +29,7 @@ def reference_bits(ref, tok, ids, block, keep=0):
         if P + (k - first) * tpf + tpf - 1 > block:
             first = max(first, k - keep)
         start = P + first * tpf
-        context = list(ids[:P]) + list(ids[start:P + (k + 1) * tpf])
+        context = list(ids[:P]) + list(ids[start : P + (k + 1) * tpf])
         x = torch.tensor(context)[None]
         with torch.no_grad():
             logp = ref(x[:, :-1]).log_softmax(-1)[0]
@@ -48,7 +49,9 @@ def test_score_equals_pytorch_log_probs_within_one_window(pair):
     assert len(ids) <= model.block_size and report["window_slides"] == 0
     with torch.no_grad():
         logp = ref(torch.tensor(ids)[None]).log_softmax(-1)[0]
-    expected = [-logp[t - 1, ids[t]].item() / math.log(2) for t in range(tok.prefix_length, len(ids))]
+    expected = [
+        -logp[t - 1, ids[t]].item() / math.log(2) for t in range(tok.prefix_length, len(ids))
+    ]
     assert report["tokens"] == len(expected) == 4 * tok.tokens_per_frame
     assert np.allclose(report["token_bits"], expected, atol=1e-4)
     assert report["total_bits"] == pytest.approx(sum(expected), abs=1e-3)
@@ -63,7 +66,8 @@ def test_per_joint_figures_add_up(pair):
     per_joint = r["per_joint_bits_per_frame"]
     assert list(per_joint) == ["root"] + model.tokenizer.joints  # channel order
     assert sum(per_joint.values()) + r["separator_bits_per_frame"] == pytest.approx(
-        r["bits_per_frame"], abs=1e-6)
+        r["bits_per_frame"], abs=1e-6
+    )
     tpf = model.tokenizer.tokens_per_frame
     bits = r["token_bits"].reshape(3, tpf)
     knee = model.tokenizer.joint_channels("left_knee")

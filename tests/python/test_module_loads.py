@@ -1,6 +1,7 @@
 """The one build of dancelm_native loads in every Python that uses it: the test Python,
 Debian's system Python (which Debian's Blender 3.4 runs), Blender 3.4 itself, and the bpy
 module from PyPI (its own venv with numpy < 2)."""
+
 import os
 import pathlib
 import shutil
@@ -34,8 +35,18 @@ def test_loads_in_debian_system_python(build_dir):
 def test_loads_in_blender_34(build_dir):
     if shutil.which("blender") is None:
         pytest.skip("Debian's blender is not installed (scripts/setup_env.sh installs it)")
-    run_check(["blender", "--background", "--factory-startup", "--python-exit-code", "1",
-               "--python-expr", f"import sys; sys.path.insert(0, {str(build_dir)!r}); {CHECK}"], build_dir)
+    run_check(
+        [
+            "blender",
+            "--background",
+            "--factory-startup",
+            "--python-exit-code",
+            "1",
+            "--python-expr",
+            f"import sys; sys.path.insert(0, {str(build_dir)!r}); {CHECK}",
+        ],
+        build_dir,
+    )
 
 
 def test_loads_beside_bpy_from_pypi(build_dir, repo_root):

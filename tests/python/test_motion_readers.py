@@ -1,4 +1,5 @@
 """AIST++ pickle and AMASS npz readers: fields, units, frames, and refusal of bad files."""
+
 import os
 import pickle
 
@@ -17,8 +18,10 @@ from dancelm_tools.motion_readers import (
 
 def write_aist(path, frames=20, scaling=None, seed=0, **overrides):
     rng = np.random.default_rng(seed)
-    data = {"smpl_poses": rng.normal(scale=0.3, size=(frames, 72)),
-            "smpl_trans": rng.normal(size=(frames, 3)).astype(np.float32)}
+    data = {
+        "smpl_poses": rng.normal(scale=0.3, size=(frames, 72)),
+        "smpl_trans": rng.normal(size=(frames, 3)).astype(np.float32),
+    }
     if scaling is not None:
         data["smpl_scaling"] = np.array([scaling])
     data.update(overrides)
@@ -38,8 +41,12 @@ def test_aist_fixture_reads_with_scaling(tmp_path):
 
 def test_aist_protocol2_and_plain_lists_read(tmp_path):
     path = tmp_path / "p2.pkl"
-    data = {"smpl_poses": np.zeros((3, 72)).tolist(), "smpl_trans": [[0.0, 1.0, 2.0]] * 3,
-            "smpl_scaling": 2.0, "note": "strings are fine"}
+    data = {
+        "smpl_poses": np.zeros((3, 72)).tolist(),
+        "smpl_trans": [[0.0, 1.0, 2.0]] * 3,
+        "smpl_scaling": 2.0,
+        "note": "strings are fine",
+    }
     with open(path, "wb") as f:
         pickle.dump(data, f, protocol=2)
     clip = read_aist_pickle(path)
@@ -96,12 +103,15 @@ def test_corrupt_pickle_names_the_file(tmp_path):
         read_aist_pickle(path)
 
 
-@pytest.mark.parametrize("overrides,needle", [
-    ({"smpl_poses": np.zeros((5, 70))}, r"'smpl_poses' must have shape \(N, 72\)"),
-    ({"smpl_trans": np.zeros((4, 3))}, "'smpl_trans' has 4 frames but 'smpl_poses' has 5"),
-    ({"smpl_poses": np.full((5, 72), np.nan)}, "'smpl_poses' has a NaN"),
-    ({"smpl_scaling": np.array([0.0])}, "'smpl_scaling' must be one positive number"),
-])
+@pytest.mark.parametrize(
+    "overrides,needle",
+    [
+        ({"smpl_poses": np.zeros((5, 70))}, r"'smpl_poses' must have shape \(N, 72\)"),
+        ({"smpl_trans": np.zeros((4, 3))}, "'smpl_trans' has 4 frames but 'smpl_poses' has 5"),
+        ({"smpl_poses": np.full((5, 72), np.nan)}, "'smpl_poses' has a NaN"),
+        ({"smpl_scaling": np.array([0.0])}, "'smpl_scaling' must be one positive number"),
+    ],
+)
 def test_aist_bad_fields_are_named(tmp_path, overrides, needle):
     path = tmp_path / "bad.pkl"
     write_aist(path, frames=5, **overrides)
@@ -119,18 +129,27 @@ def test_aist_missing_field(tmp_path):
 
 def test_aist_names_parse():
     assert parse_aist_name("motions/gBR_sBM_cAll_d04_mBR0_ch01.pkl") == {
-        "dancer": "d04", "genre": "BR", "music": "mBR0"}
+        "dancer": "d04",
+        "genre": "BR",
+        "music": "mBR0",
+    }
     assert parse_aist_name("gJB_sFM_c01_d09_mJB5_ch10") == {
-        "dancer": "d09", "genre": "JB", "music": "mJB5"}
+        "dancer": "d09",
+        "genre": "JB",
+        "music": "mJB5",
+    }
     assert parse_aist_name("sample.pkl") is None
 
 
-def write_amass(path, frames=12, width=156, fps_key="mocap_framerate", fps=120.0, seed=0,
-                drop=()):
+def write_amass(path, frames=12, width=156, fps_key="mocap_framerate", fps=120.0, seed=0, drop=()):
     rng = np.random.default_rng(seed)
-    fields = {"poses": rng.normal(scale=0.3, size=(frames, width)),
-              "trans": rng.normal(size=(frames, 3)), "betas": np.zeros(16),
-              "gender": np.array("neutral"), fps_key: np.array(fps)}
+    fields = {
+        "poses": rng.normal(scale=0.3, size=(frames, width)),
+        "trans": rng.normal(size=(frames, 3)),
+        "betas": np.zeros(16),
+        "gender": np.array("neutral"),
+        fps_key: np.array(fps),
+    }
     for k in drop:
         fields.pop(k)
     np.savez(path, **fields)
@@ -179,8 +198,12 @@ def test_amass_without_fps_is_a_clear_error(tmp_path):
 
 def test_amass_object_array_is_refused_without_unpickling(tmp_path):
     path = tmp_path / "objects.npz"
-    np.savez(path, poses=np.array([{"a": 1}], dtype=object), trans=np.zeros((1, 3)),
-             mocap_framerate=np.array(30.0))
+    np.savez(
+        path,
+        poses=np.array([{"a": 1}], dtype=object),
+        trans=np.zeros((1, 3)),
+        mocap_framerate=np.array(30.0),
+    )
     with pytest.raises(MotionFileError, match=r"objects\.npz"):
         read_amass_npz(path)
 

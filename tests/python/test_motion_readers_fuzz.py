@@ -12,6 +12,7 @@ DANCELM_FUZZ_EXAMPLES sets the examples per test (default 150; derandomized, so 
 same inputs every time). A failure is reported unshrunk (shrinking these inputs takes
 minutes); DANCELM_FUZZ_SHRINK=1 shrinks it.
 """
+
 import contextlib
 import io
 import os
@@ -30,14 +31,26 @@ from hypothesis import strategies as st
 from dancelm_tools.motion_readers import MotionFileError, read_aist_pickle, read_amass_npz
 
 EXAMPLES = int(os.environ.get("DANCELM_FUZZ_EXAMPLES", "150"))
-PHASES = [Phase.explicit, Phase.generate] + ([Phase.shrink] if os.environ.get("DANCELM_FUZZ_SHRINK") else [])
-FUZZ = settings(max_examples=EXAMPLES, derandomize=True, deadline=None, database=None, phases=PHASES,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                       HealthCheck.function_scoped_fixture])
+PHASES = [Phase.explicit, Phase.generate] + (
+    [Phase.shrink] if os.environ.get("DANCELM_FUZZ_SHRINK") else []
+)
+FUZZ = settings(
+    max_examples=EXAMPLES,
+    derandomize=True,
+    deadline=None,
+    database=None,
+    phases=PHASES,
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.function_scoped_fixture,
+    ],
+)
 HEADROOM = 1 << 30  # bytes of address space an example may add
 
 
 # --- guards -------------------------------------------------------------------------------
+
 
 def _address_space() -> int:
     with open("/proc/self/statm") as f:
@@ -74,7 +87,9 @@ def read_or_refuse(reader, path):
     except MotionFileError as e:
         message = str(e)
         assert message.startswith(str(path)), message
-        assert "MemoryError" not in message, f"allocated for a size the file does not hold: {message}"
+        assert "MemoryError" not in message, (
+            f"allocated for a size the file does not hold: {message}"
+        )
         clip = None
     assert not SENTINEL.calls, "a pickle ran code"
     if clip is not None:
@@ -84,11 +99,14 @@ def read_or_refuse(reader, path):
 
 # --- real-format inputs -------------------------------------------------------------------
 
+
 def aist_dict(frames=6, seed=0):
     rng = np.random.default_rng(seed)
-    return {"smpl_poses": rng.normal(scale=0.3, size=(frames, 72)),
-            "smpl_trans": rng.normal(size=(frames, 3)).astype(np.float32),
-            "smpl_scaling": np.array([95.0])}
+    return {
+        "smpl_poses": rng.normal(scale=0.3, size=(frames, 72)),
+        "smpl_trans": rng.normal(size=(frames, 3)).astype(np.float32),
+        "smpl_scaling": np.array([95.0]),
+    }
 
 
 def aist_seeds(shared_dir):
@@ -104,18 +122,29 @@ def amass_npz(frames=5, width=156, compressed=False, key="mocap_framerate"):
     rng = np.random.default_rng(frames)
     buffer = io.BytesIO()
     save = np.savez_compressed if compressed else np.savez
-    save(buffer, poses=rng.normal(scale=0.3, size=(frames, width)), trans=rng.normal(size=(frames, 3)),
-         betas=np.zeros(16), gender=np.array("female"), **{key: np.array(120.0)})
+    save(
+        buffer,
+        poses=rng.normal(scale=0.3, size=(frames, width)),
+        trans=rng.normal(size=(frames, 3)),
+        betas=np.zeros(16),
+        gender=np.array("female"),
+        **{key: np.array(120.0)},
+    )
     return buffer.getvalue()
 
 
 def amass_seeds():
-    return [amass_npz(), amass_npz(4, 72, compressed=True), amass_npz(3, 165, key="mocap_frame_rate")]
+    return [
+        amass_npz(),
+        amass_npz(4, 72, compressed=True),
+        amass_npz(3, 165, key="mocap_frame_rate"),
+    ]
 
 
 @pytest.fixture(scope="module")
 def shared_dir():
     from conftest import SHARED_DATA
+
     return SHARED_DATA if (SHARED_DATA / "aist").is_dir() else None
 
 
@@ -144,7 +173,9 @@ def mutate(data: bytes, draw) -> bytes:
     """A few random byte-level and splice mutations of `data`."""
     out = bytearray(data)
     for _ in range(draw(st.integers(1, 4))):
-        kind = draw(st.sampled_from(["flip", "set", "insert", "delete", "truncate", "duplicate", "splice"]))
+        kind = draw(
+            st.sampled_from(["flip", "set", "insert", "delete", "truncate", "duplicate", "splice"])
+        )
         at = draw(st.integers(0, max(0, len(out) - 1)))
         if kind == "flip" and out:
             out[at] ^= 1 << draw(st.integers(0, 7))
@@ -153,11 +184,11 @@ def mutate(data: bytes, draw) -> bytes:
         elif kind == "insert":
             out[at:at] = draw(st.binary(min_size=1, max_size=8))
         elif kind == "delete":
-            del out[at:at + draw(st.integers(1, 64))]
+            del out[at : at + draw(st.integers(1, 64))]
         elif kind == "truncate":
             del out[at:]
         elif kind == "duplicate":
-            out[at:at] = out[at:at + draw(st.integers(1, 256))]
+            out[at:at] = out[at : at + draw(st.integers(1, 256))]
         elif kind == "splice":
             out[at:at] = draw(st.sampled_from(PICKLE_SPLICES))
     return bytes(out)
@@ -187,7 +218,9 @@ def mutate_npz(data: bytes, draw) -> bytes:
         members = {name: z.read(name) for name in z.namelist()}
     name = draw(st.sampled_from(sorted(members)))
     if draw(st.booleans()):
-        shape = draw(st.sampled_from([(10 ** 12, 156), (1 << 24, 156), (1 << 40,), (5, 1 << 40), (-1, 72)]))
+        shape = draw(
+            st.sampled_from([(10**12, 156), (1 << 24, 156), (1 << 40,), (5, 1 << 40), (-1, 72)])
+        )
         members[name] = lying_npy_header(shape) + members[name][128:]
     else:
         members[name] = mutate(members[name], draw)
@@ -195,6 +228,7 @@ def mutate_npz(data: bytes, draw) -> bytes:
 
 
 # --- the fuzz tests -----------------------------------------------------------------------
+
 
 @FUZZ
 @given(data=st.data())
@@ -229,6 +263,7 @@ def test_the_seeds_themselves_read(tmp_path, shared_dir):
 
 # --- lies the mutations may miss, each once -------------------------------------------------
 
+
 def reconstruct(shape, dtype, data=None, protocol=2) -> bytes:
     """A pickled dict whose smpl_poses is an ndarray whose state claims `shape` of `dtype`
     over `data` (by default the 8 bytes of one element)."""
@@ -246,10 +281,10 @@ def reconstruct(shape, dtype, data=None, protocol=2) -> bytes:
 LYING_PICKLES = {
     # ndarray called directly for 2^30 float64 (8 GB)
     "ndarray_call": b"\x80\x02}(X\n\x00\x00\x00smpl_posescnumpy\nndarray\nJ\x00\x00\x00@\x85R"
-                    b"X\n\x00\x00\x00smpl_transcnumpy\nndarray\nK\x01\x85Ru.",
+    b"X\n\x00\x00\x00smpl_transcnumpy\nndarray\nK\x01\x85Ru.",
     # _reconstruct asked for 2^30 elements up front
     "reconstruct_shape": b"\x80\x02}X\n\x00\x00\x00smpl_posescnumpy.core.multiarray\n_reconstruct\n"
-                         b"cnumpy\nndarray\nJ\x00\x00\x00@\x85C\x01b\x87Rs.",
+    b"cnumpy\nndarray\nJ\x00\x00\x00@\x85C\x01b\x87Rs.",
     # an object array of 2^28 elements: numpy fills 2 GB with None before looking at the data
     "object_array": reconstruct((1 << 28,), "O", data=[0.0]),
     # a float array whose state claims 2^40 elements over 8 bytes of data
@@ -279,12 +314,16 @@ def test_pickle_lying_about_sizes_is_refused_without_allocating(tmp_path, name):
     assert "MemoryError" not in str(refused.value), str(refused.value)
 
 
-@pytest.mark.parametrize("shape", [(10 ** 12, 156), (1 << 24, 156), (1 << 26, 72)])
+@pytest.mark.parametrize("shape", [(10**12, 156), (1 << 24, 156), (1 << 26, 72)])
 @pytest.mark.parametrize("compressed", [False, True])
-def test_npz_header_lying_about_its_shape_is_refused_without_allocating(tmp_path, shape, compressed):
-    members = {"poses.npy": lying_npy_header(shape) + b"\x00" * 64,
-               "trans.npy": lying_npy_header((1, 3)) + b"\x00" * 24,
-               "mocap_framerate.npy": lying_npy_header(()) + b"\x00" * 8}
+def test_npz_header_lying_about_its_shape_is_refused_without_allocating(
+    tmp_path, shape, compressed
+):
+    members = {
+        "poses.npy": lying_npy_header(shape) + b"\x00" * 64,
+        "trans.npy": lying_npy_header((1, 3)) + b"\x00" * 24,
+        "mocap_framerate.npy": lying_npy_header(()) + b"\x00" * 8,
+    }
     path = tmp_path / "lying.npz"
     path.write_bytes(npz_with(members, compressed))
     with pytest.raises(MotionFileError, match=r"lying\.npz: field 'poses'"):
@@ -294,7 +333,7 @@ def test_npz_header_lying_about_its_shape_is_refused_without_allocating(tmp_path
 
 def test_single_npy_with_a_lying_header_is_refused_without_allocating(tmp_path):
     path = tmp_path / "single.npz"
-    path.write_bytes(lying_npy_header((10 ** 12, 156)) + b"\x00" * 64)
+    path.write_bytes(lying_npy_header((10**12, 156)) + b"\x00" * 64)
     with pytest.raises(MotionFileError, match=r"single\.npz: .*npz"):
         with memory_limit(256 << 20):
             read_amass_npz(str(path))

@@ -1,6 +1,7 @@
 """Plausibility figures (scripts/dancelm_tools/plausibility.py,
 scripts/dancelm_tools/motion_stats.py) on self-made clips with known answers: floating, knee
 flexion, foot skating, joint speed, freezing, and the demo's arm gesture."""
+
 import math
 
 import numpy as np
@@ -26,8 +27,9 @@ def standing(frames, lift=0.0, walk=(0.0, 0.0)):
     """A body at rest standing as the add-on's rig stands, `lift` metres up, moving
     horizontally at `walk` (x, z) m/s."""
     t = np.arange(frames) / FPS
-    trans = np.stack([walk[0] * t, np.full(frames, rig_standing_height() + lift),
-                      walk[1] * t], axis=1)
+    trans = np.stack(
+        [walk[0] * t, np.full(frames, rig_standing_height() + lift), walk[1] * t], axis=1
+    )
     return dn.Clip(FPS, trans, np.zeros((frames, 24, 3)))
 
 
@@ -60,7 +62,7 @@ def test_a_body_sunk_through_the_floor_is_counted_as_sinking_not_floating():
 def test_straight_legs_have_no_knee_flexion_and_a_bent_knee_its_angle():
     assert np.abs(knee_flexion(standing(5))).max() < 1e-6
     rot = np.zeros((3, 24, 3))
-    rot[:, NAMES.index("left_knee")] = [math.radians(90), 0, 0]   # flexion, left
+    rot[:, NAMES.index("left_knee")] = [math.radians(90), 0, 0]  # flexion, left
     rot[:, NAMES.index("right_knee")] = [math.radians(40), 0, 0]  # flexion, right
     shank = np.asarray(dn.smpl_offsets())[NAMES.index("right_ankle")]
     twist = shank / np.linalg.norm(shank) * math.radians(50)
@@ -95,7 +97,9 @@ def test_joint_speed_and_freezing():
     s = summarise([motion_figures(clip, 0.0, elbow)])
     assert s["angular_speed_deg_s"] == pytest.approx(90.0, rel=1e-6)
     assert summarise([motion_figures(standing(90), 0.0, ALL)])["freeze_ratio"] == 1.0
-    assert summarise([motion_figures(standing(90, walk=(1.0, 0.0)), 0.0, ALL)])["freeze_ratio"] == 0.0
+    assert (
+        summarise([motion_figures(standing(90, walk=(1.0, 0.0)), 0.0, ALL)])["freeze_ratio"] == 0.0
+    )
 
 
 def test_data_figures_cut_clips_into_prompt_and_continuation():
@@ -118,8 +122,8 @@ def test_the_demo_gesture_moves_only_the_arms_from_the_sides_to_above_the_should
     assert np.abs(rot[:, others]).max() == 0.0
     pos = clip.joint_positions()
     sh, wr = NAMES.index("left_shoulder"), NAMES.index("left_wrist")
-    assert pos[0, wr, 1] < pos[0, sh, 1] - 0.2          # hanging at the side
-    assert pos[60, wr, 1] > pos[60, sh, 1]              # raised after 1.5 s
+    assert pos[0, wr, 1] < pos[0, sh, 1] - 0.2  # hanging at the side
+    assert pos[60, wr, 1] > pos[60, sh, 1]  # raised after 1.5 s
     rwr = NAMES.index("right_wrist")
     np.testing.assert_allclose(pos[:, wr, 1], pos[:, rwr, 1], atol=0.02)  # mirrored
     assert pos[:, wr, 0].min() > 0 > pos[:, rwr, 0].max()  # left arm on the left (+x)

@@ -1,6 +1,7 @@
 """Generation with the native sampler: determinism, grammar, controlled joints, long dances
 with a sliding window, conditioning, cancellation and the GIL. Every test runs on both
 architectures (the flat GPT and the frame-level model): the surface is the same."""
+
 import threading
 import time
 
@@ -14,8 +15,17 @@ import dancelm_native as dn
 # Joints whose decoded axis-angle re-encodes to the same bins even for the random poses of
 # an untrained model (no folded joints above them; root and pelvis channels are integrated
 # or have the heading removed, which random tilts of up to 180 degrees do not survive).
-PLAIN_JOINTS = ["left_hip", "right_hip", "left_knee", "right_knee", "left_ankle",
-                "right_ankle", "neck", "left_elbow", "right_elbow"]
+PLAIN_JOINTS = [
+    "left_hip",
+    "right_hip",
+    "left_knee",
+    "right_knee",
+    "left_ankle",
+    "right_ankle",
+    "neck",
+    "left_elbow",
+    "right_elbow",
+]
 
 CONDITIONS = {"dancer": ["alice", "bob"], "genre": ["salsa"], "music": [], "source": ["cmu"]}
 
@@ -82,8 +92,15 @@ def test_controlled_channels_are_the_keys_over_the_whole_range(model, dance):
     tok = model.tokenizer
     prompt = dance.slice(0, 10)
     joints = ["left_knee", "right_elbow", "root"]
-    clips, tokens = model.generate(30, prompt=prompt, control=dance, control_joints=joints,
-                                   seed=4, variations=2, return_tokens=True)
+    clips, tokens = model.generate(
+        30,
+        prompt=prompt,
+        control=dance,
+        control_joints=joints,
+        seed=4,
+        variations=2,
+        return_tokens=True,
+    )
     keys = tok.encode_frames(dance).reshape(dance.frames, -1)[10:40]
     channels = [c for j in joints[:2] for c in tok.joint_channels(j)] + [0, 1, 2, 3]
     for clip, ids in zip(clips, tokens):
@@ -94,8 +111,9 @@ def test_controlled_channels_are_the_keys_over_the_whole_range(model, dance):
         assert np.array_equal(decoded[:, channels[:6]], keys[:, channels[:6]])
     # Uncontrolled channels are sampled, so the variations differ there.
     free = [c for c in range(tok.channels) if c not in channels]
-    assert not np.array_equal(frames_of(model, tokens[0])[:, free],
-                              frames_of(model, tokens[1])[:, free])
+    assert not np.array_equal(
+        frames_of(model, tokens[0])[:, free], frames_of(model, tokens[1])[:, free]
+    )
 
 
 def test_control_errors_name_the_problem(model, dance):
@@ -134,9 +152,13 @@ def test_conditioning_prefix_changes_the_dance_and_unknown_names_list_valid_ones
 
 
 def test_bad_sampling_parameters_are_errors(model):
-    for kwargs, word in [({"temperature": -1}, "temperature"), ({"top_p": 0}, "top_p"),
-                         ({"top_k": -2}, "top_k"), ({"variations": 0}, "variations"),
-                         ({"frames": 0}, "frames")]:
+    for kwargs, word in [
+        ({"temperature": -1}, "temperature"),
+        ({"top_p": 0}, "top_p"),
+        ({"top_k": -2}, "top_k"),
+        ({"variations": 0}, "variations"),
+        ({"frames": 0}, "frames"),
+    ]:
         args = {"frames": 3, **kwargs}
         with pytest.raises(ValueError, match=word):
             model.generate(**args)

@@ -1,6 +1,7 @@
 """The layout of scripts/: no script reaches into tests/, the Blender scripts' old paths
 still run them (scripts/generate.py -> scripts/blender/generate.py, ...), and the thin
 commands run as `python scripts/X.py` with only the native module on PYTHONPATH."""
+
 import ast
 import os
 import pathlib
@@ -13,8 +14,13 @@ from conftest import BUILD_DIR, REPO_ROOT
 
 SCRIPTS = REPO_ROOT / "scripts"
 BPY_PYTHON = REPO_ROOT / ".venv-bpy" / "bin" / "python"
-FORWARDED = ("generate", "demo_scene", "sidebar_screenshots", "render_retarget_example",
-             "bench_blender")
+FORWARDED = (
+    "generate",
+    "demo_scene",
+    "sidebar_screenshots",
+    "render_retarget_example",
+    "bench_blender",
+)
 
 
 def python_files(folder: pathlib.Path) -> list:
@@ -30,8 +36,13 @@ def test_no_script_imports_from_tests():
             if "sys.path" in line and "tests" in line:
                 problems.append(f"{path.relative_to(REPO_ROOT)}:{number}: {line.strip()}")
         for node in ast.walk(ast.parse(text)):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else []
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom) and not node.level
+                else []
+            )
             for name in names:
                 if name.split(".")[0] in test_modules:
                     problems.append(f"{path.relative_to(REPO_ROOT)}:{node.lineno}: imports {name}")
@@ -60,20 +71,40 @@ def test_old_blender_paths_forward_to_scripts_blender():
             print(path, code, out.getvalue().startswith("usage:"))
     """)
     paths = [str(SCRIPTS / f"{n}.py") for n in FORWARDED]
-    done = subprocess.run([str(BPY_PYTHON), "-c", code, *paths],
-                          capture_output=True, text=True, timeout=300,
-                          env=dict(os.environ, PYTHONPATH=str(BUILD_DIR)))
+    done = subprocess.run(
+        [str(BPY_PYTHON), "-c", code, *paths],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, PYTHONPATH=str(BUILD_DIR)),
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     results = [line.split() for line in done.stdout.splitlines() if line.startswith(str(SCRIPTS))]
     assert results == [[str(SCRIPTS / f"{n}.py"), "0", "True"] for n in FORWARDED], done.stdout
 
 
-@pytest.mark.parametrize("command", ["prepare_data", "train", "evaluate", "make_model",
-                                     "package_addon", "batch", "bench_sampler",
-                                     "bench_frame_sampler", "bench_train"])
+@pytest.mark.parametrize(
+    "command",
+    [
+        "prepare_data",
+        "train",
+        "evaluate",
+        "make_model",
+        "package_addon",
+        "batch",
+        "bench_sampler",
+        "bench_frame_sampler",
+        "bench_train",
+    ],
+)
 def test_thin_commands_run_without_scripts_on_pythonpath(command):
-    done = subprocess.run([sys.executable, str(SCRIPTS / f"{command}.py"), "--help"],
-                          capture_output=True, text=True, timeout=120, cwd="/",
-                          env=dict(os.environ, PYTHONPATH=str(BUILD_DIR)))
+    done = subprocess.run(
+        [sys.executable, str(SCRIPTS / f"{command}.py"), "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd="/",
+        env=dict(os.environ, PYTHONPATH=str(BUILD_DIR)),
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.startswith(f"usage: {command}.py")

@@ -1,4 +1,5 @@
 """The tokenizer on real takes of the three CMU skeleton conventions, and the tokenize CLI."""
+
 import json
 import subprocess
 
@@ -31,7 +32,9 @@ def test_heading_channel_stays_small_while_the_dancer_turns(shared_data):
     heading_delta = values[:, 0]
     total_turn = np.abs(np.sum(heading_delta))
     assert np.max(np.abs(heading_delta)) < 1.0
-    assert np.sum(np.abs(heading_delta)) > 2 * np.pi, "the take should contain at least one full turn"
+    assert np.sum(np.abs(heading_delta)) > 2 * np.pi, (
+        "the take should contain at least one full turn"
+    )
     assert np.isfinite(total_turn)
 
 
@@ -47,8 +50,16 @@ def test_tokenize_cli_json_and_text(dancelm_cli, shared_data):
     for key in ("frames", "tokens", "mean_abs_error_deg", "max_abs_error_deg", "per_joint"):
         assert key in report
     assert report["tokens"] == 5 + report["frames"] * 44
-    text = run_cli(dancelm_cli, "tokenize", take, "--text", "--bins", "128", "--joints",
-                   "pelvis,left_hip,right_hip,left_knee,right_knee")
+    text = run_cli(
+        dancelm_cli,
+        "tokenize",
+        take,
+        "--text",
+        "--bins",
+        "128",
+        "--joints",
+        "pelvis,left_hip,right_hip,left_knee,right_knee",
+    )
     assert text.returncode == 0, text.stderr
     words = text.stdout.split()
     assert words[:5] == ["<bos>", "<dancer:none>", "<genre:none>", "<music:none>", "<source:none>"]
@@ -67,17 +78,24 @@ def test_tokenize_cli_spec_option_reproduces_the_python_tokens(dancelm_cli, shar
     assert np.array_equal(tok.from_text(out.stdout.rstrip("\n")), tok.encode(clip))
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["missing.bvh"], "missing.bvh"),
-    (["{bad}", "--bins", "100000"], "bins must be"),
-    (["{bad}", "--joints", "pelvis,elbow"], "unknown SMPL joint 'elbow'"),
-    (["{bad}", "--frobnicate"], "unknown option --frobnicate"),
-    ([], "expected FILE.bvh"),
-])
-def test_tokenize_cli_errors_are_one_line_with_exit_code_2(dancelm_cli, fixtures_dir, tmp_path, args, needle):
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["missing.bvh"], "missing.bvh"),
+        (["{bad}", "--bins", "100000"], "bins must be"),
+        (["{bad}", "--joints", "pelvis,elbow"], "unknown SMPL joint 'elbow'"),
+        (["{bad}", "--frobnicate"], "unknown option --frobnicate"),
+        ([], "expected FILE.bvh"),
+    ],
+)
+def test_tokenize_cli_errors_are_one_line_with_exit_code_2(
+    dancelm_cli, fixtures_dir, tmp_path, args, needle
+):
     good = fixtures_dir / "crlf_tabs_scientific.bvh"  # any existing file: options are checked first
     args = [str(good) if a == "{bad}" else a for a in args]
-    out = run_cli(dancelm_cli, "tokenize", *[str(tmp_path / a) if a == "missing.bvh" else a for a in args])
+    out = run_cli(
+        dancelm_cli, "tokenize", *[str(tmp_path / a) if a == "missing.bvh" else a for a in args]
+    )
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], out.stderr
@@ -86,8 +104,11 @@ def test_tokenize_cli_errors_are_one_line_with_exit_code_2(dancelm_cli, fixtures
 def test_every_subcommand_has_help(dancelm_cli):
     overview = run_cli(dancelm_cli, "--help")
     assert overview.returncode == 0
-    names = [line.split()[0] for line in overview.stdout.split("commands:")[1].splitlines()
-             if line.startswith("  ") and line.strip()]
+    names = [
+        line.split()[0]
+        for line in overview.stdout.split("commands:")[1].splitlines()
+        if line.startswith("  ") and line.strip()
+    ]
     assert "tokenize" in names and "convert" in names
     for name in names:
         out = run_cli(dancelm_cli, name, "--help")

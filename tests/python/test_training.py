@@ -1,5 +1,6 @@
 """Training: a tiny run lowers validation bits/frame, the exported file scores the same in
 the native module as in PyTorch, resume continues the same run, evaluation runs."""
+
 import json
 import subprocess
 import sys
@@ -19,8 +20,21 @@ from dancelm_tools.prepare import prepare_corpus
 from dancelm_tools.scoring import sliding_token_bits
 from dancelm_tools.training import train, validate
 
-TINY = ["--config", "tiny", "--batch", "8", "--lr", "5e-3", "--dropout", "0.0",
-        "--warmup-fraction", "0.1", "--threads", "2", "--no-progress"]
+TINY = [
+    "--config",
+    "tiny",
+    "--batch",
+    "8",
+    "--lr",
+    "5e-3",
+    "--dropout",
+    "0.0",
+    "--warmup-fraction",
+    "0.1",
+    "--threads",
+    "2",
+    "--no-progress",
+]
 
 
 def score_both_ways(path, corpus_dir):
@@ -39,17 +53,34 @@ def corpus_dir(tmp_path_factory):
     root = tmp_path_factory.mktemp("train")
     aist = write_aist_folder(root / "aist", seconds=8.0)
     # 32 bins: a small vocabulary that a tiny model learns within a short test.
-    prepare_corpus(str(root / "corpus"), aist=[str(aist)], bins=32, progress=False,
-                   log=lambda s: None)
+    prepare_corpus(
+        str(root / "corpus"), aist=[str(aist)], bins=32, progress=False, log=lambda s: None
+    )
     return root / "corpus"
 
 
 @pytest.fixture(scope="module")
 def trained(corpus_dir, tmp_path_factory):
     run = tmp_path_factory.mktemp("run")
-    args = parse_args(["--corpus", str(corpus_dir), "--out", str(run), "--steps", "300",
-                       "--val-every", "100", "--ckpt-every", "100", "--max-minutes", "1.9",
-                       "--export", str(run / "tiny.safetensors"), *TINY])
+    args = parse_args(
+        [
+            "--corpus",
+            str(corpus_dir),
+            "--out",
+            str(run),
+            "--steps",
+            "300",
+            "--val-every",
+            "100",
+            "--ckpt-every",
+            "100",
+            "--max-minutes",
+            "1.9",
+            "--export",
+            str(run / "tiny.safetensors"),
+            *TINY,
+        ]
+    )
     result = train(args)
     return run, result
 
@@ -95,8 +126,19 @@ def test_native_score_matches_pytorch(trained, corpus_dir):
 
 
 def test_resume_continues_the_same_run(corpus_dir, tmp_path):
-    common = ["--corpus", str(corpus_dir), "--steps", "12", "--val-every", "6",
-              "--ckpt-every", "6", "--log-every", "2", *TINY]
+    common = [
+        "--corpus",
+        str(corpus_dir),
+        "--steps",
+        "12",
+        "--val-every",
+        "6",
+        "--ckpt-every",
+        "6",
+        "--log-every",
+        "2",
+        *TINY,
+    ]
     train(parse_args([*common, "--out", str(tmp_path / "straight")]))
     train(parse_args([*common, "--out", str(tmp_path / "split"), "--stop-after", "6"]))
     half = torch.load(tmp_path / "split" / "checkpoint.pt", weights_only=False)
@@ -113,26 +155,57 @@ def test_resume_continues_the_same_run(corpus_dir, tmp_path):
 
 
 def test_train_on_missing_corpus_is_a_clear_error(tmp_path, repo_root, build_dir):
-    r = subprocess.run([sys.executable, str(repo_root / "scripts" / "train.py"), "--corpus",
-                        str(tmp_path / "nothing"), "--out", str(tmp_path / "run"),
-                        "--steps", "1"], capture_output=True, text=True,
-                       env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"})
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(repo_root / "scripts" / "train.py"),
+            "--corpus",
+            str(tmp_path / "nothing"),
+            "--out",
+            str(tmp_path / "run"),
+            "--steps",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"},
+    )
     assert r.returncode == 2
     assert "index.json: cannot read the corpus index" in r.stderr
     assert "Traceback" not in r.stderr
 
 
-def test_evaluate_reports_baselines_and_generation(trained, corpus_dir, repo_root, build_dir,
-                                                   tmp_path):
+def test_evaluate_reports_baselines_and_generation(
+    trained, corpus_dir, repo_root, build_dir, tmp_path
+):
     run, _ = trained
     prefix = tmp_path / "ev"
-    r = subprocess.run([sys.executable, str(repo_root / "scripts" / "evaluate.py"),
-                        str(run / "tiny.safetensors"), str(corpus_dir), "--split", "val",
-                        "--json", "--out", str(prefix), "--gen-seconds", "4",
-                        "--gen-variations", "1", "--long-seconds", "3", "--window-seconds", "2",
-                        "--threads", "1"],
-                       capture_output=True, text=True,
-                       env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"})
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(repo_root / "scripts" / "evaluate.py"),
+            str(run / "tiny.safetensors"),
+            str(corpus_dir),
+            "--split",
+            "val",
+            "--json",
+            "--out",
+            str(prefix),
+            "--gen-seconds",
+            "4",
+            "--gen-variations",
+            "1",
+            "--long-seconds",
+            "3",
+            "--window-seconds",
+            "2",
+            "--threads",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"},
+    )
     assert r.returncode == 0, r.stderr
     result = json.loads(r.stdout)
     b = result["baselines"]
@@ -151,19 +224,41 @@ def test_evaluate_reports_baselines_and_generation(trained, corpus_dir, repo_roo
 
 def test_evaluate_refuses_a_model_of_another_tokenizer(corpus_dir, repo_root, build_dir, tmp_path):
     from dancelm_tools.random_model import make_model
+
     make_model("tiny", 0, str(tmp_path / "default.safetensors"))  # the default, unfitted spec
-    r = subprocess.run([sys.executable, str(repo_root / "scripts" / "evaluate.py"),
-                        str(tmp_path / "default.safetensors"), str(corpus_dir), "--no-generate"],
-                       capture_output=True, text=True,
-                       env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"})
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(repo_root / "scripts" / "evaluate.py"),
+            str(tmp_path / "default.safetensors"),
+            str(corpus_dir),
+            "--no-generate",
+        ],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"},
+    )
     assert r.returncode == 2
     assert "tokenizer spec differs from the corpus" in r.stderr
 
 
 # ----------------------------------------------------------------------------- frame model
 
-FRAME_TINY = ["--config", "frame-tiny", "--batch", "8", "--lr", "3e-3", "--dropout", "0.0",
-              "--warmup-fraction", "0.1", "--threads", "2", "--no-progress"]
+FRAME_TINY = [
+    "--config",
+    "frame-tiny",
+    "--batch",
+    "8",
+    "--lr",
+    "3e-3",
+    "--dropout",
+    "0.0",
+    "--warmup-fraction",
+    "0.1",
+    "--threads",
+    "2",
+    "--no-progress",
+]
 
 
 @pytest.fixture(scope="module")
@@ -171,15 +266,35 @@ def trained_frame(corpus_dir, tmp_path_factory):
     run = tmp_path_factory.mktemp("frame-run")
     labels = run / "labels.json"
     labels.write_text(json.dumps({"genre": {"PO": {"label": "Pop", "description": "AIST++ pop"}}}))
-    args = parse_args(["--corpus", str(corpus_dir), "--out", str(run), "--steps", "120",
-                       "--val-every", "60", "--ckpt-every", "60", "--max-minutes", "1.5",
-                       "--export", str(run / "frame.safetensors"), "--export-dtype", "float16",
-                       "--conditioning-labels", str(labels), *FRAME_TINY])
+    args = parse_args(
+        [
+            "--corpus",
+            str(corpus_dir),
+            "--out",
+            str(run),
+            "--steps",
+            "120",
+            "--val-every",
+            "60",
+            "--ckpt-every",
+            "60",
+            "--max-minutes",
+            "1.5",
+            "--export",
+            str(run / "frame.safetensors"),
+            "--export-dtype",
+            "float16",
+            "--conditioning-labels",
+            str(labels),
+            *FRAME_TINY,
+        ]
+    )
     return run, train(args)
 
 
 def test_frame_training_starts_at_the_linear_fit_and_improves_on_it(trained_frame, corpus_dir):
     from dancelm_tools.frame_model import FrameLM, fit_linear_paths, frame_config_for
+
     run, result = trained_frame
     corpus = Corpus(str(corpus_dir))
     tok = corpus.tokenizer
@@ -198,6 +313,7 @@ def test_frame_training_starts_at_the_linear_fit_and_improves_on_it(trained_fram
 
 def test_exported_frame_model_scores_the_same_natively(trained_frame, corpus_dir):
     from dancelm_tools.frame_training import frame_sliding_bits
+
     run, result = trained_frame
     path = str(run / "frame.safetensors")
     meta = read_metadata(path)
@@ -212,8 +328,19 @@ def test_exported_frame_model_scores_the_same_natively(trained_frame, corpus_dir
 
 
 def test_frame_resume_continues_the_same_run(corpus_dir, tmp_path):
-    common = ["--corpus", str(corpus_dir), "--steps", "8", "--val-every", "4",
-              "--ckpt-every", "4", "--log-every", "2", *FRAME_TINY]
+    common = [
+        "--corpus",
+        str(corpus_dir),
+        "--steps",
+        "8",
+        "--val-every",
+        "4",
+        "--ckpt-every",
+        "4",
+        "--log-every",
+        "2",
+        *FRAME_TINY,
+    ]
     train(parse_args([*common, "--out", str(tmp_path / "straight")]))
     train(parse_args([*common, "--out", str(tmp_path / "split"), "--stop-after", "4"]))
     train(parse_args([*common, "--out", str(tmp_path / "split"), "--resume"]))
@@ -227,11 +354,24 @@ def test_frame_resume_continues_the_same_run(corpus_dir, tmp_path):
 def test_a_bad_labels_file_fails_before_training(corpus_dir, tmp_path, repo_root, build_dir):
     labels = tmp_path / "labels.json"
     labels.write_text(json.dumps({"genre": {"tango": {"label": "Tango"}}}))
-    r = subprocess.run([sys.executable, str(repo_root / "scripts" / "train.py"), "--corpus",
-                        str(corpus_dir), "--out", str(tmp_path / "run"), "--steps", "5",
-                        "--conditioning-labels", str(labels), *FRAME_TINY],
-                       capture_output=True, text=True,
-                       env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"})
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(repo_root / "scripts" / "train.py"),
+            "--corpus",
+            str(corpus_dir),
+            "--out",
+            str(tmp_path / "run"),
+            "--steps",
+            "5",
+            "--conditioning-labels",
+            str(labels),
+            *FRAME_TINY,
+        ],
+        capture_output=True,
+        text=True,
+        env={"PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}"},
+    )
     assert r.returncode == 2
     assert f"{labels}: conditioning_labels.genre.tango: 'tango' is not a genre value" in r.stderr
     assert not (tmp_path / "run" / "checkpoint.pt").exists()
@@ -239,9 +379,12 @@ def test_a_bad_labels_file_fails_before_training(corpus_dir, tmp_path, repo_root
 
 def test_balanced_weights_share_windows_equally_among_genres():
     from dancelm_tools.training import balanced_weights
-    clips = [{"frames": 900, "conditions": {"genre": "salsa"}},
-             {"frames": 100, "conditions": {"genre": "salsa"}},
-             {"frames": 50, "conditions": {"genre": "walk"}}]
+
+    clips = [
+        {"frames": 900, "conditions": {"genre": "salsa"}},
+        {"frames": 100, "conditions": {"genre": "salsa"}},
+        {"frames": 50, "conditions": {"genre": "walk"}},
+    ]
     w = balanced_weights(clips, "genre")
     assert w.sum() == pytest.approx(1.0)
     assert w[0] + w[1] == pytest.approx(0.5) and w[2] == pytest.approx(0.5)
@@ -251,6 +394,7 @@ def test_balanced_weights_share_windows_equally_among_genres():
 def test_init_from_starts_at_the_trained_weights(trained_frame, corpus_dir, tmp_path):
     from dancelm_tools.frame_model import FrameLM, frame_config_for
     from dancelm_tools.training import init_weights
+
     run, _ = trained_frame
     tok = Corpus(str(corpus_dir)).tokenizer
     cfg = frame_config_for("frame-tiny", tok.vocab_size, tok.channels, tok.bins, tok.prefix_length)
@@ -262,7 +406,12 @@ def test_init_from_starts_at_the_trained_weights(trained_frame, corpus_dir, tmp_
             # The model file stores float16: equal to its rounding.
             want = saved[name].half().float() if source.suffix == ".safetensors" else saved[name]
             assert torch.equal(t, want), (source, name)
-    other = FrameLM(frame_config_for("frame-tiny", tok.vocab_size, tok.channels, tok.bins,
-                                     tok.prefix_length, n_embd=32))
-    with pytest.raises(ValueError, match="--init-from .*checkpoint.pt: not a model of this configuration"):
+    other = FrameLM(
+        frame_config_for(
+            "frame-tiny", tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, n_embd=32
+        )
+    )
+    with pytest.raises(
+        ValueError, match="--init-from .*checkpoint.pt: not a model of this configuration"
+    ):
         init_weights(other, str(run / "checkpoint.pt"))

@@ -1,5 +1,6 @@
 """Trimming of T-pose, jump and still ends (scripts/dancelm_tools/trimming.py): a self-made take
 is cut where the rule says, and real takes lose only their idle ends."""
+
 import numpy as np
 import pytest
 from motion_fixtures import dance_pose, idle_ended_take, standing_pose
@@ -20,14 +21,14 @@ def test_self_made_take_is_cut_where_the_rule_says():
     clip, parts = idle_ended_take(fps=FPS)
     positions = clip.joint_positions()
     tpose = tpose_frames(positions)
-    assert tpose[slice(*parts["tpose"])].all() and not tpose[parts["tpose"][1]:].any()
+    assert tpose[slice(*parts["tpose"])].all() and not tpose[parts["tpose"][1] :].any()
     # The snap from the T-pose into the standing pose is one jump frame on each side.
     jumps = np.flatnonzero(jump_frames(positions, FPS))
     assert list(jumps) == [parts["tpose"][1] - 1, parts["tpose"][1]]
 
     t = trim_range(clip)
     assert t.frames == clip.frames and not t.motionless
-    assert t.head_pose == parts["tpose"][1] + 1       # the T-pose and the jump out of it
+    assert t.head_pose == parts["tpose"][1] + 1  # the T-pose and the jump out of it
     keep = round(0.5 * FPS)
     dance_start, dance_stop = parts["dance"]
     # The still stretch ends when a joint has left its 10 cm box, a few frames into the
@@ -38,7 +39,7 @@ def test_self_made_take_is_cut_where_the_rule_says():
     assert t.tail_pose == 0 and t.tail_still == clip.frames - t.stop > 1.4 * FPS
     # Nothing of the dance is lost; what is left of the ends is standing still.
     assert t.start < dance_start and t.stop > dance_stop
-    kept = positions[t.start:t.stop]
+    kept = positions[t.start : t.stop]
     assert not tpose_frames(kept).any()
     assert still_stretch(kept) < dance_start - t.start + round(0.2 * FPS)
 
@@ -83,8 +84,8 @@ def test_a_still_take_is_motionless_and_a_trailing_tpose_goes():
     rotations = np.concatenate([clip.rotations, np.zeros((tail_tpose, 24, 3))])
     trans = np.concatenate([clip.trans, np.repeat(clip.trans[-1:], tail_tpose, 0)])
     t = trim_range(dn.Clip(FPS, trans, rotations))
-    assert t.tail_pose == tail_tpose + 1              # the T-pose and the jump into it
-    assert t.tail_still == 0                          # 0.2 s of standing: all kept
+    assert t.tail_pose == tail_tpose + 1  # the T-pose and the jump into it
+    assert t.tail_still == 0  # 0.2 s of standing: all kept
     assert t.stop == parts["still_tail"][1] - 1
 
 
@@ -93,7 +94,7 @@ def test_real_takes_lose_only_their_idle_ends(shared_data):
     mb = dn.read_bvh(str(shared_data / "cmu" / "05_20_cgspeed-mb.bvh"))
     t = trim_range(mb)
     assert tpose_frames(mb.joint_positions()[:1])[0]
-    assert 1 <= t.start <= 3 and t.stop == mb.frames      # 1/120 s each
+    assert 1 <= t.start <= 3 and t.stop == mb.frames  # 1/120 s each
 
     # 60_13 (salsa, held out for validation): a 4-frame blend into the first pose, a short
     # stand; the dance itself is untouched.
@@ -113,7 +114,7 @@ def test_real_takes_lose_only_their_idle_ends(shared_data):
     moved = np.flatnonzero(np.abs(height - standing) > 0.05)
     assert t.start <= moved[0] and t.stop > moved[-1]
     assert t.head_still / jump.fps > 1.0 and t.tail_still / jump.fps > 1.0
-    for cut in (positions[: t.start], positions[t.stop:]):
+    for cut in (positions[: t.start], positions[t.stop :]):
         span = cut.max(axis=0) - cut.min(axis=0)
         assert np.linalg.norm(span, axis=-1).max() < STILL_EXTENT
-    assert t.head_pose == t.tail_pose == 0          # no T-pose in this file
+    assert t.head_pose == t.tail_pose == 0  # no T-pose in this file

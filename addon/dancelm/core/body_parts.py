@@ -8,6 +8,7 @@ tokenizer's joints, and "root"), each under the name of the rig's own bone that 
 rig's root motion bone; it sits in the Root group with the pelvis (the hips' tilt), so that
 controlling the group gives back the hips bone exactly as keyed.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,18 +25,42 @@ class Group:
 
 
 GROUPS = (
-    Group("left_arm", "Left arm", "The left arm's joints (shoulder, elbow, ...)",
-          ("left_collar", "left_shoulder", "left_elbow", "left_wrist", "left_hand")),
-    Group("right_arm", "Right arm", "The right arm's joints (shoulder, elbow, ...)",
-          ("right_collar", "right_shoulder", "right_elbow", "right_wrist", "right_hand")),
-    Group("left_leg", "Left leg", "The left leg's joints (hip, knee, ankle, ...)",
-          ("left_hip", "left_knee", "left_ankle", "left_foot")),
-    Group("right_leg", "Right leg", "The right leg's joints (hip, knee, ankle, ...)",
-          ("right_hip", "right_knee", "right_ankle", "right_foot")),
-    Group("spine", "Spine and head", "The spine, neck and head",
-          ("spine1", "spine2", "spine3", "neck", "head")),
-    Group("root", "Root", "The whole body's path (translation and turning) and the hips' tilt",
-          (ROOT, "pelvis")),
+    Group(
+        "left_arm",
+        "Left arm",
+        "The left arm's joints (shoulder, elbow, ...)",
+        ("left_collar", "left_shoulder", "left_elbow", "left_wrist", "left_hand"),
+    ),
+    Group(
+        "right_arm",
+        "Right arm",
+        "The right arm's joints (shoulder, elbow, ...)",
+        ("right_collar", "right_shoulder", "right_elbow", "right_wrist", "right_hand"),
+    ),
+    Group(
+        "left_leg",
+        "Left leg",
+        "The left leg's joints (hip, knee, ankle, ...)",
+        ("left_hip", "left_knee", "left_ankle", "left_foot"),
+    ),
+    Group(
+        "right_leg",
+        "Right leg",
+        "The right leg's joints (hip, knee, ankle, ...)",
+        ("right_hip", "right_knee", "right_ankle", "right_foot"),
+    ),
+    Group(
+        "spine",
+        "Spine and head",
+        "The spine, neck and head",
+        ("spine1", "spine2", "spine3", "neck", "head"),
+    ),
+    Group(
+        "root",
+        "Root",
+        "The whole body's path (translation and turning) and the hips' tilt",
+        (ROOT, "pelvis"),
+    ),
 )
 BY_ID = {g.id: g for g in GROUPS}
 
@@ -65,8 +90,14 @@ def display_name(joint: str, mapping) -> str:
     return bone or joint
 
 
-def keyed_joints(joints, mapping, last_rotation_key: dict, last_location_key: dict, after_frame: float,
-                 root_bones=()) -> list:
+def keyed_joints(
+    joints,
+    mapping,
+    last_rotation_key: dict,
+    last_location_key: dict,
+    after_frame: float,
+    root_bones=(),
+) -> list:
     """The joints that carry keys over the generated range: a rotation key on their bone
     or its chain after `after_frame` (the prompt's last frame); for root, a location key
     on one of `root_bones` (the root motion bone, the rig's top bone). last_*_key: bone ->

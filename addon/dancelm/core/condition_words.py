@@ -6,6 +6,7 @@ section 5): {"genre": {"salsa": {"label": "Salsa (CMU subjects 60/61)", "descrip
 "..."}}}. A value without an entry, or every value of a file without them, shows its raw
 name; `none` shows as "Any" unless the file names it.
 """
+
 from __future__ import annotations
 
 ANY = "Any"

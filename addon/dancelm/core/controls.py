@@ -16,6 +16,7 @@ The same rule picks the bones whose keys the add-on copies channel by channel
 (bones_kept_as_keyed), so the keys of those bones are the animator's own values to float
 precision, in their own rotation mode.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -148,9 +149,15 @@ def clamped_fractions(values: np.ndarray, channels, controlled) -> dict:
             continue
         excess = np.maximum(lo - v, v - hi).max(axis=0)
         worst = int(np.argmax(excess))
-        out[joint] = {"fraction": float(frames.mean()), "frames": int(frames.sum()),
-                      "channel": names[ks[worst]], "min": float(v[:, worst].min()),
-                      "max": float(v[:, worst].max()), "lo": float(lo[worst]), "hi": float(hi[worst])}
+        out[joint] = {
+            "fraction": float(frames.mean()),
+            "frames": int(frames.sum()),
+            "channel": names[ks[worst]],
+            "min": float(v[:, worst].min()),
+            "max": float(v[:, worst].max()),
+            "lo": float(lo[worst]),
+            "hi": float(hi[worst]),
+        }
     return out
 
 
@@ -158,7 +165,9 @@ def clamp_warning(joint: str, found: dict, model_name: str) -> str:
     """The warning for one joint of clamped_fractions."""
     percent = 100.0 * found["fraction"]
     share = f"{percent:.0f}%" if percent >= 1 else f"{percent:.1f}%"
-    return (f"controlled joint '{joint}': its keys leave the range of model {model_name} on {share} of "
-            f"the generated frames ({found['frames']}); the model sees them clamped there "
-            f"({found['channel']} spans {found['min']:.2f}..{found['max']:.2f}, the model "
-            f"{found['lo']:.2f}..{found['hi']:.2f}), the keys stay as keyed")
+    return (
+        f"controlled joint '{joint}': its keys leave the range of model {model_name} on {share} of "
+        f"the generated frames ({found['frames']}); the model sees them clamped there "
+        f"({found['channel']} spans {found['min']:.2f}..{found['max']:.2f}, the model "
+        f"{found['lo']:.2f}..{found['hi']:.2f}), the keys stay as keyed"
+    )

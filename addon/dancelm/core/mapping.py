@@ -13,6 +13,7 @@ skeleton too, but only its FK controls can be keyed), and reports what it could 
 which other presets came close, so a partial or ambiguous match is shown rather than
 guessed silently.
 """
+
 from __future__ import annotations
 
 import json
@@ -55,26 +56,26 @@ def normalise(name: str, prefixes: tuple = ()) -> str:
     n = name.split(":")[-1].lower()
     for p in prefixes:
         if n.startswith(p.lower()):
-            n = n[len(p):]
+            n = n[len(p) :]
             break
     return re.sub(r"[\s_.\-]", "", n)
 
 
 @dataclass
 class Mapping:
-    preset: str                      # preset name ("" when nothing matched)
-    bones: dict                      # SMPL joint -> bone name, mapped joints only
-    missing: list = field(default_factory=list)       # SMPL joints with no bone
+    preset: str  # preset name ("" when nothing matched)
+    bones: dict  # SMPL joint -> bone name, mapped joints only
+    missing: list = field(default_factory=list)  # SMPL joints with no bone
     alternatives: list = field(default_factory=list)  # (preset, joints mapped), others that matched
-    chains: dict = field(default_factory=dict)       # SMPL joint -> [bone, ...] after its bone
+    chains: dict = field(default_factory=dict)  # SMPL joint -> [bone, ...] after its bone
     chain_modes: dict = field(default_factory=dict)  # SMPL joint -> "twist" | "bend"
-    positions: dict = field(default_factory=dict)    # SMPL joint -> bone marking its place
-    settings: dict = field(default_factory=dict)     # bone -> {custom property: value}
-    follows: dict = field(default_factory=dict)      # bone -> bone whose transform it copies
-    root_motion: str = ""                            # bone keyed with the root translation
+    positions: dict = field(default_factory=dict)  # SMPL joint -> bone marking its place
+    settings: dict = field(default_factory=dict)  # bone -> {custom property: value}
+    follows: dict = field(default_factory=dict)  # bone -> bone whose transform it copies
+    root_motion: str = ""  # bone keyed with the root translation
     in_place: bool = False
     scale_root: bool = True
-    source: str = "auto"                             # "auto", "preset", "stored", "file"
+    source: str = "auto"  # "auto", "preset", "stored", "file"
     notes: list = field(default_factory=list)
 
     @property
@@ -103,7 +104,7 @@ class Mapping:
         return text
 
     def short_summary(self) -> str:
-        """"Mixamo, 23/24 joints (kept)": the main panel's one line."""
+        """ "Mixamo, 23/24 joints (kept)": the main panel's one line."""
         if not self.preset:
             return "no known rig"
         kept = " (kept)" if self.source == "stored" else ""
@@ -112,8 +113,10 @@ class Mapping:
     def missing_note(self) -> str:
         if not self.missing:
             return ""
-        return (f"not on this rig: {', '.join(self.missing)} (left at rest when reading keys, not "
-                "written when writing)")
+        return (
+            f"not on this rig: {', '.join(self.missing)} (left at rest when reading keys, not "
+            "written when writing)"
+        )
 
 
 def _lookup(bone_names, prefixes) -> dict:
@@ -155,10 +158,14 @@ def resolve(bone_names, preset: Preset) -> Mapping:
         if joint in m.bones and b is not None:
             m.positions[joint] = b
     present = set(bone_names)
-    m.settings = {b: dict(v) for b, v in (getattr(preset, "settings", None) or {}).items()
-                  if b in present}
-    m.follows = {b: f for b, f in (getattr(preset, "follows", None) or {}).items()
-                 if b in present and f in present}
+    m.settings = {
+        b: dict(v) for b, v in (getattr(preset, "settings", None) or {}).items() if b in present
+    }
+    m.follows = {
+        b: f
+        for b, f in (getattr(preset, "follows", None) or {}).items()
+        if b in present and f in present
+    }
     root_motion = getattr(preset, "root_motion", "") or ""
     m.root_motion = root_motion if root_motion in present else ""
     note = getattr(preset, "note", "")
@@ -173,22 +180,33 @@ def detect(bone_names) -> Mapping:
     results = [resolve(bone_names, p) for p in PRESETS.values()]
     results = [m for m in results if m.count > 0]
     if not results:
-        return Mapping("", {}, list(SMPL_JOINTS), source="auto",
-                       notes=["no preset matches these bone names; map the joints by hand"])
+        return Mapping(
+            "",
+            {},
+            list(SMPL_JOINTS),
+            source="auto",
+            notes=["no preset matches these bone names; map the joints by hand"],
+        )
     top = max(m.count for m in results)
     contenders = [m for m in results if m.count >= top - PRIORITY_MARGIN]
     best = max(contenders, key=lambda m: (getattr(PRESETS[m.preset], "priority", 0), m.count))
     best.source = "auto"
-    best.alternatives = [(m.preset, m.count) for m in sorted(results, key=lambda m: -m.count)
-                         if m is not best and m.count >= max(1, best.count // 2)]
+    best.alternatives = [
+        (m.preset, m.count)
+        for m in sorted(results, key=lambda m: -m.count)
+        if m is not best and m.count >= max(1, best.count // 2)
+    ]
     if best.count < top:
         more = ", ".join(f"{p} {n}" for p, n in best.alternatives if n > best.count)
-        best.notes.append(f"picked {best.preset} ({best.count} joints) over presets mapping more: "
-                          f"{more}")
+        best.notes.append(
+            f"picked {best.preset} ({best.count} joints) over presets mapping more: {more}"
+        )
     if best.alternatives:
-        best.notes.append("other presets also match: " +
-                          ", ".join(f"{p} ({n} joints)" for p, n in best.alternatives) +
-                          "; pick one by name if the guess is wrong")
+        best.notes.append(
+            "other presets also match: "
+            + ", ".join(f"{p} ({n} joints)" for p, n in best.alternatives)
+            + "; pick one by name if the guess is wrong"
+        )
     if best.missing:
         best.notes.append(best.missing_note())
     return best
@@ -200,8 +218,9 @@ def mapping_for(bone_names, preset_name: str = "") -> Mapping:
     if not preset_name or preset_name == "AUTO":
         return detect(bone_names)
     if preset_name not in PRESETS:
-        raise ValueError(f"unknown rig preset '{preset_name}' "
-                         f"(known: {', '.join(sorted(PRESETS))})")
+        raise ValueError(
+            f"unknown rig preset '{preset_name}' (known: {', '.join(sorted(PRESETS))})"
+        )
     m = resolve(bone_names, PRESETS[preset_name])
     if m.missing:
         m.notes.append(m.missing_note())
@@ -221,25 +240,40 @@ def to_dict(m: Mapping) -> dict:
         if m.positions.get(j):
             entry["position"] = m.positions[j]
         joints[j] = entry
-    return {"format": FORMAT, "version": VERSION, "preset": m.preset, "in_place": bool(m.in_place),
-            "scale_root": bool(m.scale_root), "joints": joints, "settings": m.settings,
-            "follows": m.follows, "root_motion": m.root_motion}
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "preset": m.preset,
+        "in_place": bool(m.in_place),
+        "scale_root": bool(m.scale_root),
+        "joints": joints,
+        "settings": m.settings,
+        "follows": m.follows,
+        "root_motion": m.root_motion,
+    }
 
 
 def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig map") -> Mapping:
     """A mapping from its JSON form; with `bone_names`, every bone must exist on the rig.
     Raises ValueError naming the field that is wrong."""
     if not isinstance(d, dict) or d.get("format") != FORMAT:
-        raise ValueError(f"{what}: not a DanceLM rig map (expected \"format\": \"{FORMAT}\")")
+        raise ValueError(f'{what}: not a DanceLM rig map (expected "format": "{FORMAT}")')
     if d.get("version") != VERSION:
-        raise ValueError(f"{what}: version {d.get('version')!r} is not supported "
-                         f"(expected {VERSION})")
+        raise ValueError(
+            f"{what}: version {d.get('version')!r} is not supported (expected {VERSION})"
+        )
     joints = d.get("joints")
     if not isinstance(joints, dict):
-        raise ValueError(f"{what}: \"joints\" must be an object mapping SMPL joint names to bones")
+        raise ValueError(f'{what}: "joints" must be an object mapping SMPL joint names to bones')
     names = set(bone_names) if bone_names is not None else None
-    m = Mapping(str(d.get("preset", "")), {}, [], source=source,
-                in_place=bool(d.get("in_place", False)), scale_root=bool(d.get("scale_root", True)))
+    m = Mapping(
+        str(d.get("preset", "")),
+        {},
+        [],
+        source=source,
+        in_place=bool(d.get("in_place", False)),
+        scale_root=bool(d.get("scale_root", True)),
+    )
 
     def bone(value, field_name):
         if not isinstance(value, str) or not value:
@@ -250,8 +284,9 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
 
     for joint, entry in joints.items():
         if joint not in SMPL_JOINTS:
-            raise ValueError(f"{what}: '{joint}' is not an SMPL joint "
-                             f"(expected one of {', '.join(SMPL_JOINTS)})")
+            raise ValueError(
+                f"{what}: '{joint}' is not an SMPL joint (expected one of {', '.join(SMPL_JOINTS)})"
+            )
         if isinstance(entry, str):
             entry = {"bone": entry}
         if not isinstance(entry, dict):
@@ -266,18 +301,19 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
             m.chains[joint] = [bone(b, f"joints.{joint}.chain[{i}]") for i, b in enumerate(chain)]
             mode = entry.get("chain_mode", "twist")
             if mode not in CHAIN_MODES:
-                raise ValueError(f"{what}: joints.{joint}.chain_mode is '{mode}', "
-                                 f"expected one of {CHAIN_MODES}")
+                raise ValueError(
+                    f"{what}: joints.{joint}.chain_mode is '{mode}', expected one of {CHAIN_MODES}"
+                )
             m.chain_modes[joint] = mode
         if entry.get("position"):
             m.positions[joint] = bone(entry["position"], f"joints.{joint}.position")
     settings = d.get("settings", {})
     if not isinstance(settings, dict) or not all(isinstance(v, dict) for v in settings.values()):
-        raise ValueError(f"{what}: \"settings\" must map bone names to {{property: value}} objects")
+        raise ValueError(f'{what}: "settings" must map bone names to {{property: value}} objects')
     m.settings = {b: dict(v) for b, v in settings.items() if names is None or b in names}
     follows = d.get("follows", {})
     if not isinstance(follows, dict):
-        raise ValueError(f"{what}: \"follows\" must map bone names to the bone each one copies")
+        raise ValueError(f'{what}: "follows" must map bone names to the bone each one copies')
     m.follows = {bone(b, f"follows key '{b}'"): bone(f, f"follows.{b}") for b, f in follows.items()}
     if d.get("root_motion"):  # optional: files written before it existed key the top bone
         m.root_motion = bone(d["root_motion"], "root_motion")

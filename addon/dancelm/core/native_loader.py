@@ -7,6 +7,7 @@ Where it may be, in the order tried:
    Blender ignores PYTHONPATH unless started with --python-use-system-env).
 Installed as an extension (package ``bl_ext.*``), the wheel Blender installed comes first.
 """
+
 from __future__ import annotations
 
 import glob
@@ -47,8 +48,10 @@ def native():
             return _module
         except ImportError:
             pass
-    bundled = sorted(glob.glob(os.path.join(_HERE, "native", "dancelm_native*.so")) +
-                     glob.glob(os.path.join(_HERE, "native", "dancelm_native*.pyd")))
+    bundled = sorted(
+        glob.glob(os.path.join(_HERE, "native", "dancelm_native*.so"))
+        + glob.glob(os.path.join(_HERE, "native", "dancelm_native*.pyd"))
+    )
     if bundled:
         _module = _load_from_file(bundled[0])
         return _module
@@ -65,4 +68,5 @@ def native():
     raise NativeModuleMissing(
         "dancelm: the native module dancelm_native was not found (looked in "
         f"{os.path.join(_HERE, 'native')}, the installed packages and DANCELM_BUILD_DIR="
-        f"'{build}'); install the add-on zip made by scripts/package_addon.py")
+        f"'{build}'); install the add-on zip made by scripts/package_addon.py"
+    )

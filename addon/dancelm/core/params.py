@@ -9,6 +9,7 @@ docs/MODEL_CARD.md were measured with. The limits are the ones the native module
 (a value beyond them is its error, reported as it is); top-p's lower end is open (0 < p), so
 0 is left to the native check.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -16,31 +17,64 @@ from dataclasses import dataclass, field
 
 @dataclass(frozen=True)
 class Param:
-    name: str           # the property name (panel, operator) and the Settings field
-    type: type          # int or float
+    name: str  # the property name (panel, operator) and the Settings field
+    type: type  # int or float
     default: float
     label: str
     description: str
-    min: float | None = None       # the lowest value the native module accepts (None: no limit)
-    max: float | None = None       # the highest (None: no limit)
+    min: float | None = None  # the lowest value the native module accepts (None: no limit)
+    max: float | None = None  # the highest (None: no limit)
     soft_max: float | None = None  # where the UI's slider ends (None: max)
 
 
 PARAMS = (
-    Param("frames", int, 120, "Frames to generate", "Scene frames to generate after the prompt",
-          min=1, soft_max=3000),
-    Param("temperature", float, 1.0, "Temperature",
-          "Sharpens (below 1) or flattens (above 1) the model's choices; 0: always the most likely",
-          min=0.0, soft_max=2.0),
-    Param("top_k", int, 0, "Top-k", "Sample from the k most likely tokens only; 0: off",
-          min=0, soft_max=256),
-    Param("top_p", float, 1.0, "Top-p",
-          "Sample from the most likely tokens that together reach this probability; 1: off",
-          min=0.0, max=1.0),
-    Param("seed", int, 0, "Seed", "Random seed; each variation has its own stream from it",
-          min=0),
-    Param("variations", int, 1, "Variations", "How many continuations to generate side by side",
-          min=1, max=64, soft_max=16),
+    Param(
+        "frames",
+        int,
+        120,
+        "Frames to generate",
+        "Scene frames to generate after the prompt",
+        min=1,
+        soft_max=3000,
+    ),
+    Param(
+        "temperature",
+        float,
+        1.0,
+        "Temperature",
+        "Sharpens (below 1) or flattens (above 1) the model's choices; 0: always the most likely",
+        min=0.0,
+        soft_max=2.0,
+    ),
+    Param(
+        "top_k",
+        int,
+        0,
+        "Top-k",
+        "Sample from the k most likely tokens only; 0: off",
+        min=0,
+        soft_max=256,
+    ),
+    Param(
+        "top_p",
+        float,
+        1.0,
+        "Top-p",
+        "Sample from the most likely tokens that together reach this probability; 1: off",
+        min=0.0,
+        max=1.0,
+    ),
+    Param("seed", int, 0, "Seed", "Random seed; each variation has its own stream from it", min=0),
+    Param(
+        "variations",
+        int,
+        1,
+        "Variations",
+        "How many continuations to generate side by side",
+        min=1,
+        max=64,
+        soft_max=16,
+    ),
 )
 BY_NAME = {p.name: p for p in PARAMS}
 
@@ -52,9 +86,10 @@ def default(name: str):
 @dataclass
 class Settings:
     """One run's settings (job.GenerationJob); the shared parameters default as in PARAMS."""
+
     armature: str = ""
     frames: int = default("frames")
-    prompt_start: int | None = None   # None: the scene's frame range
+    prompt_start: int | None = None  # None: the scene's frame range
     prompt_end: int | None = None
     controlled: list = field(default_factory=list)
     conditions: dict = field(default_factory=dict)  # group -> value ("" or missing: none)

@@ -5,6 +5,7 @@ for its "compatible Euler" continuity, is rig_io.matrix_to_euler).
 Blender's Euler order "XYZ" applies X first: R = Rz @ Ry @ Rx; in general the last letter's
 rotation is leftmost. Quaternions are (w, x, y, z); axis-angle is (angle, x, y, z).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -76,7 +77,12 @@ def matrix_to_quat(m: np.ndarray) -> np.ndarray:
     for n, (r, c) in enumerate(zip(flat, case)):
         if c == 3:
             s = np.sqrt(max(tr[n] + 1.0, 0.0)) * 2
-            q[n] = (0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s)
+            q[n] = (
+                0.25 * s,
+                (r[2, 1] - r[1, 2]) / s,
+                (r[0, 2] - r[2, 0]) / s,
+                (r[1, 0] - r[0, 1]) / s,
+            )
         else:
             i = c
             j, k = (i + 1) % 3, (i + 2) % 3
@@ -111,6 +117,9 @@ def quat_to_axis_angle(q: np.ndarray) -> np.ndarray:
     w = np.clip(q[..., 0], -1.0, 1.0)
     angle = 2.0 * np.arccos(w)
     s = np.sqrt(np.maximum(1.0 - w * w, 0.0))
-    axis = np.where(s[..., None] > 1e-9, q[..., 1:] / np.where(s > 1e-9, s, 1.0)[..., None],
-                    np.array([0.0, 1.0, 0.0]))
+    axis = np.where(
+        s[..., None] > 1e-9,
+        q[..., 1:] / np.where(s > 1e-9, s, 1.0)[..., None],
+        np.array([0.0, 1.0, 0.0]),
+    )
     return np.concatenate([angle[..., None], axis], axis=-1)

@@ -1,5 +1,6 @@
 """Wrapping a message into lines no wider than a width, by any measure of text (text_fit
 measures with Blender's UI font; no bpy here, so it is testable anywhere)."""
+
 from __future__ import annotations
 
 

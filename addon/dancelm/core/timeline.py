@@ -8,6 +8,7 @@ lies g + 1 steps after it. The controlled joints are read on the same grid, exte
 the generated range. Results are resampled back onto whole scene frames
 prompt_end + 1 .. prompt_end + frames.
 """
+
 from __future__ import annotations
 
 import math
@@ -18,7 +19,7 @@ from dataclasses import dataclass
 class Timeline:
     prompt_start: int
     prompt_end: int
-    frames: int            # scene frames to generate
+    frames: int  # scene frames to generate
     scene_fps: float
     model_fps: float
 
@@ -44,18 +45,25 @@ class Timeline:
 
     def control_times(self) -> list:
         """Scene times of the prompt samples followed by the generated model frames."""
-        return self.prompt_times() + [self.prompt_end + (g + 1) * self.step for g in range(self.model_frames)]
+        return self.prompt_times() + [
+            self.prompt_end + (g + 1) * self.step for g in range(self.model_frames)
+        ]
 
     def output_frames(self) -> list:
         return list(range(self.prompt_end + 1, self.prompt_end + self.frames + 1))
 
 
-def make_timeline(prompt_start: int, prompt_end: int, frames: int, scene_fps: float,
-                  model_fps: float) -> Timeline:
+def make_timeline(
+    prompt_start: int, prompt_end: int, frames: int, scene_fps: float, model_fps: float
+) -> Timeline:
     if frames < 1:
         raise ValueError(f"frames to generate must be at least 1 (got {frames})")
     if prompt_end < prompt_start:
-        raise ValueError(f"the prompt range {prompt_start}..{prompt_end} is empty (its end is before its start)")
+        raise ValueError(
+            f"the prompt range {prompt_start}..{prompt_end} is empty (its end is before its start)"
+        )
     if not (scene_fps > 0 and math.isfinite(scene_fps)):
         raise ValueError(f"the scene frame rate {scene_fps} is not positive")
-    return Timeline(int(prompt_start), int(prompt_end), int(frames), float(scene_fps), float(model_fps))
+    return Timeline(
+        int(prompt_start), int(prompt_end), int(frames), float(scene_fps), float(model_fps)
+    )

@@ -4,6 +4,7 @@ One naming for the add-on (bvh_out), scripts/generate.py and shot lists (bvh), a
 `dancelm generate --variations V` (whose --underscore-names writes its older OUT_1.bvh ...
 OUT_V.bvh instead). Saved scenes and shot lists name these files, so the naming stays.
 """
+
 from __future__ import annotations
 
 import os

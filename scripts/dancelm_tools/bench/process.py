@@ -1,5 +1,6 @@
 """What the sampler benchmarks share: a case measured in a fresh process of its own (so that
 its peak memory is its own), that process's memory, and medians of timed runs."""
+
 from __future__ import annotations
 
 import json
@@ -45,8 +46,12 @@ def run_worker(command: str, flags: list[str]) -> dict:
     import dancelm_native as dn
 
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([SCRIPTS, os.path.dirname(dn.__file__)]))
-    out = subprocess.run([sys.executable, os.path.join(SCRIPTS, command), *flags],
-                         capture_output=True, text=True, env=env)
+    out = subprocess.run(
+        [sys.executable, os.path.join(SCRIPTS, command), *flags],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     if out.returncode != 0:
         raise RuntimeError(f"{command} {' '.join(flags)} failed:\n{out.stderr}")
     return json.loads(out.stdout.strip().splitlines()[-1])

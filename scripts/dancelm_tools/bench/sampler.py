@@ -2,6 +2,7 @@
 and threads: the logic behind scripts/bench_sampler.py, whose help says what it measures.
 worker() measures one case (in its own process); run() drives them and prints the figures.
 """
+
 from __future__ import annotations
 
 import json
@@ -16,6 +17,7 @@ from dancelm_tools.bench.process import peak_rss_bytes, rss_bytes, run_worker, t
 def copy_bandwidth(megabytes: int = 512, repeats: int = 5) -> float:
     """Bytes moved per second (read + write) by the best of several large numpy copies."""
     import numpy as np
+
     a = np.ones(megabytes * 1024 * 1024 // 4, dtype=np.float32)
     b = np.empty_like(a)
     best = float("inf")
@@ -29,13 +31,16 @@ def copy_bandwidth(megabytes: int = 512, repeats: int = 5) -> float:
 def worker(args) -> dict:
     """One implementation at one batch size: sampling then prefill. Runs in its own process."""
     import numpy as np
+
     threads = args.threads
     if args.impl == "pytorch":
         import torch
+
         torch.set_num_threads(threads)
         import dancelm_native as dn
         from dancelm_tools.model import sample_frames
         from dancelm_tools.model_file import read_model_file
+
         base = rss_bytes()
         model, meta = read_model_file(args.model)
         tok = dn.Tokenizer(meta["tokenizer"])
@@ -43,14 +48,23 @@ def worker(args) -> dict:
         prefix = list(tok.prefix({}))
 
         def sample():
-            sample_frames(model, prefix, args.frames, tok.channels, tok.bins, tok.sep_id,
-                          batch=args.batch, generator=torch.Generator().manual_seed(0))
+            sample_frames(
+                model,
+                prefix,
+                args.frames,
+                tok.channels,
+                tok.bins,
+                tok.sep_id,
+                batch=args.batch,
+                generator=torch.Generator().manual_seed(0),
+            )
 
         def prefill(ids):
             with torch.no_grad():
                 model.forward_cached(torch.from_numpy(ids).long(), model.new_cache(args.batch))
     else:
         import dancelm_native as dn
+
         base = rss_bytes()
         model = dn.Model.load(args.model, weights="bf16" if args.impl == "native-bf16" else "fp32")
         tok = model.tokenizer
@@ -58,6 +72,7 @@ def worker(args) -> dict:
         class Cfg:
             block_size = model.block_size
             vocab_size = model.vocab_size
+
         cfg = Cfg
 
         def sample():
@@ -113,8 +128,11 @@ def run(args) -> int:
         bf16_step_bytes = dn.Model.load(path, weights="bf16").step_weight_bytes
         bandwidth = copy_bandwidth()
         bound_steps = bandwidth / step_bytes
-        bounds = {"native": bound_steps, "pytorch": bound_steps,
-                  "native-bf16": bandwidth / bf16_step_bytes}
+        bounds = {
+            "native": bound_steps,
+            "pytorch": bound_steps,
+            "native-bf16": bandwidth / bf16_step_bytes,
+        }
         del native
         impls = ("native", "pytorch") + (("native-bf16",) if args.bf16 else ())
         results = {}
@@ -122,19 +140,37 @@ def run(args) -> int:
             kv_bytes = 2 * 4 * cfg.n_layer * batch * cfg.block_size * cfg.n_embd
             for impl in impls:
                 try:
-                    r = run_worker("bench_sampler.py", [
-                        "--worker", impl, "--model", path, "--batch", str(batch),
-                        "--threads", str(args.threads), "--frames", str(args.frames),
-                        "--prefill-tokens", str(args.prefill_tokens),
-                        "--repeats", str(args.repeats)])
+                    r = run_worker(
+                        "bench_sampler.py",
+                        [
+                            "--worker",
+                            impl,
+                            "--model",
+                            path,
+                            "--batch",
+                            str(batch),
+                            "--threads",
+                            str(args.threads),
+                            "--frames",
+                            str(args.frames),
+                            "--prefill-tokens",
+                            str(args.prefill_tokens),
+                            "--repeats",
+                            str(args.repeats),
+                        ],
+                    )
                 except RuntimeError as e:
                     print(e, file=sys.stderr)
                     return 1
                 results[(impl, batch)] = r
                 for phase in ("sample", "prefill"):
                     line = {
-                        "config": args.config, "parameters": params, "impl": impl,
-                        "batch": batch, "phase": phase, "threads": args.threads,
+                        "config": args.config,
+                        "parameters": params,
+                        "impl": impl,
+                        "batch": batch,
+                        "phase": phase,
+                        "threads": args.threads,
                         "tokens_per_s": round(r[f"{phase}_tokens_per_s"], 1),
                         "cpu_tokens_per_s": round(r[f"cpu_{phase}_tokens_per_s"], 1),
                         "frames_per_s": round(r[f"{phase}_frames_per_s"], 2),
@@ -146,28 +182,47 @@ def run(args) -> int:
                     if phase == "sample":
                         line["decode_steps_per_s"] = round(r["sample_steps_per_s"], 1)
                         line["bandwidth_bound_steps_per_s"] = round(bounds[impl], 1)
-                        line["fraction_of_bandwidth_bound"] = round(r["sample_steps_per_s"] / bounds[impl], 3)
+                        line["fraction_of_bandwidth_bound"] = round(
+                            r["sample_steps_per_s"] / bounds[impl], 3
+                        )
                         line["cpu_fraction_of_bandwidth_bound"] = round(
-                            r["cpu_sample_steps_per_s"] / bounds[impl], 3)
+                            r["cpu_sample_steps_per_s"] / bounds[impl], 3
+                        )
                     else:
                         line["prefill_tokens"] = r["prefill_tokens"]
                     print(json.dumps(line), flush=True)
         n1, t1 = results[("native", 1)], results[("pytorch", 1)]
         memory_limit = 4 * params + 2 * 4 * cfg.n_layer * cfg.block_size * cfg.n_embd + 64e6
         summary = {
-            "config": args.config, "summary": True, "threads": args.threads,
+            "config": args.config,
+            "summary": True,
+            "threads": args.threads,
             "copy_bandwidth_gb_s": round(bandwidth / 1e9, 2),
-            "native_vs_pytorch_sampling_batch1": round(n1["sample_tokens_per_s"] / t1["sample_tokens_per_s"], 2),
-            "native_vs_pytorch_sampling_batch4": round(results[("native", 4)]["sample_tokens_per_s"] /
-                                                       results[("pytorch", 4)]["sample_tokens_per_s"], 2),
-            "native_vs_pytorch_prefill_batch1": round(n1["prefill_tokens_per_s"] / t1["prefill_tokens_per_s"], 2),
-            "native_vs_pytorch_prefill_batch4": round(results[("native", 4)]["prefill_tokens_per_s"] /
-                                                      results[("pytorch", 4)]["prefill_tokens_per_s"], 2),
-            "native_fraction_of_bandwidth_bound_batch1": round(n1["sample_steps_per_s"] / bound_steps, 3),
+            "native_vs_pytorch_sampling_batch1": round(
+                n1["sample_tokens_per_s"] / t1["sample_tokens_per_s"], 2
+            ),
+            "native_vs_pytorch_sampling_batch4": round(
+                results[("native", 4)]["sample_tokens_per_s"]
+                / results[("pytorch", 4)]["sample_tokens_per_s"],
+                2,
+            ),
+            "native_vs_pytorch_prefill_batch1": round(
+                n1["prefill_tokens_per_s"] / t1["prefill_tokens_per_s"], 2
+            ),
+            "native_vs_pytorch_prefill_batch4": round(
+                results[("native", 4)]["prefill_tokens_per_s"]
+                / results[("pytorch", 4)]["prefill_tokens_per_s"],
+                2,
+            ),
+            "native_fraction_of_bandwidth_bound_batch1": round(
+                n1["sample_steps_per_s"] / bound_steps, 3
+            ),
             "native_vs_pytorch_sampling_batch1_cpu": round(
-                n1["cpu_sample_tokens_per_s"] / t1["cpu_sample_tokens_per_s"], 2),
+                n1["cpu_sample_tokens_per_s"] / t1["cpu_sample_tokens_per_s"], 2
+            ),
             "native_fraction_of_bandwidth_bound_batch1_cpu": round(
-                n1["cpu_sample_steps_per_s"] / bound_steps, 3),
+                n1["cpu_sample_steps_per_s"] / bound_steps, 3
+            ),
             "native_peak_over_start_mb_batch1": round(n1["peak_over_start_mb"], 1),
             "memory_target_mb_batch1": round(memory_limit / 1e6, 1),
             "targets_met": {
@@ -179,8 +234,10 @@ def run(args) -> int:
         if args.bf16:
             b1 = results[("native-bf16", 1)]
             summary["native_bf16_vs_pytorch_sampling_batch1"] = round(
-                b1["sample_tokens_per_s"] / t1["sample_tokens_per_s"], 2)
+                b1["sample_tokens_per_s"] / t1["sample_tokens_per_s"], 2
+            )
             summary["native_bf16_fraction_of_its_bandwidth_bound_batch1"] = round(
-                b1["sample_steps_per_s"] / bounds["native-bf16"], 3)
+                b1["sample_steps_per_s"] / bounds["native-bf16"], 3
+            )
         print(json.dumps(summary), flush=True)
     return 0

@@ -2,6 +2,7 @@
 logic behind scripts/bench_train.py, whose help says how the FLOPs and the matrix-product
 rate are counted. measure() times one setting; run() prints every setting's figures.
 """
+
 from __future__ import annotations
 
 import json
@@ -26,7 +27,7 @@ def matmul_rate(threads: int, n: int = 1024, repeats: int = 5) -> float:
         t = time.perf_counter()
         a @ b
         best = min(best, time.perf_counter() - t)
-    return 2 * n ** 3 / best
+    return 2 * n**3 / best
 
 
 def gpt_flops_per_token(model: GPT) -> float:
@@ -45,8 +46,9 @@ def frame_flops_per_frame(model: FrameLM) -> float:
     return 6 * (temporal + C * (decoder + head)) + attention
 
 
-def measure(config: str, batch: int, steps: int, compile_: bool, bf16: bool,
-            overrides: dict) -> dict:
+def measure(
+    config: str, batch: int, steps: int, compile_: bool, bf16: bool, overrides: dict
+) -> dict:
     torch.manual_seed(0)
     if config in FRAME_CONFIGS:
         model = FrameLM(frame_config_for(config, VOCAB, CHANNELS, BINS, PREFIX, **overrides))
@@ -58,6 +60,7 @@ def measure(config: str, batch: int, steps: int, compile_: bool, bf16: bool,
 
         def loss_of(fwd):
             return -(fwd(prefix, bins, order).sum(-1) * valid).mean()
+
         frames, tokens = batch * F, batch * F * (CHANNELS + 1)
         flops = frame_flops_per_frame(model) * frames
     else:
@@ -68,6 +71,7 @@ def measure(config: str, batch: int, steps: int, compile_: bool, bf16: bool,
 
         def loss_of(fwd):
             return fwd(x, y)[1]
+
         tokens = batch * T
         frames = tokens / (CHANNELS + 1)
         flops = gpt_flops_per_token(model) * tokens
@@ -90,13 +94,21 @@ def measure(config: str, batch: int, steps: int, compile_: bool, bf16: bool,
     for _ in range(steps):
         step()
     per_step = (time.time() - t0) / steps
-    return {"config": config, "architecture": "frame" if config in FRAME_CONFIGS else "gpt",
-            "parameters": model.num_params(), "compile": compile_, "bf16": bf16,
-            "batch": batch, "first_step_s": round(first, 2), "step_s": round(per_step, 3),
-            "tokens_per_s": round(tokens / per_step), "frames_per_s": round(frames / per_step, 1),
-            "model_gflop_per_s": round(flops / per_step / 1e9, 2),
-            "threads": torch.get_num_threads(),
-            "allocator": "jemalloc" if "jemalloc" in os.environ.get("LD_PRELOAD", "") else "default"}
+    return {
+        "config": config,
+        "architecture": "frame" if config in FRAME_CONFIGS else "gpt",
+        "parameters": model.num_params(),
+        "compile": compile_,
+        "bf16": bf16,
+        "batch": batch,
+        "first_step_s": round(first, 2),
+        "step_s": round(per_step, 3),
+        "tokens_per_s": round(tokens / per_step),
+        "frames_per_s": round(frames / per_step, 1),
+        "model_gflop_per_s": round(flops / per_step / 1e9, 2),
+        "threads": torch.get_num_threads(),
+        "allocator": "jemalloc" if "jemalloc" in os.environ.get("LD_PRELOAD", "") else "default",
+    }
 
 
 def run(args) -> int:
@@ -104,13 +116,22 @@ def run(args) -> int:
     from dancelm_tools.frame_model import FrameConfig
     from dancelm_tools.model import GPTConfig
     from dancelm_tools.training import config_settings
+
     threads = args.threads or os.cpu_count() or 1
-    overrides = config_settings(args.set, FrameConfig if args.config in FRAME_CONFIGS else GPTConfig)
+    overrides = config_settings(
+        args.set, FrameConfig if args.config in FRAME_CONFIGS else GPTConfig
+    )
     rate = matmul_rate(threads)
     for setting in args.settings.split(","):
         torch.set_num_threads(threads)
-        r = measure(args.config, args.batch, args.steps, setting.startswith("compile"),
-                    setting.endswith("bf16"), overrides)
+        r = measure(
+            args.config,
+            args.batch,
+            args.steps,
+            setting.startswith("compile"),
+            setting.endswith("bf16"),
+            overrides,
+        )
         r["matmul_gflop_per_s"] = round(rate / 1e9, 1)
         r["mfu"] = round(r["model_gflop_per_s"] * 1e9 / rate, 3)
         print(json.dumps(r), flush=True)

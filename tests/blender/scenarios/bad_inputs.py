@@ -1,5 +1,6 @@
 """Scenario: each kind of bad input to dancelm.generate_continuation must end in an error
 report naming the problem, with nothing in the file changed."""
+
 import json
 import os
 import sys
@@ -26,7 +27,7 @@ no_elbow.data.bones["left_elbow"].name = "forearm_x"
 
 _, nan_rig = common.build_scene(addon, name="NaNRig")
 for fc in addon.action_compat.action_fcurves(nan_rig.animation_data.action, nan_rig):
-    if 'left_shoulder' in fc.data_path and fc.array_index == 1:
+    if "left_shoulder" in fc.data_path and fc.array_index == 1:
         fc.keyframe_points[1].co = (fc.keyframe_points[1].co[0], float("nan"))
         break
 
@@ -41,12 +42,17 @@ with open(garbage, "wb") as f:
 
 
 def state():
-    out = {"objects": sorted(o.name for o in bpy.data.objects),
-           "actions": sorted(a.name for a in bpy.data.actions),
-           "frame": scene.frame_current, "range": (scene.frame_start, scene.frame_end)}
+    out = {
+        "objects": sorted(o.name for o in bpy.data.objects),
+        "actions": sorted(a.name for a in bpy.data.actions),
+        "frame": scene.frame_current,
+        "range": (scene.frame_start, scene.frame_end),
+    }
     for o in bpy.data.objects:
         ad = o.animation_data
-        out["assigned:" + o.name] = ad.action.name if ad is not None and ad.action is not None else None
+        out["assigned:" + o.name] = (
+            ad.action.name if ad is not None and ad.action is not None else None
+        )
     for a in bpy.data.actions:
         users = [o for o in bpy.data.objects if o.animation_data and o.animation_data.action == a]
         out["action:" + a.name] = common.action_snapshot(addon, a, users[0] if users else None)
@@ -54,8 +60,14 @@ def state():
     return json.dumps(out, sort_keys=True)  # a string, so NaN keys compare equal to themselves
 
 
-base = dict(armature="Armature", frames=24, controlled="left_shoulder,left_elbow", genre="salsa",
-            model_path=args["model"], threads=1)
+base = dict(
+    armature="Armature",
+    frames=24,
+    controlled="left_shoulder,left_elbow",
+    genre="salsa",
+    model_path=args["model"],
+    threads=1,
+)
 cases = {
     "no_armature": dict(base, armature=""),
     "missing_object": dict(base, armature="Nope"),

@@ -2,6 +2,7 @@
 executable, or Python with the bpy module). A scenario gets one JSON argument (after '--'
 under Blender) and writes its findings as JSON to the path in its "result" key; the pytest
 side asserts on them."""
+
 from __future__ import annotations
 
 import json
@@ -20,7 +21,7 @@ from panel_layout import Recorder, button, draw_panel  # noqa: E402,F401
 
 
 def arguments() -> dict:
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else sys.argv[1:]
     return json.loads(argv[0])
 
 
@@ -73,12 +74,19 @@ def rot(axis, angle):
 
 
 # Bones put in other rotation modes, so reading and writing cover every mode.
-ROTATION_MODES = {"left_elbow": "XYZ", "right_elbow": "ZXY", "right_shoulder": "AXIS_ANGLE",
-                  "spine3": "YZX", "left_knee": "ZYX"}
+ROTATION_MODES = {
+    "left_elbow": "XYZ",
+    "right_elbow": "ZXY",
+    "right_shoulder": "AXIS_ANGLE",
+    "spine3": "YZX",
+    "left_knee": "ZYX",
+}
 CONTROLLED = ("left_shoulder", "left_elbow")
 
 
-def build_scene(addon, fps: int = 30, prompt_end: int = 24, control_end: int = 72, name: str = "Armature"):
+def build_scene(
+    addon, fps: int = 30, prompt_end: int = 24, control_end: int = 72, name: str = "Armature"
+):
     """An SMPL-named rig with a keyed prompt (frames 1..prompt_end: hips sway, spine and
     right arm move, knees bend) and a left-arm gesture keyed over 1..control_end."""
     scene = bpy.context.scene
@@ -118,7 +126,9 @@ def action_snapshot(addon, action, obj) -> list:
             fc.keyframe_points.foreach_get(attr, a)
             data[attr] = a.tolist()
         data["interpolation"] = [k.interpolation for k in fc.keyframe_points]
-        data["handle_types"] = [(k.handle_left_type, k.handle_right_type) for k in fc.keyframe_points]
+        data["handle_types"] = [
+            (k.handle_left_type, k.handle_right_type) for k in fc.keyframe_points
+        ]
         out.append([fc.data_path, fc.array_index, fc.group.name if fc.group else "", data])
     return sorted(out, key=lambda e: (e[0], e[1]))
 
@@ -139,8 +149,12 @@ def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def custom_properties(obj) -> str:
     """Every custom property of the object and its pose bones, as one comparable string."""
+
     def plain(v):
-        return v.to_list() if hasattr(v, "to_list") else (v.to_dict() if hasattr(v, "to_dict") else v)
+        return (
+            v.to_list() if hasattr(v, "to_list") else (v.to_dict() if hasattr(v, "to_dict") else v)
+        )
+
     out = {f"object[{k}]": plain(obj[k]) for k in obj.keys()}
     for pb in obj.pose.bones:
         for k in pb.keys():
@@ -203,13 +217,16 @@ def quantization_bound_deg(addon, model_path: str, joint: str) -> float:
 def unkeyed_channels(addon, obj, action, bones, location_bones, frames) -> list:
     """'bone.attribute[i]' for each rotation channel of `bones` (in the bone's mode) and
     location channel of `location_bones` that lacks a key on some frame of `frames`."""
-    fcurves = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(action, obj)}
+    fcurves = {
+        (fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(action, obj)
+    }
     missing = []
     want = set(int(f) for f in frames)
     for bone in bones:
         attr, count = addon.rig_io.rotation_path(obj.pose.bones[bone])
-        channels = [(attr, i) for i in range(count)] + \
-            ([("location", i) for i in range(3)] if bone in location_bones else [])
+        channels = [(attr, i) for i in range(count)] + (
+            [("location", i) for i in range(3)] if bone in location_bones else []
+        )
         for attr, i in channels:
             fc = fcurves.get((addon.rig_io.bone_path(bone, attr), i))
             keyed = set()

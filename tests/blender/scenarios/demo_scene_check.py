@@ -1,6 +1,7 @@
 """Scenario: builds the demo's scene with scripts/blender/demo_scene.py (a take as the prompt
 when args["take"] is given, else the rest pose) and reports what it keyed: the prompt read back
 through the add-on's rig_io against the take read natively, and the arm gesture's keys."""
+
 import contextlib
 import io
 import os
@@ -31,24 +32,35 @@ if code == 0:
     prompt = rig.read_clip(action, range(1, 61), 30.0)
     names = list(dn.smpl_joint_names())
     keyed = rig.keyed_bones(action)
-    result.update(scene_range=[bpy.context.scene.frame_start, bpy.context.scene.frame_end],
-                  keyed_bones=sorted(keyed), last_key={b: keyed[b] for b in keyed})
+    result.update(
+        scene_range=[bpy.context.scene.frame_start, bpy.context.scene.frame_end],
+        keyed_bones=sorted(keyed),
+        last_key={b: keyed[b] for b in keyed},
+    )
     rotations = np.asarray(prompt.rotations)
     # How much each joint moves over the prompt (the largest angle from its first frame).
     result["prompt_motion_deg"] = {
-        n: float(np.max(common.angle_between(
-            np.repeat(np.asarray(dn.axis_angle_to_matrix(rotations[0, j]))[None], 60, 0),
-            np.array([dn.axis_angle_to_matrix(r) for r in rotations[:, j]]))))
-        for j, n in enumerate(names)}
+        n: float(
+            np.max(
+                common.angle_between(
+                    np.repeat(np.asarray(dn.axis_angle_to_matrix(rotations[0, j]))[None], 60, 0),
+                    np.array([dn.axis_angle_to_matrix(r) for r in rotations[:, j]]),
+                )
+            )
+        )
+        for j, n in enumerate(names)
+    }
     if args.get("take"):
         take = dn.read_bvh(args["take"]).resample(30.0)
         first = int(round(args.get("take_start", 4.0) * 30))
         take = take.slice(first, first + 60)
         joints = [n for n in names if n != "pelvis"]
-        result["max_joint_error_deg"] = {n: float(np.max(v))
-                                         for n, v in common.smpl_local_angles(prompt, take, joints).items()}
-        result["root_height_error"] = float(np.max(np.abs(np.asarray(prompt.trans)[:, 1] -
-                                                          np.asarray(take.trans)[:, 1])))
+        result["max_joint_error_deg"] = {
+            n: float(np.max(v)) for n, v in common.smpl_local_angles(prompt, take, joints).items()
+        }
+        result["root_height_error"] = float(
+            np.max(np.abs(np.asarray(prompt.trans)[:, 1] - np.asarray(take.trans)[:, 1]))
+        )
         start = np.asarray(prompt.trans)[0]
         result["root_start_horizontal"] = [float(start[0]), float(start[2])]
         root = [np.asarray(dn.axis_angle_to_matrix(r)) for r in np.asarray(prompt.rotations)[:, 0]]

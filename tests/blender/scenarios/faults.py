@@ -12,6 +12,7 @@
 - Corrupt and truncated model files in the add-on's preferences: the panel shows the error
   naming the file and the problem, the operator reports it, and Blender keeps working.
 """
+
 import json
 import os
 import random
@@ -42,22 +43,48 @@ def state() -> str:
     after evaluating the current frame, so it is the assigned action's, not whatever an
     earlier step left unevaluated."""
     bpy.context.scene.frame_set(bpy.context.scene.frame_current)
-    out = {"ids": {attr: sorted(i.name for i in getattr(bpy.data, attr))
-                   for attr in ("actions", "objects", "armatures", "meshes", "materials", "collections",
-                                "scenes", "texts")},
-           "frame": [scene.frame_current, scene.frame_start, scene.frame_end, scene.render.fps]}
+    out = {
+        "ids": {
+            attr: sorted(i.name for i in getattr(bpy.data, attr))
+            for attr in (
+                "actions",
+                "objects",
+                "armatures",
+                "meshes",
+                "materials",
+                "collections",
+                "scenes",
+                "texts",
+            )
+        },
+        "frame": [scene.frame_current, scene.frame_start, scene.frame_end, scene.render.fps],
+    }
     for o in bpy.data.objects:
         ad = o.animation_data
-        out["assigned:" + o.name] = ad.action.name if ad is not None and ad.action is not None else None
+        out["assigned:" + o.name] = (
+            ad.action.name if ad is not None and ad.action is not None else None
+        )
         if o.type == "ARMATURE":
-            out["pose:" + o.name] = [[pb.name, pb.rotation_mode, list(pb.location), list(pb.rotation_quaternion),
-                                      list(pb.rotation_euler), list(pb.rotation_axis_angle), list(pb.scale)]
-                                     for pb in o.pose.bones]
+            out["pose:" + o.name] = [
+                [
+                    pb.name,
+                    pb.rotation_mode,
+                    list(pb.location),
+                    list(pb.rotation_quaternion),
+                    list(pb.rotation_euler),
+                    list(pb.rotation_axis_angle),
+                    list(pb.scale),
+                ]
+                for pb in o.pose.bones
+            ]
             out["props:" + o.name] = common.custom_properties(o)
     for a in bpy.data.actions:
         users = [o for o in bpy.data.objects if o.animation_data and o.animation_data.action == a]
-        out["action:" + a.name] = [common.action_snapshot(addon, a, users[0] if users else obj),
-                                   a.use_fake_user, sorted(a.keys())]
+        out["action:" + a.name] = [
+            common.action_snapshot(addon, a, users[0] if users else obj),
+            a.use_fake_user,
+            sorted(a.keys()),
+        ]
     return json.dumps(out, sort_keys=True, default=str)
 
 
@@ -89,8 +116,15 @@ def rebind():
     obj = bpy.data.objects["Armature"]
 
 
-PROPS = dict(armature="Armature", frames=30, controlled="left_shoulder,left_elbow", genre="salsa", seed=3,
-             variations=2, threads=1)
+PROPS = dict(
+    armature="Armature",
+    frames=30,
+    controlled="left_shoulder,left_elbow",
+    genre="salsa",
+    seed=3,
+    variations=2,
+    threads=1,
+)
 result = {}
 
 
@@ -107,6 +141,7 @@ def failing(label, after_calls=0):
         if len(calls) > after_calls:
             raise Injected(f"injected fault: {label}")
         return original[label](*a, **k)
+
     return fail
 
 
@@ -131,7 +166,9 @@ for label, (owner, attr, ok_calls) in STAGES.items():
     def run_faulted():
         setattr(owner, attr, failing(label, ok_calls))
         try:
-            ret = bpy.ops.dancelm.generate_continuation("EXEC_DEFAULT", True, bvh_out=bvh_out, **PROPS)
+            ret = bpy.ops.dancelm.generate_continuation(
+                "EXEC_DEFAULT", True, bvh_out=bvh_out, **PROPS
+            )
             outcome.update(raised=False, ret=sorted(ret), message="")
         except RuntimeError as e:
             outcome.update(raised=True, message=str(e))
@@ -150,9 +187,16 @@ result["left_no_action"] = sorted(a.name for a in bpy.data.actions)
 
 # --- 2. cancelling at random points --------------------------------------------------------
 rng = random.Random(args.get("seed", 0))
-settings = addon.job.Settings(armature="Armature", frames=90, controlled=["left_shoulder", "left_elbow"],
-                              conditions={"genre": "salsa"}, seed=7, variations=2, model_path=args["model"],
-                              threads=1)
+settings = addon.job.Settings(
+    armature="Armature",
+    frames=90,
+    controlled=["left_shoulder", "left_elbow"],
+    conditions={"genre": "salsa"},
+    seed=7,
+    variations=2,
+    model_path=args["model"],
+    threads=1,
+)
 
 
 def results_of(job):
@@ -173,8 +217,13 @@ for _trial in range(4):
         outcome = "finished"
     except dn.Cancelled:
         outcome = "cancelled"
-    cancels.append({"how": f"progress callback, call {stop_after} of {total}", "outcome": outcome,
-                    "unchanged": state() == before})
+    cancels.append(
+        {
+            "how": f"progress callback, call {stop_after} of {total}",
+            "outcome": outcome,
+            "unchanged": state() == before,
+        }
+    )
 for _trial in range(4):
     job = addon.job.GenerationJob(scene, settings)
     token = dn.CancelToken()
@@ -187,8 +236,13 @@ for _trial in range(4):
     except dn.Cancelled:
         outcome = "cancelled"
     timer.join()
-    cancels.append({"how": f"CancelToken from another thread after {delay:.2f} s", "outcome": outcome,
-                    "unchanged": state() == before})
+    cancels.append(
+        {
+            "how": f"CancelToken from another thread after {delay:.2f} s",
+            "outcome": outcome,
+            "unchanged": state() == before,
+        }
+    )
 again = addon.job.GenerationJob(scene, settings)
 again.run()
 result["cancels"] = cancels
@@ -197,8 +251,12 @@ result["generation_frames"] = total
 
 # --- 3. a second "Generate continuation" while one runs ------------------------------------
 status = addon.operators.status
-first = addon.job.GenerationJob(scene, addon.job.Settings(**{**settings.__dict__, "seed": 11, "frames": 45}))
-alone = addon.job.GenerationJob(scene, addon.job.Settings(**{**settings.__dict__, "seed": 11, "frames": 45}))
+first = addon.job.GenerationJob(
+    scene, addon.job.Settings(**{**settings.__dict__, "seed": 11, "frames": 45})
+)
+alone = addon.job.GenerationJob(
+    scene, addon.job.Settings(**{**settings.__dict__, "seed": 11, "frames": 45})
+)
 in_flight, release = threading.Event(), threading.Event()
 
 
@@ -208,7 +266,9 @@ def gated(done, all_):
     return True
 
 
-status.update(running=True, done=0, total=first.timeline.model_frames, message="")  # as invoke() does
+status.update(
+    running=True, done=0, total=first.timeline.model_frames, message=""
+)  # as invoke() does
 worker = threading.Thread(target=lambda: first.run(progress=gated))
 worker.start()
 in_flight.wait(60)
@@ -234,17 +294,24 @@ result["first_actions"] = [a.name for a in first_actions]
 folder = os.path.dirname(args["result"])
 good = open(args["model"], "rb").read()
 (header_length,) = struct.unpack("<Q", good[:8])
-header = json.loads(good[8:8 + header_length])
+header = json.loads(good[8 : 8 + header_length])
 config = json.loads(header["__metadata__"]["model_config"])
-lying = dict(header, __metadata__=dict(header["__metadata__"], model_config=json.dumps(
-    dict(config, n_layer=80000, n_embd=1024, n_head=16))))
+lying = dict(
+    header,
+    __metadata__=dict(
+        header["__metadata__"],
+        model_config=json.dumps(dict(config, n_layer=80000, n_embd=1024, n_head=16)),
+    ),
+)
 lying_text = json.dumps(lying).encode()
 bad_models = {
     "truncated.safetensors": good[: len(good) // 2],
     "truncated_header.safetensors": good[:100],
     "garbage.safetensors": bytes(random.Random(1).getrandbits(8) for _ in range(4096)),
     "empty.safetensors": b"",
-    "claims_a_trillion.safetensors": struct.pack("<Q", len(lying_text)) + lying_text + good[8 + header_length:],
+    "claims_a_trillion.safetensors": struct.pack("<Q", len(lying_text))
+    + lying_text
+    + good[8 + header_length :],
 }
 models = {}
 for name, data in bad_models.items():
@@ -254,15 +321,22 @@ for name, data in bad_models.items():
     prefs.model_path = path
     rebind()
     before = state()
-    drawn = [common.draw_panel(addon.panel.DANCELM_PT_panel)["labels"] for _ in range(2)]  # redraws too
+    drawn = [
+        common.draw_panel(addon.panel.DANCELM_PT_panel)["labels"] for _ in range(2)
+    ]  # redraws too
     try:
         ret = bpy.ops.dancelm.generate_continuation(**PROPS)
         run = {"raised": False, "ret": sorted(ret), "message": ""}
     except RuntimeError as e:
         run = {"raised": True, "message": str(e)}
     after = state()
-    models[name] = {"panel": drawn[0], "panel_again": drawn[1] == drawn[0], "run": run,
-                    "unchanged": after == before, "changes": changes(before, after)}
+    models[name] = {
+        "panel": drawn[0],
+        "panel_again": drawn[1] == drawn[0],
+        "run": run,
+        "unchanged": after == before,
+        "changes": changes(before, after),
+    }
 result["bad_models"] = models
 prefs.model_path = args["model"]
 ret = bpy.ops.dancelm.generate_continuation(**PROPS)

@@ -17,6 +17,7 @@ one Blender launch:
   translation. Undo puts the settings and the action back.
 - "demo" (when a demo model is given): one short Mixamo run with it.
 """
+
 import math
 import os
 import random
@@ -61,19 +62,33 @@ def key_prompt(obj, mapping, body_bones, root_bone):
 
 
 def run(obj, model, expect_ok=True, **extra):
-    props = dict(armature=obj.name, frames=FRAMES, controlled=",".join(CONTROLLED), genre="salsa", seed=4,
-                 variations=2, model_path=model, threads=1)
+    props = dict(
+        armature=obj.name,
+        frames=FRAMES,
+        controlled=",".join(CONTROLLED),
+        genre="salsa",
+        seed=4,
+        variations=2,
+        model_path=model,
+        threads=1,
+    )
     props.update(extra)
     try:
-        return {"ret": sorted(bpy.ops.dancelm.generate_continuation("EXEC_DEFAULT", True, **props)), "error": ""}
+        return {
+            "ret": sorted(bpy.ops.dancelm.generate_continuation("EXEC_DEFAULT", True, **props)),
+            "error": "",
+        }
     except RuntimeError as e:  # the operator's ERROR report
         return {"ret": ["CANCELLED"], "error": str(e)}
 
 
 def state(obj):
-    return {"props": common.custom_properties(obj), "actions": sorted(a.name for a in bpy.data.actions),
-            "assigned": obj.animation_data.action.name,
-            "source": common.action_snapshot(addon, bpy.data.actions[f"{obj.name}.prompt"], obj)}
+    return {
+        "props": common.custom_properties(obj),
+        "actions": sorted(a.name for a in bpy.data.actions),
+        "assigned": obj.animation_data.action.name,
+        "source": common.action_snapshot(addon, bpy.data.actions[f"{obj.name}.prompt"], obj),
+    }
 
 
 def read_keys(obj, mapping, action):
@@ -82,11 +97,18 @@ def read_keys(obj, mapping, action):
     return addon.rig_io.RigIO(obj, mapping).read_clip(action, GENERATED, 30.0)
 
 
-def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys_in, judge_obj=None):
+def judge_result(
+    label, obj, mapping, judge_mapping, model, source, before, keys_in, judge_obj=None
+):
     """What every good run must show (see the module notes)."""
-    r = {"actions": sorted(a.name for a in bpy.data.actions), "assigned": obj.animation_data.action.name}
+    r = {
+        "actions": sorted(a.name for a in bpy.data.actions),
+        "assigned": obj.animation_data.action.name,
+    }
     new = obj.animation_data.action
-    r["metadata"] = dict(new["dancelm"].to_dict() if hasattr(new["dancelm"], "to_dict") else new["dancelm"])
+    r["metadata"] = dict(
+        new["dancelm"].to_dict() if hasattr(new["dancelm"], "to_dict") else new["dancelm"]
+    )
     r["source_unchanged"] = common.action_snapshot(addon, source, obj) == before
     rio = addon.rig_io.RigIO(obj, mapping)
     r["root_motion_bone"] = rio.root_motion_bone
@@ -94,13 +116,17 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
     r["missing_keys"] = {}
     for action in variations:
         r["missing_keys"][action.name] = common.unkeyed_channels(
-            addon, obj, action, store.keyed_bones(mapping), {rio.root_motion_bone}, GENERATED)
+            addon, obj, action, store.keyed_bones(mapping), {rio.root_motion_bone}, GENERATED
+        )
     unmapped = [b for b in args.get("unmapped_bones", {}).get(label, [])]
-    r["unmapped_keyed"] = [b for b in unmapped
-                           if not common.unkeyed_channels(addon, obj, new, [b], set(), GENERATED)]
+    r["unmapped_keyed"] = [
+        b for b in unmapped if not common.unkeyed_channels(addon, obj, new, [b], set(), GENERATED)
+    ]
     location_bones = set()
     for fc in addon.action_compat.action_fcurves(new, obj):
-        if fc.data_path.endswith(".location") and any(k.co[0] > PROMPT_END + 0.5 for k in fc.keyframe_points):
+        if fc.data_path.endswith(".location") and any(
+            k.co[0] > PROMPT_END + 0.5 for k in fc.keyframe_points
+        ):
             location_bones.add(fc.data_path.split('"')[1])
     r["location_keyed_bones"] = sorted(location_bones)
 
@@ -115,13 +141,19 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
     spec = __import__("json").loads(tok.spec_json())
     values = np.asarray(tok.channel_values(keys_in))
     keys_out = rio.read_clip(new, GENERATED, 30.0)
-    shown, _ = common.evaluated_clip(addon, judge_obj or obj, judge_mapping, GENERATED, 30.0, posed=obj)
+    shown, _ = common.evaluated_clip(
+        addon, judge_obj or obj, judge_mapping, GENERATED, 30.0, posed=obj
+    )
     r["controlled"] = {}
     for joint in CONTROLLED:
         want, _ = common.kept_relative(keys_in, joint, kept)
         got, _ = common.kept_relative(keys_out, joint, kept)
-        outside = [c["name"] for k, c in enumerate(spec["channels"]) if c["name"].startswith(joint + ".")
-                   and (values[:, k].min() < c["lo"] or values[:, k].max() > c["hi"])]
+        outside = [
+            c["name"]
+            for k, c in enumerate(spec["channels"])
+            if c["name"].startswith(joint + ".")
+            and (values[:, k].min() < c["lo"] or values[:, k].max() > c["hi"])
+        ]
         seen, _ = common.kept_relative(shown, joint, kept)
         # Directions in the frame of the nearest generated joint above (the chest for an
         # arm): a controlled parent's frame would carry its DEF- bone's missing twist.
@@ -132,12 +164,17 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
             "input_outside_model_range": outside,
             "shown_max_deg": float(common.angle_between(want, seen).max()),
             "shown_vs_keys_max_deg": float(common.angle_between(got, seen).max()),
-            "shown_direction_max_deg": float(np.degrees(np.arccos(np.clip(np.sum(want_dir * seen_dir, axis=1),
-                                                                          -1, 1))).max()),
+            "shown_direction_max_deg": float(
+                np.degrees(np.arccos(np.clip(np.sum(want_dir * seen_dir, axis=1), -1, 1))).max()
+            ),
             "bound_deg": common.quantization_bound_deg(addon, model, joint),
             # The direction turns with every controlled joint from the frame's joint down.
-            "direction_bound_deg": sum(common.quantization_bound_deg(addon, model, c) for c in CONTROLLED
-                                       if c == joint or c in common.smpl_ancestors(joint))}
+            "direction_bound_deg": sum(
+                common.quantization_bound_deg(addon, model, c)
+                for c in CONTROLLED
+                if c == joint or c in common.smpl_ancestors(joint)
+            ),
+        }
     # Exactly as keyed: the rotation keys of the controlled joints' bones (and of the dropped
     # joints folded into them, e.g. a collar) are the source action's values, channel by
     # channel, on every generated frame.
@@ -146,8 +183,12 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
     for j in addon.controls.joints_kept_as_keyed(CONTROLLED, kept, names, parents):
         if j in mapping.bones:
             exact_bones += [mapping.bones[j]] + list(mapping.chains.get(j, []))
-    src = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(source, obj)}
-    out = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(new, obj)}
+    src = {
+        (fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(source, obj)
+    }
+    out = {
+        (fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(new, obj)
+    }
     worst = 0.0
     for bone in exact_bones:
         attr, count = addon.rig_io.rotation_path(obj.pose.bones[bone])
@@ -159,15 +200,23 @@ def judge_result(label, obj, mapping, judge_mapping, model, source, before, keys
                 worst = max(worst, abs(out[(path, i)].evaluate(f) - want))
     r["exact_bones"] = exact_bones
     r["exact_keys_max_abs_diff"] = worst
-    generated_joints = [j for j in judge_mapping.bones if j in mapping.bones and j not in CONTROLLED and j in kept]
+    generated_joints = [
+        j for j in judge_mapping.bones if j in mapping.bones and j not in CONTROLLED and j in kept
+    ]
     moved = common.smpl_local_angles(keys_in, keys_out, generated_joints)
     r["uncontrolled_max_change_deg"] = float(max(v.max() for v in moved.values()))
     # Every bone renders where the keys point it (issue 6: mean cosine >= 0.995 per bone),
     # judged where both mappings name the bone's end (not a wrist of a rig without hands).
-    judged = [j for j in judge_mapping.bones if j in mapping.bones and common.primary_child(j) in mapping.bones]
+    judged = [
+        j
+        for j in judge_mapping.bones
+        if j in mapping.bones and common.primary_child(j) in mapping.bones
+    ]
     r["shown_cosines"] = common.bone_direction_cosines(keys_out, shown, judged)
     # The translation renders where the keys put it (the pelvis's place on the shown bones).
-    r["shown_trans_max_err_m"] = float(np.abs(np.asarray(shown.trans) - np.asarray(keys_out.trans)).max())
+    r["shown_trans_max_err_m"] = float(
+        np.abs(np.asarray(shown.trans) - np.asarray(keys_out.trans)).max()
+    )
     r["trans_range_m"] = float(np.ptp(np.asarray(keys_out.trans), axis=0).max())
     r["judged_on"] = judge_mapping.preset
     return r
@@ -177,7 +226,11 @@ rng = random.Random(7)
 model = args["model"]
 
 # --- Mixamo, A-pose, rotated and scaled object, a kept mapping with one joint unmapped ---------
-mw = Matrix.Translation((0.5, -1.0, 0.0)) @ Matrix.Rotation(math.radians(70), 4, "Z") @ Matrix.Scale(1.2, 4)
+mw = (
+    Matrix.Translation((0.5, -1.0, 0.0))
+    @ Matrix.Rotation(math.radians(70), 4, "Z")
+    @ Matrix.Scale(1.2, 4)
+)
 mix = rigs.mixamo(addon, "Mixamo", rng, arm_down_deg=45, matrix_world=mw)
 for pb in mix.pose.bones:  # other rotation modes than quaternions, too
     if pb.name.endswith("ForeArm"):
@@ -190,17 +243,36 @@ for e in mix.dancelm_rig_map.entries:
 mix_map = store.mapping_for_object(mix)
 mix.animation_data_create()
 mix.animation_data.action = bpy.data.actions.new("Mixamo.prompt")
-key_prompt(mix, mix_map, [mix_map.bones[j] for j in ("pelvis", "spine1", "spine3", "right_shoulder", "right_elbow",
-                                                   "left_knee", "right_hip")], mix_map.bones["pelvis"])
+key_prompt(
+    mix,
+    mix_map,
+    [
+        mix_map.bones[j]
+        for j in (
+            "pelvis",
+            "spine1",
+            "spine3",
+            "right_shoulder",
+            "right_elbow",
+            "left_knee",
+            "right_hip",
+        )
+    ],
+    mix_map.bones["pelvis"],
+)
 args.setdefault("unmapped_bones", {})["mixamo"] = [unmapped]
 
 scene.dancelm.armature = mix
 scene.dancelm.show_mapping = True
 main = common.draw_panel(addon.panel.DANCELM_PT_panel)
 tools = common.draw_panel(addon.mapping_panel.DANCELM_PT_rig_mapping)
-result["panel"] = {"labels": main["labels"], "searches": main["searches"],
-                   "tools_labels": tools["labels"], "tools_searches": tools["searches"],
-                   "tools_operators": [o.idname for o in tools["operators"]]}
+result["panel"] = {
+    "labels": main["labels"],
+    "searches": main["searches"],
+    "tools_labels": tools["labels"],
+    "tools_searches": tools["searches"],
+    "tools_operators": [o.idname for o in tools["operators"]],
+}
 
 source = mix.animation_data.action
 before = common.action_snapshot(addon, source, mix)
@@ -224,10 +296,29 @@ deform.hide_set(True)
 def_map = store.mapping_for_object(deform)
 rig.animation_data_create()
 rig.animation_data.action = bpy.data.actions.new("Rigify.prompt")
-key_prompt(rig, fk_map, [fk_map.bones[j] for j in ("pelvis", "spine1", "spine3", "right_shoulder", "right_elbow",
-                                                   "left_knee", "right_hip")], "torso")
-rigify = {"preset": fk_map.preset, "settings_before": {
-    f"{b}[{p}]": rig.pose.bones[b][p] for b, props in fk_map.settings.items() for p in props}}
+key_prompt(
+    rig,
+    fk_map,
+    [
+        fk_map.bones[j]
+        for j in (
+            "pelvis",
+            "spine1",
+            "spine3",
+            "right_shoulder",
+            "right_elbow",
+            "left_knee",
+            "right_hip",
+        )
+    ],
+    "torso",
+)
+rigify = {
+    "preset": fk_map.preset,
+    "settings_before": {
+        f"{b}[{p}]": rig.pose.bones[b][p] for b, props in fk_map.settings.items() for p in props
+    },
+}
 
 garbage = os.path.join(os.path.dirname(args["result"]), "garbage.safetensors")
 with open(garbage, "wb") as f:
@@ -260,7 +351,9 @@ failures["write_fails"]["write_calls"] = len(calls)
 failures["write_fails"]["unchanged"] = state(rig) == start
 
 # A cancelled run (what ESC does): the job stops in the sampler, apply never runs.
-job = addon.job.GenerationJob(scene, addon.job.Settings(armature=rig.name, frames=FRAMES, model_path=model, threads=1))
+job = addon.job.GenerationJob(
+    scene, addon.job.Settings(armature=rig.name, frames=FRAMES, model_path=model, threads=1)
+)
 token = dn.CancelToken()
 token.cancel()
 try:
@@ -278,9 +371,22 @@ bpy.ops.ed.undo_push(message="before DanceLM")
 good = run(rig, model)
 rig = bpy.data.objects["Rigify"]  # Python references do not survive undo steps
 source = bpy.data.actions["Rigify.prompt"]
-good["settings_after"] = {k: rig.pose.bones[k.split("[")[0]][k.split("[")[1][:-1]] for k in rigify["settings_before"]}
-good.update(judge_result("rigify", rig, fk_map, def_map, model, source, before, keys_in,
-                         judge_obj=bpy.data.objects["RigifyDEF"]))
+good["settings_after"] = {
+    k: rig.pose.bones[k.split("[")[0]][k.split("[")[1][:-1]] for k in rigify["settings_before"]
+}
+good.update(
+    judge_result(
+        "rigify",
+        rig,
+        fk_map,
+        def_map,
+        model,
+        source,
+        before,
+        keys_in,
+        judge_obj=bpy.data.objects["RigifyDEF"],
+    )
+)
 bpy.ops.ed.undo()
 rig = bpy.data.objects["Rigify"]
 scene = bpy.context.scene

@@ -2,6 +2,7 @@
 sidebar panel and its sub-panels into a recording layout, run the panel's button with the
 properties it carries (model from the add-on preference), and cancel a run from its
 progress callback as ESC does."""
+
 import os
 import sys
 
@@ -11,11 +12,13 @@ import common  # noqa: E402
 
 args = common.arguments()
 addon = common.install_addon(args["zip"])
-result = {"enabled": "dancelm" in bpy.context.preferences.addons,
-          "operator": hasattr(bpy.types, "DANCELM_OT_generate_continuation"),
-          "panel": hasattr(bpy.types, "DANCELM_PT_panel"),
-          "addon_dir": os.path.dirname(addon.__file__),
-          "bundled_model": os.path.isfile(addon.models.BUNDLED_MODEL)}
+result = {
+    "enabled": "dancelm" in bpy.context.preferences.addons,
+    "operator": hasattr(bpy.types, "DANCELM_OT_generate_continuation"),
+    "panel": hasattr(bpy.types, "DANCELM_PT_panel"),
+    "addon_dir": os.path.dirname(addon.__file__),
+    "bundled_model": os.path.isfile(addon.models.BUNDLED_MODEL),
+}
 dn = addon.native_loader.native()
 result["native_in_addon"] = os.path.dirname(dn.__file__).startswith(result["addon_dir"])
 
@@ -24,12 +27,23 @@ result["native_in_addon"] = os.path.dirname(dn.__file__).startswith(result["addo
 panel_props = bpy.types.Scene.bl_rna.properties["dancelm"].fixed_type.properties
 op_props = bpy.ops.dancelm.generate_continuation.get_rna_type().properties
 result["params"] = {
-    p.name: {"definition": [p.default, p.min, p.max, p.label],
-             "panel": [panel_props[p.name].default, panel_props[p.name].hard_min,
-                       panel_props[p.name].hard_max, panel_props[p.name].name],
-             "operator": [op_props[p.name].default, op_props[p.name].soft_min,
-                          op_props[p.name].soft_max, op_props[p.name].name]}
-    for p in addon.params.PARAMS}
+    p.name: {
+        "definition": [p.default, p.min, p.max, p.label],
+        "panel": [
+            panel_props[p.name].default,
+            panel_props[p.name].hard_min,
+            panel_props[p.name].hard_max,
+            panel_props[p.name].name,
+        ],
+        "operator": [
+            op_props[p.name].default,
+            op_props[p.name].soft_min,
+            op_props[p.name].soft_max,
+            op_props[p.name].name,
+        ],
+    }
+    for p in addon.params.PARAMS
+}
 result["condition_props"] = [g for g in dn.CONDITION_GROUPS if g in op_props and g in panel_props]
 
 prefs = bpy.context.preferences.addons["dancelm"].preferences
@@ -52,7 +66,11 @@ s.show_left_arm = True  # the left arm group unfolded: its joints by bone name
 log = common.draw_panel(addon.panel.DANCELM_PT_panel)
 result["labels"] = log["labels"]
 result["props"] = log["props"]
-for sub in (addon.panel.DANCELM_PT_sampling, addon.panel.DANCELM_PT_model, addon.mapping_panel.DANCELM_PT_rig_mapping):
+for sub in (
+    addon.panel.DANCELM_PT_sampling,
+    addon.panel.DANCELM_PT_model,
+    addon.mapping_panel.DANCELM_PT_rig_mapping,
+):
     drawn = common.draw_panel(sub)
     result.setdefault("sub_labels", []).extend(drawn["labels"])
     result.setdefault("sub_props", []).extend(drawn["props"])
@@ -65,8 +83,9 @@ result["button_ret"] = sorted(ret)
 result["button_actions"] = sorted(set(a.name for a in bpy.data.actions) - set(before))
 
 # Cancelling: the progress callback asks to stop after two frames, as ESC does.
-job = addon.job.GenerationJob(scene, addon.job.Settings(armature=obj.name, frames=60, model_path=args["model"],
-                                                        threads=1))
+job = addon.job.GenerationJob(
+    scene, addon.job.Settings(armature=obj.name, frames=60, model_path=args["model"], threads=1)
+)
 seen = []
 try:
     job.run(progress=lambda done, total: seen.append(done) or len(seen) < 2)
@@ -81,7 +100,9 @@ try:
     result["cancel_token"] = "not cancelled"
 except dn.Cancelled:
     result["cancel_token"] = "cancelled"
-result["unchanged_after_cancel"] = sorted(a.name for a in bpy.data.actions) == sorted(before + result["button_actions"])
+result["unchanged_after_cancel"] = sorted(a.name for a in bpy.data.actions) == sorted(
+    before + result["button_actions"]
+)
 
 # The add-on's rotation conversions against Blender's own pose evaluation, in every mode.
 import numpy as np  # noqa: E402
@@ -105,7 +126,10 @@ for mode in addon.rotations.EULER_ORDERS + ("QUATERNION", "AXIS_ANGLE"):
             pb.rotation_euler = v
             mine = addon.rotations.euler_to_matrix(v[None], mode)[0]
             back = addon.rig_io.matrix_to_euler(mine[None], mode)[0]
-            worst = max(worst, float(np.abs(addon.rotations.euler_to_matrix(back[None], mode)[0] - mine).max()))
+            worst = max(
+                worst,
+                float(np.abs(addon.rotations.euler_to_matrix(back[None], mode)[0] - mine).max()),
+            )
         theirs = np.array([list(r) for r in pb.matrix_basis.to_3x3()])
         worst = max(worst, float(np.abs(mine - theirs).max()))
         q = addon.rotations.matrix_to_quat(mine[None])

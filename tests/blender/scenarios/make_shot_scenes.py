@@ -1,6 +1,7 @@
 """Scenario: saves the scenes of a shot list (scripts/batch.py): an SMPL-named rig with a
 keyed prompt and a left-arm gesture (common.build_scene), and a Mixamo-named rig (T-pose,
 random bone rolls) keyed the same way on its own bones. Both at 30 fps, prompt 1..24."""
+
 import math
 import os
 import random
@@ -17,7 +18,13 @@ args = common.arguments()
 addon = common.install_addon(args["zip"])
 scene, smpl = common.build_scene(addon, fps=30, prompt_end=PROMPT_END, control_end=CONTROL_END)
 bpy.ops.wm.save_as_mainfile(filepath=args["smpl"])
-result = {"smpl": {"blend": args["smpl"], "armature": smpl.name, "action": smpl.animation_data.action.name}}
+result = {
+    "smpl": {
+        "blend": args["smpl"],
+        "armature": smpl.name,
+        "action": smpl.animation_data.action.name,
+    }
+}
 
 # The same file, the SMPL rig replaced by a Mixamo-named one.
 action = smpl.animation_data.action
@@ -41,6 +48,10 @@ for f in range(1, CONTROL_END + 1, 6):
     common.key_rotation(pose[bones["left_shoulder"]], f, common.rot("Y", 0.6 * a))
     common.key_rotation(pose[bones["left_elbow"]], f, common.rot("Z", 0.3 + 0.5 * a))
 bpy.ops.wm.save_as_mainfile(filepath=args["mixamo"])
-result["mixamo"] = {"blend": args["mixamo"], "armature": mix.name, "action": "Mixamo.prompt",
-                    "bones": dict(bones)}
+result["mixamo"] = {
+    "blend": args["mixamo"],
+    "armature": mix.name,
+    "action": "Mixamo.prompt",
+    "bones": dict(bones),
+}
 common.finish(args, result)

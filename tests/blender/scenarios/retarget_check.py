@@ -4,6 +4,7 @@ its constraints: on a generated Rigify rig the DEF- bones follow the FK controls
 reports per rig and per mapped bone the mean and lowest cosine between the bone's world
 direction and the SMPL motion's FK direction (axis-converted), the read-back error of
 the written keys, the detection report and the root scale; plus an in-place write."""
+
 import math
 import os
 import random
@@ -26,8 +27,13 @@ NAMES, PARENTS = dn.smpl_joint_names(), dn.smpl_parents()
 OFFSETS = np.asarray(dn.smpl_offsets())
 C = np.asarray(dn.blender_to_smpl_axes())
 PRIMARY = {"pelvis": "spine1", "spine3": "neck"}
-LEAF = {"head": (0, 1, 0), "left_foot": (0, 0, 1), "right_foot": (0, 0, 1), "left_hand": (1, 0, 0),
-        "right_hand": (-1, 0, 0)}
+LEAF = {
+    "head": (0, 1, 0),
+    "left_foot": (0, 0, 1),
+    "right_foot": (0, 0, 1),
+    "left_hand": (1, 0, 0),
+    "right_hand": (-1, 0, 0),
+}
 result = {"blender": bpy.app.version_string, "rigs": {}}
 
 scene = bpy.context.scene
@@ -123,7 +129,9 @@ def measure(obj, clip, frames, judge, folded=()):
         mw = np.array(ev.matrix_world)
         rot_w = mw[:3, :3] / np.linalg.norm(mw[:3, :3], axis=0)
         t = f - 1
-        heads = {n: mw[:3, :3] @ np.array(ev.pose.bones[b].head) + mw[:3, 3] for n, b in judge.items()}
+        heads = {
+            n: mw[:3, :3] @ np.array(ev.pose.bones[b].head) + mw[:3, 3] for n, b in judge.items()
+        }
         for j in cos:
             k = judged_target(j, judge)
             if k is not None:
@@ -133,7 +141,11 @@ def measure(obj, clip, frames, judge, folded=()):
                 m = np.array(ev.pose.bones[judge[NAMES[j]]].matrix)[:3, :3]
                 rig_dir = C @ (rot_w @ m[:, 1])
                 smpl_dir = world[t, j] @ leaf_direction(j)
-            cos[j].append(float(np.dot(rig_dir, smpl_dir) / np.linalg.norm(rig_dir) / np.linalg.norm(smpl_dir)))
+            cos[j].append(
+                float(
+                    np.dot(rig_dir, smpl_dir) / np.linalg.norm(rig_dir) / np.linalg.norm(smpl_dir)
+                )
+            )
     return {NAMES[j]: {"mean": float(np.mean(v)), "min": float(np.min(v))} for j, v in cos.items()}
 
 
@@ -155,10 +167,18 @@ def run_rig(label, obj, judge_preset=None, clip=None, frames=None, in_place_chec
     names = [b.name for b in obj.data.bones]
     mapping = store.mapping_for_object(obj)
     rio = rig_io.RigIO(obj, mapping)
-    entry = {"preset": mapping.preset, "count": mapping.count, "missing": mapping.missing,
-             "alternatives": mapping.alternatives, "notes": mapping.notes, "summary": mapping.summary(),
-             "chains": mapping.chains, "root_scale": float(rio.retarget.root_scale),
-             "folded": list(rio.retarget.folded_smpl_joints()), "bones": len(names)}
+    entry = {
+        "preset": mapping.preset,
+        "count": mapping.count,
+        "missing": mapping.missing,
+        "alternatives": mapping.alternatives,
+        "notes": mapping.notes,
+        "summary": mapping.summary(),
+        "chains": mapping.chains,
+        "root_scale": float(rio.retarget.root_scale),
+        "folded": list(rio.retarget.folded_smpl_joints()),
+        "bones": len(names),
+    }
     entry["settings_changed"] = store.apply_rig_settings(obj, mapping)
     action = bpy.data.actions.new(f"{label}.dance")
     addon.action_compat.assign_action(obj, action)
@@ -167,7 +187,9 @@ def run_rig(label, obj, judge_preset=None, clip=None, frames=None, in_place_chec
     addon.action_compat.assign_action(obj, action)  # again: 4.4+ assigns the slot made by writing
     if judge_preset:
         judge_map = addon.mapping.resolve(names, addon.mapping.PRESETS[judge_preset])
-        judge = {j: b for j, b in judge_map.bones.items() if j in mapping.bones}  # what the mapping moves
+        judge = {
+            j: b for j, b in judge_map.bones.items() if j in mapping.bones
+        }  # what the mapping moves
     else:
         judge = {j: mapping.positions.get(j, b) for j, b in mapping.bones.items()}
     entry["judged_on"] = judge_preset or mapping.preset
@@ -177,12 +199,19 @@ def run_rig(label, obj, judge_preset=None, clip=None, frames=None, in_place_chec
         other = measure(obj, dance(60, 2), frames[:5], judge)
         entry["control_other_dance_worst_mean"] = min(v["mean"] for v in other.values())
     entry["readback_max_deg"], entry["readback_trans_max_m"] = read_back_error(
-        rio, action, clip, scene_frames, skip=entry["folded"])
-    if label == "rigify_generated":  # root motion: on the torso control, and the DEF- pelvis follows it
+        rio, action, clip, scene_frames, skip=entry["folded"]
+    )
+    if (
+        label == "rigify_generated"
+    ):  # root motion: on the torso control, and the DEF- pelvis follows it
         entry["root_motion_bone"] = rio.root_motion_bone
-        entry["location_keyed_bones"] = sorted({fc.data_path.split('"')[1] for fc in
-                                                addon.action_compat.action_fcurves(action, obj)
-                                                if fc.data_path.endswith(".location")})
+        entry["location_keyed_bones"] = sorted(
+            {
+                fc.data_path.split('"')[1]
+                for fc in addon.action_compat.action_fcurves(action, obj)
+                if fc.data_path.endswith(".location")
+            }
+        )
         err = []
         for f in frames:
             scene.frame_set(f)
@@ -217,8 +246,17 @@ def run_rig(label, obj, judge_preset=None, clip=None, frames=None, in_place_chec
 clip = dance(60, 1)
 frames = list(range(1, 61, 3))
 rng = random.Random(5)
-todo = args.get("rigs") or ["smpl_tpose", "mixamo_apose_fbx", "mixamo_plain_rotated", "daz_apose", "cmu_mb",
-                            "mixamo_missing", "metarig", "rigify_generated", "rigify_def"]
+todo = args.get("rigs") or [
+    "smpl_tpose",
+    "mixamo_apose_fbx",
+    "mixamo_plain_rotated",
+    "daz_apose",
+    "cmu_mb",
+    "mixamo_missing",
+    "metarig",
+    "rigify_generated",
+    "rigify_def",
+]
 for label in todo:
     if label == "smpl_tpose":
         obj = rigs.humanoid(addon, label, rigs.MESHCAPADE, rng)
@@ -228,7 +266,12 @@ for label in todo:
         run_rig(label, obj, clip=clip, frames=frames, in_place_check=True)
     elif label == "mixamo_plain_rotated":
         from mathutils import Matrix
-        mw = Matrix.Translation((1.0, 2.0, 0.0)) @ Matrix.Rotation(math.radians(70), 4, "Z") @ Matrix.Scale(1.3, 4)
+
+        mw = (
+            Matrix.Translation((1.0, 2.0, 0.0))
+            @ Matrix.Rotation(math.radians(70), 4, "Z")
+            @ Matrix.Scale(1.3, 4)
+        )
         obj = rigs.mixamo(addon, label, rng, prefix="", matrix_world=mw)
         run_rig(label, obj, clip=clip, frames=frames)
     elif label == "daz_apose":
@@ -238,8 +281,13 @@ for label in todo:
         obj = rigs.cmu_mb(addon, label, rng, leg_scale=0.9)
         run_rig(label, obj, clip=clip, frames=frames)
     elif label == "mixamo_missing":
-        obj = rigs.mixamo(addon, label, rng, arm_down_deg=30,
-                          skip=("spine2", "left_collar", "right_hand", "left_foot"))
+        obj = rigs.mixamo(
+            addon,
+            label,
+            rng,
+            arm_down_deg=30,
+            skip=("spine2", "left_collar", "right_hand", "left_foot"),
+        )
         run_rig(label, obj, clip=clip, frames=frames)
     elif label in ("metarig", "rigify_generated", "rigify_def"):
         if "meta" not in globals():  # generated before the metarig is posed or animated

@@ -2,6 +2,7 @@
 unmapped, in place on), saved to JSON with the operator, survives saving and reopening the
 .blend file, loads onto another rig from the JSON, and bad JSON is a clear error; the
 main panel shows the kept mapping, per joint."""
+
 import json
 import os
 import random

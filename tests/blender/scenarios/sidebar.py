@@ -19,6 +19,7 @@
 - clamp: controlled keys that leave the model's range for a known share of the frames are
   named with that share, and come back exactly as keyed.
 """
+
 import math
 import os
 import random
@@ -40,9 +41,13 @@ texts = []  # every text drawn, with the state it was drawn in
 def draw_all(state: str) -> dict:
     """Draws the main panel and every sub-panel that polls; returns the main panel's log."""
     logs = {}
-    for cls in (addon.panel.DANCELM_PT_panel, addon.panel.DANCELM_PT_variations,
-                addon.mapping_panel.DANCELM_PT_rig_mapping, addon.panel.DANCELM_PT_sampling,
-                addon.panel.DANCELM_PT_model):
+    for cls in (
+        addon.panel.DANCELM_PT_panel,
+        addon.panel.DANCELM_PT_variations,
+        addon.mapping_panel.DANCELM_PT_rig_mapping,
+        addon.panel.DANCELM_PT_sampling,
+        addon.panel.DANCELM_PT_model,
+    ):
         if hasattr(cls, "poll") and not cls.poll(bpy.context):
             continue
         log = common.draw_panel(cls)
@@ -102,15 +107,21 @@ for g in addon.body_parts.GROUPS:
 for j in controllable:
     parts["tooltips"][j] = rna[j].description
 parts["group_labels"] = [g.label for g in addon.body_parts.GROUPS]
-parts["checkbox_texts"] = [t["text"] for t in log["texts"] if t["where"].startswith("prop ")
-                           and t["where"].split()[1] in controllable]
+parts["checkbox_texts"] = [
+    t["text"]
+    for t in log["texts"]
+    if t["where"].startswith("prop ") and t["where"].split()[1] in controllable
+]
 s.controlled.group_left_arm = True
 parts["after_left_arm"] = sorted(j for j in controllable if getattr(s.controlled, j))
 parts["group_left_arm_on"] = s.controlled.group_left_arm
 s.controlled.left_elbow = False
 parts["partial_group_on"] = s.controlled.group_left_arm
-parts["partial_texts"] = [t["text"] for t in draw_all("Mixamo, left arm half on")["DANCELM_PT_panel"]["texts"]
-                          if t["where"].startswith("prop group_") and "/" in t["text"]]
+parts["partial_texts"] = [
+    t["text"]
+    for t in draw_all("Mixamo, left arm half on")["DANCELM_PT_panel"]["texts"]
+    if t["where"].startswith("prop group_") and "/" in t["text"]
+]
 bpy.ops.dancelm.control_none()
 parts["after_none"] = sorted(j for j in controllable if getattr(s.controlled, j))
 # "Keyed bones" on the SMPL rig: its arms are keyed up to frame 72, the rest in the prompt.
@@ -126,8 +137,14 @@ words = {}
 def enum_items(group):
     """(identifier, name shown, tooltip) of a conditioning list, as Blender resolves them."""
     ids = [i[0] for i in addon.panel._condition_items(group)(s, bpy.context)]
-    return [(v, bpy.types.UILayout.enum_item_name(s, group, v), bpy.types.UILayout.enum_item_description(s, group, v))
-            for v in ids]
+    return [
+        (
+            v,
+            bpy.types.UILayout.enum_item_name(s, group, v),
+            bpy.types.UILayout.enum_item_description(s, group, v),
+        )
+        for v in ids
+    ]
 
 
 for group in ("dancer", "genre", "music"):
@@ -135,12 +152,16 @@ for group in ("dancer", "genre", "music"):
 s.genre = "salsa"
 s.dancer = "cmu60"
 log = draw_all("labelled model, salsa")["DANCELM_PT_panel"]
-words["shown"] = [t["text"] for t in log["texts"] if t["where"].startswith(("prop genre", "prop dancer"))]
+words["shown"] = [
+    t["text"] for t in log["texts"] if t["where"].startswith(("prop genre", "prop dancer"))
+]
 prefs.model_path = args["old_model"]
 bpy.context.view_layer.update()
 words["old"] = {g: [item[:2] for item in enum_items(g)] for g in ("dancer", "genre")}
 draw_all("old model")
-prefs.model_path = os.path.join(os.path.dirname(args["result"]), "no such folder", "missing-model.safetensors")
+prefs.model_path = os.path.join(
+    os.path.dirname(args["result"]), "no such folder", "missing-model.safetensors"
+)
 words["missing_model_labels"] = draw_all("model missing")["DANCELM_PT_panel"]["labels"]
 prefs.model_path = args["model"]
 s.genre, s.dancer = "salsa", "cmu60"
@@ -161,7 +182,9 @@ s.controlled.left_shoulder = s.controlled.left_elbow = True
 s.frames = 36
 s.variations = 3
 s.seed = 7
-button = common.button(common.draw_panel(addon.panel.DANCELM_PT_panel), "dancelm.generate_from_panel")
+button = common.button(
+    common.draw_panel(addon.panel.DANCELM_PT_panel), "dancelm.generate_from_panel"
+)
 result["button"] = button
 click = {"before": [scene.frame_start, scene.frame_end, scene.frame_current]}
 bpy.ops.ed.undo_push(message="before DanceLM")
@@ -173,11 +196,18 @@ click["assigned"] = bpy.data.objects["Armature"].animation_data.action.name
 bpy.ops.ed.undo()
 scene = bpy.context.scene
 click["after_undo"] = [scene.frame_start, scene.frame_end, scene.frame_current]
-click["after_undo_actions"] = sorted(a.name for a in bpy.data.actions if a.name.startswith("ArmatureAction"))
+click["after_undo_actions"] = sorted(
+    a.name for a in bpy.data.actions if a.name.startswith("ArmatureAction")
+)
 click["after_undo_listed"] = len(scene.dancelm.results)
 # A script's call of dancelm.generate_continuation (the same properties) leaves the range alone.
-exec_ret = bpy.ops.dancelm.generate_continuation("EXEC_DEFAULT", True, **dict(button, variations=1, frames=12))
-click["exec"] = {"ret": sorted(exec_ret), "range": [scene.frame_start, scene.frame_end, scene.frame_current]}
+exec_ret = bpy.ops.dancelm.generate_continuation(
+    "EXEC_DEFAULT", True, **dict(button, variations=1, frames=12)
+)
+click["exec"] = {
+    "ret": sorted(exec_ret),
+    "range": [scene.frame_start, scene.frame_end, scene.frame_current],
+}
 bpy.ops.ed.undo()
 scene = bpy.context.scene
 result["click"] = click
@@ -204,21 +234,41 @@ result["variations"] = variations
 # The preview range, as the preference asks.
 prefs.extend_range = "PREVIEW"
 end_before = bpy.context.scene.frame_end
-preview = {"ret": sorted(bpy.ops.dancelm.generate_from_panel("INVOKE_DEFAULT", True, **dict(button, frames=12,
-                                                                                              variations=1)))}
+preview = {
+    "ret": sorted(
+        bpy.ops.dancelm.generate_from_panel(
+            "INVOKE_DEFAULT", True, **dict(button, frames=12, variations=1)
+        )
+    )
+}
 scene = bpy.context.scene
-preview.update(use=scene.use_preview_range, start=scene.frame_preview_start, end=scene.frame_preview_end,
-               scene_end_unchanged=scene.frame_end == end_before, current=scene.frame_current)
+preview.update(
+    use=scene.use_preview_range,
+    start=scene.frame_preview_start,
+    end=scene.frame_preview_end,
+    scene_end_unchanged=scene.frame_end == end_before,
+    current=scene.frame_current,
+)
 prefs.extend_range = "SCENE"
 result["preview"] = preview
 
 # --- progress: a run held at its third frame ------------------------------------------------
 scene.use_preview_range = False
 scene.frame_end = 24
-prog = {"status_bar_hooked": addon.progress.draw_status_bar in getattr(bpy.types.STATUSBAR_HT_header.draw,
-                                                                        "_draw_funcs", [])}
-job = addon.job.GenerationJob(scene, addon.job.Settings(armature="Armature", frames=90, model_path=args["model"],
-                                                        threads=1, controlled=["left_shoulder"]))
+prog = {
+    "status_bar_hooked": addon.progress.draw_status_bar
+    in getattr(bpy.types.STATUSBAR_HT_header.draw, "_draw_funcs", [])
+}
+job = addon.job.GenerationJob(
+    scene,
+    addon.job.Settings(
+        armature="Armature",
+        frames=90,
+        model_path=args["model"],
+        threads=1,
+        controlled=["left_shoulder"],
+    ),
+)
 tl = job.timeline
 token = dn.CancelToken()
 held, resume = threading.Event(), threading.Event()
@@ -258,9 +308,15 @@ prog["fraction"] = addon.progress.fraction()
 prog["summary"] = addon.progress.summary()
 prog["bar_percent"] = bpy.context.window_manager.dancelm_progress
 status_log = {"labels": [], "props": [], "searches": [], "operators": [], "progress": []}
-addon.progress.draw_status_bar(type("Header", (), {"layout": common.Recorder(status_log)})(), bpy.context)
-prog["status_bar"] = {"labels": status_log["labels"], "progress": status_log["progress"],
-                      "props": status_log["props"], "buttons": [o.idname for o in status_log["operators"]]}
+addon.progress.draw_status_bar(
+    type("Header", (), {"layout": common.Recorder(status_log)})(), bpy.context
+)
+prog["status_bar"] = {
+    "labels": status_log["labels"],
+    "progress": status_log["progress"],
+    "props": status_log["props"],
+    "buttons": [o.idname for o in status_log["operators"]],
+}
 prog["cancel_ret"] = sorted(bpy.ops.dancelm.cancel_generation())
 resume.set()
 thread.join(120)
@@ -273,7 +329,9 @@ result["progress"] = prog
 
 # --- controlled keys outside the model's range ----------------------------------------------
 PROMPT_END, FRAMES, SWITCH = 24, 24, 40
-_, clamp = common.build_scene(addon, fps=30, prompt_end=PROMPT_END, control_end=PROMPT_END, name="Clamp")
+_, clamp = common.build_scene(
+    addon, fps=30, prompt_end=PROMPT_END, control_end=PROMPT_END, name="Clamp"
+)
 pb = clamp.pose.bones["left_elbow"]
 for f in (1, 12, PROMPT_END):
     common.key_rotation(pb, f, common.rot("Z", 0.1))
@@ -283,23 +341,41 @@ for fc in addon.action_compat.action_fcurves(clamp.animation_data.action, clamp)
         for k in fc.keyframe_points:
             k.interpolation = "CONSTANT"
 scene.frame_start, scene.frame_end = 1, PROMPT_END
-job = addon.job.GenerationJob(scene, addon.job.Settings(armature="Clamp", frames=FRAMES, model_path=args["model"],
-                                                        threads=1, controlled=["left_elbow"], seed=1))
-generated_times = job.timeline.control_times()[job.timeline.prompt_frames:]
-clamped = {"warnings": list(job.warnings), "model_frames": len(generated_times),
-           "expected_frames": sum(1 for t in generated_times if t >= SWITCH)}
+job = addon.job.GenerationJob(
+    scene,
+    addon.job.Settings(
+        armature="Clamp",
+        frames=FRAMES,
+        model_path=args["model"],
+        threads=1,
+        controlled=["left_elbow"],
+        seed=1,
+    ),
+)
+generated_times = job.timeline.control_times()[job.timeline.prompt_frames :]
+clamped = {
+    "warnings": list(job.warnings),
+    "model_frames": len(generated_times),
+    "expected_frames": sum(1 for t in generated_times if t >= SWITCH),
+}
 source = clamp.animation_data.action
 job.run()
 new = job.apply()[0]
-src = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(source, clamp)}
+src = {
+    (fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(source, clamp)
+}
 out = {(fc.data_path, fc.array_index): fc for fc in addon.action_compat.action_fcurves(new, clamp)}
 attr, count = addon.rig_io.rotation_path(pb)
 path = addon.rig_io.bone_path("left_elbow", attr)
 gen = range(PROMPT_END + 1, PROMPT_END + FRAMES + 1)
-clamped["keys_max_abs_diff"] = max(abs(out[(path, i)].evaluate(f) - src[(path, i)].evaluate(f))
-                                   for i in range(count) for f in gen)
-clamped["keyed_on_every_frame"] = all(set(range(PROMPT_END + 1, PROMPT_END + FRAMES + 1)) <=
-                                      {round(k.co[0]) for k in out[(path, i)].keyframe_points} for i in range(count))
+clamped["keys_max_abs_diff"] = max(
+    abs(out[(path, i)].evaluate(f) - src[(path, i)].evaluate(f)) for i in range(count) for f in gen
+)
+clamped["keyed_on_every_frame"] = all(
+    set(range(PROMPT_END + 1, PROMPT_END + FRAMES + 1))
+    <= {round(k.co[0]) for k in out[(path, i)].keyframe_points}
+    for i in range(count)
+)
 clamped["max_angle_deg"] = math.degrees(max(abs(out[(path, 2)].evaluate(f)) for f in gen))
 result["clamp"] = clamped
 
