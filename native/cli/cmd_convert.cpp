@@ -29,47 +29,51 @@ int run_convert(const std::vector<std::string>& argv) {
   BvhClipOptions options;
   if (args.has("source-fps")) options.fps = positive(args, "source-fps");
   options.convention = args.get("convention");
-  const BvhConvention& convention =
-      options.convention.empty() ? detect_bvh_convention(bvh.skeleton, in) : bvh_convention(options.convention);
+  const BvhConvention& convention = options.convention.empty()
+                                        ? detect_bvh_convention(bvh.skeleton, in)
+                                        : bvh_convention(options.convention);
   Clip clip = bvh_to_clip(bvh, options);
   const double source_fps = clip.fps;
   if (args.has("fps")) clip = resample(clip, positive(args, "fps"));
   write_bvh(clip, out);
   if (!args.flag("quiet"))
-    std::printf("%s: %s skeleton, %d frames at %g fps, unit %s -> %s: SMPL skeleton, %d frames at %g fps\n",
-                in.c_str(), convention.name.c_str(), bvh.frames, source_fps, bvh_unit(convention, bvh).label.c_str(),
-                out.c_str(), clip.frames(), clip.fps);
+    std::printf(
+        "%s: %s skeleton, %d frames at %g fps, unit %s -> %s: SMPL skeleton, %d frames at %g fps\n",
+        in.c_str(), convention.name.c_str(), bvh.frames, source_fps,
+        bvh_unit(convention, bvh).label.c_str(), out.c_str(), clip.frames(), clip.fps);
   return 0;
 }
 
-RegisterCommand reg({"convert", "convert a BVH file of any supported skeleton onto the SMPL skeleton",
-                     "usage: dancelm convert IN.bvh OUT.bvh [--fps N] [--source-fps N] [--convention NAME] [--quiet]\n"
-                     "\n"
-                     "Reads IN.bvh, maps its skeleton onto SMPL's 24 joints (joint names, rest-pose\n"
-                     "alignment, units to metres) and writes OUT.bvh on the SMPL skeleton: joints\n"
-                     "named as SMPL (pelvis, left_hip, ...), metres, the root with six channels and\n"
-                     "every other joint with three (Zrotation Yrotation Xrotation). OUT.bvh is\n"
-                     "written to a temporary name and renamed into place.\n"
-                     "\n"
-                     "Skeleton conventions, detected from the joint names:\n"
-                     "  cgspeed_mb31   CMU cgspeed MotionBuilder-friendly, 31 joints (e.g. 05_20_cgspeed-mb.bvh)\n"
-                     "  cgspeed_max31  CMU cgspeed 3dsMax-friendly, 31 joints (e.g. 94_01_cgspeed-max.bvh)\n"
-                     "  cmu_asf31      CMU's own ASF joint names, 31 joints (e.g. cmu_general/16_01.bvh)\n"
-                     "  daz43          Daz/SecondLife, 43 joints (e.g. 60_01_scaled.bvh)\n"
-                     "  smpl           SMPL-named, as this command and write_bvh write it\n"
-                     "\n"
-                     "options:\n"
-                     "  --fps N            resample the output to N frames per second (slerp for\n"
-                     "                     rotations, linear for translation); default: keep the\n"
-                     "                     input's frame rate\n"
-                     "  --source-fps N     the frame rate the input really has, overriding its\n"
-                     "                     'Frame Time' (some CMU takes say 120 but are 60)\n"
-                     "  --convention NAME  use this skeleton convention instead of detecting it\n"
-                     "  --quiet            print nothing on success\n"
-                     "\n"
-                     "Errors (unreadable, truncated or malformed BVH, unknown skeleton) print one\n"
-                     "line naming the file and exit with code 2.",
-                     &run_convert});
+RegisterCommand reg(
+    {"convert", "convert a BVH file of any supported skeleton onto the SMPL skeleton",
+     "usage: dancelm convert IN.bvh OUT.bvh [--fps N] [--source-fps N] [--convention NAME] "
+     "[--quiet]\n"
+     "\n"
+     "Reads IN.bvh, maps its skeleton onto SMPL's 24 joints (joint names, rest-pose\n"
+     "alignment, units to metres) and writes OUT.bvh on the SMPL skeleton: joints\n"
+     "named as SMPL (pelvis, left_hip, ...), metres, the root with six channels and\n"
+     "every other joint with three (Zrotation Yrotation Xrotation). OUT.bvh is\n"
+     "written to a temporary name and renamed into place.\n"
+     "\n"
+     "Skeleton conventions, detected from the joint names:\n"
+     "  cgspeed_mb31   CMU cgspeed MotionBuilder-friendly, 31 joints (e.g. 05_20_cgspeed-mb.bvh)\n"
+     "  cgspeed_max31  CMU cgspeed 3dsMax-friendly, 31 joints (e.g. 94_01_cgspeed-max.bvh)\n"
+     "  cmu_asf31      CMU's own ASF joint names, 31 joints (e.g. cmu_general/16_01.bvh)\n"
+     "  daz43          Daz/SecondLife, 43 joints (e.g. 60_01_scaled.bvh)\n"
+     "  smpl           SMPL-named, as this command and write_bvh write it\n"
+     "\n"
+     "options:\n"
+     "  --fps N            resample the output to N frames per second (slerp for\n"
+     "                     rotations, linear for translation); default: keep the\n"
+     "                     input's frame rate\n"
+     "  --source-fps N     the frame rate the input really has, overriding its\n"
+     "                     'Frame Time' (some CMU takes say 120 but are 60)\n"
+     "  --convention NAME  use this skeleton convention instead of detecting it\n"
+     "  --quiet            print nothing on success\n"
+     "\n"
+     "Errors (unreadable, truncated or malformed BVH, unknown skeleton) print one\n"
+     "line naming the file and exit with code 2.",
+     &run_convert});
 
 }  // namespace
 

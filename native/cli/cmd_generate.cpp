@@ -35,9 +35,9 @@ std::string variation_path(const std::string& out, int v, int count, bool unders
 void draw_progress(int done, int total, double seconds) {
   const int width = 30;
   const int filled = total > 0 ? done * width / total : width;
-  std::fprintf(stderr, "\rgenerating [%s%s] %d/%d frames, %.1f frames/s", std::string(filled, '#').c_str(),
-               std::string(width - filled, ' ').c_str(), done, total,
-               seconds > 0 ? done / seconds : 0.0);
+  std::fprintf(stderr, "\rgenerating [%s%s] %d/%d frames, %.1f frames/s",
+               std::string(filled, '#').c_str(), std::string(width - filled, ' ').c_str(), done,
+               total, seconds > 0 ? done / seconds : 0.0);
   if (done == total) std::fprintf(stderr, "\n");
   std::fflush(stderr);
 }

@@ -25,15 +25,17 @@ int run_info(const std::vector<std::string>& argv) {
   const long long params = static_cast<long long>(info["parameters"].get<int64_t>());
   const double mb = info["weight_bytes"].get<int64_t>() / 1e6;
   if (info["architecture"] == "frame") {
-    std::printf("network     frame-level model: temporal transformer %d layers x %d wide, %d "
-                "heads; channel decoder %d layers x %d wide, %d heads; %s; %lld parameters "
-                "(%.1f MB fp32)\n",
-                c["n_layer"].get<int>(), c["n_embd"].get<int>(), c["n_head"].get<int>(),
-                c["dec_layer"].get<int>(), c["dec_embd"].get<int>(), c["dec_head"].get<int>(),
-                (std::to_string(c["mixtures"].get<int>()) + " logistic components" +
-                 (c["softmax"].get<bool>() ? " + softmax" : "") + ", linear path over " +
-                 std::to_string(c["linear_frames"].get<int>()) + " frames").c_str(),
-                params, mb);
+    std::printf(
+        "network     frame-level model: temporal transformer %d layers x %d wide, %d "
+        "heads; channel decoder %d layers x %d wide, %d heads; %s; %lld parameters "
+        "(%.1f MB fp32)\n",
+        c["n_layer"].get<int>(), c["n_embd"].get<int>(), c["n_head"].get<int>(),
+        c["dec_layer"].get<int>(), c["dec_embd"].get<int>(), c["dec_head"].get<int>(),
+        (std::to_string(c["mixtures"].get<int>()) + " logistic components" +
+         (c["softmax"].get<bool>() ? " + softmax" : "") + ", linear path over " +
+         std::to_string(c["linear_frames"].get<int>()) + " frames")
+            .c_str(),
+        params, mb);
     std::printf("window      %d frames (%.2f s) after the prefix\n",
                 info["window_frames"].get<int>(), info["window_seconds"].get<double>());
   } else {
@@ -48,7 +50,8 @@ int run_info(const std::vector<std::string>& argv) {
               spec["fps"].get<double>(), spec["bins"].get<int>(),
               info["tokens_per_frame"].get<int>(), spec["root_channels"].dump().c_str());
   std::string joints;
-  for (const auto& j : spec["joints"]) joints += (joints.empty() ? "" : ", ") + j.get<std::string>();
+  for (const auto& j : spec["joints"])
+    joints += (joints.empty() ? "" : ", ") + j.get<std::string>();
   std::printf("joints      %s\n", joints.c_str());
   const auto& vocab = info["vocabulary"];
   std::printf("vocabulary  %d tokens (bins 0..%d, SEP %d, BOS %d)\n", vocab["size"].get<int>(),

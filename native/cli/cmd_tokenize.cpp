@@ -40,7 +40,8 @@ std::string read_text_file(const std::string& path) {
 }
 
 int run(const std::vector<std::string>& argv) {
-  const Args args(argv, {"fps", "bins", "joints", "spec", "percentile", "source-fps"}, {"text", "json"});
+  const Args args(argv, {"fps", "bins", "joints", "spec", "percentile", "source-fps"},
+                  {"text", "json"});
   args.expect_positional(1, "FILE.bvh");
   const std::string path = args.positional()[0];
   const double source_fps = args.get_double("source-fps", 0.0);
@@ -72,13 +73,16 @@ int run(const std::vector<std::string>& argv) {
   if (args.flag("text")) std::cout << tokenizer.to_text(ids) << "\n";
   if (args.flag("json")) std::cout << report.to_json() << "\n";
   if (!args.flag("text") && !args.flag("json"))
-    std::printf("%s: %d frames at %g fps, %zu tokens (%d per frame), mean error %.3f deg, max %.3f deg\n",
-                path.c_str(), report.frames, spec.fps, ids.size(), tokenizer.tokens_per_frame(),
-                report.mean_abs_error_deg, report.max_abs_error_deg);
+    std::printf(
+        "%s: %d frames at %g fps, %zu tokens (%d per frame), mean error %.3f deg, max %.3f deg\n",
+        path.c_str(), report.frames, spec.fps, ids.size(), tokenizer.tokens_per_frame(),
+        report.mean_abs_error_deg, report.max_abs_error_deg);
   return 0;
 }
 
-const RegisterCommand registration({"tokenize", "BVH take -> tokens, text form, quantization report", kUsage, &run});
+const RegisterCommand registration({"tokenize",
+                                    "BVH take -> tokens, text form, quantization report", kUsage,
+                                    &run});
 
 }  // namespace
 }  // namespace dancelm::cli

@@ -20,8 +20,9 @@ std::vector<Command>& commands() {
 static void print_overview() {
   auto all = dancelm::cli::commands();
   std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
-  std::printf("usage: dancelm COMMAND [ARGS...]\n\nA language model of dance: tokenize, convert, "
-              "generate and score motion capture.\n\ncommands:\n");
+  std::printf(
+      "usage: dancelm COMMAND [ARGS...]\n\nA language model of dance: tokenize, convert, "
+      "generate and score motion capture.\n\ncommands:\n");
   for (const auto& c : all) std::printf("  %-10s %s\n", c.name.c_str(), c.summary.c_str());
   std::printf("\n`dancelm COMMAND --help` describes one command.\n");
 }

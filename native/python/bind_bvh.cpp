@@ -19,7 +19,8 @@ Clip read_bvh_py(const std::string& path, const py::object& fps, const py::objec
   BvhClipOptions options;
   if (!fps.is_none()) {
     options.fps = fps.cast<double>();
-    if (!(options.fps > 0.0)) throw Error(path + ": fps must be positive, got " + std::to_string(options.fps));
+    if (!(options.fps > 0.0))
+      throw Error(path + ": fps must be positive, got " + std::to_string(options.fps));
   }
   if (!convention.is_none()) options.convention = convention.cast<std::string>();
   py::gil_scoped_release release;
@@ -37,7 +38,8 @@ py::dict bvh_info_py(const std::string& path) {
   const Retarget retarget = bvh_retarget(bvh, convention);
   py::dict joint_map;
   for (int j = 0; j < kSmplJointCount; ++j)
-    if (retarget.rig_joint(j) >= 0) joint_map[py::str(smpl_skeleton().names[j])] = convention.smpl_to_bvh[j];
+    if (retarget.rig_joint(j) >= 0)
+      joint_map[py::str(smpl_skeleton().names[j])] = convention.smpl_to_bvh[j];
   py::dict info;
   info["path"] = path;
   info["joints"] = bvh.skeleton.names;
@@ -54,36 +56,53 @@ py::dict bvh_info_py(const std::string& path) {
 }
 
 void bind_bvh(py::module_& m) {
-  m.def("read_bvh", &read_bvh_py, py::arg("path"), py::arg("fps") = py::none(), py::arg("convention") = py::none(),
-        "Reads a BVH file onto the SMPL skeleton as a Clip. The skeleton convention is detected from the "
-        "joint names unless `convention` names one (see bvh_conventions()); units become metres. `fps` "
-        "overrides the frame rate the file states (the frames are kept, not resampled). Bad files raise "
+  m.def("read_bvh", &read_bvh_py, py::arg("path"), py::arg("fps") = py::none(),
+        py::arg("convention") = py::none(),
+        "Reads a BVH file onto the SMPL skeleton as a Clip. The skeleton convention is detected "
+        "from the "
+        "joint names unless `convention` names one (see bvh_conventions()); units become metres. "
+        "`fps` "
+        "overrides the frame rate the file states (the frames are kept, not resampled). Bad files "
+        "raise "
         "ValueError naming the file and line.");
-  m.def("write_bvh", [](const Clip& clip, const std::string& path) {
-          py::gil_scoped_release release;
-          write_bvh(clip, path);
-        }, py::arg("clip"), py::arg("path"),
-        "Writes a Clip as BVH on the SMPL skeleton (metres, joints named as SMPL), through a temporary file "
-        "that is renamed into place.");
+  m.def(
+      "write_bvh",
+      [](const Clip& clip, const std::string& path) {
+        py::gil_scoped_release release;
+        write_bvh(clip, path);
+      },
+      py::arg("clip"), py::arg("path"),
+      "Writes a Clip as BVH on the SMPL skeleton (metres, joints named as SMPL), through a "
+      "temporary file "
+      "that is renamed into place.");
   m.def("bvh_info", &bvh_info_py, py::arg("path"),
-        "What read_bvh would make of a file: dict with path, joints, frames, fps, frame_time, convention, "
-        "convention_description, unit, unit_scale (metres per unit), mapped_smpl_joints and joint_map "
+        "What read_bvh would make of a file: dict with path, joints, frames, fps, frame_time, "
+        "convention, "
+        "convention_description, unit, unit_scale (metres per unit), mapped_smpl_joints and "
+        "joint_map "
         "(SMPL joint -> BVH joint).");
-  m.def("bvh_conventions", [] {
-          py::dict all;
-          for (const auto& c : bvh_conventions()) all[py::str(c.name)] = c.description;
-          return all;
-        }, "The BVH skeleton conventions read_bvh knows: name -> description.");
-  m.def("bvh_convention_joints", [](const std::string& name) {
-          const BvhConvention& c = bvh_convention(name);
-          const auto& smpl = smpl_skeleton().names;
-          py::dict joints;
-          for (size_t j = 0; j < c.smpl_to_bvh.size(); ++j)
-            if (!c.smpl_to_bvh[j].empty()) joints[py::str(smpl[j])] = c.smpl_to_bvh[j];
-          return joints;
-        }, py::arg("name"),
-        "SMPL joint -> the joint name that drives it in files of this convention (unmapped joints left "
-        "out). Raises naming the known conventions when `name` is unknown.");
+  m.def(
+      "bvh_conventions",
+      [] {
+        py::dict all;
+        for (const auto& c : bvh_conventions()) all[py::str(c.name)] = c.description;
+        return all;
+      },
+      "The BVH skeleton conventions read_bvh knows: name -> description.");
+  m.def(
+      "bvh_convention_joints",
+      [](const std::string& name) {
+        const BvhConvention& c = bvh_convention(name);
+        const auto& smpl = smpl_skeleton().names;
+        py::dict joints;
+        for (size_t j = 0; j < c.smpl_to_bvh.size(); ++j)
+          if (!c.smpl_to_bvh[j].empty()) joints[py::str(smpl[j])] = c.smpl_to_bvh[j];
+        return joints;
+      },
+      py::arg("name"),
+      "SMPL joint -> the joint name that drives it in files of this convention (unmapped joints "
+      "left "
+      "out). Raises naming the known conventions when `name` is unknown.");
 }
 
 const RegisterBinding registration(10, &bind_bvh);

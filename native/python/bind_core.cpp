@@ -51,8 +51,10 @@ Vec3 vec3_from(const DoubleArray& a, const char* field) {
 }
 
 py::array_t<int> int_array(const std::vector<int>& ids, ssize_t rows = -1) {
-  std::vector<ssize_t> shape = rows < 0 ? std::vector<ssize_t>{static_cast<ssize_t>(ids.size())}
-                                        : std::vector<ssize_t>{rows, static_cast<ssize_t>(ids.size() / std::max<ssize_t>(rows, 1))};
+  std::vector<ssize_t> shape =
+      rows < 0 ? std::vector<ssize_t>{static_cast<ssize_t>(ids.size())}
+               : std::vector<ssize_t>{
+                     rows, static_cast<ssize_t>(ids.size() / std::max<ssize_t>(rows, 1))};
   if (rows == 0) shape = {0, 0};
   py::array_t<int> out(shape);
   std::copy(ids.begin(), ids.end(), out.mutable_data());
@@ -60,26 +62,32 @@ py::array_t<int> int_array(const std::vector<int>& ids, ssize_t rows = -1) {
 }
 
 void bind_clip(py::module_& m) {
-  py::class_<Clip>(m, "Clip", "Motion in SMPL space: fps, root translation (T,3) in metres, "
-                              "local joint rotations (T,24,3) axis-angle in SMPL order.")
+  py::class_<Clip>(m, "Clip",
+                   "Motion in SMPL space: fps, root translation (T,3) in metres, "
+                   "local joint rotations (T,24,3) axis-angle in SMPL order.")
       .def(py::init(&make_clip), py::arg("fps"), py::arg("trans"), py::arg("rotations"))
       .def_static("at_rest", &Clip::at_rest, py::arg("frames"), py::arg("fps"))
       .def_readonly("fps", &Clip::fps)
       .def_property_readonly("frames", &Clip::frames)
-      .def_property_readonly("trans", [](const Clip& c) { return vec3_array(c.trans, {c.frames(), 3}); })
+      .def_property_readonly("trans",
+                             [](const Clip& c) { return vec3_array(c.trans, {c.frames(), 3}); })
       .def_property_readonly("rotations", &clip_rotations)
-      .def("duration", [](const Clip& c) { return c.frames() / c.fps; }, "seconds")
-      .def("slice", [](const Clip& c, int start, int stop) {
-             if (start < 0 || stop > c.frames() || start > stop)
-               throw Error("Clip.slice: [" + std::to_string(start) + ", " + std::to_string(stop) +
-                           ") is outside 0.." + std::to_string(c.frames()));
-             Clip out;
-             out.fps = c.fps;
-             out.trans.assign(c.trans.begin() + start, c.trans.begin() + stop);
-             out.rotations.assign(c.rotations.begin() + start * kSmplJointCount,
-                                  c.rotations.begin() + stop * kSmplJointCount);
-             return out;
-           }, py::arg("start"), py::arg("stop"))
+      .def(
+          "duration", [](const Clip& c) { return c.frames() / c.fps; }, "seconds")
+      .def(
+          "slice",
+          [](const Clip& c, int start, int stop) {
+            if (start < 0 || stop > c.frames() || start > stop)
+              throw Error("Clip.slice: [" + std::to_string(start) + ", " + std::to_string(stop) +
+                          ") is outside 0.." + std::to_string(c.frames()));
+            Clip out;
+            out.fps = c.fps;
+            out.trans.assign(c.trans.begin() + start, c.trans.begin() + stop);
+            out.rotations.assign(c.rotations.begin() + start * kSmplJointCount,
+                                 c.rotations.begin() + stop * kSmplJointCount);
+            return out;
+          },
+          py::arg("start"), py::arg("stop"))
       .def("resample", py::overload_cast<const Clip&, double, double>(&resample), py::arg("fps"),
            py::arg("start") = 0.0,
            "Resampled to fps; output frame k lies at input time start + k / fps (seconds), so "
@@ -88,7 +96,9 @@ void bind_clip(py::module_& m) {
       .def("__repr__", [](const Clip& c) {
         return "Clip(frames=" + std::to_string(c.frames()) + ", fps=" + std::to_string(c.fps) + ")";
       });
-  m.def("concatenate", [](const std::vector<Clip>& clips) {
+  m.def(
+      "concatenate",
+      [](const std::vector<Clip>& clips) {
         if (clips.empty()) throw Error("concatenate: no clips");
         Clip out;
         out.fps = clips[0].fps;
@@ -98,46 +108,77 @@ void bind_clip(py::module_& m) {
           out.rotations.insert(out.rotations.end(), c.rotations.begin(), c.rotations.end());
         }
         return out;
-      }, py::arg("clips"), "Joins clips of the same fps end to end.");
-  m.def("fold_joints", [](const Clip& c, const std::vector<std::string>& kept) {
+      },
+      py::arg("clips"), "Joins clips of the same fps end to end.");
+  m.def(
+      "fold_joints",
+      [](const Clip& c, const std::vector<std::string>& kept) {
         return fold_joints(c, smpl_indices(kept));
-      }, py::arg("clip"), py::arg("kept_joints"));
+      },
+      py::arg("clip"), py::arg("kept_joints"));
 }
 
 void bind_geometry(py::module_& m) {
-  m.def("axis_angle_to_matrix", [](const DoubleArray& v) { return matrix_array(axis_angle_to_matrix(vec3_from(v, "axis_angle"))); });
-  m.def("matrix_to_axis_angle", [](const DoubleArray& r) { Vec3 v = matrix_to_axis_angle(matrix_from(r)); return std::vector<double>{v.x(), v.y(), v.z()}; });
-  m.def("euler_to_matrix", [](const DoubleArray& a, const std::string& order) { return matrix_array(euler_to_matrix(vec3_from(a, "angles"), order)); }, py::arg("angles"), py::arg("order"));
-  m.def("matrix_to_euler", [](const DoubleArray& r, const std::string& order) { Vec3 v = matrix_to_euler(matrix_from(r), order); return std::vector<double>{v.x(), v.y(), v.z()}; }, py::arg("matrix"), py::arg("order"));
+  m.def("axis_angle_to_matrix", [](const DoubleArray& v) {
+    return matrix_array(axis_angle_to_matrix(vec3_from(v, "axis_angle")));
+  });
+  m.def("matrix_to_axis_angle", [](const DoubleArray& r) {
+    Vec3 v = matrix_to_axis_angle(matrix_from(r));
+    return std::vector<double>{v.x(), v.y(), v.z()};
+  });
+  m.def(
+      "euler_to_matrix",
+      [](const DoubleArray& a, const std::string& order) {
+        return matrix_array(euler_to_matrix(vec3_from(a, "angles"), order));
+      },
+      py::arg("angles"), py::arg("order"));
+  m.def(
+      "matrix_to_euler",
+      [](const DoubleArray& r, const std::string& order) {
+        Vec3 v = matrix_to_euler(matrix_from(r), order);
+        return std::vector<double>{v.x(), v.y(), v.z()};
+      },
+      py::arg("matrix"), py::arg("order"));
   m.def("smpl_joint_names", [] { return smpl_skeleton().names; });
   m.def("smpl_parents", [] { return smpl_skeleton().parents; });
   m.def("smpl_offsets", [] { return vec3_array(smpl_skeleton().offsets, {kSmplJointCount, 3}); });
-  m.def("root_state_at", [](const Clip& c, int frame) {
+  m.def(
+      "root_state_at",
+      [](const Clip& c, int frame) {
         RootState s = root_state_at(c, frame);
         return std::vector<double>{s.heading, s.x, s.z};
-      }, py::arg("clip"), py::arg("frame"), "(heading, x, z) of the root at a frame");
+      },
+      py::arg("clip"), py::arg("frame"), "(heading, x, z) of the root at a frame");
 }
 
 void bind_tokenizer(py::module_& m) {
   m.def("default_spec_json", [] { return TokenizerSpec::default_spec().to_json(); });
-  m.def("fit_spec", [](const std::string& base_json, const std::vector<Clip>& clips, double percentile) {
-        return Tokenizer::fit(TokenizerSpec::from_json(base_json, "base spec"), clips, percentile).to_json();
-      }, py::arg("base_spec_json"), py::arg("clips"), py::arg("percentile") = 0.1,
+  m.def(
+      "fit_spec",
+      [](const std::string& base_json, const std::vector<Clip>& clips, double percentile) {
+        return Tokenizer::fit(TokenizerSpec::from_json(base_json, "base spec"), clips, percentile)
+            .to_json();
+      },
+      py::arg("base_spec_json"), py::arg("clips"), py::arg("percentile") = 0.1,
       "Fits each channel's range on clips (robust percentiles); returns the spec as JSON.");
   m.attr("TOKENIZER_FORMAT_VERSION") = kTokenizerFormatVersion;
   m.attr("MAX_BINS") = kMaxBins;
   // The facts Python code would otherwise copy: the conditioning groups in prefix order and
   // the channel naming of a spec (root channels, then joint.x/.y/.z).
-  m.attr("CONDITION_GROUPS") = py::tuple(py::cast(std::vector<std::string>(kConditionGroups.begin(),
-                                                                           kConditionGroups.end())));
-  m.def("channel_names", &TokenizerSpec::channel_names, py::arg("joints"), py::arg("root_channels") = true,
-        "The channel names a spec with these joints has: root.* (when root_channels), then joint.x/.y/.z.");
+  m.attr("CONDITION_GROUPS") = py::tuple(
+      py::cast(std::vector<std::string>(kConditionGroups.begin(), kConditionGroups.end())));
+  m.def("channel_names", &TokenizerSpec::channel_names, py::arg("joints"),
+        py::arg("root_channels") = true,
+        "The channel names a spec with these joints has: root.* (when root_channels), then "
+        "joint.x/.y/.z.");
 
   py::class_<Tokenizer>(m, "Tokenizer")
       .def(py::init([](const py::object& spec_json) {
-             return Tokenizer(spec_json.is_none() ? TokenizerSpec::default_spec()
-                                                  : TokenizerSpec::from_json(py::str(spec_json), "tokenizer spec"));
-           }), py::arg("spec_json") = py::none())
+             return Tokenizer(spec_json.is_none()
+                                  ? TokenizerSpec::default_spec()
+                                  : TokenizerSpec::from_json(py::str(spec_json), "tokenizer spec"));
+           }),
+           py::arg("spec_json") = py::none())
       .def("spec_json", [](const Tokenizer& t) { return t.spec().to_json(); })
       .def_property_readonly("fps", [](const Tokenizer& t) { return t.spec().fps; })
       .def_property_readonly("bins", &Tokenizer::bins)
@@ -148,42 +189,74 @@ void bind_tokenizer(py::module_& m) {
       .def_property_readonly("bos_id", &Tokenizer::bos_id)
       .def_property_readonly("prefix_length", &Tokenizer::prefix_length)
       .def_property_readonly("joints", [](const Tokenizer& t) { return t.spec().joints; })
-      .def_property_readonly("channel_names", [](const Tokenizer& t) {
-        std::vector<std::string> names;
-        for (const auto& c : t.spec().channels) names.push_back(c.name);
-        return names;
-      })
+      .def_property_readonly("channel_names",
+                             [](const Tokenizer& t) {
+                               std::vector<std::string> names;
+                               for (const auto& c : t.spec().channels) names.push_back(c.name);
+                               return names;
+                             })
       .def_property_readonly("conditions", [](const Tokenizer& t) { return t.spec().conditions; })
       .def("condition_id", &Tokenizer::condition_id, py::arg("group"), py::arg("value"))
       .def("token_name", &Tokenizer::token_name, py::arg("id"))
-      .def("prefix", [](const Tokenizer& t, const py::object& c) { return int_array(t.prefix(conditions_from(c))); },
-           py::arg("conditions") = py::none())
+      .def(
+          "prefix",
+          [](const Tokenizer& t, const py::object& c) {
+            return int_array(t.prefix(conditions_from(c)));
+          },
+          py::arg("conditions") = py::none())
       .def("joint_channels", &Tokenizer::joint_channels, py::arg("joint"))
-      .def("channel_values", [](const Tokenizer& t, const Clip& c) {
-             std::vector<double> v = t.channel_values(c);
-             py::array_t<double> out({static_cast<ssize_t>(v.size() / t.channels()), static_cast<ssize_t>(t.channels())});
-             std::copy(v.begin(), v.end(), out.mutable_data());
-             return out;
-           }, py::arg("clip"), "(T, channels) values at the spec's fps, before binning")
-      .def("clip_from_channels", [](const Tokenizer& t, const DoubleArray& values, const py::object& start) {
-             return t.clip_from_channels(std::vector<double>(values.data(), values.data() + values.size()), root_state_from(start));
-           }, py::arg("values"), py::arg("start") = py::none())
-      .def("encode_frames", [](const Tokenizer& t, const Clip& c) {
-             std::vector<int> ids = t.encode_frames(c);
-             return int_array(ids, static_cast<ssize_t>(ids.size() / t.channels()));
-           }, py::arg("clip"), "(T, channels) bin ids")
-      .def("encode", [](const Tokenizer& t, const Clip& c, const py::object& cond) {
-             return int_array(t.encode(c, conditions_from(cond)));
-           }, py::arg("clip"), py::arg("conditions") = py::none())
-      .def("decode", [](const Tokenizer& t, const IntArray& ids, const py::object& start) {
-             return t.decode(int_list(ids, "ids"), root_state_from(start));
-           }, py::arg("ids"), py::arg("start") = py::none(),
-           "Clip from ids; start = (heading, x, z) of the frame before the first one")
-      .def("decode_conditions", [](const Tokenizer& t, const IntArray& ids) { return t.decode_conditions(int_list(ids, "ids")); })
-      .def("to_text", [](const Tokenizer& t, const IntArray& ids) { return t.to_text(int_list(ids, "ids")); })
-      .def("from_text", [](const Tokenizer& t, const std::string& s) { return int_array(t.from_text(s)); })
-      .def("quantization_report", [](const Tokenizer& t, const Clip& c) { return json_loads(t.quantization_report(c).to_json()); },
-           py::arg("clip"));
+      .def(
+          "channel_values",
+          [](const Tokenizer& t, const Clip& c) {
+            std::vector<double> v = t.channel_values(c);
+            py::array_t<double> out({static_cast<ssize_t>(v.size() / t.channels()),
+                                     static_cast<ssize_t>(t.channels())});
+            std::copy(v.begin(), v.end(), out.mutable_data());
+            return out;
+          },
+          py::arg("clip"), "(T, channels) values at the spec's fps, before binning")
+      .def(
+          "clip_from_channels",
+          [](const Tokenizer& t, const DoubleArray& values, const py::object& start) {
+            return t.clip_from_channels(
+                std::vector<double>(values.data(), values.data() + values.size()),
+                root_state_from(start));
+          },
+          py::arg("values"), py::arg("start") = py::none())
+      .def(
+          "encode_frames",
+          [](const Tokenizer& t, const Clip& c) {
+            std::vector<int> ids = t.encode_frames(c);
+            return int_array(ids, static_cast<ssize_t>(ids.size() / t.channels()));
+          },
+          py::arg("clip"), "(T, channels) bin ids")
+      .def(
+          "encode",
+          [](const Tokenizer& t, const Clip& c, const py::object& cond) {
+            return int_array(t.encode(c, conditions_from(cond)));
+          },
+          py::arg("clip"), py::arg("conditions") = py::none())
+      .def(
+          "decode",
+          [](const Tokenizer& t, const IntArray& ids, const py::object& start) {
+            return t.decode(int_list(ids, "ids"), root_state_from(start));
+          },
+          py::arg("ids"), py::arg("start") = py::none(),
+          "Clip from ids; start = (heading, x, z) of the frame before the first one")
+      .def("decode_conditions",
+           [](const Tokenizer& t, const IntArray& ids) {
+             return t.decode_conditions(int_list(ids, "ids"));
+           })
+      .def("to_text",
+           [](const Tokenizer& t, const IntArray& ids) { return t.to_text(int_list(ids, "ids")); })
+      .def("from_text",
+           [](const Tokenizer& t, const std::string& s) { return int_array(t.from_text(s)); })
+      .def(
+          "quantization_report",
+          [](const Tokenizer& t, const Clip& c) {
+            return json_loads(t.quantization_report(c).to_json());
+          },
+          py::arg("clip"));
 }
 
 void bind_core(py::module_& m) {

@@ -54,8 +54,8 @@ py::array_t<float> feed_frames(FrameDecoder& d, const IntArray& bins) {
   if (bins.ndim() != 3) throw Error("FrameDecoder: bins must have shape (batch, frames, channels)");
   const int n = static_cast<int>(bins.shape(1));
   check_shape(bins, {B, n, c.channels}, "bins");
-  py::array_t<float> out({static_cast<ssize_t>(B), static_cast<ssize_t>(n),
-                          static_cast<ssize_t>(c.n_embd)});
+  py::array_t<float> out(
+      {static_cast<ssize_t>(B), static_cast<ssize_t>(n), static_cast<ssize_t>(c.n_embd)});
   {
     py::gil_scoped_release release;
     d.net().temporal_frames(d.cache, bins.data(), n, out.mutable_data(), false);
@@ -149,11 +149,12 @@ void bind_frame_model(py::module_& m) {
       .def("decode_steps", &decode_steps, py::arg("ctx"), py::arg("history"),
            py::arg("has_history"), py::arg("order"), py::arg("bins"),
            "Teacher-forced decoding position by position: (rows, channels, bins) log-probs")
-      .def("score_rows", &score_rows, py::arg("ctx"), py::arg("history"),
-           py::arg("has_history"), py::arg("order"), py::arg("bins"),
+      .def("score_rows", &score_rows, py::arg("ctx"), py::arg("history"), py::arg("has_history"),
+           py::arg("order"), py::arg("bins"),
            "All positions at once: (rows, channels) log p of the given bins")
       .def("reset", [](FrameDecoder& d) { d.cache.clear(); })
-      .def("set_threads", [](FrameDecoder& d, int n) { d.cache.set_threads(n); }, py::arg("threads"))
+      .def(
+          "set_threads", [](FrameDecoder& d, int n) { d.cache.set_threads(n); }, py::arg("threads"))
       .def_property_readonly("length", [](const FrameDecoder& d) { return d.cache.length(); });
   // Model.frame_decoder, added to the Model class bound in bind_model.cpp.
   py::object model_class = m.attr("Model");

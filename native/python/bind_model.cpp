@@ -32,13 +32,13 @@ struct CancelToken {
 struct Decoder {
   ModelPtr model;
   KVCache cache;
-  Decoder(ModelPtr m, int batch) : model(std::move(m)), cache(model->transformer().new_cache(batch)) {}
+  Decoder(ModelPtr m, int batch)
+      : model(std::move(m)), cache(model->transformer().new_cache(batch)) {}
 };
 
 py::array_t<float> decoder_feed(Decoder& d, const IntArray& ids) {
   if (ids.ndim() != 2 || ids.shape(0) != d.cache.batch())
-    throw Error("Decoder.feed: expected ids of shape (" + std::to_string(d.cache.batch()) +
-                ", n)");
+    throw Error("Decoder.feed: expected ids of shape (" + std::to_string(d.cache.batch()) + ", n)");
   const int n = static_cast<int>(ids.shape(1));
   std::vector<int> tokens(ids.data(), ids.data() + ids.size());
   std::vector<float> logits;
@@ -56,8 +56,8 @@ py::object model_generate(const ModelPtr& model, int frames, const py::object& c
                           const py::object& prompt, const py::object& control,
                           const std::vector<std::string>& control_joints, uint64_t seed,
                           int variations, double temperature, int top_k, double top_p,
-                          const py::object& progress, const py::object& cancel,
-                          int keep_frames, int threads, bool return_tokens) {
+                          const py::object& progress, const py::object& cancel, int keep_frames,
+                          int threads, bool return_tokens) {
   GenerateRequest r;
   r.frames = frames;
   r.conditions = conditions_from(conditions);
@@ -140,43 +140,48 @@ void bind_model(py::module_& m) {
       .def("set_threads", [](Decoder& d, int n) { d.cache.set_threads(n); }, py::arg("threads"));
 
   py::class_<Model, ModelPtr>(m, "Model", "A dance model file loaded for native sampling.")
-      .def_static("load", [](const std::string& path, const std::string& weights) {
-        if (weights != "fp32" && weights != "bf16")
-          throw Error("Model.load: weights must be 'fp32' (the reference) or 'bf16', got '" +
-                      weights + "'");
-        const auto precision =
-            weights == "bf16" ? kernels::Precision::kBf16 : kernels::Precision::kFp32;
-        py::gil_scoped_release release;
-        return std::const_pointer_cast<Model>(Model::load(path, precision));
-      }, py::arg("path"), py::arg("weights") = "fp32",
-         "Loads a model file; weights='bf16' rounds the matrices to bf16 (half the bytes "
-         "per decoding step; fp32 is the reference).")
+      .def_static(
+          "load",
+          [](const std::string& path, const std::string& weights) {
+            if (weights != "fp32" && weights != "bf16")
+              throw Error("Model.load: weights must be 'fp32' (the reference) or 'bf16', got '" +
+                          weights + "'");
+            const auto precision =
+                weights == "bf16" ? kernels::Precision::kBf16 : kernels::Precision::kFp32;
+            py::gil_scoped_release release;
+            return std::const_pointer_cast<Model>(Model::load(path, precision));
+          },
+          py::arg("path"), py::arg("weights") = "fp32",
+          "Loads a model file; weights='bf16' rounds the matrices to bf16 (half the bytes "
+          "per decoding step; fp32 is the reference).")
       .def_property_readonly("step_weight_bytes", &Model::step_weight_bytes)
-      .def_property_readonly("architecture", [](const Model& mo) {
-        return std::string(architecture_name(mo.architecture()));
-      })
+      .def_property_readonly(
+          "architecture",
+          [](const Model& mo) { return std::string(architecture_name(mo.architecture())); })
       .def_property_readonly("path", &Model::path)
       .def_property_readonly("tokenizer", [](const Model& mo) { return mo.tokenizer(); })
       .def_property_readonly("window_frames", &Model::window_frames)
       .def_property_readonly("vocab_size", &Model::vocab_size)
-      .def_property_readonly("block_size", [](const Model& mo) {
-        // The window in positions: tokens for a flat GPT, prefix + frames for a frame model.
-        return mo.architecture() == Architecture::kFrame
-                   ? mo.frame_model().config().temporal_positions()
-                   : mo.transformer().config().block_size;
-      })
+      .def_property_readonly("block_size",
+                             [](const Model& mo) {
+                               // The window in positions: tokens for a flat GPT, prefix + frames
+                               // for a frame model.
+                               return mo.architecture() == Architecture::kFrame
+                                          ? mo.frame_model().config().temporal_positions()
+                                          : mo.transformer().config().block_size;
+                             })
       .def_property_readonly("parameters", &Model::parameter_count)
       .def_property_readonly("weight_bytes", &Model::weight_bytes)
       .def("info", [](const Model& mo) { return json_loads(mo.info_json()); })
-      .def("decoder", [](const ModelPtr& mo, int batch) { return Decoder(mo, batch); },
-           py::arg("batch") = 1)
+      .def(
+          "decoder", [](const ModelPtr& mo, int batch) { return Decoder(mo, batch); },
+          py::arg("batch") = 1)
       .def("generate", &model_generate, py::arg("frames"), py::arg("conditions") = py::none(),
            py::arg("prompt") = py::none(), py::arg("control") = py::none(),
            py::arg("control_joints") = std::vector<std::string>(), py::arg("seed") = 0,
            py::arg("variations") = 1, py::arg("temperature") = 1.0, py::arg("top_k") = 0,
-           py::arg("top_p") = 1.0, py::arg("progress") = py::none(),
-           py::arg("cancel") = py::none(), py::arg("keep_frames") = 0, py::arg("threads") = 0,
-           py::arg("return_tokens") = false,
+           py::arg("top_p") = 1.0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
+           py::arg("keep_frames") = 0, py::arg("threads") = 0, py::arg("return_tokens") = false,
            "Generates `frames` frames per variation; returns a list of Clips (and the token "
            "ids of each when return_tokens). progress(done, total) may return False to "
            "cancel; cancel is a CancelToken. Raises Cancelled when cancelled.")

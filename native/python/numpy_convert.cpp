@@ -28,8 +28,7 @@ py::array_t<double> vec3_array(const std::vector<Vec3>& rows, const std::vector<
 Clip make_clip(double fps, const DoubleArray& trans, const DoubleArray& rotations) {
   const auto t = trans.request();
   const auto r = rotations.request();
-  if (t.ndim != 2 || t.shape[1] != 3)
-    throw Error("Clip: trans must have shape (T, 3)");
+  if (t.ndim != 2 || t.shape[1] != 3) throw Error("Clip: trans must have shape (T, 3)");
   if (!((r.ndim == 3 && r.shape[1] == kSmplJointCount && r.shape[2] == 3) ||
         (r.ndim == 2 && r.shape[1] == 3 * kSmplJointCount)))
     throw Error("Clip: rotations must have shape (T, 24, 3) or (T, 72)");

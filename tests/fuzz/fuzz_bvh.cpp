@@ -25,17 +25,19 @@ void check_round_trip(const Clip& clip) {
   BvhClipOptions smpl;
   smpl.convention = "smpl";
   const Clip back = bvh_to_clip(parse_bvh(format_bvh(clip), "fuzz.out.bvh"), smpl);
-  if (back.frames() != clip.frames()) fuzz::finding("the written BVH reads back with another frame count");
+  if (back.frames() != clip.frames())
+    fuzz::finding("the written BVH reads back with another frame count");
   for (int t = 0; t < clip.frames(); ++t) {
     const double scale = 1.0 + clip.trans[t].cwiseAbs().maxCoeff();
     if ((back.trans[t] - clip.trans[t]).cwiseAbs().maxCoeff() > 1e-9 * scale)
-      fuzz::finding("the written BVH reads back with another root translation at frame " + std::to_string(t));
+      fuzz::finding("the written BVH reads back with another root translation at frame " +
+                    std::to_string(t));
     for (int j = 0; j < kSmplJointCount; ++j) {
       const Mat3 a = axis_angle_to_matrix(clip.rotation(t, j));
       const Mat3 b = axis_angle_to_matrix(back.rotation(t, j));
       if ((a - b).cwiseAbs().maxCoeff() > 1e-5)
-        fuzz::finding("the written BVH reads back with another rotation at frame " + std::to_string(t) +
-                      ", joint " + std::to_string(j));
+        fuzz::finding("the written BVH reads back with another rotation at frame " +
+                      std::to_string(t) + ", joint " + std::to_string(j));
     }
   }
 }

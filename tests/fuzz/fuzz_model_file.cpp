@@ -82,7 +82,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   return 0;
 }
 
-extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max_size, unsigned int seed) {
+extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max_size,
+                                          unsigned int seed) {
   std::minstd_rand random(seed);
   if (size < 8 || random() % 4 == 0) return LLVMFuzzerMutate(data, size, max_size);
   const uint64_t header_length = read_le64(data);
@@ -97,6 +98,7 @@ extern "C" size_t LLVMFuzzerCustomMutator(uint8_t* data, size_t size, size_t max
   const size_t new_length = LLVMFuzzerMutate(header.data(), header_length, room);
   write_le64(data, new_length);
   std::memcpy(data + 8, header.data(), new_length);
-  if (!tensor_data.empty()) std::memcpy(data + 8 + new_length, tensor_data.data(), tensor_data.size());
+  if (!tensor_data.empty())
+    std::memcpy(data + 8 + new_length, tensor_data.data(), tensor_data.size());
   return 8 + new_length + tensor_data.size();
 }

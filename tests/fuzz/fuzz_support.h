@@ -14,8 +14,9 @@ namespace dancelm::fuzz {
 inline void expect_message_starts_with(const Error& error, const std::string& prefix) {
   const std::string message = error.what();
   if (message.compare(0, prefix.size(), prefix) == 0) return;
-  std::fprintf(stderr, "refusal without the input's name: expected a message starting with '%s', got '%s'\n",
-               prefix.c_str(), message.c_str());
+  std::fprintf(
+      stderr, "refusal without the input's name: expected a message starting with '%s', got '%s'\n",
+      prefix.c_str(), message.c_str());
   std::abort();
 }
 

@@ -39,7 +39,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   // Text <-> ids is exact: the ids of any accepted text survive a trip through text.
-  if (tokenizer.from_text(tokenizer.to_text(ids)) != ids) fuzz::finding("ids -> text -> ids changed the ids");
+  if (tokenizer.from_text(tokenizer.to_text(ids)) != ids)
+    fuzz::finding("ids -> text -> ids changed the ids");
   try {
     tokenizer.decode_conditions(ids);
     tokenizer.decode(ids);

@@ -30,7 +30,8 @@ Skeleton symmetric_smpl() {
   Skeleton s = smpl_skeleton();
   const auto& partner = smpl_mirror_joints();
   for (int j = 0; j < s.size(); ++j)
-    s.offsets[j] = 0.5 * (smpl_skeleton().offsets[j] + kMirror * smpl_skeleton().offsets[partner[j]]);
+    s.offsets[j] =
+        0.5 * (smpl_skeleton().offsets[j] + kMirror * smpl_skeleton().offsets[partner[j]]);
   return s;
 }
 
@@ -51,7 +52,7 @@ TEST(Mirror, MirroringTwiceIsTheIdentity) {
   const Clip twice = mirror_clip(once);
   ASSERT_EQ(twice.frames(), c.frames());
   EXPECT_EQ(twice.fps, c.fps);
-  EXPECT_EQ(twice.trans, c.trans);          // exactly: only signs and places change
+  EXPECT_EQ(twice.trans, c.trans);  // exactly: only signs and places change
   EXPECT_EQ(twice.rotations, c.rotations);
   EXPECT_NE(once.rotations, c.rotations);
 }
@@ -71,14 +72,18 @@ TEST(Mirror, ForwardKinematicsOfTheMirrorIsTheReflectedForwardKinematics) {
     const WorldPose bs = forward_kinematics(symmetric, m.trans[t], m.local_matrices(t));
     for (int j = 0; j < kSmplJointCount; ++j) {
       const int k = partner[j];
-      worst_rotation = std::max(worst_rotation, (b.rotations[k] - kMirror * a.rotations[j] * kMirror).cwiseAbs().maxCoeff());
-      worst_position = std::max(worst_position, (bs.positions[k] - kMirror * as.positions[j]).norm());
+      worst_rotation =
+          std::max(worst_rotation,
+                   (b.rotations[k] - kMirror * a.rotations[j] * kMirror).cwiseAbs().maxCoeff());
+      worst_position =
+          std::max(worst_position, (bs.positions[k] - kMirror * as.positions[j]).norm());
       smpl_position = std::max(smpl_position, (b.positions[k] - kMirror * a.positions[j]).norm());
     }
   }
-  std::printf("  mirror: max world rotation error %.3g, max position error %.3g m on a symmetric skeleton, "
-              "%.3g m on SMPL's own (its rest offsets are not exactly symmetric)\n",
-              worst_rotation, worst_position, smpl_position);
+  std::printf(
+      "  mirror: max world rotation error %.3g, max position error %.3g m on a symmetric skeleton, "
+      "%.3g m on SMPL's own (its rest offsets are not exactly symmetric)\n",
+      worst_rotation, worst_position, smpl_position);
   EXPECT_LT(worst_rotation, 1e-9);
   EXPECT_LT(worst_position, 1e-9);
   // SMPL's own offsets are not symmetric: the positions are off, but by no more than the
@@ -86,7 +91,8 @@ TEST(Mirror, ForwardKinematicsOfTheMirrorIsTheReflectedForwardKinematics) {
   std::vector<double> chain(kSmplJointCount, 0.0);
   double bound = 0.0;
   for (int j = 0; j < kSmplJointCount; ++j) {
-    const double asymmetry = (smpl_skeleton().offsets[partner[j]] - kMirror * smpl_skeleton().offsets[j]).norm();
+    const double asymmetry =
+        (smpl_skeleton().offsets[partner[j]] - kMirror * smpl_skeleton().offsets[j]).norm();
     chain[j] = asymmetry + (j > 0 ? chain[smpl_skeleton().parents[j]] : 0.0);
     bound = std::max(bound, chain[j]);
   }
@@ -114,8 +120,11 @@ TEST(Resample, EverySubsamplingPhaseIsADifferentSetOfInputFrames) {
       ++used[i];
       EXPECT_LT((p.trans[k] - c.trans[i]).norm(), 1e-12) << phase << " " << k;
       for (int j = 0; j < kSmplJointCount; ++j)
-        EXPECT_LT((axis_angle_to_matrix(p.rotation(k, j)) - axis_angle_to_matrix(c.rotation(i, j))).cwiseAbs().maxCoeff(),
-                  1e-12) << phase << " " << k << " " << j;
+        EXPECT_LT((axis_angle_to_matrix(p.rotation(k, j)) - axis_angle_to_matrix(c.rotation(i, j)))
+                      .cwiseAbs()
+                      .maxCoeff(),
+                  1e-12)
+            << phase << " " << k << " " << j;
     }
   }
   for (int i = 0; i < c.frames(); ++i) EXPECT_EQ(used[i], 1) << "input frame " << i;

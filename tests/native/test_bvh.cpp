@@ -20,8 +20,10 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 std::string fixture(const std::string& name) { return std::string(DANCELM_FIXTURES) + "/" + name; }
 
 std::string two_joint_bvh(const std::string& motion) {
-  return "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation\n"
-         " JOINT Spine\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\n" +
+  return "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition "
+         "Zrotation Yrotation Xrotation\n"
+         " JOINT Spine\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n  End "
+         "Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\n" +
          motion;
 }
 
@@ -74,8 +76,10 @@ TEST(BvhReader, AcceptsSpacesOrTabsAfterFramesAndFrameTime) {
 
 TEST(BvhReader, JointsWithFewerRotationChannelsAndPositionChannels) {
   const std::string text =
-      "HIERARCHY\nROOT A\n{\nOFFSET 1 2 3\nCHANNELS 3 Xposition Yposition Zposition\nJOINT B\n{\nOFFSET 0 1 0\n"
-      "CHANNELS 4 Yrotation Xposition Yposition Zposition\nJOINT C\n{\nOFFSET 0 1 0\nCHANNELS 0\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\n}\n"
+      "HIERARCHY\nROOT A\n{\nOFFSET 1 2 3\nCHANNELS 3 Xposition Yposition Zposition\nJOINT "
+      "B\n{\nOFFSET 0 1 0\n"
+      "CHANNELS 4 Yrotation Xposition Yposition Zposition\nJOINT C\n{\nOFFSET 0 1 0\nCHANNELS "
+      "0\nEnd Site\n{\nOFFSET 0 1 0\n}\n}\n}\n}\n"
       "MOTION\nFrames: 1\nFrame Time: 0.1\n10 20 30 90 0.5 0 0\n";
   const Bvh bvh = parse_bvh(text, "inline");
   // Position channels add to the offset (the root's offset plus its position channels).
@@ -100,7 +104,9 @@ TEST(BvhReader, TruncatedHierarchyNamesFileAndWhatWasExpected) {
 
 TEST(BvhReader, MissingFramesAreAnError) {
   const std::string message = error_of([] {
-    parse_bvh(two_joint_bvh("MOTION\nFrames: 3\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0\n0 0 0 0 0 0 0 0 0\n"), "short.bvh");
+    parse_bvh(
+        two_joint_bvh("MOTION\nFrames: 3\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0\n0 0 0 0 0 0 0 0 0\n"),
+        "short.bvh");
   });
   EXPECT_NE(message.find("short.bvh:"), std::string::npos) << message;
   EXPECT_NE(message.find("expected 3 frames"), std::string::npos) << message;
@@ -110,7 +116,9 @@ TEST(BvhReader, MissingFramesAreAnError) {
 TEST(BvhReader, HugeFrameCountIsRefusedBeforeAllocating) {
   for (const std::string count : {"2000000000", "99999999"}) {
     const std::string message = error_of([&] {
-      parse_bvh(two_joint_bvh("MOTION\nFrames: " + count + "\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0\n"), "huge.bvh");
+      parse_bvh(
+          two_joint_bvh("MOTION\nFrames: " + count + "\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0\n"),
+          "huge.bvh");
     });
     EXPECT_NE(message.find("huge.bvh:"), std::string::npos) << message;
   }
@@ -128,26 +136,39 @@ TEST(BvhReader, MalformedFilesGiveErrorsNamingTheProblem) {
       {"empty", "", "HIERARCHY"},
       {"no root", "HIERARCHY\nJOINT A\n", "ROOT"},
       {"bad channel",
-       "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Wrotation Zrotation\n}\n", "channel 2 of 3 of joint 'A'"},
-      {"seven channels", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 7 Xrotation\n}\n", "from 0 to 6"},
+       "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Wrotation Zrotation\n}\n",
+       "channel 2 of 3 of joint 'A'"},
+      {"seven channels", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 7 Xrotation\n}\n",
+       "from 0 to 6"},
       {"negative channels", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS -1\n}\n", "from 0 to 6"},
-      {"repeated channel", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 2 Xrotation Xrotation\n}\n", "each channel once"},
+      {"repeated channel",
+       "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 2 Xrotation Xrotation\n}\n",
+       "each channel once"},
       {"nan offset", "HIERARCHY\nROOT A\n{\nOFFSET 0 nan 0\nCHANNELS 0\n}\n", "finite number"},
       {"inf offset", "HIERARCHY\nROOT A\n{\nOFFSET 0 1e999 0\nCHANNELS 0\n}\n", "finite number"},
       {"duplicate joint",
-       "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\nJOINT A\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\n}\n", "not used before"},
-      {"unknown keyword", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\nBONE B\n}\n", "JOINT, End Site or '}'"},
+       "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\nJOINT A\n{\nOFFSET 0 0 0\nCHANNELS "
+       "0\n}\n}\n",
+       "not used before"},
+      {"unknown keyword", "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\nBONE B\n}\n",
+       "JOINT, End Site or '}'"},
       {"missing motion", two_joint_bvh(""), "MOTION"},
       {"missing frames", two_joint_bvh("MOTION\nFrame Time: 0.1\n"), "Frames:"},
-      {"missing frame time", two_joint_bvh("MOTION\nFrames: 1\n0 0 0 0 0 0 0 0 0\n"), "Frame Time:"},
-      {"zero frame time", two_joint_bvh("MOTION\nFrames: 1\nFrame Time: 0\n0 0 0 0 0 0 0 0 0\n"), "positive frame time"},
+      {"missing frame time", two_joint_bvh("MOTION\nFrames: 1\n0 0 0 0 0 0 0 0 0\n"),
+       "Frame Time:"},
+      {"zero frame time", two_joint_bvh("MOTION\nFrames: 1\nFrame Time: 0\n0 0 0 0 0 0 0 0 0\n"),
+       "positive frame time"},
       {"negative frames", two_joint_bvh("MOTION\nFrames: -4\nFrame Time: 0.1\n"), "frame count"},
-      {"nan value", two_joint_bvh("MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 nan 0 0 0 0\n"), "value 5 of frame 0"},
-      {"word value", two_joint_bvh("MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 x 0 0 0 0\n"), "found 'x'"},
-      {"long frame", two_joint_bvh("MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0 0\n"), "found more"},
+      {"nan value", two_joint_bvh("MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 nan 0 0 0 0\n"),
+       "value 5 of frame 0"},
+      {"word value", two_joint_bvh("MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 x 0 0 0 0\n"),
+       "found 'x'"},
+      {"long frame", two_joint_bvh("MOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0 0\n"),
+       "found more"},
       {"extra frame", two_joint_bvh(good_motion + "0 0 0 0 0 0 0 0 0\n"), "after 1 frames"},
       {"unclosed end site",
-       "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\nEnd Site\n{\nOFFSET 0 1 0\nJOINT B\n", "closing the End Site"},
+       "HIERARCHY\nROOT A\n{\nOFFSET 0 0 0\nCHANNELS 0\nEnd Site\n{\nOFFSET 0 1 0\nJOINT B\n",
+       "closing the End Site"},
   };
   for (const auto& c : cases) {
     const std::string message = error_of([&] { parse_bvh(c.text, "bad.bvh"); });
@@ -202,7 +223,9 @@ TEST(BvhWriter, WritesSmplNamesAndChannelsAndReadsBackExactly) {
     EXPECT_LT((bvh.root_position(t) - clip.trans[t]).norm(), 1e-10);
     for (int j = 0; j < bvh.joints(); ++j) {
       const int s = smpl.find(bvh.skeleton.names[j]);
-      worst = std::max(worst, (bvh.rotation(t, j) - axis_angle_to_matrix(clip.rotation(t, s))).cwiseAbs().maxCoeff());
+      worst = std::max(
+          worst,
+          (bvh.rotation(t, j) - axis_angle_to_matrix(clip.rotation(t, s))).cwiseAbs().maxCoeff());
     }
   }
   EXPECT_LT(worst, 1e-9);
@@ -218,7 +241,9 @@ TEST(BvhWriter, WritesFileThroughTemporaryNameAndRefusesBadClip) {
   Clip bad = random_clip(2, 2);
   bad.rotation(1, 4) = Vec3(std::nan(""), 0, 0);
   EXPECT_NE(error_of([&] { write_bvh(bad, path); }), "");
-  EXPECT_NE(error_of([&] { write_bvh(random_clip(1, 3), "/nonexistent/dir/out.bvh"); }).find("/nonexistent/dir/out.bvh"),
+  EXPECT_NE(error_of([&] {
+              write_bvh(random_clip(1, 3), "/nonexistent/dir/out.bvh");
+            }).find("/nonexistent/dir/out.bvh"),
             std::string::npos);
 }
 

@@ -27,9 +27,10 @@ std::string shared_data() {
 
 bool exists(const std::string& path) { return std::ifstream(path).good(); }
 
-#define REQUIRE_TAKE(path)                                                                      \
-  if (!exists(path)) GTEST_SKIP() << "shared data absent: " << path                              \
-                                  << " (set DANCELM_SHARED_DATA to the folder holding cmu/)"
+#define REQUIRE_TAKE(path)                       \
+  if (!exists(path))                             \
+  GTEST_SKIP() << "shared data absent: " << path \
+               << " (set DANCELM_SHARED_DATA to the folder holding cmu/)"
 
 std::string take(const std::string& file) { return shared_data() + "/cmu/" + file; }
 std::string general_take(const std::string& file) { return shared_data() + "/cmu_general/" + file; }
@@ -49,14 +50,20 @@ struct Bone {
 // SMPL's spine1->spine2 there; in the Daz files it is hip->abdomen, SMPL's pelvis->spine1.
 std::vector<Bone> acceptance_bones(const std::string& convention) {
   std::vector<Bone> bones = {
-      {"left hip->knee", "left_hip", "left_knee"},          {"right hip->knee", "right_hip", "right_knee"},
-      {"left knee->ankle", "left_knee", "left_ankle"},      {"right knee->ankle", "right_knee", "right_ankle"},
-      {"left shoulder->elbow", "left_shoulder", "left_elbow"}, {"right shoulder->elbow", "right_shoulder", "right_elbow"},
-      {"left elbow->wrist", "left_elbow", "left_wrist"},    {"right elbow->wrist", "right_elbow", "right_wrist"},
+      {"left hip->knee", "left_hip", "left_knee"},
+      {"right hip->knee", "right_hip", "right_knee"},
+      {"left knee->ankle", "left_knee", "left_ankle"},
+      {"right knee->ankle", "right_knee", "right_ankle"},
+      {"left shoulder->elbow", "left_shoulder", "left_elbow"},
+      {"right shoulder->elbow", "right_shoulder", "right_elbow"},
+      {"left elbow->wrist", "left_elbow", "left_wrist"},
+      {"right elbow->wrist", "right_elbow", "right_wrist"},
       {"spine->neck", "spine3", "neck"},
   };
-  if (convention == "daz43") bones.push_back({"pelvis->spine", "pelvis", "spine1"});
-  else bones.push_back({"pelvis->spine", "spine1", "spine2"});
+  if (convention == "daz43")
+    bones.push_back({"pelvis->spine", "pelvis", "spine1"});
+  else
+    bones.push_back({"pelvis->spine", "spine1", "spine2"});
   return bones;
 }
 
@@ -65,7 +72,8 @@ struct BoneAgreement {
   double min_cosine = 1.0;
 };
 
-BoneAgreement agreement(const Bvh& bvh, const Retarget& retarget, const Clip& clip, const Bone& bone) {
+BoneAgreement agreement(const Bvh& bvh, const Retarget& retarget, const Clip& clip,
+                        const Bone& bone) {
   const int a = smpl_joint_index(bone.from), b = smpl_joint_index(bone.to);
   const int sa = retarget.rig_joint(a), sb = retarget.rig_joint(b);
   EXPECT_GE(sa, 0) << bone.label;
@@ -85,8 +93,8 @@ BoneAgreement agreement(const Bvh& bvh, const Retarget& retarget, const Clip& cl
   return result;
 }
 
-void check_take(const std::string& file, const std::string& convention, const std::string& unit_label,
-                const std::string& path = "") {
+void check_take(const std::string& file, const std::string& convention,
+                const std::string& unit_label, const std::string& path = "") {
   const Bvh bvh = read_bvh(path.empty() ? take(file) : path);
   const BvhConvention& detected = detect_bvh_convention(bvh.skeleton, bvh.source);
   EXPECT_EQ(detected.name, convention) << file;
@@ -96,7 +104,8 @@ void check_take(const std::string& file, const std::string& convention, const st
   ASSERT_EQ(clip.frames(), bvh.frames);
   for (const Bone& bone : acceptance_bones(convention)) {
     const BoneAgreement a = agreement(bvh, retarget, clip, bone);
-    std::printf("  %-22s %-28s mean cosine %.6f  min %.6f\n", file.c_str(), bone.label, a.mean_cosine, a.min_cosine);
+    std::printf("  %-22s %-28s mean cosine %.6f  min %.6f\n", file.c_str(), bone.label,
+                a.mean_cosine, a.min_cosine);
     EXPECT_GE(a.mean_cosine, 0.99) << file << " " << bone.label;
   }
 }
@@ -133,10 +142,13 @@ TEST(BvhConventions, OneTakeOnTwoSkeletonsLandsInTheSamePlace) {
   ASSERT_EQ(mb.frames(), daz.frames());
   double mean = 0.0, height_mb = 0.0;
   for (int t = 0; t < mb.frames(); ++t) {
-    mean += std::hypot(mb.trans[t].x() - daz.trans[t].x(), mb.trans[t].z() - daz.trans[t].z()) / mb.frames();
+    mean += std::hypot(mb.trans[t].x() - daz.trans[t].x(), mb.trans[t].z() - daz.trans[t].z()) /
+            mb.frames();
     height_mb += mb.trans[t].y() / mb.frames();
   }
-  std::printf("  05_20 mb vs daz: mean horizontal pelvis distance %.3f m, mean pelvis height %.3f m\n", mean, height_mb);
+  std::printf(
+      "  05_20 mb vs daz: mean horizontal pelvis distance %.3f m, mean pelvis height %.3f m\n",
+      mean, height_mb);
   EXPECT_LT(mean, 0.1);
   EXPECT_GT(height_mb, 0.7);
   // And its limbs point the same way on SMPL whichever skeleton it came from (the two
@@ -144,7 +156,8 @@ TEST(BvhConventions, OneTakeOnTwoSkeletonsLandsInTheSamePlace) {
   // 0.995-0.998 for legs and upper arms, 0.94 for forearms, whose Daz skeleton puts the
   // hand 17 degrees forward of the elbow at rest).
   for (const Bone& bone : acceptance_bones("daz43")) {
-    if (std::string(bone.label) == "pelvis->spine" || std::string(bone.label) == "spine->neck") continue;
+    if (std::string(bone.label) == "pelvis->spine" || std::string(bone.label) == "spine->neck")
+      continue;
     const int a = smpl_joint_index(bone.from), b = smpl_joint_index(bone.to);
     double cosine = 0.0;
     for (int t = 0; t < mb.frames(); ++t) {
@@ -183,8 +196,11 @@ TEST(BvhConventions, EveryManifestTakeIsDetectedAsItsListedSkeleton) {
 // Leg length (hip to knee to ankle) at rest in metres, under the unit the reader picks.
 double leg_metres(const Bvh& bvh, const BvhConvention& convention) {
   const auto rest = bvh.skeleton.rest_positions();
-  auto at = [&](const char* smpl) { return rest[bvh.skeleton.index(convention.smpl_to_bvh[smpl_joint_index(smpl)])]; };
-  const double leg = (at("left_knee") - at("left_hip")).norm() + (at("left_ankle") - at("left_knee")).norm();
+  auto at = [&](const char* smpl) {
+    return rest[bvh.skeleton.index(convention.smpl_to_bvh[smpl_joint_index(smpl)])];
+  };
+  const double leg =
+      (at("left_knee") - at("left_hip")).norm() + (at("left_ankle") - at("left_knee")).norm();
   return leg * bvh_unit(convention, bvh).metres_per_unit;
 }
 
@@ -231,9 +247,11 @@ TEST(BvhConventions, EveryGeneralManifestTakeReadsAsItsListedSkeletonInMetres) {
     highest_hips = std::max(highest_hips, hips);
     ++per_skeleton[skeleton];
   }
-  std::printf("  cmu_general: leg %.3f-%.3f m (SMPL %.3f m), mean pelvis height per take %.2f-%.2f m\n", shortest,
-              longest, smpl_leg_metres(), lowest_hips, highest_hips);
-  for (const auto& [skeleton, n] : per_skeleton) std::printf("  cmu_general: %3d files %s\n", n, skeleton.c_str());
+  std::printf(
+      "  cmu_general: leg %.3f-%.3f m (SMPL %.3f m), mean pelvis height per take %.2f-%.2f m\n",
+      shortest, longest, smpl_leg_metres(), lowest_hips, highest_hips);
+  for (const auto& [skeleton, n] : per_skeleton)
+    std::printf("  cmu_general: %3d files %s\n", n, skeleton.c_str());
   EXPECT_EQ(per_skeleton["daz43"], 71);
   EXPECT_EQ(per_skeleton["cgspeed_mb31"], 53);
   EXPECT_EQ(per_skeleton["cmu_asf31"], 2);
@@ -264,7 +282,8 @@ Clip random_clip(int frames, double fps, unsigned seed) {
   for (int t = 0; t < frames; ++t) {
     clip.trans[t] = Vec3(uniform(rng), 0.9 + 0.1 * uniform(rng), uniform(rng));
     for (int j = 0; j < kSmplJointCount; ++j)
-      clip.rotation(t, j) = Vec3(uniform(rng), uniform(rng), uniform(rng)).normalized() * 3.1 * std::abs(uniform(rng));
+      clip.rotation(t, j) = Vec3(uniform(rng), uniform(rng), uniform(rng)).normalized() * 3.1 *
+                            std::abs(uniform(rng));
   }
   return clip;
 }
@@ -284,10 +303,12 @@ TEST(BvhConventions, WrittenClipReadsBackExactly) {
     worst_trans = std::max(worst_trans, (back.trans[t] - clip.trans[t]).cwiseAbs().maxCoeff());
     for (int j = 0; j < kSmplJointCount; ++j)
       worst_rotation = std::max(worst_rotation, (axis_angle_to_matrix(back.rotation(t, j)) -
-                                                 axis_angle_to_matrix(clip.rotation(t, j))).cwiseAbs().maxCoeff());
+                                                 axis_angle_to_matrix(clip.rotation(t, j)))
+                                                    .cwiseAbs()
+                                                    .maxCoeff());
   }
-  std::printf("  write-then-read: max rotation matrix error %.3g, max translation error %.3g m\n", worst_rotation,
-              worst_trans);
+  std::printf("  write-then-read: max rotation matrix error %.3g, max translation error %.3g m\n",
+              worst_rotation, worst_trans);
   EXPECT_LT(worst_rotation, 1e-5);
   EXPECT_LT(worst_trans, 1e-5);
   // The frame rate can be overridden per file (reinterpreting the frames, not resampling).

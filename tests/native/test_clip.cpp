@@ -20,7 +20,8 @@ Clip random_clip(int frames, double fps, unsigned seed, double scale = 0.6) {
 }
 
 Mat3 world_rotation(const Clip& c, int frame, int joint) {
-  return forward_kinematics(smpl_skeleton(), c.trans[frame], c.local_matrices(frame)).rotations[joint];
+  return forward_kinematics(smpl_skeleton(), c.trans[frame], c.local_matrices(frame))
+      .rotations[joint];
 }
 }  // namespace
 
@@ -39,7 +40,8 @@ TEST(Skeleton, ForwardKinematicsAtRestGivesRestPositions) {
   const Skeleton& s = smpl_skeleton();
   const auto pose = forward_kinematics(s, Vec3(1, 2, 3), std::vector<Mat3>(24, Mat3::Identity()));
   const auto rest = s.rest_positions();
-  for (int j = 0; j < 24; ++j) EXPECT_LT((pose.positions[j] - rest[j] - Vec3(1, 2, 3)).norm(), 1e-12);
+  for (int j = 0; j < 24; ++j)
+    EXPECT_LT((pose.positions[j] - rest[j] - Vec3(1, 2, 3)).norm(), 1e-12);
 }
 
 TEST(Skeleton, ForwardKinematicsRotatesChildren) {
@@ -51,9 +53,10 @@ TEST(Skeleton, ForwardKinematicsRotatesChildren) {
 
 TEST(Clip, FoldingKeepsTheWorldOrientationOfEveryKeptJoint) {
   const Clip c = random_clip(20, 30, 7);
-  const std::vector<std::string> names = {"pelvis", "left_hip", "right_hip", "left_knee", "right_knee",
-                                          "left_ankle", "right_ankle", "spine3", "neck",
-                                          "left_shoulder", "right_shoulder", "left_elbow", "right_elbow"};
+  const std::vector<std::string> names = {
+      "pelvis",         "left_hip",    "right_hip",  "left_knee", "right_knee",
+      "left_ankle",     "right_ankle", "spine3",     "neck",      "left_shoulder",
+      "right_shoulder", "left_elbow",  "right_elbow"};
   std::vector<int> kept;
   for (const auto& n : names) kept.push_back(smpl_joint_index(n));
   const Clip f = fold_joints(c, kept);
@@ -100,7 +103,8 @@ TEST(Clip, ValidationNamesTheBadValue) {
     validate_clip(c, "take.bvh");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("frame 2, joint left_elbow"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("frame 2, joint left_elbow"), std::string::npos)
+        << e.what();
   }
   Clip bad_fps = random_clip(3, 30, 1);
   bad_fps.fps = 0;

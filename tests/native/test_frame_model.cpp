@@ -23,7 +23,7 @@ TEST(Mixture, EveryDistributionSumsToOne) {
       for (double log_scale : {-4.0, 0.0, 1.5, 5.5}) {
         std::vector<float> raw(3 * K);
         for (int k = 0; k < K; ++k) {
-          raw[k] = 0.3f * k;            // weight logits
+          raw[k] = 0.3f * k;             // weight logits
           raw[K + k] = 0.7f * k - 1.0f;  // location offsets (base scales)
           raw[2 * K + k] = -0.4f * k;    // log-scale offsets
         }

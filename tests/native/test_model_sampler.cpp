@@ -146,8 +146,9 @@ TEST(Kernels, LinearMatchesANaiveProduct) {
 TEST(Safetensors, ReadsAValidFile) {
   const std::string path = write_file(
       "ok.safetensors",
-      safetensors_bytes(R"({"__metadata__":{"a":"b"},"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})",
-                        std::string("\0\0\x80\x3f\0\0\0\x40", 8)));
+      safetensors_bytes(
+          R"({"__metadata__":{"a":"b"},"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})",
+          std::string("\0\0\x80\x3f\0\0\0\x40", 8)));
   const auto f = read_safetensors_header(path);
   ASSERT_EQ(f.tensors.size(), 1u);
   EXPECT_EQ(f.metadata.at("a"), "b");
@@ -160,10 +161,16 @@ TEST(Safetensors, StructuralErrorsNameFileAndProblem) {
       {"short", "abc"},
       {"length", safetensors_bytes("{}", "") + std::string(1, '\0') + "xx"},
       {"json", safetensors_bytes("{not json}", "")},
-      {"dtype", safetensors_bytes(R"({"t":{"dtype":"Q7","shape":[1],"data_offsets":[0,4]}})", "abcd")},
-      {"size", safetensors_bytes(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,4]}})", "abcd")},
-      {"beyond", safetensors_bytes(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd")},
-      {"overlap", safetensors_bytes(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[2,6]}})", "abcdef")},
+      {"dtype",
+       safetensors_bytes(R"({"t":{"dtype":"Q7","shape":[1],"data_offsets":[0,4]}})", "abcd")},
+      {"size",
+       safetensors_bytes(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,4]}})", "abcd")},
+      {"beyond",
+       safetensors_bytes(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd")},
+      {"overlap",
+       safetensors_bytes(
+           R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[2,6]}})",
+           "abcdef")},
   };
   for (const auto& [name, bytes] : cases) {
     std::string content = bytes;

@@ -14,9 +14,9 @@
 
 #include "bvh_reader.h"
 #include "error.h"
+#include "error_of.h"
 #include "frame_config.h"
 #include "model_file.h"
-#include "error_of.h"
 
 namespace dancelm {
 namespace {
@@ -26,30 +26,36 @@ namespace {
 std::string bvh_text(int chain, bool channels, long frames, const std::string& body) {
   std::string text = "HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\nCHANNELS " +
                      std::string(channels ? "1 Xrotation" : "0") + "\n";
-  for (int j = 0; j < chain; ++j) text += "JOINT J" + std::to_string(j) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n";
+  for (int j = 0; j < chain; ++j)
+    text += "JOINT J" + std::to_string(j) + "\n{\nOFFSET 0 1 0\nCHANNELS 0\n";
   for (int j = 0; j < chain; ++j) text += "}\n";
   text += "}\nMOTION\nFrames: " + std::to_string(frames) + "\nFrame Time: 0.0333333\n" + body;
   return text;
 }
 
 TEST(ResourceLimits, BvhClaimingTenMillionFramesIsRefusedByTheFrameLimit) {
-  const std::string message = error_of([] { parse_bvh(bvh_text(1, true, 10000000, "0\n"), "long.bvh"); });
+  const std::string message =
+      error_of([] { parse_bvh(bvh_text(1, true, 10000000, "0\n"), "long.bvh"); });
   EXPECT_NE(message.find("long.bvh:"), std::string::npos) << message;
-  EXPECT_NE(message.find("'Frames: 10000000' is more than the 1000000 frames"), std::string::npos) << message;
+  EXPECT_NE(message.find("'Frames: 10000000' is more than the 1000000 frames"), std::string::npos)
+      << message;
 }
 
 TEST(ResourceLimits, BvhWithTooManyPosesIsRefused) {
   // 101 joints x 100,000 frames = 10.1M poses (about 1 GB parsed) > 10M.
-  const std::string message = error_of([] { parse_bvh(bvh_text(100, true, 100000, "0\n"), "wide.bvh"); });
+  const std::string message =
+      error_of([] { parse_bvh(bvh_text(100, true, 100000, "0\n"), "wide.bvh"); });
   EXPECT_NE(message.find("wide.bvh:"), std::string::npos) << message;
-  EXPECT_NE(message.find("of 101 joints makes 10100000 poses, more than the 10000000"), std::string::npos)
+  EXPECT_NE(message.find("of 101 joints makes 10100000 poses, more than the 10000000"),
+            std::string::npos)
       << message;
 }
 
 TEST(ResourceLimits, BvhWithoutChannelsCannotClaimFramesItHasNoLinesFor) {
   // No values to count, so each frame must at least have its line: 500,000 frames from a
   // file that ends after 'Frame Time:' would otherwise allocate 48 MB for nothing.
-  const std::string message = error_of([] { parse_bvh(bvh_text(0, false, 500000, ""), "static.bvh"); });
+  const std::string message =
+      error_of([] { parse_bvh(bvh_text(0, false, 500000, ""), "static.bvh"); });
   EXPECT_NE(message.find("static.bvh:"), std::string::npos) << message;
   EXPECT_NE(message.find("needs a line per frame"), std::string::npos) << message;
   // A still skeleton with its empty frame lines reads.
@@ -70,16 +76,16 @@ std::string write_header_only_model(const std::string& config_json, const std::s
                                     const std::string& name) {
   const TokenizerSpec spec = TokenizerSpec::default_spec();
   nlohmann::json conditioning = nlohmann::json::parse(spec.to_json())["conditions"];
-  const nlohmann::json header = {
-      {"__metadata__",
-       {{"format", "dancelm-model"},
-        {"format_version", version},
-        {"tokenizer", spec.to_json()},
-        {"model_config", config_json},
-        {"conditioning", conditioning.dump()},
-        {"provenance", "{}"}}}};
+  const nlohmann::json header = {{"__metadata__",
+                                  {{"format", "dancelm-model"},
+                                   {"format_version", version},
+                                   {"tokenizer", spec.to_json()},
+                                   {"model_config", config_json},
+                                   {"conditioning", conditioning.dump()},
+                                   {"provenance", "{}"}}}};
   const std::string text = header.dump();
-  const std::string path = testing::TempDir() + "/claims_" + std::to_string(getpid()) + "_" + name + ".safetensors";
+  const std::string path =
+      testing::TempDir() + "/claims_" + std::to_string(getpid()) + "_" + name + ".safetensors";
   std::ofstream out(path, std::ios::binary);
   uint64_t n = text.size();
   for (int i = 0; i < 8; ++i) out.put(static_cast<char>((n >> (8 * i)) & 0xff));
@@ -108,10 +114,11 @@ TEST(ResourceLimits, ModelHeaderClaimingATrillionParametersIsRefused) {
   const std::string path = write_header_only_model(config);
   const std::string message = error_of([&] { read_model_file(path); });
   std::remove(path.c_str());
-  EXPECT_EQ(message.rfind(path + ": model_config claims " + std::to_string(parameter_count(config)) +
-                              " parameters (n_layer 80000, n_embd 1024",
-                          0),
-            0u)
+  EXPECT_EQ(
+      message.rfind(path + ": model_config claims " + std::to_string(parameter_count(config)) +
+                        " parameters (n_layer 80000, n_embd 1024",
+                    0),
+      0u)
       << message;
   EXPECT_NE(message.find("the data section holds only 4096 bytes"), std::string::npos) << message;
 }
@@ -124,9 +131,11 @@ TEST(ResourceLimits, ParameterCountOfTheLargestConfigDoesNotOverflow) {
   const std::string path = write_header_only_model(config);
   const std::string message = error_of([&] { read_model_file(path); });
   std::remove(path.c_str());
-  EXPECT_NE(message.find("model_config claims 9223372036854775807 parameters"), std::string::npos) << message;
+  EXPECT_NE(message.find("model_config claims 9223372036854775807 parameters"), std::string::npos)
+      << message;
   // A small config's count is exact: embeddings, 12 C^2 + 13 C per layer, final LayerNorm.
-  EXPECT_EQ(parameter_count(config_of(1, 4)), config_of(1, 4).vocab_size * 4 + 1024 * 4 + 12 * 16 + 13 * 4 + 8);
+  EXPECT_EQ(parameter_count(config_of(1, 4)),
+            config_of(1, 4).vocab_size * 4 + 1024 * 4 + 12 * 16 + 13 * 4 + 8);
 }
 
 // A frame-level config that matches the default tokenizer, `layers` temporal layers of width
@@ -160,16 +169,18 @@ TEST(ResourceLimits, FrameHeaderClaimingAMillionLayersIsRefusedBeforeListingThem
   const std::string path = write_header_only_model(config.to_json(), "2", "frame_layers");
   const std::string message = error_of([&] { read_model_file(path); });
   std::remove(path.c_str());
-  EXPECT_EQ(message.rfind(path + ": model_config claims " + std::to_string(parameter_count(config)) +
-                              " parameters (architecture frame, n_layer 1048576, n_embd 1, dec_layer 1048576",
-                          0),
+  EXPECT_EQ(message.rfind(
+                path + ": model_config claims " + std::to_string(parameter_count(config)) +
+                    " parameters (architecture frame, n_layer 1048576, n_embd 1, dec_layer 1048576",
+                0),
             0u)
       << message;
   EXPECT_NE(message.find("the data section holds only 4096 bytes"), std::string::npos) << message;
 }
 
 TEST(ResourceLimits, FrameParameterCountEqualsItsTensorsWithoutListingThem) {
-  for (FrameConfig c : {frame_config_of(2, 64, 1, 32), frame_config_of(1, 2, 2, 4), frame_config_of(3, 8, 1, 8)}) {
+  for (FrameConfig c :
+       {frame_config_of(2, 64, 1, 32), frame_config_of(1, 2, 2, 4), frame_config_of(3, 8, 1, 8)}) {
     for (int variant = 0; variant < 3; ++variant) {
       if (variant == 1) c.linear_frames = 0, c.softmax = true;
       if (variant == 2) c.mixtures = 0;

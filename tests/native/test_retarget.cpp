@@ -18,7 +18,9 @@ Mat3 random_rotation(std::mt19937& rng, double max_angle = 3.1) {
   return axis_angle_to_matrix(axis.normalized() * max_angle * std::abs(uniform(rng)));
 }
 
-Mat3 about_z(double degrees) { return Eigen::AngleAxisd(degrees * kDeg, Vec3::UnitZ()).toRotationMatrix(); }
+Mat3 about_z(double degrees) {
+  return Eigen::AngleAxisd(degrees * kDeg, Vec3::UnitZ()).toRotationMatrix();
+}
 
 // A rig built from SMPL's rest pose: joint 0 is an extra "root" bone on the floor, then the
 // 24 SMPL joints named "rig_<smpl name>", then an unmapped leaf under the left hand. The left
@@ -49,7 +51,8 @@ TestRig make_rig(bool a_pose, unsigned seed) {
     rig.skeleton.rest_orientations.push_back(random_rotation(rng));
   };
   add("root", -1, Vec3(0, -0.95, 0));
-  for (int j = 0; j < kSmplJointCount; ++j) add("rig_" + smpl.names[j], smpl.parents[j] + 1, rest[j]);
+  for (int j = 0; j < kSmplJointCount; ++j)
+    add("rig_" + smpl.names[j], smpl.parents[j] + 1, rest[j]);
   add("left_hand_tip", smpl.find("left_hand") + 1, rest[smpl.find("left_hand")] + Vec3(0.05, 0, 0));
   for (int j = 0; j < kSmplJointCount; ++j) rig.map.rig_joints[j] = "rig_" + smpl.names[j];
   rig.map.axis_conversion = blender_to_smpl_axes();
@@ -66,7 +69,8 @@ RigMotion random_motion(const RigSkeleton& rig, int frames, unsigned seed, bool 
     motion.root_positions.emplace_back(uniform(rng), uniform(rng), uniform(rng));
     for (int j = 0; j < rig.size(); ++j) {
       const bool unmapped = rig.names[j] == "root" || rig.names[j] == "left_hand_tip";
-      motion.local_rotations.push_back(unmapped && unmapped_at_rest ? Mat3::Identity() : random_rotation(rng, 1.5));
+      motion.local_rotations.push_back(unmapped && unmapped_at_rest ? Mat3::Identity()
+                                                                    : random_rotation(rng, 1.5));
     }
   }
   return motion;
@@ -89,7 +93,8 @@ TEST(Retarget, BoneDirectionsFollowTheRigOnEveryMappedBone) {
     for (int j = 1; j < kSmplJointCount; ++j) {
       const int p = smpl.parents[j];
       if (smpl.children(p).size() != 1) continue;  // single-child bones are matched exactly
-      const Vec3 rig_bone = blender_to_smpl_axes() * (pose.positions[j + 1] - pose.positions[p + 1]);
+      const Vec3 rig_bone =
+          blender_to_smpl_axes() * (pose.positions[j + 1] - pose.positions[p + 1]);
       const Vec3 smpl_bone = joints[j] - joints[p];
       worst = std::min(worst, rig_bone.normalized().dot(smpl_bone.normalized()));
     }
@@ -134,14 +139,17 @@ TEST(Retarget, RoundTripSmplToRigAndBack) {
   Clip clip = Clip::at_rest(6, 60.0);
   for (int t = 0; t < clip.frames(); ++t) {
     clip.trans[t] = Vec3(0.1 * t, 0.9, -0.2 * t);
-    for (int j = 0; j < kSmplJointCount; ++j) clip.rotation(t, j) = matrix_to_axis_angle(random_rotation(rng));
+    for (int j = 0; j < kSmplJointCount; ++j)
+      clip.rotation(t, j) = matrix_to_axis_angle(random_rotation(rng));
   }
   const Clip back = retarget.to_smpl(retarget.from_smpl(clip));
   EXPECT_DOUBLE_EQ(back.fps, 60.0);
   for (int t = 0; t < clip.frames(); ++t) {
     EXPECT_LT((back.trans[t] - clip.trans[t]).norm(), 1e-9);
     for (int j = 0; j < kSmplJointCount; ++j)
-      EXPECT_LT(max_difference(axis_angle_to_matrix(back.rotation(t, j)), axis_angle_to_matrix(clip.rotation(t, j))), 1e-9);
+      EXPECT_LT(max_difference(axis_angle_to_matrix(back.rotation(t, j)),
+                               axis_angle_to_matrix(clip.rotation(t, j))),
+                1e-9);
   }
 }
 
@@ -156,7 +164,8 @@ TEST(Retarget, RestPoseDifferenceIsCorrectedNotCopied) {
   motion.root_positions.assign(2, Vec3(0, 0, 95));
   motion.local_rotations.assign(2 * joints, Mat3::Identity());
   const int shoulder = rig.skeleton.find("rig_left_shoulder");
-  const Mat3 raise_in_rig = blender_to_smpl_axes().transpose() * about_z(50) * blender_to_smpl_axes();
+  const Mat3 raise_in_rig =
+      blender_to_smpl_axes().transpose() * about_z(50) * blender_to_smpl_axes();
   const Mat3& rest = rig.skeleton.rest_orientations[shoulder];
   motion.local_rotations[joints + shoulder] = rest.transpose() * raise_in_rig * rest;
   const Clip clip = retarget.to_smpl(motion);
@@ -171,7 +180,8 @@ TEST(Retarget, RestPoseDifferenceIsCorrectedNotCopied) {
   // from a bone that is not quite perpendicular to Z).
   const Vec3 a_pose_bone = about_z(-50) * smpl_rest_bone;
   EXPECT_GT((at_rest[e] - at_rest[s]).normalized().dot(a_pose_bone), 1.0 - 1e-9);
-  EXPECT_NEAR(matrix_to_axis_angle(retarget.alignment(s)).norm(), std::acos(a_pose_bone.dot(smpl_rest_bone)), 1e-9);
+  EXPECT_NEAR(matrix_to_axis_angle(retarget.alignment(s)).norm(),
+              std::acos(a_pose_bone.dot(smpl_rest_bone)), 1e-9);
   EXPECT_GT(std::acos(a_pose_bone.dot(smpl_rest_bone)) / kDeg, 49.0);
 }
 
@@ -186,14 +196,16 @@ TEST(Retarget, SmplOntoItselfIsTheIdentity) {
   const Clip clip = retarget.to_smpl(motion);
   for (int j = 0; j < kSmplJointCount; ++j) {
     EXPECT_LT(max_difference(retarget.alignment(j), Mat3::Identity()), 1e-12);
-    EXPECT_LT(max_difference(axis_angle_to_matrix(clip.rotation(0, j)), motion.local_rotations[j]), 1e-9);
+    EXPECT_LT(max_difference(axis_angle_to_matrix(clip.rotation(0, j)), motion.local_rotations[j]),
+              1e-9);
   }
   EXPECT_EQ(retarget.mapped_smpl_joints().size(), 24u);
 }
 
 TEST(Retarget, UnmappedSmplJointsStayAtRest) {
   TestRig rig = make_rig(false, 9);
-  for (const char* name : {"spine2", "left_collar", "right_hand"}) rig.map.rig_joints[smpl_joint_index(name)] = "";
+  for (const char* name : {"spine2", "left_collar", "right_hand"})
+    rig.map.rig_joints[smpl_joint_index(name)] = "";
   const Retarget retarget(rig.skeleton, rig.map, "test rig");
   const Clip clip = retarget.to_smpl(random_motion(rig.skeleton, 3, 10, false));
   for (int t = 0; t < clip.frames(); ++t)
@@ -215,7 +227,8 @@ std::string error_of_map(const TestRig& rig) {
 TEST(Retarget, BadRigsAndMapsAreClearErrors) {
   TestRig rig = make_rig(false, 11);
   rig.map.rig_joints[4] = "no_such_bone";
-  EXPECT_NE(error_of_map(rig).find("'left_knee' is mapped to 'no_such_bone'"), std::string::npos) << error_of_map(rig);
+  EXPECT_NE(error_of_map(rig).find("'left_knee' is mapped to 'no_such_bone'"), std::string::npos)
+      << error_of_map(rig);
   rig = make_rig(false, 11);
   rig.map.rig_joints[0] = "";
   EXPECT_NE(error_of_map(rig).find("pelvis"), std::string::npos);
@@ -230,7 +243,8 @@ TEST(Retarget, BadRigsAndMapsAreClearErrors) {
   EXPECT_NE(error_of_map(rig).find("unit scale"), std::string::npos);
   rig = make_rig(false, 11);
   rig.skeleton.rest_orientations[3] *= 2.0;
-  EXPECT_NE(error_of_map(rig).find("rest orientation of rig joint 'rig_right_hip'"), std::string::npos);
+  EXPECT_NE(error_of_map(rig).find("rest orientation of rig joint 'rig_right_hip'"),
+            std::string::npos);
   rig = make_rig(false, 11);
   rig.skeleton.parents[2] = 5;
   EXPECT_NE(error_of_map(rig).find("parent"), std::string::npos);

@@ -33,7 +33,8 @@ struct RigBuilder {
     map.axis_conversion = blender_to_smpl_axes();
     map.unit_scale = 0.01;
   }
-  void add(const std::string& name, const std::string& parent, const Vec3& smpl_position, const Vec3& direction) {
+  void add(const std::string& name, const std::string& parent, const Vec3& smpl_position,
+           const Vec3& direction) {
     const Mat3 to_rig = blender_to_smpl_axes().transpose();
     skeleton.names.push_back(name);
     skeleton.parents.push_back(parent.empty() ? -1 : skeleton.find(parent));
@@ -56,13 +57,16 @@ RigBuilder smpl_like(const std::vector<std::string>& skip, bool neck_chain, bool
   RigBuilder b;
   b.add("root", "", Vec3(0, -0.95, 0), Vec3::UnitZ());
   std::map<int, std::string> bone_of;
-  auto skipped = [&](int j) { return std::find(skip.begin(), skip.end(), smpl.names[j]) != skip.end(); };
+  auto skipped = [&](int j) {
+    return std::find(skip.begin(), skip.end(), smpl.names[j]) != skip.end();
+  };
   for (int j = 0; j < kSmplJointCount; ++j) {
     int p = smpl.parents[j];
     while (p >= 0 && skipped(p)) p = smpl.parents[p];
     if (skipped(j)) continue;
     const std::vector<int> kids = smpl.children(j);
-    const Vec3 direction = kids.empty() ? Vec3(rest[j] - rest[smpl.parents[j]]) : Vec3(rest[kids[0]] - rest[j]);
+    const Vec3 direction =
+        kids.empty() ? Vec3(rest[j] - rest[smpl.parents[j]]) : Vec3(rest[kids[0]] - rest[j]);
     const std::string name = "rig_" + smpl.names[j];
     b.add(name, p < 0 ? "root" : bone_of[p], rest[j], direction);
     bone_of[j] = name;
@@ -88,7 +92,8 @@ Clip random_clip(int frames, unsigned seed, double max_angle) {
   Clip clip = Clip::at_rest(frames, 30.0);
   for (int t = 0; t < frames; ++t) {
     clip.trans[t] = Vec3(0.1 * t, 0.9 + 0.01 * t, -0.05 * t);
-    for (int j = 0; j < kSmplJointCount; ++j) clip.rotation(t, j) = matrix_to_axis_angle(random_rotation(rng, max_angle));
+    for (int j = 0; j < kSmplJointCount; ++j)
+      clip.rotation(t, j) = matrix_to_axis_angle(random_rotation(rng, max_angle));
   }
   return clip;
 }
@@ -102,8 +107,10 @@ Mat3 delta_of(const Retarget& r, const WorldPose& pose, int joint) {
 }
 
 // Cosine between the rig's segment from SMPL joint j's place to SMPL joint k's and SMPL's.
-double segment_cosine(const Retarget& r, const WorldPose& pose, const std::vector<Vec3>& smpl_joints, int j, int k) {
-  const Vec3 rig = r.map().axis_conversion * (pose.positions[r.position_joint(k)] - pose.positions[r.position_joint(j)]);
+double segment_cosine(const Retarget& r, const WorldPose& pose,
+                      const std::vector<Vec3>& smpl_joints, int j, int k) {
+  const Vec3 rig = r.map().axis_conversion *
+                   (pose.positions[r.position_joint(k)] - pose.positions[r.position_joint(j)]);
   return rig.normalized().dot((smpl_joints[k] - smpl_joints[j]).normalized());
 }
 
@@ -113,9 +120,10 @@ TEST(RetargetShapes, TwistChainKeepsDirectionsAndSplitsTheTwist) {
   const Skeleton& smpl = smpl_skeleton();
   const Clip clip = random_clip(6, 11, 1.2);
   const RigMotion motion = r.from_smpl(clip);
-  const int neck = smpl.find("neck"), head = smpl.find("head"), shoulder = smpl.find("left_shoulder"),
-            elbow = smpl.find("left_elbow");
-  const int upper = b.skeleton.find("rig_neck_upper"), twist = b.skeleton.find("rig_left_shoulder_twist");
+  const int neck = smpl.find("neck"), head = smpl.find("head"),
+            shoulder = smpl.find("left_shoulder"), elbow = smpl.find("left_elbow");
+  const int upper = b.skeleton.find("rig_neck_upper"),
+            twist = b.skeleton.find("rig_left_shoulder_twist");
   double worst_cos = 1.0, worst_end = 0.0, worst_half = 0.0;
   for (int t = 0; t < clip.frames(); ++t) {
     const WorldPose pose = r.rig_pose(motion, t);
@@ -133,15 +141,20 @@ TEST(RetargetShapes, TwistChainKeepsDirectionsAndSplitsTheTwist) {
       if (j == neck) world_neck = world[j];
       if (j == shoulder) world_shoulder = world[j];
     }
-    worst_end = std::max(worst_end, max_difference(delta_of(r, pose, upper) * r.alignment(neck), world_neck));
-    worst_end = std::max(worst_end, max_difference(delta_of(r, pose, twist) * r.alignment(shoulder), world_shoulder));
+    worst_end = std::max(worst_end,
+                         max_difference(delta_of(r, pose, upper) * r.alignment(neck), world_neck));
+    worst_end = std::max(worst_end, max_difference(delta_of(r, pose, twist) * r.alignment(shoulder),
+                                                   world_shoulder));
     // The first bone of the twist chain takes half of the twist: the twist bone's rotation
     // relative to it is a pure rotation about the bone's axis by half the total twist.
     const int first = r.rig_joint(shoulder);
     const Mat3 relative = delta_of(r, pose, first).transpose() * delta_of(r, pose, twist);
-    const Vec3 axis = (r.map().axis_conversion * (b.skeleton.rest_positions[twist] - b.skeleton.rest_positions[first])).normalized();
+    const Vec3 axis = (r.map().axis_conversion *
+                       (b.skeleton.rest_positions[twist] - b.skeleton.rest_positions[first]))
+                          .normalized();
     const Eigen::AngleAxisd aa(relative);
-    worst_half = std::max(worst_half, aa.angle() < 1e-9 ? 0.0 : 1.0 - std::abs(aa.axis().dot(axis)));
+    worst_half =
+        std::max(worst_half, aa.angle() < 1e-9 ? 0.0 : 1.0 - std::abs(aa.axis().dot(axis)));
   }
   EXPECT_GT(worst_cos, 1.0 - 1e-9);
   EXPECT_LT(worst_end, 1e-9);
@@ -152,7 +165,9 @@ TEST(RetargetShapes, TwistChainKeepsDirectionsAndSplitsTheTwist) {
   const Clip back = r.to_smpl(motion);
   for (int t = 0; t < clip.frames(); ++t)
     for (int j = 0; j < kSmplJointCount; ++j)
-      EXPECT_LT(max_difference(axis_angle_to_matrix(back.rotation(t, j)), axis_angle_to_matrix(clip.rotation(t, j))), 1e-9);
+      EXPECT_LT(max_difference(axis_angle_to_matrix(back.rotation(t, j)),
+                               axis_angle_to_matrix(clip.rotation(t, j))),
+                1e-9);
 }
 
 TEST(RetargetShapes, BendChainSpreadsTheRotationAndRoundTrips) {
@@ -167,7 +182,10 @@ TEST(RetargetShapes, BendChainSpreadsTheRotationAndRoundTrips) {
   const int first = r.rig_joint(neck), upper = r.chain(neck)[0];
   // Each of the two bones bends by half the nod.
   EXPECT_NEAR(Eigen::AngleAxisd(delta_of(r, pose, first)).angle(), 0.3, 1e-9);
-  EXPECT_NEAR(Eigen::AngleAxisd(Mat3(delta_of(r, pose, first).transpose() * delta_of(r, pose, upper))).angle(), 0.3, 1e-9);
+  EXPECT_NEAR(
+      Eigen::AngleAxisd(Mat3(delta_of(r, pose, first).transpose() * delta_of(r, pose, upper)))
+          .angle(),
+      0.3, 1e-9);
   const Clip back = r.to_smpl(motion);
   EXPECT_LT((back.rotation(1, neck) - clip.rotation(1, neck)).norm(), 1e-9);
 }
@@ -191,14 +209,17 @@ TEST(RetargetShapes, SpineWithFewerBonesFoldsTheSkippedJoint) {
       const Mat3 w = axis_angle_to_matrix(clip.rotation(t, j));
       world[j] = smpl.parents[j] < 0 ? w : Mat3(world[smpl.parents[j]] * w);
     }
-    worst_spine3 = std::max(worst_spine3, max_difference(delta_of(r, pose, r.rig_joint(spine3)) * r.alignment(spine3), world[spine3]));
+    worst_spine3 = std::max(
+        worst_spine3, max_difference(delta_of(r, pose, r.rig_joint(spine3)) * r.alignment(spine3),
+                                     world[spine3]));
   }
-  EXPECT_GT(worst_cos, 1.0 - 1e-9);   // the bone points along SMPL's spine1 -> spine3
-  EXPECT_LT(worst_spine3, 1e-9);      // and the chest keeps its world orientation
+  EXPECT_GT(worst_cos, 1.0 - 1e-9);  // the bone points along SMPL's spine1 -> spine3
+  EXPECT_LT(worst_spine3, 1e-9);     // and the chest keeps its world orientation
   // Without folding (what a rig with the joint would do to the skipped bend) it would not:
   const WorldPose pose = r.rig_pose(motion, 2);
   EXPECT_GT(max_difference(delta_of(r, pose, r.rig_joint(spine1)) * r.alignment(spine1),
-                           axis_angle_to_matrix(clip.rotation(2, 0)) * axis_angle_to_matrix(clip.rotation(2, spine1))),
+                           axis_angle_to_matrix(clip.rotation(2, 0)) *
+                               axis_angle_to_matrix(clip.rotation(2, spine1))),
             1e-3);
 }
 
@@ -215,7 +236,8 @@ TEST(RetargetShapes, PositionJointsPlaceAControlThatPivotsElsewhere) {
     const int p = smpl.parents[j];
     const std::vector<int> kids = smpl.children(j);
     const Vec3 direction = kids.empty() ? Vec3(rest[j] - rest[p]) : Vec3(rest[kids[0]] - rest[j]);
-    b.add("rig_" + smpl.names[j], p == 0 ? "hips_place" : "rig_" + smpl.names[p], rest[j], direction);
+    b.add("rig_" + smpl.names[j], p == 0 ? "hips_place" : "rig_" + smpl.names[p], rest[j],
+          direction);
     b.map_joint(smpl.names[j], "rig_" + smpl.names[j]);
   }
   b.map_joint("pelvis", "torso");
@@ -226,10 +248,12 @@ TEST(RetargetShapes, PositionJointsPlaceAControlThatPivotsElsewhere) {
   const RigMotion motion = r.from_smpl(clip);
   for (int t = 0; t < clip.frames(); ++t) {
     const WorldPose pose = r.rig_pose(motion, t);
-    const Vec3 pelvis = 0.01 * (blender_to_smpl_axes() * pose.positions[b.skeleton.find("hips_place")]);
+    const Vec3 pelvis =
+        0.01 * (blender_to_smpl_axes() * pose.positions[b.skeleton.find("hips_place")]);
     EXPECT_LT((pelvis - clip.trans[t]).norm(), 1e-9);
     // The torso turns with SMPL's pelvis (rest alignment is the identity for this rig).
-    EXPECT_LT(max_difference(delta_of(r, pose, 1), axis_angle_to_matrix(clip.rotation(t, 0))), 1e-9);
+    EXPECT_LT(max_difference(delta_of(r, pose, 1), axis_angle_to_matrix(clip.rotation(t, 0))),
+              1e-9);
   }
   const Clip back = r.to_smpl(motion);
   for (int t = 0; t < clip.frames(); ++t) EXPECT_LT((back.trans[t] - clip.trans[t]).norm(), 1e-9);
@@ -261,7 +285,8 @@ TEST(RetargetShapes, LeavesAlignToTheirOwnBoneDirection) {
   // The wrist takes (nearly) its forearm's 45-degree correction; the rest of the difference
   // is SMPL's own hand, which bends a little off its forearm at rest.
   EXPECT_GT(Eigen::AngleAxisd(r.alignment(wrist)).angle(), 30 * kDeg);
-  EXPECT_LT(Eigen::AngleAxisd(Mat3(r.alignment(elbow).transpose() * r.alignment(wrist))).angle(), 15 * kDeg);
+  EXPECT_LT(Eigen::AngleAxisd(Mat3(r.alignment(elbow).transpose() * r.alignment(wrist))).angle(),
+            15 * kDeg);
   const Clip clip = random_clip(4, 15, 1.0);
   const RigMotion motion = r.from_smpl(clip);
   const Mat3& c = blender_to_smpl_axes();
@@ -269,14 +294,17 @@ TEST(RetargetShapes, LeavesAlignToTheirOwnBoneDirection) {
     const WorldPose pose = r.rig_pose(motion, t);
     const std::vector<Vec3> joints = clip_joint_positions(clip, t);
     const int w = r.rig_joint(wrist);
-    const Vec3 hand = c * (pose.rotations[w] * b.skeleton.rest_orientations[w].transpose() * b.skeleton.rest_directions[w]);
+    const Vec3 hand = c * (pose.rotations[w] * b.skeleton.rest_orientations[w].transpose() *
+                           b.skeleton.rest_directions[w]);
     const Vec3 smpl_hand = (joints[smpl.find("left_hand")] - joints[wrist]).normalized();
     EXPECT_GT(hand.normalized().dot(smpl_hand), 1.0 - 1e-9);
   }
   // Without rest directions (BVH) the wrist keeps the identity alignment, as before.
   RigSkeleton bvh_like = b.skeleton;
   bvh_like.rest_directions.clear();
-  EXPECT_LT(max_difference(Retarget(bvh_like, b.map, "no directions").alignment(wrist), Mat3::Identity()), 1e-12);
+  EXPECT_LT(
+      max_difference(Retarget(bvh_like, b.map, "no directions").alignment(wrist), Mat3::Identity()),
+      1e-12);
 }
 
 TEST(RetargetShapes, RootTranslationScalesWithLegLengthAndStaysInPlace) {
@@ -306,7 +334,8 @@ TEST(RetargetShapes, RootTranslationScalesWithLegLengthAndStaysInPlace) {
   const RigMotion stay = still.from_smpl(clip);
   const Vec3 rest = 0.01 * (blender_to_smpl_axes() * b.skeleton.rest_positions[still.rig_joint(0)]);
   for (int t = 0; t < clip.frames(); ++t) {
-    const Vec3 pelvis = 0.01 * (blender_to_smpl_axes() * still.rig_pose(stay, t).positions[still.rig_joint(0)]);
+    const Vec3 pelvis =
+        0.01 * (blender_to_smpl_axes() * still.rig_pose(stay, t).positions[still.rig_joint(0)]);
     EXPECT_NEAR(pelvis.x(), rest.x(), 1e-9);
     EXPECT_NEAR(pelvis.z(), rest.z(), 1e-9);
     EXPECT_NEAR(pelvis.y(), 2.0 * clip.trans[t].y(), 1e-9);  // the height still moves
@@ -341,10 +370,12 @@ TEST(RetargetShapes, ParentOverridesMakeABoneFollowALaterOne) {
     const WorldPose pose = r.rig_pose(motion, t);
     const int c = k.find("copy"), l = k.find("rig_left_collar");
     EXPECT_LT(max_difference(pose.rotations[c] * k.rest_orientations[c].transpose(),
-                             pose.rotations[l] * k.rest_orientations[l].transpose()), 1e-9);
+                             pose.rotations[l] * k.rest_orientations[l].transpose()),
+              1e-9);
     EXPECT_LT((pose.positions[c] - pose.positions[l]).norm(), 1e-9);
     const std::vector<Vec3> joints = clip_joint_positions(clip, t);
-    EXPECT_GT(segment_cosine(r, pose, joints, smpl_skeleton().find("left_shoulder"), smpl_skeleton().find("left_elbow")),
+    EXPECT_GT(segment_cosine(r, pose, joints, smpl_skeleton().find("left_shoulder"),
+                             smpl_skeleton().find("left_elbow")),
               1.0 - 1e-9);
   }
   (void)collar;
@@ -369,7 +400,8 @@ TEST(RetargetShapes, BadChainsAndPositionJointsAreClearErrors) {
   const int neck = smpl_skeleton().find("neck");
   RigBuilder b = smpl_like({}, true, false);
   b.map.chains[neck] = {"nope"};
-  EXPECT_NE(error_of(b).find("the chain of SMPL 'neck' names 'nope'"), std::string::npos) << error_of(b);
+  EXPECT_NE(error_of(b).find("the chain of SMPL 'neck' names 'nope'"), std::string::npos)
+      << error_of(b);
   b.map.chains[neck] = {"rig_left_knee"};
   EXPECT_NE(error_of(b).find("is not below"), std::string::npos) << error_of(b);
   b.map.chains[neck] = {"rig_head"};  // already drives SMPL's head
@@ -382,7 +414,8 @@ TEST(RetargetShapes, BadChainsAndPositionJointsAreClearErrors) {
   EXPECT_NE(error_of(b).find("rest directions"), std::string::npos) << error_of(b);
   RigBuilder legless = smpl_like({"left_knee", "right_knee"}, false, false);
   legless.map.scale_root_by_legs = true;
-  EXPECT_NE(error_of(legless).find("needs a leg's hip, knee and ankle"), std::string::npos) << error_of(legless);
+  EXPECT_NE(error_of(legless).find("needs a leg's hip, knee and ankle"), std::string::npos)
+      << error_of(legless);
 }
 
 }  // namespace

@@ -36,11 +36,13 @@ TEST(Rotation, AngleZeroIsIdentityBothWays) {
 }
 
 TEST(Rotation, AnglePiKeepsTheAxis) {
-  for (const Vec3& axis : {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(1, 2, -3).normalized()}) {
+  for (const Vec3& axis :
+       {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(1, 2, -3).normalized()}) {
     const Mat3 r = axis_angle_to_matrix(axis * kPi);
     const Vec3 v = matrix_to_axis_angle(r);
     EXPECT_NEAR(v.norm(), kPi, 1e-9);
-    EXPECT_NEAR(std::abs(v.normalized().dot(axis)), 1.0, 1e-9);  // +axis or -axis: the same rotation
+    EXPECT_NEAR(std::abs(v.normalized().dot(axis)), 1.0,
+                1e-9);  // +axis or -axis: the same rotation
     EXPECT_LT((axis_angle_to_matrix(v) - r).norm(), 1e-9);
   }
 }
@@ -89,7 +91,8 @@ TEST(Rotation, BestFitRecoversAKnownRotation) {
   for (const auto& f : from) to.push_back(r * f);
   EXPECT_LT((best_fit_rotation(from, to) - r).norm(), 1e-9);
   const Mat3 m = minimal_rotation(Vec3(0, -1, 0), Vec3(0.1, -1, 0.05));
-  EXPECT_LT((m * Vec3(0, -1, 0)).normalized().cross(Vec3(0.1, -1, 0.05).normalized()).norm(), 1e-12);
+  EXPECT_LT((m * Vec3(0, -1, 0)).normalized().cross(Vec3(0.1, -1, 0.05).normalized()).norm(),
+            1e-12);
 }
 
 TEST(Rotation, SplitHeadingSeparatesYawFromTilt) {

@@ -19,10 +19,11 @@ Clip turning_dance(int frames, double fps) {
     const double s = t / fps;
     const double heading = 2.0 * s;  // a full turn every pi seconds
     c.trans[t] = Vec3(std::sin(heading), 0.9 + 0.02 * std::sin(7 * s), std::cos(heading));
-    c.rotation(t, 0) = matrix_to_axis_angle(rotation_about_y(heading) *
-                                            axis_angle_to_matrix(Vec3(0.1 * std::sin(3 * s), 0, 0.05)));
+    c.rotation(t, 0) = matrix_to_axis_angle(
+        rotation_about_y(heading) * axis_angle_to_matrix(Vec3(0.1 * std::sin(3 * s), 0, 0.05)));
     for (int j = 1; j < kSmplJointCount; ++j)
-      c.rotation(t, j) = Vec3(0.4 * std::sin(2 * s + j), 0.2 * std::cos(3 * s + j), 0.3 * std::sin(s + 0.5 * j));
+      c.rotation(t, j) =
+          Vec3(0.4 * std::sin(2 * s + j), 0.2 * std::cos(3 * s + j), 0.3 * std::sin(s + 0.5 * j));
   }
   return c;
 }
@@ -91,7 +92,8 @@ TEST(Tokenizer, EncodeDecodeWithinHalfABin) {
     // Half a bin. The root and pelvis channels are re-read from an integrated decoded
     // path, where the heading's own rounding rotates the next step (a few micro-units).
     const bool integrated = ch < 7;
-    EXPECT_LE(std::abs(a[k] - b[k]), integrated ? 1.05 * half + 2e-5 : half + 1e-9) << t.spec().channels[ch].name << " value " << k;
+    EXPECT_LE(std::abs(a[k] - b[k]), integrated ? 1.05 * half + 2e-5 : half + 1e-9)
+        << t.spec().channels[ch].name << " value " << k;
   }
 }
 
@@ -101,7 +103,8 @@ TEST(Tokenizer, RootChannelsNeverJumpWhenTheDancerTurnsAround) {
   const std::vector<double> v = t.channel_values(c);
   for (int f = 1; f < 600; ++f) {
     EXPECT_NEAR(v[f * t.channels() + 0], 2.0 / 30, 1e-6);  // steady heading change
-    for (int ch = 4; ch < 7; ++ch) EXPECT_LT(std::abs(v[f * t.channels() + ch]), 0.2);  // pelvis tilt small
+    for (int ch = 4; ch < 7; ++ch)
+      EXPECT_LT(std::abs(v[f * t.channels() + ch]), 0.2);  // pelvis tilt small
   }
   // The decoded path integrates back to the circle.
   const Clip d = t.clip_from_channels(v, root_state_at(c, 0));
@@ -179,7 +182,8 @@ TEST(Tokenizer, WithoutRootChannelsThePelvisCarriesItsFullOrientation) {
   TokenizerSpec s = TokenizerSpec::default_spec();
   s.root_channels = false;
   s.channels.clear();
-  for (const auto& n : TokenizerSpec::channel_names(s.joints, false)) s.channels.push_back({n, -kPi, kPi});
+  for (const auto& n : TokenizerSpec::channel_names(s.joints, false))
+    s.channels.push_back({n, -kPi, kPi});
   const Tokenizer t(s);
   EXPECT_EQ(t.channels(), 39);
   const Clip c = turning_dance(10, 30);

@@ -28,9 +28,11 @@ RigMotion bvh_rig_motion(const Bvh& bvh, double fps) {
 
 Clip bvh_to_clip(const Bvh& bvh, const BvhClipOptions& options) {
   if (options.fps != 0.0 && !(options.fps > 0.0 && std::isfinite(options.fps)))
-    throw Error(bvh.source + ": the frame rate override must be positive, got " + std::to_string(options.fps));
-  const BvhConvention& convention =
-      options.convention.empty() ? detect_bvh_convention(bvh.skeleton, bvh.source) : bvh_convention(options.convention);
+    throw Error(bvh.source + ": the frame rate override must be positive, got " +
+                std::to_string(options.fps));
+  const BvhConvention& convention = options.convention.empty()
+                                        ? detect_bvh_convention(bvh.skeleton, bvh.source)
+                                        : bvh_convention(options.convention);
   if (bvh.frames == 0) throw Error(bvh.source + ": the file has no frames");
   const double fps = options.fps > 0.0 ? options.fps : bvh.fps();
   Clip clip = bvh_retarget(bvh, convention).to_smpl(bvh_rig_motion(bvh, fps));

@@ -42,38 +42,64 @@ std::vector<BvhConvention> make_conventions() {
 
   // cgspeed MotionBuilder-friendly, 31 joints (e.g. 05_20_cgspeed-mb.bvh).
   all.push_back({"cgspeed_mb31",
-                 "CMU cgspeed MotionBuilder-friendly BVH, 31 joints (Hips, LeftUpLeg, LowerBack, Spine1, Neck1, LeftArm...)",
+                 "CMU cgspeed MotionBuilder-friendly BVH, 31 joints (Hips, LeftUpLeg, LowerBack, "
+                 "Spine1, Neck1, LeftArm...)",
                  smpl_map({{"pelvis", "Hips"},
-                           {"left_hip", "LeftUpLeg"}, {"right_hip", "RightUpLeg"},
-                           {"left_knee", "LeftLeg"}, {"right_knee", "RightLeg"},
-                           {"left_ankle", "LeftFoot"}, {"right_ankle", "RightFoot"},
-                           {"left_foot", "LeftToeBase"}, {"right_foot", "RightToeBase"},
-                           {"spine1", "LowerBack"}, {"spine2", "Spine"}, {"spine3", "Neck"},
-                           {"neck", "Neck1"}, {"head", "Head"},
-                           {"left_collar", "LeftShoulder"}, {"right_collar", "RightShoulder"},
-                           {"left_shoulder", "LeftArm"}, {"right_shoulder", "RightArm"},
-                           {"left_elbow", "LeftForeArm"}, {"right_elbow", "RightForeArm"},
-                           {"left_wrist", "LeftFingerBase"}, {"right_wrist", "RightFingerBase"},
-                           {"left_hand", "LeftHandIndex1"}, {"right_hand", "RightHandIndex1"}}),
+                           {"left_hip", "LeftUpLeg"},
+                           {"right_hip", "RightUpLeg"},
+                           {"left_knee", "LeftLeg"},
+                           {"right_knee", "RightLeg"},
+                           {"left_ankle", "LeftFoot"},
+                           {"right_ankle", "RightFoot"},
+                           {"left_foot", "LeftToeBase"},
+                           {"right_foot", "RightToeBase"},
+                           {"spine1", "LowerBack"},
+                           {"spine2", "Spine"},
+                           {"spine3", "Neck"},
+                           {"neck", "Neck1"},
+                           {"head", "Head"},
+                           {"left_collar", "LeftShoulder"},
+                           {"right_collar", "RightShoulder"},
+                           {"left_shoulder", "LeftArm"},
+                           {"right_shoulder", "RightArm"},
+                           {"left_elbow", "LeftForeArm"},
+                           {"right_elbow", "RightForeArm"},
+                           {"left_wrist", "LeftFingerBase"},
+                           {"right_wrist", "RightFingerBase"},
+                           {"left_hand", "LeftHandIndex1"},
+                           {"right_hand", "RightHandIndex1"}}),
                  {{"CMU units (1/0.45 inch)", kCmuUnit}},
                  Mat3::Identity()});
 
   // cgspeed 3dsMax-friendly, 31 joints (e.g. 94_01_cgspeed-max.bvh, 131_01.bvh); arms
   // hang down at rest.
   all.push_back({"cgspeed_max31",
-                 "CMU cgspeed 3dsMax-friendly BVH, 31 joints (Hips, LeftHip, lowerback, Chest2, lowerneck, LeftCollar...)",
+                 "CMU cgspeed 3dsMax-friendly BVH, 31 joints (Hips, LeftHip, lowerback, Chest2, "
+                 "lowerneck, LeftCollar...)",
                  smpl_map({{"pelvis", "Hips"},
-                           {"left_hip", "LeftHip"}, {"right_hip", "RightHip"},
-                           {"left_knee", "LeftKnee"}, {"right_knee", "RightKnee"},
-                           {"left_ankle", "LeftAnkle"}, {"right_ankle", "RightAnkle"},
-                           {"left_foot", "LeftToe"}, {"right_foot", "RightToe"},
-                           {"spine1", "lowerback"}, {"spine2", "Chest"}, {"spine3", "lowerneck"},
-                           {"neck", "Neck"}, {"head", "Head"},
-                           {"left_collar", "LeftCollar"}, {"right_collar", "RightCollar"},
-                           {"left_shoulder", "LeftShoulder"}, {"right_shoulder", "RightShoulder"},
-                           {"left_elbow", "LeftElbow"}, {"right_elbow", "RightElbow"},
-                           {"left_wrist", "lhand"}, {"right_wrist", "rhand"},
-                           {"left_hand", "LFingers"}, {"right_hand", "RFingers"}}),
+                           {"left_hip", "LeftHip"},
+                           {"right_hip", "RightHip"},
+                           {"left_knee", "LeftKnee"},
+                           {"right_knee", "RightKnee"},
+                           {"left_ankle", "LeftAnkle"},
+                           {"right_ankle", "RightAnkle"},
+                           {"left_foot", "LeftToe"},
+                           {"right_foot", "RightToe"},
+                           {"spine1", "lowerback"},
+                           {"spine2", "Chest"},
+                           {"spine3", "lowerneck"},
+                           {"neck", "Neck"},
+                           {"head", "Head"},
+                           {"left_collar", "LeftCollar"},
+                           {"right_collar", "RightCollar"},
+                           {"left_shoulder", "LeftShoulder"},
+                           {"right_shoulder", "RightShoulder"},
+                           {"left_elbow", "LeftElbow"},
+                           {"right_elbow", "RightElbow"},
+                           {"left_wrist", "lhand"},
+                           {"right_wrist", "rhand"},
+                           {"left_hand", "LFingers"},
+                           {"right_hand", "RFingers"}}),
                  {{"CMU units (1/0.45 inch)", kCmuUnit}},
                  Mat3::Identity()});
 
@@ -81,20 +107,33 @@ std::vector<BvhConvention> make_conventions() {
   // rest offsets and units as cgspeed's MotionBuilder files (an ASF bone's name is the
   // joint that turns it, so lfemur sits at the hip and turns the thigh), T-pose arms.
   all.push_back({"cmu_asf31",
-                 "CMU ASF-named BVH, 31 joints (hip, lhipjoint, lfemur, ltibia, lfoot, lowerback, upperback, thorax, "
+                 "CMU ASF-named BVH, 31 joints (hip, lhipjoint, lfemur, ltibia, lfoot, lowerback, "
+                 "upperback, thorax, "
                  "lowerneck, upperneck, lclavicle, lhumerus, lradius, lwrist...)",
                  smpl_map({{"pelvis", "hip"},
-                           {"left_hip", "lfemur"}, {"right_hip", "rfemur"},
-                           {"left_knee", "ltibia"}, {"right_knee", "rtibia"},
-                           {"left_ankle", "lfoot"}, {"right_ankle", "rfoot"},
-                           {"left_foot", "ltoes"}, {"right_foot", "rtoes"},
-                           {"spine1", "lowerback"}, {"spine2", "upperback"}, {"spine3", "lowerneck"},
-                           {"neck", "upperneck"}, {"head", "head"},
-                           {"left_collar", "lclavicle"}, {"right_collar", "rclavicle"},
-                           {"left_shoulder", "lhumerus"}, {"right_shoulder", "rhumerus"},
-                           {"left_elbow", "lradius"}, {"right_elbow", "rradius"},
-                           {"left_wrist", "lhand"}, {"right_wrist", "rhand"},
-                           {"left_hand", "lfingers"}, {"right_hand", "rfingers"}}),
+                           {"left_hip", "lfemur"},
+                           {"right_hip", "rfemur"},
+                           {"left_knee", "ltibia"},
+                           {"right_knee", "rtibia"},
+                           {"left_ankle", "lfoot"},
+                           {"right_ankle", "rfoot"},
+                           {"left_foot", "ltoes"},
+                           {"right_foot", "rtoes"},
+                           {"spine1", "lowerback"},
+                           {"spine2", "upperback"},
+                           {"spine3", "lowerneck"},
+                           {"neck", "upperneck"},
+                           {"head", "head"},
+                           {"left_collar", "lclavicle"},
+                           {"right_collar", "rclavicle"},
+                           {"left_shoulder", "lhumerus"},
+                           {"right_shoulder", "rhumerus"},
+                           {"left_elbow", "lradius"},
+                           {"right_elbow", "rradius"},
+                           {"left_wrist", "lhand"},
+                           {"right_wrist", "rhand"},
+                           {"left_hand", "lfingers"},
+                           {"right_hand", "rfingers"}}),
                  {{"CMU units (1/0.45 inch)", kCmuUnit}},
                  Mat3::Identity()});
 
@@ -105,26 +144,41 @@ std::vector<BvhConvention> make_conventions() {
   // the same skeleton divided by 128 (hip height 0.66 instead of 0.85), so their metres
   // per unit are 1.28 (the leg then measures 0.82 m against SMPL's 0.82 m).
   all.push_back({"daz43",
-                 "Daz/SecondLife BVH, 43 joints (hip, abdomen, chest, neck, head, lCollar, lShldr, lForeArm, lHand, "
+                 "Daz/SecondLife BVH, 43 joints (hip, abdomen, chest, neck, head, lCollar, lShldr, "
+                 "lForeArm, lHand, "
                  "lButtock, lThigh, lShin, lFoot, fingers)",
                  smpl_map({{"pelvis", "hip"},
-                           {"left_hip", "lThigh"}, {"right_hip", "rThigh"},
-                           {"left_knee", "lShin"}, {"right_knee", "rShin"},
-                           {"left_ankle", "lFoot"}, {"right_ankle", "rFoot"},
-                           {"spine1", "abdomen"}, {"spine3", "chest"},
-                           {"neck", "neck"}, {"head", "head"},
-                           {"left_collar", "lCollar"}, {"right_collar", "rCollar"},
-                           {"left_shoulder", "lShldr"}, {"right_shoulder", "rShldr"},
-                           {"left_elbow", "lForeArm"}, {"right_elbow", "rForeArm"},
-                           {"left_wrist", "lHand"}, {"right_wrist", "rHand"},
-                           {"left_hand", "lMid1"}, {"right_hand", "rMid1"}}),
-                 {{"centimetres", 0.01}, {"metres", 1.0}, {"centimetres / 128 (CMU salsa 'scaled' files)", 1.28}},
+                           {"left_hip", "lThigh"},
+                           {"right_hip", "rThigh"},
+                           {"left_knee", "lShin"},
+                           {"right_knee", "rShin"},
+                           {"left_ankle", "lFoot"},
+                           {"right_ankle", "rFoot"},
+                           {"spine1", "abdomen"},
+                           {"spine3", "chest"},
+                           {"neck", "neck"},
+                           {"head", "head"},
+                           {"left_collar", "lCollar"},
+                           {"right_collar", "rCollar"},
+                           {"left_shoulder", "lShldr"},
+                           {"right_shoulder", "rShldr"},
+                           {"left_elbow", "lForeArm"},
+                           {"right_elbow", "rForeArm"},
+                           {"left_wrist", "lHand"},
+                           {"right_wrist", "rHand"},
+                           {"left_hand", "lMid1"},
+                           {"right_hand", "rMid1"}}),
+                 {{"centimetres", 0.01},
+                  {"metres", 1.0},
+                  {"centimetres / 128 (CMU salsa 'scaled' files)", 1.28}},
                  Mat3::Identity()});
 
   // SMPL names, as write_bvh writes them: every joint maps to itself.
   std::vector<std::pair<const char*, const char*>> identity;
   for (const auto& name : smpl_skeleton().names) identity.emplace_back(name.c_str(), name.c_str());
-  all.push_back({"smpl", "SMPL-named BVH, 24 joints (pelvis, left_hip, ... as dancelm writes them)", smpl_map(identity),
+  all.push_back({"smpl",
+                 "SMPL-named BVH, 24 joints (pelvis, left_hip, ... as dancelm writes them)",
+                 smpl_map(identity),
                  {{"metres", 1.0}, {"centimetres", 0.01}},
                  Mat3::Identity()});
   return all;
@@ -160,10 +214,12 @@ const BvhConvention& bvh_convention(const std::string& name) {
   throw Error("unknown BVH convention '" + name + "' (known: " + join(names, 100) + ")");
 }
 
-void check_bvh_convention(const BvhConvention& convention, const Skeleton& skeleton, const std::string& what) {
+void check_bvh_convention(const BvhConvention& convention, const Skeleton& skeleton,
+                          const std::string& what) {
   const auto missing = missing_joints(convention, skeleton);
   if (!missing.empty())
-    throw Error(what + ": the skeleton is not of convention '" + convention.name + "': it lacks " + join(missing, 10));
+    throw Error(what + ": the skeleton is not of convention '" + convention.name + "': it lacks " +
+                join(missing, 10));
 }
 
 const BvhConvention& detect_bvh_convention(const Skeleton& skeleton, const std::string& what) {
@@ -188,17 +244,21 @@ const BvhConvention& detect_bvh_convention(const Skeleton& skeleton, const std::
 const BvhUnit& bvh_unit(const BvhConvention& convention, const Bvh& bvh) {
   const auto rest = bvh.skeleton.rest_positions();
   auto position = [&](const char* smpl_name) {
-    return rest[bvh.skeleton.index(convention.smpl_to_bvh[smpl_joint_index(smpl_name)], bvh.source)];
+    return rest[bvh.skeleton.index(convention.smpl_to_bvh[smpl_joint_index(smpl_name)],
+                                   bvh.source)];
   };
   const double leg = (position("left_knee") - position("left_hip")).norm() +
                      (position("left_ankle") - position("left_knee")).norm();
   const auto smpl_rest = smpl_skeleton().rest_positions();
-  const double smpl_leg = (smpl_rest[smpl_joint_index("left_knee")] - smpl_rest[smpl_joint_index("left_hip")]).norm() +
-                          (smpl_rest[smpl_joint_index("left_ankle")] - smpl_rest[smpl_joint_index("left_knee")]).norm();
-  if (!(leg > 0.0)) throw Error(bvh.source + ": the left leg has no length at rest; cannot tell the unit");
+  const double smpl_leg =
+      (smpl_rest[smpl_joint_index("left_knee")] - smpl_rest[smpl_joint_index("left_hip")]).norm() +
+      (smpl_rest[smpl_joint_index("left_ankle")] - smpl_rest[smpl_joint_index("left_knee")]).norm();
+  if (!(leg > 0.0))
+    throw Error(bvh.source + ": the left leg has no length at rest; cannot tell the unit");
   const BvhUnit* best = &convention.units.front();
   for (const auto& unit : convention.units)
-    if (std::abs(std::log(leg * unit.metres_per_unit / smpl_leg)) < std::abs(std::log(leg * best->metres_per_unit / smpl_leg)))
+    if (std::abs(std::log(leg * unit.metres_per_unit / smpl_leg)) <
+        std::abs(std::log(leg * best->metres_per_unit / smpl_leg)))
       best = &unit;
   return *best;
 }

@@ -15,7 +15,7 @@
 namespace dancelm {
 
 struct BvhUnit {
-  std::string label;       // e.g. "centimetres"
+  std::string label;  // e.g. "centimetres"
   double metres_per_unit;
 };
 
@@ -38,7 +38,8 @@ const BvhConvention& bvh_convention(const std::string& name);
 // found and what each convention needs, when none matches.
 const BvhConvention& detect_bvh_convention(const Skeleton& skeleton, const std::string& what);
 // Throws dancelm::Error when the skeleton lacks a joint the convention maps.
-void check_bvh_convention(const BvhConvention& convention, const Skeleton& skeleton, const std::string& what);
+void check_bvh_convention(const BvhConvention& convention, const Skeleton& skeleton,
+                          const std::string& what);
 
 // The unit of `bvh` among the convention's, judged by leg length against SMPL's.
 const BvhUnit& bvh_unit(const BvhConvention& convention, const Bvh& bvh);

@@ -15,10 +15,10 @@ namespace {
 
 // Resource limits, checked as soon as the counts are read, before anything is allocated for
 // them (each parsed pose takes 96 bytes: a translation and a rotation matrix).
-constexpr int kMaxJoints = 10000;       // real rigs have a few hundred at most
-constexpr long kMaxFrames = 1000000;    // 2.3 hours at 120 fps, 9.3 hours at 30 fps
-constexpr long kMaxPoses = 10000000;    // frames x joints: about 1 GB of poses, e.g. 100
-                                        // joints x 100,000 frames (55 minutes at 30 fps)
+constexpr int kMaxJoints = 10000;     // real rigs have a few hundred at most
+constexpr long kMaxFrames = 1000000;  // 2.3 hours at 120 fps, 9.3 hours at 30 fps
+constexpr long kMaxPoses = 10000000;  // frames x joints: about 1 GB of poses, e.g. 100
+                                      // joints x 100,000 frames (55 minutes at 30 fps)
 constexpr double kPi = 3.14159265358979323846;
 
 // Splits the text into whitespace-separated words, keeping the line of each. Spaces, tabs,
@@ -88,7 +88,9 @@ class Cursor {
   }
 
  private:
-  static bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+  static bool is_space(char c) {
+    return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+  }
   void skip_space() {
     while (pos_ < text_.size() && is_space(text_[pos_])) {
       if (text_[pos_] == '\n') ++line_;
@@ -121,20 +123,23 @@ Vec3 read_offset(Cursor& cursor, const std::string& joint) {
   cursor.expect("OFFSET", "OFFSET of joint '" + joint + "'");
   Vec3 offset;
   for (int axis = 0; axis < 3; ++axis)
-    offset[axis] = cursor.number("OFFSET value " + std::to_string(axis + 1) + " of 3 of joint '" + joint + "' (a finite number)");
+    offset[axis] = cursor.number("OFFSET value " + std::to_string(axis + 1) + " of 3 of joint '" +
+                                 joint + "' (a finite number)");
   return offset;
 }
 
 std::vector<BvhChannel> read_channels(Cursor& cursor, const std::string& joint) {
   cursor.expect("CHANNELS", "CHANNELS of joint '" + joint + "'");
   long count = cursor.integer("a channel count (0 to 6) for joint '" + joint + "'");
-  if (count < 0 || count > 6) cursor.fail("a channel count from 0 to 6 for joint '" + joint + "'", std::to_string(count));
+  if (count < 0 || count > 6)
+    cursor.fail("a channel count from 0 to 6 for joint '" + joint + "'", std::to_string(count));
   std::vector<BvhChannel> channels;
   for (long i = 0; i < count; ++i) {
     std::string word = cursor.next();
     BvhChannel channel;
     if (!channel_from_name(word, &channel))
-      cursor.fail("channel " + std::to_string(i + 1) + " of " + std::to_string(count) + " of joint '" + joint +
+      cursor.fail("channel " + std::to_string(i + 1) + " of " + std::to_string(count) +
+                      " of joint '" + joint +
                       "' (Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)",
                   word);
     for (BvhChannel seen : channels)
@@ -149,13 +154,17 @@ void read_hierarchy(Cursor& cursor, Bvh* bvh) {
   cursor.expect("ROOT", "ROOT");
   // Iterative descent (a stack of open joints), so a deeply nested file cannot exhaust the
   // call stack.
-  struct Open { int joint; bool is_end_site; };
+  struct Open {
+    int joint;
+    bool is_end_site;
+  };
   std::vector<Open> open;
   auto begin_joint = [&](int parent) {
     std::string name = cursor.next();
     if (name.empty() || name == "{" || name == "}") cursor.fail("a joint name", name);
     if (bvh->skeleton.find(name) >= 0) cursor.fail("a joint name not used before", name);
-    if (bvh->skeleton.size() >= kMaxJoints) cursor.fail("at most " + std::to_string(kMaxJoints) + " joints", name);
+    if (bvh->skeleton.size() >= kMaxJoints)
+      cursor.fail("at most " + std::to_string(kMaxJoints) + " joints", name);
     cursor.expect("{", "'{' after joint '" + name + "'");
     bvh->skeleton.names.push_back(name);
     bvh->skeleton.parents.push_back(parent);
@@ -192,10 +201,17 @@ Mat3 channel_rotation(const std::vector<BvhChannel>& channels, const double* val
   for (size_t c = 0; c < channels.size(); ++c) {
     Vec3 axis;
     switch (channels[c]) {
-      case BvhChannel::Xrotation: axis = Vec3::UnitX(); break;
-      case BvhChannel::Yrotation: axis = Vec3::UnitY(); break;
-      case BvhChannel::Zrotation: axis = Vec3::UnitZ(); break;
-      default: continue;
+      case BvhChannel::Xrotation:
+        axis = Vec3::UnitX();
+        break;
+      case BvhChannel::Yrotation:
+        axis = Vec3::UnitY();
+        break;
+      case BvhChannel::Zrotation:
+        axis = Vec3::UnitZ();
+        break;
+      default:
+        continue;
     }
     rotation = rotation * Eigen::AngleAxisd(values[c] * kPi / 180.0, axis).toRotationMatrix();
   }
@@ -206,28 +222,35 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
   cursor.expect("MOTION", "MOTION after the hierarchy");
   // "Frames:" (also accepted: "Frames :") then the count.
   std::string word = cursor.next();
-  if (word == "Frames") cursor.expect(":", "':' after 'Frames'");
-  else if (word != "Frames:") cursor.fail("'Frames:'", word);
+  if (word == "Frames")
+    cursor.expect(":", "':' after 'Frames'");
+  else if (word != "Frames:")
+    cursor.fail("'Frames:'", word);
   long frames = cursor.integer("a frame count after 'Frames:'");
   if (frames < 0) cursor.fail("a frame count of 0 or more", std::to_string(frames));
   if (frames > kMaxFrames) {
     std::ostringstream message;
-    message << cursor.source() << ":" << cursor.line() << ": 'Frames: " << frames << "' is more than the "
-            << kMaxFrames << " frames dancelm reads from one file (2.3 hours at 120 fps); cut the take into parts";
+    message
+        << cursor.source() << ":" << cursor.line() << ": 'Frames: " << frames
+        << "' is more than the " << kMaxFrames
+        << " frames dancelm reads from one file (2.3 hours at 120 fps); cut the take into parts";
     throw Error(message.str());
   }
   const int joints = bvh->joints();
   if (frames * joints > kMaxPoses) {
     std::ostringstream message;
-    message << cursor.source() << ":" << cursor.line() << ": 'Frames: " << frames << "' of " << joints
-            << " joints makes " << frames * joints << " poses, more than the " << kMaxPoses
+    message << cursor.source() << ":" << cursor.line() << ": 'Frames: " << frames << "' of "
+            << joints << " joints makes " << frames * joints << " poses, more than the "
+            << kMaxPoses
             << " (frames x joints) dancelm reads from one file; cut the take into parts";
     throw Error(message.str());
   }
   cursor.expect("Frame", "'Frame Time:'");
   word = cursor.next();
-  if (word == "Time") cursor.expect(":", "':' after 'Frame Time'");
-  else if (word != "Time:") cursor.fail("'Frame Time:'", "Frame " + word);
+  if (word == "Time")
+    cursor.expect(":", "':' after 'Frame Time'");
+  else if (word != "Time:")
+    cursor.fail("'Frame Time:'", "Frame " + word);
   double frame_time = cursor.number("a frame time in seconds after 'Frame Time:'");
   if (!(frame_time > 0.0)) cursor.fail("a positive frame time", std::to_string(frame_time));
 
@@ -238,14 +261,15 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
   const size_t needed = static_cast<size_t>(frames) * values_per_frame;
   if (needed > cursor.remaining() / 2 + values_per_frame) {
     std::ostringstream message;
-    message << cursor.source() << ":" << cursor.line() << ": the file is truncated: 'Frames: " << frames
-            << "' needs " << needed << " values (" << values_per_frame
-            << " per frame), more than the rest of the file can hold";
+    message << cursor.source() << ":" << cursor.line()
+            << ": the file is truncated: 'Frames: " << frames << "' needs " << needed << " values ("
+            << values_per_frame << " per frame), more than the rest of the file can hold";
     throw Error(message.str());
   }
   if (values_per_frame == 0 && static_cast<size_t>(frames) > cursor.remaining() + 1) {
     std::ostringstream message;
-    message << cursor.source() << ":" << cursor.line() << ": the file is truncated: 'Frames: " << frames
+    message << cursor.source() << ":" << cursor.line()
+            << ": the file is truncated: 'Frames: " << frames
             << "' needs a line per frame, more than the rest of the file holds";
     throw Error(message.str());
   }
@@ -288,8 +312,8 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
       }
       if (!Cursor::parse_number(token, &values[count])) {
         std::ostringstream message;
-        message << cursor.source() << ":" << line << ": expected a finite number as value " << count + 1
-                << " of frame " << frame << ", found '" << token << "'";
+        message << cursor.source() << ":" << line << ": expected a finite number as value "
+                << count + 1 << " of frame " << frame << ", found '" << token << "'";
         throw Error(message.str());
       }
       ++count;
@@ -297,8 +321,8 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
     if (!blank) {
       if (count != values_per_frame) {
         std::ostringstream message;
-        message << cursor.source() << ":" << line << ": expected " << values_per_frame << " values in frame "
-                << frame << ", found " << count;
+        message << cursor.source() << ":" << line << ": expected " << values_per_frame
+                << " values in frame " << frame << ", found " << count;
         throw Error(message.str());
       }
       // Distribute the frame's values over the joints.
@@ -308,10 +332,17 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
         Vec3 translation = bvh->skeleton.offsets[j];
         for (size_t c = 0; c < channels.size(); ++c) {
           switch (channels[c]) {
-            case BvhChannel::Xposition: translation.x() += v[c]; break;
-            case BvhChannel::Yposition: translation.y() += v[c]; break;
-            case BvhChannel::Zposition: translation.z() += v[c]; break;
-            default: break;
+            case BvhChannel::Xposition:
+              translation.x() += v[c];
+              break;
+            case BvhChannel::Yposition:
+              translation.y() += v[c];
+              break;
+            case BvhChannel::Zposition:
+              translation.z() += v[c];
+              break;
+            default:
+              break;
           }
         }
         bvh->translations[static_cast<size_t>(frame) * joints + j] = translation;
@@ -343,12 +374,18 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
 
 const char* bvh_channel_name(BvhChannel channel) {
   switch (channel) {
-    case BvhChannel::Xposition: return "Xposition";
-    case BvhChannel::Yposition: return "Yposition";
-    case BvhChannel::Zposition: return "Zposition";
-    case BvhChannel::Xrotation: return "Xrotation";
-    case BvhChannel::Yrotation: return "Yrotation";
-    case BvhChannel::Zrotation: return "Zrotation";
+    case BvhChannel::Xposition:
+      return "Xposition";
+    case BvhChannel::Yposition:
+      return "Yposition";
+    case BvhChannel::Zposition:
+      return "Zposition";
+    case BvhChannel::Xrotation:
+      return "Xrotation";
+    case BvhChannel::Yrotation:
+      return "Yrotation";
+    case BvhChannel::Zrotation:
+      return "Zrotation";
   }
   return "?";
 }
@@ -386,7 +423,8 @@ WorldPose bvh_world_pose(const Bvh& bvh, int frame) {
       pose.positions[j] = bvh.translation(frame, j);
       pose.rotations[j] = bvh.rotation(frame, j);
     } else {
-      pose.positions[j] = pose.positions[parent] + pose.rotations[parent] * bvh.translation(frame, j);
+      pose.positions[j] =
+          pose.positions[parent] + pose.rotations[parent] * bvh.translation(frame, j);
       pose.rotations[j] = pose.rotations[parent] * bvh.rotation(frame, j);
     }
   }

@@ -16,11 +16,11 @@ enum class BvhChannel { Xposition, Yposition, Zposition, Xrotation, Yrotation, Z
 const char* bvh_channel_name(BvhChannel channel);
 
 struct Bvh {
-  std::string source;                 // file path (or a label), used in error messages
-  Skeleton skeleton;                  // names, parents, rest offsets in the file's units
+  std::string source;  // file path (or a label), used in error messages
+  Skeleton skeleton;   // names, parents, rest offsets in the file's units
   std::vector<std::vector<BvhChannel>> channels;  // per joint, in the file's order
   std::vector<std::vector<Vec3>> end_sites;       // per joint: offsets of its End Sites
-  double frame_time = 0.0;            // seconds per frame, as the file states
+  double frame_time = 0.0;                        // seconds per frame, as the file states
   int frames = 0;
   // Per frame and joint (frame-major, [t * joints + j]): the joint's translation from its
   // parent (its offset, plus its position channels where it has any; for the root this is
@@ -31,7 +31,9 @@ struct Bvh {
 
   int joints() const { return skeleton.size(); }
   double fps() const { return 1.0 / frame_time; }
-  Vec3 root_position(int frame) const { return translations[static_cast<size_t>(frame) * joints()]; }
+  Vec3 root_position(int frame) const {
+    return translations[static_cast<size_t>(frame) * joints()];
+  }
   const Mat3& rotation(int frame, int joint) const {
     return rotations[static_cast<size_t>(frame) * joints() + joint];
   }

@@ -83,7 +83,8 @@ std::string format_bvh(const Clip& clip) {
       out += " ";
     }
     for (size_t n = 0; n < order.size(); ++n) {
-      const Vec3 euler = matrix_to_euler(axis_angle_to_matrix(clip.rotation(t, order[n])), kRotationOrder);
+      const Vec3 euler =
+          matrix_to_euler(axis_angle_to_matrix(clip.rotation(t, order[n])), kRotationOrder);
       for (int a = 0; a < 3; ++a) {
         put_number(&out, euler[a] * kDegreesPerRadian);
         out += (n + 1 == order.size() && a == 2) ? "\n" : " ";
@@ -102,7 +103,8 @@ void write_bvh(const Clip& clip, const std::string& path) {
   {
     errno = 0;
     std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
-    if (!file) throw Error(path + ": cannot open '" + temporary + "' for writing: " + std::strerror(errno));
+    if (!file)
+      throw Error(path + ": cannot open '" + temporary + "' for writing: " + std::strerror(errno));
     file.write(text.data(), static_cast<std::streamsize>(text.size()));
     int error = file ? 0 : errno;
     file.close();
@@ -115,7 +117,8 @@ void write_bvh(const Clip& clip, const std::string& path) {
   if (std::rename(temporary.c_str(), path.c_str()) != 0) {
     const int error = errno;
     std::remove(temporary.c_str());
-    throw Error(path + ": cannot rename '" + temporary + "' to the destination: " + std::strerror(error));
+    throw Error(path + ": cannot rename '" + temporary +
+                "' to the destination: " + std::strerror(error));
   }
 }
 

@@ -39,8 +39,8 @@ Clip control_clip(const Tokenizer& tok, const GenerateRequest& r, int prompt_fra
 
 }  // namespace
 
-Generation generate(const Model& model, const GenerateRequest& r,
-                    const ProgressCallback& progress, const std::atomic<bool>* cancel) {
+Generation generate(const Model& model, const GenerateRequest& r, const ProgressCallback& progress,
+                    const std::atomic<bool>* cancel) {
   const Tokenizer& tok = model.tokenizer();
   if (r.frames < 1) throw Error("frames must be at least 1, got " + std::to_string(r.frames));
   if (r.variations < 1 || r.variations > 64)

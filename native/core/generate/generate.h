@@ -18,9 +18,9 @@
 namespace dancelm {
 
 struct GenerateRequest {
-  int frames = 0;             // frames to generate, at the tokenizer's fps
-  Conditions conditions;      // group -> value; a missing group is "none"
-  std::optional<Clip> prompt; // the dance to continue (its last frames fill the window)
+  int frames = 0;              // frames to generate, at the tokenizer's fps
+  Conditions conditions;       // group -> value; a missing group is "none"
+  std::optional<Clip> prompt;  // the dance to continue (its last frames fill the window)
   // Joints whose channels are forced over the generated range: SMPL names of kept joints,
   // or "root" for the root channels. Their values come from `control`, whose timeline is
   // the prompt's extended by the generated frames: generated frame g takes control frame

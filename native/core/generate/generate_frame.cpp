@@ -22,9 +22,8 @@ std::vector<int> controlled_first(int channels, const std::vector<int>& controll
 
 }  // namespace
 
-SampledFrames sample_frames(const Model& model, const GenerateRequest& r,
-                            const SamplingPlan& plan, const ProgressCallback& progress,
-                            const std::atomic<bool>* cancel) {
+SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const SamplingPlan& plan,
+                            const ProgressCallback& progress, const std::atomic<bool>* cancel) {
   const Tokenizer& tok = model.tokenizer();
   const FrameModel& net = model.frame_model();
   const FrameConfig& fc = net.config();
@@ -47,7 +46,8 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r,
   std::vector<bool> has_history(V);
   std::vector<double> log_probs(static_cast<size_t>(V) * B);
   std::vector<float> logits(B);
-  int cache_first = -1, cached_to = 0, slides = 0;  // the cache holds frames cache_first..cached_to-1
+  int cache_first = -1, cached_to = 0,
+      slides = 0;  // the cache holds frames cache_first..cached_to-1
 
   // Frames [a, b) of every variation into the temporal cache; ctx then predicts frame b.
   auto push = [&](int a, int b) {
@@ -68,7 +68,8 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r,
       if (cache_first >= 0) ++slides;
       cache.clear();
       prefixes.clear();
-      for (int v = 0; v < V; ++v) prefixes.insert(prefixes.end(), plan.prefix.begin(), plan.prefix.end());
+      for (int v = 0; v < V; ++v)
+        prefixes.insert(prefixes.end(), plan.prefix.begin(), plan.prefix.end());
       net.temporal_tokens(cache, prefixes.data(), P, ctx.data(), true);
       cache_first = cached_to = first;
     }

@@ -73,8 +73,8 @@ SampledFrames sample_gpt(const Model& model, const GenerateRequest& r, const Sam
       }
       feed_all();
       for (int v = 0; v < V; ++v)
-        seq[v].push_back(sample_token(logits.data() + static_cast<size_t>(v) * vocab, 0,
-                                      tok.bins(), r.sampling, rngs[v]));
+        seq[v].push_back(sample_token(logits.data() + static_cast<size_t>(v) * vocab, 0, tok.bins(),
+                                      r.sampling, rngs[v]));
     }
     for (auto& s : seq) s.push_back(tok.sep_id());
     if (progress) progress(g + 1, r.frames);

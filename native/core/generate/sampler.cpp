@@ -56,8 +56,7 @@ uint64_t variation_seed(uint64_t seed, int variation) {
   return splitmix64(x);
 }
 
-std::vector<Candidate> grammar_candidates(const float* logits, int allowed_begin,
-                                          int allowed_end) {
+std::vector<Candidate> grammar_candidates(const float* logits, int allowed_begin, int allowed_end) {
   std::vector<Candidate> c;
   c.reserve(std::max(0, allowed_end - allowed_begin));
   for (int id = allowed_begin; id < allowed_end; ++id) c.push_back({id, logits[id]});

@@ -38,8 +38,7 @@ struct Candidate {
 };
 
 // Grammar mask: the candidates are the ids in [allowed_begin, allowed_end).
-std::vector<Candidate> grammar_candidates(const float* logits, int allowed_begin,
-                                          int allowed_end);
+std::vector<Candidate> grammar_candidates(const float* logits, int allowed_begin, int allowed_end);
 // Temperature > 0 divides the logits; temperature 0 keeps only the best candidate.
 void apply_temperature(std::vector<Candidate>& c, double temperature);
 // Keeps the k best (ties: the lower id first); k <= 0 keeps all.

@@ -42,8 +42,8 @@ std::string ScoreReport::to_json(bool with_tokens) const {
 }
 
 std::vector<double> score_tokens_gpt(const Model& model, const std::vector<int>& seq,
-                                     const std::atomic<bool>* cancel, int keep_frames,
-                                     int threads, int* window_slides) {
+                                     const std::atomic<bool>* cancel, int keep_frames, int threads,
+                                     int* window_slides) {
   const Tokenizer& tok = model.tokenizer();
   const Transformer& net = model.transformer();
   const int P = tok.prefix_length(), tpf = tok.tokens_per_frame();
@@ -86,8 +86,8 @@ std::vector<double> score_tokens_gpt(const Model& model, const std::vector<int>&
     batch.assign(seq.begin() + t0, seq.begin() + t0 + n);
     net.forward(cache, batch, n, Logits::kAll, &logits);
     for (int j = 0; j + 1 < tpf; ++j)
-      bits.push_back(bits_of(logits.data() + static_cast<size_t>(j) * vocab, vocab,
-                             seq[t0 + j + 1]));
+      bits.push_back(
+          bits_of(logits.data() + static_cast<size_t>(j) * vocab, vocab, seq[t0 + j + 1]));
     if (next_here) std::copy(logits.end() - vocab, logits.end(), last.begin());
   }
   *window_slides = slides;
@@ -118,8 +118,9 @@ ScoreReport score(const Model& model, const Clip& clip, const Conditions& condit
     bits = score_tokens_frame(model, seq, order, cancel, keep_frames, threads, &slides);
   } else {
     if (!first_joints.empty())
-      throw Error("a channel order (first_joints) needs a frame-level model; this one is a "
-                  "flat GPT, which always predicts channels in the canonical order");
+      throw Error(
+          "a channel order (first_joints) needs a frame-level model; this one is a "
+          "flat GPT, which always predicts channels in the canonical order");
     bits = score_tokens_gpt(model, seq, cancel, keep_frames, threads, &slides);
   }
 

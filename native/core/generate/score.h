@@ -15,7 +15,7 @@ namespace dancelm {
 
 struct ScoreReport {
   int frames = 0;
-  int tokens = 0;             // scored tokens: frames * tokens_per_frame
+  int tokens = 0;  // scored tokens: frames * tokens_per_frame
   double total_bits = 0.0;
   double bits_per_frame = 0.0;  // total_bits / frames
   double bits_per_token = 0.0;  // total_bits / tokens
@@ -31,14 +31,14 @@ struct ScoreReport {
 // come first in every frame's order, as when they are controlled in generation; the other
 // channels are then predicted knowing them. Empty: the canonical order (the flat model's).
 ScoreReport score(const Model& model, const Clip& clip, const Conditions& conditions,
-                  const std::atomic<bool>* cancel = nullptr, int keep_frames = 0,
-                  int threads = 0, const std::vector<std::string>& first_joints = {});
+                  const std::atomic<bool>* cancel = nullptr, int keep_frames = 0, int threads = 0,
+                  const std::vector<std::string>& first_joints = {});
 
 // Bits of every scored token of `seq` (prefix, then frames and separators), in sequence
 // order; one function per architecture (score.cpp, score_frame.cpp).
 std::vector<double> score_tokens_gpt(const Model& model, const std::vector<int>& seq,
-                                     const std::atomic<bool>* cancel, int keep_frames,
-                                     int threads, int* window_slides);
+                                     const std::atomic<bool>* cancel, int keep_frames, int threads,
+                                     int* window_slides);
 std::vector<double> score_tokens_frame(const Model& model, const std::vector<int>& seq,
                                        const std::vector<int>& order,
                                        const std::atomic<bool>* cancel, int keep_frames,

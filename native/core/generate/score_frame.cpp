@@ -53,8 +53,9 @@ std::vector<double> score_tokens_frame(const Model& model, const std::vector<int
     ctx.assign(static_cast<size_t>(n + 1) * D, 0.0f);
     cache.clear();
     net.temporal_tokens(cache, seq.data(), P, ctx.data(), true);
-    if (n > 0) net.temporal_frames(cache, bins.data() + static_cast<size_t>(first) * C, n,
-                                   ctx.data() + D, false);
+    if (n > 0)
+      net.temporal_frames(cache, bins.data() + static_cast<size_t>(first) * C, n, ctx.data() + D,
+                          false);
     // ctx row i predicts frame first + i.
     for (int a = k; a <= kend; a += kRowsPerPass) {
       if (cancel && cancel->load()) throw Cancelled();

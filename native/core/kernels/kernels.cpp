@@ -33,15 +33,18 @@ Variant variant() {
 
 const char* instruction_set() {
   switch (simd::variant()) {
-    case simd::Variant::kAvx512: return "avx512";
-    case simd::Variant::kAvx2: return "avx2";
-    case simd::Variant::kBase: break;
+    case simd::Variant::kAvx512:
+      return "avx512";
+    case simd::Variant::kAvx2:
+      return "avx2";
+    case simd::Variant::kBase:
+      break;
   }
   return "base";
 }
 
-void layer_norm(const float* X, int rows, int n, const float* weight, const float* bias,
-                float* Y, float eps) {
+void layer_norm(const float* X, int rows, int n, const float* weight, const float* bias, float* Y,
+                float eps) {
   for (int r = 0; r < rows; ++r) {
     const float* x = X + static_cast<long>(r) * n;
     float* y = Y + static_cast<long>(r) * n;
@@ -96,9 +99,12 @@ GeluFn gelu_fn() {
   static const GeluFn fn = [] {
 #ifdef DANCELM_X86_VARIANTS
     switch (simd::variant()) {
-      case simd::Variant::kAvx512: return &gelu_avx512;
-      case simd::Variant::kAvx2: return &gelu_avx2;
-      case simd::Variant::kBase: break;
+      case simd::Variant::kAvx512:
+        return &gelu_avx512;
+      case simd::Variant::kAvx2:
+        return &gelu_avx2;
+      case simd::Variant::kBase:
+        break;
     }
 #endif
     return &gelu_base;
@@ -116,7 +122,8 @@ void gelu(float* x, long n, int threads) {
   constexpr long kBlock = 4096;
   const long blocks = (n + kBlock - 1) / kBlock;
 #pragma omp parallel for num_threads(nt) schedule(static)
-  for (long b = 0; b < blocks; ++b) fn(x, b * kBlock, b * kBlock + kBlock < n ? b * kBlock + kBlock : n);
+  for (long b = 0; b < blocks; ++b)
+    fn(x, b * kBlock, b * kBlock + kBlock < n ? b * kBlock + kBlock : n);
 }
 
 }  // namespace dancelm::kernels

@@ -67,12 +67,12 @@ class PackedMatrix {
 void linear(const float* X, int rows, const PackedMatrix& W, const float* bias, float* Y,
             bool accumulate, int threads);
 // The same with W in nn.Linear layout (out x in), packed on each call (tests, one-offs).
-void linear(const float* X, int rows, int in, const float* W, const float* bias, int out,
-            float* Y, bool accumulate, int threads);
+void linear(const float* X, int rows, int in, const float* W, const float* bias, int out, float* Y,
+            bool accumulate, int threads);
 
 // Y[r] = (X[r] - mean) / sqrt(var + eps) * weight + bias, per row of width n.
-void layer_norm(const float* X, int rows, int n, const float* weight, const float* bias,
-                float* Y, float eps = 1e-5f);
+void layer_norm(const float* X, int rows, int n, const float* weight, const float* bias, float* Y,
+                float eps = 1e-5f);
 
 // In place: x = 0.5 x (1 + erf(x / sqrt 2)), PyTorch's exact GELU, with the same erf
 // approximation as PyTorch's vectorised CPU kernel (absolute error below 2e-7).
@@ -90,8 +90,8 @@ constexpr int kKeyTile = 64;
 // values + p * value_stride and holds head_dim floats then zeros up to a multiple of 16.
 // `scratch` holds attention_scratch_floats(key_stride) floats.
 void attention(const float* q, long q_stride, int nq, int pos0, const float* keys_t,
-               long key_stride, const float* values, long value_stride, int head_dim,
-               float scale, float* out, long out_stride, float* scratch);
+               long key_stride, const float* values, long value_stride, int head_dim, float scale,
+               float* out, long out_stride, float* scratch);
 size_t attention_scratch_floats(long key_stride);
 
 }  // namespace dancelm::kernels

@@ -45,7 +45,8 @@ DANCELM_INLINE void score_tile(const AttentionArgs& a, const float* q, int keys)
     for (int d = 0; d < a.head_dim; ++d) {
       Lanes k[KL];
 #pragma GCC unroll 4
-      for (int j = 0; j < KL; ++j) simd::load(k[j], kt + static_cast<long>(d) * a.key_stride + j * simd::kLanes);
+      for (int j = 0; j < KL; ++j)
+        simd::load(k[j], kt + static_cast<long>(d) * a.key_stride + j * simd::kLanes);
 #pragma GCC unroll 4
       for (int r = 0; r < R; ++r) {
         const float x = q[static_cast<long>(r) * a.q_stride + d];
@@ -177,9 +178,12 @@ AttentionFn attention_fn() {
   static const AttentionFn fn = [] {
 #ifdef DANCELM_X86_VARIANTS
     switch (simd::variant()) {
-      case simd::Variant::kAvx512: return &attention_avx512;
-      case simd::Variant::kAvx2: return &attention_avx2;
-      case simd::Variant::kBase: break;
+      case simd::Variant::kAvx512:
+        return &attention_avx512;
+      case simd::Variant::kAvx2:
+        return &attention_avx2;
+      case simd::Variant::kBase:
+        break;
     }
 #endif
     return &attention_base;
@@ -194,11 +198,12 @@ size_t attention_scratch_floats(long key_stride) {
 }
 
 void attention(const float* q, long q_stride, int nq, int pos0, const float* keys_t,
-               long key_stride, const float* values, long value_stride, int head_dim,
-               float scale, float* out, long out_stride, float* scratch) {
+               long key_stride, const float* values, long value_stride, int head_dim, float scale,
+               float* out, long out_stride, float* scratch) {
   if (nq <= 0) return;
-  const AttentionArgs a{q,      q_stride,     nq,       pos0,  keys_t, key_stride, values,
-                        value_stride, head_dim, scale, out,    out_stride, scratch};
+  const AttentionArgs a{q,          q_stride,   nq,           pos0,     keys_t,
+                        key_stride, values,     value_stride, head_dim, scale,
+                        out,        out_stride, scratch};
   attention_fn()(a);
 }
 

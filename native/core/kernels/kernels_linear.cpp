@@ -156,7 +156,8 @@ DANCELM_INLINE void linear_panels(const LinearArgs& a, int p_begin, int p_end) {
   // With several row tiles a bf16 panel group is widened to fp32 once rather than in every
   // tile (the conversions would compete with the multiply-adds); exact, so same results.
   const bool widen = bf16 && a.rows > Tiles::kRows;
-  float* wide = widen ? widened_scratch(static_cast<size_t>(Tiles::kPanels) * W.in() * kPanel) : nullptr;
+  float* wide =
+      widen ? widened_scratch(static_cast<size_t>(Tiles::kPanels) * W.in() * kPanel) : nullptr;
   for (int p = p_begin; p < p_end; p += Tiles::kPanels) {
     const int np = std::min(Tiles::kPanels, p_end - p);
     if (!bf16) {
@@ -184,9 +185,7 @@ DANCELM_TARGET_AVX2 void linear_avx2(const LinearArgs& a, int p0, int p1) {
   linear_panels<simd::Avx2Tiles>(a, p0, p1);
 }
 #endif
-void linear_base(const LinearArgs& a, int p0, int p1) {
-  linear_panels<simd::BaseTiles>(a, p0, p1);
-}
+void linear_base(const LinearArgs& a, int p0, int p1) { linear_panels<simd::BaseTiles>(a, p0, p1); }
 
 using LinearFn = void (*)(const LinearArgs&, int, int);
 
@@ -194,9 +193,12 @@ LinearFn linear_fn() {
   static const LinearFn fn = [] {
 #ifdef DANCELM_X86_VARIANTS
     switch (simd::variant()) {
-      case simd::Variant::kAvx512: return &linear_avx512;
-      case simd::Variant::kAvx2: return &linear_avx2;
-      case simd::Variant::kBase: break;
+      case simd::Variant::kAvx512:
+        return &linear_avx512;
+      case simd::Variant::kAvx2:
+        return &linear_avx2;
+      case simd::Variant::kBase:
+        break;
     }
 #endif
     return &linear_base;
@@ -227,8 +229,8 @@ void linear(const float* X, int rows, const PackedMatrix& W, const float* bias, 
   }
 }
 
-void linear(const float* X, int rows, int in, const float* W, const float* bias, int out,
-            float* Y, bool accumulate, int threads) {
+void linear(const float* X, int rows, int in, const float* W, const float* bias, int out, float* Y,
+            bool accumulate, int threads) {
   linear(X, rows, PackedMatrix(W, out, in), bias, Y, accumulate, threads);
 }
 

@@ -56,8 +56,7 @@ BlockStack::BlockStack(const StackConfig& config, TensorMap& tensors, const std:
     // one extra matrix.
     auto packed = [&](const std::string& name, size_t out, size_t in) {
       const std::vector<float> w = take_tensor(tensors, p + name, out * in, what);
-      return kernels::PackedMatrix(w.data(), static_cast<int>(out), static_cast<int>(in),
-                                   weights);
+      return kernels::PackedMatrix(w.data(), static_cast<int>(out), static_cast<int>(in), weights);
     };
     L.attn_w = packed("attn.c_attn.weight", 3 * C, C);
     L.attn_b = take_tensor(tensors, p + "attn.c_attn.bias", 3 * C, what);
@@ -100,9 +99,9 @@ float* BlockStack::input_rows(KVCache& cache, int n) const {
   if (cache.block_ != config_.block_size || cache.embd_ != config_.n_embd)
     throw Error("the KV cache was made for another model");
   // Room for every thread count up to the machine's: run() may use any of them.
-  const size_t need = work_floats(cache.batch() * n, config_.n_embd,
-                                  std::max(omp_get_max_threads(), std::max(1, cache.threads())),
-                                  cache.key_stride_);
+  const size_t need =
+      work_floats(cache.batch() * n, config_.n_embd,
+                  std::max(omp_get_max_threads(), std::max(1, cache.threads())), cache.key_stride_);
   if (cache.work_.size() < need) cache.work_.resize(need);
   return cache.work_.data();
 }
@@ -153,8 +152,7 @@ void BlockStack::run(KVCache& cache, int n, int nt) const {
       }
 #pragma omp parallel for num_threads(attention_threads) schedule(static)
     for (int item = 0; item < items; ++item) {
-      float* scratch =
-          scratch_all + static_cast<size_t>(omp_get_thread_num()) * scratch_per_thread;
+      float* scratch = scratch_all + static_cast<size_t>(omp_get_thread_num()) * scratch_per_thread;
       const int s = item / (H * query_blocks), head = item / query_blocks % H;
       const int i0 = item % query_blocks * kQueryBlock;
       const int nq = std::min(kQueryBlock, n - i0);

@@ -51,13 +51,13 @@ class KVCache {
   friend class BlockStack;
   // Keys of one head: dimension d of position p at [d * key_stride_ + p].
   float* keys_t(int layer, int seq, int head) {
-    return k_.data() + ((static_cast<size_t>(layer) * batch_ + seq) * heads_ + head) *
-                           head_dim_ * key_stride_;
+    return k_.data() +
+           ((static_cast<size_t>(layer) * batch_ + seq) * heads_ + head) * head_dim_ * key_stride_;
   }
   // Values of one head: position p at [p * value_stride_].
   float* values(int layer, int seq, int head) {
-    return v_.data() + ((static_cast<size_t>(layer) * batch_ + seq) * heads_ + head) *
-                           block_ * value_stride_;
+    return v_.data() +
+           ((static_cast<size_t>(layer) * batch_ + seq) * heads_ + head) * block_ * value_stride_;
   }
   int batch_, block_, embd_, heads_, head_dim_, length_ = 0, threads_ = 0;
   long key_stride_, value_stride_;
@@ -69,10 +69,10 @@ class BlockStack {
  public:
   BlockStack() = default;
   // Takes `{prefix}{i}.ln_1.weight` ... `{prefix}{i}.mlp.c_proj.bias` for every layer and
-  // `{final_norm}.weight`, `{final_norm}.bias` out of `tensors` (scripts/dancelm_tools/model.py names).
+  // `{final_norm}.weight`, `{final_norm}.bias` out of `tensors` (scripts/dancelm_tools/model.py
+  // names).
   BlockStack(const StackConfig& config, TensorMap& tensors, const std::string& prefix,
-             const std::string& final_norm, const std::string& what,
-             kernels::Precision weights);
+             const std::string& final_norm, const std::string& what, kernels::Precision weights);
 
   const StackConfig& config() const { return config_; }
   int64_t parameter_count() const;

@@ -12,21 +12,21 @@ namespace dancelm {
 
 namespace {
 
-constexpr const char* kIntFields[] = {"vocab_size", "channels",  "bins",      "prefix",
-                                      "block_frames", "n_layer", "n_head",    "n_embd",
-                                      "bin_embd",   "dec_layer", "dec_head",  "dec_embd",
-                                      "mixtures",   "linear_frames"};
+constexpr const char* kIntFields[] = {
+    "vocab_size", "channels", "bins",      "prefix",   "block_frames", "n_layer",  "n_head",
+    "n_embd",     "bin_embd", "dec_layer", "dec_head", "dec_embd",     "mixtures", "linear_frames"};
 
 }  // namespace
 
 std::string FrameConfig::to_json() const {
-  nlohmann::ordered_json j = {
-      {"architecture", "frame"}, {"vocab_size", vocab_size}, {"channels", channels},
-      {"bins", bins},           {"prefix", prefix},         {"block_frames", block_frames},
-      {"n_layer", n_layer},     {"n_head", n_head},         {"n_embd", n_embd},
-      {"bin_embd", bin_embd},   {"dec_layer", dec_layer},   {"dec_head", dec_head},
-      {"dec_embd", dec_embd},   {"mixtures", mixtures},     {"softmax", softmax},
-      {"linear_frames", linear_frames}};
+  nlohmann::ordered_json j = {{"architecture", "frame"}, {"vocab_size", vocab_size},
+                              {"channels", channels},    {"bins", bins},
+                              {"prefix", prefix},        {"block_frames", block_frames},
+                              {"n_layer", n_layer},      {"n_head", n_head},
+                              {"n_embd", n_embd},        {"bin_embd", bin_embd},
+                              {"dec_layer", dec_layer},  {"dec_head", dec_head},
+                              {"dec_embd", dec_embd},    {"mixtures", mixtures},
+                              {"softmax", softmax},      {"linear_frames", linear_frames}};
   return j.dump();
 }
 
@@ -35,14 +35,15 @@ FrameConfig FrameConfig::from_json(const std::string& json_text, const std::stri
   if (j.value("architecture", std::string()) != "frame")
     throw Error(what + ": model_config 'architecture' is not \"frame\"");
   FrameConfig c;
-  int* targets[] = {&c.vocab_size, &c.channels,  &c.bins,     &c.prefix,   &c.block_frames,
-                    &c.n_layer,    &c.n_head,    &c.n_embd,   &c.bin_embd, &c.dec_layer,
-                    &c.dec_head,   &c.dec_embd,  &c.mixtures, &c.linear_frames};
+  int* targets[] = {&c.vocab_size, &c.channels, &c.bins,     &c.prefix,       &c.block_frames,
+                    &c.n_layer,    &c.n_head,   &c.n_embd,   &c.bin_embd,     &c.dec_layer,
+                    &c.dec_head,   &c.dec_embd, &c.mixtures, &c.linear_frames};
   for (size_t i = 0; i < std::size(kIntFields); ++i) {
     const char* name = kIntFields[i];
     if (!j.contains(name)) throw Error(what + ": model_config lacks '" + name + "'");
     const auto& v = j[name];
-    const bool may_be_zero = std::string(name) == "mixtures" || std::string(name) == "linear_frames";
+    const bool may_be_zero =
+        std::string(name) == "mixtures" || std::string(name) == "linear_frames";
     if (!v.is_number_integer() || v.get<int64_t>() < (may_be_zero ? 0 : 1) ||
         v.get<int64_t>() > (1 << 20))
       throw Error(what + ": model_config '" + name + "' must be an integer " +
@@ -51,7 +52,8 @@ FrameConfig FrameConfig::from_json(const std::string& json_text, const std::stri
   }
   if (!j.contains("softmax")) throw Error(what + ": model_config lacks 'softmax'");
   if (!j["softmax"].is_boolean())
-    throw Error(what + ": model_config 'softmax' must be true or false, got " + j["softmax"].dump());
+    throw Error(what + ": model_config 'softmax' must be true or false, got " +
+                j["softmax"].dump());
   c.softmax = j["softmax"].get<bool>();
   static const std::vector<std::string> known = [] {
     std::vector<std::string> k(std::begin(kIntFields), std::end(kIntFields));
@@ -153,14 +155,14 @@ int64_t parameter_count(const FrameConfig& c) {
   using Wide = __int128;
   const Wide C = c.channels, D = c.n_embd, d = c.dec_embd, B = c.bins, M = c.mixtures;
   auto block = [](Wide width) { return 12 * width * width + 13 * width; };
-  Wide n = d;                                                     // dec_start
+  Wide n = d;                                                       // dec_start
   if (c.linear_frames) n += C * Wide(c.linear_frames) * C + C * C;  // loc_hist, loc_intra
-  n += 2 * C;                                                     // loc_bias, log_scale
+  n += 2 * C;                                                       // loc_bias, log_scale
   n += Wide(c.vocab_size) * D + B * c.bin_embd + D * C * c.bin_embd + D + D * C +
-       Wide(c.temporal_positions()) * D;                          // temporal inputs
-  n += Wide(c.n_layer) * block(D) + 2 * D;                        // temporal blocks, ln_f
-  n += d * D + d + 3 * C * d + B * d + 2 * C * d;                 // decoder inputs
-  n += Wide(c.dec_layer) * block(d) + 2 * d;                      // decoder blocks, ln_f
+       Wide(c.temporal_positions()) * D;           // temporal inputs
+  n += Wide(c.n_layer) * block(D) + 2 * D;         // temporal blocks, ln_f
+  n += d * D + d + 3 * C * d + B * d + 2 * C * d;  // decoder inputs
+  n += Wide(c.dec_layer) * block(d) + 2 * d;       // decoder blocks, ln_f
   if (c.mixtures) n += 3 * M * d + 3 * M;
   if (c.softmax) n += B * d + B;
   const Wide most = std::numeric_limits<int64_t>::max();

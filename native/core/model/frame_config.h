@@ -1,6 +1,6 @@
-// The frame-level model's hyperparameters (scripts/dancelm_tools/frame_model.py FrameConfig), as stored in
-// a model file's `model_config` metadata with "architecture": "frame", and the tensors they
-// imply (docs/FORMAT.md, "Model file").
+// The frame-level model's hyperparameters (scripts/dancelm_tools/frame_model.py FrameConfig), as
+// stored in a model file's `model_config` metadata with "architecture": "frame", and the tensors
+// they imply (docs/FORMAT.md, "Model file").
 #pragma once
 #include <cstdint>
 #include <string>
@@ -19,8 +19,8 @@ struct FrameConfig {
   int n_layer = 0, n_head = 0, n_embd = 0;        // temporal transformer
   int bin_embd = 0;                               // per-channel bin embedding in the input
   int dec_layer = 0, dec_head = 0, dec_embd = 0;  // channel decoder
-  int mixtures = 0;       // logistic components per channel (0: none)
-  bool softmax = false;   // free logits over the bins
+  int mixtures = 0;                               // logistic components per channel (0: none)
+  bool softmax = false;                           // free logits over the bins
   int linear_frames = 0;  // previous frames in the linear location path (0: none)
 
   int temporal_positions() const { return prefix + block_frames; }

@@ -8,8 +8,8 @@ namespace dancelm {
 
 namespace {
 
-// The value a bin stands for in the network's inputs, in [-1, 1] (scripts/dancelm_tools/frame_model.py
-// FrameLM.values).
+// The value a bin stands for in the network's inputs, in [-1, 1]
+// (scripts/dancelm_tools/frame_model.py FrameLM.values).
 inline float bin_value(int bin, int bins) {
   return (static_cast<float>(bin) + 0.5f) * (2.0f / static_cast<float>(bins)) - 1.0f;
 }
@@ -65,8 +65,7 @@ FrameModel::FrameModel(const FrameConfig& config, TensorMap tensors, const std::
   loc_bias_ = take("loc_bias", C);
   log_scale_ = take("log_scale", C);
   mixture_ = {c.mixtures, c.bins};
-  if (!tensors.empty())
-    throw Error(what + ": unexpected tensor '" + tensors.begin()->first + "'");
+  if (!tensors.empty()) throw Error(what + ": unexpected tensor '" + tensors.begin()->first + "'");
 }
 
 StackConfig FrameModel::temporal_config() const {
@@ -100,8 +99,8 @@ void FrameModel::temporal_frames(KVCache& cache, const int* bins, int n, float* 
   temporal(cache, nullptr, bins, n, ctx_out, last_only);
 }
 
-void FrameModel::temporal(KVCache& cache, const int* tokens, const int* bins, int n,
-                          float* ctx_out, bool last_only) const {
+void FrameModel::temporal(KVCache& cache, const int* tokens, const int* bins, int n, float* ctx_out,
+                          bool last_only) const {
   const int Bt = cache.batch(), D = config_.n_embd, C = config_.channels, E = config_.bin_embd;
   if (cache.length() + n > config_.temporal_positions())
     throw Error("frame model: " + std::to_string(cache.length() + n) +

@@ -1,5 +1,5 @@
-// The native frame-level model (scripts/dancelm_tools/frame_model.py FrameLM is the reference; a parity
-// test holds the two to 1e-4): a temporal BlockStack with one position per prefix token and
+// The native frame-level model (scripts/dancelm_tools/frame_model.py FrameLM is the reference; a
+// parity test holds the two to 1e-4): a temporal BlockStack with one position per prefix token and
 // per frame, and a channel-decoder BlockStack over the channels of the next frame, in the
 // frame's order, with a per-channel output distribution (mixture.h) around a linear
 // location path. Its pieces are the steps that generation and scoring chain:

@@ -1,8 +1,8 @@
-// The frame model's per-channel output distribution over the bins (scripts/dancelm_tools/frame_model.py
-// bin_log_probs): a mixture of K logistics discretised over bins [b, b+1) of the bin index,
-// the edge bins taking the tails, optionally plus free logits (then renormalised).
-// Computed in double: tail log-probabilities reach the hundreds, where float rounding alone
-// would exceed the parity tolerance.
+// The frame model's per-channel output distribution over the bins
+// (scripts/dancelm_tools/frame_model.py bin_log_probs): a mixture of K logistics discretised over
+// bins [b, b+1) of the bin index, the edge bins taking the tails, optionally plus free logits (then
+// renormalised). Computed in double: tail log-probabilities reach the hundreds, where float
+// rounding alone would exceed the parity tolerance.
 #pragma once
 
 namespace dancelm {

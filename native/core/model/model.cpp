@@ -19,12 +19,12 @@ Model::Model(const std::string& path, ModelFile file, kernels::Precision weights
       provenance_json_(file.provenance_json),
       conditioning_labels_(std::move(file.conditioning_labels)) {
   if (architecture_ == Architecture::kFrame) {
-    frame_model_ = std::make_unique<FrameModel>(file.frame_config, std::move(file.tensors), path,
-                                                weights);
+    frame_model_ =
+        std::make_unique<FrameModel>(file.frame_config, std::move(file.tensors), path, weights);
     config_json_ = file.frame_config.to_json();
   } else {
-    transformer_ = std::make_unique<Transformer>(file.config, std::move(file.tensors), path,
-                                                 weights);
+    transformer_ =
+        std::make_unique<Transformer>(file.config, std::move(file.tensors), path, weights);
     nlohmann::json j = nlohmann::json::parse(file.config.to_json());
     j["architecture"] = "gpt";
     config_json_ = j.dump();

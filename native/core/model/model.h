@@ -16,8 +16,8 @@ class Model {
  public:
   // Reads and checks the file (model_file.h); throws dancelm::Error naming it.
   // weights: kFp32 (the reference) or kBf16 (an option, see Transformer).
-  static std::shared_ptr<const Model> load(
-      const std::string& path, kernels::Precision weights = kernels::Precision::kFp32);
+  static std::shared_ptr<const Model> load(const std::string& path,
+                                           kernels::Precision weights = kernels::Precision::kFp32);
 
   const std::string& path() const { return path_; }
   const Tokenizer& tokenizer() const { return tokenizer_; }

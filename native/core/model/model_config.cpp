@@ -20,8 +20,10 @@ nlohmann::json parse_model_config(const std::string& json_text, const std::strin
 }
 
 std::string ModelConfig::to_json() const {
-  nlohmann::json j = {{"vocab_size", vocab_size}, {"block_size", block_size},
-                      {"n_layer", n_layer},       {"n_head", n_head},
+  nlohmann::json j = {{"vocab_size", vocab_size},
+                      {"block_size", block_size},
+                      {"n_layer", n_layer},
+                      {"n_head", n_head},
                       {"n_embd", n_embd}};
   return j.dump();
 }
@@ -90,7 +92,8 @@ int64_t parameter_count(const ModelConfig& config) {
   // The tensors of expected_tensors(): embeddings, per layer 12 C^2 + 13 C, final LayerNorm.
   // In 128 bits: each field may be up to 2^24, so a lying config overflows 64.
   const __int128 C = config.n_embd;
-  const __int128 n = static_cast<__int128>(config.vocab_size) * C + static_cast<__int128>(config.block_size) * C +
+  const __int128 n = static_cast<__int128>(config.vocab_size) * C +
+                     static_cast<__int128>(config.block_size) * C +
                      static_cast<__int128>(config.n_layer) * (12 * C * C + 13 * C) + 2 * C;
   const __int128 most = std::numeric_limits<int64_t>::max();
   return static_cast<int64_t>(n > most ? most : n);

@@ -27,7 +27,8 @@ struct ExpectedTensor {
 };
 
 // Every tensor a model of this config stores, with its shape, in file order
-// (scripts/dancelm_tools/model.py state_dict names; the output layer is tied to transformer.wte.weight).
+// (scripts/dancelm_tools/model.py state_dict names; the output layer is tied to
+// transformer.wte.weight).
 std::vector<ExpectedTensor> expected_tensors(const ModelConfig& config);
 
 // The tensors of `layers` GPT-2 blocks of width C named prefix + "<i>." (both

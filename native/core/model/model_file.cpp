@@ -10,7 +10,9 @@ namespace dancelm {
 
 const char* const kModelFormatName = "dancelm-model";
 
-const char* architecture_name(Architecture a) { return a == Architecture::kFrame ? "frame" : "gpt"; }
+const char* architecture_name(Architecture a) {
+  return a == Architecture::kFrame ? "frame" : "gpt";
+}
 
 namespace {
 
@@ -36,8 +38,10 @@ Architecture architecture_of(const std::string& config_text, const std::string& 
   if (a == "gpt") return Architecture::kGpt;
   if (a == "frame") {
     if (format_version < 2)
-      throw Error(path + ": model_config 'architecture' \"frame\" needs format_version 2 or "
-                  "later, the file says " + std::to_string(format_version));
+      throw Error(path +
+                  ": model_config 'architecture' \"frame\" needs format_version 2 or "
+                  "later, the file says " +
+                  std::to_string(format_version));
     return Architecture::kFrame;
   }
   throw Error(path + ": model_config 'architecture' is " + a.dump() +
@@ -91,17 +95,19 @@ ModelFile read_model_file(const std::string& path) {
   if (model.architecture == Architecture::kFrame) {
     model.frame_config = FrameConfig::from_json(config_text, path);
     const FrameConfig& fc = model.frame_config;
-    must_equal(fc.vocab_size, tokenizer.vocab_size(), "vocab_size", "the tokenizer's vocabulary of");
+    must_equal(fc.vocab_size, tokenizer.vocab_size(), "vocab_size",
+               "the tokenizer's vocabulary of");
     must_equal(fc.channels, tokenizer.channels(), "channels", "the tokenizer's channel count");
     must_equal(fc.bins, tokenizer.bins(), "bins", "the tokenizer's bins");
     must_equal(fc.prefix, tokenizer.prefix_length(), "prefix", "the tokenizer's prefix length");
     // As for the flat model below: bounded by the file's size before the tensors are listed
     // (n_layer 2^20 of width 1 passes validate() and would list 12 million names).
-    check_claimed_elements(file, static_cast<uint64_t>(parameter_count(fc)), 2,
-                           "model_config claims " + std::to_string(parameter_count(fc)) +
-                               " parameters (architecture frame, n_layer " + std::to_string(fc.n_layer) +
-                               ", n_embd " + std::to_string(fc.n_embd) + ", dec_layer " +
-                               std::to_string(fc.dec_layer) + ", dec_embd " + std::to_string(fc.dec_embd) + ")");
+    check_claimed_elements(
+        file, static_cast<uint64_t>(parameter_count(fc)), 2,
+        "model_config claims " + std::to_string(parameter_count(fc)) +
+            " parameters (architecture frame, n_layer " + std::to_string(fc.n_layer) + ", n_embd " +
+            std::to_string(fc.n_embd) + ", dec_layer " + std::to_string(fc.dec_layer) +
+            ", dec_embd " + std::to_string(fc.dec_embd) + ")");
     expected = expected_tensors(fc);
   } else {
     model.config = ModelConfig::from_json(config_text, path);
@@ -110,11 +116,11 @@ ModelFile read_model_file(const std::string& path) {
     // Before expected_tensors() lists what the config implies: a config claiming far more
     // parameters than the file holds (F16/BF16 at least 2 bytes each) allocates nothing.
     const ModelConfig& c = model.config;
-    check_claimed_elements(file, static_cast<uint64_t>(parameter_count(c)), 2,
-                           "model_config claims " + std::to_string(parameter_count(c)) + " parameters (n_layer " +
-                               std::to_string(c.n_layer) + ", n_embd " + std::to_string(c.n_embd) +
-                               ", vocab_size " + std::to_string(c.vocab_size) + ", block_size " +
-                               std::to_string(c.block_size) + ")");
+    check_claimed_elements(
+        file, static_cast<uint64_t>(parameter_count(c)), 2,
+        "model_config claims " + std::to_string(parameter_count(c)) + " parameters (n_layer " +
+            std::to_string(c.n_layer) + ", n_embd " + std::to_string(c.n_embd) + ", vocab_size " +
+            std::to_string(c.vocab_size) + ", block_size " + std::to_string(c.block_size) + ")");
     expected = expected_tensors(model.config);
   }
 
@@ -122,8 +128,8 @@ ModelFile read_model_file(const std::string& path) {
     auto j = nlohmann::json::parse(metadata_field(file, "conditioning"));
     model.conditioning = j.get<std::map<std::string, std::vector<std::string>>>();
   } catch (const nlohmann::json::exception& e) {
-    throw Error(path + ": metadata 'conditioning' is not a JSON map of lists of names: " +
-                e.what());
+    throw Error(path +
+                ": metadata 'conditioning' is not a JSON map of lists of names: " + e.what());
   }
   if (model.conditioning != model.tokenizer.conditions)
     throw Error(path + ": metadata 'conditioning' differs from the tokenizer spec's conditions");

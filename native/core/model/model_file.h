@@ -31,8 +31,8 @@ struct ModelFile {
   TokenizerSpec tokenizer;
   std::string tokenizer_json;  // as stored
   std::map<std::string, std::vector<std::string>> conditioning;
-  ConditionLabels conditioning_labels;  // optional metadata key (condition_labels.h)
-  std::string provenance_json;  // a JSON object, as stored
+  ConditionLabels conditioning_labels;                // optional metadata key (condition_labels.h)
+  std::string provenance_json;                        // a JSON object, as stored
   std::map<std::string, std::vector<float>> tensors;  // name -> float32 data
 };
 

@@ -12,9 +12,9 @@ namespace dancelm {
 
 struct TensorEntry {
   std::string name;
-  std::string dtype;           // "F32", "F16", "BF16", "I64", ...
+  std::string dtype;  // "F32", "F16", "BF16", "I64", ...
   std::vector<int64_t> shape;
-  uint64_t begin = 0;          // byte offsets into the data section
+  uint64_t begin = 0;  // byte offsets into the data section
   uint64_t end = 0;
   int64_t elements() const;
 };
@@ -22,7 +22,7 @@ struct TensorEntry {
 struct SafetensorsFile {
   std::string path;
   uint64_t file_size = 0;
-  uint64_t data_start = 0;     // 8 + header length
+  uint64_t data_start = 0;           // 8 + header length
   std::vector<TensorEntry> tensors;  // in header order
   std::map<std::string, std::string> metadata;
 

@@ -16,14 +16,13 @@ Transformer::Transformer(const ModelConfig& config, TensorMap tensors, const std
   const size_t C = config.n_embd;
   wte_ = take_tensor(tensors, "transformer.wte.weight", config.vocab_size * C, what);
   wpe_ = take_tensor(tensors, "transformer.wpe.weight", config.block_size * C, what);
-  blocks_ = BlockStack(stack_config(), tensors, "transformer.h.", "transformer.ln_f", what,
-                       weights);
+  blocks_ =
+      BlockStack(stack_config(), tensors, "transformer.h.", "transformer.ln_f", what, weights);
   // Tied: the embedding looked up is the same (rounded) matrix the output layer uses.
   if (weights == kernels::Precision::kBf16)
     for (float& w : wte_) w = kernels::round_to_bf16(w);
   lm_head_ = kernels::PackedMatrix(wte_.data(), config.vocab_size, config.n_embd, weights);
-  if (!tensors.empty())
-    throw Error(what + ": unexpected tensor '" + tensors.begin()->first + "'");
+  if (!tensors.empty()) throw Error(what + ": unexpected tensor '" + tensors.begin()->first + "'");
 }
 
 StackConfig Transformer::stack_config() const {
@@ -37,7 +36,8 @@ int64_t Transformer::step_weight_bytes() const {
   const int64_t matrices = lm_head_.bytes() + blocks_.matrix_bytes();
   const int64_t vectors = (parameter_count() - static_cast<int64_t>(config_.vocab_size) * C -
                            static_cast<int64_t>(config_.block_size) * C -
-                           static_cast<int64_t>(config_.n_layer) * 12 * C * C) * 4;
+                           static_cast<int64_t>(config_.n_layer) * 12 * C * C) *
+                          4;
   return matrices + vectors + C * 4 + C * 4;  // + one embedding row and one position row
 }
 
@@ -110,9 +110,8 @@ void Transformer::forward_chunk(KVCache& cache, const int* tokens, int n_total, 
   kernels::linear(h.data(), nw, lm_head_, nullptr, out.data(), false, nt);
   for (int w = 0; w < nw; ++w) {
     const int s = wanted[w] / n, i = wanted[w] % n;
-    const size_t dst = which == Logits::kAll
-                           ? (static_cast<size_t>(s) * n_total + first + i) * V
-                           : static_cast<size_t>(s) * V;
+    const size_t dst = which == Logits::kAll ? (static_cast<size_t>(s) * n_total + first + i) * V
+                                             : static_cast<size_t>(s) * V;
     std::copy(out.data() + static_cast<size_t>(w) * V, out.data() + static_cast<size_t>(w + 1) * V,
               logits->data() + dst);
   }

@@ -45,8 +45,8 @@ class Transformer {
                std::vector<float>* logits) const;
 
  private:
-  void forward_chunk(KVCache& cache, const int* tokens, int n_total, int first, int n,
-                     Logits which, std::vector<float>* logits) const;
+  void forward_chunk(KVCache& cache, const int* tokens, int n_total, int first, int n, Logits which,
+                     std::vector<float>* logits) const;
 
   ModelConfig config_;
   std::vector<float> wte_, wpe_;

@@ -47,8 +47,8 @@ Clip resample(const Clip& clip, double fps, double start) {
   const int n_in = clip.frames();
   const double duration = n_in > 0 ? (n_in - 1) / clip.fps : 0.0;
   if (!std::isfinite(start) || start < 0 || start > duration + 1e-9)
-    throw Error("resample: start must lie within the clip's " + std::to_string(duration) + " s, got " +
-                std::to_string(start));
+    throw Error("resample: start must lie within the clip's " + std::to_string(duration) +
+                " s, got " + std::to_string(start));
   if (start == 0.0 && (std::abs(fps - clip.fps) < 1e-9 || n_in == 0)) {
     Clip same = clip;
     same.fps = fps;
@@ -107,7 +107,8 @@ Clip fold_joints(const Clip& clip, const std::vector<int>& kept) {
 std::vector<Vec3> clip_joint_positions(const Clip& clip, int frame) {
   if (frame < 0 || frame >= clip.frames())
     throw Error("clip_joint_positions: frame " + std::to_string(frame) + " out of range");
-  return forward_kinematics(smpl_skeleton(), clip.trans[frame], clip.local_matrices(frame)).positions;
+  return forward_kinematics(smpl_skeleton(), clip.trans[frame], clip.local_matrices(frame))
+      .positions;
 }
 
 }  // namespace dancelm

@@ -13,8 +13,8 @@ namespace dancelm {
 
 struct Clip {
   double fps = 30.0;
-  std::vector<Vec3> trans;     // T entries: root (pelvis) position, metres
-  std::vector<Vec3> rotations; // T * 24 entries, frame-major: rotations[t * 24 + j]
+  std::vector<Vec3> trans;      // T entries: root (pelvis) position, metres
+  std::vector<Vec3> rotations;  // T * 24 entries, frame-major: rotations[t * 24 + j]
 
   int frames() const { return static_cast<int>(trans.size()); }
   Vec3& rotation(int frame, int joint) { return rotations[frame * kSmplJointCount + joint]; }

@@ -12,8 +12,10 @@ std::vector<int> make_partners() {
   std::vector<int> partner(kSmplJointCount);
   for (int j = 0; j < kSmplJointCount; ++j) {
     std::string name = names[j];
-    if (name.rfind("left_", 0) == 0) name = "right_" + name.substr(5);
-    else if (name.rfind("right_", 0) == 0) name = "left_" + name.substr(6);
+    if (name.rfind("left_", 0) == 0)
+      name = "right_" + name.substr(5);
+    else if (name.rfind("right_", 0) == 0)
+      name = "left_" + name.substr(6);
     partner[j] = smpl_joint_index(name);
   }
   // The partners must map parents onto parents, or the local rotations would not follow.

@@ -12,7 +12,8 @@ namespace {
 bool finite(const Vec3& v) { return v.allFinite(); }
 
 bool is_rotation(const Mat3& r, double tolerance) {
-  return r.allFinite() && (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff() < tolerance &&
+  return r.allFinite() &&
+         (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff() < tolerance &&
          r.determinant() > 0.0;
 }
 
@@ -99,29 +100,34 @@ void RigSkeleton::validate(const std::string& what) const {
   const size_t n = names.size();
   if (n == 0) throw Error(what + ": the rig has no joints");
   if (parents.size() != n || rest_positions.size() != n || rest_orientations.size() != n)
-    throw Error(what + ": rig has " + std::to_string(n) + " names but " + std::to_string(parents.size()) +
-                " parents, " + std::to_string(rest_positions.size()) + " rest positions and " +
+    throw Error(what + ": rig has " + std::to_string(n) + " names but " +
+                std::to_string(parents.size()) + " parents, " +
+                std::to_string(rest_positions.size()) + " rest positions and " +
                 std::to_string(rest_orientations.size()) + " rest orientations");
   std::map<std::string, int> seen;
   for (size_t j = 0; j < n; ++j) {
-    if (names[j].empty()) throw Error(what + ": rig joint " + std::to_string(j) + " has an empty name");
+    if (names[j].empty())
+      throw Error(what + ": rig joint " + std::to_string(j) + " has an empty name");
     if (!seen.emplace(names[j], static_cast<int>(j)).second)
       throw Error(what + ": rig joint name '" + names[j] + "' appears twice");
     if (parents[j] >= static_cast<int>(j) || parents[j] < -1 || (j == 0) != (parents[j] == -1))
-      throw Error(what + ": rig joint '" + names[j] + "' has parent " + std::to_string(parents[j]) +
-                  " (expected the root first with parent -1, and every other parent before its child)");
+      throw Error(
+          what + ": rig joint '" + names[j] + "' has parent " + std::to_string(parents[j]) +
+          " (expected the root first with parent -1, and every other parent before its child)");
     if (!finite(rest_positions[j]))
       throw Error(what + ": rest position of rig joint '" + names[j] + "' is not finite");
     if (!is_rotation(rest_orientations[j], 1e-5))
-      throw Error(what + ": rest orientation of rig joint '" + names[j] + "' is not a rotation matrix");
+      throw Error(what + ": rest orientation of rig joint '" + names[j] +
+                  "' is not a rotation matrix");
   }
   if (!rest_directions.empty()) {
     if (rest_directions.size() != n)
-      throw Error(what + ": rig has " + std::to_string(n) + " joints but " + std::to_string(rest_directions.size()) +
-                  " rest directions");
+      throw Error(what + ": rig has " + std::to_string(n) + " joints but " +
+                  std::to_string(rest_directions.size()) + " rest directions");
     for (size_t j = 0; j < n; ++j)
       if (!finite(rest_directions[j]) || rest_directions[j].norm() < 1e-12)
-        throw Error(what + ": rest direction of rig joint '" + names[j] + "' is not a finite non-zero vector");
+        throw Error(what + ": rest direction of rig joint '" + names[j] +
+                    "' is not a finite non-zero vector");
   }
 }
 
@@ -138,9 +144,7 @@ Mat3 blender_to_smpl_axes() {
   // SMPL x = Blender x (the body's left), SMPL y = Blender z (up), SMPL z = -Blender y
   // (the way the body faces).
   Mat3 c;
-  c << 1, 0, 0,
-       0, 0, 1,
-       0, -1, 0;
+  c << 1, 0, 0, 0, 0, 1, 0, -1, 0;
   return c;
 }
 
@@ -153,7 +157,8 @@ Retarget::Retarget(RigSkeleton rig, SmplJointMap map, const std::string& what)
   if (map_.position_joints.size() != static_cast<size_t>(kSmplJointCount) ||
       map_.chains.size() != static_cast<size_t>(kSmplJointCount) ||
       map_.chain_modes.size() != static_cast<size_t>(kSmplJointCount))
-    throw Error(what_ + ": position joints, chains and chain modes need one entry per SMPL joint (24)");
+    throw Error(what_ +
+                ": position joints, chains and chain modes need one entry per SMPL joint (24)");
   if (!is_rotation(map_.axis_conversion, 1e-6))
     throw Error(what_ + ": the axis conversion is not a proper rotation matrix");
   if (!(map_.unit_scale > 0.0) || !std::isfinite(map_.unit_scale))
@@ -167,11 +172,16 @@ Retarget::Retarget(RigSkeleton rig, SmplJointMap map, const std::string& what)
 void Retarget::apply_parent_overrides() {
   for (const auto& [joint, parent] : map_.parent_overrides) {
     const int j = rig_.find(joint), p = rig_.find(parent);
-    if (j < 0) throw Error(what_ + ": parent override for '" + joint + "', which the rig does not have");
-    if (p < 0) throw Error(what_ + ": parent override of '" + joint + "' names '" + parent + "', which the rig does not have");
+    if (j < 0)
+      throw Error(what_ + ": parent override for '" + joint + "', which the rig does not have");
+    if (p < 0)
+      throw Error(what_ + ": parent override of '" + joint + "' names '" + parent +
+                  "', which the rig does not have");
     if (j == 0) throw Error(what_ + ": the rig's root '" + joint + "' cannot follow another joint");
     for (int k = p; k >= 0; k = rig_.parents[k])
-      if (k == j) throw Error(what_ + ": parent override of '" + joint + "' onto '" + parent + "' makes a loop");
+      if (k == j)
+        throw Error(what_ + ": parent override of '" + joint + "' onto '" + parent +
+                    "' makes a loop");
     rig_.parents[j] = p;
   }
   // Evaluation order: depth first from the root, so parents come before children also when
@@ -198,7 +208,8 @@ void Retarget::resolve_joints() {
   auto claim = [&](int s, const std::string& role) {
     auto [it, fresh] = driven_by.emplace(s, role);
     if (!fresh)
-      throw Error(what_ + ": rig joint '" + rig_.names[s] + "' is mapped to both " + it->second + " and " + role);
+      throw Error(what_ + ": rig joint '" + rig_.names[s] + "' is mapped to both " + it->second +
+                  " and " + role);
   };
   auto is_below = [&](int joint, int ancestor) {
     for (int k = rig_.parents[joint]; k >= 0; k = rig_.parents[k])
@@ -210,11 +221,14 @@ void Retarget::resolve_joints() {
     const std::string label = "SMPL '" + smpl.names[j] + "'";
     if (name.empty()) {
       if (!map_.position_joints[j].empty() || !map_.chains[j].empty())
-        throw Error(what_ + ": " + label + " has a position joint or chain but no driving rig joint");
+        throw Error(what_ + ": " + label +
+                    " has a position joint or chain but no driving rig joint");
       continue;
     }
     const int s = rig_.find(name);
-    if (s < 0) throw Error(what_ + ": " + label + " is mapped to '" + name + "', which the rig does not have");
+    if (s < 0)
+      throw Error(what_ + ": " + label + " is mapped to '" + name +
+                  "', which the rig does not have");
     claim(s, label);
     rig_index_[j] = s;
     position_index_[j] = s;
@@ -228,9 +242,12 @@ void Retarget::resolve_joints() {
     int previous = s;
     for (const std::string& link : map_.chains[j]) {
       const int c = rig_.find(link);
-      if (c < 0) throw Error(what_ + ": the chain of " + label + " names '" + link + "', which the rig does not have");
+      if (c < 0)
+        throw Error(what_ + ": the chain of " + label + " names '" + link +
+                    "', which the rig does not have");
       if (!is_below(c, previous))
-        throw Error(what_ + ": the chain of " + label + ": '" + link + "' is not below '" + rig_.names[previous] +
+        throw Error(what_ + ": the chain of " + label + ": '" + link + "' is not below '" +
+                    rig_.names[previous] +
                     "' (a chain runs down the hierarchy from the driving joint)");
       claim(c, "the chain of " + label);
       chain_index_[j].push_back(c);
@@ -241,7 +258,9 @@ void Retarget::resolve_joints() {
       chain_axis_[j] = axis.norm() > 1e-12 ? Vec3(axis.normalized()) : Vec3::Zero();
     }
   }
-  if (rig_index_[0] < 0) throw Error(what_ + ": the joint map must map SMPL's 'pelvis' (it carries the root translation)");
+  if (rig_index_[0] < 0)
+    throw Error(what_ +
+                ": the joint map must map SMPL's 'pelvis' (it carries the root translation)");
 }
 
 void Retarget::compute_alignment() {
@@ -309,7 +328,8 @@ void Retarget::compute_alignment() {
         side_to.push_back(to[n]);
       }
       const Vec3 axis = to[primary];
-      alignment_[j] = Eigen::AngleAxisd(best_twist(axis, side_from, side_to), axis).toRotationMatrix() * swing;
+      alignment_[j] =
+          Eigen::AngleAxisd(best_twist(axis, side_from, side_to), axis).toRotationMatrix() * swing;
     } else {
       alignment_[j] = best_fit_rotation(from, to);
     }
@@ -337,19 +357,23 @@ void Retarget::compute_root_scale() {
   double rig_leg = 0.0, smpl_leg = 0.0;
   int legs = 0;
   for (const char* side : {"left", "right"}) {
-    const int hip = smpl.find(std::string(side) + "_hip"), knee = smpl.find(std::string(side) + "_knee"),
+    const int hip = smpl.find(std::string(side) + "_hip"),
+              knee = smpl.find(std::string(side) + "_knee"),
               ankle = smpl.find(std::string(side) + "_ankle");
     const int h = position_index_[hip], k = position_index_[knee], a = position_index_[ankle];
     if (h < 0 || k < 0 || a < 0) continue;
     rig_leg += (rig_.rest_positions[k] - rig_.rest_positions[h]).norm() +
                (rig_.rest_positions[a] - rig_.rest_positions[k]).norm();
-    smpl_leg += (smpl_rest[knee] - smpl_rest[hip]).norm() + (smpl_rest[ankle] - smpl_rest[knee]).norm();
+    smpl_leg +=
+        (smpl_rest[knee] - smpl_rest[hip]).norm() + (smpl_rest[ankle] - smpl_rest[knee]).norm();
     ++legs;
   }
   if (legs == 0)
-    throw Error(what_ + ": scaling the root by leg length needs a leg's hip, knee and ankle mapped");
+    throw Error(what_ +
+                ": scaling the root by leg length needs a leg's hip, knee and ankle mapped");
   const double ratio = map_.unit_scale * rig_leg / smpl_leg;
-  if (!(ratio > 1e-6) || !std::isfinite(ratio)) throw Error(what_ + ": the rig's legs have no length at rest");
+  if (!(ratio > 1e-6) || !std::isfinite(ratio))
+    throw Error(what_ + ": the rig's legs have no length at rest");
   root_scale_ = ratio;
 }
 
@@ -381,23 +405,26 @@ std::vector<std::string> Retarget::folded_smpl_joints() const {
 
 void Retarget::validate_motion(const RigMotion& motion) const {
   const size_t joints = static_cast<size_t>(rig_.size());
-  if (!(motion.fps > 0.0) || !std::isfinite(motion.fps)) throw Error(what_ + ": motion fps must be positive and finite");
+  if (!(motion.fps > 0.0) || !std::isfinite(motion.fps))
+    throw Error(what_ + ": motion fps must be positive and finite");
   if (motion.local_rotations.size() != motion.root_positions.size() * joints)
-    throw Error(what_ + ": motion has " + std::to_string(motion.local_rotations.size()) + " local rotations for " +
-                std::to_string(motion.frames()) + " frames of " + std::to_string(joints) + " joints");
+    throw Error(what_ + ": motion has " + std::to_string(motion.local_rotations.size()) +
+                " local rotations for " + std::to_string(motion.frames()) + " frames of " +
+                std::to_string(joints) + " joints");
   for (int t = 0; t < motion.frames(); ++t) {
     if (!finite(motion.root_positions[t]))
       throw Error(what_ + ": root position at frame " + std::to_string(t) + " is not finite");
     for (size_t j = 0; j < joints; ++j)
       if (!motion.local_rotations[t * joints + j].allFinite())
-        throw Error(what_ + ": rotation of rig joint '" + rig_.names[j] + "' at frame " + std::to_string(t) +
-                    " is not finite");
+        throw Error(what_ + ": rotation of rig joint '" + rig_.names[j] + "' at frame " +
+                    std::to_string(t) + " is not finite");
   }
 }
 
 WorldPose Retarget::rig_pose(const RigMotion& motion, int frame) const {
   const int joints = rig_.size();
-  if (frame < 0 || frame >= motion.frames()) throw Error(what_ + ": frame " + std::to_string(frame) + " out of range");
+  if (frame < 0 || frame >= motion.frames())
+    throw Error(what_ + ": frame " + std::to_string(frame) + " out of range");
   WorldPose pose;
   pose.rotations.resize(joints);
   pose.positions.resize(joints);
@@ -411,7 +438,8 @@ WorldPose Retarget::rig_pose(const RigMotion& motion, int frame) const {
       // The parent's delta from its rest frame carries the child's rest frame and offset.
       const Mat3 parent_delta = pose.rotations[p] * rig_.rest_orientations[p].transpose();
       pose.rotations[j] = parent_delta * rig_.rest_orientations[j] * local[j];
-      pose.positions[j] = pose.positions[p] + parent_delta * (rig_.rest_positions[j] - rig_.rest_positions[p]);
+      pose.positions[j] =
+          pose.positions[p] + parent_delta * (rig_.rest_positions[j] - rig_.rest_positions[p]);
     }
   }
   return pose;
@@ -429,11 +457,13 @@ Clip Retarget::to_smpl(const RigMotion& motion) const {
       const int s = rig_index_[j] >= 0 ? chain_end(j) : -1;
       const int p = smpl.parents[j];
       if (s >= 0) {
-        world[j] = c * (pose.rotations[s] * rig_.rest_orientations[s].transpose()) * c.transpose() * alignment_[j];
+        world[j] = c * (pose.rotations[s] * rig_.rest_orientations[s].transpose()) * c.transpose() *
+                   alignment_[j];
       } else {
         world[j] = world[p];  // unmapped: local identity
       }
-      clip.rotation(t, j) = matrix_to_axis_angle(p < 0 ? world[j] : Mat3(world[p].transpose() * world[j]));
+      clip.rotation(t, j) =
+          matrix_to_axis_angle(p < 0 ? world[j] : Mat3(world[p].transpose() * world[j]));
     }
     clip.trans[t] = (map_.unit_scale / root_scale_) * (c * pose.positions[position_index_[0]]);
   }
@@ -464,14 +494,16 @@ RigMotion Retarget::from_smpl(const Clip& clip) const {
   motion.fps = clip.fps;
   motion.root_positions.resize(clip.frames());
   motion.local_rotations.resize(static_cast<size_t>(clip.frames()) * joints);
-  std::vector<Mat3> smpl_local(kSmplJointCount), smpl_world(kSmplJointCount), delta(kSmplJointCount),
-      chain_parent(kSmplJointCount), world(joints);
-  std::vector<Quat> chain_swing(kSmplJointCount), chain_twist(kSmplJointCount), chain_whole(kSmplJointCount);
+  std::vector<Mat3> smpl_local(kSmplJointCount), smpl_world(kSmplJointCount),
+      delta(kSmplJointCount), chain_parent(kSmplJointCount), world(joints);
+  std::vector<Quat> chain_swing(kSmplJointCount), chain_twist(kSmplJointCount),
+      chain_whole(kSmplJointCount);
   std::vector<Vec3> positions(joints);
   for (int t = 0; t < clip.frames(); ++t) {
     for (int j = 0; j < kSmplJointCount; ++j) {
       smpl_local[j] = axis_angle_to_matrix(clip.rotation(t, j));
-      smpl_world[j] = smpl.parents[j] < 0 ? smpl_local[j] : Mat3(smpl_world[smpl.parents[j]] * smpl_local[j]);
+      smpl_world[j] =
+          smpl.parents[j] < 0 ? smpl_local[j] : Mat3(smpl_world[smpl.parents[j]] * smpl_local[j]);
     }
     std::vector<Vec3> smpl_positions;
     if (any_fold) smpl_positions = forward_kinematics(smpl, Vec3::Zero(), smpl_local).positions;
@@ -489,7 +521,8 @@ RigMotion Retarget::from_smpl(const Clip& clip) const {
     Mat3* local = motion.local_rotations.data() + static_cast<size_t>(t) * joints;
     for (int s : order_) {
       const int p = rig_.parents[s];
-      const Mat3 parent_delta = p < 0 ? Mat3::Identity() : Mat3(world[p] * rig_.rest_orientations[p].transpose());
+      const Mat3 parent_delta =
+          p < 0 ? Mat3::Identity() : Mat3(world[p] * rig_.rest_orientations[p].transpose());
       const Mat3 at_rest = parent_delta * rig_.rest_orientations[s];  // world with local identity
       const int j = smpl_of[s];
       if (j < 0) {
@@ -507,16 +540,22 @@ RigMotion Retarget::from_smpl(const Clip& clip) const {
             chain_whole[j] = q;
             split_twist(q, chain_axis_[j], &chain_swing[j], &chain_twist[j]);
           }
-          const double share = static_cast<double>(link_of[s] + 1) / static_cast<double>(chain.size() + 1);
-          const Quat part = map_.chain_modes[j] == ChainMode::kBend || chain_axis_[j].isZero()
-                                ? Quat::Identity().slerp(share, chain_whole[j])
-                                : Quat(chain_swing[j] * Quat::Identity().slerp(share, chain_twist[j]));
-          d = link_of[s] == static_cast<int>(chain.size()) ? delta[j] : Mat3(chain_parent[j] * part.toRotationMatrix());
+          const double share =
+              static_cast<double>(link_of[s] + 1) / static_cast<double>(chain.size() + 1);
+          const Quat part =
+              map_.chain_modes[j] == ChainMode::kBend || chain_axis_[j].isZero()
+                  ? Quat::Identity().slerp(share, chain_whole[j])
+                  : Quat(chain_swing[j] * Quat::Identity().slerp(share, chain_twist[j]));
+          d = link_of[s] == static_cast<int>(chain.size())
+                  ? delta[j]
+                  : Mat3(chain_parent[j] * part.toRotationMatrix());
         }
         world[s] = d * rig_.rest_orientations[s];
         local[s] = at_rest.transpose() * world[s];
       }
-      positions[s] = p < 0 ? Vec3::Zero() : Vec3(positions[p] + parent_delta * (rig_.rest_positions[s] - rig_.rest_positions[p]));
+      positions[s] = p < 0 ? Vec3::Zero()
+                           : Vec3(positions[p] +
+                                  parent_delta * (rig_.rest_positions[s] - rig_.rest_positions[p]));
     }
     // Place the root so that the pelvis's rig joint lands on the (scaled) translation.
     Vec3 place = root_scale_ * clip.trans[t];

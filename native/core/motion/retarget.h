@@ -86,7 +86,8 @@ struct SmplJointMap {
   std::vector<std::string> position_joints = std::vector<std::string>(kSmplJointCount);
   // Optional per SMPL joint: further rig joints sharing its rotation, in order down the
   // hierarchy below rig_joints[j], and how they share it.
-  std::vector<std::vector<std::string>> chains = std::vector<std::vector<std::string>>(kSmplJointCount);
+  std::vector<std::vector<std::string>> chains =
+      std::vector<std::vector<std::string>>(kSmplJointCount);
   std::vector<ChainMode> chain_modes = std::vector<ChainMode>(kSmplJointCount, ChainMode::kTwist);
   Mat3 axis_conversion = Mat3::Identity();  // rig world axes -> SMPL world axes
   double unit_scale = 1.0;                  // metres per rig unit
@@ -156,8 +157,8 @@ class Retarget {
   std::vector<std::vector<int>> chain_index_;  // per SMPL joint
   std::vector<Vec3> chain_axis_;               // per SMPL joint: rest chain axis (rig axes)
   std::vector<Mat3> alignment_;                // per SMPL joint
-  std::vector<int> fold_target_;               // per SMPL joint: the mapped joint below a skipped one, or -1
-  std::vector<Vec3> fold_rest_;                // per SMPL joint: SMPL's rest direction onto it
+  std::vector<int> fold_target_;  // per SMPL joint: the mapped joint below a skipped one, or -1
+  std::vector<Vec3> fold_rest_;   // per SMPL joint: SMPL's rest direction onto it
   double root_scale_ = 1.0;
   std::vector<int> order_;  // rig joints, parents (after overrides) before children
 };

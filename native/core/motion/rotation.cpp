@@ -12,9 +12,12 @@ constexpr double kPi = 3.14159265358979323846;
 
 Mat3 axis_rotation(char axis, double angle) {
   switch (axis) {
-    case 'X': return Eigen::AngleAxisd(angle, Vec3::UnitX()).toRotationMatrix();
-    case 'Y': return Eigen::AngleAxisd(angle, Vec3::UnitY()).toRotationMatrix();
-    default: return Eigen::AngleAxisd(angle, Vec3::UnitZ()).toRotationMatrix();
+    case 'X':
+      return Eigen::AngleAxisd(angle, Vec3::UnitX()).toRotationMatrix();
+    case 'Y':
+      return Eigen::AngleAxisd(angle, Vec3::UnitY()).toRotationMatrix();
+    default:
+      return Eigen::AngleAxisd(angle, Vec3::UnitZ()).toRotationMatrix();
   }
 }
 

@@ -11,8 +11,8 @@ namespace dancelm {
 
 struct Skeleton {
   std::vector<std::string> names;
-  std::vector<int> parents;  // -1 for the root; parents[j] < j
-  std::vector<Vec3> offsets; // rest offset from the parent, in the skeleton's units
+  std::vector<int> parents;   // -1 for the root; parents[j] < j
+  std::vector<Vec3> offsets;  // rest offset from the parent, in the skeleton's units
 
   int size() const { return static_cast<int>(names.size()); }
   // Index of a joint, or -1.

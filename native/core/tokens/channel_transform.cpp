@@ -65,8 +65,8 @@ Clip ChannelTransform::clip_from_channels(const std::vector<double>& values,
     const double* row = &values[static_cast<size_t>(t) * C];
     for (int c = 0; c < C; ++c)
       if (!std::isfinite(row[c]))
-        throw Error("channel values: frame " + std::to_string(t) + ", channel " +
-                    names_[c] + " is NaN or infinite");
+        throw Error("channel values: frame " + std::to_string(t) + ", channel " + names_[c] +
+                    " is NaN or infinite");
     int c = 0;
     double height = 0.0;
     if (root_channels_) {

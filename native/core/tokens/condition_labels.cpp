@@ -28,8 +28,8 @@ std::string joined(const std::vector<std::string>& names) {
 }  // namespace
 
 ConditionLabels parse_condition_labels(
-    const std::string& json_text,
-    const std::map<std::string, std::vector<std::string>>& conditions, const std::string& what) {
+    const std::string& json_text, const std::map<std::string, std::vector<std::string>>& conditions,
+    const std::string& what) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(json_text);
@@ -55,8 +55,8 @@ ConditionLabels parse_condition_labels(
     for (const auto& [value, entry] : values.items()) {
       const auto& vocabulary = known->second;
       if (std::find(vocabulary.begin(), vocabulary.end(), value) == vocabulary.end())
-        throw Error(what + ": " + field_name(group, value) + ": '" + value + "' is not a " +
-                    group + " value of this model (its values: " + joined(vocabulary) + ")");
+        throw Error(what + ": " + field_name(group, value) + ": '" + value + "' is not a " + group +
+                    " value of this model (its values: " + joined(vocabulary) + ")");
       if (!entry.is_object())
         throw Error(what + ": " + field_name(group, value) +
                     " must be an object {\"label\": ..., \"description\": ...}");
@@ -69,8 +69,7 @@ ConditionLabels parse_condition_labels(
       auto d = entry.find("description");
       if (d != entry.end()) {
         if (!d->is_string())
-          throw Error(what + ": " + field_name(group, value, "description") +
-                      " must be a string");
+          throw Error(what + ": " + field_name(group, value, "description") + " must be a string");
         label.description = d->get<std::string>();
       }
       out[value] = label;

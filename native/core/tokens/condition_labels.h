@@ -23,8 +23,8 @@ using ConditionLabels = std::map<std::string, std::map<std::string, ConditionLab
 // string "label" and an optional string "description". Throws dancelm::Error naming
 // `what` (the file) and the field that is wrong.
 ConditionLabels parse_condition_labels(
-    const std::string& json_text,
-    const std::map<std::string, std::vector<std::string>>& conditions, const std::string& what);
+    const std::string& json_text, const std::map<std::string, std::vector<std::string>>& conditions,
+    const std::string& what);
 
 // The optional key of a model file's metadata: empty labels when it is absent.
 ConditionLabels read_condition_labels(

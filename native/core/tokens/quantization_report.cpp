@@ -60,13 +60,15 @@ QuantizationReport quantization_report(const Tokenizer& tok, const Clip& clip) {
       }
       const Vec3 a(values[t * C + c0], values[t * C + c0 + 1], values[t * C + c0 + 2]);
       const Vec3 b(decoded[t * C + c0], decoded[t * C + c0 + 1], decoded[t * C + c0 + 2]);
-      e.mean_angle_deg += rotation_angle_between(axis_angle_to_matrix(a), axis_angle_to_matrix(b)) * kDegrees;
+      e.mean_angle_deg +=
+          rotation_angle_between(axis_angle_to_matrix(a), axis_angle_to_matrix(b)) * kDegrees;
     }
     sum_all += e.mean_abs_deg;
     e.mean_abs_deg /= std::max(3 * T, 1);
     e.mean_angle_deg /= std::max(T, 1);
     report.max_abs_error_deg = std::max(report.max_abs_error_deg, e.max_abs_deg);
-    report.max_abs_in_range_error_deg = std::max(report.max_abs_in_range_error_deg, e.max_abs_in_range_deg);
+    report.max_abs_in_range_error_deg =
+        std::max(report.max_abs_in_range_error_deg, e.max_abs_in_range_deg);
     report.per_joint.push_back(e);
   }
   report.mean_abs_error_deg = sum_all / std::max<size_t>(3 * T * spec.joints.size(), 1);
@@ -90,7 +92,8 @@ std::string QuantizationReport::to_json() const {
                                {"mean_angle_error_deg", e.mean_angle_deg}};
   j["root"] = nlohmann::ordered_json::object();
   for (const auto& e : root)
-    j["root"][e.channel] = {{"unit", e.unit}, {"mean_abs_error", e.mean_abs}, {"max_abs_error", e.max_abs}};
+    j["root"][e.channel] = {
+        {"unit", e.unit}, {"mean_abs_error", e.mean_abs}, {"max_abs_error", e.max_abs}};
   return j.dump();
 }
 

@@ -27,7 +27,8 @@ TokenizerSpec fit_channel_ranges(const TokenizerSpec& base, const std::vector<Cl
     auto& v = per_channel[c];
     if (v.empty()) throw Error("fit: the clips have no frames");
     const auto at = [&](double q) {
-      const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::floor(q / 100.0 * (v.size() - 1) + 0.5)));
+      const size_t k =
+          std::min(v.size() - 1, static_cast<size_t>(std::floor(q / 100.0 * (v.size() - 1) + 0.5)));
       std::nth_element(v.begin(), v.begin() + k, v.end());
       return v[k];
     };

@@ -17,10 +17,10 @@ const std::vector<char32_t>& alphabet() {
     add('0', '9');
     add('A', 'Z');
     add('a', 'z');
-    add(0xC0, 0x24F);  // Latin-1 letters, Latin Extended-A and -B
-    add(0x391, 0x3A9); // Greek capitals
-    add(0x3B1, 0x3C9); // Greek small letters
-    add(0x410, 0x44F); // Cyrillic
+    add(0xC0, 0x24F);   // Latin-1 letters, Latin Extended-A and -B
+    add(0x391, 0x3A9);  // Greek capitals
+    add(0x3B1, 0x3C9);  // Greek small letters
+    add(0x410, 0x44F);  // Cyrillic
     return out;
   }();
   return letters;
@@ -35,7 +35,10 @@ int alphabet_bin(char32_t code_point) {
   size_t lo = 0, hi = a.size();
   while (lo < hi) {
     const size_t mid = (lo + hi) / 2;
-    if (a[mid] < code_point) lo = mid + 1; else hi = mid;
+    if (a[mid] < code_point)
+      lo = mid + 1;
+    else
+      hi = mid;
   }
   return (lo < a.size() && a[lo] == code_point) ? static_cast<int>(lo) : -1;
 }
@@ -65,11 +68,20 @@ bool utf8_decode(const std::string& text, size_t* pos, char32_t* code_point) {
   const unsigned char b0 = byte(*pos);
   int extra;
   char32_t c;
-  if (b0 < 0x80) { extra = 0; c = b0; }
-  else if ((b0 & 0xE0) == 0xC0) { extra = 1; c = b0 & 0x1F; }
-  else if ((b0 & 0xF0) == 0xE0) { extra = 2; c = b0 & 0x0F; }
-  else if ((b0 & 0xF8) == 0xF0) { extra = 3; c = b0 & 0x07; }
-  else return false;
+  if (b0 < 0x80) {
+    extra = 0;
+    c = b0;
+  } else if ((b0 & 0xE0) == 0xC0) {
+    extra = 1;
+    c = b0 & 0x1F;
+  } else if ((b0 & 0xF0) == 0xE0) {
+    extra = 2;
+    c = b0 & 0x0F;
+  } else if ((b0 & 0xF8) == 0xF0) {
+    extra = 3;
+    c = b0 & 0x07;
+  } else
+    return false;
   if (*pos + extra >= text.size()) return false;  // the character is cut off
   for (int k = 1; k <= extra; ++k) {
     if ((byte(*pos + k) & 0xC0) != 0x80) return false;

@@ -13,9 +13,12 @@ std::string tokens_to_text(const Tokenizer& tok, const std::vector<int>& ids) {
   std::string text;
   text.reserve(ids.size() * 2);
   for (int id : ids) {
-    if (tok.is_bin(id)) text += alphabet_char(id);
-    else if (id == tok.sep_id()) text += ' ';
-    else text += tok.token_name(id) + ' ';  // <bos> and <group:value> (throws if out of range)
+    if (tok.is_bin(id))
+      text += alphabet_char(id);
+    else if (id == tok.sep_id())
+      text += ' ';
+    else
+      text += tok.token_name(id) + ' ';  // <bos> and <group:value> (throws if out of range)
   }
   return text;
 }
@@ -59,11 +62,13 @@ std::vector<int> tokens_from_text(const Tokenizer& tok, const std::string& text)
         throw Error("text: invalid UTF-8 at byte " + std::to_string(at));
       const int bin = alphabet_bin(cp);
       if (bin < 0 || bin >= tok.bins())
-        throw Error("text: character U+" + [&] {
-          char buf[16];
-          std::snprintf(buf, sizeof buf, "%04X", static_cast<unsigned>(cp));
-          return std::string(buf);
-        }() + " at byte " + std::to_string(at) + " is not one of the " +
+        throw Error("text: character U+" +
+                    [&] {
+                      char buf[16];
+                      std::snprintf(buf, sizeof buf, "%04X", static_cast<unsigned>(cp));
+                      return std::string(buf);
+                    }() +
+                    " at byte " + std::to_string(at) + " is not one of the " +
                     std::to_string(tok.bins()) + " bin characters");
       ids.push_back(bin);
     }

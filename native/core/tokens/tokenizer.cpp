@@ -22,8 +22,7 @@ TokenizerSpec validated(TokenizerSpec spec) {
 }
 }  // namespace
 
-Tokenizer::Tokenizer(TokenizerSpec spec)
-    : spec_(validated(std::move(spec))), transform_(spec_) {
+Tokenizer::Tokenizer(TokenizerSpec spec) : spec_(validated(std::move(spec))), transform_(spec_) {
   int offset = spec_.bins + 2;
   for (const char* g : kConditionGroups) {
     group_offset_.push_back(offset);
@@ -32,7 +31,8 @@ Tokenizer::Tokenizer(TokenizerSpec spec)
 }
 
 int Tokenizer::vocab_size() const {
-  return group_offset_.back() + static_cast<int>(spec_.conditions.at(kConditionGroups.back()).size());
+  return group_offset_.back() +
+         static_cast<int>(spec_.conditions.at(kConditionGroups.back()).size());
 }
 
 int Tokenizer::condition_id(const std::string& group, const std::string& value) const {
@@ -66,7 +66,8 @@ std::string Tokenizer::token_name(int id) const {
 }
 
 std::vector<int> Tokenizer::prefix(const Conditions& conditions) const {
-  for (const auto& [group, value] : conditions) condition_id(group, value);  // unknown group -> error
+  for (const auto& [group, value] : conditions)
+    condition_id(group, value);  // unknown group -> error
   std::vector<int> ids = {bos_id()};
   for (const char* g : kConditionGroups) {
     auto it = conditions.find(g);
@@ -84,8 +85,8 @@ std::vector<int> Tokenizer::joint_channels(const std::string& joint) const {
     for (const auto& j : spec_.joints) kept += (kept.empty() ? "" : ", ") + j;
     throw Error("joint '" + joint + "' is not one of the tokenizer's joints (" + kept + ")");
   }
-  const int first = (spec_.root_channels ? kRootChannels : 0) +
-                    3 * static_cast<int>(it - kept_joints.begin());
+  const int first =
+      (spec_.root_channels ? kRootChannels : 0) + 3 * static_cast<int>(it - kept_joints.begin());
   return {first, first + 1, first + 2};
 }
 

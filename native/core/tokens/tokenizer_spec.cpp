@@ -20,9 +20,9 @@ const char* kSpecFormat = "dancelm-tokenizer";
 
 const std::vector<std::string>& paper_joints() {
   static const std::vector<std::string> joints = {
-      "pelvis",     "left_hip",      "right_hip",      "left_knee",  "right_knee",
-      "left_ankle", "right_ankle",   "spine3",         "neck",       "left_shoulder",
-      "right_shoulder", "left_elbow", "right_elbow"};
+      "pelvis",         "left_hip",    "right_hip",  "left_knee", "right_knee",
+      "left_ankle",     "right_ankle", "spine3",     "neck",      "left_shoulder",
+      "right_shoulder", "left_elbow",  "right_elbow"};
   return joints;
 }
 
@@ -70,11 +70,12 @@ void TokenizerSpec::validate(const std::string& what) const {
     int index = 0;
     try {
       index = smpl_joint_index(j);  // throws with the list of valid names
-    } catch (const Error& e) {  // which says what, not where: the file (or spec) comes first
+    } catch (const Error& e) {      // which says what, not where: the file (or spec) comes first
       throw Error(what + ": joints: " + e.what());
     }
     if (index <= previous)
-      throw Error(what + ": joints must be distinct and in SMPL order ('" + j + "' is out of place)");
+      throw Error(what + ": joints must be distinct and in SMPL order ('" + j +
+                  "' is out of place)");
     previous = index;
   }
   if (joints.front() != "pelvis") throw Error(what + ": joints must include 'pelvis'");
@@ -93,7 +94,8 @@ void TokenizerSpec::validate(const std::string& what) const {
   size_t vocab = bins + 2;
   for (const char* g : kConditionGroups) {
     auto it = conditions.find(g);
-    if (it == conditions.end()) throw Error(what + ": conditions lack the group '" + std::string(g) + "'");
+    if (it == conditions.end())
+      throw Error(what + ": conditions lack the group '" + std::string(g) + "'");
     const auto& values = it->second;
     if (values.empty() || values.front() != "none")
       throw Error(what + ": conditions group '" + std::string(g) + "' must start with 'none'");
@@ -109,7 +111,8 @@ void TokenizerSpec::validate(const std::string& what) const {
   }
   if (conditions.size() != kConditionGroups.size())
     throw Error(what + ": conditions has groups other than dancer, genre, music, source");
-  if (vocab > 65535) throw Error(what + ": vocabulary of " + std::to_string(vocab) + " exceeds uint16 ids");
+  if (vocab > 65535)
+    throw Error(what + ": vocabulary of " + std::to_string(vocab) + " exceeds uint16 ids");
 }
 
 std::string TokenizerSpec::to_json() const {
@@ -121,7 +124,8 @@ std::string TokenizerSpec::to_json() const {
   j["joints"] = joints;
   j["root_channels"] = root_channels;
   j["channels"] = nlohmann::ordered_json::array();
-  for (const auto& c : channels) j["channels"].push_back({{"name", c.name}, {"lo", c.lo}, {"hi", c.hi}});
+  for (const auto& c : channels)
+    j["channels"].push_back({{"name", c.name}, {"lo", c.lo}, {"hi", c.hi}});
   j["conditions"] = nlohmann::ordered_json::object();
   for (const char* g : kConditionGroups) {
     auto it = conditions.find(g);
@@ -134,7 +138,8 @@ TokenizerSpec TokenizerSpec::from_json(const std::string& text, const std::strin
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a too large number
+  } catch (
+      const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a too large number
     throw Error(what + ": tokenizer spec is not valid JSON (" + e.what() + ")");
   }
   const auto field = [&](const char* name) -> const nlohmann::json& {
@@ -147,8 +152,9 @@ TokenizerSpec TokenizerSpec::from_json(const std::string& text, const std::strin
   const auto integer_field = [&](const char* name, int64_t lo, int64_t hi) -> int {
     const nlohmann::json& v = field(name);
     if (!v.is_number_integer() || v.get<int64_t>() < lo || v.get<int64_t>() > hi)
-      throw Error(what + ": tokenizer spec field '" + std::string(name) + "' must be an integer from " +
-                  std::to_string(lo) + " to " + std::to_string(hi) + ", got " + v.dump());
+      throw Error(what + ": tokenizer spec field '" + std::string(name) +
+                  "' must be an integer from " + std::to_string(lo) + " to " + std::to_string(hi) +
+                  ", got " + v.dump());
     return static_cast<int>(v.get<int64_t>());
   };
   TokenizerSpec spec;
@@ -167,8 +173,8 @@ TokenizerSpec TokenizerSpec::from_json(const std::string& text, const std::strin
     for (const auto& c : field("channels")) {
       if (!c.is_object() || !c.contains("name") || !c.contains("lo") || !c.contains("hi"))
         throw Error(what + ": each entry of 'channels' needs name, lo and hi");
-      spec.channels.push_back({c.at("name").get<std::string>(), c.at("lo").get<double>(),
-                               c.at("hi").get<double>()});
+      spec.channels.push_back(
+          {c.at("name").get<std::string>(), c.at("lo").get<double>(), c.at("hi").get<double>()});
     }
     for (const auto& [group, values] : field("conditions").items())
       spec.conditions[group] = values.get<std::vector<std::string>>();

@@ -9,7 +9,7 @@
 namespace dancelm {
 
 constexpr int kTokenizerFormatVersion = 1;
-constexpr int kMaxBins = 512;  // size of the text alphabet
+constexpr int kMaxBins = 512;                              // size of the text alphabet
 extern const std::array<const char*, 4> kConditionGroups;  // dancer, genre, music, source
 extern const std::array<const char*, 4> kRootChannelNames;
 
