@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Installs, builds and runs every test suite: GoogleTest (ctest), pytest on the native
+# Installs, builds and runs every test suite: the code style (scripts/check_style.sh: ruff,
+# clang-format, 100 columns), GoogleTest (ctest), pytest on the native
 # module and the Python tools, the Blender tests (headless Blender 3.4 and bpy 5.x), and
 # under ASan and UBSan (clang, build-fuzz/): each libFuzzer harness for a short run and the
 # GoogleTest suite with the harnesses' regression inputs.
+# setup_env.sh builds with DANCELM_WERROR=ON, so a compiler warning fails the build.
 # Every suite runs even when an earlier one fails; the exit code is non-zero if any failed.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup_env.sh"
@@ -15,6 +17,7 @@ run_suite() {  # run_suite NAME COMMAND...
   "$@" || status=1
 }
 
+run_suite "style (ruff, clang-format)" "$DANCELM_ROOT/scripts/check_style.sh"
 run_suite "native (ctest)" ctest --test-dir "$DANCELM_BUILD_DIR" --output-on-failure -j2
 run_suite "python (pytest)" "$DANCELM_ROOT/.venv/bin/python" -m pytest -q "$DANCELM_ROOT/tests/python"
 # The Blender 4.2+ extension test installs the add-on with the native module's wheel:
