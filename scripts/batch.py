@@ -5,7 +5,8 @@
 
 The shot list (docs/FORMAT.md, "Shot list") is checked whole before anything runs; bad rows
 are reported with their line and field (exit code 2). Each shot runs
-scripts/blender/generate.py (dancelm_tools/shot_run.py has the command). A shot whose outputs are complete and newer than its inputs
+scripts/blender/generate.py (dancelm_tools/shot_run.py has the command). A shot whose
+outputs are complete and newer than its inputs
 is skipped, so a rerun continues after a crash or Ctrl+C. A failing shot does not stop the
 others; its log is kept and named in the summary. Prints a line per shot, then a summary
 table; the exit code is 0 when every shot is done (ok or skipped), 1 when one failed or

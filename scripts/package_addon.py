@@ -35,7 +35,9 @@ def main(argv=None) -> int:
     p.add_argument(
         "--build-dir",
         default=os.environ.get("DANCELM_BUILD_DIR", os.path.join(REPO, "build")),
-        help="CMake build folder holding dancelm_native*.so (default: $DANCELM_BUILD_DIR or build/)",
+        help=(
+            "CMake build folder holding dancelm_native*.so (default: $DANCELM_BUILD_DIR or build/)"
+        ),
     )
     m = p.add_mutually_exclusive_group()
     m.add_argument(
@@ -62,7 +64,8 @@ def main(argv=None) -> int:
     elif not args.no_model:
         if not os.path.isfile(DEFAULT_MODEL):
             fail(
-                f"the demo model {DEFAULT_MODEL} is missing (train it, pass --model FILE, or --no-model)"
+                f"the demo model {DEFAULT_MODEL} is missing "
+                "(train it, pass --model FILE, or --no-model)"
             )
         model = DEFAULT_MODEL
     wheel = None
@@ -73,7 +76,8 @@ def main(argv=None) -> int:
             # An extension loads the wheel's module: one older than the sources may not match
             # the add-on's Python (new bindings), so it is refused rather than shipped.
             fail(
-                f"--wheel: '{args.wheel}' is older than the native sources; rebuild it (--build-wheel)"
+                f"--wheel: '{args.wheel}' is older than the native sources; "
+                "rebuild it (--build-wheel)"
             )
         wheel = args.wheel
     elif args.build_wheel:

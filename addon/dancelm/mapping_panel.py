@@ -38,7 +38,9 @@ class DANCELM_PG_joint_entry(bpy.types.PropertyGroup):
     )
     chain: bpy.props.StringProperty(
         name="Chain",
-        description="Further bones (comma-separated, down the hierarchy) sharing this joint's rotation",
+        description=(
+            "Further bones (comma-separated, down the hierarchy) sharing this joint's rotation"
+        ),
     )
     chain_mode: bpy.props.EnumProperty(
         name="Chain mode",
@@ -71,7 +73,9 @@ class DANCELM_PG_rig_map(bpy.types.PropertyGroup):
     root_motion: bpy.props.StringProperty(
         name="Root motion bone",
         default="",
-        description="Bone keyed with the root translation ('': the top bone of the pelvis's hierarchy)",
+        description=(
+            "Bone keyed with the root translation ('': the top bone of the pelvis's hierarchy)"
+        ),
     )
     preset_choice: bpy.props.EnumProperty(name="Preset", items=_preset_items)
     show_all: bpy.props.BoolProperty(name="Show chains and places", default=False)
@@ -98,10 +102,13 @@ class _ArmatureOperator:
 
 
 class DANCELM_OT_rig_map_keep(_ArmatureOperator, bpy.types.Operator):
-    """Keep a mapping on the armature (from a preset or auto-detection) so it can be edited per joint"""
-
     bl_idname = "dancelm.rig_map_keep"
     bl_label = "Keep on armature"
+    # The tooltip: Blender's default for it, the docstring, would not fit in 100 columns.
+    bl_description = (
+        "Keep a mapping on the armature (from a preset or auto-detection) "
+        "so it can be edited per joint"
+    )
     bl_options = {"REGISTER", "UNDO"}
     preset: bpy.props.StringProperty(
         name="Preset", default="", description="Preset name; empty: the panel's choice"

@@ -240,18 +240,24 @@ _Generate.__annotations__.update(
 
 
 class DANCELM_OT_generate_continuation(_Generate, bpy.types.Operator):
-    """Continue the armature's dance with the DanceLM model: writes each variation as a new action"""
-
     bl_idname = "dancelm.generate_continuation"
     bl_label = "Generate continuation"
+    # The tooltip: Blender's default for it, the docstring, would not fit in 100 columns.
+    bl_description = (
+        "Continue the armature's dance with the DanceLM model: "
+        "writes each variation as a new action"
+    )
     bl_options = {"REGISTER", "UNDO"}
 
 
 class DANCELM_OT_generate_from_panel(_Generate, bpy.types.Operator):
-    """Continue the armature's dance (each variation a new action) and show it: range to its end, frame at its start"""
-
     bl_idname = "dancelm.generate_from_panel"
     bl_label = "Generate continuation"
+    # The tooltip: Blender's default for it, the docstring, would not fit in 100 columns.
+    bl_description = (
+        "Continue the armature's dance (each variation a new action) and show it: "
+        "range to its end, frame at its start"
+    )
     bl_options = {"REGISTER", "UNDO", "INTERNAL"}
     shows_result = True
 

@@ -108,8 +108,8 @@ ControlledJoints = type(
                     description=(
                         f"SMPL {j}: drive the generation with this bone's keys"
                         if j != "root"
-                        else "SMPL root: drive the whole body's path (translation and turning) with the keys "
-                        "of the root motion bone"
+                        else "SMPL root: drive the whole body's path (translation and turning) "
+                        "with the keys of the root motion bone"
                     ),
                 )
                 for j in CONTROLLABLE
@@ -358,10 +358,13 @@ class DANCELM_PT_model(_SubPanel, bpy.types.Panel):
 
 # --- control presets -------------------------------------------------------------------
 class DANCELM_OT_control_keyed_bones(bpy.types.Operator):
-    """Control exactly the joints whose bones carry keys over the generated range (after the prompt's last frame)"""
-
     bl_idname = "dancelm.control_keyed_bones"
     bl_label = "Keyed bones"
+    # The tooltip: Blender's default for it, the docstring, would not fit in 100 columns.
+    bl_description = (
+        "Control exactly the joints whose bones carry keys over the generated range "
+        "(after the prompt's last frame)"
+    )
     bl_options = {"REGISTER", "UNDO"}
 
     armature: bpy.props.StringProperty(

@@ -146,7 +146,8 @@ class RigIO:
             if j in keyed:
                 raise RigError(
                     f"armature '{self.obj.name}': root motion bone '{bone}' hangs from "
-                    f"'{self.names[j]}', which takes rotation keys (its translation would turn with it)"
+                    f"'{self.names[j]}', which takes rotation keys "
+                    "(its translation would turn with it)"
                 )
             j = self.parents[j]
         return index[bone]
@@ -249,7 +250,8 @@ class RigIO:
     ) -> int:
         """Writes a Clip (one frame per entry of the integer scene `frames`) onto `action`:
         rotation keys on every mapped bone in its own rotation mode, location keys on the
-        root motion bone (see the module notes). Keys already on those channels within the written frames are replaced;
+        root motion bone (see the module notes). Keys already on those channels within the
+        written frames are replaced;
         continuity (quaternion hemisphere, compatible Euler) starts from the action's value
         at `after_frame`, and every whole frame up to `after_frame` keeps its value
         (see _write_channels). Returns the number of keys written.

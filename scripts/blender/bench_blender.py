@@ -66,7 +66,8 @@ def main(argv) -> int:
     )
     if hasattr(os, "getloadavg"):
         print(
-            f"bench_blender.py: load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs"
+            f"bench_blender.py: load average at the end {os.getloadavg()[0]:.1f} "
+            f"on {os.cpu_count()} CPUs"
         )
     return 0
 

@@ -262,15 +262,18 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
             )
             fail(f"{flag}: {e}")
         written += lines
-        rendered = f"generate.py: rendered {count} frames with {engine} in {time.perf_counter() - t1:.1f} s"
+        rendered = (
+            f"generate.py: rendered {count} frames with {engine} "
+            f"in {time.perf_counter() - t1:.1f} s"
+        )
     pending.commit()
     for line in written:
         print(f"generate.py: wrote {line}")
     if rendered:
         print(rendered)
     print(
-        f"generate.py: generation took {seconds:.2f} s for {args.frames} frames x {args.variations} "
-        f"variation(s)"
+        f"generate.py: generation took {seconds:.2f} s for {args.frames} frames "
+        f"x {args.variations} variation(s)"
     )
     if args.report:
         write_report(

@@ -4,7 +4,8 @@ with its progress, the timeline, the variations; ESC cancelling a second run).
 
     xvfb-run -a -s "-screen 0 1280x1200x24" blender --factory-startup --enable-event-simulate \\
         scene.blend --python scripts/blender/sidebar_screenshots.py -- --out-dir docs/images \\
-        [--model FILE] [--frames 120] [--variations 2] [--genre G] [--report report.json] [--escape-run]
+        [--model FILE] [--frames 120] [--variations 2] [--genre G] \\
+        [--report report.json] [--escape-run]
 
 scene.blend: e.g. out/demo/scene.blend (scripts/blender/demo_scene.py). The add-on is the one
 installed in Blender, or else this checkout's (addon/, native module from
@@ -12,9 +13,9 @@ $DANCELM_BUILD_DIR, default build/). Needs a window (Blender without --backgroun
 gives one on a machine without a display): Blender as a Python module has none.
 --enable-event-simulate lets the script switch the sidebar to the DanceLM tab (Ctrl+Wheel
 over the tabs) and press ESC; the UI scale is set so that the window draws at 72 dpi (UI
-scale 1), where the sidebar is 220 px wide. Writes sidebar-<blender>.png (the panel before the click),
-sidebar-progress-<blender>.png (during the run), statusbar-progress-<blender>.png (the
-status bar then) and sidebar-after-<blender>.png (the variations, the timeline).
+scale 1), where the sidebar is 220 px wide. Writes sidebar-<blender>.png (the panel before
+the click), sidebar-progress-<blender>.png (during the run), statusbar-progress-<blender>.png
+(the status bar then) and sidebar-after-<blender>.png (the variations, the timeline).
 """
 
 from __future__ import annotations

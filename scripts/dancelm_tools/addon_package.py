@@ -26,8 +26,8 @@ def native_library(build_dir: str) -> str:
     found = sorted(glob.glob(os.path.join(build_dir, "dancelm_native*.so")))
     if not found:
         fail(
-            f"no dancelm_native*.so in '{build_dir}' (build the native code first: scripts/setup_env.sh, "
-            "or pass --build-dir)"
+            f"no dancelm_native*.so in '{build_dir}' (build the native code first: "
+            "scripts/setup_env.sh, or pass --build-dir)"
         )
     return found[0]
 

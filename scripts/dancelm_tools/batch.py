@@ -141,7 +141,8 @@ def run_batch(shots: list, runner: Runner, jobs: int, force: bool) -> tuple:
         with print_lock:
             if not live.stopping.is_set():
                 print(
-                    f"[start] {shot.shot}: {shot.frames} frames on '{shot.armature}' in {shown(shot.blend)}",
+                    f"[start] {shot.shot}: {shot.frames} frames on '{shot.armature}' "
+                    f"in {shown(shot.blend)}",
                     flush=True,
                 )
         try:

@@ -382,8 +382,8 @@ def _npz_member(npz, key: str, path: str) -> np.ndarray:
             )
         if values > AMASS_MAX_VALUES or claimed > holds - header_bytes:
             raise MotionFileError(
-                f"{path}: field '{key}' claims shape {tuple(shape)} of {dtype} ({claimed} bytes), but its "
-                f"archive member holds {max(0, holds - header_bytes)} bytes"
+                f"{path}: field '{key}' claims shape {tuple(shape)} of {dtype} ({claimed} bytes), "
+                f"but its archive member holds {max(0, holds - header_bytes)} bytes"
                 + (
                     f" and a field may hold at most {AMASS_MAX_VALUES} values"
                     if values > AMASS_MAX_VALUES

@@ -39,7 +39,8 @@ class Runner:
     blender: str = "blender"  # a Blender executable, or a Python with the bpy module
     threads: int = 1  # each shot's share of the cores: its OMP_NUM_THREADS
     fixed_threads: bool = False  # exactly `threads` sampler threads; else at most (fewer when
-    #                              the cores are busy: OpenMP's dynamic adjustment, generate.py --threads 0)
+    #                              the cores are busy: OpenMP's dynamic adjustment,
+    #                              generate.py --threads 0)
     logs: str = ""  # folder of the shots' logs
 
 

@@ -139,7 +139,8 @@ def tiny_model(native_library, tmp_path_factory) -> Path:
     spec_file, model = folder / "spec.json", folder / "tiny.safetensors"
     code = (
         "import json, sys, dancelm_native as d; s = json.loads(d.default_spec_json()); "
-        "s['conditions'] = {'dancer': ['none', 'd01', 'd02'], 'genre': ['none', 'salsa', 'hiphop'], "
+        "s['conditions'] = {'dancer': ['none', 'd01', 'd02'], "
+        "'genre': ['none', 'salsa', 'hiphop'], "
         "'music': ['none'], 'source': ['none', 'cmu']}; open(sys.argv[1], 'w').write(json.dumps(s))"
     )
     done = subprocess.run(
@@ -196,7 +197,8 @@ def labelled_model(native_library, tmp_path_factory) -> Path:
         "from dancelm_tools.model import GPT, config_for\n"
         "from dancelm_tools.model_file import write_model_file\n"
         "s = json.loads(d.default_spec_json())\n"
-        "s['conditions'] = {'dancer': ['none', 'cmu60', 'cmu61'], 'genre': ['none', 'salsa', 'walk', 'modern'],\n"
+        "s['conditions'] = {'dancer': ['none', 'cmu60', 'cmu61'], "
+        "'genre': ['none', 'salsa', 'walk', 'modern'],\n"
         "                   'music': ['none'], 'source': ['none', 'cmu']}\n"
         "for c in s['channels']:\n"
         "    if c['name'].startswith('left_elbow.'):\n"
@@ -204,7 +206,8 @@ def labelled_model(native_library, tmp_path_factory) -> Path:
         "spec = json.dumps(s)\n"
         "torch.manual_seed(2)\n"
         "m = GPT(config_for('tiny', d.Tokenizer(spec).vocab_size))\n"
-        "write_model_file(sys.argv[1], m, spec, {'kind': 'test', 'steps': 0}, conditioning_labels=json.loads(sys.argv[2]))\n"
+        "write_model_file(sys.argv[1], m, spec, {'kind': 'test', 'steps': 0}, "
+        "conditioning_labels=json.loads(sys.argv[2]))\n"
     )
     done = subprocess.run(
         [
@@ -236,7 +239,8 @@ def extension_zip(native_library, tmp_path_factory) -> Path:
     )
     if not wheels or not wheels[-1].exists():
         pytest.skip(
-            "no dancelm_native wheel (build one: scripts/package_addon.py --build-wheel, or set DANCELM_WHEEL)"
+            "no dancelm_native wheel (build one: scripts/package_addon.py --build-wheel, "
+            "or set DANCELM_WHEEL)"
         )
     out = tmp_path_factory.mktemp("extension") / "dancelm-extension.zip"
     done = subprocess.run(

@@ -137,7 +137,10 @@ def test_three_shots_two_succeed_one_fails_and_rerun_skips(blender, scenes, tiny
         for ln in lines
     ), log
     assert any(re.match(r"\[\d/3\] mixamo_elbow ok: 12 frames x 1", ln) for ln in lines), log
-    reason = "controlled joint 'right_knee': bone 'right_knee' has no rotation keys in action 'ArmatureAction'"
+    reason = (
+        "controlled joint 'right_knee': bone 'right_knee' has no rotation keys "
+        "in action 'ArmatureAction'"
+    )
     failed = [ln for ln in lines if ln.startswith("[") and "unkeyed_knee FAILED: " in ln]
     assert len(failed) == 1 and reason in failed[0], log
     # The summary table: a row per shot with its status, figures and outputs, or its reason and log.
@@ -224,7 +227,8 @@ def wait_for(predicate, process, timeout: float, what: str):
             return
         if process.poll() is not None:
             pytest.fail(
-                f"the batch ended (exit code {process.returncode}) before {what}:\n{process.stdout.read()[-3000:]}"
+                f"the batch ended (exit code {process.returncode}) before {what}:\n"
+                f"{process.stdout.read()[-3000:]}"
             )
         time.sleep(0.02)
     pytest.fail(f"timed out waiting for {what}")

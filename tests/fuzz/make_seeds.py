@@ -329,7 +329,8 @@ def main(argv=None) -> int:
     takes = shared_takes(shared) if (shared / "cmu").is_dir() else []
     if not takes:
         print(
-            f"make_seeds: no shared data at {shared}: seeds from fixtures and the bundled model only",
+            f"make_seeds: no shared data at {shared}: "
+            "seeds from fixtures and the bundled model only",
             file=sys.stderr,
         )
     counts = {

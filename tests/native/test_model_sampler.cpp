@@ -167,10 +167,9 @@ TEST(Safetensors, StructuralErrorsNameFileAndProblem) {
        safetensors_bytes(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,4]}})", "abcd")},
       {"beyond",
        safetensors_bytes(R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})", "abcd")},
-      {"overlap",
-       safetensors_bytes(
-           R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[2,6]}})",
-           "abcdef")},
+      {"overlap", safetensors_bytes(R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},)"
+                                    R"("b":{"dtype":"F32","shape":[1],"data_offsets":[2,6]}})",
+                                    "abcdef")},
   };
   for (const auto& [name, bytes] : cases) {
     std::string content = bytes;

@@ -231,7 +231,8 @@ def test_blender_is_not_handed_pyenvs_interpreter_first_on_path():
 def test_failure_reason_prefers_generate_error_line(tmp_path):
     log = tmp_path / "x.log"
     log.write_text(
-        "Read blend: x\nError: Python: Traceback\ngenerate.py: error: --armature: no armature named 'B'\n"
+        "Read blend: x\nError: Python: Traceback\n"
+        "generate.py: error: --armature: no armature named 'B'\n"
         "Blender quit\n"
     )
     assert shot_run.failure_reason(str(log), 2) == "--armature: no armature named 'B'"
@@ -288,11 +289,13 @@ global.author = {
   Command: (name, params) => ({name, params}),
 };
 global.print = () => {};
-eval(fs.readFileSync(process.argv[1], 'utf8') + '\\nglobal.JOB_TYPE = JOB_TYPE; global.compileJob = compileJob;');
+eval(fs.readFileSync(process.argv[1], 'utf8') +
+  '\\nglobal.JOB_TYPE = JOB_TYPE; global.compileJob = compileJob;');
 const job = {settings: {shot_list: '/farm/shots.csv', shots: '2-3,5', output_root: '/farm/out',
   model: '', dancelm_dir: '/farm/dancelm', python: 'python3'}, addTask: t => tasks.push(t)};
 compileJob(job);
-console.log(JSON.stringify({label: JOB_TYPE.label, keys: JOB_TYPE.settings.map(s => s.key), tasks}));
+console.log(JSON.stringify({label: JOB_TYPE.label, keys: JOB_TYPE.settings.map(s => s.key),
+  tasks}));
 """
     done = subprocess.run([node, "-e", harness, str(FLAMENCO)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr

@@ -82,7 +82,10 @@ def asf_named_bvh(knee_bend_deg: float) -> str:
 
     def joint(name, offset, children="", end=None):
         tail = f"End Site {{ OFFSET {end} }}" if end else ""
-        return f"JOINT {name} {{ OFFSET {offset} CHANNELS 3 Zrotation Yrotation Xrotation {children} {tail} }}"
+        return (
+            f"JOINT {name} {{ OFFSET {offset} CHANNELS 3 Zrotation Yrotation Xrotation "
+            f"{children} {tail} }}"
+        )
 
     def leg(s, x):
         return joint(
@@ -147,7 +150,8 @@ def asf_named_bvh(knee_bend_deg: float) -> str:
         ),
     )
     text = (
-        "HIERARCHY\nROOT hip { OFFSET 0 0 0 CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation "
+        "HIERARCHY\nROOT hip { OFFSET 0 0 0 CHANNELS 6 Xposition Yposition Zposition "
+        "Zrotation Yrotation "
         f"Xrotation {leg('l', 1)} {leg('r', -1)} {spine} }}\n"
     )
     channels = 6 + 3 * 30

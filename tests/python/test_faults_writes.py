@@ -370,7 +370,8 @@ def test_train_reports_a_failed_export_in_one_line(monkeypatch, capsys):
 PREPARE_KILLED = """
     import os, resource, signal, sys
     from dancelm_tools.prepare import prepare_corpus
-    aist, out, replace_to_die_at, byte_limit = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+    aist, out = sys.argv[1], sys.argv[2]
+    replace_to_die_at, byte_limit = int(sys.argv[3]), int(sys.argv[4])
     real_replace, calls = os.replace, []
 
     def replace_then_die(src, dst):  # dies just before its n-th rename
@@ -421,7 +422,9 @@ def test_prepare_killed_never_pairs_an_index_with_other_tokens(tmp_path, small_c
     state = corpus_state(out)
     if kill == "tokens half written":
         assert state == old  # killed while writing: the previous corpus, whole
-    else:  # killed among the renames: the old corpus, the new one, or a folder that says it lacks its index
+    else:
+        # Killed among the renames: the old corpus, the new one, or a folder that says it lacks
+        # its index.
         assert state in (old, new) or (state[0] == "refused" and "index.json" in state[1]), state[
             :2
         ]
@@ -447,9 +450,12 @@ def test_prepare_on_a_full_disk_names_the_file_and_keeps_the_previous_corpus(
     run = tiny_disk(
         f'''
         cp -r "{made}" "$DISK/corpus"
-        "{sys.executable}" "{SCRIPTS}/prepare_data.py" --out "$DISK/corpus" --aist "{aist}" --bins 16 --no-progress
+        "{sys.executable}" "{SCRIPTS}/prepare_data.py" --out "$DISK/corpus" --aist "{aist}" \\
+            --bins 16 --no-progress
         echo "rc=$?"
-        for f in tokens.u16 tokenizer.json index.json; do cmp -s "{made}/$f" "$DISK/corpus/$f" && echo "intact $f"; done
+        for f in tokens.u16 tokenizer.json index.json; do
+            cmp -s "{made}/$f" "$DISK/corpus/$f" && echo "intact $f"
+        done
         ls -A "$DISK/corpus"
     ''',
         size // 1024 + 48,

@@ -83,7 +83,8 @@ def test_csv_rows_resolved_with_defaults(tmp_path, scene, model):
     ]
     assert a.outputs() == [a.out] + a.bvh_files() + [str(tmp_path / "out" / "sh010" / "out.mp4")]
     assert a.preview_size == "96x72"
-    # Defaults: the scene's range, seed 0, one variation, <output root>/<shot>.blend, no BVH or preview.
+    # Defaults: the scene's range, seed 0, one variation, <output root>/<shot>.blend, no BVH or
+    # preview.
     assert (b.prompt_start, b.prompt_end, b.seed, b.variations, b.model, b.bvh, b.preview) == (
         None,
         None,
@@ -158,7 +159,8 @@ def problems_of(path, **kw) -> list:
 
 def test_bad_csv_rows_reported_with_line_and_field(tmp_path, scene, model):
     text = (
-        "shot,blend,armature,frames,controlled,genre,seed,variations,top_p,model,genere\n"  # 1: a typo
+        "shot,blend,armature,frames,controlled,genre,seed,variations,"
+        "top_p,model,genere\n"  # 1: a typo
         "ok,scenes/a.blend,A,10,,,,,,MODEL,\n"  # 2: fine
         "n1,scenes/a.blend,A,ten,,,,,,,\n"  # 3
         "n2,scenes/missing.blend,,0,left_elbw,,-1,0,1.5,,\n"  # 4: seven problems
@@ -178,8 +180,10 @@ def test_bad_csv_rows_reported_with_line_and_field(tmp_path, scene, model):
         "shots.csv, line 4, field 'top_p': expected a number in (0, 1], got 1.5",
         f"shots.csv, line 4, field 'blend': no such file '{tmp_path / 'scenes' / 'missing.blend'}'",
         "shots.csv, line 4, field 'controlled': 'left_elbw' is not an SMPL joint (or 'root')",
-        "shots.csv, line 5, field 'genre': unknown genre 'polka' for model tiny.safetensors (known: none, salsa, hiphop)",
-        "shots.csv, line 5, field 'controlled': 'left_wrist' is not a joint model tiny.safetensors generates",
+        "shots.csv, line 5, field 'genre': unknown genre 'polka' for model tiny.safetensors "
+        "(known: none, salsa, hiphop)",
+        "shots.csv, line 5, field 'controlled': 'left_wrist' is not a joint model "
+        "tiny.safetensors generates",
         "shots.csv, line 8: 12 cells, but the header (line 1) names 11 fields",
         "shots.csv, line 7, field 'shot': 'ok' is already the name of the shot on line 2",
     ]
@@ -200,7 +204,10 @@ def test_unknown_field_named_with_the_known_ones(tmp_path, scene, model):
     assert problems == [
         f"shots.csv, line 1, field 'genere': unknown field (fields: {', '.join(FIELDS)})"
     ]
-    text = '[{"shot": "x", "blend": "scenes/a.blend",\n  "armature": "A", "frames": 5, "genere": "salsa"}]'
+    text = (
+        '[{"shot": "x", "blend": "scenes/a.blend",\n'
+        '  "armature": "A", "frames": 5, "genere": "salsa"}]'
+    )
     problems = problems_of(write(tmp_path, "shots.json", text, model))
     assert problems == [
         f"shots.json, line 2, field 'genere': unknown field (fields: {', '.join(FIELDS)})"
@@ -226,7 +233,8 @@ def test_bad_json_rows_reported_with_line_and_field(tmp_path, scene, model):
         "shots.json, line 9, field 'frames': given twice in one shot",
         "shots.json, line 6, field 'frames': expected a whole number, got 2.5",
         "shots.json, line 7, field 'controlled': expected joint names, got 3",
-        "shots.json, line 11, field 'dancer': unknown dancer 'd09' for model tiny.safetensors (known: none, d01)",
+        "shots.json, line 11, field 'dancer': unknown dancer 'd09' for model tiny.safetensors "
+        "(known: none, d01)",
     ]
 
 
@@ -248,8 +256,10 @@ def test_outputs_never_overwrite_an_input_or_each_other(tmp_path, scene, model):
     )  # ... which c writes too
     problems = problems_of(write(tmp_path, "shots.csv", text, model))
     assert problems == [
-        f"shots.csv, line 2, field 'out': '{scene}' is the scene of shot 'c' (an input is never overwritten)",
-        f"shots.csv, line 4, field 'bvh': '{tmp_path / 'shared.v2.bvh'}' is also written by shot 'b' (bvh)",
+        f"shots.csv, line 2, field 'out': '{scene}' is the scene of shot 'c' "
+        "(an input is never overwritten)",
+        f"shots.csv, line 4, field 'bvh': '{tmp_path / 'shared.v2.bvh'}' "
+        "is also written by shot 'b' (bvh)",
     ]
 
 

@@ -1,5 +1,6 @@
 """Rig presets: SMPL (and the Meshcapade add-on's names), Mixamo, Rigify (metarig, generated
-FK controls, DEF- deform skeleton), the CMU BVH conventions (native/core/bvh_conventions.cpp) and Daz/Genesis.
+FK controls, DEF- deform skeleton), the CMU BVH conventions (native/core/bvh_conventions.cpp)
+and Daz/Genesis.
 
 A RigPreset adds to mapping.Preset what some rig families need (see retarget.h):
 - chains: further bones sharing an SMPL joint's rotation (Daz's bend/twist bones, a neck
@@ -100,7 +101,10 @@ add_preset(
 add_preset(
     RigPreset(
         name="Mixamo",
-        description="Mixamo characters (mixamorig:Hips, mixamorig:LeftUpLeg, ...; with or without the prefix)",
+        description=(
+            "Mixamo characters (mixamorig:Hips, mixamorig:LeftUpLeg, ...; "
+            "with or without the prefix)"
+        ),
         joints=_sided(
             {
                 "pelvis": "Hips",
@@ -161,7 +165,10 @@ _def = {
 add_preset(
     RigPreset(
         name="Rigify DEF",
-        description="Rigify's deform bones (DEF-spine, DEF-thigh.L, DEF-upper_arm.L, ...), e.g. a game-engine export",
+        description=(
+            "Rigify's deform bones (DEF-spine, DEF-thigh.L, DEF-upper_arm.L, ...), "
+            "e.g. a game-engine export"
+        ),
         joints=_def,
         chains={
             "neck": ("DEF-spine.005",),
@@ -210,8 +217,10 @@ _fk_positions = {
 add_preset(
     RigPreset(
         name="Rigify FK",
-        description="A generated Rigify rig: FK controls (torso, spine_fk.*, thigh_fk.L, upper_arm_fk.L, ...) with "
-        "the limbs switched to FK; the DEF- bones follow",
+        description=(
+            "A generated Rigify rig: FK controls (torso, spine_fk.*, thigh_fk.L, upper_arm_fk.L, "
+            "...) with the limbs switched to FK; the DEF- bones follow"
+        ),
         joints=_fk_controls,
         positions=_fk_positions,
         settings={
@@ -261,8 +270,10 @@ add_preset(
 add_preset(
     RigPreset(
         name="Daz Genesis",
-        description="Daz Genesis 3/8 (hip, abdomenLower, chestUpper, neckLower, lShldrBend, lThighBend, ...) and the "
-        "Daz/SecondLife BVH (hip, abdomen, chest, lShldr, lThigh, ...)",
+        description=(
+            "Daz Genesis 3/8 (hip, abdomenLower, chestUpper, neckLower, lShldrBend, lThighBend, "
+            "...) and the Daz/SecondLife BVH (hip, abdomen, chest, lShldr, lThigh, ...)"
+        ),
         joints=_with_candidates(
             _sided(
                 {

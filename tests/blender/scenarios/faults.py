@@ -284,7 +284,8 @@ for how in ("INVOKE_DEFAULT", "EXEC_DEFAULT"):
 release.set()
 worker.join()
 status.update(running=False)
-alone.run()  # the same run with nothing beside it (prepared from the same keys, before first applies)
+# The same run with nothing beside it (prepared from the same keys, before first applies).
+alone.run()
 first_actions = first.apply()  # what the modal operator does when its thread ends
 result["second_while_running"] = second
 result["first_result_as_if_alone"] = results_of(first) == results_of(alone)
