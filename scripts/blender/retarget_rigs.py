@@ -159,6 +159,10 @@ def _depth(bone, bones, order):
     return (d, order[bone[0]])
 
 
+# The bone names below are the vendors' own (a Mixamo character, the Meshcapade add-on, a Daz
+# Genesis figure), written out independently of the add-on's presets (core/rig_presets.py) on
+# purpose: the retargeting tests build rigs with these names and check that the presets detect
+# and drive them, so the presets are not checked against themselves.
 def sided(table: dict) -> dict:
     out = {}
     for j, v in table.items():
