@@ -113,12 +113,20 @@ def _load_addon_core(name: str):
     path = os.path.join(REPO, "addon", "dancelm", "core", f"{name}.py")
     spec = importlib.util.spec_from_file_location(f"dancelm_addon_core_{name}", path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # (dataclasses look their module up there)
     spec.loader.exec_module(module)
     return module
 
 
 # The add-on's names for the BVH of each variation (OUT.bvh, OUT.v2.bvh, ...): one naming.
 bvh_variation_paths = _load_addon_core("variation_files").variation_paths
+# The generation parameters' limits (the native module's, as the add-on defines them once):
+# every row is checked against them before any shot runs.
+PARAMS = _load_addon_core("params").BY_NAME
+
+
+def _lowest(name: str) -> int:
+    return int(PARAMS[name].min)
 
 
 # --- reading rows with their line numbers --------------------------------------------------
@@ -415,10 +423,10 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
         "shot": _text,
         "armature": _text,
         "rig_preset": _text,
-        "frames": lambda x: _int(x, 1),
-        "variations": lambda x: _int(x, 1),
-        "seed": lambda x: _int(x, 0),
-        "top_k": lambda x: _int(x, 0),
+        "frames": lambda x: _int(x, _lowest("frames")),
+        "variations": lambda x: _int(x, _lowest("variations")),
+        "seed": lambda x: _int(x, _lowest("seed")),
+        "top_k": lambda x: _int(x, _lowest("top_k")),
         "prompt_start": _int,
         "prompt_end": _int,
         "temperature": _float,
@@ -445,9 +453,18 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
             f"{where('shot')}: '{v['shot']}' is not a shot name (letters, digits, '.', '_', '-'; "
             "it names the shot's log and default outputs)"
         )
-    if "temperature" in v and not v["temperature"] >= 0:  # 0: greedy, as the native sampler
-        problems.append(f"{where('temperature')}: expected a number >= 0, got {v['temperature']:g}")
-    if "top_p" in v and not 0 < v["top_p"] <= 1:
+    if "temperature" in v and not v["temperature"] >= PARAMS["temperature"].min:  # 0: greedy
+        low = PARAMS["temperature"].min
+        problems.append(
+            f"{where('temperature')}: expected a number >= {low:g}, got {v['temperature']:g}"
+        )
+    if "variations" in v and v["variations"] > PARAMS["variations"].max:
+        high = PARAMS["variations"].max
+        problems.append(
+            f"{where('variations')}: expected a number of at most {high}, got {v['variations']}"
+        )
+    # top-p's lower end is open (the native sampler's 0 < p <= 1; params gives it as min 0).
+    if "top_p" in v and not PARAMS["top_p"].min < v["top_p"] <= PARAMS["top_p"].max:
         problems.append(f"{where('top_p')}: expected a number in (0, 1], got {v['top_p']:g}")
     if "prompt_start" in v and "prompt_end" in v and v["prompt_start"] > v["prompt_end"]:
         problems.append(

@@ -192,6 +192,24 @@ def test_bad_csv_rows_reported_with_line_and_field(tmp_path, scene, model):
     assert len(problems) == len(expected), problems
 
 
+def test_limits_are_the_generation_parameters_of_the_addon(tmp_path, scene, model):
+    """The shot list checks the limits the add-on defines once (addon/dancelm/core/params.py,
+    the native module's): at most 64 variations, temperature 0 (greedy) allowed."""
+    from dancelm_tools.shot_list import PARAMS
+
+    top = int(PARAMS["variations"].max)
+    text = (
+        "shot,blend,armature,frames,variations,temperature\n"
+        f"a,scenes/a.blend,A,10,{top},0\n"
+        f"b,scenes/a.blend,A,10,{top + 1},-0.5\n"
+    )
+    problems = problems_of(write(tmp_path, "shots.csv", text, model))
+    assert problems == [
+        "shots.csv, line 3, field 'temperature': expected a number >= 0, got -0.5",
+        f"shots.csv, line 3, field 'variations': expected a number of at most {top}, got {top + 1}",
+    ]
+
+
 def test_unknown_field_named_with_the_known_ones(tmp_path, scene, model):
     problems = problems_of(
         write(
