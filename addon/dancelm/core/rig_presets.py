@@ -1,6 +1,6 @@
 """Rig presets: SMPL (and the Meshcapade add-on's names), Mixamo, Rigify (metarig, generated
-FK controls, DEF- deform skeleton), the CMU BVH conventions (native/core/bvh_conventions.cpp)
-and Daz/Genesis.
+FK controls, DEF- deform skeleton), the CMU BVH conventions
+(native/core/bvh/bvh_conventions.cpp) and Daz/Genesis.
 
 A RigPreset adds to mapping.Preset what some rig families need (see retarget.h):
 - chains: further bones sharing an SMPL joint's rotation (Daz's bend/twist bones, a neck
