@@ -34,10 +34,20 @@ PRIORITY_MARGIN = 3
 
 @dataclass(frozen=True)
 class Preset:
+    """A rig family's names, and what some families need besides (rig_presets says why)."""
+
     name: str
     description: str
     joints: dict  # SMPL joint -> tuple of candidate bone names
     prefixes: tuple = ()  # stripped from bone names before comparing (after any "ns:")
+    chains: dict = None  # SMPL joint -> tuple of bone names (after the driving bone)
+    chain_modes: dict = None  # SMPL joint -> "twist" | "bend" (default twist)
+    positions: dict = None  # SMPL joint -> bone name marking its place
+    settings: dict = None  # bone name -> {custom property: value}
+    follows: dict = None  # bone -> bone whose transform a constraint makes it copy
+    root_motion: str = ""  # bone keyed with the root translation ("": the hierarchy's top bone)
+    priority: int = 0  # among presets mapping nearly as many joints, the higher one wins
+    note: str = ""
 
 
 PRESETS: dict[str, Preset] = {}
@@ -142,7 +152,7 @@ def resolve(bone_names, preset: Preset) -> Mapping:
                 used.add(b)
                 break
     m.missing = [j for j in SMPL_JOINTS if j not in m.bones]
-    for joint, names in (getattr(preset, "chains", None) or {}).items():
+    for joint, names in (preset.chains or {}).items():
         if joint not in m.bones:
             continue
         found = [by_key[normalise(n, prefixes)] for n in names if normalise(n, prefixes) in by_key]
@@ -150,25 +160,19 @@ def resolve(bone_names, preset: Preset) -> Mapping:
         if found:
             m.chains[joint] = found
             used.update(found)
-            mode = (getattr(preset, "chain_modes", None) or {}).get(joint)
+            mode = (preset.chain_modes or {}).get(joint)
             if mode:
                 m.chain_modes[joint] = mode
-    for joint, name in (getattr(preset, "positions", None) or {}).items():
+    for joint, name in (preset.positions or {}).items():
         b = by_key.get(normalise(name, prefixes))
         if joint in m.bones and b is not None:
             m.positions[joint] = b
     present = set(bone_names)
-    m.settings = {
-        b: dict(v) for b, v in (getattr(preset, "settings", None) or {}).items() if b in present
-    }
-    m.follows = {
-        b: f
-        for b, f in (getattr(preset, "follows", None) or {}).items()
-        if b in present and f in present
-    }
-    root_motion = getattr(preset, "root_motion", "") or ""
+    m.settings = {b: dict(v) for b, v in (preset.settings or {}).items() if b in present}
+    m.follows = {b: f for b, f in (preset.follows or {}).items() if b in present and f in present}
+    root_motion = preset.root_motion
     m.root_motion = root_motion if root_motion in present else ""
-    note = getattr(preset, "note", "")
+    note = preset.note
     if note:
         m.notes.append(f"{preset.name}: {note}")
     return m
@@ -189,7 +193,7 @@ def detect(bone_names) -> Mapping:
         )
     top = max(m.count for m in results)
     contenders = [m for m in results if m.count >= top - PRIORITY_MARGIN]
-    best = max(contenders, key=lambda m: (getattr(PRESETS[m.preset], "priority", 0), m.count))
+    best = max(contenders, key=lambda m: (PRESETS[m.preset].priority, m.count))
     best.source = "auto"
     best.alternatives = [
         (m.preset, m.count)

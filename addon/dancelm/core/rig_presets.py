@@ -2,7 +2,7 @@
 FK controls, DEF- deform skeleton), the CMU BVH conventions
 (native/core/bvh/bvh_conventions.cpp) and Daz/Genesis.
 
-A RigPreset adds to mapping.Preset what some rig families need (see retarget.h):
+Beyond the names, a mapping.Preset holds what some rig families need (see retarget.h):
 - chains: further bones sharing an SMPL joint's rotation (Daz's bend/twist bones, a neck
   of two bones), with how they share it ("twist": swing on the first bone, twist spread,
   directions exact; "bend": the whole rotation spread);
@@ -24,22 +24,8 @@ Importing this module registers the presets in mapping.PRESETS.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from .mapping import SMPL_JOINTS, Preset, add_preset
 from .native_loader import native
-
-
-@dataclass(frozen=True)
-class RigPreset(Preset):
-    chains: dict = None  # SMPL joint -> tuple of bone names (after the driving bone)
-    chain_modes: dict = None  # SMPL joint -> "twist" | "bend" (default twist)
-    positions: dict = None  # SMPL joint -> bone name marking its place
-    settings: dict = None  # bone name -> {custom property: value}
-    follows: dict = None  # bone -> bone whose transform a constraint makes it copy
-    root_motion: str = ""  # bone keyed with the root translation ("": the hierarchy's top bone)
-    priority: int = 0
-    note: str = ""
 
 
 def _sided(table: dict) -> dict:
@@ -99,7 +85,7 @@ add_preset(
 
 # --- Mixamo (mixamorig:Hips ...; the namespace is optional, see mapping.normalise) -------
 add_preset(
-    RigPreset(
+    Preset(
         name="Mixamo",
         description=(
             "Mixamo characters (mixamorig:Hips, mixamorig:LeftUpLeg, ...; "
@@ -149,7 +135,7 @@ _RIGIFY_LIMBS = {
     "side_hand": "f_middle.01.{S}",
 }
 add_preset(
-    RigPreset(
+    Preset(
         name="Rigify metarig",
         description="Rigify's human metarig (spine, spine.001, ..., thigh.L, upper_arm.L, ...)",
         joints=_sided({**_RIGIFY_SPINE, **_RIGIFY_LIMBS}),
@@ -163,7 +149,7 @@ _def = {
     for j, names in _sided({**_RIGIFY_SPINE, **_RIGIFY_LIMBS}).items()
 }
 add_preset(
-    RigPreset(
+    Preset(
         name="Rigify DEF",
         description=(
             "Rigify's deform bones (DEF-spine, DEF-thigh.L, DEF-upper_arm.L, ...), "
@@ -215,7 +201,7 @@ _fk_positions = {
     if j in _fk_controls
 }
 add_preset(
-    RigPreset(
+    Preset(
         name="Rigify FK",
         description=(
             "A generated Rigify rig: FK controls (torso, spine_fk.*, thigh_fk.L, upper_arm_fk.L, "
@@ -250,7 +236,7 @@ def _convention(name: str) -> dict:
 
 
 add_preset(
-    RigPreset(
+    Preset(
         name="CMU MotionBuilder",
         description="CMU cgspeed MotionBuilder-friendly BVH names (Hips, LowerBack, Spine, Neck, "
         "Neck1, LeftArm, ...)",
@@ -258,7 +244,7 @@ add_preset(
     )
 )
 add_preset(
-    RigPreset(
+    Preset(
         name="CMU 3dsMax",
         description="CMU cgspeed 3dsMax-friendly BVH names (Hips, LeftHip, lowerback, Chest, "
         "lowerneck, LeftCollar, ...)",
@@ -268,7 +254,7 @@ add_preset(
 
 # --- Daz: Genesis 3/8 (bend/twist bones, two-bone chest and neck) and the 43-joint BVH ---------
 add_preset(
-    RigPreset(
+    Preset(
         name="Daz Genesis",
         description=(
             "Daz Genesis 3/8 (hip, abdomenLower, chestUpper, neckLower, lShldrBend, lThighBend, "
