@@ -10,7 +10,7 @@
 namespace dancelm::cli {
 
 inline const std::set<std::string>& condition_options() {
-  static const std::set<std::string> names = {"dancer", "genre", "music", "source"};
+  static const std::set<std::string> names(kConditionGroups.begin(), kConditionGroups.end());
   return names;
 }
 

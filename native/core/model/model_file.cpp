@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "config_json.h"
 #include "error.h"
 #include "safetensors.h"
 
@@ -26,13 +27,7 @@ std::string shape_text(const std::vector<int64_t>& shape) {
 // file) or "frame" (version 2 and later).
 Architecture architecture_of(const std::string& config_text, const std::string& path,
                              int format_version) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(config_text);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path + ": model_config is not valid JSON: " + e.what());
-  }
-  if (!j.is_object()) throw Error(path + ": model_config is not a JSON object");
+  const nlohmann::json j = parse_model_config(config_text, path);
   if (!j.contains("architecture")) return Architecture::kGpt;
   const auto& a = j["architecture"];
   if (a == "gpt") return Architecture::kGpt;

@@ -8,7 +8,9 @@ std::vector<int> controlled_channels(const Tokenizer& tok, const std::string& jo
   if (joint == "root") {
     if (!tok.spec().root_channels)
       throw Error("cannot control 'root': this model's tokenizer has no root channels");
-    return {0, 1, 2, 3};
+    std::vector<int> root(kRootChannels);
+    for (int c = 0; c < kRootChannels; ++c) root[c] = c;  // the first channels of a frame
+    return root;
   }
   return tok.joint_channels(joint);
 }

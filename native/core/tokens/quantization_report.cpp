@@ -10,7 +10,6 @@ namespace dancelm {
 
 namespace {
 constexpr double kDegrees = 180.0 / 3.14159265358979323846;
-constexpr int kRootChannels = 4;
 }  // namespace
 
 QuantizationReport quantization_report(const Tokenizer& tok, const Clip& clip) {

@@ -13,7 +13,6 @@
 namespace dancelm {
 
 namespace {
-constexpr int kRootChannels = 4;
 
 // Validated before the channel transform reads its joints.
 TokenizerSpec validated(TokenizerSpec spec) {

@@ -11,8 +11,8 @@
 namespace dancelm {
 
 const std::array<const char*, 4> kConditionGroups = {"dancer", "genre", "music", "source"};
-const std::array<const char*, 4> kRootChannelNames = {"root.heading_delta", "root.forward",
-                                                      "root.sideways", "root.height"};
+const std::array<const char*, kRootChannels> kRootChannelNames = {
+    "root.heading_delta", "root.forward", "root.sideways", "root.height"};
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;

@@ -11,7 +11,10 @@ namespace dancelm {
 constexpr int kTokenizerFormatVersion = 1;
 constexpr int kMaxBins = 512;                              // size of the text alphabet
 extern const std::array<const char*, 4> kConditionGroups;  // dancer, genre, music, source
-extern const std::array<const char*, 4> kRootChannelNames;
+// The root channels come first in every frame when a spec has them (heading change,
+// forward, sideways, height).
+constexpr int kRootChannels = 4;
+extern const std::array<const char*, kRootChannels> kRootChannelNames;
 
 struct ChannelRange {
   std::string name;  // "root.heading_delta", ..., "left_hip.x"
