@@ -1,6 +1,6 @@
 """Moved to scripts/blender/generate.py; this old path runs it, for commands that name it."""
 
-import os  # noqa: E401
+import os
 import runpy
 
 runpy.run_path(

@@ -19,7 +19,7 @@ import argparse
 import os
 import sys
 
-from dancelm_tools import REPO
+from dancelm_tools import REPO, build_dir
 from dancelm_tools.addon_package import (
     DEFAULT_MODEL,
     build_wheel,
@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", required=True, help="zip file to write")
     p.add_argument(
         "--build-dir",
-        default=os.environ.get("DANCELM_BUILD_DIR", os.path.join(REPO, "build")),
+        default=build_dir(),
         help=(
             "CMake build folder holding dancelm_native*.so (default: $DANCELM_BUILD_DIR or build/)"
         ),

@@ -54,8 +54,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from dancelm_tools.corpus import DataError
-from dancelm_tools.motion_readers import MotionFileError
 from dancelm_tools.prepare import prepare_corpus
 from dancelm_tools.trimming import KEEP_STILL
 
@@ -126,10 +124,7 @@ def main(argv=None) -> int:
             progress=not args.no_progress,
             log=lambda s: print(s, file=sys.stderr),
         )
-    except (DataError, MotionFileError) as e:
-        print(f"prepare_data: {e}", file=sys.stderr)
-        return 2
-    except ValueError as e:  # from the native module (bad spec, bad clip)
+    except ValueError as e:  # DataError, MotionFileError, and the native module's (bad spec, clip)
         print(f"prepare_data: {e}", file=sys.stderr)
         return 2
     return 0

@@ -1,6 +1,6 @@
 """Moved to scripts/blender/render_retarget_example.py; this old path runs it."""
 
-import os  # noqa: E401
+import os
 import runpy
 
 runpy.run_path(

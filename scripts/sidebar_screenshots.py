@@ -1,6 +1,6 @@
 """Moved to scripts/blender/sidebar_screenshots.py; this old path runs it."""
 
-import os  # noqa: E401
+import os
 import runpy
 
 runpy.run_path(

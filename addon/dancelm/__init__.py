@@ -28,7 +28,7 @@ if "_modules" in locals():  # reload support (F3 > Reload Scripts): core first, 
     for _m in _modules:  # noqa: F821
         importlib.reload(_m)
 
-from .core import (  # noqa: E402,F401
+from .core import (  # noqa: E402
     body_parts,
     condition_words,
     controls,
@@ -57,7 +57,7 @@ _modules = (
 )
 
 if bpy is not None:
-    from . import (  # noqa: E402,F401
+    from . import (
         action_compat,
         armature_target,
         job,

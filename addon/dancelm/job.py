@@ -24,7 +24,7 @@ from . import mapping_store, models
 from .action_compat import assign_action
 from .core import controls, mapping, variation_files
 from .core.native_loader import native
-from .core.params import Settings  # noqa: F401  (job.Settings, as scripts and tests use it)
+from .core.params import Settings
 from .core.timeline import make_timeline
 from .rig_io import RigError, RigIO
 

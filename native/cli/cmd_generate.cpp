@@ -20,8 +20,8 @@ namespace dancelm::cli {
 namespace {
 
 // The file of variation v (0-based) of `count`: OUT.bvh, OUT.v2.bvh, OUT.v3.bvh, ... as the
-// add-on and scripts/generate.py name them; with `underscore` (--underscore-names, the CLI's
-// naming before) OUT_1.bvh ... OUT_V.bvh when there are several.
+// add-on and scripts/blender/generate.py name them; with `underscore` (--underscore-names, the
+// CLI's naming before) OUT_1.bvh ... OUT_V.bvh when there are several.
 std::string variation_path(const std::string& out, int v, int count, bool underscore) {
   if (count == 1 || (v == 0 && !underscore)) return out;
   const auto dot = out.rfind('.');

@@ -19,8 +19,8 @@ import time
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import blender_addon  # noqa: E402
-import demo_scene  # noqa: E402
+import blender_addon
+import demo_scene
 
 
 def main(argv) -> int:

@@ -19,9 +19,11 @@ import sys
 import bpy
 
 SCRIPTS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-REPO = os.path.dirname(SCRIPTS)
 if SCRIPTS not in sys.path:
     sys.path.insert(0, SCRIPTS)
+
+from dancelm_tools import REPO, build_dir  # noqa: E402  (needs scripts/ on sys.path)
+from dancelm_tools.cli import drop_mp_main  # noqa: E402
 
 
 def ensure_addon(with_preferences: bool = False):
@@ -37,7 +39,7 @@ def ensure_addon(with_preferences: bool = False):
                 break
     if not hasattr(bpy.types, "DANCELM_OT_generate_continuation"):
         sys.path.insert(0, os.path.join(REPO, "addon"))
-        os.environ.setdefault("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))
+        os.environ.setdefault("DANCELM_BUILD_DIR", build_dir())
         if with_preferences:
             addon_utils.enable("dancelm", default_set=True)
         else:
@@ -58,8 +60,6 @@ def script_argv() -> list:
 def run_script(main) -> None:
     """A Blender script's entry point: main(script_argv()), exiting with its code unless 0."""
     code = main(script_argv())
-    # A --python script that imported multiprocessing (torch does) makes Blender segfault at
-    # exit (rc 139) unless __mp_main__ is dropped first.
-    sys.modules.pop("__mp_main__", None)
+    drop_mp_main()
     if code:
         sys.exit(code)

@@ -28,7 +28,7 @@ import numpy as np
 from mathutils import Matrix
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import blender_addon  # noqa: E402
+import blender_addon
 
 
 def addon_package():

@@ -35,10 +35,10 @@ import time
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import blender_addon  # noqa: E402  (also puts scripts/ on sys.path, for dancelm_tools)
+import blender_addon
 
-from dancelm_tools import cli  # noqa: E402
-from dancelm_tools.cli import OneLineParser, positive_int  # noqa: E402
+from dancelm_tools import cli
+from dancelm_tools.cli import OneLineParser, positive_int
 
 PROG = "generate.py"
 

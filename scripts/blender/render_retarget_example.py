@@ -15,8 +15,8 @@ import sys
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import blender_addon  # noqa: E402
-import retarget_rigs  # noqa: E402  (the rig builders, shared with the retargeting tests)
+import blender_addon
+import retarget_rigs
 
 
 def main(argv) -> int:

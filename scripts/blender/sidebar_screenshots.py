@@ -29,8 +29,8 @@ import traceback
 import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import blender_addon  # noqa: E402
-import panel_layout  # noqa: E402  (the recording layout gives the button's properties)
+import blender_addon
+import panel_layout
 
 
 def addon_package():
@@ -278,7 +278,7 @@ def tick():
             finish()
             return None
         return 0.2
-    except Exception:  # noqa: BLE001
+    except Exception:
         report["error"] = traceback.format_exc()
         finish()
         return None

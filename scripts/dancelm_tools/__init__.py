@@ -10,3 +10,8 @@ import os
 
 SCRIPTS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 REPO = os.path.dirname(SCRIPTS)
+
+
+def build_dir() -> str:
+    """The CMake build folder holding dancelm_native: $DANCELM_BUILD_DIR, default build/."""
+    return os.environ.get("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))

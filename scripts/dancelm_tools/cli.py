@@ -11,11 +11,15 @@ import sys
 EXIT_BAD_INPUT = 2
 
 
+def drop_mp_main() -> None:
+    """Before a Blender --python script exits: one that imported multiprocessing (torch does)
+    makes Blender segfault at exit (rc 139) unless __mp_main__ is dropped first."""
+    sys.modules.pop("__mp_main__", None)
+
+
 def fail(prog: str, message: str):
     print(f"{prog}: error: {message}", file=sys.stderr, flush=True)
-    # Inside Blender: a --python script that imported multiprocessing (torch does) makes
-    # Blender segfault at exit (rc 139) unless __mp_main__ is dropped first.
-    sys.modules.pop("__mp_main__", None)
+    drop_mp_main()
     sys.exit(EXIT_BAD_INPUT)
 
 

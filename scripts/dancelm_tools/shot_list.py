@@ -14,6 +14,7 @@ Standard library only: batch.py runs with whatever Python a farm worker has.
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import os
 import re
@@ -21,7 +22,7 @@ import struct
 import sys
 from dataclasses import asdict, dataclass, field
 
-from dancelm_tools import REPO
+from dancelm_tools import REPO, build_dir
 
 # Field -> what it holds. Order is the order of docs/FORMAT.md and of a CSV header.
 FIELDS = (
@@ -362,6 +363,7 @@ def model_vocabulary(path: str) -> tuple:
     return _vocabulary_cache[key]
 
 
+@functools.cache
 def smpl_joint_names() -> tuple | None:
     """The SMPL joint names, from the native module (one list for the whole project): as
     imported, else from this checkout's build folder ($DANCELM_BUILD_DIR, default build/).
@@ -370,7 +372,7 @@ def smpl_joint_names() -> tuple | None:
     try:
         import dancelm_native
     except ImportError:
-        build = os.environ.get("DANCELM_BUILD_DIR", os.path.join(REPO, "build"))
+        build = build_dir()
         if not os.path.isdir(build) or build in sys.path:
             return None
         sys.path.append(build)
@@ -478,8 +480,8 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
         row.field_lines.setdefault("model", row.line)
     if v.get("model"):
         _check_against_model(v, where, problems)
-    joints = smpl_joint_names()
-    if "controlled" in v and joints is not None:
+    joints = smpl_joint_names() if "controlled" in v else None
+    if joints is not None:
         for j in v["controlled"]:
             if j != "root" and j not in joints:
                 problems.append(f"{where('controlled')}: '{j}' is not an SMPL joint (or 'root')")

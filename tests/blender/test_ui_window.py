@@ -1,5 +1,5 @@
 """A real click in a real Blender window (Blender 3.4 under Xvfb; Blender as a Python module
-has no window): scripts/sidebar_screenshots.py opens the demo scene, switches the sidebar to
+has no window): scripts/blender/sidebar_screenshots.py opens the demo scene, switches the sidebar to
 the DanceLM tab, clicks Generate (the modal run with its background thread and timer),
 checks the timeline and the variations, then cancels a second run with ESC."""
 

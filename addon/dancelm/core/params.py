@@ -8,6 +8,9 @@ The defaults are the native sampler's and `dancelm generate`'s: temperature 1, t
 docs/MODEL_CARD.md were measured with. The limits are the ones the native module checks
 (a value beyond them is its error, reported as it is); top-p's lower end is open (0 < p), so
 0 is left to the native check.
+
+Standard library only, and no relative imports: scripts/dancelm_tools/shot_list.py loads this
+file by its path to check shot lists against the same limits.
 """
 
 from __future__ import annotations

@@ -8,10 +8,10 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bpy  # noqa: E402
-import common  # noqa: E402  (puts scripts/blender on sys.path)
-import demo_scene  # noqa: E402
-import numpy as np  # noqa: E402
+import bpy
+import common
+import demo_scene
+import numpy as np
 
 args = common.arguments()
 argv = ["--out", args["out"], "--prompt-end", "60", "--gesture-end", "120"]

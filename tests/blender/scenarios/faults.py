@@ -21,9 +21,9 @@ import sys
 import threading
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bpy  # noqa: E402
-import common  # noqa: E402
-import numpy as np  # noqa: E402
+import bpy
+import common
+import numpy as np
 
 args = common.arguments()
 addon, dn, prefs = common.install_with_model(args)

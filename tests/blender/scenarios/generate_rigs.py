@@ -24,11 +24,11 @@ import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bpy  # noqa: E402
-import common  # noqa: E402
-import numpy as np  # noqa: E402
-import retarget_rigs as rigs  # noqa: E402
-from mathutils import Matrix  # noqa: E402
+import bpy
+import common
+import numpy as np
+import retarget_rigs as rigs
+from mathutils import Matrix
 
 args = common.arguments()
 addon = common.install_addon(args["zip"])

@@ -8,9 +8,9 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bpy  # noqa: E402
-import common  # noqa: E402
-import numpy as np  # noqa: E402
+import bpy
+import common
+import numpy as np
 
 args = common.arguments()
 addon = common.install_addon(args["zip"])

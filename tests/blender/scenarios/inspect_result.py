@@ -4,8 +4,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bpy  # noqa: E402
-import common  # noqa: E402
+import bpy
+import common
 
 args = common.arguments()
 bpy.ops.wm.open_mainfile(filepath=args["blend"])

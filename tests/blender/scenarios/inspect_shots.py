@@ -5,8 +5,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bpy  # noqa: E402
-import common  # noqa: E402
+import bpy
+import common
 
 args = common.arguments()
 found = {}

@@ -8,9 +8,9 @@ import random
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import bpy  # noqa: E402
-import common  # noqa: E402
-import retarget_rigs as rigs  # noqa: E402
+import bpy
+import common
+import retarget_rigs as rigs
 
 PROMPT_END, CONTROL_END = 24, 60
 

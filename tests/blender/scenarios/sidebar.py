@@ -28,9 +28,9 @@ import threading
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import bpy  # noqa: E402
-import common  # noqa: E402
-import retarget_rigs as rigs  # noqa: E402
+import bpy
+import common
+import retarget_rigs as rigs
 
 args = common.arguments()
 addon, dn, prefs = common.install_with_model(args)
@@ -289,7 +289,7 @@ def work():
         outcome["result"] = "finished"
     except dn.Cancelled:
         outcome["result"] = "cancelled"
-    except Exception as e:  # noqa: BLE001
+    except Exception as e:
         outcome["result"] = f"error: {e}"
 
 
