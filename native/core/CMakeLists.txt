@@ -41,6 +41,8 @@ dancelm_add_layer(motion
     clip.h clip.cpp
     retarget.h retarget.cpp
     mirror.h mirror.cpp
+    floor.h floor.cpp
+    foot_contact.h foot_contact.cpp
   PUBLIC dancelm_base Eigen3::Eigen)
 
 dancelm_add_layer(bvh
@@ -91,6 +93,7 @@ dancelm_add_layer(generate
     cancelled.h
     context_window.h context_window.cpp
     sampler.h sampler.cpp
+    beat_inputs.h beat_inputs.cpp
     generate.h generate_internal.h generate.cpp generate_gpt.cpp generate_frame.cpp
     score.h score.cpp score_frame.cpp
   PUBLIC dancelm_model

@@ -152,7 +152,14 @@ void bind_geometry(py::module_& m) {
 }
 
 void bind_tokenizer(py::module_& m) {
-  m.def("default_spec_json", [] { return TokenizerSpec::default_spec().to_json(); });
+  m.def(
+      "default_spec_json",
+      [](const std::string& root_height, bool contact_channels) {
+        return TokenizerSpec::default_spec(root_height, contact_channels).to_json();
+      },
+      py::arg("root_height") = kRootHeightAbsolute, py::arg("contact_channels") = false,
+      "The default spec (ranges not fitted); root_height 'absolute' or 'floor', and whether "
+      "the two contact channels come first.");
   m.def(
       "fit_spec",
       [](const std::string& base_json, const std::vector<Clip>& clips, double percentile) {
@@ -168,9 +175,9 @@ void bind_tokenizer(py::module_& m) {
   m.attr("CONDITION_GROUPS") = py::tuple(
       py::cast(std::vector<std::string>(kConditionGroups.begin(), kConditionGroups.end())));
   m.def("channel_names", &TokenizerSpec::channel_names, py::arg("joints"),
-        py::arg("root_channels") = true,
-        "The channel names a spec with these joints has: root.* (when root_channels), then "
-        "joint.x/.y/.z.");
+        py::arg("root_channels") = true, py::arg("contact_channels") = false,
+        "The channel names a spec with these joints has: contact.* (when contact_channels), "
+        "root.* (when root_channels), then joint.x/.y/.z.");
 
   py::class_<Tokenizer>(m, "Tokenizer")
       .def(py::init([](const py::object& spec_json) {
@@ -189,6 +196,10 @@ void bind_tokenizer(py::module_& m) {
       .def_property_readonly("bos_id", &Tokenizer::bos_id)
       .def_property_readonly("prefix_length", &Tokenizer::prefix_length)
       .def_property_readonly("joints", [](const Tokenizer& t) { return t.spec().joints; })
+      .def_property_readonly("root_height", [](const Tokenizer& t) { return t.spec().root_height; })
+      .def_property_readonly("contact_channels",
+                             [](const Tokenizer& t) { return t.spec().contact_channels; })
+      .def_property_readonly("spec_version", [](const Tokenizer& t) { return t.spec().version(); })
       .def_property_readonly("channel_names",
                              [](const Tokenizer& t) {
                                std::vector<std::string> names;
@@ -242,7 +253,24 @@ void bind_tokenizer(py::module_& m) {
             return t.decode(int_list(ids, "ids"), root_state_from(start));
           },
           py::arg("ids"), py::arg("start") = py::none(),
-          "Clip from ids; start = (heading, x, z) of the frame before the first one")
+          "Clip from ids; start = (heading, x, z[, floor]) of the frame before the first one")
+      .def(
+          "decode_contacts",
+          [](const Tokenizer& t, const IntArray& ids) {
+            std::vector<int> labels = t.decode_contacts(int_list(ids, "ids"));
+            return int_array(labels, static_cast<ssize_t>(labels.size() / kContactChannels));
+          },
+          py::arg("ids"), "(T, 2) contact labels (left, right) of a sequence's frames")
+      .def("floor", &Tokenizer::floor_height, py::arg("clip"),
+           "The clip's floor (metres) at the spec's fps; 0 with root_height 'absolute'")
+      .def(
+          "start_state",
+          [](const Tokenizer& t, const Clip& c, int frame) {
+            RootState s = t.start_state(c, frame);
+            return std::vector<double>{s.heading, s.x, s.z, s.floor};
+          },
+          py::arg("clip"), py::arg("frame"),
+          "(heading, x, z, floor) to decode from: the root at a frame, on the clip's floor")
       .def("decode_conditions",
            [](const Tokenizer& t, const IntArray& ids) {
              return t.decode_conditions(int_list(ids, "ids"));

@@ -61,8 +61,9 @@ Conditions conditions_from(const py::object& mapping) {
 RootState root_state_from(const py::object& start) {
   if (start.is_none()) return RootState();
   auto values = start.cast<std::vector<double>>();
-  if (values.size() != 3) throw Error("start must be (heading, x, z)");
-  return {values[0], values[1], values[2]};
+  if (values.size() != 3 && values.size() != 4)
+    throw Error("start must be (heading, x, z) or (heading, x, z, floor)");
+  return {values[0], values[1], values[2], values.size() == 4 ? values[3] : 0.0};
 }
 
 py::object json_loads(const std::string& text) {

@@ -6,18 +6,34 @@
 #include <cmath>
 
 #include "error.h"
+#include "floor.h"
+#include "foot_contact.h"
 
 namespace dancelm {
 
 ChannelTransform::ChannelTransform(const TokenizerSpec& spec)
-    : fps_(spec.fps), root_channels_(spec.root_channels) {
+    : fps_(spec.fps),
+      root_channels_(spec.root_channels),
+      height_from_floor_(spec.height_from_floor()),
+      contact_channels_(spec.contact_channels) {
   for (const auto& j : spec.joints) kept_.push_back(smpl_joint_index(j));
   for (const auto& c : spec.channels) names_.push_back(c.name);
 }
 
+double ChannelTransform::floor_height(const Clip& input) const {
+  if (!height_from_floor_) return 0.0;
+  validate_clip(input, "clip");
+  return clip_floor(resample(input, fps_));
+}
+
 std::vector<double> ChannelTransform::channel_values(const Clip& input) const {
   validate_clip(input, "clip");
-  const Clip clip = fold_joints(resample(input, fps_), kept_);
+  const Clip at_fps = resample(input, fps_);
+  // The floor and the contacts come from the whole skeleton (feet and toes), before folding.
+  const double floor = height_from_floor_ ? clip_floor(at_fps) : 0.0;
+  std::vector<uint8_t> contacts;  // frames x 2, left then right (foot_contact.h)
+  if (contact_channels_) contacts = foot_contact(at_fps);
+  const Clip clip = fold_joints(at_fps, kept_);
   const int C = channels();
   std::vector<double> values(static_cast<size_t>(clip.frames()) * C);
   double prev_heading = 0.0;
@@ -32,12 +48,16 @@ std::vector<double> ChannelTransform::channel_values(const Clip& input) const {
       prev_position = clip.trans[0];
     }
     int c = 0;
+    if (contact_channels_) {
+      row[c++] = contacts[static_cast<size_t>(t) * 2] ? 1.0 : 0.0;
+      row[c++] = contacts[static_cast<size_t>(t) * 2 + 1] ? 1.0 : 0.0;
+    }
     if (root_channels_) {
       const Vec3 step = rotation_about_y(-prev_heading) * (clip.trans[t] - prev_position);
       row[c++] = wrap_angle(heading - prev_heading);
       row[c++] = step.z();  // forward
       row[c++] = step.x();  // sideways (towards the dancer's left)
-      row[c++] = clip.trans[t].y();
+      row[c++] = clip.trans[t].y() - floor;
     }
     for (int j : kept_) {
       const Vec3 v = (j == 0 && root_channels_) ? matrix_to_axis_angle(tilt) : clip.rotation(t, j);
@@ -67,13 +87,13 @@ Clip ChannelTransform::clip_from_channels(const std::vector<double>& values,
       if (!std::isfinite(row[c]))
         throw Error("channel values: frame " + std::to_string(t) + ", channel " + names_[c] +
                     " is NaN or infinite");
-    int c = 0;
+    int c = contact_channels_ ? kContactChannels : 0;
     double height = 0.0;
     if (root_channels_) {
       const double previous = heading;
       heading = wrap_angle(heading + row[c++]);
       const double forward = row[c++], sideways = row[c++];
-      height = row[c++];
+      height = row[c++] + (height_from_floor_ ? start.floor : 0.0);
       const Vec3 step = rotation_about_y(previous) * Vec3(sideways, 0.0, forward);
       x += step.x();
       z += step.z();
@@ -96,7 +116,7 @@ RootState root_state_at(const Clip& clip, int frame) {
   double heading;
   Mat3 tilt;
   split_heading(axis_angle_to_matrix(clip.rotation(frame, 0)), &heading, &tilt);
-  return {heading, clip.trans[frame].x(), clip.trans[frame].z()};
+  return {heading, clip.trans[frame].x(), clip.trans[frame].z(), 0.0};
 }
 
 }  // namespace dancelm

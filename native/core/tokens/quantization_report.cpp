@@ -17,22 +17,27 @@ QuantizationReport quantization_report(const Tokenizer& tok, const Clip& clip) {
   const std::vector<double> values = tok.channel_values(clip);
   const int C = tok.channels();
   const int T = static_cast<int>(values.size() / C);
-  const int first_joint_channel = spec.root_channels ? kRootChannels : 0;
+  const int first_root_channel = spec.root_channel_offset();  // after the contact channels
+  const int first_joint_channel = spec.joint_channel_offset();
   QuantizationReport report;
   report.frames = T;
   report.tokens = tok.prefix_length() + T * (C + 1);
   std::vector<double> decoded(values.size());
   size_t clamped = 0;
+  size_t counted = 0;  // contact labels are exact and not counted
   for (size_t k = 0; k < values.size(); ++k) {
     const int c = static_cast<int>(k % C);
     decoded[k] = tok.bin_centre(c, tok.bin_of(c, values[k]));
+    if (c < first_root_channel) continue;
+    ++counted;
     if (values[k] < spec.channels[c].lo || values[k] > spec.channels[c].hi) ++clamped;
   }
-  report.clamped_fraction = values.empty() ? 0.0 : static_cast<double>(clamped) / values.size();
+  report.clamped_fraction = counted == 0 ? 0.0 : static_cast<double>(clamped) / counted;
   double sum_all = 0.0;
-  for (int c = 0; c < first_joint_channel; ++c) {
-    ChannelError e{spec.channels[c].name, c == 0 ? "deg" : "m", 0.0, 0.0};
-    const double scale = c == 0 ? kDegrees : 1.0;
+  for (int c = first_root_channel; c < first_joint_channel; ++c) {
+    const bool heading = c == first_root_channel;
+    ChannelError e{spec.channels[c].name, heading ? "deg" : "m", 0.0, 0.0};
+    const double scale = heading ? kDegrees : 1.0;
     for (int t = 0; t < T; ++t) {
       const double err = std::abs(values[t * C + c] - decoded[t * C + c]) * scale;
       e.mean_abs += err / std::max(T, 1);

@@ -23,7 +23,8 @@ TokenizerSpec fit_channel_ranges(const TokenizerSpec& base, const std::vector<Cl
     for (size_t k = 0; k < values.size(); ++k) per_channel[k % C].push_back(values[k]);
   }
   TokenizerSpec spec = base;
-  for (int c = 0; c < C; ++c) {
+  // Contact channels keep their fixed range [0, 1].
+  for (int c = base.root_channel_offset(); c < C; ++c) {
     auto& v = per_channel[c];
     if (v.empty()) throw Error("fit: the clips have no frames");
     const auto at = [&](double q) {

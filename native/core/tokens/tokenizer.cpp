@@ -84,8 +84,7 @@ std::vector<int> Tokenizer::joint_channels(const std::string& joint) const {
     for (const auto& j : spec_.joints) kept += (kept.empty() ? "" : ", ") + j;
     throw Error("joint '" + joint + "' is not one of the tokenizer's joints (" + kept + ")");
   }
-  const int first =
-      (spec_.root_channels ? kRootChannels : 0) + 3 * static_cast<int>(it - kept_joints.begin());
+  const int first = spec_.joint_channel_offset() + 3 * static_cast<int>(it - kept_joints.begin());
   return {first, first + 1, first + 2};
 }
 
@@ -137,14 +136,14 @@ Conditions Tokenizer::decode_conditions(const std::vector<int>& ids) const {
   return out;
 }
 
-Clip Tokenizer::decode(const std::vector<int>& ids, const RootState& start) const {
+std::vector<int> Tokenizer::frame_bins(const std::vector<int>& ids) const {
   size_t pos = 0;
   if (!ids.empty() && ids[0] == bos_id()) {
     decode_conditions(ids);  // checks the prefix
     pos = prefix_length();
   }
   const int C = channels();
-  std::vector<double> values;
+  std::vector<int> bins;
   while (pos < ids.size()) {
     for (int c = 0; c < C; ++c, ++pos) {
       if (pos >= ids.size())
@@ -153,7 +152,11 @@ Clip Tokenizer::decode(const std::vector<int>& ids, const RootState& start) cons
       if (!is_bin(ids[pos]))
         throw Error("token " + std::to_string(pos) + ": expected a bin for channel " +
                     spec_.channels[c].name + ", got id " + std::to_string(ids[pos]));
-      values.push_back(bin_centre(c, ids[pos]));
+      if (!allowed_bin(c, ids[pos]))
+        throw Error("token " + std::to_string(pos) + ": contact channel " + spec_.channels[c].name +
+                    " allows only bins 0 and " + std::to_string(spec_.bins - 1) + ", got " +
+                    std::to_string(ids[pos]));
+      bins.push_back(ids[pos]);
     }
     if (pos < ids.size()) {
       if (ids[pos] != sep_id())
@@ -162,7 +165,33 @@ Clip Tokenizer::decode(const std::vector<int>& ids, const RootState& start) cons
       ++pos;
     }
   }
+  return bins;
+}
+
+Clip Tokenizer::decode(const std::vector<int>& ids, const RootState& start) const {
+  const std::vector<int> bins = frame_bins(ids);
+  const int C = channels();
+  std::vector<double> values(bins.size());
+  for (size_t k = 0; k < bins.size(); ++k) values[k] = bin_centre(static_cast<int>(k % C), bins[k]);
   return clip_from_channels(values, start);
+}
+
+std::vector<int> Tokenizer::decode_contacts(const std::vector<int>& ids) const {
+  if (!spec_.contact_channels)
+    throw Error("decode_contacts: this tokenizer has no contact channels");
+  const std::vector<int> bins = frame_bins(ids);
+  const int C = channels();
+  std::vector<int> out;
+  out.reserve(bins.size() / C * kContactChannels);
+  for (size_t k = 0; k < bins.size(); k += C)
+    for (int c = 0; c < kContactChannels; ++c) out.push_back(bins[k + c] == 0 ? 0 : 1);
+  return out;
+}
+
+RootState Tokenizer::start_state(const Clip& clip, int frame) const {
+  RootState state = root_state_at(clip, frame);
+  state.floor = floor_height(clip);
+  return state;
 }
 
 std::string Tokenizer::to_text(const std::vector<int>& ids) const {

@@ -32,6 +32,13 @@ class Tokenizer {
   int vocab_size() const;
   int prefix_length() const { return 1 + static_cast<int>(kConditionGroups.size()); }
   bool is_bin(int id) const { return id >= 0 && id < spec_.bins; }
+  // Contact channels come first (spec.contact_channels); the grammar allows them only the
+  // bins 0 (no contact) and bins - 1 (contact).
+  int contact_channels() const { return spec_.root_channel_offset(); }
+  bool is_contact_channel(int channel) const { return channel < contact_channels(); }
+  bool allowed_bin(int channel, int bin) const {
+    return is_bin(bin) && (!is_contact_channel(channel) || bin == 0 || bin == spec_.bins - 1);
+  }
 
   // Id of a conditioning token; throws dancelm::Error listing the valid values.
   int condition_id(const std::string& group, const std::string& value) const;
@@ -56,6 +63,16 @@ class Tokenizer {
   // A sequence starting with BOS (prefix read and checked) or with a frame; the last SEP
   // may be missing. Throws dancelm::Error naming the position of anything malformed.
   Clip decode(const std::vector<int>& ids, const RootState& start = RootState()) const;
+  // The bins of every frame of such a sequence (frames * channels), checked as decode does.
+  std::vector<int> frame_bins(const std::vector<int>& ids) const;
+  // The contact labels of a sequence's frames (prefix optional, as decode): frames * 2
+  // values 0/1, left then right. Throws when the spec has no contact channels.
+  std::vector<int> decode_contacts(const std::vector<int>& ids) const;
+  // The clip's floor at the spec's fps (the one floor rule); 0 with root_height "absolute".
+  double floor_height(const Clip& clip) const { return transform_.floor_height(clip); }
+  // The root state at `frame` of a clip with the clip's floor: decoding from it continues
+  // the clip where and on the floor where its dancer stands.
+  RootState start_state(const Clip& clip, int frame) const;
   // Conditions named by a sequence's prefix (empty if it has none).
   Conditions decode_conditions(const std::vector<int>& ids) const;
   // Clip from channel values (T * channels), integrating the root channels from `start`.

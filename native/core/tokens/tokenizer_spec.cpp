@@ -13,6 +13,8 @@ namespace dancelm {
 const std::array<const char*, 4> kConditionGroups = {"dancer", "genre", "music", "source"};
 const std::array<const char*, kRootChannels> kRootChannelNames = {
     "root.heading_delta", "root.forward", "root.sideways", "root.height"};
+const std::array<const char*, kContactChannels> kContactChannelNames = {"contact.left_foot",
+                                                                        "contact.right_foot"};
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -35,8 +37,10 @@ bool valid_condition_value(const std::string& v) {
 }  // namespace
 
 std::vector<std::string> TokenizerSpec::channel_names(const std::vector<std::string>& joints,
-                                                      bool root_channels) {
+                                                      bool root_channels, bool contact_channels) {
   std::vector<std::string> names;
+  if (contact_channels)
+    for (const char* n : kContactChannelNames) names.emplace_back(n);
   if (root_channels)
     for (const char* n : kRootChannelNames) names.emplace_back(n);
   for (const auto& j : joints)
@@ -44,17 +48,21 @@ std::vector<std::string> TokenizerSpec::channel_names(const std::vector<std::str
   return names;
 }
 
-TokenizerSpec TokenizerSpec::default_spec() {
+TokenizerSpec TokenizerSpec::default_spec(const std::string& root_height, bool contact_channels) {
   TokenizerSpec spec;
   spec.joints = paper_joints();
-  for (const auto& name : channel_names(spec.joints, true)) {
+  spec.root_height = root_height;
+  spec.contact_channels = contact_channels;
+  for (const auto& name : channel_names(spec.joints, true, contact_channels)) {
     ChannelRange r{name, -kPi, kPi};
+    if (name.rfind("contact.", 0) == 0) r = {name, 0.0, 1.0};
     if (name == "root.heading_delta") r = {name, -0.5, 0.5};
     if (name == "root.forward" || name == "root.sideways") r = {name, -0.2, 0.2};
     if (name == "root.height") r = {name, 0.0, 2.0};
     spec.channels.push_back(r);
   }
   for (const char* g : kConditionGroups) spec.conditions[g] = {"none"};
+  spec.validate("default tokenizer spec");
   return spec;
 }
 
@@ -79,7 +87,11 @@ void TokenizerSpec::validate(const std::string& what) const {
     previous = index;
   }
   if (joints.front() != "pelvis") throw Error(what + ": joints must include 'pelvis'");
-  const auto names = channel_names(joints, root_channels);
+  if (root_height != kRootHeightAbsolute && root_height != kRootHeightFloor)
+    throw Error(what + ": root_height must be 'absolute' or 'floor', got '" + root_height + "'");
+  if (height_from_floor() && !root_channels)
+    throw Error(what + ": root_height 'floor' needs root_channels");
+  const auto names = channel_names(joints, root_channels, contact_channels);
   if (channels.size() != names.size())
     throw Error(what + ": " + std::to_string(channels.size()) + " channel ranges for " +
                 std::to_string(names.size()) + " channels");
@@ -90,6 +102,9 @@ void TokenizerSpec::validate(const std::string& what) const {
     if (!std::isfinite(channels[c].lo) || !std::isfinite(channels[c].hi) ||
         !(channels[c].lo < channels[c].hi))
       throw Error(what + ": channel '" + names[c] + "' needs finite lo < hi");
+    if (static_cast<int>(c) < root_channel_offset() &&
+        (channels[c].lo != 0.0 || channels[c].hi != 1.0))
+      throw Error(what + ": contact channel '" + names[c] + "' must have lo 0 and hi 1");
   }
   size_t vocab = bins + 2;
   for (const char* g : kConditionGroups) {
@@ -115,14 +130,20 @@ void TokenizerSpec::validate(const std::string& what) const {
     throw Error(what + ": vocabulary of " + std::to_string(vocab) + " exceeds uint16 ids");
 }
 
+int TokenizerSpec::version() const { return (height_from_floor() || contact_channels) ? 2 : 1; }
+
 std::string TokenizerSpec::to_json() const {
   nlohmann::ordered_json j;
   j["format"] = kSpecFormat;
-  j["version"] = kTokenizerFormatVersion;
+  j["version"] = version();
   j["fps"] = fps;
   j["bins"] = bins;
   j["joints"] = joints;
   j["root_channels"] = root_channels;
+  if (version() >= 2) {
+    j["root_height"] = root_height;
+    j["contact_channels"] = contact_channels;
+  }
   j["channels"] = nlohmann::ordered_json::array();
   for (const auto& c : channels)
     j["channels"].push_back({{"name", c.name}, {"lo", c.lo}, {"hi", c.hi}});
@@ -170,6 +191,15 @@ TokenizerSpec TokenizerSpec::from_json(const std::string& text, const std::strin
     spec.bins = integer_field("bins", 1, 1 << 20);
     spec.joints = field("joints").get<std::vector<std::string>>();
     spec.root_channels = field("root_channels").get<bool>();
+    if (version >= 2) {
+      spec.root_height = field("root_height").get<std::string>();
+      spec.contact_channels = field("contact_channels").get<bool>();
+    } else {
+      for (const char* name : {"root_height", "contact_channels"})
+        if (j.contains(name))
+          throw Error(what + ": tokenizer spec version 1 has no field '" + name +
+                      "' (it came with version 2)");
+    }
     for (const auto& c : field("channels")) {
       if (!c.is_object() || !c.contains("name") || !c.contains("lo") || !c.contains("hi"))
         throw Error(what + ": each entry of 'channels' needs name, lo and hi");
