@@ -132,6 +132,26 @@ def parse_args(argv=None):
     p.add_argument("--dropout", type=float, default=0.1)
     p.add_argument("--pretrain-fraction", type=float, default=0.5)
     p.add_argument("--cond-dropout", type=float, default=0.25)
+    p.add_argument(
+        "--all-dropout",
+        type=float,
+        default=0.15,
+        help="frame models: share of conditioned windows with every condition and the beats "
+        "dropped at once (what classifier-free guidance mixes with)",
+    )
+    p.add_argument(
+        "--beat-dropout",
+        type=float,
+        default=0.2,
+        help='frame models: share of windows whose beats are trained as "no beat"',
+    )
+    p.add_argument(
+        "--guidance",
+        type=float,
+        default=1.0,
+        help="frame models: the guidance scale the exported file recommends "
+        "(sampling_defaults.guidance; 1: none)",
+    )
     p.add_argument("--finetune-source", default=None)
     p.add_argument(
         "--finetune-balance",

@@ -22,10 +22,14 @@ using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>
 struct FrameDecoder {
   ModelPtr model;
   KVCache cache;
+  std::vector<float> cond;  // the condition embedding of the prefixes fed (frame_conditions)
   FrameDecoder(ModelPtr m, int batch)
       : model(std::move(m)), cache(model->frame_model().new_temporal_cache(batch)) {}
   const FrameModel& net() const { return model->frame_model(); }
 };
+
+// Optional (shape...) float features, or an empty vector for None.
+std::vector<float> features_of(const py::object& a, std::vector<ssize_t> shape, const char* field);
 
 void check_shape(const py::array& a, std::vector<ssize_t> shape, const char* field) {
   bool ok = a.ndim() == static_cast<ssize_t>(shape.size());
@@ -37,28 +41,53 @@ void check_shape(const py::array& a, std::vector<ssize_t> shape, const char* fie
   }
 }
 
-py::array_t<float> feed_prefix(FrameDecoder& d, const IntArray& ids) {
+std::vector<float> features_of(const py::object& a, std::vector<ssize_t> shape, const char* field) {
+  if (a.is_none()) return {};
+  const FloatArray f = a.cast<FloatArray>();
+  check_shape(f, shape, field);
+  return std::vector<float>(f.data(), f.data() + f.size());
+}
+
+py::array_t<float> feed_prefix(FrameDecoder& d, const IntArray& ids, const py::object& beat) {
   const int B = d.cache.batch(), P = d.net().config().prefix, D = d.net().config().n_embd;
   check_shape(ids, {B, P}, "ids");
+  // The beat of the first frame reaches the last prefix position, which predicts it.
+  const std::vector<float> last = features_of(beat, {B, kBeatFeatures}, "beat");
+  std::vector<float> beats;
+  if (!last.empty()) {
+    beats.assign(static_cast<size_t>(B) * P * kBeatFeatures, 0.0f);
+    for (int s = 0; s < B; ++s)
+      std::copy(last.begin() + static_cast<long>(s) * kBeatFeatures,
+                last.begin() + static_cast<long>(s + 1) * kBeatFeatures,
+                beats.begin() + (static_cast<long>(s) * P + P - 1) * kBeatFeatures);
+  }
   py::array_t<float> out({static_cast<ssize_t>(B), static_cast<ssize_t>(D)});
   {
     py::gil_scoped_release release;
-    d.net().temporal_tokens(d.cache, ids.data(), P, out.mutable_data(), true);
+    d.cond.resize(static_cast<size_t>(B) * D);
+    d.net().condition_embedding(ids.data(), B, d.cond.data());
+    TemporalExtras extras;
+    extras.beats = beats.empty() ? nullptr : beats.data();
+    d.net().temporal_tokens(d.cache, ids.data(), P, out.mutable_data(), true, extras);
   }
   return out;
 }
 
-py::array_t<float> feed_frames(FrameDecoder& d, const IntArray& bins) {
+py::array_t<float> feed_frames(FrameDecoder& d, const IntArray& bins, const py::object& beats) {
   const FrameConfig& c = d.net().config();
   const int B = d.cache.batch();
   if (bins.ndim() != 3) throw Error("FrameDecoder: bins must have shape (batch, frames, channels)");
   const int n = static_cast<int>(bins.shape(1));
   check_shape(bins, {B, n, c.channels}, "bins");
+  const std::vector<float> f = features_of(beats, {B, n, kBeatFeatures}, "beats");
   py::array_t<float> out(
       {static_cast<ssize_t>(B), static_cast<ssize_t>(n), static_cast<ssize_t>(c.n_embd)});
   {
     py::gil_scoped_release release;
-    d.net().temporal_frames(d.cache, bins.data(), n, out.mutable_data(), false);
+    TemporalExtras extras;
+    extras.cond = d.cond.empty() ? nullptr : d.cond.data();
+    extras.beats = f.empty() ? nullptr : f.data();
+    d.net().temporal_frames(d.cache, bins.data(), n, out.mutable_data(), false, extras);
   }
   return out;
 }
@@ -142,17 +171,23 @@ py::array_t<double> score_rows(FrameDecoder& d, const FloatArray& ctx, const py:
 void bind_frame_model(py::module_& m) {
   py::class_<FrameDecoder>(m, "FrameDecoder",
                            "The frame model's temporal cache and channel decoder, by hand.")
-      .def("feed_prefix", &feed_prefix, py::arg("ids"),
-           "(batch, prefix) ids -> (batch, n_embd): the context that predicts the first frame")
-      .def("feed_frames", &feed_frames, py::arg("bins"),
-           "(batch, n, channels) bins -> (batch, n, n_embd): the context after each frame")
+      .def("feed_prefix", &feed_prefix, py::arg("ids"), py::arg("beat") = py::none(),
+           "(batch, prefix) ids -> (batch, n_embd): the context that predicts the first frame; "
+           "beat: (batch, 4) beat features of that frame (beat_inputs models)")
+      .def("feed_frames", &feed_frames, py::arg("bins"), py::arg("beats") = py::none(),
+           "(batch, n, channels) bins -> (batch, n, n_embd): the context after each frame; "
+           "beats: (batch, n, 4) beat features of the frame each one predicts")
       .def("decode_steps", &decode_steps, py::arg("ctx"), py::arg("history"),
            py::arg("has_history"), py::arg("order"), py::arg("bins"),
            "Teacher-forced decoding position by position: (rows, channels, bins) log-probs")
       .def("score_rows", &score_rows, py::arg("ctx"), py::arg("history"), py::arg("has_history"),
            py::arg("order"), py::arg("bins"),
            "All positions at once: (rows, channels) log p of the given bins")
-      .def("reset", [](FrameDecoder& d) { d.cache.clear(); })
+      .def("reset",
+           [](FrameDecoder& d) {
+             d.cache.clear();
+             d.cond.clear();
+           })
       .def(
           "set_threads", [](FrameDecoder& d, int n) { d.cache.set_threads(n); }, py::arg("threads"))
       .def_property_readonly("length", [](const FrameDecoder& d) { return d.cache.length(); });

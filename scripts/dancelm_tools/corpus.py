@@ -102,6 +102,7 @@ class Corpus:
             np.memmap(tokens_path, dtype="<u2", mode="r") if expected else np.zeros(0, np.uint16)
         )
         self.clips = self.index["clips"]
+        self._beats = None  # beats.f32, mapped on first use
 
     def split(self, name: str) -> list[dict]:
         return [c for c in self.clips if c["split"] == name]
@@ -111,6 +112,23 @@ class Corpus:
         return np.asarray(
             self.tokens[clip["offset"] : clip["offset"] + clip["length"]], dtype=np.int64
         )
+
+    def beats(self, clip: dict) -> np.ndarray:
+        """(frames, 2) float32 (bpm, phase) of a clip's frames (docs/FORMAT.md 3.1): bpm 0
+        is "no beat"; all zeros for a corpus without beats."""
+        name = self.index.get("beats_file")
+        if not name or "beat_offset" not in clip:
+            return np.zeros((clip["frames"], 2), dtype=np.float32)
+        if self._beats is None:
+            path = os.path.join(self.folder, name)
+            rows = sum(c["frames"] for c in self.clips)
+            if os.path.getsize(path) != rows * 8:
+                raise DataError(
+                    f"{path}: {os.path.getsize(path)} bytes, the index's clips need {rows * 8}"
+                )
+            self._beats = np.memmap(path, dtype="<f4", mode="r").reshape(-1, 2)
+        a = clip["beat_offset"]
+        return np.asarray(self._beats[a : a + clip["frames"]], dtype=np.float32)
 
     def frame_bins(self, clip: dict) -> np.ndarray:
         """(frames, channels) bin ids of a clip."""

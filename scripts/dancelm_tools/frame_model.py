@@ -34,6 +34,14 @@ Values: channel value u = (bin + 0.5) / bins * 2 - 1 in [-1, 1] (an affine map o
 dequantized value, which the linear maps absorb); locations and scales are in bin-index
 units, bin b covering [b, b + 1).
 
+Format version 3 options (docs/FORMAT.md 5.1), each off in older files:
+    frame_conditions   an embedding of the four condition values added to every frame's
+                       input, so the conditions reach every frame, not only the prefix;
+    beat_inputs        the beat of the predicted frame (has beat, sin/cos of its phase, its
+                       tempo; `beat_features`) added to the input whose output predicts it;
+    contact_head       a Bernoulli head for the contact channels (the tokenizer's
+                       contact_channels, channels 0 and 1), whose only bins are 0 and B-1.
+
 The native implementation (native/core/model/frame_model.cpp) computes exactly this network
 (parity test to 1e-4). Names to import: FrameConfig, FrameLM, FRAME_CONFIGS,
 frame_config_for, canonical_order, controlled_first_order, random_orders,
@@ -54,6 +62,31 @@ from dancelm_tools.model import Block, GPTConfig
 
 # Bounds of the log scale of a mixture component (bin units): 0.0067 .. 403 bins.
 LOG_SCALE_MIN, LOG_SCALE_MAX = -5.0, 6.0
+# The tokenizer's contact channels (contact.left_foot, contact.right_foot), first in a frame.
+CONTACT_CHANNELS = 2
+# Beat features (docs/FORMAT.md 5.1): has beat, sin and cos of the phase, the tempo mapped
+# so that 80..135 BPM (what AIST++ holds) is -1..1.
+BEAT_FEATURES = 4
+TEMPO_CENTRE, TEMPO_HALF_RANGE = 107.5, 27.5
+
+
+def beat_features(bpm, phase) -> torch.Tensor:
+    """(..., 4) float32 beat features of frames with tempo bpm (0: no beat) and phase in
+    [0, 1): (1, sin 2 pi phase, cos 2 pi phase, (bpm - 107.5) / 27.5), or zeros."""
+    bpm = torch.as_tensor(bpm, dtype=torch.float64)
+    phase = torch.as_tensor(phase, dtype=torch.float64)
+    has = (bpm > 0).to(torch.float64)
+    angle = 2.0 * math.pi * phase
+    out = torch.stack(
+        [
+            has,
+            has * torch.sin(angle),
+            has * torch.cos(angle),
+            has * (bpm - TEMPO_CENTRE) / TEMPO_HALF_RANGE,
+        ],
+        dim=-1,
+    )
+    return out.to(torch.float32)
 
 
 @dataclass
@@ -74,6 +107,9 @@ class FrameConfig:
     mixtures: int = 4  # logistic components per channel (0: none)
     softmax: bool = False  # free logits over the bins (the paper's head)
     linear_frames: int = 4  # previous frames in the linear location path (0: absolute)
+    frame_conditions: bool = False  # conditions added to every frame's input
+    beat_inputs: bool = False  # the predicted frame's beat as an input
+    contact_head: bool = False  # a Bernoulli head for the contact channels
     dropout: float = 0.0  # training only
 
     def to_dict(self) -> dict:
@@ -119,6 +155,17 @@ class FrameConfig:
             raise ValueError("frame model config: mixtures must be at most 64")
         if self.mixtures == 0 and not self.softmax:
             raise ValueError("frame model config: needs mixtures > 0 or softmax")
+        for name in ("softmax", "frame_conditions", "beat_inputs", "contact_head"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"frame model config: {name} must be true or false")
+        if self.contact_head and self.channels < CONTACT_CHANNELS:
+            raise ValueError("frame model config: contact_head needs the two contact channels")
+        if self.frame_conditions and self.vocab_size <= self.bins + 2:
+            raise ValueError("frame model config: frame_conditions needs conditioning tokens")
+
+    def uses_version_3(self) -> bool:
+        """Whether the config needs model file format_version 3."""
+        return self.frame_conditions or self.beat_inputs or self.contact_head
 
     def temporal(self) -> GPTConfig:
         return GPTConfig(
@@ -296,10 +343,23 @@ def bin_log_probs(
 
 
 class FrameLM(nn.Module):
-    def __init__(self, config: FrameConfig):
+    def __init__(self, config: FrameConfig, contact_channels: int | None = None):
+        """contact_channels: how many of the first channels are the tokenizer's contact
+        channels (0 or 2; default 2 with contact_head, else 0). Their distribution is over
+        bins 0 and bins - 1 only."""
         super().__init__()
         config.validate()
         self.config = c = config
+        if contact_channels is None:
+            contact_channels = CONTACT_CHANNELS if c.contact_head else 0
+        if contact_channels not in (0, CONTACT_CHANNELS) or (
+            c.contact_head and contact_channels != CONTACT_CHANNELS
+        ):
+            raise ValueError(
+                f"frame model: contact_channels must be 0 or {CONTACT_CHANNELS} "
+                f"({CONTACT_CHANNELS} with contact_head), got {contact_channels}"
+            )
+        self.contact_channels = contact_channels
         tcfg, dcfg = c.temporal(), c.decoder()
         C, D, d = c.channels, c.n_embd, c.dec_embd
         self.temporal = nn.ModuleDict(
@@ -314,6 +374,10 @@ class FrameLM(nn.Module):
                 ln_f=nn.LayerNorm(D),
             )
         )
+        if c.frame_conditions:  # one row per conditioning token, in vocabulary order
+            self.temporal["cond_in"] = nn.Embedding(c.vocab_size - c.bins - 2, D)
+        if c.beat_inputs:
+            self.temporal["beat_in"] = nn.Linear(BEAT_FEATURES, D, bias=False)
         self.decoder = nn.ModuleDict(
             dict(
                 ctx_in=nn.Linear(D, d),  # the temporal output
@@ -332,6 +396,8 @@ class FrameLM(nn.Module):
             self.head_mix = nn.Linear(d, 3 * c.mixtures)
         if c.softmax:
             self.head_logits = nn.Linear(d, c.bins)
+        if c.contact_head:  # row k: contact channel k
+            self.head_contact = nn.Linear(d, CONTACT_CHANNELS)
         A = c.linear_frames
         if A:
             self.loc_hist = nn.Parameter(torch.zeros(C, A * C))
@@ -363,6 +429,8 @@ class FrameLM(nn.Module):
                 self.head_mix.bias[K : 2 * K] = torch.linspace(-0.5, 0.5, K) if K > 1 else 0.0
         if c.softmax:
             nn.init.zeros_(self.head_logits.weight)
+        if c.contact_head:  # start at even odds, learned from the data's rate
+            nn.init.zeros_(self.head_contact.weight)
         if c.linear_frames:
             with torch.no_grad():  # mu_lin = the previous frame's value
                 self.loc_hist[:, : c.channels].copy_(torch.eye(c.channels))
@@ -381,10 +449,30 @@ class FrameLM(nn.Module):
         e = t.bin_emb(bins).flatten(-2)
         return t.frame_in(e) + t.value_in(self.values(bins))
 
-    def temporal_inputs(self, prefix: torch.Tensor, bins: torch.Tensor, start: int = 0):
-        """prefix (B, P) ids and bins (B, F, C) -> (B, P + F, D) with positions from start."""
-        t = self.temporal
-        x = torch.cat([t.wte(prefix), self.frame_embedding(bins)], dim=1)
+    def condition_embedding(self, prefix: torch.Tensor) -> torch.Tensor:
+        """(B, P) prefix ids -> (B, D) the sum of the four conditions' rows of cond_in."""
+        rows = prefix[:, 1:] - (self.config.bins + 2)
+        return self.temporal.cond_in(rows).sum(dim=1)
+
+    def temporal_inputs(
+        self,
+        prefix: torch.Tensor,
+        bins: torch.Tensor,
+        start: int = 0,
+        beats: torch.Tensor | None = None,
+    ):
+        """prefix (B, P) ids and bins (B, F, C) -> (B, P + F, D) with positions from start.
+        beats (B, F + 1, 4): the beat features of the frames the positions P - 1 .. P + F - 1
+        predict (zeros when None: no beat)."""
+        c, t = self.config, self.temporal
+        frames = self.frame_embedding(bins)
+        if c.frame_conditions:
+            frames = frames + self.condition_embedding(prefix)[:, None, :]
+        x = torch.cat([t.wte(prefix), frames], dim=1)
+        if c.beat_inputs and beats is not None:
+            P = prefix.size(1)
+            add = t.beat_in(beats.to(x.dtype)[:, : x.size(1) - P + 1])
+            x = torch.cat([x[:, : P - 1], x[:, P - 1 :] + add], dim=1)
         n = x.size(1)
         if start + n > self.config.prefix + self.config.block_frames:
             raise ValueError(
@@ -459,6 +547,33 @@ class FrameLM(nn.Module):
         logits = self.head_logits(y) if c.softmax else None
         return bin_log_probs(mix, logits, mu_lin_o, log_scale_o, c.bins, targets)
 
+    def contact_log_probs(
+        self,
+        y: torch.Tensor,
+        mu_lin: torch.Tensor,
+        targets: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """The contact channels' distribution over bins 0 and B - 1. y (..., 2, d) decoder
+        outputs and mu_lin (..., 2) locations of channels 0 and 1. With targets (..., 2):
+        log p(target); otherwise (..., 2, bins), -inf on every other bin."""
+        c = self.config
+        B = c.bins
+        if c.contact_head:
+            logit = (y * self.head_contact.weight).sum(-1) + self.head_contact.bias
+            on, off = F.logsigmoid(logit), F.logsigmoid(-logit)
+        else:  # the ordinary head, restricted to the two bins and renormalised
+            ls = self.log_scale[:CONTACT_CHANNELS].expand_as(mu_lin)
+            lp = self.head(y, mu_lin, ls)
+            pair = torch.stack([lp[..., 0], lp[..., B - 1]], dim=-1)
+            pair = pair - torch.logsumexp(pair, dim=-1, keepdim=True)
+            off, on = pair[..., 0], pair[..., 1]
+        if targets is not None:
+            return torch.where(targets == B - 1, on, off)
+        out = torch.full((*on.shape, B), -math.inf, dtype=on.dtype, device=on.device)
+        out[..., 0] = off
+        out[..., B - 1] = on
+        return out
+
     # --------------------------------------------------------------------- whole windows
 
     def forward(
@@ -467,16 +582,18 @@ class FrameLM(nn.Module):
         bins: torch.Tensor,
         order: torch.Tensor | None = None,
         all_bins: bool = False,
+        beats: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """prefix (B, P) ids, bins (B, F, C) of the window's frames, order (B, C) (default
-        canonical). Returns log p (nats) of every channel of every frame, (B, F, C) in
+        canonical), beats (B, F, 4) the beat features of those frames (`beat_features`; None:
+        no beat). Returns log p (nats) of every channel of every frame, (B, F, C) in
         canonical channel order; with all_bins, (B, F, C, bins) log-probabilities of every
-        bin (for parity tests and sampling references)."""
+        bin (for parity tests and sampling references; -inf where the grammar allows none)."""
         c = self.config
         B, Fr, C = bins.shape
         if order is None:
             order = torch.arange(C, device=bins.device).expand(B, C)
-        x = self.temporal_inputs(prefix, bins[:, :-1])
+        x = self.temporal_inputs(prefix, bins[:, :-1], beats=beats)
         for block in self.temporal.h:
             x = block(x)
         ctx = self.temporal.ln_f(x)[:, c.prefix - 1 :]  # (B, F, D)
@@ -494,19 +611,26 @@ class FrameLM(nn.Module):
         # Back to canonical channel order.
         inverse = torch.argsort(order, dim=-1)[:, None, :].expand(B, Fr, C)
         if all_bins:
-            return lp.gather(2, inverse[..., None].expand(*inverse.shape, c.bins))
-        return lp.gather(-1, inverse)
+            lp = lp.gather(2, inverse[..., None].expand(*inverse.shape, c.bins))
+        else:
+            lp = lp.gather(-1, inverse)
+        K = self.contact_channels
+        if K:  # the contact channels: bins 0 and B - 1 only
+            y_k = y.gather(2, inverse[:, :, :K, None].expand(B, Fr, K, y.size(-1)))
+            lp_k = self.contact_log_probs(y_k, mu_lin[..., :K], None if all_bins else bins[..., :K])
+            lp = torch.cat([lp_k, lp[:, :, K:]], dim=2)
+        return lp
 
-    def loss(self, prefix, bins, valid, order=None) -> torch.Tensor:
+    def loss(self, prefix, bins, valid, order=None, beats=None) -> torch.Tensor:
         """Mean nats per frame over valid (B, F) frames."""
-        lp = self(prefix, bins, order)
+        lp = self(prefix, bins, order, beats=beats)
         w = valid.to(lp.dtype)
         return -(lp.sum(-1) * w).sum() / w.sum().clamp(min=1.0)
 
     @torch.no_grad()
-    def channel_bits(self, prefix, bins, order=None) -> torch.Tensor:
+    def channel_bits(self, prefix, bins, order=None, beats=None) -> torch.Tensor:
         """(B, F, C) bits of every channel (canonical order)."""
-        return -self(prefix, bins, order) / math.log(2.0)
+        return -self(prefix, bins, order, beats=beats) / math.log(2.0)
 
 
 # ----------------------------------------------------------------------------- linear init

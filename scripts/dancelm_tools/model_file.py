@@ -6,7 +6,8 @@ stored twice) or the frame-level model's (frame_model.py names).
 `__metadata__` (a string -> string map):
 
     format          "dancelm-model"
-    format_version  "2" (version 1 files, flat GPTs without an architecture, still load)
+    format_version  "3" (version 1 files, flat GPTs without an architecture, and version 2
+                    files, without the fields of version 3, still load)
     tokenizer       the tokenizer spec, in TokenizerSpec::to_json form
     model_config    JSON: architecture ("gpt" or "frame") and its sizes: vocab_size,
                     block_size, n_layer, n_head, n_embd for gpt; FrameConfig's fields for
@@ -16,6 +17,8 @@ stored twice) or the frame-level model's (frame_model.py names).
                     bits_per_frame, seed, created, ...)
     conditioning_labels  (optional) JSON: group -> value -> {"label", "description"},
                     display names of conditioning values (condition_labels.py)
+    sampling_defaults  (optional, version 3) JSON: {"guidance": s}, the guidance scale the
+                    trainer recommends (1: none; a flat GPT's must be 1)
 
 The native reader (native/core/model/model_file.cpp) checks all of this; `read_model_file` here
 checks the same things that Python needs.
@@ -36,7 +39,9 @@ from dancelm_tools.frame_model import FrameConfig, FrameLM
 from dancelm_tools.model import GPT, GPTConfig
 
 FORMAT_NAME = "dancelm-model"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
+# Guidance limits (the sampling settings table's; docs/FORMAT.md 5).
+GUIDANCE_MIN, GUIDANCE_MAX = 0.0, 10.0
 MODEL_CONFIG_FIELDS = ("vocab_size", "block_size", "n_layer", "n_head", "n_embd")
 STORAGE_DTYPES = {"float32": torch.float32, "float16": torch.float16}
 
@@ -50,12 +55,19 @@ def model_config_of(model) -> dict:
     return {"architecture": "gpt", **{k: getattr(model.config, k) for k in MODEL_CONFIG_FIELDS}}
 
 
-def network_for(model_config: dict):
-    """An untrained network for a `model_config` (either architecture)."""
+def network_for(model_config: dict, tokenizer_spec: dict | None = None):
+    """An untrained network for a `model_config` (either architecture); the tokenizer spec
+    says whether the first channels are contact channels."""
     cfg = dict(model_config)
     arch = cfg.pop("architecture", "gpt")
+    contact = bool((tokenizer_spec or {}).get("contact_channels", False))
     if arch == "frame":
-        return FrameLM(FrameConfig.from_dict({"architecture": "frame", **cfg}))
+        return FrameLM(
+            FrameConfig.from_dict({"architecture": "frame", **cfg}),
+            contact_channels=2 if contact else 0,
+        )
+    if contact:
+        raise ValueError("a tokenizer with contact channels needs the frame-level architecture")
     if arch != "gpt":
         raise ValueError(f"model_config: unknown architecture {arch!r} (expected 'gpt' or 'frame')")
     return GPT(GPTConfig.from_dict(cfg))
@@ -71,6 +83,26 @@ class ModelWriteError(OSError):
     message names the file, and the previous file under that name is left as it was."""
 
 
+def check_sampling_defaults(defaults: dict, architecture: str, what: str) -> dict:
+    """The `sampling_defaults` object, checked: guidance a number within its limits (1 for a
+    flat GPT). Raises ValueError naming `what` and the field."""
+    if not isinstance(defaults, dict):
+        raise ValueError(f"{what}: sampling_defaults must be a JSON object")
+    g = defaults.get("guidance", 1.0)
+    if (
+        isinstance(g, bool)
+        or not isinstance(g, (int, float))
+        or not (GUIDANCE_MIN <= g <= GUIDANCE_MAX)
+    ):
+        raise ValueError(
+            f"{what}: sampling_defaults.guidance must be a number from {GUIDANCE_MIN:g} to "
+            f"{GUIDANCE_MAX:g}, got {g!r}"
+        )
+    if architecture != "frame" and g != 1:
+        raise ValueError(f"{what}: sampling_defaults.guidance must be 1 for a flat GPT, got {g}")
+    return defaults
+
+
 def write_model_file(
     path: str,
     model,
@@ -78,16 +110,20 @@ def write_model_file(
     provenance: dict | None = None,
     conditioning_labels: dict | None = None,
     dtype: str = "float32",
+    sampling_defaults: dict | None = None,
 ) -> None:
     """Writes `model` (GPT or FrameLM) with its tokenizer spec to `path` through a temporary
     file renamed into place, so a run killed while writing leaves any earlier file whole.
     dtype "float16" halves the file (the native reader widens to float32 on load).
     conditioning_labels: optional display names of conditioning values (the sidebar's words).
+    sampling_defaults: optional {"guidance": s}, the recommended guidance scale.
     Raises ModelWriteError naming `path` when the write fails."""
     if dtype not in STORAGE_DTYPES:
         raise ValueError(f"storage dtype must be one of {sorted(STORAGE_DTYPES)}, got {dtype!r}")
     spec = json.loads(tokenizer_spec_json)
     cfg = model_config_of(model)
+    if spec.get("contact_channels") and cfg["architecture"] != "frame":
+        raise ValueError(f"{path}: a tokenizer with contact channels needs a frame-level model")
     metadata = {
         "format": FORMAT_NAME,
         "format_version": str(FORMAT_VERSION),
@@ -96,6 +132,10 @@ def write_model_file(
         "conditioning": json.dumps(conditioning_of(spec)),
         "provenance": json.dumps(provenance or {}, sort_keys=True),
     }
+    if sampling_defaults is not None:
+        metadata["sampling_defaults"] = json.dumps(
+            check_sampling_defaults(sampling_defaults, cfg["architecture"], path)
+        )
     if conditioning_labels is not None:
         metadata["conditioning_labels"] = json.dumps(
             condition_labels.check(conditioning_labels, conditioning_of(spec))
@@ -128,7 +168,8 @@ def write_model_file(
 
 def read_metadata(path: str) -> dict:
     """The parsed metadata of a model file: format_version (int), tokenizer (the JSON text),
-    tokenizer_spec (parsed), model_config (dict), conditioning, provenance."""
+    tokenizer_spec (parsed), model_config (dict), conditioning, provenance,
+    sampling_defaults (dict; {"guidance": 1.0} when absent)."""
     with safe_open(path, framework="pt") as f:
         meta = f.metadata() or {}
     if meta.get("format") != FORMAT_NAME:
@@ -153,6 +194,34 @@ def read_metadata(path: str) -> dict:
             out[key if key != "tokenizer" else "tokenizer_spec"] = json.loads(meta[key])
         except json.JSONDecodeError as e:
             raise ValueError(f"{path}: metadata '{key}' is not valid JSON: {e}") from None
+    out["sampling_defaults"] = {"guidance": 1.0}
+    if "sampling_defaults" in meta:
+        try:
+            defaults = json.loads(meta["sampling_defaults"])
+        except json.JSONDecodeError as e:
+            raise ValueError(
+                f"{path}: metadata 'sampling_defaults' is not valid JSON: {e}"
+            ) from None
+        arch = out["model_config"].get("architecture", "gpt")
+        out["sampling_defaults"] = {
+            **out["sampling_defaults"],
+            **check_sampling_defaults(defaults, arch, path),
+        }
+    if version < 3:
+        new = [
+            k
+            for k in ("frame_conditions", "beat_inputs", "contact_head")
+            if k in out["model_config"]
+        ]
+        if "sampling_defaults" in meta:
+            new.append("sampling_defaults")
+        if out["tokenizer_spec"].get("version", 1) >= 2:
+            new.append("tokenizer spec version 2")
+        if new:
+            raise ValueError(
+                f"{path}: format version {version} has no {', '.join(new)} (they came with "
+                f"format version 3)"
+            )
     return out
 
 
@@ -160,7 +229,7 @@ def read_model_file(path: str):
     """(model in eval mode: a GPT or a FrameLM, metadata as read_metadata returns it)."""
     meta = read_metadata(path)
     try:
-        model = network_for(meta["model_config"])
+        model = network_for(meta["model_config"], meta["tokenizer_spec"])
     except ValueError as e:
         raise ValueError(f"{path}: {e}") from None
     state = {}

@@ -122,19 +122,23 @@ def per_channel_bits(token_bits: np.ndarray, tpf: int) -> np.ndarray:
 
 
 def bits_report(tokenizer, channel_totals: np.ndarray, frames: int) -> dict:
-    """bits/frame total, per joint ('root' for the root channels) and of the separator,
-    from per-slot totals (as per_channel_bits sums them) over `frames` frames."""
+    """bits/frame total, per joint ('root' for the root channels, 'contact' for the contact
+    channels) and of the separator, from per-slot totals (as per_channel_bits sums them)
+    over `frames` frames; with contact channels also the bits/frame of the other slots."""
     names = tokenizer.channel_names
     per_joint: dict[str, float] = {}
     for c, name in enumerate(names):
-        joint = "root" if name.startswith("root.") else name.rsplit(".", 1)[0]
+        joint = name.rsplit(".", 1)[0]  # root.height -> root, contact.left_foot -> contact
         per_joint[joint] = per_joint.get(joint, 0.0) + channel_totals[c] / frames
-    return {
+    report = {
         "frames": int(frames),
         "bits_per_frame": float(channel_totals.sum() / frames),
         "per_joint_bits_per_frame": {k: float(v) for k, v in per_joint.items()},
         "separator_bits_per_frame": float(channel_totals[len(names)] / frames),
     }
+    if "contact" in per_joint:
+        report["bits_per_frame_without_contact"] = report["bits_per_frame"] - per_joint["contact"]
+    return report
 
 
 def sequence_token_bits(
@@ -145,9 +149,11 @@ def sequence_token_bits(
     device="cpu",
     sliding: bool = True,
     max_frames: int | None = None,
+    beats: np.ndarray | None = None,
 ) -> np.ndarray:
     """Bits of every token after the prefix (frames * tpf, separators included) under
-    either architecture: the flat GPT or the frame-level model."""
+    either architecture: the flat GPT or the frame-level model (beats: the frames' (bpm,
+    phase), frame-level models only; None: no beat)."""
     from dancelm_tools.frame_model import FrameLM
 
     if isinstance(model, FrameLM):
@@ -155,11 +161,13 @@ def sequence_token_bits(
 
         channels = tpf - 1
         if sliding:
-            bits = frame_sliding_bits(model, seq, prefix, channels)
+            bits = frame_sliding_bits(model, seq, prefix, channels, beats=beats)
             if max_frames is not None:
                 bits = bits[:max_frames]
         else:
-            bits = frame_block_bits(model, seq, prefix, channels, max_frames=max_frames)
+            bits = frame_block_bits(
+                model, seq, prefix, channels, max_frames=max_frames, beats=beats
+            )
         return np.concatenate([bits, np.zeros((len(bits), 1))], axis=1).reshape(-1)
     if sliding:
         bits = sliding_token_bits(model, seq, prefix, tpf, device)

@@ -170,6 +170,7 @@ def validate(
             device,
             sliding=sliding,
             max_frames=None if sliding else budget,
+            beats=corpus.beats(clip) if conditioned else None,
         )
         frames = len(bits) // tok.tokens_per_frame
         total_bits += float(per_channel_bits(bits, tok.tokens_per_frame).sum())
@@ -285,7 +286,7 @@ def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
         cfg = frame_config_for(
             args.config, tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, **overrides
         )
-        model = FrameLM(cfg)
+        model = FrameLM(cfg, contact_channels=2 if tok.contact_channels else 0)
         if cfg.linear_frames and not args.no_linear_init and not args.init_from:
             fit = fit_linear_paths(model, [corpus.frame_bins(c) for c in train_clips])
             log.line(
@@ -332,8 +333,8 @@ def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int):
     """(loss to minimise, its bits/frame) of one training batch, either architecture."""
     batch = [t.to(device) for t in sampler.batch(args.batch, conditioned, args.cond_dropout)]
     if isinstance(sampler, FrameSampler):
-        prefix, bins, valid, order = batch
-        log_p = model_fwd(prefix, bins, order)  # (B, F, C) nats
+        prefix, bins, valid, order, beats = batch
+        log_p = model_fwd(prefix, bins, order, beats=beats)  # (B, F, C) nats
         w = valid.to(log_p.dtype)
         loss = -(log_p.sum(-1) * w).sum() / w.sum().clamp(min=1.0)  # nats per frame
         return loss, float(loss.detach()) / math.log(2.0)
@@ -428,7 +429,15 @@ def train(args) -> dict:
     if isinstance(model, FrameLM):
 
         def make_sampler(clips, seed):
-            return FrameSampler(corpus, clips, cfg.block_frames, seed, args.canonical_fraction)
+            return FrameSampler(
+                corpus,
+                clips,
+                cfg.block_frames,
+                seed,
+                args.canonical_fraction,
+                all_dropout=args.all_dropout,
+                beat_dropout=args.beat_dropout,
+            )
     else:
 
         def make_sampler(clips, seed):
@@ -664,6 +673,8 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
         "training": {
             "pretrain_fraction": args.pretrain_fraction,
             "cond_dropout": args.cond_dropout,
+            "all_dropout": args.all_dropout,
+            "beat_dropout": args.beat_dropout,
             "lr": args.lr,
             "finetune_lr_scale": args.finetune_lr_scale,
             "weight_decay": args.weight_decay,
@@ -686,6 +697,7 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
         provenance,
         dtype=args.export_dtype,
         conditioning_labels=export_labels(args, corpus),
+        sampling_defaults={"guidance": args.guidance} if isinstance(model, FrameLM) else None,
     )
     log.line(f"exported {args.export}")
     return figures

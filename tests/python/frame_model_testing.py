@@ -26,7 +26,7 @@ def spread_frame_model(
         config, tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, **overrides
     )
     g = torch.Generator().manual_seed(seed)
-    model = FrameLM(cfg)
+    model = FrameLM(cfg, contact_channels=2 if tok.contact_channels else 0)
     C = cfg.channels
     with torch.no_grad():
         for name, p in model.named_parameters():

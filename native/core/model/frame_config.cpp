@@ -4,6 +4,7 @@
 #include <iterator>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "config_json.h"
 #include "error.h"
@@ -19,18 +20,30 @@ constexpr const char* kIntFields[] = {
 }  // namespace
 
 std::string FrameConfig::to_json() const {
-  nlohmann::ordered_json j = {{"architecture", "frame"}, {"vocab_size", vocab_size},
-                              {"channels", channels},    {"bins", bins},
-                              {"prefix", prefix},        {"block_frames", block_frames},
-                              {"n_layer", n_layer},      {"n_head", n_head},
-                              {"n_embd", n_embd},        {"bin_embd", bin_embd},
-                              {"dec_layer", dec_layer},  {"dec_head", dec_head},
-                              {"dec_embd", dec_embd},    {"mixtures", mixtures},
-                              {"softmax", softmax},      {"linear_frames", linear_frames}};
+  nlohmann::ordered_json j = {{"architecture", "frame"},
+                              {"vocab_size", vocab_size},
+                              {"channels", channels},
+                              {"bins", bins},
+                              {"prefix", prefix},
+                              {"block_frames", block_frames},
+                              {"n_layer", n_layer},
+                              {"n_head", n_head},
+                              {"n_embd", n_embd},
+                              {"bin_embd", bin_embd},
+                              {"dec_layer", dec_layer},
+                              {"dec_head", dec_head},
+                              {"dec_embd", dec_embd},
+                              {"mixtures", mixtures},
+                              {"softmax", softmax},
+                              {"linear_frames", linear_frames},
+                              {"frame_conditions", frame_conditions},
+                              {"beat_inputs", beat_inputs},
+                              {"contact_head", contact_head}};
   return j.dump();
 }
 
-FrameConfig FrameConfig::from_json(const std::string& json_text, const std::string& what) {
+FrameConfig FrameConfig::from_json(const std::string& json_text, const std::string& what,
+                                   int format_version) {
   nlohmann::json j = parse_model_config(json_text, what);
   if (j.value("architecture", std::string()) != "frame")
     throw Error(what + ": model_config 'architecture' is not \"frame\"");
@@ -55,10 +68,28 @@ FrameConfig FrameConfig::from_json(const std::string& json_text, const std::stri
     throw Error(what + ": model_config 'softmax' must be true or false, got " +
                 j["softmax"].dump());
   c.softmax = j["softmax"].get<bool>();
+  // The fields of format version 3: optional (absent: false), refused in older files.
+  const std::pair<const char*, bool*> options[] = {{"frame_conditions", &c.frame_conditions},
+                                                   {"beat_inputs", &c.beat_inputs},
+                                                   {"contact_head", &c.contact_head}};
+  std::string too_new;
+  for (const auto& [name, target] : options)
+    if (j.contains(name)) too_new += (too_new.empty() ? "'" : ", '") + std::string(name) + "'";
+  if (!too_new.empty() && format_version < 3)
+    throw Error(what + ": model_config " + too_new + " came with format_version 3, the file says " +
+                std::to_string(format_version));
+  for (const auto& [name, target] : options) {
+    if (!j.contains(name)) continue;
+    if (!j[name].is_boolean())
+      throw Error(what + ": model_config '" + name + "' must be true or false, got " +
+                  j[name].dump());
+    *target = j[name].get<bool>();
+  }
   static const std::vector<std::string> known = [] {
     std::vector<std::string> k(std::begin(kIntFields), std::end(kIntFields));
-    k.push_back("softmax");
-    k.push_back("architecture");
+    for (const char* name :
+         {"softmax", "architecture", "frame_conditions", "beat_inputs", "contact_head"})
+      k.push_back(name);
     return k;
   }();
   for (auto it = j.begin(); it != j.end(); ++it)
@@ -95,13 +126,18 @@ void FrameConfig::validate(const std::string& what) const {
   if (mixtures > 64) throw Error(what + ": model_config 'mixtures' must be at most 64");
   if (mixtures == 0 && !softmax)
     throw Error(what + ": model_config needs 'mixtures' > 0 or 'softmax' true");
+  if (frame_conditions && condition_tokens() < 1)
+    throw Error(what + ": model_config 'frame_conditions' needs conditioning tokens");
+  if (contact_head && channels < kContactHeadChannels)
+    throw Error(what + ": model_config 'contact_head' needs the two contact channels");
   // A bound on the whole model before anything is allocated or listed: 2^32 parameters,
   // counted in floating point so that no product of sizes can overflow.
   const double D = n_embd, d = dec_embd, C = channels, B = bins;
   const double params = n_layer * (12 * D * D + 13 * D) + dec_layer * (12 * d * d + 13 * d) +
                         double(vocab_size) * D + B * bin_embd + D * C * bin_embd + D * C +
                         double(temporal_positions()) * D + d * D + 6 * C * d + B * d +
-                        3.0 * mixtures * d + B * d + C * C * (linear_frames + 1);
+                        3.0 * mixtures * d + B * d + C * C * (linear_frames + 1) +
+                        double(vocab_size) * D + kBeatFeatures * D + 3.0 * d;
   if (params > 4294967296.0)
     throw Error(what + ": model_config describes about " + std::to_string(params) +
                 " parameters, more than this reader accepts (4294967296)");
@@ -145,6 +181,12 @@ std::vector<ExpectedTensor> expected_tensors(const FrameConfig& c) {
     out.push_back({"head_logits.weight", {B, d}});
     out.push_back({"head_logits.bias", {B}});
   }
+  if (c.frame_conditions) out.push_back({"temporal.cond_in.weight", {c.condition_tokens(), D}});
+  if (c.beat_inputs) out.push_back({"temporal.beat_in.weight", {D, kBeatFeatures}});
+  if (c.contact_head) {
+    out.push_back({"head_contact.weight", {kContactHeadChannels, d}});
+    out.push_back({"head_contact.bias", {kContactHeadChannels}});
+  }
   return out;
 }
 
@@ -165,6 +207,9 @@ int64_t parameter_count(const FrameConfig& c) {
   n += Wide(c.dec_layer) * block(d) + 2 * d;       // decoder blocks, ln_f
   if (c.mixtures) n += 3 * M * d + 3 * M;
   if (c.softmax) n += B * d + B;
+  if (c.frame_conditions) n += Wide(c.condition_tokens()) * D;
+  if (c.beat_inputs) n += kBeatFeatures * D;
+  if (c.contact_head) n += kContactHeadChannels * d + kContactHeadChannels;
   const Wide most = std::numeric_limits<int64_t>::max();
   return static_cast<int64_t>(n > most ? most : n);
 }

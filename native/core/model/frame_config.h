@@ -10,6 +10,11 @@
 
 namespace dancelm {
 
+// Beat features of a frame (docs/FORMAT.md 5.1): has beat, sin and cos of the phase, the
+// tempo as (bpm - 107.5) / 27.5; all zero for "no beat".
+constexpr int kBeatFeatures = 4;
+constexpr int kContactHeadChannels = 2;
+
 struct FrameConfig {
   int vocab_size = 0;    // the tokenizer's vocabulary (prefix tokens are embedded by id)
   int channels = 0;      // the tokenizer's channels per frame
@@ -22,11 +27,21 @@ struct FrameConfig {
   int mixtures = 0;                               // logistic components per channel (0: none)
   bool softmax = false;                           // free logits over the bins
   int linear_frames = 0;  // previous frames in the linear location path (0: none)
+  // Format version 3 (docs/FORMAT.md 5.1; absent in older files: false).
+  bool frame_conditions = false;  // the conditions' embedding added to every frame's input
+  bool beat_inputs = false;       // the predicted frame's beat features as an input
+  bool contact_head = false;      // a Bernoulli head for the two contact channels
+
+  // Rows of temporal.cond_in: the conditioning tokens (after the bins, SEP and BOS).
+  int condition_tokens() const { return vocab_size - bins - 2; }
+  bool uses_version_3() const { return frame_conditions || beat_inputs || contact_head; }
 
   int temporal_positions() const { return prefix + block_frames; }
   std::string to_json() const;
-  // Throws dancelm::Error naming `what` and the field for anything missing or invalid.
-  static FrameConfig from_json(const std::string& json_text, const std::string& what);
+  // Throws dancelm::Error naming `what` and the field for anything missing or invalid; the
+  // fields of format version 3 are refused in files of an older `format_version`.
+  static FrameConfig from_json(const std::string& json_text, const std::string& what,
+                               int format_version = 3);
   void validate(const std::string& what) const;
 };
 

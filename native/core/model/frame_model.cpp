@@ -1,6 +1,8 @@
 #include "frame_model.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "error.h"
 
@@ -21,9 +23,14 @@ void add_row(float* x, const float* a, int n) {
 }  // namespace
 
 FrameModel::FrameModel(const FrameConfig& config, TensorMap tensors, const std::string& what,
-                       kernels::Precision weights)
-    : config_(config), weights_(weights) {
+                       kernels::Precision weights, int contact_channels)
+    : config_(config), contact_channels_(contact_channels), weights_(weights) {
   config_.validate(what);
+  if (contact_channels != 0 && contact_channels != kContactHeadChannels)
+    throw Error(what + ": a frame model has 0 or 2 contact channels, got " +
+                std::to_string(contact_channels));
+  if (config_.contact_head && contact_channels != kContactHeadChannels)
+    throw Error(what + ": model_config 'contact_head' needs the tokenizer's contact channels");
   const FrameConfig& c = config_;
   const size_t C = c.channels, D = c.n_embd, d = c.dec_embd, B = c.bins;
   auto take = [&](const std::string& name, size_t size) {
@@ -65,6 +72,13 @@ FrameModel::FrameModel(const FrameConfig& config, TensorMap tensors, const std::
   loc_bias_ = take("loc_bias", C);
   log_scale_ = take("log_scale", C);
   mixture_ = {c.mixtures, c.bins};
+  if (c.frame_conditions)
+    cond_in_ = take("temporal.cond_in.weight", static_cast<size_t>(c.condition_tokens()) * D);
+  if (c.beat_inputs) beat_in_ = take("temporal.beat_in.weight", D * kBeatFeatures);
+  if (c.contact_head) {
+    head_contact_ = take("head_contact.weight", kContactHeadChannels * d);
+    head_contact_b_ = take("head_contact.bias", kContactHeadChannels);
+  }
   if (!tensors.empty()) throw Error(what + ": unexpected tensor '" + tensors.begin()->first + "'");
 }
 
@@ -81,26 +95,39 @@ int64_t FrameModel::step_weight_bytes() const {
          decoder_.matrix_bytes() + ctx_in_.bytes() + head_mix_.bytes() + head_logits_.bytes();
 }
 
+void FrameModel::condition_embedding(const int* prefixes, int batch, float* out) const {
+  const int D = config_.n_embd, P = config_.prefix;
+  std::fill(out, out + static_cast<size_t>(batch) * D, 0.0f);
+  if (!config_.frame_conditions) return;
+  for (int s = 0; s < batch; ++s)
+    for (int g = 1; g < P; ++g) {
+      const int row = prefixes[static_cast<size_t>(s) * P + g] - config_.bins - 2;
+      if (row < 0 || row >= config_.condition_tokens())
+        throw Error("frame model: prefix token " + std::to_string(g) + " is not a condition");
+      add_row(out + static_cast<size_t>(s) * D, cond_in_.data() + static_cast<size_t>(row) * D, D);
+    }
+}
+
 void FrameModel::temporal_tokens(KVCache& cache, const int* tokens, int n, float* ctx_out,
-                                 bool last_only) const {
+                                 bool last_only, const TemporalExtras& extras) const {
   for (int i = 0; i < cache.batch() * n; ++i)
     if (tokens[i] < 0 || tokens[i] >= config_.vocab_size)
       throw Error("frame model: token id " + std::to_string(tokens[i]) +
                   " outside the vocabulary of " + std::to_string(config_.vocab_size));
-  temporal(cache, tokens, nullptr, n, ctx_out, last_only);
+  temporal(cache, tokens, nullptr, n, ctx_out, last_only, extras);
 }
 
 void FrameModel::temporal_frames(KVCache& cache, const int* bins, int n, float* ctx_out,
-                                 bool last_only) const {
+                                 bool last_only, const TemporalExtras& extras) const {
   for (int i = 0; i < cache.batch() * n * config_.channels; ++i)
     if (bins[i] < 0 || bins[i] >= config_.bins)
       throw Error("frame model: bin " + std::to_string(bins[i]) + " outside 0.." +
                   std::to_string(config_.bins - 1));
-  temporal(cache, nullptr, bins, n, ctx_out, last_only);
+  temporal(cache, nullptr, bins, n, ctx_out, last_only, extras);
 }
 
 void FrameModel::temporal(KVCache& cache, const int* tokens, const int* bins, int n, float* ctx_out,
-                          bool last_only) const {
+                          bool last_only, const TemporalExtras& extras) const {
   const int Bt = cache.batch(), D = config_.n_embd, C = config_.channels, E = config_.bin_embd;
   if (cache.length() + n > config_.temporal_positions())
     throw Error("frame model: " + std::to_string(cache.length() + n) +
@@ -140,9 +167,19 @@ void FrameModel::temporal(KVCache& cache, const int* tokens, const int* bins, in
       kernels::linear(values.data(), rows, value_in_, nullptr, x, true, nt);
     }
     for (int s = 0; s < Bt; ++s)
-      for (int i = 0; i < cnt; ++i)
-        add_row(x + static_cast<size_t>(s * cnt + i) * D,
-                wpe_.data() + static_cast<size_t>(start + i) * D, D);
+      for (int i = 0; i < cnt; ++i) {
+        float* xr = x + static_cast<size_t>(s * cnt + i) * D;
+        if (bins && config_.frame_conditions && extras.cond)  // the conditions on every frame
+          add_row(xr, extras.cond + static_cast<size_t>(s) * D, D);
+        if (config_.beat_inputs && extras.beats) {  // the beat of the frame it predicts
+          const float* f = extras.beats + (static_cast<size_t>(s) * n + first + i) * kBeatFeatures;
+          for (int k = 0; k < D; ++k) {
+            const float* w = beat_in_.data() + static_cast<size_t>(k) * kBeatFeatures;
+            xr[k] += ((w[0] * f[0] + w[1] * f[1]) + w[2] * f[2]) + w[3] * f[3];
+          }
+        }
+        add_row(xr, wpe_.data() + static_cast<size_t>(start + i) * D, D);
+      }
     temporal_.run(cache, cnt, nt);
     x = temporal_.input_rows(cache, cnt);
     if (!ctx_out) continue;
@@ -298,11 +335,37 @@ void DecodeRows::feed(int position, double* log_probs) {
                       logits.data(), false, nt);
     }
     const int ch = order_[position];
-    for (int r = 0; r < rows_; ++r)
+    for (int r = 0; r < rows_; ++r) {
+      double* out = log_probs + static_cast<size_t>(r) * B;
       bin_log_probs(model_.mixture_, K ? raw.data() + static_cast<size_t>(r) * 3 * K : nullptr,
                     c.softmax ? logits.data() + static_cast<size_t>(r) * B : nullptr, mu[r],
-                    model_.log_scale_[ch], log_probs + static_cast<size_t>(r) * B);
+                    model_.log_scale_[ch], out);
+      if (ch < model_.contact_channels_)
+        contact_distribution(ch, y.data() + static_cast<size_t>(r) * d, out);
+    }
   }
+}
+
+void DecodeRows::contact_distribution(int channel, const float* y, double* log_probs) const {
+  const FrameConfig& c = model_.config_;
+  const int B = c.bins;
+  double off, on;
+  if (c.contact_head) {  // log sigmoid(-l), log sigmoid(l), computed stably
+    const float* w = model_.head_contact_.data() + static_cast<size_t>(channel) * c.dec_embd;
+    double l = model_.head_contact_b_[channel];
+    for (int k = 0; k < c.dec_embd; ++k) l += static_cast<double>(w[k]) * y[k];
+    const double soft = std::log1p(std::exp(-std::abs(l)));
+    on = std::min(l, 0.0) - soft;
+    off = std::min(-l, 0.0) - soft;
+  } else {
+    const double a = log_probs[0], b = log_probs[B - 1], top = std::max(a, b);
+    const double total = top + std::log(std::exp(a - top) + std::exp(b - top));
+    off = a - total;
+    on = b - total;
+  }
+  std::fill(log_probs, log_probs + B, -std::numeric_limits<double>::infinity());
+  log_probs[0] = off;
+  log_probs[B - 1] = on;
 }
 
 void DecodeRows::score_all(double* log_p) {
@@ -343,7 +406,13 @@ void DecodeRows::score_all(double* log_p) {
         const int ch = order_[p0 + i];
         const int target = bins_[static_cast<size_t>(r) * C_ + ch];
         double lp;
-        if (c.softmax) {
+        if (ch < model_.contact_channels_) {  // bins 0 and B-1 only
+          bin_log_probs(model_.mixture_, K ? raw.data() + row * 3 * K : nullptr,
+                        c.softmax ? logits.data() + row * B : nullptr, mu[row],
+                        model_.log_scale_[ch], all.data());
+          contact_distribution(ch, y.data() + row * d, all.data());
+          lp = all[target];
+        } else if (c.softmax) {
           bin_log_probs(model_.mixture_, K ? raw.data() + row * 3 * K : nullptr,
                         logits.data() + row * B, mu[row], model_.log_scale_[ch], all.data());
           lp = all[target];

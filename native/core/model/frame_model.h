@@ -27,6 +27,15 @@ namespace dancelm {
 
 class FrameModel;
 
+// What the temporal inputs take beyond the tokens and bins (format version 3 options; null:
+// none). cond: batch x n_embd rows added to every frame position (condition_embedding of each
+// sequence's prefix; frame_conditions). beats: batch x n x kBeatFeatures, the beat features of
+// the frame each new position predicts, zeros where it predicts none (beat_inputs).
+struct TemporalExtras {
+  const float* cond = nullptr;
+  const float* beats = nullptr;
+};
+
 // One frame being predicted for each of `rows` independent rows (variations, or the frames
 // of a clip being scored), all in the same channel order. Bins are in canonical channel
 // order, -1 while unknown.
@@ -49,6 +58,10 @@ class DecodeRows {
   // Feeds every position and gives log p of each row's known bin at every channel
   // (rows x channels, canonical order); every bin must be known.
   void score_all(double* log_p);
+  // A contact channel's distribution, written over a row's all-bin log-probabilities
+  // (bins 0 and B-1 only, -inf elsewhere): the Bernoulli head of decoder output y, or the
+  // ordinary head's restricted to those two bins and renormalised.
+  void contact_distribution(int channel, const float* y, double* log_probs) const;
   int fed() const { return dec_.length(); }
   void set_threads(int threads) { dec_.set_threads(threads); }
 
@@ -67,10 +80,13 @@ class FrameModel {
  public:
   // Takes the tensors named as in expected_tensors(config) (already checked by the model
   // file reader; checked again here). weights: kFp32 (the reference) or kBf16.
+  // contact_channels: the tokenizer's contact channels (0 or 2, channels 0 and 1), whose
+  // distribution is over bins 0 and B-1 only.
   FrameModel(const FrameConfig& config, TensorMap tensors, const std::string& what,
-             kernels::Precision weights = kernels::Precision::kFp32);
+             kernels::Precision weights = kernels::Precision::kFp32, int contact_channels = 0);
 
   const FrameConfig& config() const { return config_; }
+  int contact_channels() const { return contact_channels_; }
   int64_t parameter_count() const { return dancelm::parameter_count(config_); }
   int64_t weight_bytes() const { return parameter_count() * 4; }
   kernels::Precision weight_precision() const { return weights_; }
@@ -88,17 +104,21 @@ class FrameModel {
   // every sequence of the temporal cache. ctx_out: the final-LayerNorm output of every new
   // position (batch x n x n_embd), or of the last one only (batch x n_embd) with last_only;
   // null for none.
-  void temporal_tokens(KVCache& cache, const int* tokens, int n, float* ctx_out,
-                       bool last_only) const;
-  void temporal_frames(KVCache& cache, const int* bins, int n, float* ctx_out,
-                       bool last_only) const;
+  void temporal_tokens(KVCache& cache, const int* tokens, int n, float* ctx_out, bool last_only,
+                       const TemporalExtras& extras = {}) const;
+  void temporal_frames(KVCache& cache, const int* bins, int n, float* ctx_out, bool last_only,
+                       const TemporalExtras& extras = {}) const;
+  // The sum of the conditioning tokens' cond_in rows of each of `batch` prefixes (batch x
+  // prefix tokens, BOS first) into out (batch x n_embd); zeros without frame_conditions.
+  void condition_embedding(const int* prefixes, int batch, float* out) const;
 
  private:
   friend class DecodeRows;
   void temporal(KVCache& cache, const int* tokens, const int* bins, int n, float* ctx_out,
-                bool last_only) const;
+                bool last_only, const TemporalExtras& extras) const;
 
   FrameConfig config_;
+  int contact_channels_ = 0;
   kernels::Precision weights_;
   int threads_ = 0;
   // Temporal input.
@@ -115,6 +135,10 @@ class FrameModel {
   std::vector<float> head_mix_b_, head_logits_b_;
   std::vector<float> loc_hist_, loc_intra_, loc_bias_, log_scale_;
   MixtureHead mixture_;
+  // Format version 3 options.
+  std::vector<float> cond_in_;                        // condition tokens x D
+  std::vector<float> beat_in_;                        // D x kBeatFeatures
+  std::vector<float> head_contact_, head_contact_b_;  // 2 x d, 2
 };
 
 }  // namespace dancelm

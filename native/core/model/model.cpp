@@ -13,14 +13,15 @@ std::shared_ptr<const Model> Model::load(const std::string& path, kernels::Preci
 Model::Model(const std::string& path, ModelFile file, kernels::Precision weights)
     : path_(path),
       format_version_(file.format_version),
+      recommended_guidance_(file.recommended_guidance),
       architecture_(file.architecture),
       tokenizer_(file.tokenizer),
       weights_(weights),
       provenance_json_(file.provenance_json),
       conditioning_labels_(std::move(file.conditioning_labels)) {
   if (architecture_ == Architecture::kFrame) {
-    frame_model_ =
-        std::make_unique<FrameModel>(file.frame_config, std::move(file.tensors), path, weights);
+    frame_model_ = std::make_unique<FrameModel>(file.frame_config, std::move(file.tensors), path,
+                                                weights, file.tokenizer.root_channel_offset());
     config_json_ = file.frame_config.to_json();
   } else {
     transformer_ =
@@ -41,6 +42,8 @@ const FrameModel& Model::frame_model() const {
   if (!frame_model_) throw Error(path_ + ": this is a flat GPT, not a frame-level model");
   return *frame_model_;
 }
+
+bool Model::has_beat_inputs() const { return frame_model_ && frame_model_->config().beat_inputs; }
 
 int64_t Model::parameter_count() const {
   return frame_model_ ? frame_model_->parameter_count() : transformer_->parameter_count();
@@ -79,6 +82,9 @@ std::string Model::info_json() const {
                      {"conditioning", spec.conditions}};
   j["provenance"] = nlohmann::json::parse(provenance_json_);
   j["conditioning_labels"] = nlohmann::json::parse(condition_labels_json(conditioning_labels_));
+  j["sampling_defaults"] = {{"guidance", recommended_guidance_}};
+  j["beat_inputs"] = has_beat_inputs();
+  j["contact_channels"] = has_contact_channels();
   return j.dump();
 }
 

@@ -26,6 +26,11 @@ class Model {
   const Transformer& transformer() const;
   const FrameModel& frame_model() const;
   int format_version() const { return format_version_; }
+  // sampling_defaults.guidance of the file (1 when absent): generation's default guidance.
+  double recommended_guidance() const { return recommended_guidance_; }
+  // What the frame-level model takes beyond the motion (false for a flat GPT).
+  bool has_beat_inputs() const;
+  bool has_contact_channels() const { return tokenizer_.spec().contact_channels; }
   const std::string& provenance_json() const { return provenance_json_; }
   int64_t parameter_count() const;
   int64_t weight_bytes() const { return parameter_count() * 4; }  // as fp32
@@ -43,6 +48,7 @@ class Model {
  private:
   std::string path_;
   int format_version_;
+  double recommended_guidance_;
   Architecture architecture_;
   Tokenizer tokenizer_;
   std::unique_ptr<Transformer> transformer_;

@@ -43,6 +43,35 @@ Architecture architecture_of(const std::string& config_text, const std::string& 
               ", expected \"gpt\" or \"frame\"");
 }
 
+// sampling_defaults (optional, version 3): a JSON object whose `guidance` is a number within
+// the guidance limits, 1 for a flat GPT; other keys are left for newer readers.
+double recommended_guidance(const SafetensorsFile& file, const ModelFile& model) {
+  auto it = file.metadata.find("sampling_defaults");
+  if (it == file.metadata.end()) return 1.0;
+  const std::string& path = file.path;
+  if (model.format_version < 3)
+    throw Error(path + ": metadata 'sampling_defaults' needs format_version 3, the file says " +
+                std::to_string(model.format_version));
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(it->second);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": metadata 'sampling_defaults' is not valid JSON: " + e.what());
+  }
+  if (!j.is_object()) throw Error(path + ": metadata 'sampling_defaults' is not a JSON object");
+  if (!j.contains("guidance")) return 1.0;
+  const auto& g = j["guidance"];
+  if (!g.is_number() || !(g.get<double>() >= kGuidanceMin && g.get<double>() <= kGuidanceMax))
+    throw Error(path + ": metadata 'sampling_defaults' field 'guidance' must be a number from " +
+                std::to_string(kGuidanceMin) + " to " + std::to_string(kGuidanceMax) + ", got " +
+                g.dump());
+  const double guidance = g.get<double>();
+  if (model.architecture != Architecture::kFrame && guidance != 1.0)
+    throw Error(path + ": metadata 'sampling_defaults' field 'guidance' must be 1 for a flat GPT " +
+                "(guidance needs the frame-level architecture), got " + g.dump());
+  return guidance;
+}
+
 const std::string& metadata_field(const SafetensorsFile& file, const std::string& key) {
   auto it = file.metadata.find(key);
   if (it == file.metadata.end())
@@ -78,8 +107,14 @@ ModelFile read_model_file(const std::string& path) {
 
   model.tokenizer_json = metadata_field(file, "tokenizer");
   model.tokenizer = TokenizerSpec::from_json(model.tokenizer_json, path + " (tokenizer)");
+  if (model.tokenizer.version() >= 2 && model.format_version < 3)
+    throw Error(path + ": a tokenizer spec with root_height 'floor' or contact channels needs " +
+                "format_version 3, the file says " + std::to_string(model.format_version));
   const std::string& config_text = metadata_field(file, "model_config");
   model.architecture = architecture_of(config_text, path, model.format_version);
+  if (model.tokenizer.contact_channels && model.architecture != Architecture::kFrame)
+    throw Error(path + ": a tokenizer with contact channels needs the frame-level " +
+                "architecture (model_config 'architecture' \"frame\")");
   const Tokenizer tokenizer(model.tokenizer);
   auto must_equal = [&](int got, int want, const char* field, const char* what) {
     if (got != want)
@@ -88,8 +123,10 @@ ModelFile read_model_file(const std::string& path) {
   };
   std::vector<ExpectedTensor> expected;
   if (model.architecture == Architecture::kFrame) {
-    model.frame_config = FrameConfig::from_json(config_text, path);
+    model.frame_config = FrameConfig::from_json(config_text, path, model.format_version);
     const FrameConfig& fc = model.frame_config;
+    if (fc.contact_head && !model.tokenizer.contact_channels)
+      throw Error(path + ": model_config 'contact_head' needs a tokenizer with contact channels");
     must_equal(fc.vocab_size, tokenizer.vocab_size(), "vocab_size",
                "the tokenizer's vocabulary of");
     must_equal(fc.channels, tokenizer.channels(), "channels", "the tokenizer's channel count");
@@ -129,6 +166,7 @@ ModelFile read_model_file(const std::string& path) {
   if (model.conditioning != model.tokenizer.conditions)
     throw Error(path + ": metadata 'conditioning' differs from the tokenizer spec's conditions");
   model.conditioning_labels = read_condition_labels(file.metadata, model.conditioning, path);
+  model.recommended_guidance = recommended_guidance(file, model);
 
   model.provenance_json = metadata_field(file, "provenance");
   try {

@@ -2,8 +2,9 @@
 // __metadata__ holds format, format_version, tokenizer (TokenizerSpec JSON), model_config,
 // conditioning and provenance, and whose tensors are the network's weights: a flat GPT
 // (architecture "gpt", every version-1 file) or a frame-level model (architecture "frame",
-// version 2). read_model_file checks every part and fails with a dancelm::Error naming the
-// file and the problem.
+// version 2; version 3 adds its frame_conditions, beat_inputs and contact_head, the tokenizer
+// spec version 2 and sampling_defaults). read_model_file checks every part and fails with a
+// dancelm::Error naming the file and the problem.
 #pragma once
 #include <map>
 #include <string>
@@ -16,7 +17,10 @@
 
 namespace dancelm {
 
-constexpr int kModelFormatVersion = 2;
+constexpr int kModelFormatVersion = 3;
+// Limits of the guidance scale (the sampling setting's; docs/FORMAT.md 5).
+constexpr double kGuidanceMin = 0.0;
+constexpr double kGuidanceMax = 10.0;
 
 enum class Architecture { kGpt, kFrame };
 const char* architecture_name(Architecture a);
@@ -33,6 +37,7 @@ struct ModelFile {
   std::map<std::string, std::vector<std::string>> conditioning;
   ConditionLabels conditioning_labels;                // optional metadata key (condition_labels.h)
   std::string provenance_json;                        // a JSON object, as stored
+  double recommended_guidance = 1.0;                  // sampling_defaults.guidance (1 when absent)
   std::map<std::string, std::vector<float>> tensors;  // name -> float32 data
 };
 
