@@ -33,6 +33,9 @@ int run_score(const std::vector<std::string>& argv) {
   std::printf("%s: %d frames at %g fps under %s\n", args.positional()[1].c_str(), r.frames,
               model->tokenizer().spec().fps, model->path().c_str());
   std::printf("bits/frame   %.2f\nbits/token   %.3f\n", r.bits_per_frame, r.bits_per_token);
+  if (r.has_contact)  // the contact channels are reported on their own
+    std::printf("bits/frame without the contact channels   %.2f\n",
+                r.bits_per_frame_without_contact);
   std::printf("per joint (bits/frame):\n");
   for (const auto& [joint, bits] : r.per_joint) std::printf("  %-15s %8.2f\n", joint.c_str(), bits);
   std::printf("  %-15s %8.2f\n", "separator", r.separator_bits_per_frame);

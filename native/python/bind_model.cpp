@@ -52,13 +52,30 @@ py::array_t<float> decoder_feed(Decoder& d, const IntArray& ids) {
   return out;
 }
 
+// The beats of a request or a scored clip (beat_inputs.h): a tempo and first beat, explicit
+// beat times, or per-frame arrays; None for those not given.
+BeatRequest beats_from(double bpm, double first_beat, const py::object& beat_frames,
+                       const py::object& frame_bpm, const py::object& frame_phase) {
+  BeatRequest b;
+  b.bpm = bpm;
+  b.first_beat = first_beat;
+  if (!beat_frames.is_none()) b.beat_frames = beat_frames.cast<std::vector<double>>();
+  if (!frame_bpm.is_none()) b.frame_bpm = frame_bpm.cast<std::vector<double>>();
+  if (!frame_phase.is_none()) b.frame_phase = frame_phase.cast<std::vector<double>>();
+  return b;
+}
+
 py::object model_generate(const ModelPtr& model, int frames, const py::object& conditions,
                           const py::object& prompt, const py::object& control,
                           const std::vector<std::string>& control_joints, uint64_t seed,
                           int variations, double temperature, int top_k, double top_p,
                           const py::object& progress, const py::object& cancel, int keep_frames,
-                          int threads, bool return_tokens) {
+                          int threads, bool return_tokens, const py::object& guidance, double bpm,
+                          double first_beat, const py::object& beat_frames,
+                          const py::object& frame_bpm, const py::object& frame_phase) {
   GenerateRequest r;
+  if (!guidance.is_none()) r.guidance = guidance.cast<double>();
+  r.beats = beats_from(bpm, first_beat, beat_frames, frame_bpm, frame_phase);
   r.frames = frames;
   r.conditions = conditions_from(conditions);
   if (!prompt.is_none()) r.prompt = prompt.cast<Clip>();
@@ -101,13 +118,16 @@ py::object model_generate(const ModelPtr& model, int frames, const py::object& c
 
 py::dict model_score(const ModelPtr& model, const Clip& clip, const py::object& conditions,
                      const py::object& cancel, int keep_frames, int threads,
-                     const std::vector<std::string>& first_joints) {
+                     const std::vector<std::string>& first_joints, double bpm, double first_beat,
+                     const py::object& beat_frames, const py::object& frame_bpm,
+                     const py::object& frame_phase) {
   const Conditions c = conditions_from(conditions);
+  const BeatRequest beats = beats_from(bpm, first_beat, beat_frames, frame_bpm, frame_phase);
   auto flag = cancel.is_none() ? nullptr : cancel.cast<CancelToken&>().flag;
   ScoreReport report;
   {
     py::gil_scoped_release release;
-    report = score(*model, clip, c, flag.get(), keep_frames, threads, first_joints);
+    report = score(*model, clip, c, flag.get(), keep_frames, threads, first_joints, beats);
   }
   py::dict out = json_loads(report.to_json());
   py::array_t<double> bits(static_cast<ssize_t>(report.token_bits.size()));
@@ -182,16 +202,27 @@ void bind_model(py::module_& m) {
            py::arg("variations") = 1, py::arg("temperature") = 1.0, py::arg("top_k") = 0,
            py::arg("top_p") = 1.0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
            py::arg("keep_frames") = 0, py::arg("threads") = 0, py::arg("return_tokens") = false,
+           py::arg("guidance") = py::none(), py::arg("bpm") = 0.0, py::arg("first_beat") = 0.0,
+           py::arg("beat_frames") = py::none(), py::arg("frame_bpm") = py::none(),
+           py::arg("frame_phase") = py::none(),
            "Generates `frames` frames per variation; returns a list of Clips (and the token "
            "ids of each when return_tokens). progress(done, total) may return False to "
-           "cancel; cancel is a CancelToken. Raises Cancelled when cancelled.")
+           "cancel; cancel is a CancelToken. Raises Cancelled when cancelled. guidance "
+           "(frame models): classifier-free guidance scale, None: the model file's "
+           "recommended one (info()['sampling_defaults']), 1: none. Beats (models with beat "
+           "inputs): bpm (0: none) and first_beat (a frame, 0 = the prompt's first), or "
+           "beat_frames (beat times in frames), or frame_bpm and frame_phase per frame.")
       .def("score", &model_score, py::arg("clip"), py::arg("conditions") = py::none(),
            py::arg("cancel") = py::none(), py::arg("keep_frames") = 0, py::arg("threads") = 0,
-           py::arg("first_joints") = std::vector<std::string>(),
+           py::arg("first_joints") = std::vector<std::string>(), py::arg("bpm") = 0.0,
+           py::arg("first_beat") = 0.0, py::arg("beat_frames") = py::none(),
+           py::arg("frame_bpm") = py::none(), py::arg("frame_phase") = py::none(),
            "Bits/frame of a clip: a dict with bits_per_frame, bits_per_token, "
            "per_joint_bits_per_frame, separator_bits_per_frame, token_bits (array), ... "
            "first_joints (frame models): joints whose channels come first in each frame's "
-           "order, as when they are controlled.");
+           "order, as when they are controlled. Beats (models with beat inputs): as "
+           "generate's, frame 0 the clip's first frame; frame_bpm / frame_phase as a corpus "
+           "stores them.");
 }
 
 RegisterBinding reg(20, &bind_model);

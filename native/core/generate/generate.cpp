@@ -50,6 +50,21 @@ Generation generate(const Model& model, const GenerateRequest& r, const Progress
 
   SamplingPlan plan;
   plan.prefix = tok.prefix(r.conditions);
+  plan.unconditioned_prefix = tok.prefix({});
+  plan.guidance = r.guidance.value_or(model.recommended_guidance());
+  if (!std::isfinite(plan.guidance) || plan.guidance < kGuidanceMin || plan.guidance > kGuidanceMax)
+    throw Error("guidance must be from " + format_number(kGuidanceMin) + " to " +
+                format_number(kGuidanceMax) + " (1: none), got " + format_number(plan.guidance));
+  const bool flat = model.architecture() != Architecture::kFrame;
+  if (flat && plan.guidance != 1.0)
+    throw Error("guidance needs a frame-level model; this one is a flat GPT (guidance must be 1)");
+  if (r.beats.any() && !model.has_beat_inputs())
+    throw Error(std::string("bpm / beat_frames / frame_bpm: ") +
+                (flat ? "a flat GPT takes no beats"
+                      : "this model has no beat inputs (model_config 'beat_inputs')"));
+  // The unconditioned pass runs only where it differs from the conditioned one.
+  plan.guided =
+      !flat && plan.guidance != 1.0 && (plan.prefix != plan.unconditioned_prefix || r.beats.any());
   RootState root;
   if (r.prompt) {
     validate_clip(*r.prompt, "prompt");
@@ -57,9 +72,10 @@ Generation generate(const Model& model, const GenerateRequest& r, const Progress
     plan.prompt_frames = prompt.frames();
     if (plan.prompt_frames > 0) {
       plan.prompt_bins = tok.encode_frames(prompt);
-      root = root_state_at(prompt, plan.prompt_frames - 1);
+      root = tok.start_state(prompt, plan.prompt_frames - 1);  // on the prompt's floor
     }
   }
+  r.beats.validate(plan.prompt_frames + r.frames);
   plan.forced.assign(static_cast<size_t>(r.frames) * C, -1);
   Clip control;
   if (!r.control_joints.empty()) {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "beat_inputs.h"
 #include "cancelled.h"
 #include "clip.h"
 #include "model.h"
@@ -30,6 +31,11 @@ struct GenerateRequest {
   uint64_t seed = 0;
   int variations = 1;
   SamplingParams sampling;
+  // Classifier-free guidance scale (docs/FORMAT.md 5.2; frame models): unset, the model
+  // file's recommended value; 1 is none.
+  std::optional<double> guidance;
+  // The beats to follow (models with beat inputs), on the timeline of `control`.
+  BeatRequest beats;
   int keep_frames = 0;  // whole frames kept when the window slides; 0: default
   int threads = 0;      // OpenMP threads; 0: OMP_NUM_THREADS or all cores
 };

@@ -1,9 +1,13 @@
 // Sampling with the frame-level model: one temporal step per frame (the prompt in one
 // batched pass), then the channel decoder over the frame's channels in order, controlled
 // channels first so that every sampled channel sees the animator's keys of the same frame.
-// Every variation of the batch runs each step together.
+// Every variation of the batch runs each step together. With guidance (docs/FORMAT.md 5.2)
+// the batch holds 2V rows: rows 0..V-1 conditioned (the request's conditions and beats),
+// rows V..2V-1 unconditioned (every condition none, no beat); both read the same drawn bins,
+// and each sampled channel mixes the two distributions before the sampling chain.
 #include <algorithm>
 
+#include "beat_inputs.h"
 #include "context_window.h"
 #include "error.h"
 #include "generate_internal.h"
@@ -29,34 +33,63 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
   const FrameConfig& fc = net.config();
   const int P = tok.prefix_length(), C = tok.channels(), B = tok.bins(), V = r.variations;
   const int D = fc.n_embd, A = fc.linear_frames;
+  const double fps = tok.spec().fps;
+  const bool guided = plan.guided;
+  const int R = guided ? 2 * V : V;  // rows of the batch
+  const bool beats = fc.beat_inputs && r.beats.any();
   // One temporal position per frame: the flat rule with one token per frame.
   ContextWindow window(fc.temporal_positions(), P, 1, r.keep_frames);
 
   std::vector<std::vector<int>> frames(V, plan.prompt_bins);  // every frame so far, per variation
   std::vector<Rng> rngs;
   for (int v = 0; v < V; ++v) rngs.emplace_back(variation_seed(r.seed, v));
-  KVCache cache = net.new_temporal_cache(V);
+  KVCache cache = net.new_temporal_cache(R);
   cache.set_threads(r.threads);
-  DecodeRows rows(net, V, controlled_first(C, plan.controlled));
+  DecodeRows rows(net, R, controlled_first(C, plan.controlled));
   rows.set_threads(r.threads);
   const std::vector<int>& order = rows.order();
 
-  std::vector<float> ctx(static_cast<size_t>(V) * D);
-  std::vector<int> prefixes, bins, history(static_cast<size_t>(V) * std::max(A, 1) * C);
-  std::vector<bool> has_history(V);
-  std::vector<double> log_probs(static_cast<size_t>(V) * B);
-  std::vector<float> logits(B);
+  // Each row's prefix and the conditions it adds to every frame.
+  std::vector<int> prefixes;
+  for (int row = 0; row < R; ++row) {
+    const std::vector<int>& p = row < V ? plan.prefix : plan.unconditioned_prefix;
+    prefixes.insert(prefixes.end(), p.begin(), p.end());
+  }
+  std::vector<float> cond(static_cast<size_t>(R) * D);
+  net.condition_embedding(prefixes.data(), R, cond.data());
+
+  std::vector<float> ctx(static_cast<size_t>(R) * D);
+  std::vector<int> bins, history(static_cast<size_t>(R) * std::max(A, 1) * C);
+  std::vector<float> beat_rows;  // R x positions x features; the unconditioned rows: no beat
+  std::vector<bool> has_history(R);
+  std::vector<double> log_probs(static_cast<size_t>(R) * B);
+  std::vector<int> sampled(V);
+  const int sample_threads = resolve_threads(cache, net.threads());
   int cache_first = -1, cached_to = 0,
       slides = 0;  // the cache holds frames cache_first..cached_to-1
+
+  // The beat features of timeline frames [a, b) for every row (zeros: no beat).
+  auto beats_of = [&](int a, int b) -> const float* {
+    if (!beats) return nullptr;
+    const std::vector<float> f = beat_features(r.beats, fps, a, b - a);
+    beat_rows.assign(static_cast<size_t>(R) * f.size(), 0.0f);
+    for (int v = 0; v < V; ++v) std::copy(f.begin(), f.end(), beat_rows.begin() + v * f.size());
+    return beat_rows.data();
+  };
 
   // Frames [a, b) of every variation into the temporal cache; ctx then predicts frame b.
   auto push = [&](int a, int b) {
     if (b <= a) return;
     bins.clear();
-    for (int v = 0; v < V; ++v)
-      bins.insert(bins.end(), frames[v].begin() + static_cast<long>(a) * C,
-                  frames[v].begin() + static_cast<long>(b) * C);
-    net.temporal_frames(cache, bins.data(), b - a, ctx.data(), true);
+    for (int row = 0; row < R; ++row) {
+      const std::vector<int>& f = frames[row % V];
+      bins.insert(bins.end(), f.begin() + static_cast<long>(a) * C,
+                  f.begin() + static_cast<long>(b) * C);
+    }
+    TemporalExtras extras;
+    extras.cond = cond.data();
+    extras.beats = beats_of(a + 1, b + 1);  // position of frame f predicts frame f + 1
+    net.temporal_frames(cache, bins.data(), b - a, ctx.data(), true, extras);
   };
 
   for (int g = 0; g < r.frames; ++g) {
@@ -67,39 +100,52 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
     if (first != cache_first) {  // (re)fill: prefix and the window's frames, batched
       if (cache_first >= 0) ++slides;
       cache.clear();
-      prefixes.clear();
-      for (int v = 0; v < V; ++v)
-        prefixes.insert(prefixes.end(), plan.prefix.begin(), plan.prefix.end());
-      net.temporal_tokens(cache, prefixes.data(), P, ctx.data(), true);
+      TemporalExtras extras;
+      std::vector<float> prefix_beats;
+      if (beats) {  // the prefix's last position predicts the window's first frame
+        prefix_beats.assign(static_cast<size_t>(R) * P * kBeatFeatures, 0.0f);
+        const BeatFeatures f = beat_features(r.beats, fps, first);
+        for (int v = 0; v < V; ++v)
+          std::copy(f.begin(), f.end(),
+                    prefix_beats.begin() + (static_cast<long>(v) * P + P - 1) * kBeatFeatures);
+        extras.beats = prefix_beats.data();
+      }
+      net.temporal_tokens(cache, prefixes.data(), P, ctx.data(), true, extras);
       cache_first = cached_to = first;
     }
     push(cached_to, k);
     cached_to = k;
 
     // The linear path's history: frames k-1 .. k-A, the window's oldest standing in.
-    for (int v = 0; v < V; ++v) {
-      has_history[v] = k > first;
+    for (int row = 0; row < R; ++row) {
+      const std::vector<int>& f = frames[row % V];
+      has_history[row] = k > first;
       for (int a = 0; a < A && k > first; ++a) {
-        const int f = std::max(first, k - 1 - a);
-        std::copy(frames[v].begin() + static_cast<long>(f) * C,
-                  frames[v].begin() + static_cast<long>(f + 1) * C,
-                  history.begin() + (static_cast<size_t>(v) * A + a) * C);
+        const int src = std::max(first, k - 1 - a);
+        std::copy(f.begin() + static_cast<long>(src) * C,
+                  f.begin() + static_cast<long>(src + 1) * C,
+                  history.begin() + (static_cast<size_t>(row) * A + a) * C);
       }
     }
     rows.begin(ctx.data(), history.data(), &has_history);
     for (int p = 0; p < C; ++p) {
       const int ch = order[p];
       const int known = plan.forced[static_cast<size_t>(g) * C + ch];
-      if (known >= 0) {
-        for (int v = 0; v < V; ++v) rows.set_bin(v, ch, known);
+      if (known >= 0) {  // controlled: forced, never guided
+        for (int row = 0; row < R; ++row) rows.set_bin(row, ch, known);
         continue;
       }
       rows.feed(p, log_probs.data());
+      // Each variation draws with its own generator into its own row: any split over the
+      // threads gives the same bins.
+#pragma omp parallel for num_threads(V > 1 ? sample_threads : 1) schedule(static)
       for (int v = 0; v < V; ++v) {
-        const double* lp = log_probs.data() + static_cast<size_t>(v) * B;
-        for (int b = 0; b < B; ++b) logits[b] = static_cast<float>(lp[b]);
-        rows.set_bin(v, ch, sample_token(logits.data(), 0, B, r.sampling, rngs[v]));
+        const double* lc = log_probs.data() + static_cast<size_t>(v) * B;
+        const double* lu = guided ? log_probs.data() + static_cast<size_t>(V + v) * B : nullptr;
+        sampled[v] =
+            sample_candidates(channel_candidates(lc, lu, B, plan.guidance), r.sampling, rngs[v]);
       }
+      for (int row = 0; row < R; ++row) rows.set_bin(row, ch, sampled[row % V]);
     }
     for (int v = 0; v < V; ++v)
       for (int c = 0; c < C; ++c) frames[v].push_back(rows.bin(v, c));

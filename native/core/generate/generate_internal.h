@@ -15,6 +15,11 @@ struct SamplingPlan {
   // forced[g * channels + c]: the bin of channel c in generated frame g, or -1 to sample.
   std::vector<int> forced;
   std::vector<int> controlled;  // channels forced over the whole range, sorted
+  // Guidance (frame models): the scale, and whether the unconditioned pass runs (a scale
+  // other than 1 and inputs that differ from the unconditioned ones).
+  double guidance = 1.0;
+  bool guided = false;
+  std::vector<int> unconditioned_prefix;  // BOS + every condition none
 };
 
 struct SampledFrames {

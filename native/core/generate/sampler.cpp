@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "error.h"
@@ -112,13 +113,44 @@ int draw(const std::vector<Candidate>& c, Rng& rng) {
   return c.back().id;  // u within rounding of the total
 }
 
-int sample_token(const float* logits, int allowed_begin, int allowed_end,
-                 const SamplingParams& params, Rng& rng) {
-  auto c = grammar_candidates(logits, allowed_begin, allowed_end);
+int sample_candidates(std::vector<Candidate> c, const SamplingParams& params, Rng& rng) {
   apply_temperature(c, params.temperature);
   apply_top_k(c, params.top_k);
   apply_top_p(c, params.top_p);
   return draw(c, rng);
+}
+
+int sample_token(const float* logits, int allowed_begin, int allowed_end,
+                 const SamplingParams& params, Rng& rng) {
+  return sample_candidates(grammar_candidates(logits, allowed_begin, allowed_end), params, rng);
+}
+
+std::vector<Candidate> channel_candidates(const double* lc, const double* lu, int bins,
+                                          double scale) {
+  std::vector<Candidate> c;
+  c.reserve(bins);
+  if (!lu || scale == 1.0) {
+    for (int b = 0; b < bins; ++b)
+      if (std::isfinite(lc[b])) c.push_back({b, static_cast<float>(lc[b])});
+    return c;
+  }
+  // Mixed in double, then renormalised over the allowed bins, so that temperature, top-k and
+  // top-p see log-probabilities as without guidance.
+  thread_local std::vector<double> mixed;
+  mixed.resize(bins);
+  double top = -std::numeric_limits<double>::infinity();
+  for (int b = 0; b < bins; ++b) {
+    if (!std::isfinite(lc[b])) continue;
+    mixed[b] = lu[b] + scale * (lc[b] - lu[b]);
+    top = std::max(top, mixed[b]);
+  }
+  double total = 0.0;
+  for (int b = 0; b < bins; ++b)
+    if (std::isfinite(lc[b])) total += std::exp(mixed[b] - top);
+  const double log_total = top + std::log(total);
+  for (int b = 0; b < bins; ++b)
+    if (std::isfinite(lc[b])) c.push_back({b, static_cast<float>(mixed[b] - log_total)});
+  return c;
 }
 
 }  // namespace dancelm

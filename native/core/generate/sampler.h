@@ -51,5 +51,15 @@ int draw(const std::vector<Candidate>& c, Rng& rng);
 // The whole chain for one sampled (not forced) position.
 int sample_token(const float* logits, int allowed_begin, int allowed_end,
                  const SamplingParams& params, Rng& rng);
+// The chain after the grammar: temperature, top-k, top-p, draw.
+int sample_candidates(std::vector<Candidate> candidates, const SamplingParams& params, Rng& rng);
+
+// A frame model channel's log-probabilities over the bins (double[bins], -inf where the
+// grammar allows nothing: a contact channel's inner bins), as sampling logits:
+// without guidance (unconditioned null or scale 1) the conditioned ones; with it, classifier-
+// free guidance log_softmax(l_u + s (l_c - l_u)) over the allowed bins (docs/FORMAT.md 5.2).
+// Candidates: the allowed bins, in bin order.
+std::vector<Candidate> channel_candidates(const double* conditioned, const double* unconditioned,
+                                          int bins, double scale);
 
 }  // namespace dancelm

@@ -35,6 +35,7 @@ std::string ScoreReport::to_json(bool with_tokens) const {
   nlohmann::ordered_json joints = nlohmann::ordered_json::object();
   for (const auto& [name, bits] : per_joint) joints[name] = bits;
   j["per_joint_bits_per_frame"] = joints;
+  if (has_contact) j["bits_per_frame_without_contact"] = bits_per_frame_without_contact;
   j["separator_bits_per_frame"] = separator_bits_per_frame;
   j["window_slides"] = window_slides;
   if (with_tokens) j["token_bits"] = token_bits;
@@ -96,8 +97,11 @@ std::vector<double> score_tokens_gpt(const Model& model, const std::vector<int>&
 
 ScoreReport score(const Model& model, const Clip& clip, const Conditions& conditions,
                   const std::atomic<bool>* cancel, int keep_frames, int threads,
-                  const std::vector<std::string>& first_joints) {
+                  const std::vector<std::string>& first_joints, const BeatRequest& beats) {
   const Tokenizer& tok = model.tokenizer();
+  if (beats.any() && !model.has_beat_inputs())
+    throw Error(std::string("bpm / beat_frames / frame_bpm: this model has no beat inputs") +
+                (model.architecture() == Architecture::kGpt ? " (a flat GPT)" : ""));
   validate_clip(clip, "clip to score");
   const std::vector<int> seq = tok.encode(clip, conditions);
   const int P = tok.prefix_length(), tpf = tok.tokens_per_frame(), C = tok.channels();
@@ -115,7 +119,8 @@ ScoreReport score(const Model& model, const Clip& clip, const Conditions& condit
     std::vector<int> order = first;
     for (int c = 0; c < C; ++c)
       if (!std::binary_search(first.begin(), first.end(), c)) order.push_back(c);
-    bits = score_tokens_frame(model, seq, order, cancel, keep_frames, threads, &slides);
+    beats.validate(frames);
+    bits = score_tokens_frame(model, seq, order, cancel, keep_frames, threads, &slides, beats);
   } else {
     if (!first_joints.empty())
       throw Error(
@@ -134,6 +139,13 @@ ScoreReport score(const Model& model, const Clip& clip, const Conditions& condit
   report.bits_per_token = report.total_bits / report.tokens;
   std::vector<double> channel_bits(C + 1, 0.0);  // index C: separator
   for (size_t i = 0; i < bits.size(); ++i) channel_bits[i % tpf] += bits[i];
+  if (tok.contact_channels() > 0) {
+    double b = 0.0;
+    for (int c = 0; c < tok.contact_channels(); ++c) b += channel_bits[c];
+    report.per_joint.emplace_back("contact", b / frames);
+    report.has_contact = true;
+    report.bits_per_frame_without_contact = report.bits_per_frame - b / frames;
+  }
   if (tok.spec().root_channels) {
     double b = 0.0;
     for (int c : controlled_channels(tok, "root")) b += channel_bits[c];

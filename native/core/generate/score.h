@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "beat_inputs.h"
 #include "clip.h"
 #include "model.h"
 
@@ -19,8 +20,12 @@ struct ScoreReport {
   double total_bits = 0.0;
   double bits_per_frame = 0.0;  // total_bits / frames
   double bits_per_token = 0.0;  // total_bits / tokens
-  // bits per frame of each joint's channels ("root" for the root channels), channel order.
+  // bits per frame of each joint's channels ("root" for the root channels, "contact" for the
+  // contact channels), channel order.
   std::vector<std::pair<std::string, double>> per_joint;
+  // With contact channels: bits_per_frame without them (they are reported on their own).
+  bool has_contact = false;
+  double bits_per_frame_without_contact = 0.0;
   double separator_bits_per_frame = 0.0;
   std::vector<double> token_bits;  // one per scored token, in sequence order
   int window_slides = 0;
@@ -30,9 +35,11 @@ struct ScoreReport {
 // first_joints (frame-level models only): joints ("root" or kept SMPL joints) whose channels
 // come first in every frame's order, as when they are controlled in generation; the other
 // channels are then predicted knowing them. Empty: the canonical order (the flat model's).
+// beats (models with beat inputs only): the clip's beats, frame 0 its first frame at the
+// tokenizer's fps.
 ScoreReport score(const Model& model, const Clip& clip, const Conditions& conditions,
                   const std::atomic<bool>* cancel = nullptr, int keep_frames = 0, int threads = 0,
-                  const std::vector<std::string>& first_joints = {});
+                  const std::vector<std::string>& first_joints = {}, const BeatRequest& beats = {});
 
 // Bits of every scored token of `seq` (prefix, then frames and separators), in sequence
 // order; one function per architecture (score.cpp, score_frame.cpp).
@@ -42,6 +49,7 @@ std::vector<double> score_tokens_gpt(const Model& model, const std::vector<int>&
 std::vector<double> score_tokens_frame(const Model& model, const std::vector<int>& seq,
                                        const std::vector<int>& order,
                                        const std::atomic<bool>* cancel, int keep_frames,
-                                       int threads, int* window_slides);
+                                       int threads, int* window_slides,
+                                       const BeatRequest& beats = {});
 
 }  // namespace dancelm

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "beat_inputs.h"
 #include "cancelled.h"
 #include "context_window.h"
 #include "error.h"
@@ -22,7 +23,7 @@ constexpr int kRowsPerPass = 32;  // frames decoded together
 std::vector<double> score_tokens_frame(const Model& model, const std::vector<int>& seq,
                                        const std::vector<int>& order,
                                        const std::atomic<bool>* cancel, int keep_frames,
-                                       int threads, int* window_slides) {
+                                       int threads, int* window_slides, const BeatRequest& beats) {
   const Tokenizer& tok = model.tokenizer();
   const FrameModel& net = model.frame_model();
   const FrameConfig& fc = net.config();
@@ -44,6 +45,13 @@ std::vector<double> score_tokens_frame(const Model& model, const std::vector<int
   std::vector<double> log_p;
   std::vector<int> history;
   std::vector<bool> has;
+  // The conditions on every frame (frame_conditions) and the beat features of the frame each
+  // temporal position predicts (beat_inputs): the prefix's last position predicts the
+  // window's first frame.
+  std::vector<float> cond(D);
+  net.condition_embedding(seq.data(), 1, cond.data());
+  std::vector<float> prefix_beats, frame_beats;
+  const bool with_beats = fc.beat_inputs && beats.any();
   int slides = 0;
   // Windows as the sliding rule: frames first..kend, of which k..kend are scored here.
   for (int first = 0, k = 0; k < frames;) {
@@ -52,10 +60,20 @@ std::vector<double> score_tokens_frame(const Model& model, const std::vector<int
     const int n = kend - first;  // frames fed before the last one predicted
     ctx.assign(static_cast<size_t>(n + 1) * D, 0.0f);
     cache.clear();
-    net.temporal_tokens(cache, seq.data(), P, ctx.data(), true);
+    TemporalExtras extras;
+    extras.cond = cond.data();
+    if (with_beats) {
+      prefix_beats.assign(static_cast<size_t>(P) * kBeatFeatures, 0.0f);
+      const BeatFeatures f = beat_features(beats, tok.spec().fps, first);
+      std::copy(f.begin(), f.end(), prefix_beats.end() - kBeatFeatures);
+      frame_beats = beat_features(beats, tok.spec().fps, first + 1, n);
+    }
+    extras.beats = with_beats ? prefix_beats.data() : nullptr;
+    net.temporal_tokens(cache, seq.data(), P, ctx.data(), true, extras);
+    extras.beats = with_beats ? frame_beats.data() : nullptr;
     if (n > 0)
       net.temporal_frames(cache, bins.data() + static_cast<size_t>(first) * C, n, ctx.data() + D,
-                          false);
+                          false, extras);
     // ctx row i predicts frame first + i.
     for (int a = k; a <= kend; a += kRowsPerPass) {
       if (cancel && cancel->load()) throw Cancelled();
