@@ -14,6 +14,7 @@
 #include "command.h"
 #include "error.h"
 #include "generate.h"
+#include "sampling_settings.h"
 
 namespace dancelm::cli {
 
@@ -42,11 +43,38 @@ void draw_progress(int done, int total, double seconds) {
   std::fflush(stderr);
 }
 
+// The sampling settings' options (--temperature, --top-k, ...), defaults and limits come from
+// the native table (sampling_settings.h); their values are checked by generate().
+void read_sampling_options(const Args& args, GenerateRequest& r) {
+  auto value = [&args](const char* name) {
+    const SamplingSetting& s = sampling_setting(name);
+    return s.kind == SettingKind::kInt
+               ? static_cast<double>(args.get_int(s.cli, static_cast<long>(s.default_value)))
+               : args.get_double(s.cli, s.default_value);
+  };
+  r.seed = static_cast<uint64_t>(value("seed"));
+  r.variations = static_cast<int>(value("variations"));
+  r.sampling.temperature = value("temperature");
+  r.sampling.top_k = static_cast<int>(value("top_k"));
+  r.sampling.top_p = value("top_p");
+}
+
+// "Defaults: seed 0, temperature 1, top-k 0, ..." from the table.
+std::string sampling_defaults_text() {
+  std::string text = "Sampling options and their defaults:";
+  for (const auto& s : sampling_settings()) {
+    char value[32];
+    std::snprintf(value, sizeof value, "%g", s.default_value);
+    text += "\n  --" + s.cli + " (default " + value + "): " + s.description;
+  }
+  return text;
+}
+
 int run_generate(const std::vector<std::string>& argv) {
   auto options = condition_options();
-  for (const char* o : {"frames", "out", "prompt", "control", "control-from", "seed", "variations",
-                        "temperature", "top-k", "top-p", "threads"})
+  for (const char* o : {"frames", "out", "prompt", "control", "control-from", "threads"})
     options.insert(o);
+  for (const auto& s : sampling_settings()) options.insert(s.cli);
   Args args(argv, options, {"quiet", "underscore-names"});
   args.expect_positional(1, "MODEL");
   if (!args.has("frames")) throw Error("--frames N is required");
@@ -55,11 +83,7 @@ int run_generate(const std::vector<std::string>& argv) {
   GenerateRequest r;
   r.frames = static_cast<int>(args.get_int("frames", 0));
   r.conditions = conditions_from_args(args);
-  r.seed = static_cast<uint64_t>(args.get_int("seed", 0));
-  r.variations = static_cast<int>(args.get_int("variations", 1));
-  r.sampling.temperature = args.get_double("temperature", 1.0);
-  r.sampling.top_k = static_cast<int>(args.get_int("top-k", 0));
-  r.sampling.top_p = args.get_double("top-p", 1.0);
+  read_sampling_options(args, r);
   r.threads = static_cast<int>(args.get_int("threads", 0));
   if (args.has("control") != args.has("control-from"))
     throw Error("--control JOINTS and --control-from FILE.bvh go together");
@@ -107,8 +131,8 @@ RegisterCommand reg({"generate", "generate or continue a dance with a model, wri
                      "generated range; that file's timeline starts with the prompt's first\n"
                      "frame. With V > 1 variations they are OUT.bvh, OUT.v2.bvh ... OUT.vV.bvh\n"
                      "(as the Blender add-on names them); --underscore-names writes\n"
-                     "OUT_1.bvh ... OUT_V.bvh instead (the naming before).\n"
-                     "Defaults: seed 0, temperature 1, top-k 0 (off), top-p 1 (off).",
+                     "OUT_1.bvh ... OUT_V.bvh instead (the naming before).\n" +
+                         sampling_defaults_text(),
                      &run_generate});
 
 }  // namespace

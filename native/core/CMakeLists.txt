@@ -90,6 +90,7 @@ dancelm_add_layer(generate
   SOURCES
     cancelled.h
     context_window.h context_window.cpp
+    sampling_settings.h sampling_settings.cpp
     sampler.h sampler.cpp
     generate.h generate_internal.h generate.cpp generate_gpt.cpp generate_frame.cpp
     score.h score.cpp score_frame.cpp

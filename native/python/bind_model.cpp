@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <atomic>
+#include <cmath>
 #include <memory>
 
 #include "error.h"
@@ -13,6 +14,7 @@
 #include "model.h"
 #include "numpy_convert.h"
 #include "registry.h"
+#include "sampling_settings.h"
 #include "score.h"
 
 namespace dancelm::python {
@@ -99,6 +101,32 @@ py::object model_generate(const ModelPtr& model, int frames, const py::object& c
   return py::make_tuple(clips, tokens);
 }
 
+// dancelm_native.SAMPLING_SETTINGS: the native table (sampling_settings.h) as a tuple of dicts
+// with name, cli, type ("int" or "float"), default, min, max (None: no limit) and
+// min_exclusive, description.
+py::tuple sampling_settings_table() {
+  py::list out;
+  for (const auto& s : sampling_settings()) {
+    py::dict d;
+    const bool is_int = s.kind == SettingKind::kInt;
+    auto value = [is_int](double v) -> py::object {
+      if (!std::isfinite(v)) return py::none();
+      if (is_int) return py::int_(static_cast<long long>(v));
+      return py::float_(v);
+    };
+    d["name"] = s.name;
+    d["cli"] = s.cli;
+    d["type"] = is_int ? "int" : "float";
+    d["default"] = value(s.default_value);
+    d["min"] = value(s.min);
+    d["max"] = value(s.max);
+    d["min_exclusive"] = s.min_exclusive;
+    d["description"] = s.description;
+    out.append(d);
+  }
+  return py::tuple(out);
+}
+
 py::dict model_score(const ModelPtr& model, const Clip& clip, const py::object& conditions,
                      const py::object& cancel, int keep_frames, int threads,
                      const std::vector<std::string>& first_joints) {
@@ -119,6 +147,7 @@ py::dict model_score(const ModelPtr& model, const Clip& clip, const py::object& 
 void bind_model(py::module_& m) {
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
+  m.attr("SAMPLING_SETTINGS") = sampling_settings_table();
   m.def("kernel_instruction_set", &kernels::instruction_set,
         "The compiled kernel variant in use: 'avx512', 'avx2' or 'base' (DANCELM_KERNELS "
         "in the environment picks a lesser one).");
@@ -178,13 +207,17 @@ void bind_model(py::module_& m) {
           py::arg("batch") = 1)
       .def("generate", &model_generate, py::arg("frames"), py::arg("conditions") = py::none(),
            py::arg("prompt") = py::none(), py::arg("control") = py::none(),
-           py::arg("control_joints") = std::vector<std::string>(), py::arg("seed") = 0,
-           py::arg("variations") = 1, py::arg("temperature") = 1.0, py::arg("top_k") = 0,
-           py::arg("top_p") = 1.0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
+           py::arg("control_joints") = std::vector<std::string>(),
+           py::arg("seed") = sampling_defaults::kSeed,
+           py::arg("variations") = sampling_defaults::kVariations,
+           py::arg("temperature") = sampling_defaults::kTemperature,
+           py::arg("top_k") = sampling_defaults::kTopK, py::arg("top_p") = sampling_defaults::kTopP,
+           py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
            py::arg("keep_frames") = 0, py::arg("threads") = 0, py::arg("return_tokens") = false,
            "Generates `frames` frames per variation; returns a list of Clips (and the token "
            "ids of each when return_tokens). progress(done, total) may return False to "
-           "cancel; cancel is a CancelToken. Raises Cancelled when cancelled.")
+           "cancel; cancel is a CancelToken. Raises Cancelled when cancelled. Defaults and "
+           "limits of the sampling settings: SAMPLING_SETTINGS.")
       .def("score", &model_score, py::arg("clip"), py::arg("conditions") = py::none(),
            py::arg("cancel") = py::none(), py::arg("keep_frames") = 0, py::arg("threads") = 0,
            py::arg("first_joints") = std::vector<std::string>(),

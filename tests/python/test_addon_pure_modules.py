@@ -134,21 +134,56 @@ def test_one_detect_gives_the_full_mapping_and_its_json_form(tmp_path):
 
 
 def test_generation_parameters_match_the_native_sampler_and_settings():
-    """core/params is the add-on's one definition; its sampling defaults are those of the
-    native Model.generate (read from its signature), and job.Settings defaults to them."""
+    """core/params keeps a copy of the native sampling settings (defaults, limits,
+    descriptions of SAMPLING_SETTINGS, the one definition); every native setting is in it,
+    equal, and job.Settings defaults to them."""
     import dancelm_native
     from dancelm.core import params
 
-    signature = dancelm_native.Model.generate.__doc__.splitlines()[0]
-    native_defaults = {
-        name: float(value) for name, value in re.findall(r"(\w+): [^=,]+ = (-?[\d.]+)", signature)
-    }
-    for name in ("seed", "variations", "temperature", "top_k", "top_p"):
-        assert params.BY_NAME[name].default == pytest.approx(native_defaults[name]), name
+    table = {s["name"]: s for s in dancelm_native.SAMPLING_SETTINGS}
+    assert set(table) <= set(params.BY_NAME), "native settings missing from core/params"
+    for name, native in table.items():
+        mine = params.BY_NAME[name]
+        assert mine.type.__name__ == native["type"], name
+        assert mine.default == native["default"], name
+        assert mine.min == native["min"], name
+        assert mine.max == native["max"], name
+        assert mine.description == native["description"], name
+    assert set(params.BY_NAME) - set(table) == {"frames"}, "a setting not in the native table"
     settings = params.Settings()
     assert {p.name: getattr(settings, p.name) for p in params.PARAMS} == {
         p.name: p.default for p in params.PARAMS
     }
+
+
+def test_sampling_settings_reach_model_generate_and_the_cli(tmp_path, dancelm_cli):
+    """Model.generate and `dancelm generate` take their defaults from the native table: a run
+    with no settings equals a run with the table's defaults given, and the CLI's help lists
+    every setting with its default."""
+    import subprocess
+
+    import numpy as np
+    from frame_model_testing import write_spread_frame_model
+
+    import dancelm_native
+
+    table = {s["name"]: s for s in dancelm_native.SAMPLING_SETTINGS}
+    assert table["variations"]["max"] == 64
+    assert table["top_p"]["min_exclusive"] and not table["temperature"]["min_exclusive"]
+    path = tmp_path / "tiny.safetensors"
+    write_spread_frame_model(path, "frame-tiny", seed=3)
+    model = dancelm_native.Model.load(str(path))
+    plain = model.generate(12)
+    given = model.generate(12, **{name: s["default"] for name, s in table.items()})
+    assert len(plain) == len(given) == table["variations"]["default"]
+    np.testing.assert_array_equal(plain[0].rotations, given[0].rotations)
+    hotter = model.generate(12, temperature=table["temperature"]["default"] + 1.5)
+    assert not np.array_equal(plain[0].rotations, hotter[0].rotations)
+    help_text = subprocess.run(
+        [str(dancelm_cli), "generate", "--help"], capture_output=True, text=True, check=True
+    ).stdout
+    for s in table.values():
+        assert f"--{s['cli']} (default {s['default']:g})" in help_text, s["name"]
 
 
 def test_core_imports_without_bpy_and_a_missing_native_module_is_named(repo_root, tmp_path):

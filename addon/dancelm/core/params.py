@@ -3,11 +3,14 @@ each setting that the panel (scene.dancelm), the operator (dancelm.generate_cont
 and job.Settings share. The panel's and the operator's properties are made from these
 (param_props), and Settings takes its defaults from them, so all three agree.
 
-The defaults are the native sampler's and `dancelm generate`'s: temperature 1, top-k 0
-(off), top-p 1 (off), which are also the settings the shipped model's figures in
-docs/MODEL_CARD.md were measured with. The limits are the ones the native module checks
-(a value beyond them is its error, reported as it is); top-p's lower end is open (0 < p), so
-0 is left to the native check.
+The sampling settings (temperature, top_k, top_p, seed, variations) are owned by the native
+sampler: their defaults, limits and descriptions are defined once in
+native/core/generate/sampling_settings.h and exported as dancelm_native.SAMPLING_SETTINGS.
+The values below are a copy of that table, kept because the farm's shot-list checks import
+this file without the native module; tests/python/test_addon_pure_modules.py holds the copy
+to the table (a new native setting fails that test until it is added here). A value beyond
+the limits is the native module's error, reported as it is; top-p's lower end is open
+(0 < p), so 0 is left to the native check. `frames` is the add-on's own (a scene length).
 
 Standard library only, and no relative imports: scripts/dancelm_tools/shot_list.py loads this
 file by its path to check shot lists against the same limits.

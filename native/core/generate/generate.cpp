@@ -43,8 +43,7 @@ Generation generate(const Model& model, const GenerateRequest& r, const Progress
                     const std::atomic<bool>* cancel) {
   const Tokenizer& tok = model.tokenizer();
   if (r.frames < 1) throw Error("frames must be at least 1, got " + std::to_string(r.frames));
-  if (r.variations < 1 || r.variations > 64)
-    throw Error("variations must be between 1 and 64, got " + std::to_string(r.variations));
+  check_setting("variations", r.variations);
   r.sampling.validate();
   const int C = tok.channels();
 

@@ -27,8 +27,8 @@ struct GenerateRequest {
   // prompt_frames + g (g without a prompt), at the tokenizer's fps.
   std::vector<std::string> control_joints;
   std::optional<Clip> control;
-  uint64_t seed = 0;
-  int variations = 1;
+  uint64_t seed = sampling_defaults::kSeed;
+  int variations = sampling_defaults::kVariations;  // 1..kMaxVariations
   SamplingParams sampling;
   int keep_frames = 0;  // whole frames kept when the window slides; 0: default
   int threads = 0;      // OpenMP threads; 0: OMP_NUM_THREADS or all cores

@@ -26,11 +26,9 @@ bool better(const Candidate& a, const Candidate& b) {
 }  // namespace
 
 void SamplingParams::validate() const {
-  if (!std::isfinite(temperature) || temperature < 0)
-    throw Error("temperature must be a number >= 0, got " + std::to_string(temperature));
-  if (top_k < 0) throw Error("top_k must be >= 0 (0: off), got " + std::to_string(top_k));
-  if (!std::isfinite(top_p) || top_p <= 0 || top_p > 1)
-    throw Error("top_p must be in (0, 1], got " + std::to_string(top_p));
+  check_setting("temperature", temperature);
+  check_setting("top_k", top_k);
+  check_setting("top_p", top_p);
 }
 
 Rng::Rng(uint64_t seed) {

@@ -7,13 +7,16 @@
 #include <cstdint>
 #include <vector>
 
+#include "sampling_settings.h"
+
 namespace dancelm {
 
 struct SamplingParams {
-  double temperature = 1.0;  // 0: greedy (the most likely allowed token)
-  int top_k = 0;             // 0: off
-  double top_p = 1.0;        // 1: off
-  // Throws dancelm::Error naming the parameter when out of range.
+  // Defaults and limits: sampling_settings.h.
+  double temperature = sampling_defaults::kTemperature;  // 0: greedy (the most likely token)
+  int top_k = sampling_defaults::kTopK;                  // 0: off
+  double top_p = sampling_defaults::kTopP;               // 1: off
+  // Throws dancelm::Error naming the parameter when out of range (check_setting).
   void validate() const;
 };
 
