@@ -61,8 +61,8 @@ void check_setting(const std::string& name, double value) {
   const SamplingSetting& s = sampling_setting(name);
   const bool below = s.min_exclusive ? value <= s.min : value < s.min;
   if (!std::isfinite(value) || below || value > s.max) {
-    const std::string what = s.kind == SettingKind::kFloat && !std::isfinite(s.max) ? "a number "
-                                                                                     : "";
+    const std::string what =
+        s.kind == SettingKind::kFloat && !std::isfinite(s.max) ? "a number " : "";
     throw Error(name + " must be " + what + range_text(s) + ", got " + number(value));
   }
 }

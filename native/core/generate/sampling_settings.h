@@ -27,8 +27,8 @@ struct SamplingSetting {
   std::string cli;   // the `dancelm generate` option, without the leading dashes
   SettingKind kind;
   double default_value;
-  double min;  // the lowest value accepted (-inf: none)
-  double max;  // the highest value accepted (+inf: none)
+  double min;                  // the lowest value accepted (-inf: none)
+  double max;                  // the highest value accepted (+inf: none)
   bool min_exclusive = false;  // (min, ...]: min itself is refused
   std::string description;
 };
