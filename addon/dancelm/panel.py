@@ -325,7 +325,7 @@ class DANCELM_PT_sampling(_SubPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.dancelm
         col = self.layout.column(align=True)
-        for name in ("temperature", "top_k", "top_p", "seed"):
+        for name in ("temperature", "top_k", "top_p", "guidance", "seed"):
             col.prop(s, name)
 
 

@@ -41,6 +41,7 @@ FIELDS = (
     "temperature",
     "top_p",
     "top_k",
+    "guidance",
     "rig_preset",
     "model",
     "out",
@@ -82,6 +83,7 @@ class Shot:
     temperature: float | None = None  # None: generate.py's default
     top_p: float | None = None
     top_k: int | None = None
+    guidance: float | None = None
     rig_preset: str = ""
     model: str = ""  # "": the add-on's model (preference, else bundled)
     out: str = ""
@@ -433,6 +435,7 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
         "prompt_end": _int,
         "temperature": _float,
         "top_p": _float,
+        "guidance": _float,
         "controlled": _joints,
         "dancer": _condition,
         "genre": _condition,
@@ -468,6 +471,12 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
     # top-p's lower end is open (the native sampler's 0 < p <= 1; params gives it as min 0).
     if "top_p" in v and not PARAMS["top_p"].min < v["top_p"] <= PARAMS["top_p"].max:
         problems.append(f"{where('top_p')}: expected a number in (0, 1], got {v['top_p']:g}")
+    g = PARAMS["guidance"]
+    if "guidance" in v and not g.min <= v["guidance"] <= g.max:
+        problems.append(
+            f"{where('guidance')}: expected a number from {g.min:g} to {g.max:g} (1: none), "
+            f"got {v['guidance']:g}"
+        )
     if "prompt_start" in v and "prompt_end" in v and v["prompt_start"] > v["prompt_end"]:
         problems.append(
             f"{where('prompt_end')}: the prompt ends (frame {v['prompt_end']}) before it "

@@ -89,6 +89,7 @@ def generate_flags(shot: Shot, threads: int, report: str) -> list:
         ("--temperature", shot.temperature),
         ("--top-p", shot.top_p),
         ("--top-k", shot.top_k),
+        ("--guidance", shot.guidance),
         ("--rig-preset", shot.rig_preset),
         ("--model", shot.model),
         ("--bvh", shot.bvh),

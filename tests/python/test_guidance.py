@@ -106,7 +106,7 @@ def test_guidance_moves_the_distribution_towards_the_conditions(pair):
         bins = np.asarray(tokens).reshape(frames, -1)[:, :-1]
         x = torch.as_tensor(bins)[None]
         with torch.no_grad():
-            lc = ref(torch.as_tensor([tok.prefix(cond)]), x)[0].sum().item()
+            lc = ref(torch.as_tensor(np.asarray([tok.prefix(cond)])), x)[0].sum().item()
             lu = ref(torch.as_tensor(np.asarray([tok.prefix({})])), x)[0].sum().item()
         return lc - lu
 

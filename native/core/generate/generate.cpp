@@ -43,18 +43,18 @@ Generation generate(const Model& model, const GenerateRequest& r, const Progress
                     const std::atomic<bool>* cancel) {
   const Tokenizer& tok = model.tokenizer();
   if (r.frames < 1) throw Error("frames must be at least 1, got " + std::to_string(r.frames));
-  if (r.variations < 1 || r.variations > 64)
-    throw Error("variations must be between 1 and 64, got " + std::to_string(r.variations));
+  check_setting("variations", r.variations);
   r.sampling.validate();
   const int C = tok.channels();
 
   SamplingPlan plan;
   plan.prefix = tok.prefix(r.conditions);
   plan.unconditioned_prefix = tok.prefix({});
+  // The model file's limits (model_file.h) are the setting's.
+  static_assert(kGuidanceMin == sampling_defaults::kGuidanceMin &&
+                kGuidanceMax == sampling_defaults::kGuidanceMax);
   plan.guidance = r.guidance.value_or(model.recommended_guidance());
-  if (!std::isfinite(plan.guidance) || plan.guidance < kGuidanceMin || plan.guidance > kGuidanceMax)
-    throw Error("guidance must be from " + format_number(kGuidanceMin) + " to " +
-                format_number(kGuidanceMax) + " (1: none), got " + format_number(plan.guidance));
+  check_setting("guidance", plan.guidance);
   const bool flat = model.architecture() != Architecture::kFrame;
   if (flat && plan.guidance != 1.0)
     throw Error("guidance needs a frame-level model; this one is a flat GPT (guidance must be 1)");

@@ -28,8 +28,8 @@ struct GenerateRequest {
   // prompt_frames + g (g without a prompt), at the tokenizer's fps.
   std::vector<std::string> control_joints;
   std::optional<Clip> control;
-  uint64_t seed = 0;
-  int variations = 1;
+  uint64_t seed = sampling_defaults::kSeed;
+  int variations = sampling_defaults::kVariations;  // 1..kMaxVariations
   SamplingParams sampling;
   // Classifier-free guidance scale (docs/FORMAT.md 5.2; frame models): unset, the model
   // file's recommended value; 1 is none.
