@@ -4,6 +4,8 @@
 # does not compile. Layers, lowest first:
 #
 #   base      error.h, aligned.h (header only)
+#   audio     WAV reader, FFT, onset envelope, beat tracker, beat grid,
+#             beat-time files                                           -> base
 #   motion    rotation, skeleton, Clip, retargeting, mirroring          -> base
 #   bvh       BVH reader, writer, conventions, BVH -> Clip              -> motion
 #   tokens    tokenizer spec, channel transform, tokenizer, text form,
@@ -42,6 +44,16 @@ dancelm_add_layer(motion
     retarget.h retarget.cpp
     mirror.h mirror.cpp
   PUBLIC dancelm_base Eigen3::Eigen)
+
+dancelm_add_layer(audio
+  SOURCES
+    wav_reader.h wav_reader.cpp
+    fft.h fft.cpp
+    onset_envelope.h onset_envelope.cpp
+    beat_tracker.h beat_tracker.cpp
+    beat_grid.h beat_grid.cpp
+    beat_file.h beat_file.cpp
+  PUBLIC dancelm_base)
 
 dancelm_add_layer(bvh
   SOURCES
@@ -97,7 +109,7 @@ dancelm_add_layer(generate
   PRIVATE nlohmann_json::nlohmann_json)
 
 add_library(dancelm_core INTERFACE)
-target_link_libraries(dancelm_core INTERFACE dancelm_generate dancelm_bvh)
+target_link_libraries(dancelm_core INTERFACE dancelm_generate dancelm_bvh dancelm_audio)
 
 if(DANCELM_SANITIZE OR DANCELM_BUILD_FUZZERS)
   # The matrix-product kernels are unrolled templates (#pragma GCC unroll) that clang at -O1
