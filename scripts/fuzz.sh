@@ -13,7 +13,8 @@
 # ctest in the fuzz build runs it again (tests/fuzz/run_inputs.sh): commit it with the fix
 # and a test that names the expected error.
 #
-#   --only HARNESS   run only this harness (fuzz_bvh, fuzz_model_file, fuzz_text); repeatable
+#   --only HARNESS   run only this harness (fuzz_bvh, fuzz_model_file, fuzz_text, fuzz_wav);
+#                    repeatable
 #   --build-tests    also build the GoogleTest suite in the same sanitizer build (test.sh)
 #   --no-run         build and make seeds, run nothing
 #
@@ -48,7 +49,8 @@ REGRESSIONS="$DANCELM_ROOT/tests/fixtures/fuzz"
 
 # Harnesses: one per tests/fuzz/fuzz_*.cpp. Per harness: the longest input libFuzzer makes
 # (the BVH and text seeds are at most ~14 KB; the model seeds include frame-tiny in float32,
-# about 0.7 MB, which must not be cut) and its dictionary tests/fuzz/<harness>.dict.
+# about 0.7 MB, which must not be cut; the WAV seeds at most 16 KB) and its dictionary
+# tests/fuzz/<harness>.dict.
 harnesses=()
 for src in "$FUZZ_SRC"/fuzz_*.cpp; do harnesses+=("$(basename "$src" .cpp)"); done
 [ ${#only[@]} -gt 0 ] && harnesses=("${only[@]}")
@@ -56,6 +58,7 @@ max_len_of() {
   case "$1" in
     fuzz_text) echo 4096 ;;
     fuzz_bvh) echo 16384 ;;
+    fuzz_wav) echo 16384 ;;
     fuzz_model_file) echo 1048576 ;;
     *) echo 32768 ;;
   esac

@@ -2,7 +2,7 @@
 
     make_seeds.py --out DIR [--shared-data DIR]
 
-writes DIR/<harness>/ for each harness (fuzz_bvh, fuzz_model_file, fuzz_text). Seeds are
+writes DIR/<harness>/ for each harness (fuzz_bvh, fuzz_model_file, fuzz_text, fuzz_wav). Seeds are
 made small (a few frames, a few kilobytes) so that the fuzzers run fast:
 
 - fuzz_bvh: the hierarchy and first frames of the shared CMU takes (cmu/, and one take of
@@ -16,7 +16,11 @@ made small (a few frames, a few kilobytes) so that the fuzzers run fast:
   alone), and frame-tiny narrowed to a few kilobytes (mixture head with the linear path,
   softmax head without it) so that most mutants stay small and fast;
 - fuzz_text: the text form of the first frames of the shared CMU takes, and of a clip at
-  rest, under the harness's tokenizer spec (TEXT_CONDITIONS, as in fuzz_text_spec.h).
+  rest, under the harness's tokenizer spec (TEXT_CONDITIONS, as in fuzz_text_spec.h);
+- fuzz_wav: a fraction of a second of synthesised drums and of a tonal track
+  (dancelm_tools.synth_audio; at most 16 KB each, fuzz.sh's max_len), as WAV in every encoding the reader supports (PCM 8/16/24/32
+  bit, float 32/64 bit), plain and WAVE_FORMAT_EXTENSIBLE, mono and stereo, and files with a
+  LIST chunk before the format and an odd-sized chunk (its pad byte).
 
 Nothing of the shared data is copied into the project: the seeds live in the build folder.
 Without the shared data the seeds made from the fixtures and the bundled model remain.
@@ -37,6 +41,7 @@ import numpy as np
 import torch
 
 import dancelm_native as dn
+from dancelm_tools import synth_audio
 from dancelm_tools.frame_model import FrameLM, frame_config_for
 from dancelm_tools.model_file import write_model_file
 
@@ -316,6 +321,33 @@ def text_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
     return n
 
 
+# --- WAV files ----------------------------------------------------------------------------
+
+
+def wav_seeds(out: pathlib.Path) -> int:
+    tracks = {
+        "drums": synth_audio.drums(150.0, 0.02, seconds=0.12, rate=8000),
+        "tonal": synth_audio.tonal(120.0, 0.0, seconds=0.25, rate=4000),
+    }
+    n = 0
+    for name, track in tracks.items():
+        for encoding in synth_audio.ENCODINGS:
+            for channels, extensible in ((1, False), (2, True)):
+                data = synth_audio.wav_bytes(
+                    track.samples, track.rate, encoding, channels=channels, extensible=extensible
+                )
+                kind = "ext" if extensible else "plain"
+                write(out / f"{name}_{encoding}_{channels}ch_{kind}.wav", data)
+                n += 1
+    # A LIST chunk before the format and an odd-sized chunk with its pad byte.
+    extra = b"LIST" + struct.pack("<I", 13) + b"INFOISFT\x01\x00\x00\x00x" + b"\0"
+    write(
+        out / "drums_pcm16_list_chunk.wav",
+        synth_audio.wav_bytes(tracks["drums"].samples[:500], 8000, extra_chunks=extra),
+    )
+    return n + 1
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="folder for <harness>/ seed folders")
@@ -338,6 +370,7 @@ def main(argv=None) -> int:
         "fuzz_model_file": model_seeds(out / "fuzz_model_file")
         + frame_model_seeds(out / "fuzz_model_file"),
         "fuzz_text": text_seeds(out / "fuzz_text", takes),
+        "fuzz_wav": wav_seeds(out / "fuzz_wav"),
     }
     print(" ".join(f"{name}: {n} seeds" for name, n in counts.items()))
     return 0
