@@ -33,6 +33,7 @@ from .core import (  # noqa: E402
     condition_words,
     controls,
     mapping,
+    music,
     native_loader,
     params,
     rig_presets,
@@ -54,6 +55,7 @@ _modules = (
     condition_words,
     text_wrap,
     variation_files,
+    music,
 )
 
 if bpy is not None:
@@ -64,6 +66,8 @@ if bpy is not None:
         mapping_panel,
         mapping_store,
         models,
+        music_io,
+        music_panel,
         operators,
         panel,
         param_props,
@@ -88,10 +92,12 @@ if bpy is not None:
         progress,
         scene_range,
         variations,
+        music_io,
         job,
         preferences,
         operators,
         mapping_panel,
+        music_panel,
         panel,
         smpl_rig,
         preview,
@@ -101,6 +107,7 @@ if bpy is not None:
         + operators.classes
         + panel.classes
         + mapping_panel.classes
+        + music_panel.classes
     )
 
 
@@ -109,11 +116,13 @@ def register():
         bpy.utils.register_class(cls)
     panel.register_properties()
     mapping_panel.register_properties()
+    music_panel.register_properties()
     progress.register()
 
 
 def unregister():
     progress.unregister()
+    music_panel.unregister_properties()
     mapping_panel.unregister_properties()
     panel.unregister_properties()
     for cls in reversed(_classes):

@@ -20,9 +20,9 @@ import time
 import bpy
 import numpy as np
 
-from . import mapping_store, models
+from . import mapping_store, models, music_io
 from .action_compat import assign_action
-from .core import controls, mapping, variation_files
+from .core import controls, mapping, music, variation_files
 from .core.native_loader import native
 from .core.params import Settings
 from .core.timeline import make_timeline
@@ -34,6 +34,11 @@ CONDITION_GROUPS = tuple(native().CONDITION_GROUPS)
 
 class JobError(ValueError):
     pass
+
+
+def _generate_takes_beats() -> bool:
+    """Whether the native Model.generate takes beats (docs/FORMAT.md 5.2)."""
+    return "beat_frames" in (native().Model.generate.__doc__ or "")
 
 
 def parse_joint_list(text: str) -> list:
@@ -57,9 +62,15 @@ def leaf_joints(kept) -> list:
 
 class GenerationJob:
     def __init__(
-        self, scene, settings: Settings, preference_model: str = "", preference_threads: int = 0
+        self,
+        scene,
+        settings: Settings,
+        preference_model: str = "",
+        preference_threads: int = 0,
+        music_settings: music.MusicSettings | None = None,
     ):
         self.settings = s = settings
+        self.music = music_settings or music.MusicSettings()
         self.scene = scene
         self.warnings: list = []
         self.results = None
@@ -107,6 +118,8 @@ class GenerationJob:
             self.timeline = make_timeline(start, end, s.frames, scene_fps, tok.fps)
         except ValueError as e:
             raise JobError(str(e)) from None
+
+        self.beats, self.sampler_beats = self.find_beats(scene)
 
         try:
             self.mapping = mapping_store.mapping_for_object(obj, s.rig_preset)
@@ -183,6 +196,20 @@ class GenerationJob:
         if self.control is not None:
             self.warnings += self.out_of_range_controls(control, tl.prompt_frames)
 
+    def find_beats(self, scene):
+        """The beats of the Music box's source on scene frames (core.music.Beats, or None),
+        and the same on the sampler's timeline (core.music.SamplerBeats)."""
+        m = self.music
+        try:
+            beats = music_io.beats_of_scene(scene, m.source, m.bpm, m.first_beat, m.beats_file)
+        except ValueError as e:
+            raise JobError(f"music: {e}") from None
+        tl = self.timeline
+        placed = music.sampler_beats(beats, tl.prompt_times()[0], tl.scene_fps, tl.model_fps)
+        if beats is not None and beats.message:
+            self.warnings.append(f"music: {beats.message}")
+        return beats, placed
+
     def out_of_range_controls(self, control, prompt_frames: int) -> list:
         """A warning for each controlled joint whose keys over the generated range (control
         frames from `prompt_frames` on) leave the model's fitted range (the tokenizer spec's
@@ -204,6 +231,12 @@ class GenerationJob:
     # --- the native sampler ------------------------------------------------------------
     def run(self, progress=None, cancel=None) -> None:
         s = self.settings
+        beats = self.sampler_beats.kwargs()
+        if beats and not _generate_takes_beats():
+            raise ValueError(
+                "music: this build of dancelm_native cannot follow beats yet "
+                "(Model.generate has no bpm / beat_frames)"
+            )
         t0 = time.perf_counter()
         self.results = self.model.generate(
             frames=self.timeline.model_frames,
@@ -219,6 +252,7 @@ class GenerationJob:
             progress=progress,
             cancel=cancel,
             threads=self.threads,
+            **beats,
         )
         self.seconds = time.perf_counter() - t0
 
@@ -315,6 +349,7 @@ class GenerationJob:
                     "generated": [tl.prompt_end + 1, tl.prompt_end + tl.frames],
                     "controlled": ",".join(self.controlled),
                     "rig": self.mapping.summary(),
+                    "beats": self.beats.summary() if self.beats is not None else "none",
                     **{g: v for g, v in self.conditions.items()},
                 }
             self.warnings += mapping_store.apply_rig_settings(

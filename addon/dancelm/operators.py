@@ -20,7 +20,7 @@ import time
 
 import bpy
 
-from . import param_props, preferences, progress, scene_range, variations
+from . import music_panel, param_props, preferences, progress, scene_range, variations
 from .core import params
 from .core.native_loader import NativeModuleMissing, native
 from .job import CONDITION_GROUPS, GenerationJob, JobError, Settings, parse_joint_list
@@ -95,6 +95,7 @@ class _Generate:
                 self.settings(),
                 prefs.model_path if prefs else "",
                 prefs.threads if prefs else 0,
+                music_settings=music_panel.settings_of(self),
             )
         except (JobError, NativeModuleMissing) as e:
             self.report({"ERROR"}, str(e))
@@ -227,6 +228,8 @@ class _Generate:
 # The generation parameters (core/params; soft limits, so that a script's bad value gets the
 # native module's error) and one text property per conditioning group.
 _Generate.__annotations__.update(param_props.annotations(hard_limits=False))
+# The Music box's settings: music_source, music_bpm, music_first_beat, music_beats_file.
+_Generate.__annotations__.update(music_panel.operator_annotations())
 _Generate.__annotations__.update(
     {
         g: bpy.props.StringProperty(

@@ -21,6 +21,7 @@ from . import (
     mapping_panel,
     mapping_store,
     models,
+    music_panel,
     param_props,
     preferences,
     progress,
@@ -292,6 +293,7 @@ class DANCELM_PT_panel(bpy.types.Panel):
                 setattr(op, group, getattr(s, group))
         for param in params.PARAMS:
             setattr(op, param.name, getattr(s, param.name))
+        music_panel.to_operator(op, context.scene)  # the Music box's settings
 
 
 class _SubPanel:

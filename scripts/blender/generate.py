@@ -3,6 +3,8 @@
     blender --background scene.blend --python scripts/blender/generate.py -- \\
         --armature NAME --frames N [--controlled J1,J2] [--genre G] [--dancer D] [--music M] \\
         [--seed S] [--variations V] [--prompt-start F] [--prompt-end F] [--model FILE] \\
+        [--music-source NONE|SCENE|MARKERS|FILE|TEMPO [--music-bpm B] [--music-first-beat F]
+        [--music-beats-file FILE]] \\
         [--rig-preset NAME] --out out.blend [--bvh out.bvh] [--render out.mp4] \\
         [--contact-sheet out.png] [--render-frames DIR] [--report out.json]
 
@@ -80,6 +82,16 @@ def parse_args(argv):
     p.add_argument("--genre", default="")
     p.add_argument("--dancer", default="")
     p.add_argument("--music", default="")
+    p.add_argument(
+        "--music-source",
+        default="NONE",
+        choices=["NONE", "SCENE", "MARKERS", "FILE", "TEMPO"],
+        help="the beats to follow (the Music box): the scene's sound, timeline markers, a "
+        "file of beat times, a typed tempo",
+    )
+    p.add_argument("--music-bpm", type=float, default=120.0, help="TEMPO: beats per minute")
+    p.add_argument("--music-first-beat", type=float, default=1.0, help="TEMPO: a beat's frame")
+    p.add_argument("--music-beats-file", default="", help="FILE: a file of beat times")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--variations", type=positive_int, default=1)
     # Sampling: the add-on's defaults (its core/params) unless given.
@@ -217,6 +229,10 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
         genre=args.genre,
         dancer=args.dancer,
         music=args.music,
+        music_source=args.music_source,
+        music_bpm=args.music_bpm,
+        music_first_beat=args.music_first_beat,
+        music_beats_file=args.music_beats_file,
         seed=args.seed,
         variations=args.variations,
         temperature=args.temperature,

@@ -36,6 +36,7 @@ FIELDS = (
     "dancer",
     "genre",
     "music",
+    "beats",
     "seed",
     "variations",
     "temperature",
@@ -77,6 +78,7 @@ class Shot:
     dancer: str = ""
     genre: str = ""
     music: str = ""
+    beats: str = ""  # "", "scene", "markers", "tempo BPM FRAME" or "file PATH" (_beats)
     seed: int = 0
     variations: int = 1
     temperature: float | None = None  # None: generate.py's default
@@ -316,6 +318,31 @@ def _condition(v) -> str:
     return s
 
 
+def _beats(v, base: str) -> str:
+    """The beats a shot follows (docs/FORMAT.md 6), normalised: "" (none), "scene" (the
+    scene's sound), "markers" (timeline markers), "tempo BPM FRAME" (a typed tempo, e.g.
+    `118@12`: 118 BPM with a beat on scene frame 12; `118` alone: on the scene's frame 1) or
+    "file PATH" (any other text: a file of beat times, relative to the shot list's folder)."""
+    text = _text(v)
+    if text.lower() in ("", "none"):
+        return ""
+    if text.lower() in ("scene", "markers"):
+        return text.lower()
+    m = re.fullmatch(r"([0-9]+(?:\.[0-9]*)?)(?:@(-?[0-9]+(?:\.[0-9]*)?))?", text)
+    if m:
+        bpm, frame = float(m[1]), float(m[2]) if m[2] is not None else 1.0
+        if not 0 < bpm <= 1000:
+            raise ValueError(f"a tempo of more than 0 and at most 1000 BPM, got {bpm:g}")
+        return f"tempo {bpm:g} {frame:g}"
+    path = _path(text, base)
+    if not os.path.isfile(path):
+        raise ValueError(
+            f"'{text}' is not none, scene, markers, a tempo (BPM or BPM@FRAME) or an existing "
+            "file of beat times"
+        )
+    return f"file {path}"
+
+
 def _size(v) -> str:
     s = _text(v).lower()
     m = re.fullmatch(r"(\d+)x(\d+)", s)
@@ -437,6 +464,7 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
         "dancer": _condition,
         "genre": _condition,
         "music": _condition,
+        "beats": lambda x: _beats(x, here),
         "preview_size": _size,
         "blend": lambda x: _path(x, here, ".blend"),
         "model": lambda x: _path(x, here),

@@ -56,6 +56,19 @@ class Outcome:
     log: str = ""
 
 
+def music_flags(beats: str) -> list:
+    """generate.py's --music-* flags of a shot's normalised `beats` (shot_list._beats)."""
+    if not beats:
+        return []
+    kind, _, rest = beats.partition(" ")
+    if kind == "tempo":
+        bpm, frame = rest.split()
+        return [("--music-source", "TEMPO"), ("--music-bpm", bpm), ("--music-first-beat", frame)]
+    if kind == "file":
+        return [("--music-source", "FILE"), ("--music-beats-file", rest)]
+    return [("--music-source", kind.upper())]  # scene, markers
+
+
 def uses_bpy_module(executable: str) -> bool:
     return os.path.basename(executable).lower().startswith("python")
 
@@ -89,6 +102,7 @@ def generate_flags(shot: Shot, threads: int, report: str) -> list:
         ("--temperature", shot.temperature),
         ("--top-p", shot.top_p),
         ("--top-k", shot.top_k),
+        *music_flags(shot.beats),
         ("--rig-preset", shot.rig_preset),
         ("--model", shot.model),
         ("--bvh", shot.bvh),

@@ -18,9 +18,10 @@ made small (a few frames, a few kilobytes) so that the fuzzers run fast:
 - fuzz_text: the text form of the first frames of the shared CMU takes, and of a clip at
   rest, under the harness's tokenizer spec (TEXT_CONDITIONS, as in fuzz_text_spec.h);
 - fuzz_wav: a fraction of a second of synthesised drums and of a tonal track
-  (dancelm_tools.synth_audio; at most 16 KB each, fuzz.sh's max_len), as WAV in every encoding the reader supports (PCM 8/16/24/32
-  bit, float 32/64 bit), plain and WAVE_FORMAT_EXTENSIBLE, mono and stereo, and files with a
-  LIST chunk before the format and an odd-sized chunk (its pad byte).
+  (dancelm_tools.synth_audio; at most 16 KB each, fuzz.sh's max_len), as WAV in every
+  encoding the reader supports (PCM 8/16/24/32 bit, float 32/64 bit), plain and
+  WAVE_FORMAT_EXTENSIBLE, mono and stereo, and a file with a LIST chunk before the format
+  and an odd-sized chunk (its pad byte).
 
 Nothing of the shared data is copied into the project: the seeds live in the build folder.
 Without the shared data the seeds made from the fixtures and the bundled model remain.
