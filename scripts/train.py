@@ -32,8 +32,11 @@ train.png (training and validation bits/frame). Validation during training uses
 non-overlapping windows (scoring.block_token_bits); the final figure in the provenance
 uses the native scorer's sliding windows (scoring.sliding_token_bits).
 
-Several GPUs: `torchrun --nproc_per_node N scripts/train.py ... --device cuda` runs
-DistributedDataParallel, one sampler per rank, rank 0 validating and writing.
+Several processes: `torchrun --nproc_per_node N scripts/train.py ... [--device cuda]` runs
+DistributedDataParallel that trains as one process would: --batch is the global batch, drawn
+by one seeded sampler and shared among the processes, the loss weighted by the frames of the
+whole batch, rank 0's clock deciding the time budget, rank 0 validating and writing; a
+checkpoint resumes under any number of processes (docs/TRAINING.md, "Several processes").
 """
 
 from __future__ import annotations
@@ -71,7 +74,9 @@ def parse_args(argv=None):
         default=0,
         help="stop (with a checkpoint) after this step, as if interrupted",
     )
-    p.add_argument("--batch", type=int, default=8)
+    p.add_argument(
+        "--batch", type=int, default=8, help="windows a step (the global batch under torchrun)"
+    )
     p.add_argument("--block-size", type=int, default=0, help="override the config's window")
     p.add_argument(
         "--block-frames",

@@ -16,9 +16,11 @@ import time
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from dancelm_tools import condition_labels
 from dancelm_tools.corpus import Corpus, DataError
+from dancelm_tools.distributed import World
 from dancelm_tools.frame_model import (
     FRAME_CONFIGS,
     FrameConfig,
@@ -328,18 +330,35 @@ def config_settings(settings: list[str], config_class) -> dict:
     return out
 
 
-def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int):
-    """(loss to minimise, its bits/frame) of one training batch, either architecture."""
-    batch = [t.to(device) for t in sampler.batch(args.batch, conditioned, args.cond_dropout)]
+def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int, world=None):
+    """(loss to minimise, its bits/frame) of one training batch, either architecture.
+
+    The sampler draws the global batch (--batch windows) and this process scores its rows
+    (world.shard). The loss is the summed nats over the frame (or token) count of the whole
+    global batch, times the process count since DistributedDataParallel averages the
+    processes' gradients: so N processes compute the one-process gradient, and the
+    bits/frame returned is the global batch's on every process."""
+    world = world or World()
+    drawn = sampler.batch(args.batch, conditioned, args.cond_dropout)
+    batch = [t.to(device) for t in world.shard(drawn)]
     if isinstance(sampler, FrameSampler):
         prefix, bins, valid, order = batch
         log_p = model_fwd(prefix, bins, order)  # (B, F, C) nats
         w = valid.to(log_p.dtype)
-        loss = -(log_p.sum(-1) * w).sum() / w.sum().clamp(min=1.0)  # nats per frame
-        return loss, float(loss.detach()) / math.log(2.0)
-    x, y = batch
-    _, loss = model_fwd(x, y)  # nats per token
-    return loss, float(loss.detach()) * tpf / math.log(2.0)
+        nats, count = -(log_p.sum(-1) * w).sum(), w.sum()
+        scale = 1.0 / math.log(2.0)  # nats per frame -> bits per frame
+    else:
+        x, y = batch
+        logits = model_fwd(x)
+        nats = F.cross_entropy(
+            logits.reshape(-1, logits.size(-1)), y.reshape(-1), ignore_index=-1, reduction="sum"
+        )
+        count = (y != -1).sum()
+        scale = tpf / math.log(2.0)  # nats per token -> bits per frame
+    total_nats, total_count = world.sum(torch.stack([nats.detach().double(), count.double()]))
+    total_count = max(1.0, float(total_count))
+    loss = nats * (world.size / total_count)
+    return loss, float(total_nats) / total_count * scale
 
 
 def save_checkpoint(path: str, state: dict) -> None:
@@ -373,20 +392,15 @@ class Log:
 def train(args) -> dict:
     from tqdm import tqdm
 
-    distributed = int(os.environ.get("WORLD_SIZE", "1")) > 1
-    rank, world = 0, 1
-    if distributed:
-        import torch.distributed as dist
-
-        dist.init_process_group("nccl" if args.device == "cuda" else "gloo")
-        rank, world = dist.get_rank(), dist.get_world_size()
     device = torch.device(args.device)
     if args.device == "cuda":
         local = int(os.environ.get("LOCAL_RANK", "0"))
         torch.cuda.set_device(local)
         device = torch.device("cuda", local)
+    world = World.start(device)  # one process, or this one of torchrun's (distributed.py)
+    world.rows(args.batch)  # a global batch too small for the processes fails now
     setup_threads(args)
-    main_rank = rank == 0
+    main_rank = world.main
     os.makedirs(args.out, exist_ok=True)
     log = Log(args.out, main_rank)
 
@@ -409,8 +423,10 @@ def train(args) -> dict:
     export_labels(args, corpus)  # a bad labels file fails now, not after the training
 
     ckpt_path = os.path.join(args.out, CHECKPOINT)
-    resume = args.resume and os.path.exists(ckpt_path)
-    state = torch.load(ckpt_path, map_location="cpu", weights_only=False) if resume else None
+    state = None
+    if main_rank and args.resume and os.path.exists(ckpt_path):
+        state = torch.load(ckpt_path, map_location="cpu", weights_only=False)
+    state = world.object_from_main(state)  # rank 0's file, so the folder need not be shared
     if state is not None:
         saved = state["args"]
         for key in ("config", "steps", "max_minutes", "batch", "lr", "seed", "pretrain_fraction"):
@@ -434,8 +450,9 @@ def train(args) -> dict:
         def make_sampler(clips, seed):
             return Sampler(corpus, clips, cfg.block_size, seed)
 
-    pre_sampler = make_sampler(train_clips, args.seed * 1000 + rank)
-    fine_sampler = make_sampler(finetune_clips, args.seed * 1000 + 500 + rank)
+    # One seed for every process: each draws the whole global batch and keeps its rows.
+    pre_sampler = make_sampler(train_clips, args.seed * 1000)
+    fine_sampler = make_sampler(finetune_clips, args.seed * 1000 + 500)
     if args.finetune_balance:
         fine_sampler.weights = balanced_weights(finetune_clips, args.finetune_balance)
     step, elapsed, history = 0, 0.0, []
@@ -447,11 +464,16 @@ def train(args) -> dict:
         torch.set_rng_state(state["rng"]["torch"])
         step, elapsed, history = state["step"], state["elapsed"], state["history"]
         log.line(f"resumed from {ckpt_path} at step {step} ({elapsed / 60:.1f} min trained)")
+    if not world.main:
+        # Dropout masks of their own on the other processes (rank 0 keeps the one-process
+        # stream): with dropout > 0 a run matches one process in distribution only.
+        seed = np.random.SeedSequence([args.seed, world.rank, step]).generate_state(1)[0]
+        torch.manual_seed(int(seed))
 
     fwd = model
     if args.compile:
         fwd = torch.compile(model)
-    if distributed:
+    if world.distributed:
         from torch.nn.parallel import DistributedDataParallel as DDP
 
         fwd = DDP(fwd, device_ids=[device.index] if device.type == "cuda" else None)
@@ -467,7 +489,8 @@ def train(args) -> dict:
             f"{window_frames} frames, vocab {cfg.vocab_size}; {len(train_clips)} train clips "
             f"({sum(c['frames'] for c in train_clips):,} frames), {len(val_clips)} val "
             f"clips; device {device}, threads {torch.get_num_threads()}, compile "
-            f"{args.compile}, bf16 {args.bf16}, world {world}"
+            f"{args.compile}, bf16 {args.bf16}; {world.size} process(es), global batch "
+            f"{args.batch} windows"
         )
     budget_s = args.max_minutes * 60.0 if args.max_minutes else None
     if not args.steps and budget_s is None:
@@ -479,7 +502,7 @@ def train(args) -> dict:
         return elapsed_ / budget_s
 
     # Frames (and tokens, separators included) one step trains on, for the throughput log.
-    frames_per_step = args.batch * window_frames * world
+    frames_per_step = args.batch * window_frames  # --batch is the global batch
     tokens_per_step = frames_per_step * tok.tokens_per_frame
     bar = tqdm(
         total=args.steps or int(budget_s),
@@ -511,6 +534,7 @@ def train(args) -> dict:
                 phase == "finetune" or args.pretrain_conditions,
                 device,
                 tok.tokens_per_frame,
+                world,
             )
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -520,6 +544,7 @@ def train(args) -> dict:
         now = time.time()
         elapsed += now - t_last
         t_last = now
+        elapsed = world.from_main(elapsed)  # rank 0's clock: the same schedule and stop
         window_bits += bpf
         window_n += 1
         if args.steps:
@@ -590,6 +615,7 @@ def train(args) -> dict:
             break
     bar.close()
 
+    world.close()  # before the export, which only rank 0 does, however long it takes
     result = {
         "steps": step,
         "elapsed_s": elapsed,
@@ -601,10 +627,6 @@ def train(args) -> dict:
         log.line(f"stopped at step {step} ({stop_reason}), {elapsed / 60:.1f} min")
         if args.export:
             result.update(export(model, corpus, args, step, elapsed, log, device))
-    if distributed:
-        import torch.distributed as dist
-
-        dist.destroy_process_group()
     return result
 
 
