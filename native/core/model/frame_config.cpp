@@ -20,25 +20,23 @@ constexpr const char* kIntFields[] = {
 }  // namespace
 
 std::string FrameConfig::to_json() const {
-  nlohmann::ordered_json j = {{"architecture", "frame"},
-                              {"vocab_size", vocab_size},
-                              {"channels", channels},
-                              {"bins", bins},
-                              {"prefix", prefix},
-                              {"block_frames", block_frames},
-                              {"n_layer", n_layer},
-                              {"n_head", n_head},
-                              {"n_embd", n_embd},
-                              {"bin_embd", bin_embd},
-                              {"dec_layer", dec_layer},
-                              {"dec_head", dec_head},
-                              {"dec_embd", dec_embd},
-                              {"mixtures", mixtures},
-                              {"softmax", softmax},
-                              {"linear_frames", linear_frames},
-                              {"frame_conditions", frame_conditions},
-                              {"beat_inputs", beat_inputs},
-                              {"contact_head", contact_head}};
+  nlohmann::ordered_json j = {
+      {"architecture", "frame"}, {"vocab_size", vocab_size},
+      {"channels", channels},    {"bins", bins},
+      {"prefix", prefix},        {"block_frames", block_frames},
+      {"n_layer", n_layer},      {"n_head", n_head},
+      {"n_embd", n_embd},        {"bin_embd", bin_embd},
+      {"dec_layer", dec_layer},  {"dec_head", dec_head},
+      {"dec_embd", dec_embd},    {"mixtures", mixtures},
+      {"softmax", softmax},      {"linear_frames", linear_frames},
+  };
+  // The fields of format version 3 only where they are used, so that the config of an
+  // older file reads back as that file has it.
+  if (uses_version_3()) {
+    j["frame_conditions"] = frame_conditions;
+    j["beat_inputs"] = beat_inputs;
+    j["contact_head"] = contact_head;
+  }
   return j.dump();
 }
 
