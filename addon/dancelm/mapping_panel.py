@@ -26,11 +26,23 @@ def _preset_items(self, context):
     return items
 
 
+def _bone_picked(entry, _context):
+    """A bone picked in the sidebar is the animator's: full confidence, said so."""
+    entry.confidence = 1.0 if entry.bone else 0.0
+    entry.reason = "picked by the animator" if entry.bone else ""
+
+
 class DANCELM_PG_joint_entry(bpy.types.PropertyGroup):
     joint: bpy.props.StringProperty(name="SMPL joint")
     bone: bpy.props.StringProperty(
-        name="Bone", description="Bone driven by this SMPL joint ('' : not on this rig)"
+        name="Bone",
+        description="Bone driven by this SMPL joint ('' : not on this rig)",
+        update=_bone_picked,
     )
+    confidence: bpy.props.FloatProperty(
+        name="Confidence", min=0.0, max=1.0, description="How sure the mapping engine is"
+    )
+    reason: bpy.props.StringProperty(name="Reason", description="Why this bone was chosen")
     position: bpy.props.StringProperty(
         name="Place",
         description="Bone whose head marks the joint's place, when the keyed bone is a control "
@@ -120,7 +132,8 @@ class DANCELM_OT_rig_map_keep(_ArmatureOperator, bpy.types.Operator):
             return {"CANCELLED"}
         name = self.preset or obj.dancelm_rig_map.preset_choice
         try:
-            m = mapping.mapping_for([b.name for b in obj.data.bones], name)
+            names, parents, heads = mapping_store.hierarchy(obj)
+            m = mapping.mapping_for(names, name, parents, heads)
         except ValueError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
@@ -198,6 +211,15 @@ def short_joint(joint: str) -> str:
     return joint
 
 
+def _confidence(value: float) -> str:
+    """ " (80%)" after a joint's bone: how sure the engine is (nothing when it is certain)."""
+    return "" if value >= 0.999 else f" ({value:.0%})"
+
+
+def _confidence_icon(value: float) -> str:
+    return "NONE" if value >= 0.75 else "ERROR"
+
+
 def draw_summary(layout, context, obj) -> None:
     """The main panel's rig line: which preset, how many joints (mapping_store.
     mapping_for_object, the same call GenerationJob makes); the details are in the sub-panel."""
@@ -244,10 +266,15 @@ def draw_mapping(layout, context, obj, settings) -> None:
         col.prop_search(s, "root_motion", obj.data, "bones", text="")
         for e in s.entries:
             text_fit.wrapped_label(
-                col, context, f"{short_joint(e.joint)}: {e.bone or '(not mapped)'}"
+                col,
+                context,
+                f"{short_joint(e.joint)}: {e.bone or '(not mapped)'}{_confidence(e.confidence)}",
+                icon=_confidence_icon(e.confidence if e.bone else 1.0),
             )
             col.prop_search(e, "bone", obj.data, "bones", text="")
             if s.show_all:
+                if e.reason:
+                    text_fit.wrapped_label(col, context, f"why: {e.reason}")
                 text_fit.wrapped_label(
                     col,
                     context,
@@ -261,10 +288,20 @@ def draw_mapping(layout, context, obj, settings) -> None:
         text_fit.wrapped_label(
             col, context, "Auto-detected: 'Keep on armature' below to edit", icon="INFO"
         )
+        col.prop(s, "show_all", text="Show why")
         for joint in SMPL_JOINTS:
             chain = m.chains.get(joint, [])
             bone = m.bones.get(joint, "(missing)") + (" + " + ", ".join(chain) if chain else "")
-            text_fit.wrapped_label(col, context, f"{short_joint(joint)}: {bone}")
+            confidence = m.confidence.get(joint, 1.0 if joint in m.bones else 0.0)
+            sure = _confidence(confidence) if joint in m.bones else ""
+            text_fit.wrapped_label(
+                col,
+                context,
+                f"{short_joint(joint)}: {bone}{sure}",
+                icon=_confidence_icon(confidence if joint in m.bones else 1.0),
+            )
+            if s.show_all and joint in m.reasons:
+                text_fit.wrapped_label(col, context, f"why: {m.reasons[joint]}")
 
 
 class DANCELM_PT_rig_mapping(bpy.types.Panel):

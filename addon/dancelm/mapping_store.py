@@ -4,7 +4,8 @@ options; the rig settings it needs applied and put back.
 
 Which mapping a rig gets (mapping_for_object): the one stored on the armature when the
 animator has kept one (Object.dancelm_rig_map, edited in the sidebar), else the named
-preset, else auto-detection (mapping.detect).
+preset, else the mapping engine's (mapping.detect, given the bones' hierarchy and rest heads,
+so a rig no preset knows is mapped by its structure).
 """
 
 from __future__ import annotations
@@ -13,17 +14,26 @@ import json
 
 import numpy as np
 
-from .core import rig_presets  # noqa: F401  (rig_presets registers the presets)
 from .core.mapping import FORMAT, SMPL_JOINTS, VERSION, Mapping, from_dict, mapping_for
+
+
+def hierarchy(obj):
+    """(bone names, parent indices (-1: none), rest heads (N, 3) in armature space)."""
+    bones = list(obj.data.bones)
+    names = [b.name for b in bones]
+    index = {n: i for i, n in enumerate(names)}
+    parents = [index[b.parent.name] if b.parent else -1 for b in bones]
+    heads = np.array([tuple(b.head_local) for b in bones], dtype=np.float64).reshape(-1, 3)
+    return names, parents, heads
 
 
 def mapping_for_object(obj, preset_name: str = "") -> Mapping:
     """The mapping the add-on uses for an armature object (see the module notes)."""
-    bone_names = [b.name for b in obj.data.bones]
+    bone_names, parents, heads = hierarchy(obj)
     stored = getattr(obj, "dancelm_rig_map", None)
     if not preset_name and stored is not None and stored.use_stored and len(stored.entries):
         return from_dict(stored_dict(stored), bone_names, source="stored")
-    m = mapping_for(bone_names, preset_name)
+    m = mapping_for(bone_names, preset_name, parents, heads)
     if stored is not None:  # the root options of the sidebar hold for detected mappings too
         m.in_place, m.scale_root = stored.in_place, stored.scale_root
     return m
@@ -41,6 +51,9 @@ def store(obj, m: Mapping) -> None:
         e.position = m.positions.get(joint, "")
         e.chain = ", ".join(m.chains.get(joint, []))
         e.chain_mode = m.chain_modes.get(joint, "twist")
+        # After the bone: picking a bone (its update) marks the joint as set by hand.
+        e.confidence = float(m.confidence.get(joint, 1.0 if e.bone else 0.0))
+        e.reason = m.reasons.get(joint, "")
     s.preset = m.preset
     s.in_place = m.in_place
     s.scale_root = m.scale_root
@@ -61,6 +74,9 @@ def stored_dict(s) -> dict:
             entry["chain_mode"] = e.chain_mode
         if e.position:
             entry["position"] = e.position
+        if e.reason:
+            entry["confidence"] = round(float(e.confidence), 3)
+            entry["reason"] = e.reason
         joints[e.joint] = entry
     try:
         extra = json.loads(s.settings_json) if s.settings_json else {}

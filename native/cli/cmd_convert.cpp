@@ -1,10 +1,9 @@
-// dancelm convert IN.bvh OUT.bvh [--fps N] [--source-fps N] [--convention NAME]: any
-// supported BVH onto the SMPL skeleton.
+// dancelm convert IN.bvh OUT.bvh [--fps N] [--source-fps N] [--convention NAME] [--map FILE]:
+// a BVH of any humanoid skeleton onto the SMPL skeleton, through the mapping engine.
 #include <cstdio>
 
 #include "args.h"
 #include "bvh_clip.h"
-#include "bvh_conventions.h"
 #include "bvh_writer.h"
 #include "command.h"
 #include "error.h"
@@ -20,7 +19,7 @@ double positive(const Args& args, const std::string& name) {
 }
 
 int run_convert(const std::vector<std::string>& argv) {
-  Args args(argv, {"fps", "source-fps", "convention"}, {"quiet"});
+  Args args(argv, {"fps", "source-fps", "convention", "map"}, {"quiet"});
   args.expect_positional(2, "IN.bvh OUT.bvh");
   const std::string& in = args.positional()[0];
   const std::string& out = args.positional()[1];
@@ -29,25 +28,28 @@ int run_convert(const std::vector<std::string>& argv) {
   BvhClipOptions options;
   if (args.has("source-fps")) options.fps = positive(args, "source-fps");
   options.convention = args.get("convention");
-  const BvhConvention& convention = options.convention.empty()
-                                        ? detect_bvh_convention(bvh.skeleton, in)
-                                        : bvh_convention(options.convention);
+  options.map_file = args.get("map");
+  const SkeletonMap map = bvh_skeleton_map(bvh, options);
+  const std::string skeleton = map.method == "convention" ? map.profile + " skeleton"
+                               : map.method == "file"     ? "mapped by " + options.map_file
+                                                          : std::string("mapped by structure");
+  for (const auto& warning : map.warnings)
+    std::fprintf(stderr, "%s: %s\n", in.c_str(), warning.c_str());
   Clip clip = bvh_to_clip(bvh, options);
   const double source_fps = clip.fps;
   if (args.has("fps")) clip = resample(clip, positive(args, "fps"));
   write_bvh(clip, out);
   if (!args.flag("quiet"))
-    std::printf(
-        "%s: %s skeleton, %d frames at %g fps, unit %s -> %s: SMPL skeleton, %d frames at %g fps\n",
-        in.c_str(), convention.name.c_str(), bvh.frames, source_fps,
-        bvh_unit(convention, bvh).label.c_str(), out.c_str(), clip.frames(), clip.fps);
+    std::printf("%s: %s, %d frames at %g fps, unit %s -> %s: SMPL skeleton, %d frames at %g fps\n",
+                in.c_str(), skeleton.c_str(), bvh.frames, source_fps, map.frame.unit_label.c_str(),
+                out.c_str(), clip.frames(), clip.fps);
   return 0;
 }
 
 RegisterCommand reg(
     {"convert", "convert a BVH file of any supported skeleton onto the SMPL skeleton",
      "usage: dancelm convert IN.bvh OUT.bvh [--fps N] [--source-fps N] [--convention NAME] "
-     "[--quiet]\n"
+     "[--map FILE.json] [--quiet]\n"
      "\n"
      "Reads IN.bvh, maps its skeleton onto SMPL's 24 joints (joint names, rest-pose\n"
      "alignment, units to metres) and writes OUT.bvh on the SMPL skeleton: joints\n"
@@ -55,7 +57,9 @@ RegisterCommand reg(
      "every other joint with three (Zrotation Yrotation Xrotation). OUT.bvh is\n"
      "written to a temporary name and renamed into place.\n"
      "\n"
-     "Skeleton conventions, detected from the joint names:\n"
+     "The mapping engine maps the skeleton: a known convention by its joint names,\n"
+     "else any humanoid by its hierarchy and rest pose (hands, feet and head by\n"
+     "name; sides, axes and unit from the rest pose). Conventions:\n"
      "  cgspeed_mb31   CMU cgspeed MotionBuilder-friendly, 31 joints (e.g. 05_20_cgspeed-mb.bvh)\n"
      "  cgspeed_max31  CMU cgspeed 3dsMax-friendly, 31 joints (e.g. 94_01_cgspeed-max.bvh)\n"
      "  cmu_asf31      CMU's own ASF joint names, 31 joints (e.g. cmu_general/16_01.bvh)\n"
@@ -69,9 +73,12 @@ RegisterCommand reg(
      "  --source-fps N     the frame rate the input really has, overriding its\n"
      "                     'Frame Time' (some CMU takes say 120 but are 60)\n"
      "  --convention NAME  use this skeleton convention instead of detecting it\n"
+     "  --map FILE.json    map the joints as this rig map says (docs/FORMAT.md,\n"
+     "                     Rig maps); axes and unit from the rest pose unless given\n"
      "  --quiet            print nothing on success\n"
      "\n"
-     "Errors (unreadable, truncated or malformed BVH, unknown skeleton) print one\n"
+     "Errors (unreadable, truncated or malformed BVH, a skeleton that is not a\n"
+     "humanoid: the message names what is missing) print one\n"
      "line naming the file and exit with code 2.",
      &run_convert});
 

@@ -45,7 +45,7 @@ void draw_progress(int done, int total, double seconds) {
 int run_generate(const std::vector<std::string>& argv) {
   auto options = condition_options();
   for (const char* o : {"frames", "out", "prompt", "control", "control-from", "seed", "variations",
-                        "temperature", "top-k", "top-p", "threads"})
+                        "temperature", "top-k", "top-p", "threads", "map"})
     options.insert(o);
   Args args(argv, options, {"quiet", "underscore-names"});
   args.expect_positional(1, "MODEL");
@@ -69,7 +69,7 @@ int run_generate(const std::vector<std::string>& argv) {
   }
 
   auto model = Model::load(args.positional()[0]);
-  if (args.has("prompt")) r.prompt = read_bvh_clip(args.get("prompt"));
+  if (args.has("prompt")) r.prompt = read_bvh_clip(args.get("prompt"), 0.0, args.get("map"));
   if (args.has("control-from")) r.control = read_bvh_clip(args.get("control-from"));
 
   const bool show = !args.flag("quiet");
@@ -100,7 +100,7 @@ RegisterCommand reg({"generate", "generate or continue a dance with a model, wri
                      "         [--control a,b,... --control-from FILE.bvh] [--dancer D]\n"
                      "         [--genre G] [--music M] [--source S] [--seed S] [--variations V]\n"
                      "         [--temperature T] [--top-k K] [--top-p P] [--threads N] [--quiet]\n"
-                     "         [--underscore-names]\n\n"
+                     "         [--underscore-names] [--map FILE.json]\n\n"
                      "Generates N frames at the model's fps (continuing --prompt when given)\n"
                      "and writes them on the SMPL skeleton. --control names joints (SMPL names,\n"
                      "or 'root') whose channels are taken from --control-from over the\n"
@@ -108,6 +108,7 @@ RegisterCommand reg({"generate", "generate or continue a dance with a model, wri
                      "frame. With V > 1 variations they are OUT.bvh, OUT.v2.bvh ... OUT.vV.bvh\n"
                      "(as the Blender add-on names them); --underscore-names writes\n"
                      "OUT_1.bvh ... OUT_V.bvh instead (the naming before).\n"
+                     "--map: a rig map (docs/FORMAT.md, Rig maps) naming the prompt's joints.\n"
                      "Defaults: seed 0, temperature 1, top-k 0 (off), top-p 1 (off).",
                      &run_generate});
 

@@ -18,10 +18,11 @@ int run_score(const std::vector<std::string>& argv) {
   auto options = condition_options();
   options.insert("threads");
   options.insert("first");
+  options.insert("map");
   Args args(argv, options, {"json"});
   args.expect_positional(2, "MODEL FILE.bvh");
   auto model = Model::load(args.positional()[0]);
-  const Clip clip = read_bvh_clip(args.positional()[1]);
+  const Clip clip = read_bvh_clip(args.positional()[1], 0.0, args.get("map"));
   const std::vector<std::string> first =
       args.has("first") ? split_list(args.get("first")) : std::vector<std::string>();
   const ScoreReport r = score(*model, clip, conditions_from_args(args), nullptr, 0,
@@ -42,11 +43,13 @@ int run_score(const std::vector<std::string>& argv) {
 RegisterCommand reg(
     {"score", "bits/frame of a BVH dance under a model (total and per joint)",
      "usage: dancelm score MODEL FILE.bvh [--dancer D] [--genre G] [--music M]\n"
-     "                     [--source S] [--first a,b,...] [--threads N] [--json]\n\n"
+     "                     [--source S] [--first a,b,...] [--map FILE.json] [--threads N]\n"
+     "                     [--json]\n\n"
      "Every token after the conditioning prefix is scored with the model's\n"
      "distribution; dances longer than the window slide it as generation does.\n"
      "--first (frame-level models): joints (or 'root') whose channels come\n"
-     "first in each frame's order, as when they are controlled in generation.",
+     "first in each frame's order, as when they are controlled in generation.\n"
+     "--map: a rig map (docs/FORMAT.md, Rig maps) naming FILE.bvh's joints.",
      &run_score});
 
 }  // namespace

@@ -16,7 +16,7 @@ namespace {
 
 const char* kUsage =
     "usage: dancelm tokenize FILE.bvh [--fps N] [--bins N] [--joints a,b,...] [--spec SPEC.json]\n"
-    "                        [--percentile P] [--text] [--json]\n"
+    "                        [--percentile P] [--map FILE.json] [--text] [--json]\n"
     "\n"
     "Reads a BVH take (any supported skeleton), maps it onto SMPL and tokenizes it.\n"
     "Channel ranges are fitted on the take itself (robust percentiles, --percentile, default\n"
@@ -26,6 +26,8 @@ const char* kUsage =
     "  --bins N       bins per channel (default 256, at most 512)\n"
     "  --joints LIST  kept SMPL joints, comma-separated (default: the paper's 13)\n"
     "  --source-fps N override the frame rate the file states\n"
+    "  --map FILE.json  map the file's joints onto SMPL as this rig map says\n"
+    "                 (docs/FORMAT.md, Rig maps) instead of detecting them\n"
     "  --text         print the text form (one word per frame) on stdout\n"
     "  --json         print one JSON object: frames, tokens, mean_abs_error_deg,\n"
     "                 max_abs_error_deg, per_joint, root\n"
@@ -40,7 +42,7 @@ std::string read_text_file(const std::string& path) {
 }
 
 int run(const std::vector<std::string>& argv) {
-  const Args args(argv, {"fps", "bins", "joints", "spec", "percentile", "source-fps"},
+  const Args args(argv, {"fps", "bins", "joints", "spec", "percentile", "source-fps", "map"},
                   {"text", "json"});
   args.expect_positional(1, "FILE.bvh");
   const std::string path = args.positional()[0];
@@ -65,7 +67,7 @@ int run(const std::vector<std::string>& argv) {
     base.validate("tokenize options");
     spec = base;
   }
-  const Clip clip = read_bvh_clip(path, source_fps);
+  const Clip clip = read_bvh_clip(path, source_fps, args.get("map"));
   if (!args.has("spec")) spec = Tokenizer::fit(spec, {clip}, args.get_double("percentile", 0.1));
   const Tokenizer tokenizer(spec);
   const std::vector<int> ids = tokenizer.encode(clip, {});

@@ -5,7 +5,9 @@
 #
 #   base      error.h, aligned.h (header only)
 #   motion    rotation, skeleton, Clip, retargeting, mirroring          -> base
-#   bvh       BVH reader, writer, conventions, BVH -> Clip              -> motion
+#   mapping   the mapping engine: bone names, rig-family profiles, BVH
+#             conventions, structure (hierarchy, rest pose), the map    -> motion
+#   bvh       BVH reader, writer, BVH -> Clip (through the engine)      -> mapping
 #   tokens    tokenizer spec, channel transform, tokenizer, text form,
 #             quantization report, range fitting, condition labels,
 #             controlled channels, control keys                         -> motion
@@ -43,13 +45,24 @@ dancelm_add_layer(motion
     mirror.h mirror.cpp
   PUBLIC dancelm_base Eigen3::Eigen)
 
+dancelm_add_layer(mapping
+  SOURCES
+    bone_names.h bone_names.cpp
+    skeleton_conventions.h skeleton_conventions.cpp
+    rig_profiles.h rig_profiles.cpp
+    skeleton_structure.h skeleton_structure.cpp
+    skeleton_map.h skeleton_map.cpp
+    map_json.h map_json.cpp
+  PUBLIC dancelm_motion
+  PRIVATE nlohmann_json::nlohmann_json)
+
 dancelm_add_layer(bvh
   SOURCES
     bvh_reader.h bvh_reader.cpp
     bvh_writer.h bvh_writer.cpp
     bvh_conventions.h bvh_conventions.cpp
     bvh_clip.h bvh_clip.cpp
-  PUBLIC dancelm_motion)
+  PUBLIC dancelm_mapping)
 
 dancelm_add_layer(tokens
   SOURCES

@@ -15,7 +15,8 @@ namespace {
 
 namespace py = pybind11;
 
-Clip read_bvh_py(const std::string& path, const py::object& fps, const py::object& convention) {
+Clip read_bvh_py(const std::string& path, const py::object& fps, const py::object& convention,
+                 const py::object& map_file) {
   BvhClipOptions options;
   if (!fps.is_none()) {
     options.fps = fps.cast<double>();
@@ -23,44 +24,56 @@ Clip read_bvh_py(const std::string& path, const py::object& fps, const py::objec
       throw Error(path + ": fps must be positive, got " + std::to_string(options.fps));
   }
   if (!convention.is_none()) options.convention = convention.cast<std::string>();
+  if (!map_file.is_none()) options.map_file = map_file.cast<std::string>();
   py::gil_scoped_release release;
   return bvh_to_clip(read_bvh(path), options);
 }
 
-py::dict bvh_info_py(const std::string& path) {
+py::dict bvh_info_py(const std::string& path, const py::object& map_file) {
   Bvh bvh;
   {
     py::gil_scoped_release release;
     bvh = read_bvh(path);
   }
-  const BvhConvention& convention = detect_bvh_convention(bvh.skeleton, path);
-  const BvhUnit& unit = bvh_unit(convention, bvh);
-  const Retarget retarget = bvh_retarget(bvh, convention);
+  BvhClipOptions options;
+  if (!map_file.is_none()) options.map_file = map_file.cast<std::string>();
+  const SkeletonMap map = bvh_skeleton_map(bvh, options);
+  const Retarget retarget = bvh_retarget(bvh, map);
   py::dict joint_map;
   for (int j = 0; j < kSmplJointCount; ++j)
     if (retarget.rig_joint(j) >= 0)
-      joint_map[py::str(smpl_skeleton().names[j])] = convention.smpl_to_bvh[j];
+      joint_map[py::str(smpl_skeleton().names[j])] = map.match.bones[j];
   py::dict info;
   info["path"] = path;
   info["joints"] = bvh.skeleton.names;
   info["frames"] = bvh.frames;
   info["fps"] = bvh.fps();
   info["frame_time"] = bvh.frame_time;
-  info["convention"] = convention.name;
-  info["convention_description"] = convention.description;
-  info["unit"] = unit.label;
-  info["unit_scale"] = unit.metres_per_unit;
+  // A convention's name, or "auto" (the engine's map by structure) or "file" (a map file).
+  info["convention"] = map.method == "convention" ? map.profile
+                       : map.method == "file"     ? std::string("file")
+                                                  : std::string("auto");
+  info["convention_description"] = map.method == "convention"
+                                       ? bvh_convention(map.profile).description
+                                       : std::string(
+                                             "mapped by the engine from the hierarchy and "
+                                             "rest pose (") +
+                                             map.frame.facing_from + ", " + map.frame.pose + ")";
+  info["unit"] = map.frame.unit_label;
+  info["unit_scale"] = map.frame.unit_scale;
   info["mapped_smpl_joints"] = retarget.mapped_smpl_joints();
   info["joint_map"] = joint_map;
+  info["warnings"] = map.warnings;
   return info;
 }
 
 void bind_bvh(py::module_& m) {
   m.def("read_bvh", &read_bvh_py, py::arg("path"), py::arg("fps") = py::none(),
-        py::arg("convention") = py::none(),
-        "Reads a BVH file onto the SMPL skeleton as a Clip. The skeleton convention is detected "
-        "from the "
-        "joint names unless `convention` names one (see bvh_conventions()); units become metres. "
+        py::arg("convention") = py::none(), py::arg("map_file") = py::none(),
+        "Reads a BVH file onto the SMPL skeleton as a Clip. The mapping engine maps its skeleton "
+        "(a known convention by joint names, else its hierarchy and rest pose) unless "
+        "`convention` names one (see bvh_conventions()) or `map_file` gives a rig map JSON; "
+        "units become metres. "
         "`fps` "
         "overrides the frame rate the file states (the frames are kept, not resampled). Bad files "
         "raise "
@@ -75,12 +88,11 @@ void bind_bvh(py::module_& m) {
       "Writes a Clip as BVH on the SMPL skeleton (metres, joints named as SMPL), through a "
       "temporary file "
       "that is renamed into place.");
-  m.def("bvh_info", &bvh_info_py, py::arg("path"),
+  m.def("bvh_info", &bvh_info_py, py::arg("path"), py::arg("map_file") = py::none(),
         "What read_bvh would make of a file: dict with path, joints, frames, fps, frame_time, "
-        "convention, "
-        "convention_description, unit, unit_scale (metres per unit), mapped_smpl_joints and "
-        "joint_map "
-        "(SMPL joint -> BVH joint).");
+        "convention (a convention's name, 'auto' for the engine's map by structure, 'file'), "
+        "convention_description, unit, unit_scale (metres per unit), mapped_smpl_joints, "
+        "joint_map (SMPL joint -> BVH joint) and warnings.");
   m.def(
       "bvh_conventions",
       [] {

@@ -5,6 +5,7 @@ import re
 
 import pytest
 
+import dancelm_native
 from dancelm.core import mapping, timeline
 
 
@@ -55,24 +56,12 @@ def test_partial_and_unknown_rigs_are_reported():
         mapping.mapping_for(["pelvis"], "Nope")
 
 
-def test_presets_can_be_added_without_changing_detection_code():
-    # Names no shipped preset uses (all of them are registered here).
-    mapping.add_preset(
-        mapping.Preset(
-            "TestRig",
-            "test",
-            {"pelvis": ("TestHips",), "left_hip": ("TestLeftUpLeg",)},
-            prefixes=("testrig",),
-        )
-    )
-    try:
-        m = mapping.detect(["testrig:TestHips", "testrig:TestLeftUpLeg", "Other"])
-        assert m.preset == "TestRig"
-        assert m.bones == {"pelvis": "testrig:TestHips", "left_hip": "testrig:TestLeftUpLeg"}
-    finally:
-        del mapping.PRESETS["TestRig"]
-    with pytest.raises(ValueError, match="unknown SMPL joints"):
-        mapping.add_preset(mapping.Preset("Bad", "bad", {"tail": ("Tail",)}))
+def test_presets_are_the_engines_profiles_and_each_detects_by_its_own_names():
+    # The rig families are data of the native mapping engine; each one's first names map it.
+    assert [p["name"] for p in dancelm_native.rig_profiles()] == list(mapping.PRESETS)
+    for name, preset in mapping.PRESETS.items():
+        bones = [names[0] for names in preset.joints.values()]
+        assert mapping.resolve(bones, preset).count == len(preset.joints), name
 
 
 def test_timeline_between_scene_and_model_fps():

@@ -1,24 +1,23 @@
 """Rig mapping: which bone of an armature drives each SMPL joint, with what some rig families
 need besides (bone chains, position bones, rig settings, the root motion bone, root options);
-found from the presets, and saved to and loaded from JSON (no bpy here: mapping_store keeps a
-mapping on the armature object and turns it into the native Retarget's options).
+found by the native mapping engine, and saved to and loaded from JSON (no bpy here:
+mapping_store keeps a mapping on the armature object and turns it into the native Retarget's
+options).
 
-A preset lists, per SMPL joint, the bone names a rig family uses for it (rig_presets adds the
-families beyond SMPL). Names are compared after normalising (case, separators, a namespace
-such as "mixamorig:" and the preset's own prefixes), so "L_Hip", "l_hip" and "m_avg_L_Hip"
-all match. Adding a rig family is adding one entry to PRESETS; detect() picks the preset
-that maps the most joints, except that a preset with a higher priority wins among those
-within PRIORITY_MARGIN joints of the best (a generated Rigify rig maps fully as a DEF-
-skeleton too, but only its FK controls can be keyed), and reports what it could not map and
-which other presets came close, so a partial or ambiguous match is shown rather than
-guessed silently.
+The engine (native/core/mapping, docs/FORMAT.md "Rig maps") owns the skeleton knowledge: the
+rig-family profiles (the presets: SMPL, Mixamo, Rigify, Daz, the CMU names; PRESETS here is
+read from it), the name rules and the mapping by hierarchy and rest pose. detect() asks it:
+a preset that maps every required joint by name is used as the presets always were (the
+preset mapping the most joints, a higher priority winning among those within a few joints of
+the best, notes on what else matched); otherwise, given the bones' parents and rest heads, the
+engine maps the rig by its structure, each joint with a confidence and a reason, and refuses a
+rig that is not a humanoid with the list of what is missing (the mapping then has no bones).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import re
 from dataclasses import dataclass, field
 
 from .native_loader import native
@@ -28,13 +27,12 @@ SMPL_JOINTS = tuple(native().smpl_joint_names())
 FORMAT = "dancelm-rig-map"
 VERSION = 1
 CHAIN_MODES = ("twist", "bend")
-# Presets within this many joints of the best one compete by priority.
-PRIORITY_MARGIN = 3
 
 
 @dataclass(frozen=True)
 class Preset:
-    """A rig family's names, and what some families need besides (rig_presets says why)."""
+    """A rig family's names, and what some families need besides (native/core/mapping/
+    rig_profiles.cpp says why)."""
 
     name: str
     description: str
@@ -50,30 +48,13 @@ class Preset:
     note: str = ""
 
 
-PRESETS: dict[str, Preset] = {}
-
-
-def add_preset(preset: Preset) -> None:
-    unknown = set(preset.joints) - set(SMPL_JOINTS)
-    if unknown:
-        raise ValueError(f"preset {preset.name}: unknown SMPL joints {sorted(unknown)}")
-    PRESETS[preset.name] = preset
-
-
-def normalise(name: str, prefixes: tuple = ()) -> str:
-    """Bone name as compared: no namespace ("ns:"), no preset prefix, lower case, no
-    separators."""
-    n = name.split(":")[-1].lower()
-    for p in prefixes:
-        if n.startswith(p.lower()):
-            n = n[len(p) :]
-            break
-    return re.sub(r"[\s_.\-]", "", n)
+# The engine's profiles, in the order it tries them.
+PRESETS: dict[str, Preset] = {p["name"]: Preset(**p) for p in native().rig_profiles()}
 
 
 @dataclass
 class Mapping:
-    preset: str  # preset name ("" when nothing matched)
+    preset: str  # preset name ("" when mapped by structure or nothing matched)
     bones: dict  # SMPL joint -> bone name, mapped joints only
     missing: list = field(default_factory=list)  # SMPL joints with no bone
     alternatives: list = field(default_factory=list)  # (preset, joints mapped), others that matched
@@ -87,10 +68,21 @@ class Mapping:
     scale_root: bool = True
     source: str = "auto"  # "auto", "preset", "stored", "file"
     notes: list = field(default_factory=list)
+    method: str = ""  # the engine's: "preset", "structure" or "" (not from the engine)
+    confidence: dict = field(default_factory=dict)  # SMPL joint -> 0..1
+    reasons: dict = field(default_factory=dict)  # SMPL joint -> why this bone
+    warnings: list = field(default_factory=list)
 
     @property
     def count(self) -> int:
         return len(self.bones)
+
+    @property
+    def name(self) -> str:
+        """The preset, or how the engine found the map when no preset did."""
+        if self.preset:
+            return self.preset
+        return "mapped by hierarchy" if self.method == "structure" and self.bones else ""
 
     def rig_joints(self) -> list:
         """One bone name (or "") per SMPL joint in SMPL order, as the native Retarget expects."""
@@ -104,9 +96,9 @@ class Mapping:
         return out
 
     def summary(self) -> str:
-        if not self.preset:
+        if not self.name:
             return "no known rig"
-        text = f"{self.preset}: {self.count} of {len(SMPL_JOINTS)} joints"
+        text = f"{self.name}: {self.count} of {len(SMPL_JOINTS)} joints"
         if self.alternatives:
             text += " (also close: " + ", ".join(f"{p} {n}" for p, n in self.alternatives) + ")"
         if self.source == "stored":
@@ -115,10 +107,10 @@ class Mapping:
 
     def short_summary(self) -> str:
         """ "Mixamo, 23/24 joints (kept)": the main panel's one line."""
-        if not self.preset:
+        if not self.name:
             return "no known rig"
         kept = " (kept)" if self.source == "stored" else ""
-        return f"{self.preset}, {self.count}/{len(SMPL_JOINTS)} joints{kept}"
+        return f"{self.name}, {self.count}/{len(SMPL_JOINTS)} joints{kept}"
 
     def missing_note(self) -> str:
         if not self.missing:
@@ -129,106 +121,55 @@ class Mapping:
         )
 
 
-def _lookup(bone_names, prefixes) -> dict:
-    by_key: dict = {}
-    for b in bone_names:
-        by_key.setdefault(normalise(b, prefixes), b)
-    return by_key
+def _from_native(d: dict, source: str) -> Mapping:
+    return Mapping(
+        d["preset"],
+        dict(d["bones"]),
+        list(d["missing"]),
+        [tuple(a) for a in d["alternatives"]],
+        {j: list(c) for j, c in d["chains"].items()},
+        dict(d["chain_modes"]),
+        dict(d["positions"]),
+        {b: dict(v) for b, v in d["settings"].items()},
+        dict(d["follows"]),
+        d["root_motion"],
+        source=source,
+        notes=list(d["notes"]),
+        method=d.get("method", "preset" if d["preset"] else ""),
+        confidence=dict(d.get("confidence", {})),
+        reasons=dict(d.get("reasons", {})),
+        warnings=list(d.get("warnings", [])),
+    )
 
 
 def resolve(bone_names, preset: Preset) -> Mapping:
     """The mapping of a preset on a rig with these bones (chains and position bones kept only
     where the rig has them; a bone drives one joint at most)."""
-    bone_names = list(bone_names)
-    prefixes = preset.prefixes
-    by_key = _lookup(bone_names, prefixes)
-    m = Mapping(preset.name, {}, source="preset")
-    used = set()
-    for joint in SMPL_JOINTS:
-        for candidate in preset.joints.get(joint, ()):
-            b = by_key.get(normalise(candidate, prefixes))
-            if b is not None and b not in used:
-                m.bones[joint] = b
-                used.add(b)
-                break
-    m.missing = [j for j in SMPL_JOINTS if j not in m.bones]
-    for joint, names in (preset.chains or {}).items():
-        if joint not in m.bones:
-            continue
-        found = [by_key[normalise(n, prefixes)] for n in names if normalise(n, prefixes) in by_key]
-        found = [b for b in found if b not in used]
-        if found:
-            m.chains[joint] = found
-            used.update(found)
-            mode = (preset.chain_modes or {}).get(joint)
-            if mode:
-                m.chain_modes[joint] = mode
-    for joint, name in (preset.positions or {}).items():
-        b = by_key.get(normalise(name, prefixes))
-        if joint in m.bones and b is not None:
-            m.positions[joint] = b
-    present = set(bone_names)
-    m.settings = {b: dict(v) for b, v in (preset.settings or {}).items() if b in present}
-    m.follows = {b: f for b, f in (preset.follows or {}).items() if b in present and f in present}
-    root_motion = preset.root_motion
-    m.root_motion = root_motion if root_motion in present else ""
-    note = preset.note
-    if note:
-        m.notes.append(f"{preset.name}: {note}")
-    return m
+    d = native().resolve_rig_profile(list(bone_names), preset.name, missing_note=False)
+    return _from_native(d, "preset")
 
 
-def detect(bone_names) -> Mapping:
-    """The preset mapping that fits a rig with these bone names best (see the module notes)."""
-    bone_names = list(bone_names)
-    results = [resolve(bone_names, p) for p in PRESETS.values()]
-    results = [m for m in results if m.count > 0]
-    if not results:
-        return Mapping(
-            "",
-            {},
-            list(SMPL_JOINTS),
-            source="auto",
-            notes=["no preset matches these bone names; map the joints by hand"],
-        )
-    top = max(m.count for m in results)
-    contenders = [m for m in results if m.count >= top - PRIORITY_MARGIN]
-    best = max(contenders, key=lambda m: (PRESETS[m.preset].priority, m.count))
-    best.source = "auto"
-    best.alternatives = [
-        (m.preset, m.count)
-        for m in sorted(results, key=lambda m: -m.count)
-        if m is not best and m.count >= max(1, best.count // 2)
-    ]
-    if best.count < top:
-        more = ", ".join(f"{p} {n}" for p, n in best.alternatives if n > best.count)
-        best.notes.append(
-            f"picked {best.preset} ({best.count} joints) over presets mapping more: {more}"
-        )
-    if best.alternatives:
-        best.notes.append(
-            "other presets also match: "
-            + ", ".join(f"{p} ({n} joints)" for p, n in best.alternatives)
-            + "; pick one by name if the guess is wrong"
-        )
-    if best.missing:
-        best.notes.append(best.missing_note())
-    return best
+def detect(bone_names, parents=None, heads=None) -> Mapping:
+    """The engine's mapping of a rig: by a preset when one maps every required joint by name,
+    else, with `parents` (one index per bone, -1 for a root) and `heads` (the bones' rest
+    heads, (N, 3)), by its hierarchy and rest pose (see the module notes)."""
+    if parents is None or heads is None:
+        d = native().map_rig(list(bone_names))
+    else:
+        d = native().map_rig(list(bone_names), list(parents), heads)
+    return _from_native(d, "auto")
 
 
-def mapping_for(bone_names, preset_name: str = "") -> Mapping:
-    """The mapping with a named preset, or auto-detected when `preset_name` is empty or
+def mapping_for(bone_names, preset_name: str = "", parents=None, heads=None) -> Mapping:
+    """The mapping with a named preset, or the engine's (detect) when `preset_name` is empty or
     "AUTO"; raises ValueError for an unknown preset."""
     if not preset_name or preset_name == "AUTO":
-        return detect(bone_names)
+        return detect(bone_names, parents, heads)
     if preset_name not in PRESETS:
         raise ValueError(
             f"unknown rig preset '{preset_name}' (known: {', '.join(sorted(PRESETS))})"
         )
-    m = resolve(bone_names, PRESETS[preset_name])
-    if m.missing:
-        m.notes.append(m.missing_note())
-    return m
+    return _from_native(native().resolve_rig_profile(list(bone_names), preset_name), "preset")
 
 
 # --- JSON form ---------------------------------------------------------------------------
@@ -243,6 +184,9 @@ def to_dict(m: Mapping) -> dict:
             entry["chain_mode"] = m.chain_modes.get(j, "twist")
         if m.positions.get(j):
             entry["position"] = m.positions[j]
+        if j in m.confidence:
+            entry["confidence"] = round(float(m.confidence[j]), 3)
+            entry["reason"] = m.reasons.get(j, "")
         joints[j] = entry
     return {
         "format": FORMAT,
@@ -311,6 +255,9 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
             m.chain_modes[joint] = mode
         if entry.get("position"):
             m.positions[joint] = bone(entry["position"], f"joints.{joint}.position")
+        if isinstance(entry.get("confidence"), (int, float)):
+            m.confidence[joint] = float(entry["confidence"])
+            m.reasons[joint] = str(entry.get("reason", ""))
     settings = d.get("settings", {})
     if not isinstance(settings, dict) or not all(isinstance(v, dict) for v in settings.values()):
         raise ValueError(f'{what}: "settings" must map bone names to {{property: value}} objects')

@@ -76,6 +76,11 @@ class Cursor {
   const std::string& text() const { return text_; }
   const std::string& source() const { return source_; }
   int current_line() const { return line_; }
+  // Back to a position and line taken before (position(), current_line()).
+  void rewind(size_t position, int line) {
+    pos_ = position;
+    line_ = line;
+  }
 
   // A finite decimal number, optionally signed, with optional exponent (1e-5, 2.5E+03).
   static bool parse_number(const std::string& word, double* value) {
@@ -162,6 +167,22 @@ void read_hierarchy(Cursor& cursor, Bvh* bvh) {
   auto begin_joint = [&](int parent) {
     std::string name = cursor.next();
     if (name.empty() || name == "{" || name == "}") cursor.fail("a joint name", name);
+    // Exporters write names with spaces ("Bip01 L Thigh"): the name is every word up to the
+    // '{' on the joint's line.
+    const int name_line = cursor.line();
+    while (true) {
+      const size_t at = cursor.position();
+      const int line = cursor.current_line();
+      const std::string word = cursor.peek();
+      if (word.empty() || word == "{" || word == "}") break;
+      // peek leaves the cursor; the word's line tells whether it still belongs to the name.
+      cursor.next();
+      if (cursor.line() != name_line) {
+        cursor.rewind(at, line);
+        break;
+      }
+      name += " " + word;
+    }
     if (bvh->skeleton.find(name) >= 0) cursor.fail("a joint name not used before", name);
     if (bvh->skeleton.size() >= kMaxJoints)
       cursor.fail("at most " + std::to_string(kMaxJoints) + " joints", name);
