@@ -13,7 +13,7 @@
 # ctest in the fuzz build runs it again (tests/fuzz/run_inputs.sh): commit it with the fix
 # and a test that names the expected error.
 #
-#   --only HARNESS   run only this harness (fuzz_bvh, fuzz_model_file, fuzz_text); repeatable
+#   --only HARNESS   run only this harness (fuzz_bvh, fuzz_mapping, fuzz_model_file, fuzz_text); repeatable
 #   --build-tests    also build the GoogleTest suite in the same sanitizer build (test.sh)
 #   --no-run         build and make seeds, run nothing
 #
@@ -56,6 +56,7 @@ max_len_of() {
   case "$1" in
     fuzz_text) echo 4096 ;;
     fuzz_bvh) echo 16384 ;;
+    fuzz_mapping) echo 4096 ;;
     fuzz_model_file) echo 1048576 ;;
     *) echo 32768 ;;
   esac

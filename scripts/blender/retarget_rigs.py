@@ -365,3 +365,91 @@ def def_skeleton(rig, meta, name="game_skeleton"):
     for pb in obj.pose.bones:
         pb.rotation_mode = "QUATERNION"
     return obj
+
+
+# Rigs no preset names (the mapping engine maps them by hierarchy and rest pose): Unreal's
+# mannequin, a VRoid/VRM humanoid, Auto-Rig Pro's deform bones; written out as those tools name
+# their bones.
+UNREAL = sided(
+    {
+        "pelvis": "pelvis",
+        "spine1": "spine_01",
+        "spine2": "spine_02",
+        "spine3": "spine_03",
+        "neck": "neck_01",
+        "head": "head",
+        "side_hip": "thigh_{s}",
+        "side_knee": "calf_{s}",
+        "side_ankle": "foot_{s}",
+        "side_foot": "ball_{s}",
+        "side_collar": "clavicle_{s}",
+        "side_shoulder": "upperarm_{s}",
+        "side_elbow": "lowerarm_{s}",
+        "side_wrist": "hand_{s}",
+        "side_hand": "middle_01_{s}",
+    }
+)
+VROID = sided(
+    {
+        "pelvis": "J_Bip_C_Hips",
+        "spine1": "J_Bip_C_Spine",
+        "spine2": "J_Bip_C_Chest",
+        "spine3": "J_Bip_C_UpperChest",
+        "neck": "J_Bip_C_Neck",
+        "head": "J_Bip_C_Head",
+        "side_hip": "J_Bip_{S}_UpperLeg",
+        "side_knee": "J_Bip_{S}_LowerLeg",
+        "side_ankle": "J_Bip_{S}_Foot",
+        "side_foot": "J_Bip_{S}_ToeBase",
+        "side_collar": "J_Bip_{S}_Shoulder",
+        "side_shoulder": "J_Bip_{S}_UpperArm",
+        "side_elbow": "J_Bip_{S}_LowerArm",
+        "side_wrist": "J_Bip_{S}_Hand",
+        "side_hand": "J_Bip_{S}_Middle1",
+    }
+)
+AUTO_RIG_PRO = sided(
+    {
+        "pelvis": "root.x",
+        "spine1": "spine_01.x",
+        "spine2": "spine_02.x",
+        "spine3": "spine_03.x",
+        "neck": "neck.x",
+        "head": "head.x",
+        "side_hip": "thigh_stretch.{s}",
+        "side_knee": "leg_stretch.{s}",
+        "side_ankle": "foot.{s}",
+        "side_foot": "toes_01.{s}",
+        "side_collar": "shoulder.{s}",
+        "side_shoulder": "arm_stretch.{s}",
+        "side_elbow": "forearm_stretch.{s}",
+        "side_wrist": "hand.{s}",
+        "side_hand": "c_middle1_base.{s}",
+    }
+)
+
+
+def unreal(addon, name, rng, **kw):
+    """Unreal's mannequin as an FBX import (centimetres, Y-up bones under a rotated object),
+    twist bones along the upper arms and thighs."""
+    extras = []
+    for side, s in (("left", "l"), ("right", "r")):
+        extras += [
+            (f"upperarm_twist_01_{s}", f"{side}_shoulder", f"{side}_elbow", 0.5),
+            (f"thigh_twist_01_{s}", f"{side}_hip", f"{side}_knee", 0.5),
+        ]
+    return humanoid(addon, name, UNREAL, rng, extras=extras, fbx_like=True, **kw)
+
+
+def vroid(addon, name, rng, **kw):
+    return humanoid(addon, name, VROID, rng, **kw)
+
+
+def auto_rig_pro(addon, name, rng, **kw):
+    extras = []
+    for side, s in (("left", "l"), ("right", "r")):
+        extras += [
+            (f"arm_twist.{s}", f"{side}_shoulder", f"{side}_elbow", 0.4),
+            (f"forearm_twist.{s}", f"{side}_elbow", f"{side}_wrist", 0.6),
+        ]
+    return humanoid(addon, name, AUTO_RIG_PRO, rng, extras=extras, **kw)

@@ -33,6 +33,11 @@ EXPECTED_PRESET = {
     "metarig": "Rigify metarig",
     "rigify_generated": "Rigify FK",
     "rigify_def": "Rigify DEF",
+    # No preset names these: the mapping engine maps them by hierarchy and rest pose.
+    "unreal_fbx": "",
+    "vroid_apose": "",
+    "vroid_no_collars": "",
+    "auto_rig_pro": "",
 }
 
 
@@ -50,6 +55,31 @@ def test_every_rig_kind_follows_the_smpl_motion(rigs):
         assert r["readback_trans_max_m"] < 1e-3, label
     # The measure can fail: the same rig measured against another dance does.
     assert found["mixamo_apose_fbx"]["control_other_dance_worst_mean"] < 0.9
+
+
+def test_rigs_no_preset_knows_are_mapped_by_structure_joint_for_joint(rigs):
+    # The rigs' name tables, read from the builder's source (it imports bpy; this runs
+    # outside Blender): the map must be exactly the names the rig was built with.
+    source = (REPO / "scripts" / "blender" / "retarget_rigs.py").read_text()
+    tables = {}
+    exec(source[source.index("def sided(") : source.index("MIXAMO = ")], tables)
+    for name in ("UNREAL", "VROID", "AUTO_RIG_PRO"):
+        start = source.index(f"{name} = sided(")
+        exec(source[start : source.index("\n)\n", start) + 3], tables)
+    found = rigs["rigs"]
+    expected = {
+        "unreal_fbx": tables["UNREAL"],
+        "vroid_apose": tables["VROID"],
+        "vroid_no_collars": {
+            j: b for j, b in tables["VROID"].items() if j not in ("left_collar", "right_collar")
+        },
+        "auto_rig_pro": tables["AUTO_RIG_PRO"],
+    }
+    for label, names in expected.items():
+        r = found[label]
+        assert r["method"] == "structure", (label, r["notes"])
+        assert r["map"] == names, label
+        assert all(0 < r["confidence"][j] <= 1 for j in names), label
 
 
 def test_detection_reports_counts_alternatives_and_missing_joints(rigs):

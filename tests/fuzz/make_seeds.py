@@ -2,8 +2,8 @@
 
     make_seeds.py --out DIR [--shared-data DIR]
 
-writes DIR/<harness>/ for each harness (fuzz_bvh, fuzz_model_file, fuzz_text). Seeds are
-made small (a few frames, a few kilobytes) so that the fuzzers run fast:
+writes DIR/<harness>/ for each harness (fuzz_bvh, fuzz_mapping, fuzz_model_file, fuzz_text).
+Seeds are made small (a few frames, a few kilobytes) so that the fuzzers run fast:
 
 - fuzz_bvh: the hierarchy and first frames of the shared CMU takes (cmu/, and one take of
   each convention in cmu_general/), the project's BVH fixtures, and SMPL-skeleton files
@@ -15,6 +15,9 @@ made small (a few frames, a few kilobytes) so that the fuzzers run fast:
   conditioning_labels: config frame-tiny in float32 and float16 storage (and its header
   alone), and frame-tiny narrowed to a few kilobytes (mixture head with the linear path,
   softmax head without it) so that most mutants stay small and fast;
+- fuzz_mapping: humanoid skeletons (SMPL's proportions; Mixamo-, VRoid- and side-suffixed
+  names from the harness's word table, read from fuzz_mapping.cpp; with and without collars,
+  legs, twist and IK bones; in centimetres and millimetres) in the harness's byte layout;
 - fuzz_text: the text form of the first frames of the shared CMU takes, and of a clip at
   rest, under the harness's tokenizer spec (TEXT_CONDITIONS, as in fuzz_text_spec.h).
 
@@ -30,6 +33,7 @@ import csv
 import json
 import os
 import pathlib
+import re
 import struct
 import sys
 
@@ -316,6 +320,104 @@ def text_seeds(out: pathlib.Path, takes: list[pathlib.Path]) -> int:
     return n
 
 
+MAPPING_HARNESS = pathlib.Path(__file__).with_name("fuzz_mapping.cpp")
+
+
+def mapping_words() -> list:
+    """fuzz_mapping.cpp's word table (kWords), in its order."""
+    text = MAPPING_HARNESS.read_text(encoding="utf-8")
+    table = text[text.index("kWords[] = {") : text.index("};", text.index("kWords[] = {"))]
+    return [w.encode().decode("unicode_escape") for w in re.findall(r'"([^"]*)"', table)]
+
+
+def mapping_skeleton_bytes(joints, scale_byte: int = 3) -> bytes:
+    """fuzz_mapping's input for (word list, parent index, position in metres) joints: the scale
+    byte 3 makes a coordinate unit 1 cm (see the harness's notes)."""
+    words = mapping_words()
+    out = bytearray([len(joints) - 1, scale_byte])
+    unit = 100.0 * 10.0 ** -(scale_byte % 7 - 3)
+    for parts, parent, pos in joints:
+        out.append(parent + 1)
+        out.append(len(parts) - 1)
+        out.extend(words.index(w) for w in parts)
+        for v in pos:
+            out.extend(struct.pack("<h", int(round(max(-32768, min(32767, v * unit))))))
+    return bytes(out)
+
+
+def mapping_seeds(out: pathlib.Path) -> int:
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(dn.smpl_joint_names())
+    parents = list(dn.smpl_parents())
+    offsets = np.array(dn.smpl_offsets(), dtype=float)
+    rest = np.zeros((24, 3))
+    for j, p in enumerate(parents):
+        rest[j] = offsets[j] + (rest[p] if p >= 0 else 0)
+    rest[:, 1] -= rest[:, 1].min() - 0.05
+    center = [
+        ("Hips", "pelvis"),
+        ("Spine", "spine1"),
+        ("Chest", "spine3"),
+        ("Neck", "neck"),
+        ("Head", "head"),
+    ]
+    limbs = [
+        ("Shoulder", "collar", "Chest"),
+        ("UpperArm", "shoulder", "Shoulder"),
+        ("LowerArm", "elbow", "UpperArm"),
+        ("Hand", "wrist", "LowerArm"),
+        ("UpperLeg", "hip", "Hips"),
+        ("LowerLeg", "knee", "UpperLeg"),
+        ("Foot", "ankle", "LowerLeg"),
+        ("Toes", "foot", "Foot"),
+    ]
+
+    def skeleton(side_words, collars=True, legs=True, twist=False, ik=False):
+        joints, index = [], {}
+
+        def add(key, parts, parent_key, pos):
+            index[key] = len(joints)
+            joints.append((parts, index[parent_key] if parent_key else -1, pos))
+
+        add("root", ["root"], None, [0, 0, 0])
+        parent = "root"
+        for word, smpl in center:
+            add(word, [word], parent, rest[names.index(smpl)])
+            parent = word
+        for side, sw in zip(("left", "right"), side_words):
+            for word, smpl, up in limbs:
+                if (word == "Shoulder" and not collars) or (
+                    not legs and smpl in ("hip", "knee", "ankle", "foot")
+                ):
+                    continue
+                up_key = up if up in ("Chest", "Hips") else (up, side)
+                if word == "UpperArm" and not collars:
+                    up_key = "Chest"
+                add((word, side), [word, sw], up_key, rest[names.index(f"{side}_{smpl}")])
+                if twist and word in ("UpperArm", "UpperLeg"):
+                    add(
+                        (word + "t", side),
+                        [word, "twist", sw],
+                        (word, side),
+                        rest[names.index(f"{side}_{smpl}")] * 0.98,
+                    )
+            if ik:
+                add(("ik", side), ["ik", "Foot", sw], "root", rest[names.index(f"{side}_ankle")])
+        return joints
+
+    seeds = {
+        "humanoid": skeleton(("_L", "_R")),
+        "left_right": skeleton(("Left", "Right")),
+        "no_collars": skeleton((".l", ".r"), collars=False),
+        "upper_body": skeleton(("_L", "_R"), legs=False),
+        "twist_ik": skeleton(("_L", "_R"), twist=True, ik=True),
+    }
+    for name, joints in seeds.items():
+        (out / f"{name}.bin").write_bytes(mapping_skeleton_bytes(joints))
+    (out / "humanoid_mm.bin").write_bytes(mapping_skeleton_bytes(seeds["humanoid"], scale_byte=2))
+    return len(seeds) + 1
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="folder for <harness>/ seed folders")
@@ -335,6 +437,7 @@ def main(argv=None) -> int:
         )
     counts = {
         "fuzz_bvh": bvh_seeds(out / "fuzz_bvh", takes),
+        "fuzz_mapping": mapping_seeds(out / "fuzz_mapping"),
         "fuzz_model_file": model_seeds(out / "fuzz_model_file")
         + frame_model_seeds(out / "fuzz_model_file"),
         "fuzz_text": text_seeds(out / "fuzz_text", takes),

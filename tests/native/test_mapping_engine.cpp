@@ -71,10 +71,11 @@ TestRig unreal(int spine_bones) {
     r.add(name, below, lerp(smpl_at("pelvis"), smpl_at("spine3"), double(k) / spine_bones));
     below = name;
   }
+  // Five bones share out as 1, 2, 2: spine2 = spine_02 (+ spine_03), spine3 = spine_04 (+ the
+  // chest, spine_05, where the arms and the neck branch off).
   r.expect["spine1"] = "spine_01";
-  r.expect["spine3"] = below;
-  if (spine_bones == 3) r.expect["spine2"] = "spine_02";
-  if (spine_bones == 5) r.expect["spine2"] = "spine_02";
+  r.expect["spine2"] = "spine_02";
+  r.expect["spine3"] = spine_bones == 5 ? "spine_04" : below;
   r.add("neck_01", below, smpl_at("neck"), "neck");
   r.add("head", "neck_01", smpl_at("head"), "head");
   for (const auto& [s, side] : {std::pair{"l", "left"}, std::pair{"r", "right"}}) {
@@ -311,7 +312,18 @@ TEST(MappingEngine, EveryTestRigMapsEveryJointAsExpected) {
       const std::string& joint = smpl_skeleton().names[j];
       const auto want = rig.expect.count(joint) ? rig.expect.at(joint) : std::string();
       EXPECT_EQ(m.match.bones[j], want) << rig.label << " " << joint << ": " << m.reasons[j];
-      if (!want.empty()) EXPECT_GT(m.confidence[j], 0.0) << rig.label << " " << joint;
+      if (!want.empty()) {
+        EXPECT_GT(m.confidence[j], 0.0) << rig.label << " " << joint;
+      }
+    }
+    if (rig.label == "unreal5") {
+      EXPECT_EQ(m.match.chains[smpl_joint_index("spine2")], std::vector<std::string>{"spine_03"});
+      EXPECT_EQ(m.match.chains[smpl_joint_index("spine3")], std::vector<std::string>{"spine_05"});
+    }
+    if (rig.label == "twist_chains") {  // twist bones inside a limb join its chain
+      EXPECT_EQ(m.match.chains[smpl_joint_index("left_shoulder")],
+                std::vector<std::string>{"Alice_LeftUpperArmTwist"});
+      EXPECT_EQ(m.match.chain_modes[smpl_joint_index("left_shoulder")], "twist");
     }
     // The rest frame: the axes undo the rig's, the unit its scale.
     const Mat3 expected_axes = rig.axes.transpose();

@@ -266,9 +266,12 @@ class Structure {
           if (k > at) chain.push_back(spine[k].joint);
           chain.insert(chain.end(), spine[k].twists.begin(), spine[k].twists.end());
         }
-        const std::string reason = g == 2 ? "the chest: where the arms and the neck branch off"
-                                          : "spine bone " + std::to_string(at + 1) + " of " +
-                                                std::to_string(n) + " from the pelvis to the chest";
+        std::string reason =
+            "spine bone " + std::to_string(at + 1) +
+            (sizes[g] > 1 ? " (and the next " + std::to_string(sizes[g] - 1) + " in its chain)"
+                          : "") +
+            " of " + std::to_string(n) + " from the pelvis to the chest";
+        if (g == 2) reason += ", the chest being where the arms and the neck branch off";
         set(J(g == 0   ? "spine1"
               : g == 1 ? "spine2"
                        : "spine3"),

@@ -175,6 +175,9 @@ def run_rig(label, obj, judge_preset=None, clip=None, frames=None, in_place_chec
         "notes": mapping.notes,
         "summary": mapping.summary(),
         "chains": mapping.chains,
+        "map": dict(mapping.bones),
+        "method": mapping.method,
+        "confidence": dict(mapping.confidence),
         "root_scale": float(rio.retarget.root_scale),
         "folded": list(rio.retarget.folded_smpl_joints()),
         "bones": len(names),
@@ -256,6 +259,10 @@ todo = args.get("rigs") or [
     "metarig",
     "rigify_generated",
     "rigify_def",
+    "unreal_fbx",
+    "vroid_apose",
+    "vroid_no_collars",
+    "auto_rig_pro",
 ]
 for label in todo:
     if label == "smpl_tpose":
@@ -302,4 +309,15 @@ for label in todo:
             else:
                 game = rigs.def_skeleton(generated, meta)
                 run_rig(label, game, clip=clip, frames=frames)
+    elif label == "unreal_fbx":
+        run_rig(label, rigs.unreal(addon, label, rng), clip=clip, frames=frames)
+    elif label == "vroid_apose":
+        run_rig(label, rigs.vroid(addon, label, rng, arm_down_deg=35), clip=clip, frames=frames)
+    elif label == "vroid_no_collars":
+        obj = rigs.vroid(addon, label, rng, skip=("left_collar", "right_collar"))
+        run_rig(label, obj, clip=clip, frames=frames)
+    elif label == "auto_rig_pro":
+        run_rig(
+            label, rigs.auto_rig_pro(addon, label, rng, leg_scale=1.1), clip=clip, frames=frames
+        )
 common.finish(args, result)
