@@ -198,3 +198,31 @@ def test_engine_profiles_are_the_presets():
     assert mapping.PRESETS["Rigify FK"].root_motion == "torso"
     assert mapping.PRESETS["Rigify FK"].priority == 1
     assert mapping.PRESETS["Daz Genesis"].chains["left_hip"] == ("lThighTwist",)
+
+
+def test_generate_and_score_take_the_dataset_bvh_as_prompt_with_a_map(tmp_path, dancelm_cli):
+    from model_testing import spec_json, write_spread_model
+
+    model = tmp_path / "tiny.safetensors"
+    write_spread_model(model, "tiny", 5, spec_json({"dancer": ["alice"], "genre": ["salsa"]}))
+    path = write_bvh(tmp_path / "dance.bvh", DATASET_JOINTS, frames=12)
+    joints = {smpl: name for name, _, smpl in DATASET_JOINTS if smpl}
+    map_path = tmp_path / "map.json"
+    map_path.write_text(json.dumps({"format": "dancelm-rig-map", "version": 1, "joints": joints}))
+    out = tmp_path / "out.bvh"
+    for args in (
+        ["generate", model, "--frames", 3, "--out", out, "--prompt", path, "--quiet"],
+        ["generate", model, "--frames", 3, "--out", out, "--prompt", path, "--map", map_path],
+        ["score", model, path, "--map", map_path],
+        ["score", model, path],
+    ):
+        run = subprocess.run([str(dancelm_cli), *map(str, args)], capture_output=True, text=True)
+        assert run.returncode == 0, (args, run.stderr)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"format": "dancelm-rig-map", "version": 2, "joints": joints}))
+    run = subprocess.run(
+        [str(dancelm_cli), "score", str(model), str(path), "--map", str(bad)],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 2 and "version 2 is not supported" in run.stderr
