@@ -473,6 +473,15 @@ TEST(MappingEngine, BadSkeletonsAreClearErrors) {
   }
   in.parents = {-1, 5};
   EXPECT_THROW(map_rig(in, "out of range"), Error);
+  // Two trees: the arms apart from the head (no chest joins them) is a refusal, not a map.
+  {
+    TestRig apart = vroid();
+    for (size_t k = 0; k < apart.in.names.size(); ++k)
+      if (apart.in.names[k] == "J_Bip_L_Shoulder") apart.in.parents[k] = -1;
+    const SkeletonMap m = map_rig(apart.in, "apart");
+    EXPECT_EQ(m.method, "");
+    EXPECT_FALSE(m.missing_required.empty());
+  }
   in.parents = {-1, 0};
   in.names = {"a", "a"};
   EXPECT_THROW(map_rig(in, "repeated"), Error);

@@ -123,7 +123,9 @@ class Structure {
     return b == a;
   }
 
+  // The lowest common ancestor, or -1 (a or b is -1, or they are in different trees).
   int lca(int a, int b) const {
+    if (a < 0 || b < 0) return -1;
     while (depth_[a] > depth_[b]) a = s_.parents[a];
     while (depth_[b] > depth_[a]) b = s_.parents[b];
     while (a != b) {
