@@ -69,7 +69,7 @@ dancelm_add_layer(tokens
 dancelm_add_layer(kernels
   SOURCES
     kernels.h kernels_simd.h
-    kernels.cpp kernels_attention.cpp kernels_linear.cpp
+    kernels.cpp kernels_attention.cpp kernels_linear.cpp kernels_mixture.cpp
   PUBLIC dancelm_base OpenMP::OpenMP_CXX)
 
 dancelm_add_layer(model

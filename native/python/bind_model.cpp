@@ -4,8 +4,11 @@
 #include <pybind11/functional.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <memory>
+#include <vector>
 
 #include "error.h"
 #include "generate.h"
@@ -116,12 +119,40 @@ py::dict model_score(const ModelPtr& model, const Clip& clip, const py::object& 
   return out;
 }
 
+// GFLOP/s of the packed matrix product on rows x inputs -> outputs with `threads` threads, the
+// median of `repeats` timed calls (benchmarks: the FLOP ceiling beside the sampler's speed).
+double kernel_linear_gflops(int rows, int inputs, int outputs, int threads, int repeats) {
+  if (rows < 1 || inputs < 1 || outputs < 1 || threads < 1 || repeats < 1)
+    throw Error("kernel_linear_gflops: every size, threads and repeats must be at least 1");
+  std::vector<float> X(static_cast<size_t>(rows) * inputs),
+      W(static_cast<size_t>(outputs) * inputs);
+  for (size_t i = 0; i < X.size(); ++i) X[i] = static_cast<float>(i % 97) * 0.01f;
+  for (size_t i = 0; i < W.size(); ++i) W[i] = static_cast<float>(i % 89) * 0.01f;
+  const kernels::PackedMatrix P(W.data(), outputs, inputs);
+  std::vector<float> Y(static_cast<size_t>(rows) * outputs);
+  std::vector<double> seconds;
+  py::gil_scoped_release release;
+  for (int i = 0; i <= repeats; ++i) {  // the first call warms the caches, untimed
+    const auto t0 = std::chrono::steady_clock::now();
+    kernels::linear(X.data(), rows, P, nullptr, Y.data(), false, threads);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (i > 0) seconds.push_back(s);
+  }
+  std::sort(seconds.begin(), seconds.end());
+  return 2.0 * rows * inputs * outputs / seconds[seconds.size() / 2] / 1e9;
+}
+
 void bind_model(py::module_& m) {
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
   m.def("kernel_instruction_set", &kernels::instruction_set,
         "The compiled kernel variant in use: 'avx512', 'avx2' or 'base' (DANCELM_KERNELS "
         "in the environment picks a lesser one).");
+
+  m.def("kernel_linear_gflops", &kernel_linear_gflops, py::arg("rows"), py::arg("inputs"),
+        py::arg("outputs"), py::arg("threads") = 1, py::arg("repeats") = 20,
+        "GFLOP/s of the native matrix product at this shape and thread count (median of "
+        "`repeats` calls): the ceiling the benchmarks print beside the sampler's speed.");
 
   py::class_<CancelToken>(m, "CancelToken",
                           "Cancels a running generate() or score() from any thread.")

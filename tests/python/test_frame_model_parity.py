@@ -103,10 +103,12 @@ def test_decoding_matches_pytorch(pair, ordering):
     dec = native.frame_decoder(1)
     steps = dec.decode_steps(ctx, hist if cfg.linear_frames else None, has, order, bins[0])
     assert_log_probs_close(steps, want)
-    # The scoring path (every position at once) gives the same numbers.
+    # The scoring path (every position at once) gives the same numbers: to 1e-6, as the
+    # sampler's per-bin kernel takes the bounded transcendental terms (log(1 + e^-|x|) and
+    # the log of the mixture's sum) in float, where scoring one bin stays in double.
     scored = dec.score_rows(ctx, hist if cfg.linear_frames else None, has, order, bins[0])
     picked = np.take_along_axis(steps, bins[0][..., None], -1)[..., 0]
-    assert np.abs(scored - picked).max() <= 1e-9
+    assert np.abs(scored - picked).max() <= 1e-6
 
 
 def test_temporal_prefill_equals_steps(pair):

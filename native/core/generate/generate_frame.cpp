@@ -45,18 +45,29 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
   std::vector<int> prefixes, bins, history(static_cast<size_t>(V) * std::max(A, 1) * C);
   std::vector<bool> has_history(V);
   std::vector<double> log_probs(static_cast<size_t>(V) * B);
-  std::vector<float> logits(B);
+  std::vector<int> sampled(V);
+  const int sample_threads = resolve_threads(cache, net.threads());
   int cache_first = -1, cached_to = 0,
       slides = 0;  // the cache holds frames cache_first..cached_to-1
 
   // Frames [a, b) of every variation into the temporal cache; ctx then predicts frame b.
-  auto push = [&](int a, int b) {
-    if (b <= a) return;
-    bins.clear();
-    for (int v = 0; v < V; ++v)
-      bins.insert(bins.end(), frames[v].begin() + static_cast<long>(a) * C,
-                  frames[v].begin() + static_cast<long>(b) * C);
-    net.temporal_frames(cache, bins.data(), b - a, ctx.data(), true);
+  // In chunks of about kRefillRows rows (a quarter of a second or so on one core), checking
+  // for cancel between them and reporting progress (frames done so far) after each when
+  // there are several: the window's refill at 64 variations is seconds of work. The cache
+  // gives the same results however its positions are split into calls.
+  constexpr int kRefillRows = 1024;
+  const int refill_chunk = std::max(1, kRefillRows / V);
+  auto push = [&](int a, int b, int done) {
+    for (int c0 = a; c0 < b; c0 += refill_chunk) {
+      if (cancel && cancel->load()) throw Cancelled();
+      const int c1 = std::min(b, c0 + refill_chunk);
+      bins.clear();
+      for (int v = 0; v < V; ++v)
+        bins.insert(bins.end(), frames[v].begin() + static_cast<long>(c0) * C,
+                    frames[v].begin() + static_cast<long>(c1) * C);
+      net.temporal_frames(cache, bins.data(), c1 - c0, ctx.data(), true);
+      if (progress && b - a > refill_chunk && c1 < b) progress(done, r.frames);
+    }
   };
 
   for (int g = 0; g < r.frames; ++g) {
@@ -73,7 +84,7 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
       net.temporal_tokens(cache, prefixes.data(), P, ctx.data(), true);
       cache_first = cached_to = first;
     }
-    push(cached_to, k);
+    push(cached_to, k, g);
     cached_to = k;
 
     // The linear path's history: frames k-1 .. k-A, the window's oldest standing in.
@@ -95,11 +106,17 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
         continue;
       }
       rows.feed(p, log_probs.data());
+      // Each variation draws with its own generator into its own row: any split over the
+      // threads gives the same bins.
+#pragma omp parallel for num_threads(V > 1 ? sample_threads : 1) schedule(static)
       for (int v = 0; v < V; ++v) {
+        thread_local std::vector<float> logits;
+        logits.resize(B);
         const double* lp = log_probs.data() + static_cast<size_t>(v) * B;
         for (int b = 0; b < B; ++b) logits[b] = static_cast<float>(lp[b]);
-        rows.set_bin(v, ch, sample_token(logits.data(), 0, B, r.sampling, rngs[v]));
+        sampled[v] = sample_token(logits.data(), 0, B, r.sampling, rngs[v]);
       }
+      for (int v = 0; v < V; ++v) rows.set_bin(v, ch, sampled[v]);
     }
     for (int v = 0; v < V; ++v)
       for (int c = 0; c < C; ++c) frames[v].push_back(rows.bin(v, c));

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "error.h"
+#include "kernels.h"
 
 namespace dancelm {
 
@@ -101,13 +102,19 @@ int draw(const std::vector<Candidate>& c, Rng& rng) {
   if (c.size() == 1) return c.front().id;
   float top = c.front().logit;
   for (const auto& x : c) top = std::max(top, x.logit);
+  // The weights e^(logit - top) once, vectorised (the draw's cost at 256 bins was the
+  // exponentials); summed in double in candidate order.
+  thread_local std::vector<float> weight;
+  weight.resize(c.size());
+  for (size_t i = 0; i < c.size(); ++i) weight[i] = c[i].logit - top;
+  kernels::exp_in_place(weight.data(), static_cast<long>(weight.size()));
   double total = 0.0;
-  for (const auto& x : c) total += std::exp(static_cast<double>(x.logit - top));
+  for (const float w : weight) total += w;
   const double u = rng.uniform() * total;
   double cumulative = 0.0;
-  for (const auto& x : c) {
-    cumulative += std::exp(static_cast<double>(x.logit - top));
-    if (u < cumulative) return x.id;
+  for (size_t i = 0; i < c.size(); ++i) {
+    cumulative += weight[i];
+    if (u < cumulative) return c[i].id;
   }
   return c.back().id;  // u within rounding of the total
 }

@@ -78,6 +78,21 @@ void layer_norm(const float* X, int rows, int n, const float* weight, const floa
 // approximation as PyTorch's vectorised CPU kernel (absolute error below 2e-7).
 void gelu(float* x, long n, int threads);
 
+// In place: x = e^x elementwise in float (within 2 ulp; 0 below -87.3), vectorised.
+void exp_in_place(float* x, long n);
+
+// One logistic of a discretised mixture over bins [b, b + 1) of the bin index (the edge
+// bins taking the tails): its log weight, location (bin units), 1 / scale, and
+// width = log(1 - e^(-1/s)), the middle bins' term.
+struct LogisticComponent {
+  double log_w, mu, inv_s, width;
+};
+// out[b] = log sum_k P_k(b) w_k for every bin b < bins (double[bins]). The arguments of the
+// logistics and the sums are double; the bounded transcendental terms (the log sigmoid's
+// log(1 + e^-|x|), the log-sum-exp's log of a sum in [1, K]) float: absolute error below
+// 1e-6 however far in the tails.
+void logistic_mixture_log_probs(const LogisticComponent* components, int K, int bins, double* out);
+
 // Key positions a key tile holds: the attention reads keys in whole tiles, so the
 // transposed key cache must have room for a multiple of this many positions.
 constexpr int kKeyTile = 64;

@@ -1,6 +1,7 @@
 #include "frame_model.h"
 
 #include <algorithm>
+#include <vector>
 
 #include "error.h"
 
@@ -188,8 +189,10 @@ void DecodeRows::begin(const float* ctx, const int* history, const std::vector<b
   const int nt = resolve_threads(dec_, model_.threads_);
   kernels::linear(ctx, rows_, model_.ctx_in_, model_.ctx_in_b_.data(), ctx_proj_.data(), false, nt);
   hist_loc_.assign(static_cast<size_t>(rows_) * C_, 0.0);
-  std::vector<double> u(static_cast<size_t>(A) * C_);
+#pragma omp parallel for num_threads(rows_ > 1 ? nt : 1) schedule(static)
   for (int r = 0; r < rows_; ++r) {
+    thread_local std::vector<double> u;
+    u.resize(static_cast<size_t>(A) * C_);
     double* h = hist_loc_.data() + static_cast<size_t>(r) * C_;
     const bool has = history && A > 0 && (!has_history || (*has_history)[r]);
     if (has) {
@@ -243,19 +246,24 @@ void DecodeRows::feed(int position, double* log_probs) {
   if (position < dec_.length() || position >= C_)
     throw Error("frame model: cannot feed the decoder to position " + std::to_string(position));
   const int nt = resolve_threads(dec_, model_.threads_);
+  const int row_threads = rows_ > 1 ? nt : 1;
   const int chunk = BlockStack::max_positions(rows_);
   std::vector<double> mu(static_cast<size_t>(rows_));
   while (dec_.length() <= position) {
     const int p0 = dec_.length();
     const int cnt = std::min(chunk, position + 1 - p0);
-    float* x = model_.decoder_.input_rows(dec_, cnt);
     for (int r = 0; r < rows_; ++r)
-      for (int i = 0; i < cnt; ++i) {
-        const int p = p0 + i, ch = order_[p];
+      for (int p = p0; p < p0 + cnt; ++p)
         for (int j = 0; j < p; ++j)
           if (bins_[static_cast<size_t>(r) * C_ + order_[j]] < 0)
             throw Error("frame model: channel " + std::to_string(order_[j]) +
                         " must be known before the decoder reads position " + std::to_string(p));
+    float* x = model_.decoder_.input_rows(dec_, cnt);
+    // Rows are independent: each thread writes its own rows, so any split gives the same.
+#pragma omp parallel for num_threads(row_threads) schedule(static)
+    for (int r = 0; r < rows_; ++r)
+      for (int i = 0; i < cnt; ++i) {
+        const int p = p0 + i, ch = order_[p];
         double m;
         channel_location(r, ch, &m);
         if (p == position) mu[r] = m;
@@ -298,6 +306,7 @@ void DecodeRows::feed(int position, double* log_probs) {
                       logits.data(), false, nt);
     }
     const int ch = order_[position];
+#pragma omp parallel for num_threads(row_threads) schedule(static)
     for (int r = 0; r < rows_; ++r)
       bin_log_probs(model_.mixture_, K ? raw.data() + static_cast<size_t>(r) * 3 * K : nullptr,
                     c.softmax ? logits.data() + static_cast<size_t>(r) * B : nullptr, mu[r],

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <vector>
 
+#include "kernels.h"
+
 namespace dancelm {
 
 namespace {
@@ -65,36 +67,12 @@ void bin_log_probs(const MixtureHead& head, const float* raw, const float* logit
   const int B = head.bins, K = head.components;
   if (K > 0) {
     thread_local std::vector<Component> comps;
-    thread_local std::vector<double> terms, upper;
+    thread_local std::vector<kernels::LogisticComponent> logistics;
     components(head, raw, mu, log_scale, comps);
-    terms.assign(static_cast<size_t>(K) * B, 0.0);
-    upper.resize(B + 1);
-    for (int k = 0; k < K; ++k) {
-      const Component& c = comps[k];
-      // log sigma(x_j) at every inner boundary j (x_j = (j - mu) / s), once: bin b's upper
-      // term is boundary b + 1's, its lower term log sigma(-x_b) = log sigma(x_b) - x_b.
-      for (int j = 1; j < B; ++j) upper[j] = log_sigmoid((j - c.mu) * c.inv_s);
-      double* t = terms.data() + static_cast<size_t>(k) * B;
-      for (int b = 0; b < B; ++b) {
-        double lp = c.log_w;
-        if (b < B - 1) lp += upper[b + 1];
-        if (b > 0) lp += upper[b] - (b - c.mu) * c.inv_s;
-        if (b > 0 && b < B - 1) lp += c.width;
-        t[b] = lp;
-      }
-    }
-    for (int b = 0; b < B; ++b) {
-      // log sum_k exp(terms): components more than 40 nats below the best add nothing
-      // visible in double precision to the sum.
-      double top = terms[b];
-      for (int k = 1; k < K; ++k) top = std::max(top, terms[static_cast<size_t>(k) * B + b]);
-      double sum = 0.0;
-      for (int k = 0; k < K; ++k) {
-        const double d = terms[static_cast<size_t>(k) * B + b] - top;
-        if (d > -40.0) sum += d == 0.0 ? 1.0 : std::exp(d);
-      }
-      out[b] = sum == 1.0 ? top : top + std::log(sum);
-    }
+    logistics.resize(K);
+    for (int k = 0; k < K; ++k)
+      logistics[k] = {comps[k].log_w, comps[k].mu, comps[k].inv_s, comps[k].width};
+    kernels::logistic_mixture_log_probs(logistics.data(), K, B, out);
   } else {
     std::fill(out, out + B, 0.0);
   }

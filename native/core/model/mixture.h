@@ -2,7 +2,8 @@
 // (scripts/dancelm_tools/frame_model.py bin_log_probs): a mixture of K logistics discretised over
 // bins [b, b+1) of the bin index, the edge bins taking the tails, optionally plus free logits (then
 // renormalised). Computed in double: tail log-probabilities reach the hundreds, where float
-// rounding alone would exceed the parity tolerance.
+// rounding alone would exceed the parity tolerance; only the bounded transcendental terms of
+// bin_log_probs are float SIMD (kernels::logistic_mixture_log_probs).
 #pragma once
 
 namespace dancelm {

@@ -1,0 +1,51 @@
+"""The frame-level sampler's batched, threaded steps (the mixture's per-bin log-probabilities,
+the draws, the channel locations over the variations; the window's refills in chunks):
+results are bit-identical for any thread count and batch, and a long refill reports
+progress and takes a cancel between its chunks."""
+
+import numpy as np
+import pytest
+from frame_model_testing import write_spread_frame_model
+from model_testing import spec_json
+
+import dancelm_native as dn
+
+ARMS = ["left_shoulder", "left_elbow"]
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory):
+    path = tmp_path_factory.mktemp("batched") / "frame-tiny.safetensors"
+    write_spread_frame_model(path, "frame-tiny", 9, spec_json(), block_frames=20)
+    return dn.Model.load(str(path))
+
+
+def test_tokens_do_not_depend_on_threads_or_batch(model):
+    keys = model.generate(70, seed=3)[0]
+    prompt = keys.slice(0, 12)
+    kwargs = dict(prompt=prompt, control=keys, control_joints=ARMS, seed=21, return_tokens=True)
+    # 58 frames after a 12-frame prompt in a 20-frame window: several slides and refills.
+    runs = {t: model.generate(58, variations=16, threads=t, **kwargs)[1] for t in (1, 2, 3)}
+    for t in (2, 3):
+        for a, b in zip(runs[1], runs[t]):
+            assert np.array_equal(a, b), f"threads {t}"
+    # A variation's tokens are its own: the same when generated alone.
+    alone = model.generate(58, variations=1, threads=2, **kwargs)[1][0]
+    assert np.array_equal(alone, runs[1][0])
+    assert not np.array_equal(runs[1][0], runs[1][1])
+
+
+def test_a_long_refill_reports_progress_and_takes_a_cancel(model):
+    prompt = model.generate(19, seed=4)[0]  # fills the window: at 64 variations 16 + 3 frames
+    calls = []
+    model.generate(2, prompt=prompt, variations=64, progress=lambda d, t: calls.append(d))
+    assert calls == [0, 1, 2]  # the refill's first chunk, then each frame
+
+    def stop(done, total):
+        calls.append(done)
+        return False
+
+    calls.clear()
+    with pytest.raises(dn.Cancelled):
+        model.generate(2, prompt=prompt, variations=64, progress=stop)
+    assert calls == [0]  # cancelled between the refill's chunks, before any frame
