@@ -22,7 +22,7 @@ import numpy as np
 
 from . import mapping_store, models
 from .action_compat import assign_action
-from .core import controls, mapping, variation_files
+from .core import condition_words, controls, mapping, variation_files
 from .core.native_loader import native
 from .core.params import Settings
 from .core.timeline import make_timeline
@@ -92,7 +92,8 @@ class GenerationJob:
                 raise JobError(
                     f"unknown conditioning group '{group}' (the model has {', '.join(vocab)})"
                 )
-            value = value or "none"
+            # An alias or another case (AIST++'s gKR for krump) stands for its value.
+            value = condition_words.resolve(group, value or "none", vocab[group])
             if value not in vocab[group]:
                 raise JobError(
                     f"unknown {group} '{value}' for model {os.path.basename(self.model_path)} "

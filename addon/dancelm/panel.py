@@ -269,6 +269,12 @@ class DANCELM_PT_panel(bpy.types.Panel):
         for group in CONDITION_GROUPS:
             col.label(text=GROUP_TITLES[group])
             col.prop(s, group, text="")
+        if model is not None:  # values the training data never combines: said, not refused
+            chosen = {g: getattr(s, g) for g in CONDITION_GROUPS}
+            vocabulary = {g: list(v) for g, v in model.tokenizer.conditions.items()}
+            labels = models.condition_labels(model)
+            for warning in condition_words.combination_warnings(labels, vocabulary, chosen):
+                text_fit.wrapped_label(col, context, warning, icon="INFO")
 
         draw_body_parts(layout, s, model, mapping)
         layout.prop(s, "variations")

@@ -69,6 +69,7 @@ int run_generate(const std::vector<std::string>& argv) {
   }
 
   auto model = Model::load(args.positional()[0]);
+  warn_condition_combinations(*model, r.conditions);
   if (args.has("prompt")) r.prompt = read_bvh_clip(args.get("prompt"));
   if (args.has("control-from")) r.control = read_bvh_clip(args.get("control-from"));
 

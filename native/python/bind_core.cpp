@@ -1,6 +1,7 @@
 // Bindings of the core: Clip, rotations, skeleton, resampling, folding, tokenizer.
 #include <pybind11/stl.h>
 
+#include "condition_labels.h"
 #include "error.h"
 #include "numpy_convert.h"
 #include "quantization_report.h"
@@ -167,6 +168,22 @@ void bind_tokenizer(py::module_& m) {
   // the channel naming of a spec (root channels, then joint.x/.y/.z).
   m.attr("CONDITION_GROUPS") = py::tuple(
       py::cast(std::vector<std::string>(kConditionGroups.begin(), kConditionGroups.end())));
+  m.attr("CONDITION_ALIASES") = py::cast(condition_aliases());
+  m.def("resolve_condition_value", &resolve_condition_value, py::arg("group"), py::arg("typed"),
+        py::arg("values"),
+        "The value of `values` that `typed` stands for (itself, another case, an alias such as "
+        "AIST++'s gKR for krump), else `typed` unchanged.");
+  m.def(
+      "condition_combination_warnings",
+      [](const py::object& labels, const std::map<std::string, std::vector<std::string>>& vocab,
+         const std::map<std::string, std::string>& conditions) {
+        const std::string text = py::str(py::module_::import("json").attr("dumps")(labels));
+        return condition_combination_warnings(
+            parse_condition_labels(text, vocab, "conditioning_labels"), vocab, conditions);
+      },
+      py::arg("labels"), py::arg("vocabulary"), py::arg("conditions"),
+      "Warnings for conditioning values that never occur together in the training data "
+      "(labels: a model's conditioning_labels; vocabulary: group -> values).");
   m.def("channel_names", &TokenizerSpec::channel_names, py::arg("joints"),
         py::arg("root_channels") = true,
         "The channel names a spec with these joints has: root.* (when root_channels), then "

@@ -124,6 +124,8 @@ bvh_variation_paths = _load_addon_core("variation_files").variation_paths
 # The generation parameters' limits (the native module's, as the add-on defines them once):
 # every row is checked against them before any shot runs.
 PARAMS = _load_addon_core("params").BY_NAME
+# What a typed conditioning value stands for (an alias such as AIST++'s gKR for krump).
+resolve_condition = _load_addon_core("condition_words").resolve
 
 
 def _lowest(name: str) -> int:
@@ -506,7 +508,8 @@ def _check_against_model(v: dict, where, problems: list) -> None:
     model = os.path.basename(path)
     for group in CONDITION_FIELDS:
         value = v.get(group, "")
-        if value and value not in conditions.get(group, ["none"]):
+        known = conditions.get(group, ["none"])
+        if value and resolve_condition(group, value, known) not in known:
             problems.append(
                 f"{where(group)}: unknown {group} '{value}' for model {model} "
                 f"(known: {', '.join(conditions.get(group, ['none']))})"

@@ -27,6 +27,7 @@ class Model {
   const FrameModel& frame_model() const;
   int format_version() const { return format_version_; }
   const std::string& provenance_json() const { return provenance_json_; }
+  const ConditionLabels& conditioning_labels() const { return conditioning_labels_; }
   int64_t parameter_count() const;
   int64_t weight_bytes() const { return parameter_count() * 4; }  // as fp32
   int64_t step_weight_bytes() const;

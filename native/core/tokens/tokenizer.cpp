@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "condition_labels.h"
 #include "error.h"
 #include "quantization_report.h"
 #include "range_fitting.h"
@@ -38,7 +39,9 @@ int Tokenizer::condition_id(const std::string& group, const std::string& value) 
   for (size_t g = 0; g < kConditionGroups.size(); ++g) {
     if (group != kConditionGroups[g]) continue;
     const auto& values = spec_.conditions.at(group);
-    auto it = std::find(values.begin(), values.end(), value);
+    // An alias (AIST++'s gKR for krump) or another case stands for its value.
+    auto it =
+        std::find(values.begin(), values.end(), resolve_condition_value(group, value, values));
     if (it != values.end()) return group_offset_[g] + static_cast<int>(it - values.begin());
     std::string valid;
     for (const auto& v : values) valid += (valid.empty() ? "" : ", ") + v;
