@@ -1,7 +1,8 @@
 """Prepares a training corpus: motion files -> Clips -> native token ids on disk.
 
     prepare_data.py --out CORPUS [--amass DIR]... [--aist DIR]... [--aist-splits DIR]
-                    [--bvh-manifest TSV]... [--bvh-dir DIR] [--val-files 60_13,61_13]
+                    [--aist-manifest TSV]... [--bvh-manifest TSV]... [--bvh-dir DIR]
+                    [--val-files 60_13,61_13]
                     [--test-files STEM,...] [--no-trim] [--trim-keep-still 0.5]
                     [--all-phases] [--mirror] [--fps 30] [--bins 256] [--joints a,b,...]
                     [--max-frames 2000] [--min-seconds 1] [--percentile 0.1] [--strict]
@@ -12,7 +13,13 @@ Sources, any mix:
 - AIST++ motion folders (`*.pkl`): the official splits (crossmodal_train/val/test.txt,
   ignore_list.txt, read from --aist-splits, default the motion folder itself); the val list
   falls back to the test list (AIST++ publishes the same 20 names for both). Dancer, genre
-  and music tokens come from the names.
+  and music tokens come from the names (as --aist-manifest names them); no tempo, no beats.
+- AIST++ takes described by a manifest (../shared/data/aistpp_manifest.tsv: columns `file`,
+  `genre` (code, gKR), `genre_name`, `dancer` (d04), `music` (mBR1), `bpm`, `split`, optional
+  `frames`): npz files in AMASS's layout or official pkl files, beside the manifest in a
+  folder named like its stem (aistpp_manifest.tsv -> aistpp/). Labels, tempo and split
+  come from the manifest: genre krump (words "Krump"), dancer aist_d04 ("AIST++ dancer 04
+  (Break)"), music mBR1; the beat phase of each take from its motion (kinematic_beats.py).
 - BVH sets described by a manifest (tab-separated, header row, columns `file`, `dancer`,
   `genre`, optional `category`, optional `fps` or `fps_override` (empty = the file's own
   frame rate), optional `split`, optional `convention`, optional `music`). Files are found
@@ -39,10 +46,13 @@ native tokenizer.
 The corpus folder (docs/FORMAT.md, "Corpus"):
     tokens.u16      every clip's sequence (BOS, conditions, frames with separators), uint16,
                     back to back: numpy.memmap(path, dtype='<u2', mode='r')
+    beats.f32       every clip's frames' (bpm, phase), float32, NaN for no beat
+    conditioning_labels.json  the values' words and genres (train.py --conditioning-labels)
     index.json      format, version, tokenizer facts, clips [{name, take, source_file,
                     source, split, category, conditions, augmentation, trim, frames, part,
-                    offset, length, quantization}], skipped [{file, reason}], sources,
-                    frames_by_category, created
+                    offset, length, start_s, frame_offset, beat, quantization}], skipped
+                    [{file, reason}], sources, frames_by_category, frames_by_condition,
+                    beats, created
     tokenizer.json  the fitted tokenizer spec
 
 The work is done by dancelm_tools.prepare (prepare_corpus) and dancelm_tools.corpus (the
@@ -68,10 +78,11 @@ def main(argv=None) -> int:
     p.add_argument("--amass", action="append", default=[], help="AMASS root folder")
     p.add_argument("--aist", action="append", default=[], help="AIST++ motions folder")
     p.add_argument("--aist-splits", help="folder with crossmodal_*.txt and ignore_list.txt")
+    p.add_argument("--aist-manifest", action="append", default=[], help="AIST++ manifest (.tsv)")
     p.add_argument("--bvh-manifest", action="append", default=[], help="BVH manifest (.tsv)")
     p.add_argument("--bvh-dir", help="folder of the manifest's BVH files")
-    p.add_argument("--val-files", default="", help="comma-separated BVH stems for val")
-    p.add_argument("--test-files", default="", help="comma-separated BVH stems for test")
+    p.add_argument("--val-files", default="", help="comma-separated file stems for val")
+    p.add_argument("--test-files", default="", help="comma-separated file stems for test")
     p.add_argument(
         "--no-trim",
         action="store_true",
@@ -106,6 +117,7 @@ def main(argv=None) -> int:
             amass=args.amass,
             aist=args.aist,
             aist_splits=args.aist_splits,
+            aist_manifests=args.aist_manifest,
             manifests=args.bvh_manifest,
             bvh_dir=args.bvh_dir,
             val_files=[s for s in args.val_files.split(",") if s],

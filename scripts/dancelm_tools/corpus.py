@@ -1,5 +1,6 @@
-"""A prepared corpus folder (docs/FORMAT.md, "Corpus"): reading it back (Corpus: tokens
-memory-mapped, the index, the native tokenizer) and replacing its files all or nothing.
+"""A prepared corpus folder (docs/TRAINING.md, "Corpus folder"): reading it back (Corpus:
+tokens and beats memory-mapped, the index, the native tokenizer) and replacing its files all
+or nothing.
 scripts/prepare_data.py (dancelm_tools.prepare) writes it; training and evaluation read it.
 """
 
@@ -14,8 +15,12 @@ import numpy as np
 import dancelm_native
 
 CORPUS_FORMAT = "dancelm-corpus"
-CORPUS_VERSION = 1
+# Version 2 added the beats (beats.f32) and the conditioning labels; version 1 still loads
+# (every frame no beat).
+CORPUS_VERSION = 2
 TOKENS_FILE = "tokens.u16"
+BEATS_FILE = "beats.f32"  # per clip per frame (bpm, phase), float32; NaN: no beat
+LABELS_FILE = "conditioning_labels.json"
 INDEX_FILE = "index.json"
 SPEC_FILE = "tokenizer.json"
 SPLITS = ("train", "val", "test")
@@ -102,6 +107,24 @@ class Corpus:
             np.memmap(tokens_path, dtype="<u2", mode="r") if expected else np.zeros(0, np.uint16)
         )
         self.clips = self.index["clips"]
+        self.beats_array = self._beats()
+
+    def _beats(self) -> np.ndarray | None:
+        """(all frames, 2) float32 of beats.f32, None for a version 1 corpus."""
+        name = self.index.get("beats_file")
+        if not name:
+            return None
+        path = os.path.join(self.folder, name)
+        frames = sum(c["frames"] for c in self.clips)
+        if not os.path.exists(path) or os.path.getsize(path) != frames * 8:
+            size = os.path.getsize(path) if os.path.exists(path) else "no"
+            raise DataError(
+                f"{path}: {size} bytes, the index's {frames} frames need {frames * 8} "
+                f"(two float32 a frame)"
+            )
+        if not frames:
+            return np.zeros((0, 2), np.float32)
+        return np.memmap(path, dtype="<f4", mode="r").reshape(frames, 2)
 
     def split(self, name: str) -> list[dict]:
         return [c for c in self.clips if c["split"] == name]
@@ -111,6 +134,14 @@ class Corpus:
         return np.asarray(
             self.tokens[clip["offset"] : clip["offset"] + clip["length"]], dtype=np.int64
         )
+
+    def beats(self, clip: dict) -> np.ndarray:
+        """(frames, 2) float32 of the clip: per frame (bpm, phase in [0, 1)), both NaN where
+        it has no beat (every frame of a clip without music, and of a version 1 corpus)."""
+        if self.beats_array is None:
+            return np.full((clip["frames"], 2), np.nan, np.float32)
+        first = clip["frame_offset"]
+        return np.asarray(self.beats_array[first : first + clip["frames"]])
 
     def frame_bins(self, clip: dict) -> np.ndarray:
         """(frames, channels) bin ids of a clip."""

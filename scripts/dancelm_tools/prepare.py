@@ -2,8 +2,8 @@
 (dancelm_tools.corpus). The command is scripts/prepare_data.py, whose help describes the
 sources, splits, categories, trimming and augmentation; docs/TRAINING.md has the details.
 
-Names to import: prepare_corpus, HUMOR_SPLITS, read_manifest (Corpus, load_corpus and
-DataError are in dancelm_tools.corpus).
+Names to import: prepare_corpus, HUMOR_SPLITS, read_manifest, aist_manifest_items,
+aist_conditions (Corpus, load_corpus and DataError are in dancelm_tools.corpus).
 """
 
 from __future__ import annotations
@@ -19,10 +19,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import dancelm_native
+from dancelm_tools import condition_labels, kinematic_beats
 from dancelm_tools.corpus import (
+    BEATS_FILE,
     CORPUS_FORMAT,
     CORPUS_VERSION,
     INDEX_FILE,
+    LABELS_FILE,
     SPEC_FILE,
     SPLITS,
     TOKENS_FILE,
@@ -71,6 +74,9 @@ class Item:
     fps: float | None = None  # BVH frame-rate override
     convention: str | None = None  # BVH skeleton convention override
     category: str = "none"  # walk, run, ..., dance; none: unknown
+    bpm: float | None = None  # the song's tempo (AIST++ manifest), None: no music
+    frames: int | None = None  # the frame count its manifest states, checked when read
+    words: dict = field(default_factory=dict)  # group -> value -> {label, description}
 
     @property
     def take(self) -> str:
@@ -86,6 +92,8 @@ class Prepared:
     name: str = ""
     augmentation: dict = field(default_factory=lambda: {"phase": 0, "mirrored": False})
     trim: dict | None = None  # Trim.as_index() of the take, None when not trimmed
+    start_s: float = 0.0  # the time of the clip's first frame in its take
+    beats: kinematic_beats.TakeBeats | None = None  # the take's beat grid, None: no music
 
 
 @dataclass
@@ -181,15 +189,132 @@ def aist_items(root: str, split_dir: str | None, skips: Skips) -> list[Item]:
         if stem in ignore:
             skips.add(path, "AIST++ ignore list")
             continue
-        conditions = parse_aist_name(stem)
-        if conditions is None:
+        codes = parse_aist_name(stem)
+        if codes is None:
             skips.add(path, "name does not follow the AIST++ pattern g<genre>_s.._c.._d.._m.._ch..")
             continue
         split = split_of.get(stem)
         if split is None:
             skips.add(path, "AIST++ name not in the official splits")
             continue
-        items.append(Item(path, "aist", split, {**conditions, "source": "aist"}, category="dance"))
+        try:
+            conditions, words = aist_conditions(
+                "g" + codes["genre"], codes["dancer"], codes["music"]
+            )
+        except DataError as e:
+            skips.add(path, str(e))
+            continue
+        items.append(
+            Item(
+                path, "aist", split, {**conditions, "source": "aist"}, category="dance", words=words
+            )
+        )
+    return items
+
+
+def aist_conditions(genre_code: str, dancer: str, music: str, genre_name: str = "", bpm=None):
+    """(conditions, words) of an AIST++ take: the genre id of its code (the native alias table,
+    gKR -> krump), dancer aist_d04, music the song id (mBR1, as AIST++ writes it); the words
+    say the same for an animator ("Krump", "AIST++ dancer 04 (Break)")."""
+    aliases = dancelm_native.CONDITION_ALIASES
+    genre = aliases["genre"].get(genre_code)
+    if genre is None:
+        raise DataError(
+            f"AIST++ genre code '{genre_code}' is not one of {sorted(aliases['genre'])}"
+        )
+    dancer_id = aliases["dancer"].get(dancer)
+    if dancer_id is None:
+        raise DataError(f"AIST++ dancer '{dancer}' is not one of d01 ... d30")
+    if not re.fullmatch(r"m[A-Z]{2}\d", music):
+        raise DataError(f"AIST++ music '{music}' is not a song id like mBR1")
+    name = genre_name or genre.replace("_", " ").title()
+    tempo = f", {bpm:g} BPM" if bpm else ""
+    words = {
+        "genre": {genre: {"label": name, "description": f"AIST++ {name} ({genre_code})"}},
+        "dancer": {
+            dancer_id: {
+                "label": f"AIST++ dancer {dancer[1:]} ({name})",
+                "description": f"AIST Dance Video Database dancer {dancer}, who dances {name}",
+            }
+        },
+        "music": {
+            music: {
+                "label": f"AIST++ song {music} ({name}{tempo})",
+                "description": f"AIST Dance Video Database song {music}{tempo}",
+            }
+        },
+    }
+    return {"dancer": dancer_id, "genre": genre, "music": music}, words
+
+
+# The columns an AIST++ manifest must have (../shared/data/aistpp_manifest.tsv).
+AIST_MANIFEST_COLUMNS = ("file", "genre", "genre_name", "dancer", "music", "bpm", "split")
+
+
+def aist_manifest_items(
+    manifest: str, val_files: list[str] = (), test_files: list[str] = ()
+) -> list[Item]:
+    """The takes an AIST++ manifest lists (its files beside it in the folder named like its
+    stem: aistpp_manifest.tsv -> aistpp/): labels, tempo and split from the manifest's
+    columns (the file name is not parsed again); npz (AMASS layout) or official pkl files."""
+    try:
+        with open(manifest, encoding="utf-8", newline="") as f:
+            rows = list(csv.DictReader(f, delimiter="\t"))
+    except OSError as e:
+        raise DataError(f"{manifest}: cannot read the manifest: {e.strerror or e}") from None
+    if not rows:
+        raise DataError(f"{manifest}: the manifest has no rows")
+    missing = [c for c in AIST_MANIFEST_COLUMNS if c not in rows[0]]
+    if missing:
+        raise DataError(
+            f"{manifest}: the AIST++ manifest lacks column(s) {missing} (found {sorted(rows[0])})"
+        )
+    folder = bvh_folder_for(manifest)
+    source = os.path.basename(folder.rstrip(os.sep)) or "aist"
+    items = []
+    for i, row in enumerate(rows, start=2):
+        where = f"{manifest}, line {i}"
+        name = (row["file"] or "").strip()
+        if not name:
+            raise DataError(f"{where}: empty 'file'")
+        path = os.path.join(folder, name)
+        if not os.path.isfile(path):
+            raise DataError(f"{where}: names '{name}', which is not a file ({path} not found)")
+        if not name.endswith((".npz", ".pkl")):
+            raise DataError(f"{where}: '{name}' is neither an .npz nor an AIST++ .pkl file")
+        try:
+            bpm = float(row["bpm"])
+        except (TypeError, ValueError):
+            raise DataError(f"{where}: bpm '{row['bpm']}' is not a number") from None
+        if not 20 <= bpm <= 400:
+            raise DataError(f"{where}: bpm {bpm:g} is not a tempo (20 to 400)")
+        split = (row["split"] or "").strip()
+        split = held_out_split(name, list(val_files), list(test_files)) or split
+        if split not in SPLITS:
+            raise DataError(f"{where}: split '{split}', expected one of {SPLITS}")
+        frames = (row.get("frames") or "").strip()
+        try:
+            conditions, words = aist_conditions(
+                row["genre"].strip(),
+                row["dancer"].strip(),
+                row["music"].strip(),
+                row["genre_name"].strip(),
+                bpm,
+            )
+        except DataError as e:
+            raise DataError(f"{where}: {e}") from None
+        items.append(
+            Item(
+                path,
+                "aist",
+                split,
+                {**conditions, "source": source},
+                category="dance",
+                bpm=bpm,
+                frames=int(frames) if frames.isdigit() else None,
+                words=words,
+            )
+        )
     return items
 
 
@@ -279,20 +404,31 @@ def bvh_items(
     return items
 
 
+def take_key(item: Item) -> str | None:
+    """What makes two files the same take: CMU's subject_trial (05_20 comes on two skeletons:
+    05_20_cgspeed-mb and 05_20_cgspeed-daz), AIST++'s sequence name (one take as the manifest's
+    npz and as the official pkl)."""
+    if item.kind == "bvh":
+        m = CMU_TAKE.match(item.take)
+        return f"CMU take {m.group(1)}" if m else None
+    if item.kind == "aist":
+        return f"AIST++ take {item.take}"
+    return None
+
+
 def check_held_out_takes(items: list[Item]) -> None:
-    """A CMU take held out in val or test must not be in train under another file (05_20
-    comes on two skeletons: 05_20_cgspeed-mb and 05_20_cgspeed-daz)."""
+    """A take held out in val or test must not be in train under another file or source."""
     held_out = {}
     for item in items:
-        m = CMU_TAKE.match(item.take)
-        if m and item.kind == "bvh" and item.split != "train":
-            held_out.setdefault(m.group(1), item)
+        key = take_key(item)
+        if key and item.split != "train":
+            held_out.setdefault(key, item)
     for item in items:
-        m = CMU_TAKE.match(item.take)
-        if m and item.kind == "bvh" and item.split == "train" and m.group(1) in held_out:
-            other = held_out[m.group(1)]
+        key = take_key(item)
+        if key and item.split == "train" and key in held_out:
+            other = held_out[key]
             raise DataError(
-                f"{item.path}: CMU take {m.group(1)} is in train, but "
+                f"{item.path}: {key} is in train, but "
                 f"{os.path.basename(other.path)} (the same take) is in "
                 f"{other.split}: hold out every file of a take"
             )
@@ -306,6 +442,8 @@ def read_item(item: Item):
     if item.kind == "amass":
         return read_amass_npz(item.path)
     if item.kind == "aist":
+        if item.path.endswith(".npz"):  # the manifest's AMASS layout
+            return read_amass_npz(item.path)
         return read_aist_pickle(item.path)
     if item.kind == "bvh":
         if not hasattr(dancelm_native, "read_bvh"):
@@ -326,12 +464,13 @@ def read_item(item: Item):
 
 
 def cut(clip, max_frames: int) -> list:
-    """Parts of at most max_frames, of about equal length (no tiny tail)."""
+    """[(first frame, part)]: parts of at most max_frames, of about equal length (no tiny
+    tail)."""
     if clip.frames <= max_frames:
-        return [clip]
+        return [(0, clip)]
     n = -(-clip.frames // max_frames)
     bounds = np.linspace(0, clip.frames, n + 1).round().astype(int)
-    return [clip.slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+    return [(int(a), clip.slice(int(a), int(b))) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def subsampling_phases(source_fps: float, fps: float) -> int:
@@ -389,7 +528,17 @@ def load_items(
                 raise DataError(str(e)) from None
             skips.add(item.path, f"unreadable: {e}")
             continue
-        trimmed = None
+        if item.frames is not None and clip.frames != item.frames:
+            message = f"{item.path}: {clip.frames} frames, its manifest says {item.frames}"
+            if strict:
+                raise DataError(message)
+            skips.add(item.path, f"unreadable: {message}")
+            continue
+        # The beat grid from the whole take, before trimming: every clip of it shares it.
+        beats = None
+        if item.bpm is not None:
+            beats = kinematic_beats.take_beats(clip.joint_positions(), clip.fps, item.bpm)
+        trimmed, take_start_s = None, 0.0
         if trim:
             t = trim_range(clip, keep_still)
             trimmed = t.as_index()
@@ -399,6 +548,7 @@ def load_items(
                 )
                 continue
             clip = clip.slice(t.start, t.stop)
+            take_start_s = t.start / t.fps
         if clip.frames / clip.fps < min_seconds:
             skips.add(
                 item.path,
@@ -414,7 +564,8 @@ def load_items(
         ):
             pieces = cut(version, max_frames)
             base = augmented_name(item.take, augmentation)
-            for part, piece in enumerate(pieces):
+            phase_s = augmentation["phase"] / clip.fps
+            for part, (first, piece) in enumerate(pieces):
                 out.append(
                     Prepared(
                         item,
@@ -423,6 +574,8 @@ def load_items(
                         name=base if len(pieces) == 1 else f"{base}#{part}",
                         augmentation=augmentation,
                         trim=trimmed,
+                        start_s=take_start_s + phase_s + first / version.fps,
+                        beats=beats,
                     )
                 )
     return out
@@ -464,6 +617,7 @@ def prepare_corpus(
     amass=(),
     aist=(),
     aist_splits=None,
+    aist_manifests=(),
     manifests=(),
     bvh_dir=None,
     val_files=(),
@@ -491,6 +645,8 @@ def prepare_corpus(
         items += amass_items(root, skips)
     for root in aist:
         items += aist_items(root, aist_splits, skips)
+    for manifest in aist_manifests:
+        items += aist_manifest_items(manifest, list(val_files), list(test_files))
     for manifest in manifests:
         items += bvh_items(manifest, bvh_dir, list(val_files), list(test_files))
     if not items:
@@ -519,10 +675,12 @@ def prepare_corpus(
         raise DataError(f"vocabulary of {tokenizer.vocab_size} does not fit uint16 tokens")
 
     os.makedirs(out_dir, exist_ok=True)
-    clips, chunks, offset = [], [], 0
+    clips, chunks, beat_rows, offset, frame_offset = [], [], [], 0, 0
     for p in prepared:
         ids = tokenizer.encode(p.clip, p.item.conditions)
         chunks.append(ids.astype(np.uint16))
+        frames = int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame)
+        beat_rows.append(kinematic_beats.frame_beats(p.beats, p.start_s, frames, p.clip.fps))
         q = tokenizer.quantization_report(p.clip)
         clips.append(
             {
@@ -535,10 +693,13 @@ def prepare_corpus(
                 "conditions": {g: p.item.conditions.get(g, "none") for g in tokenizer.conditions},
                 "augmentation": p.augmentation,
                 "trim": p.trim,
-                "frames": int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame),
+                "frames": frames,
                 "part": p.part,
                 "offset": offset,
                 "length": int(len(ids)),
+                "start_s": round(p.start_s, 6),
+                "frame_offset": frame_offset,
+                "beat": p.beats.as_index() if p.beats is not None else None,
                 # Quantization error of this clip under the fitted ranges (degrees).
                 "quantization": {
                     "mean_abs_error_deg": q["mean_abs_error_deg"],
@@ -555,8 +716,15 @@ def prepare_corpus(
             }
         )
         offset += len(ids)
+        frame_offset += frames
 
     tokens = np.concatenate(chunks) if chunks else np.zeros(0, np.uint16)
+    beats = np.concatenate(beat_rows) if beat_rows else np.zeros((0, 2), np.float32)
+    by_condition = frames_by_condition(clips)
+    beat_summary = beats_summary(prepared)
+    labels = condition_labels.corpus_labels(
+        conditioning_of_spec(spec_json), [p.item for p in prepared if p.item.split == "train"]
+    )
     split_frames = {s: sum(c["frames"] for c in clips if c["split"] == s) for s in SPLITS}
     by_category = frames_by_category(clips)
     index = {
@@ -573,11 +741,17 @@ def prepare_corpus(
         "frames": split_frames,
         # split -> category -> {"frames": all clips, "original_frames": phase 0, unmirrored}
         "frames_by_category": by_category,
+        # group (genre, dancer, source) -> split -> value -> {"frames", "original_frames"}
+        "frames_by_condition": by_condition,
+        "beats_file": BEATS_FILE,
+        "beats": beat_summary,
+        "labels_file": LABELS_FILE,
         "clips": clips,
         "skipped": skips.entries,
         "sources": {
             "amass": [os.path.abspath(p) for p in amass],
             "aist": [os.path.abspath(p) for p in aist],
+            "aist_manifests": [os.path.abspath(p) for p in aist_manifests],
             "bvh_manifests": [os.path.abspath(p) for p in manifests],
             "val_files": list(val_files),
             "test_files": list(test_files),
@@ -599,6 +773,8 @@ def prepare_corpus(
         out_dir,
         {
             TOKENS_FILE: lambda f: f.write(tokens.astype("<u2").tobytes()),
+            BEATS_FILE: lambda f: f.write(beats.astype("<f4").tobytes()),
+            LABELS_FILE: lambda f: f.write(json.dumps(labels, indent=1).encode()),
             SPEC_FILE: lambda f: f.write(spec_json.encode()),
             INDEX_FILE: lambda f: f.write(json.dumps(index, indent=1).encode()),
         },
@@ -608,8 +784,83 @@ def prepare_corpus(
         + ", ".join(f"{s} {n:,}" for s, n in split_frames.items())
     )
     log(category_table(by_category, fps))
+    log(condition_table(by_condition, fps))
+    log(beats_table(beat_summary))
     log(skips.summary())
     return index
+
+
+def conditioning_of_spec(spec_json: str) -> dict:
+    return {g: list(v) for g, v in json.loads(spec_json)["conditions"].items()}
+
+
+# The groups whose minutes the corpus records (music follows the genre: six songs a genre).
+MINUTES_GROUPS = ("genre", "dancer", "source")
+
+
+def frames_by_condition(clips: list[dict]) -> dict:
+    """group -> split -> value -> {"frames", "original_frames"} (as frames_by_category)."""
+    out = {}
+    for group in MINUTES_GROUPS:
+        for c in clips:
+            entry = (
+                out.setdefault(group, {})
+                .setdefault(c["split"], {})
+                .setdefault(c["conditions"].get(group, "none"), {"frames": 0, "original_frames": 0})
+            )
+            entry["frames"] += c["frames"]
+            if c["augmentation"]["phase"] == 0 and not c["augmentation"]["mirrored"]:
+                entry["original_frames"] += c["frames"]
+    return {g: {s: dict(sorted(v.items())) for s, v in splits.items()} for g, splits in out.items()}
+
+
+def condition_table(by_condition: dict, fps: float) -> str:
+    """Minutes per genre, dancer and source in each split (original / with augmentation)."""
+    lines = []
+    for group, splits in by_condition.items():
+        lines.append(f"minutes by {group} (original / with augmentation):")
+        for split, values in splits.items():
+            for value, e in values.items():
+                lines.append(
+                    f"  {split:5s}  {value:16s} {e['original_frames'] / fps / 60:7.2f} / "
+                    f"{e['frames'] / fps / 60:7.2f}"
+                )
+    return "\n".join(lines)
+
+
+def beats_summary(prepared: list[Prepared]) -> dict:
+    """The takes with a tempo: how many fit their beat grid, the fit's quartiles, and every
+    take that does not fit (trained as no beat)."""
+    takes = {}
+    for p in prepared:
+        if p.beats is not None:
+            takes.setdefault(p.item.take, p.beats)
+    fits = np.array([b.fit for b in takes.values()], dtype=np.float64)
+    finite = fits[np.isfinite(fits)]
+    return {
+        "rule": "scripts/dancelm_tools/kinematic_beats.py",
+        "fit_threshold": kinematic_beats.FIT_THRESHOLD,
+        "takes_with_tempo": len(takes),
+        "takes_with_beat": sum(b.has_beat for b in takes.values()),
+        "fit_quantiles": (
+            {q: round(float(np.quantile(finite, q / 100)), 3) for q in (5, 25, 50, 75, 95)}
+            if finite.size
+            else {}
+        ),
+        "no_beat_takes": sorted(t for t, b in takes.items() if not b.has_beat),
+    }
+
+
+def beats_table(summary: dict) -> str:
+    if not summary["takes_with_tempo"]:
+        return "beats: no take with a tempo"
+    q = summary["fit_quantiles"]
+    return (
+        f"beats: {summary['takes_with_beat']} of {summary['takes_with_tempo']} takes with a "
+        f"tempo fit their grid (fit >= {summary['fit_threshold']:g}); fit quantiles "
+        + ", ".join(f"{k}%: {v:.2f}" for k, v in q.items())
+        + f"; {len(summary['no_beat_takes'])} take(s) trained as no beat"
+    )
 
 
 def frames_by_category(clips: list[dict]) -> dict:

@@ -94,9 +94,9 @@ def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_
     assert demo["controlled"] == ["left_shoulder", "right_shoulder", "left_elbow", "right_elbow"]
     assert demo["prompt_frames"] == 60 and demo["frames"] == 30
     assert [s["variation"] for s in demo["per_seed"]] == [0, 1, 2]
-    assert demo["conditions"] == {"genre": "BR"}  # the first genre, as demo.sh picks
+    assert demo["conditions"] == {"genre": "break"}  # the first genre, as demo.sh picks
     real = p["cases"]["real_prompt"]["prompts"]
-    assert len(real) == 2 and {c["conditions"]["genre"] for c in real.values()} == {"BR", "PO"}
+    assert len(real) == 2 and {c["conditions"]["genre"] for c in real.values()} == {"break", "pop"}
     for case in [demo, *real.values()]:
         for s in case["per_seed"]:
             assert 0.0 <= s["floating_fraction"] <= 1.0
@@ -107,7 +107,7 @@ def test_evaluate_reports_linear_baseline_plausibility_and_steering(setup, repo_
     assert len(p["long"]["thirds"]) == 3
 
     gs = result["generation"]["genre_separability"]
-    assert gs["values"] == ["BR", "PO"] and gs["chance"] == 0.5
+    assert gs["values"] == ["break", "pop"] and gs["chance"] == 0.5
     assert 0.0 <= gs["accuracy_on_generated"] <= 1.0
     assert gs["accuracy_on_real_split"] == 1.0  # the classifier itself separates real windows
     assert set(result["timings_s"]) >= {"model_scoring", "baselines", "generation", "plausibility"}
@@ -188,7 +188,7 @@ def test_evaluate_a_frame_model(setup, frame_file, repo_root, build_dir):
         < (result["baselines"]["previous_frame"]["bits_per_frame"])
     )
     assert len(result["generation"]["long"]["thirds"]) == 3
-    assert result["generation"]["genre_separability"]["values"] == ["BR", "PO"]
+    assert result["generation"]["genre_separability"]["values"] == ["break", "pop"]
     demo = result["plausibility"]["cases"]["demo_arms"]
     assert [s["variation"] for s in demo["per_seed"]] == [0, 1, 2]
     assert len(result["plausibility"]["cases"]["real_prompt"]["prompts"]) == 2
@@ -206,14 +206,14 @@ def test_steering_values_on_the_command_line(setup, repo_root, build_dir):
         "--out",
         str(root / "one"),
         "--steer-values",
-        "PO",
+        "pop",
         *FAST,
         "--prompt-seconds",
         "20",
     )
     assert r.returncode == 0, r.stderr
     result = json.loads((root / "one.json").read_text())
-    assert set(result["generation"]["per_genre"]) == {"PO"}
+    assert set(result["generation"]["per_genre"]) == {"pop"}
     assert "skipped" in result["generation"]["genre_separability"]
     assert "longer than the prompt" in result["plausibility"]["skipped"]
     assert "plausibility: skipped" in r.stdout
@@ -240,26 +240,26 @@ def test_default_steering_values_have_a_train_window(setup):
     corpus = Corpus(str(root / "corpus"))
     clip_s = min(c["frames"] for c in corpus.split("train")) / corpus.tokenizer.fps
     args = Namespace(steer_group="genre", steer_values=None, window_seconds=clip_s)
-    assert steering_values(corpus.tokenizer, corpus, args) == ("genre", ["BR", "PO"])
+    assert steering_values(corpus.tokenizer, corpus, args) == ("genre", ["break", "pop"])
     args.window_seconds = (
         1.5 * max(c["frames"] for c in corpus.split("train")) / (corpus.tokenizer.fps)
     )
     assert steering_values(corpus.tokenizer, corpus, args) == ("genre", [])
-    args.steer_values = "PO"  # chosen on the command line: tested as asked
-    assert steering_values(corpus.tokenizer, corpus, args) == ("genre", ["PO"])
+    args.steer_values = "pop"  # chosen on the command line: tested as asked
+    assert steering_values(corpus.tokenizer, corpus, args) == ("genre", ["pop"])
 
 
 def test_an_unknown_steering_value_is_a_clear_error(setup, repo_root, build_dir):
     root, model = setup
-    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--steer-values", "BR,XX")
+    r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--steer-values", "break,XX")
     assert r.returncode == 2
-    assert "--steer-values: XX not among the model's genre values (BR, PO)" in r.stderr
+    assert "--steer-values: XX not among the model's genre values (break, pop)" in r.stderr
     assert "Traceback" not in r.stderr
     r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--steer-group", "mood")
     assert r.returncode == 2 and "--steer-group mood: not a conditioning group" in r.stderr
     r = run(repo_root, build_dir, str(model), str(root / "corpus"), "--demo-genre", "tango")
     assert r.returncode == 2
-    assert "--demo-genre tango: not among the model's genres (none, BR, PO)" in r.stderr
+    assert "--demo-genre tango: not among the model's genres (none, break, pop)" in r.stderr
     r = run(
         repo_root,
         build_dir,

@@ -14,7 +14,7 @@ from dancelm_tools.prepare import prepare_corpus
 @pytest.fixture(scope="module")
 def corpus(tmp_path_factory):
     root = tmp_path_factory.mktemp("steer")
-    aist = write_aist_folder(root / "aist", seconds=8.0)  # genres BR (1 Hz) and PO (2 Hz)
+    aist = write_aist_folder(root / "aist", seconds=8.0)  # genres break (1 Hz) and pop (2 Hz)
     prepare_corpus(
         str(root / "corpus"), aist=[str(aist)], bins=64, progress=False, log=lambda s: None
     )
@@ -55,22 +55,22 @@ def test_real_windows_standing_in_for_generated_ones_are_recognised(corpus):
     generated = {}
     for c in corpus.split("val"):
         generated.setdefault(c["conditions"]["genre"], []).append(tok.decode(corpus.sequence(c)))
-    r = steering_report(corpus, "val", "genre", ["BR", "PO"], generated, seconds=2.0)
+    r = steering_report(corpus, "val", "genre", ["break", "pop"], generated, seconds=2.0)
     assert r["accuracy_on_generated"] == 1.0 and r["chance"] == 0.5
-    assert r["per_value_accuracy_on_generated"] == {"BR": 1.0, "PO": 1.0}
+    assert r["per_value_accuracy_on_generated"] == {"break": 1.0, "pop": 1.0}
     assert r["accuracy_on_real_split"] == 1.0
-    assert r["confusion"]["BR"] == {"BR": 4, "PO": 0}
+    assert r["confusion"]["break"] == {"break": 4, "pop": 0}
     cv = r["cross_validation"]
     assert cv["blocked"]["balanced_accuracy"] == 1.0
-    assert cv["by_take"]["takes"] == {"BR": 3, "PO": 3}
+    assert cv["by_take"]["takes"] == {"break": 3, "pop": 3}
     assert cv["by_take"]["balanced_accuracy"] == 1.0
 
 
 def test_blocked_windows_never_overlap_the_held_out_block(corpus):
     tok = corpus.tokenizer
     clip = tok.decode(corpus.sequence(corpus.split("train")[0]))  # 240 frames
-    inside, _ = real_windows(tok, [clip], ["BR"], 2.0, None, (0, 2), inside=True)
-    outside, _ = real_windows(tok, [clip], ["BR"], 2.0, 1.0, (0, 2), inside=False)
+    inside, _ = real_windows(tok, [clip], ["break"], 2.0, None, (0, 2), inside=True)
+    outside, _ = real_windows(tok, [clip], ["break"], 2.0, 1.0, (0, 2), inside=False)
     assert len(inside) == 2  # frames 0-119: two 60-frame windows
     assert len(outside) == 3  # frames 120-239, every 30 frames
     np.testing.assert_allclose(outside[0], steering_features(clip, tok, 2.0, start=120)[0])
@@ -78,7 +78,7 @@ def test_blocked_windows_never_overlap_the_held_out_block(corpus):
 
 def test_a_value_without_train_windows_is_a_clear_error(corpus):
     with pytest.raises(ValueError, match=r"no 2 s window of genre \['XX'\]"):
-        steering_report(corpus, "val", "genre", ["BR", "XX"], {}, seconds=2.0)
+        steering_report(corpus, "val", "genre", ["break", "XX"], {}, seconds=2.0)
 
 
 def test_takes_group_both_conversions_of_a_cmu_take():

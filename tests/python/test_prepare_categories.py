@@ -79,7 +79,7 @@ def test_categories_become_genres_and_are_recorded(augmented):
     by_category = augmented.index["frames_by_category"]
     assert set(by_category["train"]) == {"walk", "martial_arts", "dance"}
     assert by_category["val"]["dance"]["frames"] == original["91_02"]["frames"]
-    assert augmented.index["version"] == 1
+    assert augmented.index["version"] == 2
 
 
 def test_a_manifest_without_categories_lists_dance(tmp_path):

@@ -52,8 +52,8 @@ def test_corpus_index_splits_and_conditions(corpus_dir):
         assert by_name[name]["split"] == "val"
     assert AIST_IGNORED not in by_name
     assert by_name["gBR_sBM_cAll_d04_mBR1_ch01"]["conditions"] == {
-        "dancer": "d04",
-        "genre": "BR",
+        "dancer": "aist_d04",
+        "genre": "break",
         "music": "mBR1",
         "source": "aist",
     }
@@ -67,7 +67,7 @@ def test_corpus_index_splits_and_conditions(corpus_dir):
     assert reasons[f"{AIST_IGNORED}.pkl"] == "AIST++ ignore list"
     assert "shape file" in reasons["shape.npz"]
     assert reasons["short_poses.npz"].startswith("shorter than 1 s")
-    assert corpus.tokenizer.conditions["genre"] == ["none", "BR", "PO"]
+    assert corpus.tokenizer.conditions["genre"] == ["none", "break", "pop"]
 
 
 def test_long_clips_are_cut_into_parts(corpus_dir):
