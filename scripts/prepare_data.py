@@ -46,11 +46,11 @@ native tokenizer.
 The corpus folder (docs/FORMAT.md, "Corpus"):
     tokens.u16      every clip's sequence (BOS, conditions, frames with separators), uint16,
                     back to back: numpy.memmap(path, dtype='<u2', mode='r')
-    beats.f32       every clip's frames' (bpm, phase), float32, NaN for no beat
+    beats.f32       every clip's frames' (bpm, phase), float32, (0, 0) for no beat
     conditioning_labels.json  the values' words and genres (train.py --conditioning-labels)
     index.json      format, version, tokenizer facts, clips [{name, take, source_file,
                     source, split, category, conditions, augmentation, trim, frames, part,
-                    offset, length, start_s, frame_offset, beat, quantization}], skipped
+                    offset, length, start_s, beat_offset, beat, quantization}], skipped
                     [{file, reason}], sources, frames_by_category, frames_by_condition,
                     beats, created
     tokenizer.json  the fitted tokenizer spec

@@ -1,6 +1,6 @@
 """A prepared corpus folder (docs/TRAINING.md, "Corpus folder"): reading it back (Corpus:
-tokens and beats memory-mapped, the index, the native tokenizer) and replacing its files all
-or nothing.
+tokens and beats (docs/FORMAT.md section 3.1) memory-mapped, the index, the native
+tokenizer) and replacing its files all or nothing.
 scripts/prepare_data.py (dancelm_tools.prepare) writes it; training and evaluation read it.
 """
 
@@ -19,7 +19,7 @@ CORPUS_FORMAT = "dancelm-corpus"
 # (every frame no beat).
 CORPUS_VERSION = 2
 TOKENS_FILE = "tokens.u16"
-BEATS_FILE = "beats.f32"  # per clip per frame (bpm, phase), float32; NaN: no beat
+BEATS_FILE = "beats.f32"  # per clip per frame (bpm, phase), float32; (0, 0): no beat
 LABELS_FILE = "conditioning_labels.json"
 INDEX_FILE = "index.json"
 SPEC_FILE = "tokenizer.json"
@@ -136,11 +136,11 @@ class Corpus:
         )
 
     def beats(self, clip: dict) -> np.ndarray:
-        """(frames, 2) float32 of the clip: per frame (bpm, phase in [0, 1)), both NaN where
-        it has no beat (every frame of a clip without music, and of a version 1 corpus)."""
+        """(frames, 2) float32 of the clip: per frame (bpm, phase in [0, 1)), both 0 where it
+        has no beat (every frame of a clip without music, and of a version 1 corpus)."""
         if self.beats_array is None:
-            return np.full((clip["frames"], 2), np.nan, np.float32)
-        first = clip["frame_offset"]
+            return np.zeros((clip["frames"], 2), np.float32)
+        first = clip["beat_offset"]
         return np.asarray(self.beats_array[first : first + clip["frames"]])
 
     def frame_bins(self, clip: dict) -> np.ndarray:

@@ -22,8 +22,8 @@ of each joint's world speed, smoothed by a Gaussian of `SMOOTH_S` = 5/60 s, the 
    at any tempo; the z-score measures each take against its own chance. A take fits when
    fit >= `FIT_THRESHOLD` (3.0); one that does not becomes "no beat" and is reported.
 
-Per frame the corpus stores (bpm, phase in [0, 1)) or (NaN, NaN) for no beat (docs/TRAINING.md,
-"Corpus folder"); phase 0 is on the beat.
+Per frame the corpus stores (bpm, phase in [0, 1)), phase 0 on the beat, or (0, 0) for no
+beat (docs/FORMAT.md section 3.1, `beats.f32`).
 
 Names to import: joint_speed, kinematic_beats, fit_phase, take_beats, frame_beats, TakeBeats,
 SMOOTH_S, KAPPA, NULL_RATIOS, FIT_THRESHOLD.
@@ -145,6 +145,7 @@ class TakeBeats:
 
     def as_index(self) -> dict:
         return {
+            "source": "kinematic",
             "bpm": self.bpm,
             "first_beat_s": round(self.first_beat_s, 4),
             "fit": None if math.isnan(self.fit) else round(self.fit, 3),
@@ -164,8 +165,8 @@ def take_beats(positions: np.ndarray, fps: float, bpm: float) -> TakeBeats:
 
 def frame_beats(beats: TakeBeats | None, start_s: float, frames: int, fps: float) -> np.ndarray:
     """(frames, 2) float32 of (bpm, phase in [0, 1)) for a clip whose frame 0 is at time
-    `start_s` of its take; (NaN, NaN) on every frame when there is no beat."""
-    out = np.full((frames, 2), np.nan, dtype=np.float32)
+    `start_s` of its take; (0, 0) on every frame when there is no beat."""
+    out = np.zeros((frames, 2), dtype=np.float32)
     if beats is None or not beats.has_beat:
         return out
     t = start_s + np.arange(frames) / fps

@@ -675,7 +675,7 @@ def prepare_corpus(
         raise DataError(f"vocabulary of {tokenizer.vocab_size} does not fit uint16 tokens")
 
     os.makedirs(out_dir, exist_ok=True)
-    clips, chunks, beat_rows, offset, frame_offset = [], [], [], 0, 0
+    clips, chunks, beat_rows, offset, beat_offset = [], [], [], 0, 0
     for p in prepared:
         ids = tokenizer.encode(p.clip, p.item.conditions)
         chunks.append(ids.astype(np.uint16))
@@ -698,8 +698,8 @@ def prepare_corpus(
                 "offset": offset,
                 "length": int(len(ids)),
                 "start_s": round(p.start_s, 6),
-                "frame_offset": frame_offset,
-                "beat": p.beats.as_index() if p.beats is not None else None,
+                "beat_offset": beat_offset,
+                "beat": p.beats.as_index() if p.beats is not None else {"source": "none"},
                 # Quantization error of this clip under the fitted ranges (degrees).
                 "quantization": {
                     "mean_abs_error_deg": q["mean_abs_error_deg"],
@@ -716,7 +716,7 @@ def prepare_corpus(
             }
         )
         offset += len(ids)
-        frame_offset += frames
+        beat_offset += frames
 
     tokens = np.concatenate(chunks) if chunks else np.zeros(0, np.uint16)
     beats = np.concatenate(beat_rows) if beat_rows else np.zeros((0, 2), np.float32)

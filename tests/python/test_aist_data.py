@@ -111,7 +111,7 @@ def test_corpus_of_the_tiny_manifest(tmp_path, tiny):
         assert beats.shape == (clip["frames"], 2) and beats.dtype == np.float32
         first = FIRST_BEAT_S[clip["take"]]
         if first is None:
-            assert np.isnan(beats).all() and clip["beat"]["has_beat"] is False
+            assert (beats == 0).all() and clip["beat"]["has_beat"] is False
             continue
         bpm = float(beats[0, 0])
         assert np.all(beats[:, 0] == bpm) and 0 <= beats[:, 1].min() and beats[:, 1].max() < 1
@@ -130,6 +130,21 @@ def test_corpus_of_the_tiny_manifest(tmp_path, tiny):
     }
     assert labels["music"]["mHO1"]["genres"] == ["house"]
     assert labels["source"]["aistpp"]["label"] == "AIST++"
+
+
+def test_beats_of_an_older_or_damaged_corpus(tmp_path, tiny):
+    prepare(tmp_path, tiny)
+    folder = tmp_path / "corpus"
+    index = json.loads((folder / "index.json").read_text())
+    del index["beats_file"]  # a version 1 corpus: no beats at all
+    (folder / "index.json").write_text(json.dumps(index))
+    old = load_corpus(str(folder))
+    assert all((old.beats(c) == 0).all() for c in old.clips)
+    index["beats_file"] = "beats.f32"
+    (folder / "index.json").write_text(json.dumps(index))
+    (folder / "beats.f32").write_bytes((folder / "beats.f32").read_bytes()[:-8])
+    with pytest.raises(DataError, match=r"beats\.f32: \d+ bytes, the index's \d+ frames need"):
+        load_corpus(str(folder))
 
 
 def test_a_held_out_take_in_train_under_another_source_is_refused(tmp_path, tiny):
@@ -193,9 +208,9 @@ def test_frame_beats_lay_the_grid_on_a_clip():
     # Frames at 1.0, 1.25, 1.5, 1.75 s; beats every 0.5 s from 0.25 s.
     np.testing.assert_allclose(rows[:, 1], [0.5, 0.0, 0.5, 0.0], atol=1e-6)
     assert (rows[:, 0] == 120).all()
-    assert np.isnan(kb.frame_beats(None, 0.0, 3, 30.0)).all()
+    assert (kb.frame_beats(None, 0.0, 3, 30.0) == 0).all()
     no_fit = kb.TakeBeats(120.0, 0.25, 1.0, 0.3, 20, False)
-    assert np.isnan(kb.frame_beats(no_fit, 0.0, 3, 30.0)).all()
+    assert (kb.frame_beats(no_fit, 0.0, 3, 30.0) == 0).all()
 
 
 def read_clip(poses, trans, fps):
