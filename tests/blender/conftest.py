@@ -181,7 +181,9 @@ CONDITIONING_LABELS = {
         "walk": {"label": "Walk"},
         "modern": {"label": "Modern dance"},
     },
-    "dancer": {"cmu60": {"label": "CMU subject 60", "description": "Salsa, leading"}},
+    "dancer": {
+        "cmu60": {"label": "CMU subject 60", "description": "Salsa, leading", "genres": ["salsa"]}
+    },
 }
 # Its left elbow's channels span only this (radians), so keys can leave the model's range.
 NARROW_ELBOW = 0.3

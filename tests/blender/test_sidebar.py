@@ -68,6 +68,10 @@ def test_conditioning_values_in_words(run):
     assert w["dancer"][2][:2] == ["cmu61", "cmu61"], "a value without a label shows its raw name"
     assert w["music"] == [["none", "Any", w["music"][0][2]]]
     assert w["shown"] == ["CMU subject 60", "Salsa (CMU subjects 60/61)"]
+    # A combination never trained together gets a line in the conditions box, nothing more.
+    warning = "dancer cmu60 is trained with genre salsa only, not walk"
+    assert not any("trained with genre" in label for label in w["salsa_labels"])
+    assert " ".join(w["walk_labels"]).find(warning.split(" only")[0]) >= 0
     # A model file without labels: raw names, none as "Any".
     assert w["old"]["genre"] == [["none", "Any"], ["salsa", "salsa"], ["hiphop", "hiphop"]]
     assert w["old"]["dancer"] == [["none", "Any"], ["d01", "d01"], ["d02", "d02"]]

@@ -155,6 +155,12 @@ log = draw_all("labelled model, salsa")["DANCELM_PT_panel"]
 words["shown"] = [
     t["text"] for t in log["texts"] if t["where"].startswith(("prop genre", "prop dancer"))
 ]
+words["salsa_labels"] = log["labels"]
+s.genre = "walk"  # the salsa lead never walks in the training data: said, not refused
+words["walk_labels"] = draw_all("labelled model, salsa dancer walking")["DANCELM_PT_panel"][
+    "labels"
+]
+s.genre = "salsa"
 prefs.model_path = args["old_model"]
 bpy.context.view_layer.update()
 words["old"] = {g: [item[:2] for item in enum_items(g)] for g in ("dancer", "genre")}
