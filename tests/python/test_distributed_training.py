@@ -5,9 +5,11 @@ torchrun start costs three torch imports, so the two architectures share the cas
 model runs 20 steps from scratch under two processes and hands over to one, the flat GPT
 resumes a one-process checkpoint under two."""
 
+import json
 import os
 import pickle
 import shutil
+import signal
 import subprocess
 import sys
 
@@ -93,29 +95,44 @@ def one_process(corpus_dir, out, arch, *extra):
 
 
 def two_processes(corpus_dir, out, arch, repo_root, build_dir, *extra):
-    """scripts/train.py under torchrun: two gloo processes on the CPU."""
+    """scripts/train.py under torchrun, two gloo processes on the CPU. A process left waiting
+    for the other is killed at the time limit."""
     env = {
         "PATH": os.environ.get("PATH", ""),
         "PYTHONPATH": f"{build_dir}:{repo_root / 'scripts'}",
         "OMP_NUM_THREADS": "1",
     }
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "torch.distributed.run",
-            "--standalone",
-            "--nproc_per_node",
-            "2",
-            str(repo_root / "scripts" / "train.py"),
-            *options(corpus_dir, out, arch, *extra),
-        ],
-        capture_output=True,
+    command = [
+        sys.executable,
+        "-m",
+        "torch.distributed.run",
+        "--standalone",
+        "--nproc_per_node",
+        "2",
+        str(repo_root / "scripts" / "train.py"),
+        *options(corpus_dir, out, arch, *extra),
+    ]
+    p = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
         env=env,
-        timeout=300,
+        start_new_session=True,  # the launcher and its workers, to end together
     )
-    assert r.returncode == 0, r.stderr[-3000:]
+    try:
+        stdout, stderr = p.communicate(timeout=300)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.communicate()
+        pytest.fail("the two processes did not finish in 300 s (one waiting for the other?)")
+    assert p.returncode == 0, stderr[-3000:]
+    results = [json.loads(line) for line in stdout.splitlines() if line.startswith("{")]
+    # One clock, rank 0's (which a time budget, the schedule of a run without --steps and the
+    # stop follow): both processes end at the same step with the same elapsed time.
+    assert len(results) == 2, stdout
+    assert results[0]["steps"] == results[1]["steps"]
+    assert results[0]["elapsed_s"] == results[1]["elapsed_s"] > 0
 
 
 def steps_of(run):
