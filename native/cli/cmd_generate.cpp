@@ -93,6 +93,7 @@ int run_generate(const std::vector<std::string>& argv) {
   }
 
   auto model = Model::load(args.positional()[0]);
+  warn_condition_combinations(*model, r.conditions);
   if (args.has("prompt")) r.prompt = read_bvh_clip(args.get("prompt"), 0.0, args.get("map"));
   if (args.has("control-from")) r.control = read_bvh_clip(args.get("control-from"));
 
