@@ -2,7 +2,9 @@
 16 bit) and tracking its beats (dancelm_native.read_wav, track_beats), one thread (the
 tracker uses no threads), R runs, the median. Prints one JSON line with wall-clock and
 process CPU seconds (on a shared machine the wall clock also counts other programs' turns),
-the tempo found and the true one. The target: at most 2 s for the whole analysis.
+the tempo found and the true one; and the add-on's path without Blender's decoder (the
+strip's samples mixed at 22.05 kHz as the scene plays them, addon/dancelm/core/music.py,
+then tracked). The target: at most 2 s for the whole analysis.
 
     bench_beats.py [--seconds 180] [--repeats 5] [--rate 44100]
 
@@ -22,7 +24,10 @@ import time
 import numpy as np
 
 import dancelm_native as dn
-from dancelm_tools import synth_audio
+from dancelm_tools import REPO, synth_audio
+
+sys.path.insert(0, os.path.join(REPO, "addon"))
+from dancelm.core import music  # the add-on's bpy-free part
 
 
 def main(argv=None) -> int:
@@ -44,8 +49,12 @@ def main(argv=None) -> int:
             w1, c1 = time.perf_counter(), time.process_time()
             found = dn.track_beats(audio["samples"], audio["rate"])
             w2, c2 = time.perf_counter(), time.process_time()
-            rows.append((w1 - w0, c1 - c0, w2 - w1, c2 - c1, w2 - w0, c2 - c0))
-    med = [statistics.median(r[k] for r in rows) for k in range(6)]
+            strip = music.Strip("song", 1, 1, 1 + int(args.seconds * 24))
+            stereo = np.stack([audio["samples"], audio["samples"]], axis=1)
+            music.beats_of_mix(music.mix_strips([(strip, stereo, audio["rate"])], 24.0))
+            w3, c3 = time.perf_counter(), time.process_time()
+            rows.append((w1 - w0, c1 - c0, w2 - w1, c2 - c1, w2 - w0, c2 - c0, w3 - w2, c3 - c2))
+    med = [statistics.median(r[k] for r in rows) for k in range(8)]
     beats = np.asarray(found["beats"])
     out = {
         "seconds_of_audio": args.seconds,
@@ -57,6 +66,8 @@ def main(argv=None) -> int:
         "track_cpu_s": round(med[3], 3),
         "total_wall_s": round(med[4], 3),
         "total_cpu_s": round(med[5], 3),
+        "addon_mix_and_track_wall_s": round(med[6], 3),
+        "addon_mix_and_track_cpu_s": round(med[7], 3),
         "bpm": round(found["bpm"], 3),
         "true_bpm": round(drums.bpm, 3),
         "beats": int(beats.size),
