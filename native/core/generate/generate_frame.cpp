@@ -78,18 +78,28 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
   };
 
   // Frames [a, b) of every variation into the temporal cache; ctx then predicts frame b.
-  auto push = [&](int a, int b) {
-    if (b <= a) return;
-    bins.clear();
-    for (int row = 0; row < R; ++row) {
-      const std::vector<int>& f = frames[row % V];
-      bins.insert(bins.end(), f.begin() + static_cast<long>(a) * C,
-                  f.begin() + static_cast<long>(b) * C);
+  // In chunks of about kRefillRows rows (a quarter of a second or so on one core), checking
+  // for cancel between them and reporting progress (frames done so far) after each when
+  // there are several: the window's refill at 64 variations is seconds of work. The cache
+  // gives the same results however its positions are split into calls.
+  constexpr int kRefillRows = 1024;
+  const int refill_chunk = std::max(1, kRefillRows / R);
+  auto push = [&](int a, int b, int done) {
+    for (int c0 = a; c0 < b; c0 += refill_chunk) {
+      if (cancel && cancel->load()) throw Cancelled();
+      const int c1 = std::min(b, c0 + refill_chunk);
+      bins.clear();
+      for (int row = 0; row < R; ++row) {
+        const std::vector<int>& f = frames[row % V];
+        bins.insert(bins.end(), f.begin() + static_cast<long>(c0) * C,
+                    f.begin() + static_cast<long>(c1) * C);
+      }
+      TemporalExtras extras;
+      extras.cond = cond.data();
+      extras.beats = beats_of(c0 + 1, c1 + 1);  // the position of frame f predicts frame f + 1
+      net.temporal_frames(cache, bins.data(), c1 - c0, ctx.data(), true, extras);
+      if (progress && b - a > refill_chunk && c1 < b) progress(done, r.frames);
     }
-    TemporalExtras extras;
-    extras.cond = cond.data();
-    extras.beats = beats_of(a + 1, b + 1);  // position of frame f predicts frame f + 1
-    net.temporal_frames(cache, bins.data(), b - a, ctx.data(), true, extras);
   };
 
   for (int g = 0; g < r.frames; ++g) {
@@ -113,7 +123,7 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
       net.temporal_tokens(cache, prefixes.data(), P, ctx.data(), true, extras);
       cache_first = cached_to = first;
     }
-    push(cached_to, k);
+    push(cached_to, k, g);
     cached_to = k;
 
     // The linear path's history: frames k-1 .. k-A, the window's oldest standing in.

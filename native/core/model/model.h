@@ -32,6 +32,7 @@ class Model {
   bool has_beat_inputs() const;
   bool has_contact_channels() const { return tokenizer_.spec().contact_channels; }
   const std::string& provenance_json() const { return provenance_json_; }
+  const ConditionLabels& conditioning_labels() const { return conditioning_labels_; }
   int64_t parameter_count() const;
   int64_t weight_bytes() const { return parameter_count() * 4; }  // as fp32
   int64_t step_weight_bytes() const;
