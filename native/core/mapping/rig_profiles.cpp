@@ -252,7 +252,9 @@ RigProfile daz_profile() {
                          {"side_wrist", {"{s}Hand"}},
                          {"side_hand", {"{s}Mid1"}}});
   // The Daz/SecondLife BVH names as further candidates (each once).
-  for (const auto& [joint, names] : convention_table("daz43")) {
+  for (const auto& entry : convention_table("daz43")) {
+    const std::string& joint = entry.first;
+    const std::vector<std::string>& names = entry.second;
     auto at = std::find_if(genesis.begin(), genesis.end(),
                            [&](const auto& e) { return e.first == joint; });
     if (at == genesis.end()) {
