@@ -22,6 +22,8 @@ import bmesh
 import bpy
 from mathutils import Matrix, Vector
 
+from .core.native_loader import native
+
 
 def build_body(armature, name: str = "DanceLM body"):
     """A mesh object skinned to `armature`'s bones (every bone gets a segment)."""
@@ -86,13 +88,18 @@ CAMERA_HEIGHT_PER_RIG_HEIGHT = 0.55
 MAX_CLEARANCE = 0.05
 
 
-def _bone_points_z(armature, rest: bool):
+def _bone_points(armature, rest: bool):
+    """World positions of every bone's head and tail, at rest or as posed."""
     mw = armature.matrix_world
     if rest:
         points = [p for b in armature.data.bones for p in (b.head_local, b.tail_local)]
     else:
         points = [p for b in armature.pose.bones for p in (b.head, b.tail)]
-    return [(mw @ p).z for p in points]
+    return [mw @ p for p in points]
+
+
+def _bone_points_z(armature, rest: bool):
+    return [p.z for p in _bone_points(armature, rest)]
 
 
 def rig_height(armature) -> float:
@@ -104,18 +111,29 @@ def rig_height(armature) -> float:
 
 
 def floor_height(scene, armature, frames) -> float:
-    """Where the ground goes: the lowest the bones reach over `frames` (the prompt: the
-    floor that the prompt stands on), less the rig's clearance at rest (how far its lowest
-    bone point is above z = 0, at most MAX_CLEARANCE). 0 without frames."""
+    """Where the ground goes: the one floor rule (dancelm_native.floor_of_series,
+    docs/TRAINING.md "Floor and foot contact") over `frames` (the prompt: the floor that the
+    prompt stands on), per frame the lowest bone point and its speed, less the rig's
+    clearance at rest (how far its lowest bone point is above z = 0, at most MAX_CLEARANCE).
+    0 without frames."""
+    import numpy as np
+
     frames = list(frames)
     if not frames:
         return 0.0
     clearance = min(MAX_CLEARANCE, max(0.0, min(_bone_points_z(armature, rest=True))))
-    lowest = math.inf
+    points = []
     for frame in frames:
         scene.frame_set(frame)
-        lowest = min(lowest, min(_bone_points_z(armature, rest=False)))
-    return lowest - clearance
+        points.append([tuple(p) for p in _bone_points(armature, rest=False)])
+    p = np.asarray(points)  # (frames, points, 3)
+    fps = scene.render.fps / scene.render.fps_base
+    t = np.arange(len(frames))
+    low = p[t, :, 2].argmin(axis=1)
+    a, b = np.maximum(t - 1, 0), np.minimum(t + 1, len(frames) - 1)
+    step = np.linalg.norm(p[b, low] - p[a, low], axis=1)
+    speed = step * fps / np.maximum(b - a, 1)
+    return float(native().floor_of_series(p[t, low, 2], speed, fps)) - clearance
 
 
 def place_camera(cam, armature, floor: float = 0.0) -> None:

@@ -4,7 +4,8 @@
 # does not compile. Layers, lowest first:
 #
 #   base      error.h, aligned.h (header only)
-#   motion    rotation, skeleton, Clip, retargeting, mirroring          -> base
+#   motion    rotation, skeleton, Clip, retargeting, mirroring, floor,
+#             foot contact                                              -> base
 #   bvh       BVH reader, writer, conventions, BVH -> Clip              -> motion
 #   tokens    tokenizer spec, channel transform, tokenizer, text form,
 #             quantization report, range fitting, condition labels,
@@ -12,7 +13,7 @@
 #   kernels   matrix products, attention (OpenMP, SIMD)                 -> base
 #   model     configs, safetensors, model file, block stack, GPT and
 #             frame-level networks, mixture, Model                      -> tokens, kernels
-#   generate  context window, sampler, generation, scoring              -> model
+#   generate  context window, sampler, generation, scoring, contact step -> model
 #
 # dancelm_core links them all: native/python, native/cli, tests/native and tests/fuzz link
 # that one name.
@@ -41,6 +42,8 @@ dancelm_add_layer(motion
     clip.h clip.cpp
     retarget.h retarget.cpp
     mirror.h mirror.cpp
+    floor.h floor.cpp
+    foot_contact.h foot_contact.cpp
   PUBLIC dancelm_base Eigen3::Eigen)
 
 dancelm_add_layer(bvh
@@ -93,6 +96,7 @@ dancelm_add_layer(generate
     sampler.h sampler.cpp
     generate.h generate_internal.h generate.cpp generate_gpt.cpp generate_frame.cpp
     score.h score.cpp score_frame.cpp
+    contact_step.h contact_step.cpp
   PUBLIC dancelm_model
   PRIVATE nlohmann_json::nlohmann_json)
 

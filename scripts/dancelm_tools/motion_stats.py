@@ -1,10 +1,12 @@
 """Statistics of motion, to compare generated dances with the data (scripts/evaluate.py).
 
 All take a dancelm_native.Clip (SMPL space, Y up, metres) and use the native forward
-kinematics for joint positions. Names to import: angular_speed, freeze_ratio, foot_skating,
+kinematics for joint positions, and the native floor and contact rules (docs/TRAINING.md
+"Floor and foot contact"). Names to import: angular_speed, freeze_ratio, foot_skating,
 jitter, window_features, clip_stats, NearestCentroid; for plausibility (scripts/
-plausibility.py): floor_height, floating_frames, sunk_frames, knee_flexion, contact_speeds,
-FLOAT_HEIGHT, CONTACT_HEIGHT; for genre steering (genre_steering.py):
+plausibility.py): floor_height, foot_low_points, foot_contact, contact_speeds,
+floating_frames, sunk_frames, penetration_depths, pfc, knee_flexion, FLOAT_HEIGHT,
+SINK_DEPTH; for genre steering (genre_steering.py):
 steering_features, ShrinkageLDA; take_of (the take a corpus clip comes from).
 """
 
@@ -19,10 +21,17 @@ import dancelm_native
 SMPL = dancelm_native.smpl_joint_names()
 FEET = [SMPL.index("left_ankle"), SMPL.index("right_ankle")]
 KNEES = [SMPL.index("left_knee"), SMPL.index("right_knee")]
-# Both ankles this far above the floor: the body floats (a jump lasts a few frames).
+# Per foot, the two points it plants on: its ankle and its toe (SMPL's "foot" joint).
+FOOT_POINTS = [
+    [SMPL.index("left_ankle"), SMPL.index("left_foot")],
+    [SMPL.index("right_ankle"), SMPL.index("right_foot")],
+]
+# Both feet's low points this far above the floor: the body floats (a jump lasts a few
+# frames).
 FLOAT_HEIGHT = 0.25
-# An ankle this close to the floor is in contact: it should not slide.
-CONTACT_HEIGHT = 0.05
+# The lower foot's low point this far under the floor: the body has sunk through it (the
+# data's feet reach 0.1 m under their floor in under 0.5% of frames, docs/TRAINING.md).
+SINK_DEPTH = 0.10
 
 
 def axis_angle_to_matrices(v: np.ndarray) -> np.ndarray:
@@ -61,52 +70,91 @@ def freeze_ratio(
     return float((speed[: n * w].reshape(n, w).mean(axis=1) < threshold).mean())
 
 
-def foot_skating(
-    positions: np.ndarray, fps: float, contact: float = CONTACT_HEIGHT, floor: float | None = None
-) -> float:
-    """Mean horizontal ankle speed (m/s) in frames where that ankle is within `contact` m
-    of the floor; the floor is given, or the 5th percentile of the lower ankle's height."""
-    if floor is None:
-        floor = np.percentile(positions[:, FEET, 1].min(axis=1), 5)
-    speeds = contact_speeds(positions, fps, floor, contact)
-    return float(speeds.mean()) if len(speeds) else float("nan")
+def floor_height(clip) -> float:
+    """The floor a clip stands on, by the one floor rule (native, dancelm_native.clip_floor;
+    docs/TRAINING.md "Floor and foot contact")."""
+    return float(dancelm_native.clip_floor(clip))
+
+
+def foot_low_points(clip) -> np.ndarray:
+    """(T, 2) height of each foot's low point (the lower of its toe and its ankle less the
+    ankle's rest height above the toe; native foot_track)."""
+    return np.asarray(dancelm_native.foot_track(clip)[0])
+
+
+def foot_contact(clip, floor: float | None = None) -> np.ndarray:
+    """(T, 2) bool: the one contact rule's labels of the left and right foot against `floor`
+    (the clip's own floor when None)."""
+    return np.asarray(dancelm_native.foot_contact(clip, floor), dtype=bool)
+
+
+def _foot_horizontal_speeds(positions: np.ndarray, fps: float, before=None) -> np.ndarray:
+    """(T, 2) horizontal speed (m/s) of each foot, the slower of its ankle and toe (the point
+    it plants on), by backward differences; `before` (the (24, 3) positions of the frame
+    before the first) gives the first frame a speed, else it copies the second's."""
+    p = positions[:, FOOT_POINTS]  # (T, 2 feet, 2 points, 3)
+    if before is not None:
+        p = np.concatenate([np.asarray(before)[None, FOOT_POINTS], p])
+    v = np.linalg.norm(np.diff(p[..., [0, 2]], axis=0), axis=-1) * fps  # (T', 2, 2)
+    v = v.min(axis=-1)
+    if before is None:
+        v = np.concatenate([v[:1], v]) if len(v) else np.zeros((len(positions), 2))
+    return v
 
 
 def contact_speeds(
-    positions: np.ndarray,
-    fps: float,
-    floor: float,
-    contact: float = CONTACT_HEIGHT,
-    before: np.ndarray | None = None,
+    clip, floor: float, before: np.ndarray | None = None, positions: np.ndarray | None = None
 ) -> np.ndarray:
-    """Horizontal speed (m/s) of each ankle in each frame where it is within `contact` m of
-    `floor` (its height at the frame), one value per ankle and frame. Speeds are frame
-    differences; `before` (the (24, 3) positions of the frame before the first, e.g. the
-    prompt's last) gives the first frame a speed too."""
-    feet = positions[:, FEET]
-    if before is not None:
-        feet = np.concatenate([np.asarray(before)[None, FEET], feet])
-    horiz = np.linalg.norm(np.diff(feet[:, :, [0, 2]], axis=0), axis=-1) * fps  # (T', 2)
-    low = feet[1:, :, 1] < floor + contact
-    return horiz[low]
+    """Horizontal speed (m/s) of each foot in each frame in which the contact rule says it is
+    planted on `floor`: the skating of feet that should be still. `before` as in
+    _foot_horizontal_speeds."""
+    pos = np.asarray(clip.joint_positions()) if positions is None else positions
+    return _foot_horizontal_speeds(pos, clip.fps, before)[foot_contact(clip, floor)]
 
 
-def floor_height(positions: np.ndarray) -> float:
-    """The floor a body stands on: the lowest ankle height over the given frames."""
-    return float(positions[:, FEET, 1].min())
+def foot_skating(clip, floor: float | None = None) -> float:
+    """Mean horizontal speed (m/s) of the feet while the contact rule says they are planted
+    (the clip's own floor unless given); NaN without contact."""
+    speeds = contact_speeds(clip, floor_height(clip) if floor is None else floor)
+    return float(speeds.mean()) if len(speeds) else float("nan")
 
 
-def floating_frames(
-    positions: np.ndarray, floor: float, height: float = FLOAT_HEIGHT
-) -> np.ndarray:
-    """(T,) True where both ankles are more than `height` m above `floor`."""
-    return positions[:, FEET, 1].min(axis=1) > floor + height
+def floating_frames(low: np.ndarray, floor: float, height: float = FLOAT_HEIGHT) -> np.ndarray:
+    """(T,) True where both feet's low points (foot_low_points) are more than `height` m
+    above `floor`."""
+    return low.min(axis=1) > floor + height
 
 
-def sunk_frames(positions: np.ndarray, floor: float, depth: float = FLOAT_HEIGHT) -> np.ndarray:
-    """(T,) True where the lowest ankle is more than `depth` m below `floor`: the body has
-    sunk through the floor its prompt stood on (the mirror of floating_frames)."""
-    return positions[:, FEET, 1].min(axis=1) < floor - depth
+def sunk_frames(low: np.ndarray, floor: float, depth: float = SINK_DEPTH) -> np.ndarray:
+    """(T,) True where the lower foot's low point is more than `depth` m below `floor`: the
+    body has sunk through the floor (the mirror of floating_frames)."""
+    return low.min(axis=1) < floor - depth
+
+
+def penetration_depths(low: np.ndarray, floor: float) -> np.ndarray:
+    """(T,) how far (m) the lower foot's low point is under `floor`, 0 on or above it."""
+    return np.maximum(0.0, floor - low.min(axis=1))
+
+
+def pfc(positions: np.ndarray, fps: float) -> float:
+    """EDGE's Physical Foot Contact score of one clip (Tseng et al. 2023, as its code computes
+    it): per frame, the root's acceleration (its upward part only when positive, the rest
+    in full; divided by the clip's largest) times the left foot's and the right foot's
+    horizontal displacement per frame (each the smaller of ankle and toe); the mean over
+    frames, times 10,000. Low when whenever the root accelerates one foot is still. NaN for
+    fewer than 3 frames or a root that never accelerates."""
+    if len(positions) < 3:
+        return float("nan")
+    root_v = np.diff(positions[:, 0], axis=0) * fps
+    root_a = np.diff(root_v, axis=0) * fps
+    root_a[:, 1] = np.maximum(root_a[:, 1], 0.0)
+    root_a = np.linalg.norm(root_a, axis=-1)
+    if root_a.max() <= 0.0:
+        return float("nan")
+    root_a = root_a / root_a.max()
+    feet = positions[:, FOOT_POINTS]  # (T, 2, 2, 3)
+    step = np.linalg.norm(feet[2:, ..., [0, 2]] - feet[1:-1, ..., [0, 2]], axis=-1).min(axis=-1)
+    return float((step[:, 0] * step[:, 1] * root_a).mean() * 10_000)
 
 
 def knee_flexion(clip) -> np.ndarray:
@@ -161,7 +209,7 @@ def clip_stats(clip, joints: list[int]) -> dict:
         "frames": clip.frames,
         "angular_speed_deg_s": float(angular_speed(clip, joints).mean()),
         "freeze_ratio": freeze_ratio(pos, clip.fps, joints),
-        "foot_skating_m_s": foot_skating(pos, clip.fps),
+        "foot_skating_m_s": foot_skating(clip),
         "jitter_m_s3": jitter(pos, clip.fps, joints),
     }
 

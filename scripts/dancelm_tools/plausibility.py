@@ -2,17 +2,22 @@
 bend its knees as the data does, keep planted feet still, move at the data's speed, keep
 moving? Every figure is computed the same way on the real data of the split.
 
-Figures of a generated clip, whose floor is the lowest ankle height of its prompt:
-- floating_fraction: frames with both ankles more than FLOAT_HEIGHT (0.25 m) above the
-  floor (motion_stats.floating_frames);
-- sinking_fraction: frames whose lowest ankle is more than FLOAT_HEIGHT below the floor
-  (motion_stats.sunk_frames): the body has sunk through it;
+Figures of a generated clip, all from the written motion by the one floor rule and the one
+contact rule (native floor.h and foot_contact.h, docs/TRAINING.md "Floor and foot contact"),
+never from the labels a sampler pinned; the floor is the prompt's (motion_stats.floor_height):
+- floating_fraction: frames with both feet's low points more than FLOAT_HEIGHT (0.25 m)
+  above the floor (motion_stats.floating_frames);
+- sinking_fraction: frames whose lower foot's low point is more than SINK_DEPTH (0.1 m)
+  under the floor (motion_stats.sunk_frames): the body has sunk through it;
+- penetration_m: how far the lower foot's low point is under the floor, 0 above it, mean
+  over frames (and penetration_p95_m, its 95th percentile);
 - knee_flexion_deg: per frame and knee, the angle through which the knee swings the shank
   from its rest direction (0 = straight leg; motion_stats.knee_flexion): median,
   percentiles and a histogram;
-- foot_skating_m_s: mean horizontal ankle speed over the ankle-frames within
-  CONTACT_HEIGHT (0.05 m) of the floor (motion_stats.contact_speeds), with the fraction of
-  ankle-frames in contact;
+- foot_skating_m_s: mean horizontal speed of the feet (the slower of ankle and toe) over the
+  foot-frames the contact rule labels planted (motion_stats.contact_speeds), with the
+  fraction of foot-frames in contact;
+- pfc: EDGE's Physical Foot Contact score (motion_stats.pfc), frame-weighted over clips;
 - angular_speed_deg_s: mean geodesic speed of the local rotations of the generated joints
   (the kept joints that are not controlled), and its ratio to the data's on the same joints;
 - freeze_ratio: 1 s windows whose mean joint speed is under 0.05 m/s
@@ -34,15 +39,18 @@ file works):
 2. real_prompt: real dance of the split as the prompt: prompt_frames frames ending at the
    middle of each of up to `real_prompts` clips (genres taken in turn), conditioned on
    the clip's own tokens, nothing controlled.
-A 60 s generation is checked for freezing (and the rest) per third; its floor is the
-lowest ankle height of its first second, as it has no prompt.
+A 60 s generation is checked for freezing (and the rest) per third; without a prompt its
+floor is the model's own (unprompted_floor: 0 for a tokenizer whose root height is measured
+from the floor, else the floor rule over its first second).
 
 Names to import: demo_arm_clip, ARM_JOINTS, motion_figures, summarise, data_figures,
+unprompted_floor,
 plausibility_report, plot_plausibility, NoDataPieces.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import time
 
@@ -50,14 +58,17 @@ import numpy as np
 
 import dancelm_native
 from dancelm_tools.motion_stats import (
-    CONTACT_HEIGHT,
     FLOAT_HEIGHT,
+    SINK_DEPTH,
     angular_speed,
     contact_speeds,
     floating_frames,
     floor_height,
+    foot_low_points,
     freeze_ratio,
     knee_flexion,
+    penetration_depths,
+    pfc,
     sunk_frames,
 )
 
@@ -67,9 +78,11 @@ PERCENTILES = (5, 25, 50, 75, 95)
 FIGURE_KEYS = (
     "floating_fraction",
     "sinking_fraction",
+    "penetration_m",
     "knee_flexion_median_deg",
     "foot_skating_m_s",
     "contact_fraction",
+    "pfc",
     "angular_speed_deg_s",
     "freeze_ratio",
 )
@@ -165,15 +178,20 @@ def demo_arm_clip(frames: int, fps: float) -> "dancelm_native.Clip":
 
 def motion_figures(clip, floor: float, joints: list[int], before=None) -> dict:
     """Raw per-frame material of one clip, to be pooled by `summarise`. `before` is the
-    (24, 3) joint positions of the frame before the clip (the prompt's last), if any."""
-    pos = clip.joint_positions()
+    (24, 3) joint positions of the frame before the clip (the prompt's last), if any. Every
+    foot figure comes from the written motion by the one floor and contact rules, never
+    from what a sampler pinned."""
+    pos = np.asarray(clip.joint_positions())
+    low = foot_low_points(clip)
     return {
         "frames": clip.frames,
-        "floating": floating_frames(pos, floor),
-        "sunk": sunk_frames(pos, floor),
+        "floating": floating_frames(low, floor),
+        "sunk": sunk_frames(low, floor),
+        "penetration": penetration_depths(low, floor),
         "knee": knee_flexion(clip).ravel(),
-        "contact": contact_speeds(pos, clip.fps, floor, CONTACT_HEIGHT, before=before),
-        "ankle_frames": 2 * clip.frames,
+        "contact": contact_speeds(clip, floor, before=before, positions=pos),
+        "foot_frames": 2 * clip.frames,
+        "pfc": pfc(pos, clip.fps),
         "speed": (angular_speed(clip, joints) if clip.frames > 1 else np.zeros((0, len(joints)))),
         "freeze": freeze_ratio(pos, clip.fps, joints),
         "freeze_frames": clip.frames,
@@ -184,15 +202,19 @@ def summarise(raws: list[dict]) -> dict:
     """Pools the raw material of several clips into the figures (module notes)."""
     floating = np.concatenate([r["floating"] for r in raws])
     sunk = np.concatenate([r["sunk"] for r in raws])
+    depth = np.concatenate([r["penetration"] for r in raws])
     knee = np.concatenate([r["knee"] for r in raws])
     contact = np.concatenate([r["contact"] for r in raws])
     speed = np.concatenate([r["speed"] for r in raws])
     fr = [(r["freeze"], r["freeze_frames"]) for r in raws if np.isfinite(r["freeze"])]
+    pf = [(r["pfc"], r["frames"]) for r in raws if np.isfinite(r["pfc"])]
     hist, _ = np.histogram(knee, bins=KNEE_HISTOGRAM_EDGES)
     return {
         "frames": int(sum(r["frames"] for r in raws)),
         "floating_fraction": float(floating.mean()) if len(floating) else float("nan"),
         "sinking_fraction": float(sunk.mean()) if len(sunk) else float("nan"),
+        "penetration_m": float(depth.mean()) if len(depth) else float("nan"),
+        "penetration_p95_m": float(np.percentile(depth, 95)) if len(depth) else float("nan"),
         "knee_flexion_median_deg": float(np.median(knee)) if len(knee) else float("nan"),
         "knee_flexion_percentiles_deg": {str(p): float(np.percentile(knee, p)) for p in PERCENTILES}
         if len(knee)
@@ -202,7 +224,12 @@ def summarise(raws: list[dict]) -> dict:
             "fraction": (hist / max(1, len(knee))).tolist(),
         },
         "foot_skating_m_s": float(contact.mean()) if len(contact) else float("nan"),
-        "contact_fraction": float(len(contact) / max(1, sum(r["ankle_frames"] for r in raws))),
+        "contact_fraction": float(len(contact) / max(1, sum(r["foot_frames"] for r in raws))),
+        "pfc": (
+            float(np.average([v for v, _ in pf], weights=[w for _, w in pf]))
+            if pf
+            else float("nan")
+        ),
         "angular_speed_deg_s": float(speed.mean()) if speed.size else float("nan"),
         "per_joint_angular_speed_deg_s": speed.mean(axis=0).tolist() if speed.size else [],
         "freeze_ratio": (
@@ -220,10 +247,12 @@ def data_figures(clips: list, prompt_frames: int, frames: int, joints: list[int]
     for clip in clips:
         for a in range(0, clip.frames - prompt_frames - 1, piece):
             b = min(clip.frames, a + piece)
-            prompt_pos = clip.slice(a, a + prompt_frames).joint_positions()
+            prompt = clip.slice(a, a + prompt_frames)
             cont = clip.slice(a + prompt_frames, b)
             raws.append(
-                motion_figures(cont, floor_height(prompt_pos), joints, before=prompt_pos[-1])
+                motion_figures(
+                    cont, floor_height(prompt), joints, before=prompt.joint_positions()[-1]
+                )
             )
     if not raws:
         raise NoDataPieces(
@@ -281,7 +310,7 @@ def _case(
     )
     took = time.time() - t0
     prompt_pos = prompt.joint_positions()
-    floor = floor_height(prompt_pos)
+    floor = floor_height(prompt)
     raws = [motion_figures(c, floor, joints, before=prompt_pos[-1]) for c in clips]
     data = data_for(joints)
     per_seed = []
@@ -312,6 +341,16 @@ def _case(
         "ratios": _ratios(pooled, data),
         "max_floating_fraction": max(p["floating_fraction"] for p in per_seed),
     }
+
+
+def unprompted_floor(tok, clip) -> float:
+    """The floor of a dance generated without a prompt: the model's own, 0, when its
+    tokenizer measures the root's height from the floor; for a model of absolute heights
+    the one floor rule over the dance's first second (what stands in for a prompt)."""
+    spec = json.loads(tok.spec_json())
+    if spec.get("root_height") == "floor":
+        return 0.0
+    return floor_height(clip.slice(0, min(clip.frames, max(1, int(round(tok.fps))))))
 
 
 def _real_prompt_clips(corpus, split: str, count: int) -> list[dict]:
@@ -346,7 +385,9 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
     all_joints = _generated_joints(tok, [])
     out = {
         "float_height_m": FLOAT_HEIGHT,
-        "contact_height_m": CONTACT_HEIGHT,
+        "sink_depth_m": SINK_DEPTH,
+        "floor_rule": dict(dancelm_native.FLOOR_RULE),
+        "contact_rule": dict(dancelm_native.CONTACT_RULE),
         "prompt_frames": prompt_frames,
         "frames": frames,
         "data": data_for(all_joints),
@@ -406,8 +447,7 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
     }
 
     if long_clip is not None:
-        pos = long_clip.joint_positions()
-        floor = floor_height(pos[: max(1, int(round(fps)))])
+        floor = unprompted_floor(tok, long_clip)
         thirds = []
         for i in range(3):
             a, b = i * long_clip.frames // 3, (i + 1) * long_clip.frames // 3

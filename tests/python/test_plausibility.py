@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import dancelm_native as dn
-from dancelm_tools.motion_stats import knee_flexion
+from dancelm_tools.motion_stats import SINK_DEPTH, floor_height, knee_flexion, pfc
 from dancelm_tools.plausibility import (
     ARM_JOINTS,
     data_figures,
@@ -34,9 +34,8 @@ def standing(frames, lift=0.0, walk=(0.0, 0.0)):
 
 
 def figures(clip, prompt):
-    pos = prompt.joint_positions()
-    floor = pos[:, [NAMES.index("left_ankle"), NAMES.index("right_ankle")], 1].min()
-    return summarise([motion_figures(clip, floor, ALL, before=pos[-1])])
+    floor = floor_height(prompt)  # the one floor rule
+    return summarise([motion_figures(clip, floor, ALL, before=prompt.joint_positions()[-1])])
 
 
 def test_a_body_half_a_metre_up_floats_in_every_frame():
@@ -56,7 +55,11 @@ def test_a_body_sunk_through_the_floor_is_counted_as_sinking_not_floating():
     prompt = standing(30)
     s = figures(standing(60, lift=-0.5), prompt)
     assert s["sinking_fraction"] == 1.0 and s["floating_fraction"] == 0.0
-    assert figures(standing(60, lift=-0.2), prompt)["sinking_fraction"] == 0.0
+    assert s["penetration_m"] == pytest.approx(0.5, abs=1e-9)
+    shallow = figures(standing(60, lift=-SINK_DEPTH / 2), prompt)
+    assert shallow["sinking_fraction"] == 0.0
+    assert shallow["penetration_m"] == pytest.approx(SINK_DEPTH / 2, abs=1e-9)
+    assert figures(standing(60), prompt)["penetration_m"] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_straight_legs_have_no_knee_flexion_and_a_bent_knee_its_angle():
@@ -76,17 +79,48 @@ def test_straight_legs_have_no_knee_flexion_and_a_bent_knee_its_angle():
     assert s["knee_flexion_median_deg"] == pytest.approx(0.0, abs=1e-6)
 
 
+def slide_after_standing(still: int, frames: int, speed) -> "dn.Clip":
+    """Standing still for `still` frames, then the whole body sliding at `speed` (x, z) m/s."""
+    clip = standing(still + frames)
+    trans = np.array(clip.trans)
+    t = np.maximum(0, np.arange(still + frames) - still + 1) / FPS
+    trans[:, 0] += speed[0] * t
+    trans[:, 2] += speed[1] * t
+    return dn.Clip(FPS, trans, np.zeros((still + frames, 24, 3)))
+
+
 def test_feet_sliding_at_a_known_speed():
-    # Both feet on the floor, the whole body sliding at 0.6 m/s (0.36 along x, 0.48 along z).
-    walking = standing(55, walk=(0.36, 0.48))
-    s = figures(walking.slice(10, 55), walking.slice(0, 10))
-    assert s["foot_skating_m_s"] == pytest.approx(0.6, rel=1e-9)
+    # Both feet planted, then the whole body sliding at 0.5 m/s (0.3 along x, 0.4 along z):
+    # slower than the contact rule's exit speed, so the feet stay planted and skate.
+    clip = slide_after_standing(5, 40, (0.3, 0.4))
+    s = figures(clip, standing(10))
     assert s["contact_fraction"] == 1.0
+    assert s["foot_skating_m_s"] == pytest.approx(0.5 * 40 / 45, rel=1e-9)
+    # Sliding faster than the exit speed is no longer contact: its feet are not planted.
+    fast = figures(slide_after_standing(5, 40, (1.2, 1.6)), standing(10))
+    assert fast["contact_fraction"] < 0.2
     still = figures(standing(45), standing(10))
     assert still["foot_skating_m_s"] == pytest.approx(0.0, abs=1e-12)
     # Floating feet are not in contact, so they do not skate.
     up = figures(standing(45, lift=0.5, walk=(1.0, 0.0)), standing(10))
     assert up["contact_fraction"] == 0.0 and math.isnan(up["foot_skating_m_s"])
+
+
+def test_pfc_is_zero_for_planted_feet_and_grows_when_both_slide_as_the_root_accelerates():
+    t = np.arange(60) / FPS
+    still = standing(60)
+    assert math.isnan(pfc(np.asarray(still.joint_positions()), FPS))  # never accelerates
+    accel = dn.Clip(FPS, np.stack([0.5 * t**2, np.full(60, 1.0), 0 * t], 1), np.zeros((60, 24, 3)))
+    pos = np.asarray(accel.joint_positions())
+    # Both feet move with the root: per frame a displacement of a * t / fps each.
+    step = np.abs(np.diff(pos[1:, 0, 0]))
+    want = (step**2).mean() * 10_000  # the root's acceleration is constant: 1 once scaled
+    assert pfc(pos, FPS) == pytest.approx(want, rel=1e-6)
+    # One foot held still (the left leg's ankle and toe pinned): the product is zero.
+    pinned = pos.copy()
+    for j in (NAMES.index("left_ankle"), NAMES.index("left_foot")):
+        pinned[:, j] = pinned[0, j]
+    assert pfc(pinned, FPS) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_joint_speed_and_freezing():
