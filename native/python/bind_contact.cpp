@@ -73,8 +73,7 @@ void bind_contact(py::module_& m) {
       "foot_contact",
       [](const Clip& clip, std::optional<double> floor) {
         const FootTrack t = foot_track(clip);
-        const std::vector<uint8_t> labels =
-            foot_contact(t, floor ? *floor : floor_of_track(t));
+        const std::vector<uint8_t> labels = foot_contact(t, floor ? *floor : floor_of_track(t));
         py::array_t<uint8_t> out({static_cast<ssize_t>(t.frames), static_cast<ssize_t>(kFeet)});
         std::copy(labels.begin(), labels.end(), out.mutable_data());
         return out;

@@ -70,7 +70,7 @@ double distance_from_plant(const Steps& r, int t, int foot) {
 }
 
 Steps run(const Walk& w, double floor, const ContactControls& controls,
-        const ContactStepSettings& settings = ContactStepSettings()) {
+          const ContactStepSettings& settings = ContactStepSettings()) {
   Steps r;
   ContactState state;
   for (size_t t = 0; t < w.poses.size(); ++t) {
@@ -266,16 +266,18 @@ TEST(ContactStep, BadInputIsRefusedByName) {
   ContactState state;
   ContactPose p;
   p.local.assign(3, Mat3::Identity());
-  EXPECT_NE(error_of([&] { contact_step(p, {true, false}, 0.0, ContactControls(), state); })
-                .find("3 rotations"),
+  EXPECT_NE(error_of([&] {
+              contact_step(p, {true, false}, 0.0, ContactControls(), state);
+            }).find("3 rotations"),
             std::string::npos);
   p.local.assign(kSmplJointCount, Mat3::Identity());
   ContactControls c;
   c.joints.resize(5);
   EXPECT_NE(error_of([&] { contact_step(p, {true, false}, 0.0, c, state); }).find("5 joints"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { contact_step(p, {true, false}, NAN, ContactControls(), state); })
-                .find("floor"),
+  EXPECT_NE(error_of([&] {
+              contact_step(p, {true, false}, NAN, ContactControls(), state);
+            }).find("floor"),
             std::string::npos);
 }
 

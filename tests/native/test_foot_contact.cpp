@@ -48,8 +48,8 @@ TEST(Floor, ALiftedStillFootDoesNotCount) {
   // The body stands on its right foot; the left is held still 0.3 m up: the lower foot is
   // the one that supports.
   Clip c = standing(40, 0.1);
-  for (int t = 0; t < c.frames(); ++t) c.rotation(t, smpl_joint_index("left_hip")) =
-      Vec3(-1.2, 0.0, 0.0);
+  for (int t = 0; t < c.frames(); ++t)
+    c.rotation(t, smpl_joint_index("left_hip")) = Vec3(-1.2, 0.0, 0.0);
   EXPECT_NEAR(clip_floor(c), 0.1, 1e-12);
 }
 

@@ -55,8 +55,8 @@ void two_bone_ik(const Skeleton& sk, const Vec3& root, std::vector<Mat3>& local,
   const Mat3 knee_world = bend * w.rotations[leg.knee];
   const Vec3 ankle_bent = k + knee_world * sk.offsets[leg.ankle];
   const Vec3 from = ankle_bent - h, to = target - h;
-  const Mat3 swing = (from.norm() > 1e-12 && to.norm() > 1e-12) ? minimal_rotation(from, to)
-                                                                 : Mat3::Identity();
+  const Mat3 swing =
+      (from.norm() > 1e-12 && to.norm() > 1e-12) ? minimal_rotation(from, to) : Mat3::Identity();
   const Mat3& parent = w.rotations[sk.parents[leg.hip]];
   const Mat3 hip_world = swing * w.rotations[leg.hip];
   local[leg.hip] = parent.transpose() * hip_world;
@@ -101,8 +101,7 @@ ContactReport contact_step(ContactPose& pose, const std::array<bool, kFeet>& con
     plant.planted = true;
     plant.frames = 0;
     plant.landing_height = foot_low_point(pose_now.positions, f) - floor;
-    plant.ankle =
-        pose_now.positions[foot_joints()[f].ankle] - Vec3(0.0, plant.landing_height, 0.0);
+    plant.ankle = pose_now.positions[foot_joints()[f].ankle] - Vec3(0.0, plant.landing_height, 0.0);
     lands[f] = false;
   };
 
@@ -158,8 +157,7 @@ ContactReport contact_step(ContactPose& pose, const std::array<bool, kFeet>& con
   for (int f = 0; f < kFeet; ++f)
     if (state.feet[f].planted)
       report.error[f] =
-          (solved.positions[foot_joints()[f].ankle] - plant_target(state.feet[f], settings))
-              .norm();
+          (solved.positions[foot_joints()[f].ankle] - plant_target(state.feet[f], settings)).norm();
   return report;
 }
 

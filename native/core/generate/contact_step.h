@@ -52,7 +52,7 @@ struct ContactState {
 };
 
 struct ContactReport {
-  int anchor = -1;                               // the foot the root was solved from, or -1
+  int anchor = -1;  // the foot the root was solved from, or -1
   std::array<bool, kFeet> planted = {false, false};
   std::array<double, kFeet> error = {0.0, 0.0};  // planted ankle's distance from its plant, m
 };

@@ -46,8 +46,8 @@ FootTrack foot_track(const std::vector<Vec3>& p, double fps) {
   for (int t = 0; t < T; ++t) {
     const std::vector<Vec3> frame(p.begin() + static_cast<long>(t) * kSmplJointCount,
                                   p.begin() + static_cast<long>(t + 1) * kSmplJointCount);
-    for (int f = 0; f < kFeet; ++f) track.low[static_cast<size_t>(t) * kFeet + f] =
-        foot_low_point(frame, f);
+    for (int f = 0; f < kFeet; ++f)
+      track.low[static_cast<size_t>(t) * kFeet + f] = foot_low_point(frame, f);
   }
   if (T < 2) return track;
   for (int t = 0; t < T; ++t) {

@@ -43,8 +43,8 @@ FootTrack foot_track(const Clip& clip);
 
 // The rule's constants (measured on the CMU and AIST++ takes, docs/TRAINING.md).
 struct FloorRule {
-  double still_speed = 0.15;  // m/s: the lower foot this slow supports the body
-  double band = 0.10;         // m: support frames within this of the glitch-proof lowest
+  double still_speed = 0.15;    // m/s: the lower foot this slow supports the body
+  double band = 0.10;           // m: support frames within this of the glitch-proof lowest
   double glitch_seconds = 0.1;  // the running median's window against one-frame glitches
 };
 
