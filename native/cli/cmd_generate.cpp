@@ -10,6 +10,7 @@
 #include "args.h"
 #include "bvh_clip.h"
 #include "bvh_writer.h"
+#include "cli_beats.h"
 #include "cli_conditions.h"
 #include "command.h"
 #include "error.h"
@@ -75,6 +76,7 @@ int run_generate(const std::vector<std::string>& argv) {
   for (const char* o : {"frames", "out", "prompt", "control", "control-from", "threads", "map"})
     options.insert(o);
   for (const auto& s : sampling_settings()) options.insert(s.cli);
+  for (const auto& o : beat_options()) options.insert(o);
   Args args(argv, options, {"quiet", "underscore-names"});
   args.expect_positional(1, "MODEL");
   if (!args.has("frames")) throw Error("--frames N is required");
@@ -98,6 +100,11 @@ int run_generate(const std::vector<std::string>& argv) {
   if (args.has("control-from")) r.control = read_bvh_clip(args.get("control-from"));
 
   const bool show = !args.flag("quiet");
+  // --bpm/--first-beat, --audio or --beats (cli_beats.h), on the timeline of --control-from.
+  const CliBeats beats = beats_from_args(args, model->tokenizer().spec().fps);
+  if (show)
+    for (const auto& m : beats.messages) std::fprintf(stderr, "%s\n", m.c_str());
+  apply_beats(beats, r);
   const auto started = std::chrono::steady_clock::now();
   auto progress = [&](int done, int total) {
     if (!show) return;
@@ -125,7 +132,8 @@ RegisterCommand reg({"generate", "generate or continue a dance with a model, wri
                      "         [--control a,b,... --control-from FILE.bvh] [--dancer D]\n"
                      "         [--genre G] [--music M] [--source S] [--seed S] [--variations V]\n"
                      "         [--temperature T] [--top-k K] [--top-p P] [--threads N] [--quiet]\n"
-                     "         [--underscore-names] [--map FILE.json]\n\n"
+                     "         [--underscore-names] [--map FILE.json]\n"
+                     "         [--bpm B [--first-beat F] | --audio FILE.wav | --beats FILE]\n\n"
                      "Generates N frames at the model's fps (continuing --prompt when given)\n"
                      "and writes them on the SMPL skeleton. --control names joints (SMPL names,\n"
                      "or 'root') whose channels are taken from --control-from over the\n"
@@ -133,7 +141,12 @@ RegisterCommand reg({"generate", "generate or continue a dance with a model, wri
                      "frame. With V > 1 variations they are OUT.bvh, OUT.v2.bvh ... OUT.vV.bvh\n"
                      "(as the Blender add-on names them); --underscore-names writes\n"
                      "OUT_1.bvh ... OUT_V.bvh instead (the naming before).\n"
-                     "--map: a rig map (docs/FORMAT.md, Rig maps) naming the prompt's joints.\n" +
+                     "--map: a rig map (docs/FORMAT.md, Rig maps) naming the prompt's joints.\n"
+                     "Beats (models with beat inputs; docs/MUSIC.md): --bpm B with a beat on\n"
+                     "frame --first-beat F (at the model's fps, fractions allowed; 0 is the\n"
+                     "prompt's first frame), or the beats tracked in --audio FILE.wav, or a file\n"
+                     "of beat times --beats FILE (seconds; 0 is the prompt's first frame). A\n"
+                     "tempo outside 80-135 BPM is halved or doubled, and a line says so.\n" +
                          sampling_defaults_text(),
                      &run_generate});
 
