@@ -21,9 +21,9 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import dancelm_native as dn  # noqa: E402
-from dancelm_tools.motion_readers import read_amass_npz  # noqa: E402
-from dancelm_tools.plausibility import (  # noqa: E402
+import dancelm_native as dn
+from dancelm_tools.motion_readers import read_amass_npz
+from dancelm_tools.plausibility import (
     FIGURE_KEYS,
     data_figures,
     motion_figures,
@@ -78,7 +78,7 @@ def main(argv=None) -> int:
     joints = [names.index(j) for j in dn.Tokenizer().joints]  # the default spec's 13 joints
     out: dict = {"prompt_frames": prompt_frames, "frames": frames, "data": {}, "model": {}}
     by_genre: dict[str, list] = {}
-    for name, genre, clip in takes:
+    for _name, genre, clip in takes:
         by_genre.setdefault(genre, []).append(clip)
     for genre, clips in sorted(by_genre.items()):
         out["data"][genre] = _short(data_figures(clips, prompt_frames, frames, joints))
