@@ -87,6 +87,7 @@ class Structure {
     if (!map_chains()) return out_;
     if (!find_rest_frame()) return out_;
     assign_sides();
+    if (!one_use_each()) return out_;
     score();
     out_.ok = true;
     return out_;
@@ -299,7 +300,10 @@ class Structure {
     set(J("head"), head_, 0.95, "named as the head, at the end of the neck", {BodyPart::kHead});
     // Arms and legs, sides by name for now (assign_sides swaps them by the rest pose).
     for (int k = 0; k < 2; ++k) {
-      const auto arm = kept(chest_, path(chest_, hands_[k]));
+      // A limb starts below where its pair meets (Daz's pelvis bone carries both thighs; a
+      // joint both arms hang from is no part of either).
+      const int arms_meet = lca(hands_[0], hands_[1]);
+      const auto arm = kept(arms_meet, path(arms_meet, hands_[k]));
       if (arm.size() < 3) {
         out_.problems.push_back("the arm from " + s_.names[chest_] + " to " + s_.names[hands_[k]] +
                                 " has " + std::to_string(arm.size()) +
@@ -308,7 +312,8 @@ class Structure {
       }
       arms_[k] = arm;
       if (feet_[0] < 0) continue;
-      const auto leg = kept(pelvis_, path(pelvis_, feet_[k]));
+      const int legs_meet = lca(feet_[0], feet_[1]);
+      const auto leg = kept(legs_meet, path(legs_meet, feet_[k]));
       if (leg.size() < 3) {
         out_.problems.push_back("the leg from " + s_.names[pelvis_] + " to " + s_.names[feet_[k]] +
                                 " has " + std::to_string(leg.size()) +
@@ -503,6 +508,28 @@ class Structure {
       out_.warnings.push_back(
           "no legs: an upper-body rig; the legs and the root's travel are "
           "not written");
+  }
+
+  // A joint drives one SMPL joint at most (tangled hierarchies: a hand hung below a foot).
+  bool one_use_each() {
+    std::vector<int> used(s_.size(), -1);
+    for (int j = 0; j < kSmplJointCount; ++j) {
+      std::vector<std::string> bones{out_.match.bones[j]};
+      bones.insert(bones.end(), out_.match.chains[j].begin(), out_.match.chains[j].end());
+      for (const auto& b : bones) {
+        if (b.empty()) continue;
+        const int at =
+            static_cast<int>(std::find(s_.names.begin(), s_.names.end(), b) - s_.names.begin());
+        if (used[at] >= 0) {
+          out_.problems.push_back("the chains are tangled: " + b + " would drive both " +
+                                  smpl_skeleton().names[used[at]] + " and " +
+                                  smpl_skeleton().names[j]);
+          return false;
+        }
+        used[at] = j;
+      }
+    }
+    return true;
   }
 
   void score() {
