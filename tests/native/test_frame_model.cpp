@@ -33,9 +33,11 @@ TEST(Mixture, EveryDistributionSumsToOne) {
           ASSERT_TRUE(std::isfinite(v));
           total += std::exp(v);
         }
-        EXPECT_NEAR(total, 1.0, 1e-9) << K << " " << mu << " " << log_scale;
+        // 1e-6: bin_log_probs takes the bounded transcendental terms in float (absolute
+        // error below 2e-7 a bin, kernels_mixture.cpp); bin_log_prob stays in double.
+        EXPECT_NEAR(total, 1.0, 1e-6) << K << " " << mu << " " << log_scale;
         for (int target : {0, 1, 100, 254, 255})
-          EXPECT_NEAR(bin_log_prob({K, B}, raw.data(), mu, log_scale, target), lp[target], 1e-9);
+          EXPECT_NEAR(bin_log_prob({K, B}, raw.data(), mu, log_scale, target), lp[target], 1e-6);
       }
     }
   }
@@ -47,10 +49,11 @@ TEST(Mixture, OneComponentIsTheDifferenceOfTwoSigmoids) {
   std::vector<double> lp(B);
   const double mu = 20.25, s = 2.5;
   bin_log_probs({1, B}, raw, nullptr, mu, std::log(s), lp.data());
+  // To 5e-7 (bin_log_probs' float transcendental terms: below 2e-7 of log-probability).
   for (int b = 1; b < B - 1; ++b)
-    EXPECT_NEAR(std::exp(lp[b]), sigmoid((b + 1 - mu) / s) - sigmoid((b - mu) / s), 1e-12);
-  EXPECT_NEAR(std::exp(lp[0]), sigmoid((1 - mu) / s), 1e-12);                // the lower tail
-  EXPECT_NEAR(std::exp(lp[B - 1]), 1.0 - sigmoid((B - 1 - mu) / s), 1e-12);  // the upper tail
+    EXPECT_NEAR(std::exp(lp[b]), sigmoid((b + 1 - mu) / s) - sigmoid((b - mu) / s), 5e-7);
+  EXPECT_NEAR(std::exp(lp[0]), sigmoid((1 - mu) / s), 5e-7);                // the lower tail
+  EXPECT_NEAR(std::exp(lp[B - 1]), 1.0 - sigmoid((B - 1 - mu) / s), 5e-7);  // the upper tail
 }
 
 TEST(Mixture, FreeLogitsAreRenormalised) {

@@ -3,6 +3,7 @@
 // depend on the thread count or on which rows are computed with it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -146,4 +147,65 @@ TEST(Kernels, Bf16WeightsGiveTheFp32ResultOfRoundedWeights) {
     kernels::linear(X.data(), rows, rounded, b.data(), c.data(), false, 2);
     EXPECT_EQ(a, c) << rows << " rows";
   }
+}
+
+TEST(Kernels, ExpMatchesStdExp) {
+  std::vector<float> x(300 + 5);
+  for (size_t i = 0; i < x.size(); ++i) x[i] = -80.0f + 160.0f * i / x.size();
+  std::vector<float> y = x;
+  kernels::exp_in_place(y.data(), static_cast<long>(y.size()));
+  for (size_t i = 0; i < x.size(); ++i)
+    ASSERT_NEAR(y[i] / std::exp(double(x[i])), 1.0, 1e-6) << x[i];
+}
+
+namespace {
+
+// The mixture's per-bin log-probabilities in plain double, term by term.
+double log_sigmoid(double x) { return std::min(x, 0.0) - std::log1p(std::exp(-std::fabs(x))); }
+
+std::vector<double> mixture_reference(const std::vector<kernels::LogisticComponent>& comps,
+                                      int bins) {
+  std::vector<double> out(bins);
+  for (int b = 0; b < bins; ++b) {
+    std::vector<double> t;
+    for (const auto& c : comps) {
+      double lp = c.log_w;
+      if (b < bins - 1) lp += log_sigmoid((b + 1.0 - c.mu) * c.inv_s);
+      if (b > 0) lp += log_sigmoid(-((b - c.mu) * c.inv_s));
+      if (b > 0 && b < bins - 1) lp += c.width;
+      t.push_back(lp);
+    }
+    const double top = *std::max_element(t.begin(), t.end());
+    double s = 0.0;
+    for (double v : t) s += std::exp(v - top);
+    out[b] = top + std::log(s);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Kernels, LogisticMixtureMatchesDoublePrecisionEverywhere) {
+  // Narrow and wide scales, locations inside and far outside the bins, unequal weights:
+  // the float transcendental terms keep every bin, deep tails included, within 1e-6.
+  for (int bins : {1, 2, 17, 256})
+    for (double log_s : {-5.0, -1.0, 0.5, 3.0, 6.0})
+      for (double mu : {-300.0, 0.2, 40.5, 128.0, 700.0}) {
+        std::vector<kernels::LogisticComponent> comps;
+        const double w[] = {std::log(0.6), std::log(0.3), std::log(0.1)};
+        for (int k = 0; k < 3; ++k) {
+          const double s = std::exp(log_s + 0.7 * k), inv = 1.0 / s;
+          comps.push_back({w[k], mu + 9.0 * k, inv, std::log(-std::expm1(-inv))});
+        }
+        for (int K : {1, 3}) {
+          std::vector<kernels::LogisticComponent> use(comps.begin(), comps.begin() + K);
+          std::vector<double> got(bins);
+          kernels::logistic_mixture_log_probs(use.data(), K, bins, got.data());
+          const auto want = mixture_reference(use, bins);
+          for (int b = 0; b < bins; ++b)
+            ASSERT_NEAR(got[b], want[b], 1e-6 + 1e-12 * std::fabs(want[b]))
+                << "bins " << bins << " log_s " << log_s << " mu " << mu << " K " << K << " b "
+                << b;
+        }
+      }
 }

@@ -62,36 +62,46 @@ void layer_norm(const float* X, int rows, int n, const float* weight, const floa
 
 namespace {
 
-DANCELM_INLINE void gelu_lanes(simd::Lanes& x) {
-  simd::Lanes e = x * 0.70710678118654752f;
-  simd::erf_in_place(e);
+// One register of the variant at a time (simd::Reg): erf's exp on a whole Lanes would be
+// lowered through the stack in the AVX2 variant.
+template <int S>
+DANCELM_INLINE void gelu_reg(typename simd::Reg<S>::F& x) {
+  typename simd::Reg<S>::F e = x * 0.70710678118654752f;
+  simd::erf_reg<S>(e);
   x = 0.5f * x * (1.0f + e);
 }
 
+template <int S>
 DANCELM_INLINE void gelu_range(float* x, long begin, long end) {
+  typedef typename simd::Reg<S>::F F;
+  constexpr int kW = simd::Reg<S>::kWidth;
   long i = begin;
-  for (; i + simd::kLanes <= end; i += simd::kLanes) {
-    simd::Lanes v;
-    simd::load(v, x + i);
-    gelu_lanes(v);
-    simd::store(x + i, v);
+  for (; i + kW <= end; i += kW) {
+    F v;
+    std::memcpy(&v, x + i, sizeof v);
+    gelu_reg<S>(v);
+    std::memcpy(x + i, &v, sizeof v);
   }
   if (i < end) {  // the tail through a padded vector
-    float tail[simd::kLanes] = {};
+    float tail[kW] = {};
     std::memcpy(tail, x + i, (end - i) * sizeof(float));
-    simd::Lanes v;
-    simd::load(v, tail);
-    gelu_lanes(v);
-    simd::store(tail, v);
+    F v;
+    std::memcpy(&v, tail, sizeof v);
+    gelu_reg<S>(v);
+    std::memcpy(tail, &v, sizeof v);
     std::memcpy(x + i, tail, (end - i) * sizeof(float));
   }
 }
 
 #ifdef DANCELM_X86_VARIANTS
-DANCELM_TARGET_AVX512 void gelu_avx512(float* x, long b, long e) { gelu_range(x, b, e); }
-DANCELM_TARGET_AVX2 void gelu_avx2(float* x, long b, long e) { gelu_range(x, b, e); }
+DANCELM_TARGET_AVX512 void gelu_avx512(float* x, long b, long e) {
+  gelu_range<simd::Avx512Tiles::kSplit>(x, b, e);
+}
+DANCELM_TARGET_AVX2 void gelu_avx2(float* x, long b, long e) {
+  gelu_range<simd::Avx2Tiles::kSplit>(x, b, e);
+}
 #endif
-void gelu_base(float* x, long b, long e) { gelu_range(x, b, e); }
+void gelu_base(float* x, long b, long e) { gelu_range<simd::BaseTiles::kSplit>(x, b, e); }
 
 using GeluFn = void (*)(float*, long, long);
 

@@ -5,6 +5,7 @@
 // and position: scores past a row's position are zero weights, whose products add exact
 // zeros, so rows computed together give what each gives alone.
 #include <algorithm>
+#include <cstring>
 
 #include "kernels.h"
 #include "kernels_simd.h"
@@ -30,105 +31,140 @@ struct AttentionArgs {
   float* scores;  // kMaxQueryRows x key_stride
 };
 
+// Each lane of 16 keys or dimensions is held as S registers of the variant (simd::Reg):
+// GCC lowers a whole Lanes through the stack in the AVX2 variant.
+
 // scores[r][p] = scale * sum_d q[r][d] k[p][d] for p in [0, keys), keys a multiple of
 // 16 * KL (key_stride has room for it).
-template <int R, int KL>
+template <int R, int KL, int S>
 DANCELM_INLINE void score_tile(const AttentionArgs& a, const float* q, int keys) {
+  typedef typename simd::Reg<S>::F F;
+  constexpr int kW = simd::Reg<S>::kWidth;
   for (int p0 = 0; p0 < keys; p0 += KL * simd::kLanes) {
-    Lanes acc[R][KL];
+    F acc[R][KL][S];
 #pragma GCC unroll 4
     for (int r = 0; r < R; ++r)
 #pragma GCC unroll 4
-      for (int j = 0; j < KL; ++j) acc[r][j] = Lanes{};
+      for (int j = 0; j < KL; ++j)
+#pragma GCC unroll 4
+        for (int h = 0; h < S; ++h) acc[r][j][h] = F{};
     const float* kt = a.keys_t + p0;
 #pragma GCC unroll 2
     for (int d = 0; d < a.head_dim; ++d) {
-      Lanes k[KL];
+      F k[KL][S];
 #pragma GCC unroll 4
       for (int j = 0; j < KL; ++j)
-        simd::load(k[j], kt + static_cast<long>(d) * a.key_stride + j * simd::kLanes);
+#pragma GCC unroll 4
+        for (int h = 0; h < S; ++h)
+          std::memcpy(&k[j][h],
+                      kt + static_cast<long>(d) * a.key_stride + j * simd::kLanes + h * kW,
+                      sizeof(F));
 #pragma GCC unroll 4
       for (int r = 0; r < R; ++r) {
         const float x = q[static_cast<long>(r) * a.q_stride + d];
 #pragma GCC unroll 4
-        for (int j = 0; j < KL; ++j) acc[r][j] += x * k[j];
+        for (int j = 0; j < KL; ++j)
+#pragma GCC unroll 4
+          for (int h = 0; h < S; ++h) acc[r][j][h] += x * k[j][h];
       }
     }
     for (int r = 0; r < R; ++r)
       for (int j = 0; j < KL; ++j)
-        simd::store(a.scores + static_cast<long>(r) * a.key_stride + p0 + j * simd::kLanes,
-                    acc[r][j] * a.scale);
+        for (int h = 0; h < S; ++h) {
+          const F y = acc[r][j][h] * a.scale;
+          std::memcpy(
+              a.scores + static_cast<long>(r) * a.key_stride + p0 + j * simd::kLanes + h * kW, &y,
+              sizeof y);
+        }
   }
 }
 
 // In place over s[0, valid): exp(s - max), zeros from valid up to `span` (a multiple of
-// 16); returns the sum of the exponentials.
+// 16); returns the sum of the exponentials (a fixed tree per lane of 16, then simd::sum).
+template <int S>
 DANCELM_INLINE float softmax_numerators(float* s, int valid, int span) {
+  typedef typename simd::Reg<S>::F F;
+  constexpr int kW = simd::Reg<S>::kWidth;
   float best = s[0];
   for (int p = 1; p < valid; ++p) best = s[p] > best ? s[p] : best;
-  const Lanes m = (Lanes{} + best);
-  Lanes total = {};
-  const int full = valid / simd::kLanes * simd::kLanes;
-  for (int p = 0; p < full; p += simd::kLanes) {
-    Lanes x;
-    simd::load(x, s + p);
-    x = x - m;
-    simd::exp_in_place(x);
-    total += x;
-    simd::store(s + p, x);
+  const F m = (F{} + best);
+  F total[S] = {};
+  const int lanes = (valid + simd::kLanes - 1) / simd::kLanes;
+  for (int l = 0; l < lanes; ++l) {
+    float* at = s + l * simd::kLanes;
+    for (int h = 0; h < S; ++h) {
+      F x;
+      std::memcpy(&x, at + h * kW, sizeof x);
+      x = x - m;
+      simd::exp_reg<S>(x);
+      std::memcpy(at + h * kW, &x, sizeof x);
+    }
+    if ((l + 1) * simd::kLanes > valid)  // the last lane: past `valid` are zero weights
+      std::fill(at + (valid - l * simd::kLanes), at + simd::kLanes, 0.0f);
+    for (int h = 0; h < S; ++h) {
+      F x;
+      std::memcpy(&x, at + h * kW, sizeof x);
+      total[h] += x;
+    }
   }
-  if (full < valid) {
-    Lanes x;
-    simd::load(x, s + full);
-    x = x - m;
-    simd::exp_in_place(x);
-    for (int i = valid - full; i < simd::kLanes; ++i) x[i] = 0.0f;
-    total += x;
-    simd::store(s + full, x);
-  }
-  const int zero_from = (valid + simd::kLanes - 1) / simd::kLanes * simd::kLanes;
+  const int zero_from = lanes * simd::kLanes;
   std::fill(s + zero_from, s + span, 0.0f);
-  return simd::sum(total);
+  Lanes sum;
+  std::memcpy(&sum, total, sizeof sum);
+  return simd::sum(sum);
 }
 
 // out[r][d0 .. d0 + 16 VL) = inv[r] * sum_{p < keys} w[r][p] v[p][d0 ..].
-template <int R, int VL>
+template <int R, int VL, int S>
 DANCELM_INLINE void value_tile(const AttentionArgs& a, int keys, int d0, const float* inv,
                                float* out) {
-  Lanes acc[R][VL];
+  typedef typename simd::Reg<S>::F F;
+  constexpr int kW = simd::Reg<S>::kWidth;
+  F acc[R][VL][S];
 #pragma GCC unroll 4
   for (int r = 0; r < R; ++r)
 #pragma GCC unroll 4
-    for (int j = 0; j < VL; ++j) acc[r][j] = Lanes{};
+    for (int j = 0; j < VL; ++j)
+#pragma GCC unroll 4
+      for (int h = 0; h < S; ++h) acc[r][j][h] = F{};
   const float* v = a.values + d0;
 #pragma GCC unroll 2
   for (int p = 0; p < keys; ++p) {
-    Lanes x[VL];
+    F x[VL][S];
 #pragma GCC unroll 4
-    for (int j = 0; j < VL; ++j) simd::load(x[j], v + p * a.value_stride + j * simd::kLanes);
+    for (int j = 0; j < VL; ++j)
+#pragma GCC unroll 4
+      for (int h = 0; h < S; ++h)
+        std::memcpy(&x[j][h], v + p * a.value_stride + j * simd::kLanes + h * kW, sizeof(F));
 #pragma GCC unroll 4
     for (int r = 0; r < R; ++r) {
       const float w = a.scores[static_cast<long>(r) * a.key_stride + p];
 #pragma GCC unroll 4
-      for (int j = 0; j < VL; ++j) acc[r][j] += w * x[j];
+      for (int j = 0; j < VL; ++j)
+#pragma GCC unroll 4
+        for (int h = 0; h < S; ++h) acc[r][j][h] += w * x[j][h];
     }
   }
   for (int r = 0; r < R; ++r)
     for (int j = 0; j < VL; ++j) {
-      const Lanes y = acc[r][j] * inv[r];
+      float y[simd::kLanes];
+      for (int h = 0; h < S; ++h) {
+        const F part = acc[r][j][h] * inv[r];
+        std::memcpy(y + h * kW, &part, sizeof part);
+      }
       float* o = out + static_cast<long>(r) * a.out_stride + j * simd::kLanes;
       const int n = std::min(simd::kLanes, a.head_dim - d0 - j * simd::kLanes);
       for (int i = 0; i < n; ++i) o[i] = y[i];
     }
 }
 
-template <int R, int VL>
+template <int R, int VL, int S>
 DANCELM_INLINE void value_tile_lanes(const AttentionArgs& a, int keys, int d0, int lanes,
                                      const float* inv, float* out) {
   if constexpr (VL > 1) {
-    if (lanes < VL) return value_tile_lanes<R, VL - 1>(a, keys, d0, lanes, inv, out);
+    if (lanes < VL) return value_tile_lanes<R, VL - 1, S>(a, keys, d0, lanes, inv, out);
   }
-  value_tile<R, VL>(a, keys, d0, inv, out);
+  value_tile<R, VL, S>(a, keys, d0, inv, out);
 }
 
 // Query rows [row, row + R).
@@ -137,15 +173,15 @@ DANCELM_INLINE void query_tile(const AttentionArgs& a, int row) {
   constexpr int kTileKeys = Tiles::kKeyLanes * simd::kLanes;
   const int keys = a.pos0 + row + R;  // the last row's keys
   const int span = (keys + kTileKeys - 1) / kTileKeys * kTileKeys;
-  score_tile<R, Tiles::kKeyLanes>(a, a.q + row * a.q_stride, span);
+  score_tile<R, Tiles::kKeyLanes, Tiles::kSplit>(a, a.q + row * a.q_stride, span);
   float inv[R];
   for (int r = 0; r < R; ++r)
-    inv[r] = 1.0f / softmax_numerators(a.scores + static_cast<long>(r) * a.key_stride,
-                                       a.pos0 + row + r + 1, span);
+    inv[r] = 1.0f / softmax_numerators<Tiles::kSplit>(
+                        a.scores + static_cast<long>(r) * a.key_stride, a.pos0 + row + r + 1, span);
   const int lanes = (a.head_dim + simd::kLanes - 1) / simd::kLanes;
   for (int l = 0; l < lanes; l += 4)
-    value_tile_lanes<R, 4>(a, keys, l * simd::kLanes, std::min(4, lanes - l), inv,
-                           a.out + row * a.out_stride + l * simd::kLanes);
+    value_tile_lanes<R, 4, Tiles::kSplit>(a, keys, l * simd::kLanes, std::min(4, lanes - l), inv,
+                                          a.out + row * a.out_stride + l * simd::kLanes);
 }
 
 template <int R, class Tiles>

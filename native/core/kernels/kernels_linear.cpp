@@ -14,8 +14,6 @@
 
 namespace dancelm::kernels {
 
-using simd::Lanes;
-
 float round_to_bf16(float x) {
   uint32_t bits;
   std::memcpy(&bits, &x, sizeof bits);
@@ -65,44 +63,64 @@ struct LinearArgs {
 // than the hardware prefetcher alone (17.5 against 16.7 GB/s), 4 KB ahead no better.
 constexpr int kPrefetchSteps = 16;
 
-DANCELM_INLINE void load_weights(Lanes& w, const float* p) { simd::load(w, p); }
+// A panel's kPanel outputs as S vectors of kPanel / S floats, S = Tiles::kSplit: one zmm for
+// AVX-512, two ymm for AVX2, four xmm for the baseline. (GCC lowers a 64-byte vector type
+// in code compiled for AVX2 through the stack: 1.7 GFLOP/s against 59 for two ymm.)
+template <int S>
+struct Split {
+  static constexpr int kWidth = kPanel / S;
+  typedef float V __attribute__((vector_size(kWidth * sizeof(float))));
+  typedef uint16_t Bf16 __attribute__((vector_size(kWidth * sizeof(uint16_t))));
+  typedef uint32_t Wide __attribute__((vector_size(kWidth * sizeof(uint32_t))));
+};
+template <int S>
+DANCELM_INLINE void load_weights(typename Split<S>::V& w, const float* p) {
+  std::memcpy(&w, p, sizeof w);
+}
 // bf16 to fp32 is exact: the 16 bits become the high half of the float.
-DANCELM_INLINE void load_weights(Lanes& w, const uint16_t* p) {
-  typedef uint16_t Bf16Lanes __attribute__((vector_size(simd::kLanes * sizeof(uint16_t))));
-  typedef uint32_t WideLanes __attribute__((vector_size(simd::kLanes * sizeof(uint32_t))));
-  Bf16Lanes h;
+template <int S>
+DANCELM_INLINE void load_weights(typename Split<S>::V& w, const uint16_t* p) {
+  typename Split<S>::Bf16 h;
   std::memcpy(&h, p, sizeof h);
-  const WideLanes bits = __builtin_convertvector(h, WideLanes) << 16;
+  const typename Split<S>::Wide bits = __builtin_convertvector(h, typename Split<S>::Wide) << 16;
   std::memcpy(&w, &bits, sizeof w);
 }
 
-// R rows x NP panels. Every output element is a sequential sum over k, whatever R and NP,
-// so the result does not depend on how rows and panels are tiled.
+// R rows x NP panels. Every output element is a sequential sum over k, whatever R, NP and
+// the split, so the result does not depend on how rows and panels are tiled.
 // `panels` holds panel `panel` and the next NP - 1 ones, in * kPanel values apart.
-template <class T, int R, int NP>
+template <class T, int R, int NP, int S>
 DANCELM_INLINE void tile(const LinearArgs& a, int row, int panel, const T* panels) {
+  typedef typename Split<S>::V V;
+  constexpr int kW = Split<S>::kWidth;
   const int in = a.W->in(), out = a.W->out();
   const float* X = a.X + static_cast<long>(row) * in;
   const T* P[NP];
   for (int j = 0; j < NP; ++j) P[j] = panels + static_cast<long>(j) * in * kPanel;
-  Lanes acc[R][NP];
+  V acc[R][NP][S];
 #pragma GCC unroll 8
   for (int r = 0; r < R; ++r)
 #pragma GCC unroll 4
-    for (int j = 0; j < NP; ++j) acc[r][j] = Lanes{};
+    for (int j = 0; j < NP; ++j)
+#pragma GCC unroll 4
+      for (int h = 0; h < S; ++h) acc[r][j][h] = V{};
 #pragma GCC unroll 2
   for (int k = 0; k < in; ++k) {
-    Lanes w[NP];
+    V w[NP][S];
 #pragma GCC unroll 4
     for (int j = 0; j < NP; ++j) {
       __builtin_prefetch(P[j] + static_cast<long>(k + kPrefetchSteps) * kPanel);
-      load_weights(w[j], P[j] + static_cast<long>(k) * kPanel);
+#pragma GCC unroll 4
+      for (int h = 0; h < S; ++h)
+        load_weights<S>(w[j][h], P[j] + static_cast<long>(k) * kPanel + h * kW);
     }
 #pragma GCC unroll 8
     for (int r = 0; r < R; ++r) {
       const float x = X[static_cast<long>(r) * in + k];
 #pragma GCC unroll 4
-      for (int j = 0; j < NP; ++j) acc[r][j] += x * w[j];
+      for (int j = 0; j < NP; ++j)
+#pragma GCC unroll 4
+        for (int h = 0; h < S; ++h) acc[r][j][h] += x * w[j][h];
     }
   }
   for (int j = 0; j < NP; ++j) {
@@ -110,20 +128,22 @@ DANCELM_INLINE void tile(const LinearArgs& a, int row, int panel, const T* panel
     const int valid = std::min(kPanel, out - o0);
     for (int r = 0; r < R; ++r) {
       float* y = a.Y + static_cast<long>(row + r) * out + o0;
+      float sums[kPanel];
+      std::memcpy(sums, acc[r][j], sizeof sums);
       for (int i = 0; i < valid; ++i) {
-        const float v = acc[r][j][i] + (a.bias ? a.bias[o0 + i] : 0.0f);
+        const float v = sums[i] + (a.bias ? a.bias[o0 + i] : 0.0f);
         y[i] = a.accumulate ? y[i] + v : v;
       }
     }
   }
 }
 
-template <class T, int R, int NP>
+template <class T, int R, int NP, int S>
 DANCELM_INLINE void tile_panels(const LinearArgs& a, int row, int panel, int np, const T* panels) {
   if constexpr (NP > 1) {
-    if (np < NP) return tile_panels<T, R, NP - 1>(a, row, panel, np, panels);
+    if (np < NP) return tile_panels<T, R, NP - 1, S>(a, row, panel, np, panels);
   }
-  tile<T, R, NP>(a, row, panel, panels);
+  tile<T, R, NP, S>(a, row, panel, panels);
 }
 
 template <class T, int R, class Tiles>
@@ -132,7 +152,7 @@ DANCELM_INLINE void tile_rows(const LinearArgs& a, int row, int rows, int panel,
   if constexpr (R > 1) {
     if (rows < R) return tile_rows<T, R - 1, Tiles>(a, row, rows, panel, np, panels);
   }
-  tile_panels<T, R, Tiles::kPanels>(a, row, panel, np, panels);
+  tile_panels<T, R, Tiles::kPanels, Tiles::kSplit>(a, row, panel, np, panels);
 }
 
 template <class T, class Tiles>
@@ -167,10 +187,11 @@ DANCELM_INLINE void linear_panels(const LinearArgs& a, int p_begin, int p_end) {
     } else {
       const uint16_t* src = W.panel_bf16(p);
       const long n = static_cast<long>(np) * W.in() * kPanel;
-      for (long i = 0; i < n; i += simd::kLanes) {
-        Lanes w;
-        load_weights(w, src + i);
-        simd::store(wide + i, w);
+      constexpr int S = Tiles::kSplit;
+      for (long i = 0; i < n; i += Split<S>::kWidth) {
+        typename Split<S>::V w;
+        load_weights<S>(w, src + i);
+        std::memcpy(wide + i, &w, sizeof w);
       }
       panel_group<float, Tiles>(a, p, np, wide);
     }

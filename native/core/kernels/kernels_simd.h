@@ -1,5 +1,6 @@
-// Internal to the kernels (kernels_*.cpp): a 16-float vector type, its loads, stores and
-// elementwise exp/erf, the compiled variants and their register tile sizes.
+// Internal to the kernels (kernels_*.cpp): a 16-float vector type, its loads, stores, the
+// one-register vectors of each variant and their elementwise exp/erf, the compiled variants
+// and their register tile sizes.
 #pragma once
 #include <cstring>
 
@@ -46,67 +47,120 @@ DANCELM_INLINE float max(const Lanes& v) {
   return m;
 }
 
+// One register of a variant: 16 / S floats (S = a Tiles' kSplit: 1 zmm, 2 ymm, 4 xmm). The
+// kernels' inner loops work on these: GCC lowers a 64-byte vector type (Lanes) in code
+// compiled for AVX2 through the stack, and turns comparisons and ?: of vector types wider
+// than a register into lane-by-lane loops, both many times slower.
+template <int S>
+struct Reg {
+  static constexpr int kWidth = kLanes / S;
+  typedef float F __attribute__((vector_size(kWidth * sizeof(float))));
+  typedef int I __attribute__((vector_size(kWidth * sizeof(int))));
+};
+
+// a < b elementwise as a lane mask (all ones or all zeros), from the sign of a - b (exact for
+// finite and infinite values: a - b is never 0 for a != b).
+template <int S>
+DANCELM_INLINE void less(typename Reg<S>::I& mask, const typename Reg<S>::F& a,
+                         const typename Reg<S>::F& b) {
+  const typename Reg<S>::F d = a - b;
+  std::memcpy(&mask, &d, sizeof mask);
+  mask = mask >> 31;
+}
+
+// out = mask ? a : b elementwise, in bit operations.
+template <int S>
+DANCELM_INLINE void select(typename Reg<S>::F& out, const typename Reg<S>::I& mask,
+                           const typename Reg<S>::F& a, const typename Reg<S>::F& b) {
+  typename Reg<S>::I ia, ib;
+  std::memcpy(&ia, &a, sizeof ia);
+  std::memcpy(&ib, &b, sizeof ib);
+  const typename Reg<S>::I r = (mask & ia) | (~mask & ib);
+  std::memcpy(&out, &r, sizeof out);
+}
+
 // e^x elementwise, within 2 ulp (Cephes' expf: Cody-Waite reduction to |r| <= ln2/2 and a
 // degree-6 polynomial); 0 below -87.3 (and for -inf), clamped at 88.
-DANCELM_INLINE void exp_in_place(Lanes& x) {
-  const Lanes low = (Lanes{} + -87.33654f), high = (Lanes{} + 88.0f);
-  const IntLanes underflow = x < low;
-  Lanes v = x > high ? high : x;
-  v = underflow ? (Lanes{} + -87.0f) : v;
-  const Lanes shifter = (Lanes{} + 12582912.0f);  // 1.5 * 2^23: adding it rounds to an integer
-  Lanes n = v * 1.44269504088896341f + shifter;
+template <int S>
+DANCELM_INLINE void exp_reg(typename Reg<S>::F& x) {
+  typedef typename Reg<S>::F F;
+  typedef typename Reg<S>::I I;
+  const F low = (F{} + -87.33654f), high = (F{} + 88.0f);
+  I underflow, overflow;
+  less<S>(underflow, x, low);
+  less<S>(overflow, high, x);
+  F v;
+  select<S>(v, overflow, high, x);
+  select<S>(v, underflow, F{} + -87.0f, v);
+  const F shifter = (F{} + 12582912.0f);  // 1.5 * 2^23: adding it rounds to an integer
+  F n = v * 1.44269504088896341f + shifter;
   n = n - shifter;
-  Lanes r = v - n * 0.693359375f;
+  F r = v - n * 0.693359375f;
   r = r - n * -2.12194440e-4f;
-  Lanes p = (Lanes{} + 1.9875691500e-4f);
+  F p = (F{} + 1.9875691500e-4f);
   p = p * r + 1.3981999507e-3f;
   p = p * r + 8.3334519073e-3f;
   p = p * r + 4.1665795894e-2f;
   p = p * r + 1.6666665459e-1f;
   p = p * r + 5.0000001201e-1f;
-  const Lanes y = p * (r * r) + r + 1.0f;
-  const IntLanes bits = (__builtin_convertvector(n, IntLanes) + 127) << 23;
-  Lanes scale;
+  const F y = p * (r * r) + r + 1.0f;
+  const I bits = (__builtin_convertvector(n, I) + 127) << 23;
+  F scale;
   std::memcpy(&scale, &bits, sizeof scale);
-  x = underflow ? Lanes{} : y * scale;
+  select<S>(x, underflow, F{}, y * scale);
 }
 
 // erf elementwise: Abramowitz & Stegun 7.1.26 (absolute error 1.5e-7), the formula of
 // PyTorch's vectorised CPU erf, so GELU agrees with the reference to rounding.
-DANCELM_INLINE void erf_in_place(Lanes& x) {
-  IntLanes bits;
+template <int S>
+DANCELM_INLINE void erf_reg(typename Reg<S>::F& x) {
+  typedef typename Reg<S>::F F;
+  typedef typename Reg<S>::I I;
+  I bits;
   std::memcpy(&bits, &x, sizeof bits);
-  const IntLanes sign = bits & static_cast<int>(0x80000000u);
-  const IntLanes abs_bits = bits & 0x7fffffff;
-  Lanes a;
+  const I sign = bits & static_cast<int>(0x80000000u);
+  const I abs_bits = bits & 0x7fffffff;
+  F a;
   std::memcpy(&a, &abs_bits, sizeof a);
-  const Lanes t = 1.0f / (a * 0.3275911f + 1.0f);
-  Lanes p = (Lanes{} + 1.061405429f);
+  const F t = 1.0f / (a * 0.3275911f + 1.0f);
+  F p = (F{} + 1.061405429f);
   p = p * t - 1.453152027f;
   p = p * t + 1.421413741f;
   p = p * t - 0.284496736f;
   p = p * t + 0.254829592f;
   p = p * t;
-  Lanes e = -(a * a);
-  exp_in_place(e);
-  const Lanes r = 1.0f - p * e;
-  IntLanes r_bits;
+  F e = -(a * a);
+  exp_reg<S>(e);
+  const F r = 1.0f - p * e;
+  I r_bits;
   std::memcpy(&r_bits, &r, sizeof r_bits);
   r_bits |= sign;
   std::memcpy(&x, &r_bits, sizeof x);
 }
 
+// The same on a whole Lanes, register by register.
+template <int S>
+DANCELM_INLINE void exp_in_place(Lanes& x) {
+  typename Reg<S>::F part[S];
+  std::memcpy(part, &x, sizeof part);
+  for (int h = 0; h < S; ++h) exp_reg<S>(part[h]);
+  std::memcpy(&x, part, sizeof part);
+}
+
 // Register tiles per variant. Linear: kRows rows x kPanels panels of accumulators (AVX-512:
-// 24 of its 32 zmm registers). Attention: kQueryRows rows x kKeyLanes lanes of 16 keys for
-// the scores, kQueryRows rows x up to 4 lanes of 16 dimensions for the weighted values.
+// 24 of its 32 zmm registers), each panel held as kSplit registers of 16 / kSplit floats
+// (kernels_linear.cpp). Attention: kQueryRows rows x kKeyLanes lanes of 16 keys for the
+// scores, kQueryRows rows x up to 4 lanes of 16 dimensions for the weighted values.
 struct Avx512Tiles {
-  static constexpr int kRows = 6, kPanels = 4, kQueryRows = 4, kKeyLanes = 4;
+  static constexpr int kRows = 6, kPanels = 4, kSplit = 1, kQueryRows = 4, kKeyLanes = 4;
 };
-struct Avx2Tiles {  // 16 ymm registers; a Lanes is two of them
-  static constexpr int kRows = 3, kPanels = 2, kQueryRows = 2, kKeyLanes = 2;
+// 16 ymm registers: linear 4 x 1 panels of 2 ymm (8 accumulators), measured on an AVX2 EPYC
+// core against 2 x 2 and 6 x 1: 59 GFLOP/s at 192 x 256 -> 1024 (2 x 2: 50).
+struct Avx2Tiles {
+  static constexpr int kRows = 4, kPanels = 1, kSplit = 2, kQueryRows = 2, kKeyLanes = 2;
 };
 struct BaseTiles {  // 16 xmm registers; a Lanes is four of them
-  static constexpr int kRows = 2, kPanels = 1, kQueryRows = 1, kKeyLanes = 2;
+  static constexpr int kRows = 2, kPanels = 1, kSplit = 4, kQueryRows = 1, kKeyLanes = 2;
 };
 constexpr int kMaxQueryRows = 4;
 
