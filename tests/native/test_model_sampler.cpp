@@ -183,3 +183,22 @@ TEST(Safetensors, StructuralErrorsNameFileAndProblem) {
     }
   }
 }
+
+TEST(Sampler, NanLogitsAndTinyTemperaturesKeepTheOrder) {
+  // A NaN logit (a broken network's) is never drawn and never reaches the sorts of top-k
+  // and top-p; a temperature whose inverse is no float is greedy.
+  const float nan = std::nanf("");
+  const std::vector<float> logits = {nan, -1.0f, nan, -0.5f, -3.0f, nan};
+  SamplingParams p;
+  p.top_k = 2;
+  p.top_p = 0.9;
+  for (uint64_t seed = 0; seed < 50; ++seed) {
+    Rng rng(seed);
+    const int id = sample_token(logits.data(), 0, 6, p, rng);
+    EXPECT_TRUE(id == 1 || id == 3) << id;
+  }
+  p = SamplingParams();
+  p.temperature = 1e-300;
+  Rng rng(1);
+  EXPECT_EQ(sample_token(logits.data(), 0, 6, p, rng), 3);
+}

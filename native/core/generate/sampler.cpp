@@ -58,13 +58,18 @@ uint64_t variation_seed(uint64_t seed, int variation) {
 std::vector<Candidate> grammar_candidates(const float* logits, int allowed_begin, int allowed_end) {
   std::vector<Candidate> c;
   c.reserve(std::max(0, allowed_end - allowed_begin));
-  for (int id = allowed_begin; id < allowed_end; ++id) c.push_back({id, logits[id]});
+  // A NaN logit (a broken network's) is a candidate never drawn: the sorts of top-k and
+  // top-p need an order, and NaN has none.
+  for (int id = allowed_begin; id < allowed_end; ++id)
+    c.push_back({id, std::isnan(logits[id]) ? -HUGE_VALF : logits[id]});
   if (c.empty()) throw Error("sampler: the grammar allows no token here");
   return c;
 }
 
 void apply_temperature(std::vector<Candidate>& c, double temperature) {
-  if (temperature <= 0) {
+  // Below about 3e-39, 1 / temperature is no float: as 0, greedy (scaled, the logits would
+  // become infinities and NaN).
+  if (temperature <= 0 || !std::isfinite(static_cast<float>(1.0 / temperature))) {
     auto best = *std::min_element(c.begin(), c.end(), better);
     c.assign(1, best);
     return;
