@@ -43,11 +43,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from dancelm_tools.corpus import DataError
 from dancelm_tools.frame_model import FRAME_CONFIGS
 from dancelm_tools.model import CONFIGS
+from dancelm_tools.output_paths import check_output_file, check_run_folder
 from dancelm_tools.training import train
 
 
@@ -206,9 +208,21 @@ def parse_args(argv=None):
     return args
 
 
+def check_outputs(args) -> None:
+    """The run folder and the export, checked before the corpus is read: an export into the
+    run folder that the run will make needs only the run folder's check."""
+    check_run_folder(args.out)
+    if args.export:
+        folder = os.path.dirname(os.path.abspath(args.export))
+        if folder == os.path.abspath(args.out) and not os.path.isdir(args.out):
+            return
+        check_output_file(args.export, "export")
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
+        check_outputs(args)
         result = train(args)
     except (DataError, ValueError, OSError) as e:  # OSError: the export could not be written
         print(f"train: {e}", file=sys.stderr)

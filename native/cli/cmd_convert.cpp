@@ -7,6 +7,7 @@
 #include "bvh_writer.h"
 #include "command.h"
 #include "error.h"
+#include "output_path.h"
 
 namespace dancelm::cli {
 
@@ -24,6 +25,7 @@ int run_convert(const std::vector<std::string>& argv) {
   const std::string& in = args.positional()[0];
   const std::string& out = args.positional()[1];
 
+  check_output_file(out);  // before the reading and the conversion
   const Bvh bvh = read_bvh(in);
   BvhClipOptions options;
   if (args.has("source-fps")) options.fps = positive(args, "source-fps");

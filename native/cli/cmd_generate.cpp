@@ -4,6 +4,7 @@
 //   [--underscore-names]
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -14,6 +15,7 @@
 #include "command.h"
 #include "error.h"
 #include "generate.h"
+#include "output_path.h"
 #include "sampling_settings.h"
 
 namespace dancelm::cli {
@@ -92,6 +94,11 @@ int run_generate(const std::vector<std::string>& argv) {
     if (r.control_joints.empty()) throw Error("--control names no joints");
   }
 
+  // Every variation's file is known now: refuse an unwritable one before the work.
+  const std::string out = args.get("out");
+  for (int v = 0; v < std::clamp(r.variations, 1, 64); ++v)
+    check_output_file(variation_path(out, v, r.variations, args.flag("underscore-names")));
+
   auto model = Model::load(args.positional()[0]);
   if (args.has("prompt")) r.prompt = read_bvh_clip(args.get("prompt"), 0.0, args.get("map"));
   if (args.has("control-from")) r.control = read_bvh_clip(args.get("control-from"));
@@ -110,7 +117,6 @@ int run_generate(const std::vector<std::string>& argv) {
     }
   };
   const Generation g = generate(*model, r, progress);
-  const std::string out = args.get("out");
   for (int v = 0; v < r.variations; ++v) {
     const std::string path = variation_path(out, v, r.variations, args.flag("underscore-names"));
     write_bvh(g.clips[v], path);

@@ -3,7 +3,7 @@
 # the libraries it links, so an include of a higher layer (or of a layer it does not link)
 # does not compile. Layers, lowest first:
 #
-#   base      error.h, aligned.h (header only)
+#   base      error.h, aligned.h, output_path.h (header only)
 #   audio     WAV reader, FFT, onset envelope, beat tracker, beat grid,
 #             beat-time files                                           -> base
 #   motion    rotation, skeleton, Clip, retargeting, mirroring          -> base
@@ -32,7 +32,7 @@ function(dancelm_add_layer layer)
   target_compile_options(dancelm_${layer} PRIVATE ${DANCELM_WARNINGS})
 endfunction()
 
-add_library(dancelm_base INTERFACE)  # base/error.h, base/aligned.h
+add_library(dancelm_base INTERFACE)  # base/error.h, base/aligned.h, base/output_path.h
 target_include_directories(dancelm_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/base)
 # Release builds: the decoder's matrix-vector products are what the speed depends on; every
 # target that links the core (the module, the CLI, the tests) is built the same way.

@@ -39,8 +39,9 @@ import bpy
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import blender_addon
 
-from dancelm_tools import cli
+from dancelm_tools import cli, output_paths
 from dancelm_tools.cli import OneLineParser, positive_int
+from dancelm_tools.shot_list import bvh_variation_paths
 
 PROG = "generate.py"
 
@@ -139,17 +140,24 @@ def parse_args(argv):
     )
     p.add_argument("--report", help="write a JSON summary of the run here, after every output")
     args = p.parse_args(argv)
-    for flag, path in (
+    # Every output by its rule before any work (a file's folder takes new files, its name is
+    # not a folder), every variation's BVH included.
+    outputs = [
         ("--out", args.out),
-        ("--bvh", args.bvh),
         ("--render", args.render),
         ("--contact-sheet", args.contact_sheet),
         ("--report", args.report),
-    ):
-        if path is not None:
-            folder = os.path.dirname(os.path.abspath(path))
-            if not os.path.isdir(folder):
-                fail(f"{flag}: the folder '{folder}' does not exist")
+    ]
+    if args.bvh is not None:
+        outputs += [("--bvh", p) for p in bvh_variation_paths(args.bvh, args.variations)]
+    try:
+        for flag, path in outputs:
+            if path is not None:
+                output_paths.check_output_file(path, flag)
+        if args.render_frames is not None and os.path.isdir(args.render_frames):
+            output_paths.check_run_folder(args.render_frames, "--render-frames")
+    except ValueError as e:
+        fail(str(e))
     if not args.out.endswith(".blend"):
         fail(f"--out must name a .blend file, got '{args.out}'")
     if args.scene is not None and not os.path.isfile(args.scene):

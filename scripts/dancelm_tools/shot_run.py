@@ -28,6 +28,7 @@ import time
 from dataclasses import dataclass, field
 
 from dancelm_tools import REPO
+from dancelm_tools.output_paths import check_output_files
 from dancelm_tools.shot_list import Shot
 
 GENERATE = os.path.join(REPO, "scripts", "blender", "generate.py")
@@ -284,6 +285,10 @@ def run_shot(shot: Shot, runner: Runner, live: LiveProcesses) -> Outcome:
             return Outcome(
                 shot, "failed", reason=f"the folder '{folder}' cannot be made ({e.strerror})"
             )
+    try:  # on the worker that runs the shot, before Blender starts
+        check_output_files(shot.outputs() + [log, report], f"shot {shot.shot} output")
+    except ValueError as e:
+        return Outcome(shot, "failed", reason=str(e))
     cmd = command(shot, runner, report)
     env = child_environment(runner, os.environ)
     t0 = time.perf_counter()
