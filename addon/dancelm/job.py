@@ -22,7 +22,7 @@ import numpy as np
 
 from . import mapping_store, models, music_io
 from .action_compat import assign_action
-from .core import controls, mapping, music, variation_files
+from .core import controls, mapping, music, output_paths, variation_files
 from .core.native_loader import native
 from .core.params import Settings
 from .core.timeline import make_timeline
@@ -74,6 +74,7 @@ class GenerationJob:
         self.scene = scene
         self.warnings: list = []
         self.results = None
+        self.actions = []
         self.seconds = 0.0
 
         obj = bpy.data.objects.get(s.armature) if s.armature else None
@@ -180,10 +181,13 @@ class GenerationJob:
                     f"it holds that pose up to frame {last_frame}"
                 )
 
-        if s.bvh_out:
-            folder = os.path.dirname(os.path.abspath(bpy.path.abspath(s.bvh_out)))
-            if not os.path.isdir(folder):
-                raise JobError(f"bvh_out: the folder '{folder}' does not exist")
+        if s.bvh_out:  # every variation's file, before the work
+            try:
+                output_paths.check_output_files(
+                    [self.bvh_path(k) for k in range(s.variations)], "bvh_out"
+                )
+            except ValueError as e:
+                raise JobError(str(e)) from None
 
         tl = self.timeline
         try:
@@ -312,14 +316,28 @@ class GenerationJob:
         to FK) are set only once every action is written, in the same undo step; if any
         step fails, the new actions are removed, the settings and the assigned action put
         back, and the error raised again, so a failed run leaves the scene as it was."""
+        steps = self.apply_steps()
+        for _ in steps:
+            pass
+        return self.actions
+
+    def apply_steps(self):
+        """apply() in steps, a generator: it yields (what, done, total) after each variation's
+        BVH and each variation's keys, so that the operator writes a long, wide result on
+        its timer's ticks and the UI stays responsive. Closing it before the end (a cancel
+        while writing) undoes what it wrote, as a failure does; at the end self.actions
+        holds the new actions."""
         if self.results is None:
             raise RuntimeError("apply() before run()")
         dn = native()
         tl = self.timeline
-        clips = [self.scene_clip(g) for g in self.results]  # may raise: still nothing changed
-        if self.settings.bvh_out:  # before the scene changes, so a failed write changes nothing
-            for k, clip in enumerate(clips):
-                dn.write_bvh(clip, self.bvh_path(k))
+        n = len(self.results)
+        clips = []
+        for k, g in enumerate(self.results):
+            clips.append(self.scene_clip(g))  # may raise: still nothing changed
+            if self.settings.bvh_out:  # before the scene changes: a failed write changes nothing
+                dn.write_bvh(clips[-1], self.bvh_path(k))
+            yield ("preparing", k + 1, n)
         actions = []
         settings_before = mapping_store.rig_settings_snapshot(self.obj, self.mapping)
         try:
@@ -352,14 +370,17 @@ class GenerationJob:
                     "beats": self.beats.summary() if self.beats is not None else "none",
                     **{g: v for g, v in self.conditions.items()},
                 }
+                clips[k] = None  # its keys are in the action now
+                if k + 1 < n:
+                    yield ("writing keys", k + 1, n)
             self.warnings += mapping_store.apply_rig_settings(
                 self.obj, self.mapping
             )  # e.g. Rigify limbs to FK
             assign_action(self.obj, actions[0])
-        except BaseException:
+        except BaseException:  # GeneratorExit (closed early) included
             self._undo_apply(actions, settings_before)
             raise
-        return actions
+        self.actions = actions
 
     def _undo_apply(self, actions, settings_before) -> None:
         """Puts back what a failed apply() changed: the armature's action and rig settings,

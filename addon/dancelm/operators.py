@@ -107,15 +107,21 @@ class _Generate:
     def finish(self, context, job) -> set:
         try:
             actions = job.apply()
-        except ReferenceError:
+        except (ReferenceError, ValueError, RuntimeError, OSError) as e:
+            return self.write_failed(e)
+        return self.written(context, job, actions)
+
+    def write_failed(self, e) -> set:
+        if isinstance(e, ReferenceError):
             self.report(
                 {"ERROR"},
                 "the armature or its action was deleted while generating; nothing written",
             )
-            return {"CANCELLED"}
-        except (ValueError, RuntimeError, OSError) as e:
+        else:
             self.report({"ERROR"}, f"writing the result failed: {e}")
-            return {"CANCELLED"}
+        return {"CANCELLED"}
+
+    def written(self, context, job, actions) -> set:
         self.show_result(context, job, actions)
         tl = job.timeline
         self.report(
@@ -169,6 +175,7 @@ class _Generate:
         self._job = job
         self._cancel = native().CancelToken()
         self._error = None
+        self._writer = None  # job.apply_steps() once the sampler is done
         tl = job.timeline
         progress.begin(tl.model_frames, tl.frames, tl.step, self._cancel)
 
@@ -203,26 +210,58 @@ class _Generate:
         """The window manager ends the modal run (a file is loaded, Blender quits)."""
         self._cancel.cancel()
         self._thread.join()
+        if self._writer is not None:
+            self._writer.close()  # undoes what was written
         self._end(context)
+
+    # Seconds of key writing per timer tick: the UI redraws (and takes ESC) between ticks.
+    WRITE_SLICE_S = 0.2
 
     def modal(self, context, event):
         if event.type == "ESC" and event.value == "PRESS":
             self._cancel.cancel()
             status["message"] = "cancelling"
+            if self._writer is not None:  # cancelled while writing: nothing stays
+                self._writer.close()
+                self._end(context)
+                self.report({"WARNING"}, "generation cancelled; nothing changed")
+                return {"CANCELLED"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         context.window_manager.progress_update(status["done"])
         progress.redraw(context)
+        if self._writer is not None:
+            return self.write_some(context)
         if self._thread.is_alive():
             return {"RUNNING_MODAL"}
-        self._end(context)
         if self._error is not None:
+            self._end(context)
             if isinstance(self._error, native().Cancelled):
                 self.report({"WARNING"}, "generation cancelled; nothing changed")
             else:
                 self.report({"ERROR"}, f"generation failed: {self._error}")
             return {"CANCELLED"}
-        return self.finish(context, self._job)
+        self._writer = self._job.apply_steps()
+        return self.write_some(context)
+
+    def write_some(self, context) -> set:
+        """Writes the result for about WRITE_SLICE_S, then hands the UI back until the next
+        tick; at the end, reports as a run without a window does."""
+        t0 = time.perf_counter()
+        try:
+            while time.perf_counter() - t0 < self.WRITE_SLICE_S:
+                what, done, total = next(self._writer)
+                status["message"] = f"{what} {done}/{total}"
+        except StopIteration:
+            self._writer = None
+            self._end(context)
+            return self.written(context, self._job, self._job.actions)
+        except (ReferenceError, ValueError, RuntimeError, OSError) as e:
+            self._writer = None
+            self._end(context)
+            return self.write_failed(e)
+        progress.redraw(context)
+        return {"RUNNING_MODAL"}
 
 
 # The generation parameters (core/params; soft limits, so that a script's bad value gets the

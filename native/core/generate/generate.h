@@ -41,7 +41,8 @@ struct Generation {
   int window_slides = 0;
 };
 
-// frames done, frames total; called from the generating thread after every frame.
+// frames done, frames total; called from the generating thread after every frame, and with
+// the frames done so far between the chunks of a long window refill (a prompt, a slide).
 using ProgressCallback = std::function<void(int, int)>;
 
 // Throws dancelm::Error for bad requests (unknown condition values list the valid ones,
