@@ -13,8 +13,8 @@
 # ctest in the fuzz build runs it again (tests/fuzz/run_inputs.sh): commit it with the fix
 # and a test that names the expected error.
 #
-#   --only HARNESS   run only this harness (fuzz_bvh, fuzz_mapping, fuzz_model_file, fuzz_text,
-#                    fuzz_wav); repeatable
+#   --only HARNESS   run only this harness (fuzz_bvh, fuzz_generate, fuzz_mapping,
+#                    fuzz_model_file, fuzz_text, fuzz_wav); repeatable
 #   --build-tests    also build the GoogleTest suite in the same sanitizer build (test.sh)
 #   --no-run         build and make seeds, run nothing
 #
@@ -61,6 +61,7 @@ max_len_of() {
     fuzz_mapping) echo 4096 ;;
     fuzz_wav) echo 16384 ;;
     fuzz_model_file) echo 1048576 ;;
+    fuzz_generate) echo 512 ;;
     *) echo 32768 ;;
   esac
 }

@@ -2,8 +2,9 @@
 
     make_seeds.py --out DIR [--shared-data DIR]
 
-writes DIR/<harness>/ for each harness (fuzz_bvh, fuzz_mapping, fuzz_model_file, fuzz_text,
-fuzz_wav). Seeds are made small (a few frames, a few kilobytes) so that the fuzzers run fast:
+writes DIR/<harness>/ for each harness (fuzz_bvh, fuzz_generate, fuzz_mapping,
+fuzz_model_file, fuzz_text, fuzz_wav). Seeds are made small (a few frames, a few kilobytes)
+so that the fuzzers run fast:
 
 - fuzz_bvh: the hierarchy and first frames of the shared CMU takes (cmu/, and one take of
   each convention in cmu_general/), the project's BVH fixtures, and SMPL-skeleton files
@@ -25,6 +26,7 @@ fuzz_wav). Seeds are made small (a few frames, a few kilobytes) so that the fuzz
   encoding the reader supports (PCM 8/16/24/32 bit, float 32/64 bit), plain and
   WAVE_FORMAT_EXTENSIBLE, mono and stereo, and a file with a LIST chunk before the format
   and an odd-sized chunk (its pad byte).
+- fuzz_generate: fixed pseudo-random bytes (its input is read by FuzzedDataProvider).
 
 Nothing of the shared data is copied into the project: the seeds live in the build folder.
 Without the shared data the seeds made from the fixtures and the bundled model remain.
@@ -451,6 +453,19 @@ def wav_seeds(out: pathlib.Path) -> int:
     return n + 1
 
 
+def generate_seeds(folder: pathlib.Path) -> int:
+    """fuzz_generate reads its input with FuzzedDataProvider, so any bytes are a model and a
+    request: a few fixed pseudo-random inputs of several lengths (the committed seeds in
+    tests/fuzz/seeds/fuzz_generate/ are more of the same)."""
+    import random
+
+    folder.mkdir(parents=True, exist_ok=True)
+    rng = random.Random(0)
+    for i, n in enumerate((8, 32, 64, 128, 200, 300, 512, 512)):
+        (folder / f"random{i}_{n}").write_bytes(bytes(rng.randrange(256) for _ in range(n)))
+    return 8
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="folder for <harness>/ seed folders")
@@ -475,6 +490,7 @@ def main(argv=None) -> int:
         + frame_model_seeds(out / "fuzz_model_file"),
         "fuzz_text": text_seeds(out / "fuzz_text", takes),
         "fuzz_wav": wav_seeds(out / "fuzz_wav"),
+        "fuzz_generate": generate_seeds(out / "fuzz_generate"),
     }
     print(" ".join(f"{name}: {n} seeds" for name, n in counts.items()))
     return 0
