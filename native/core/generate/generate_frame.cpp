@@ -108,7 +108,8 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
       rows.feed(p, log_probs.data());
       // Each variation draws with its own generator into its own row: any split over the
       // threads gives the same bins.
-#pragma omp parallel for num_threads(V > 1 ? sample_threads : 1) schedule(static)
+#pragma omp parallel for num_threads(V >= kMinRowsPerThreadSplit ? sample_threads : 1) \
+    schedule(static)
       for (int v = 0; v < V; ++v) {
         thread_local std::vector<float> logits;
         logits.resize(B);

@@ -189,7 +189,7 @@ void DecodeRows::begin(const float* ctx, const int* history, const std::vector<b
   const int nt = resolve_threads(dec_, model_.threads_);
   kernels::linear(ctx, rows_, model_.ctx_in_, model_.ctx_in_b_.data(), ctx_proj_.data(), false, nt);
   hist_loc_.assign(static_cast<size_t>(rows_) * C_, 0.0);
-#pragma omp parallel for num_threads(rows_ > 1 ? nt : 1) schedule(static)
+#pragma omp parallel for num_threads(rows_ >= kMinRowsPerThreadSplit ? nt : 1) schedule(static)
   for (int r = 0; r < rows_; ++r) {
     thread_local std::vector<double> u;
     u.resize(static_cast<size_t>(A) * C_);
@@ -246,7 +246,7 @@ void DecodeRows::feed(int position, double* log_probs) {
   if (position < dec_.length() || position >= C_)
     throw Error("frame model: cannot feed the decoder to position " + std::to_string(position));
   const int nt = resolve_threads(dec_, model_.threads_);
-  const int row_threads = rows_ > 1 ? nt : 1;
+  const int row_threads = rows_ >= kMinRowsPerThreadSplit ? nt : 1;
   const int chunk = BlockStack::max_positions(rows_);
   std::vector<double> mu(static_cast<size_t>(rows_));
   while (dec_.length() <= position) {

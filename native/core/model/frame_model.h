@@ -27,6 +27,12 @@ namespace dancelm {
 
 class FrameModel;
 
+// Rows from which the per-row work of a decoder step (inputs, locations, the mixture's
+// distributions, the draws) is split over the threads: a few microseconds a row, against a
+// fork/join that costs microseconds on an idle machine and milliseconds when the cores are
+// busy with other programs.
+constexpr int kMinRowsPerThreadSplit = 16;
+
 // One frame being predicted for each of `rows` independent rows (variations, or the frames
 // of a clip being scored), all in the same channel order. Bins are in canonical channel
 // order, -1 while unknown.
