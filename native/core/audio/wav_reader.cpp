@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "error.h"
@@ -105,6 +106,9 @@ float decode_sample(const unsigned char* p, const Format& f) {
     for (int k = 7; k >= 0; --k) bits = bits << 8 | p[k];
     double v;
     std::memcpy(&v, &bits, sizeof v);
+    // Beyond float's range the conversion is undefined: such a sample counts as not finite.
+    if (!(std::fabs(v) <= std::numeric_limits<float>::max()))
+      return std::numeric_limits<float>::quiet_NaN();
     return static_cast<float>(v);
   }
   switch (f.bits) {
