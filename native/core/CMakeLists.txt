@@ -3,10 +3,11 @@
 # the libraries it links, so an include of a higher layer (or of a layer it does not link)
 # does not compile. Layers, lowest first:
 #
-#   base      error.h, aligned.h (header only)
+#   base      error.h, aligned.h, output_path.h (header only)
 #   audio     WAV reader, FFT, onset envelope, beat tracker, beat grid,
 #             beat-time files                                           -> base
-#   motion    rotation, skeleton, Clip, retargeting, mirroring          -> base
+#   motion    rotation, skeleton, Clip, retargeting, mirroring, floor,
+#             foot contact                                              -> base
 #   mapping   the mapping engine: bone names, rig-family profiles, BVH
 #             conventions, structure (hierarchy, rest pose), the map    -> motion
 #   bvh       BVH reader, writer, BVH -> Clip (through the engine)      -> mapping
@@ -16,7 +17,7 @@
 #   kernels   matrix products, attention (OpenMP, SIMD)                 -> base
 #   model     configs, safetensors, model file, block stack, GPT and
 #             frame-level networks, mixture, Model                      -> tokens, kernels
-#   generate  context window, sampler, generation, scoring              -> model
+#   generate  context window, sampler, generation, scoring, contact step -> model
 #
 # dancelm_core links them all: native/python, native/cli, tests/native and tests/fuzz link
 # that one name.
@@ -32,7 +33,7 @@ function(dancelm_add_layer layer)
   target_compile_options(dancelm_${layer} PRIVATE ${DANCELM_WARNINGS})
 endfunction()
 
-add_library(dancelm_base INTERFACE)  # base/error.h, base/aligned.h
+add_library(dancelm_base INTERFACE)  # base/error.h, base/aligned.h, base/output_path.h
 target_include_directories(dancelm_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/base)
 # Release builds: the decoder's matrix-vector products are what the speed depends on; every
 # target that links the core (the module, the CLI, the tests) is built the same way.
@@ -122,6 +123,7 @@ dancelm_add_layer(generate
     beat_inputs.h beat_inputs.cpp
     generate.h generate_internal.h generate.cpp generate_gpt.cpp generate_frame.cpp
     score.h score.cpp score_frame.cpp
+    contact_step.h contact_step.cpp
   PUBLIC dancelm_model
   PRIVATE nlohmann_json::nlohmann_json)
 

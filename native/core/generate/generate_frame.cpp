@@ -148,7 +148,8 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
       rows.feed(p, log_probs.data());
       // Each variation draws with its own generator into its own row: any split over the
       // threads gives the same bins.
-#pragma omp parallel for num_threads(V > 1 ? sample_threads : 1) schedule(static)
+#pragma omp parallel for num_threads(V >= kMinRowsPerThreadSplit ? sample_threads : 1) \
+    schedule(static)
       for (int v = 0; v < V; ++v) {
         const double* lc = log_probs.data() + static_cast<size_t>(v) * B;
         const double* lu = guided ? log_probs.data() + static_cast<size_t>(V + v) * B : nullptr;

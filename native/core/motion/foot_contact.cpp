@@ -1,25 +1,50 @@
-// PROVISIONAL stand-in: a foot is in contact when its toe is near the floor and slow.
+// Foot contact labels (foot_contact.h; docs/TRAINING.md, "Floor and foot contact").
 #include "foot_contact.h"
 
-#include "floor.h"
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "error.h"
 
 namespace dancelm {
 
-std::vector<uint8_t> foot_contact(const Clip& clip) {
-  const double floor = clip_floor(clip);
-  const int toes[2] = {smpl_joint_index("left_foot"), smpl_joint_index("right_foot")};
-  std::vector<uint8_t> out(static_cast<size_t>(clip.frames()) * 2);
-  std::vector<Vec3> prev;
-  for (int t = 0; t < clip.frames(); ++t) {
-    const auto p = clip_joint_positions(clip, t);
-    for (int f = 0; f < 2; ++f) {
-      const Vec3& q = p[toes[f]];
-      const double speed = t > 0 ? (q - prev[toes[f]]).norm() * clip.fps : 0.0;
-      out[static_cast<size_t>(t) * 2 + f] = q.y() - floor < 0.06 && speed < 0.8;
+std::vector<uint8_t> foot_contact(const FootTrack& track, double floor, const ContactRule& rule) {
+  if (!std::isfinite(floor)) throw Error("foot_contact: the floor is NaN or infinite");
+  if (!(rule.enter_height <= rule.exit_height) || !(rule.enter_speed <= rule.exit_speed))
+    throw Error("foot_contact: the enter thresholds must not exceed the exit thresholds");
+  const int T = track.frames;
+  const int min_frames = std::max(1, static_cast<int>(std::lround(rule.min_seconds * track.fps)));
+  std::vector<uint8_t> out(static_cast<size_t>(T) * kFeet, 0);
+  for (int f = 0; f < kFeet; ++f) {
+    bool planted = false;
+    for (int t = 0; t < T; ++t) {
+      const double height = track.low_at(t, f) - floor, speed = track.speed_at(t, f);
+      if (!std::isfinite(height) || !std::isfinite(speed))
+        throw Error("foot_contact: frame " + std::to_string(t) + " has a NaN or infinite foot");
+      planted = planted ? (height < rule.exit_height && speed < rule.exit_speed)
+                        : (height < rule.enter_height && speed < rule.enter_speed);
+      out[static_cast<size_t>(t) * kFeet + f] = planted ? 1 : 0;
     }
-    prev = p;
+    // Phases too short to be a step are flicker: drop them.
+    for (int t = 0; t < T;) {
+      if (!out[static_cast<size_t>(t) * kFeet + f]) {
+        ++t;
+        continue;
+      }
+      int end = t;
+      while (end < T && out[static_cast<size_t>(end) * kFeet + f]) ++end;
+      if (end - t < min_frames)
+        for (int u = t; u < end; ++u) out[static_cast<size_t>(u) * kFeet + f] = 0;
+      t = end;
+    }
   }
   return out;
+}
+
+std::vector<uint8_t> foot_contact(const Clip& clip, const ContactRule& rule) {
+  const FootTrack track = foot_track(clip);
+  return foot_contact(track, floor_of_track(track), rule);
 }
 
 }  // namespace dancelm
