@@ -44,9 +44,12 @@ def test_scene_sound_reaches_the_sampler(blender, addon_zip, tiny_model, tmp_pat
     assert set(kwargs) == {"beat_frames"}
     expected = (found - r["prompt_origin"]) * r["model_fps"] / FPS
     assert np.allclose(kwargs["beat_frames"], expected)
-    if r["takes_beats"]:
+    if r["takes_beats"] and r["model_beat_inputs"]:
         assert r["ret"] == ["FINISHED"]
         assert r["metadata_beats"].startswith("118 BPM")
-    else:  # the model side does not take beats yet: the run says so, nothing is written
+    elif r["takes_beats"]:  # a model without beat inputs refuses them by name
+        assert r["ret"] == ["CANCELLED"]
+        assert "beat inputs" in r["error"], r["error"]
+    else:  # the native sampler takes no beats yet: the run says so, nothing is written
         assert r["ret"] == ["CANCELLED"]
         assert "cannot follow beats yet" in r["error"]

@@ -57,6 +57,7 @@ result["prompt_origin"] = job.timeline.prompt_times()[0]
 result["model_fps"] = job.timeline.model_fps
 result["sampler_kwargs"] = job.sampler_beats.kwargs()
 result["takes_beats"] = addon.job._generate_takes_beats()
+result["model_beat_inputs"] = bool(job.model.info().get("beat_inputs", False))
 try:
     ret = bpy.ops.dancelm.generate_continuation(
         "EXEC_DEFAULT",
