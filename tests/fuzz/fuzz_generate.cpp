@@ -35,9 +35,10 @@ using namespace dancelm;
 
 namespace {
 
-const char* const kJointPool[] = {"pelvis",        "left_hip",       "right_hip",  "left_knee",
-                                  "right_knee",    "spine3",         "left_elbow", "right_elbow",
-                                  "left_shoulder", "right_shoulder", "neck"};
+// Joints a spec may keep, in SMPL order (a spec's joints must be); the pelvis is always kept.
+const char* const kJointPool[] = {"left_hip",   "right_hip",  "left_knee",     "right_knee",
+                                  "spine3",     "neck",       "left_shoulder", "right_shoulder",
+                                  "left_elbow", "right_elbow"};
 
 double pick_double(FuzzedDataProvider& in, std::initializer_list<double> choices) {
   const std::vector<double> v(choices);
@@ -48,10 +49,9 @@ TokenizerSpec random_spec(FuzzedDataProvider& in) {
   TokenizerSpec spec = TokenizerSpec::default_spec();
   spec.bins = in.ConsumeIntegralInRange(2, 24);
   spec.root_channels = in.ConsumeBool();
-  spec.joints.clear();
+  spec.joints.assign(1, "pelvis");
   for (const char* j : kJointPool)
     if (in.ConsumeIntegralInRange(0, 3) == 0) spec.joints.push_back(j);
-  if (spec.joints.empty()) spec.joints.push_back("left_knee");
   spec.channels.clear();
   for (const auto& name : TokenizerSpec::channel_names(spec.joints, spec.root_channels)) {
     const double half = pick_double(in, {0.05, 0.5, 3.14159, 100.0});
@@ -169,6 +169,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     model = random_model(in);
   } catch (const Error& e) {
+    // The drawn spec and config are valid by construction: only the model's own checks
+    // (naming it) may refuse them.
     fuzz::expect_message_starts_with(e, "fuzz-model");
     return 0;
   }
