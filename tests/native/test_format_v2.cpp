@@ -22,7 +22,8 @@ Clip stepping_clip(double floor_y, int frames = 90) {
     const double swing = (t > 30 && t < 60) ? 0.5 * std::sin(0.4 * (t - 30)) : 0.0;
     clip.rotation(t, lhip) = Vec3(swing, 0, 0);
     clip.rotation(t, rhip) = Vec3(-swing, 0, 0);
-    clip.trans[t] = Vec3(0.0, floor_y + 0.93, 0.01 * t);
+    // The pelvis bobs by up to 3 cm, so the fitted height range is not degenerate.
+    clip.trans[t] = Vec3(0.0, floor_y + 0.93 - 0.03 * std::abs(swing), 0.01 * t);
   }
   return clip;
 }
@@ -76,7 +77,16 @@ TEST(TokenizerSpecV2, ContactBinsAreTheEdgesAndTheGrammarAllowsNoOther) {
 TEST(TokenizerSpecV2, HeightIsAboveTheFloorAndDecodesOntoTheGivenOne) {
   const Tokenizer tok(v2_spec());
   const Clip low = stepping_clip(0.0), high = stepping_clip(1.5);
-  EXPECT_EQ(tok.encode(low, {}), tok.encode(high, {}));
+  // The same bins but where a height lies on a bin edge, which rounding may move by one.
+  const std::vector<int> a = tok.encode_frames(low), b = tok.encode_frames(high);
+  const int C = tok.channels(), height = tok.spec().root_channel_offset() + 3;
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    if (static_cast<int>(k % C) == height)
+      EXPECT_LE(std::abs(a[k] - b[k]), 1) << k;
+    else
+      EXPECT_EQ(a[k], b[k]) << k;
+  }
   EXPECT_NEAR(tok.floor_height(high) - tok.floor_height(low), 1.5, 1e-9);
   const std::vector<int> ids = tok.encode(high, {});
   const Clip back = tok.decode(ids, tok.start_state(high, 0));
