@@ -29,6 +29,10 @@ import bpy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import blender_addon
+
+# blender_addon puts scripts/ first on sys.path, where demo_scene.py only forwards to this
+# folder's (and runs it): this folder first again.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import demo_scene
 
 
