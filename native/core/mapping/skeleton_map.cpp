@@ -92,7 +92,9 @@ SkeletonMap map_rig(const SkeletonInput& skeleton, const std::string& what) {
   SkeletonMap by_profile = from_profile(profile, "preset", "preset");
   if (!has_rest || by_profile.missing_required.empty()) return by_profile;
   const StructureMap structure = map_by_structure(skeleton, what);
-  bool better = structure.ok;
+  // A map by structure must have every required joint (a rig whose legs and arms branch at
+  // one joint has no chest, spine3).
+  bool better = structure.ok && from_structure(structure).missing_required.empty();
   if (better) {
     // The structure wins only where it maps a required joint the profile lacks.
     better = false;
@@ -103,6 +105,10 @@ SkeletonMap map_rig(const SkeletonInput& skeleton, const std::string& what) {
     if (!structure.ok)
       by_profile.match.notes.push_back("not mapped by hierarchy either: " +
                                        join(structure.problems));
+    else if (!from_structure(structure).missing_required.empty())
+      by_profile.match.notes.push_back(
+          "not mapped by hierarchy either: required joints not found: " +
+          join(from_structure(structure).missing_required, ", "));
     return by_profile;
   }
   SkeletonMap m = from_structure(structure);
