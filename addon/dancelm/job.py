@@ -254,6 +254,7 @@ class GenerationJob:
             temperature=s.temperature,
             top_k=s.top_k,
             top_p=s.top_p,
+            guidance=s.guidance,
             progress=progress,
             cancel=cancel,
             threads=self.threads,

@@ -60,6 +60,8 @@ void read_sampling_options(const Args& args, GenerateRequest& r) {
   r.sampling.temperature = value("temperature");
   r.sampling.top_k = static_cast<int>(value("top_k"));
   r.sampling.top_p = value("top_p");
+  // Left out: the model file's recommended guidance (generate.h).
+  if (args.has("guidance")) r.guidance = value("guidance");
 }
 
 // "Defaults: seed 0, temperature 1, top-k 0, ..." from the table.

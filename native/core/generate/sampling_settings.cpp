@@ -47,6 +47,9 @@ const std::vector<SamplingSetting>& sampling_settings() {
        "Random seed; each variation has its own stream from it"},
       {"variations", "variations", SettingKind::kInt, kVariations, 1.0, kMaxVariations, false,
        "How many continuations to generate side by side"},
+      {"guidance", "guidance", SettingKind::kFloat, kGuidance, kGuidanceMin, kGuidanceMax, false,
+       "How strongly the dancer, genre, music and beats steer (classifier-free guidance); 1: "
+       "none; left out, the model's recommended value"},
   };
   return table;
 }

@@ -18,6 +18,10 @@ constexpr double kTopP = 1.0;         // 1: off
 constexpr uint64_t kSeed = 0;
 constexpr int kVariations = 1;
 constexpr int kMaxVariations = 64;  // variations decoded together in one request
+// Classifier-free guidance (docs/FORMAT.md 5.2): 1 is none; a request that leaves it out
+// gets the model file's recommended value (sampling_defaults.guidance), else this.
+constexpr double kGuidance = 1.0;
+constexpr double kGuidanceMin = 0.0, kGuidanceMax = 10.0;
 }  // namespace sampling_defaults
 
 enum class SettingKind { kInt, kFloat };
