@@ -99,6 +99,7 @@ def parse_args(argv):
     p.add_argument("--temperature", type=float)
     p.add_argument("--top-p", type=float)
     p.add_argument("--top-k", type=int)
+    p.add_argument("--guidance", type=float)
     p.add_argument(
         "--prompt-start", type=int, help="first prompt frame (default: the scene's start)"
     )
@@ -246,6 +247,7 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
         temperature=args.temperature,
         top_p=args.top_p,
         top_k=args.top_k,
+        guidance=args.guidance,
         model_path=os.path.abspath(args.model) if args.model else "",
         threads=args.threads,
         bvh_out=bvh_partial[0] if bvh_files else "",

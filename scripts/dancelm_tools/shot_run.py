@@ -103,6 +103,7 @@ def generate_flags(shot: Shot, threads: int, report: str) -> list:
         ("--temperature", shot.temperature),
         ("--top-p", shot.top_p),
         ("--top-k", shot.top_k),
+        ("--guidance", shot.guidance),
         *music_flags(shot.beats),
         ("--rig-preset", shot.rig_preset),
         ("--model", shot.model),

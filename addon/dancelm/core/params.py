@@ -81,6 +81,17 @@ PARAMS = (
         max=64,
         soft_max=16,
     ),
+    Param(
+        "guidance",
+        float,
+        1.0,
+        "Guidance",
+        "How strongly the dancer, genre, music and beats steer (classifier-free guidance); 1: "
+        "none; left out, the model's recommended value",
+        min=0.0,
+        max=10.0,
+        soft_max=4.0,
+    ),
 )
 BY_NAME = {p.name: p for p in PARAMS}
 
@@ -104,6 +115,7 @@ class Settings:
     top_p: float = default("top_p")
     seed: int = default("seed")
     variations: int = default("variations")
+    guidance: float = default("guidance")
     model_path: str = ""
     threads: int = 0
     bvh_out: str = ""
