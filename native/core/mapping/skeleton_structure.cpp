@@ -417,7 +417,9 @@ class Structure {
           "cannot tell the body's front: no toes, straight knees and no side names");
       return false;
     }
-    forward = snapped(orthogonal(forward, up).normalized());
+    // Snapped onto an axis, forward may lean off an up that was not: square it again, so the
+    // axis conversion is a rotation.
+    forward = orthogonal(snapped(orthogonal(forward, up).normalized()), up).normalized();
     const Vec3 left = up.cross(forward).normalized();
     RestFrame& f = out_.frame;
     f.facing_from = from;
@@ -693,7 +695,8 @@ RestFrame rest_frame_of(const SkeletonInput& skeleton, const std::vector<std::st
     if (pair[0] >= 0 && pair[1] >= 0) left += P[pair[0]] - P[pair[1]];
   left -= left.dot(up) * up;
   if (!(left.norm() > 0)) throw Error(what + ": the mapped joints do not tell left from right");
-  const Vec3 forward = snapped(left.normalized().cross(up));
+  Vec3 forward = snapped(left.normalized().cross(up));
+  forward = (forward - forward.dot(up) * up).normalized();  // a rotation, as above
   left = up.cross(forward).normalized();
   RestFrame f;
   f.facing_from = "names";
