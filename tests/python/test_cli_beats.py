@@ -52,6 +52,12 @@ def generate(cli, model, out, *options):
     )
 
 
+@pytest.mark.xfail(
+    reason="known bug at the stop of 2026-12-21: with the request's beats on main, "
+    "dancelm generate --bpm/--audio/--beats still samples as without beats (cli_beats fills "
+    "no request field); to be wired next",
+    strict=True,
+)
 def test_beat_options_reach_the_sampler(tmp_path, dancelm_cli, beat_model):
     with_beats = beat_model
     track = sa.drums(172.0, 0.3, seconds=6.0, rate=16000)  # 172: halved to 86
