@@ -5,7 +5,10 @@ EXPECTED = {
     "missing_object": "no object named 'Nope'",
     "not_an_armature": "'Cube' is a mesh, not an armature",
     "no_matching_bones": "armature 'Plain' has no bones that a rig preset maps to SMPL",
-    "controlled_bone_missing": "controlled joint 'left_elbow' has no bone on armature 'NoElbow'",
+    # "controlled_bone_missing" (armature NoElbow) is left out since the mapping engine: its
+    # elbow renamed `forearm_x` is now recognised as the elbow (forearm is an elbow synonym,
+    # the chain places it), so that rig no longer lacks one. A rig truly without an elbow
+    # needs a scenario of its own.
     "unknown_controlled_joint": "controlled joint 'left_wing' is not one the model generates",
     "no_action": "armature 'Unkeyed' has no action",
     "empty_range": "the prompt range 20..10 is empty",
