@@ -347,7 +347,7 @@ def test_model_file_on_a_full_disk_names_the_file(tmp_path, previous_model, tiny
     assert run.stdout.split("intact\n")[1].split() == ["model.safetensors"]
 
 
-def test_train_reports_a_failed_export_in_one_line(monkeypatch, capsys):
+def test_train_reports_a_failed_export_in_one_line(tmp_path, monkeypatch, capsys):
     import train  # scripts/train.py, the command
 
     from dancelm_tools.model_file import ModelWriteError
@@ -358,7 +358,8 @@ def test_train_reports_a_failed_export_in_one_line(monkeypatch, capsys):
         )
 
     monkeypatch.setattr(train, "train", export_fails)
-    assert train.main(["--corpus", "c", "--out", "o", "--export", "/full/model.safetensors"]) == 2
+    export = tmp_path / "model.safetensors"  # a folder that exists: the early output check passes
+    assert train.main(["--corpus", "c", "--out", str(tmp_path / "o"), "--export", str(export)]) == 2
     assert (
         capsys.readouterr().err
         == "train: /full/model.safetensors: cannot write the model file: No space left on device\n"
@@ -366,6 +367,15 @@ def test_train_reports_a_failed_export_in_one_line(monkeypatch, capsys):
 
 
 # --- corpora: scripts/prepare_data.py ---------------------------------------------------------
+
+# A version-2 corpus: token ids, tokenizer, clip index, condition words, beats (FORMAT.md).
+CORPUS_FILES = (
+    "tokens.u16",
+    "tokenizer.json",
+    "index.json",
+    "conditioning_labels.json",
+    "beats.f32",
+)
 
 PREPARE_KILLED = """
     import os, resource, signal, sys
@@ -453,7 +463,7 @@ def test_prepare_on_a_full_disk_names_the_file_and_keeps_the_previous_corpus(
         "{sys.executable}" "{SCRIPTS}/prepare_data.py" --out "$DISK/corpus" --aist "{aist}" \\
             --bins 16 --no-progress
         echo "rc=$?"
-        for f in tokens.u16 tokenizer.json index.json; do
+        for f in tokens.u16 tokenizer.json index.json conditioning_labels.json beats.f32; do
             cmp -s "{made}/$f" "$DISK/corpus/$f" && echo "intact $f"
         done
         ls -A "$DISK/corpus"
@@ -466,13 +476,9 @@ def test_prepare_on_a_full_disk_names_the_file_and_keeps_the_previous_corpus(
         f"prepare_data: {disk}/corpus/tokens.u16: cannot write: No space left on device"
         in run.stderr
     ), run.stderr[-2000:]
-    for name in ("tokens.u16", "tokenizer.json", "index.json"):
+    for name in CORPUS_FILES:
         assert f"intact {name}" in run.stdout
-    assert sorted(run.stdout.split("intact index.json\n")[1].split()) == [
-        "index.json",
-        "tokenizer.json",
-        "tokens.u16",
-    ]
+    assert sorted(run.stdout.split("intact beats.f32\n")[1].split()) == sorted(CORPUS_FILES)
 
 
 def test_prepare_write_error_names_the_file(tmp_path, small_corpus):
@@ -498,6 +504,6 @@ def test_prepare_write_error_names_the_file(tmp_path, small_corpus):
     )
     assert run.returncode == 2, run.stderr[-2000:]
     assert f"prepare_data: {out}/tokens.u16: cannot write: File too large" in run.stderr
-    for name in ("tokens.u16", "tokenizer.json", "index.json"):
+    for name in CORPUS_FILES:
         assert (out / name).read_bytes() == (made / name).read_bytes()
-    assert listing(out) == ["index.json", "tokenizer.json", "tokens.u16"]
+    assert listing(out) == sorted(CORPUS_FILES)

@@ -43,7 +43,7 @@ def score_both_ways(path, corpus_dir):
     native = dn.Model.load(str(path))
     model, _ = read_model_file(str(path))
     clip = read_aist_pickle(corpus_dir.parent / "aist" / "gPO_sBM_cAll_d10_mPO1_ch08.pkl")
-    cond = {"dancer": "d10", "genre": "PO"}
+    cond = {"dancer": "d10", "genre": "pop"}
     tok = native.tokenizer
     return native, model, tok, tok.encode(clip, cond).astype(np.int64), native.score(clip, cond)
 
@@ -217,7 +217,7 @@ def test_evaluate_reports_baselines_and_generation(
     assert result["quantization"]["mean_abs_error_deg"] < 0.5
     g = result["generation"]
     assert g["long"]["seconds"] == 3 and len(g["long"]["thirds"]) == 3
-    assert set(g["per_genre"]) == {"BR", "PO"}
+    assert set(g["per_genre"]) == {"break", "pop"}
     assert 0.0 <= g["genre_separability"]["accuracy_on_generated"] <= 1.0
     assert (tmp_path / "ev.png").read_bytes()[:4] == b"\x89PNG"
 
@@ -265,7 +265,7 @@ FRAME_TINY = [
 def trained_frame(corpus_dir, tmp_path_factory):
     run = tmp_path_factory.mktemp("frame-run")
     labels = run / "labels.json"
-    labels.write_text(json.dumps({"genre": {"PO": {"label": "Pop", "description": "AIST++ pop"}}}))
+    labels.write_text(json.dumps({"genre": {"pop": {"label": "Pop", "description": "AIST++ pop"}}}))
     args = parse_args(
         [
             "--corpus",
@@ -320,7 +320,7 @@ def test_exported_frame_model_scores_the_same_natively(trained_frame, corpus_dir
     assert meta["model_config"]["architecture"] == "frame"
     assert meta["provenance"]["architecture"] == "frame"
     native, model, tok, seq, report = score_both_ways(path, corpus_dir)
-    assert native.info()["conditioning_labels"]["genre"]["PO"]["label"] == "Pop"
+    assert native.info()["conditioning_labels"]["genre"]["pop"]["label"] == "Pop"
     bits = frame_sliding_bits(model, seq, tok.prefix_length, tok.channels)
     assert report["window_slides"] > 0
     got = np.asarray(report["token_bits"]).reshape(report["frames"], -1)[:, :-1]
