@@ -4,7 +4,8 @@
                     [--aist-manifest TSV]... [--bvh-manifest TSV]... [--bvh-dir DIR]
                     [--val-files 60_13,61_13]
                     [--test-files STEM,...] [--no-trim] [--trim-keep-still 0.5]
-                    [--all-phases] [--mirror] [--fps 30] [--bins 256] [--joints a,b,...]
+                    [--all-phases] [--mirror] [--root-height floor] [--contact-channels]
+                    [--fps 30] [--bins 256] [--joints a,b,...]
                     [--max-frames 2000] [--min-seconds 1] [--percentile 0.1] [--strict]
 
 Sources, any mix:
@@ -103,6 +104,19 @@ def main(argv=None) -> int:
     p.add_argument(
         "--mirror", action="store_true", help="train: add the left-right mirror image of every clip"
     )
+    p.add_argument(
+        "--root-height",
+        choices=["absolute", "floor"],
+        default="absolute",
+        help="the root-height channel: above the world origin (spec v1) or above the clip's "
+        "floor, the one floor rule (spec v2, docs/FORMAT.md)",
+    )
+    p.add_argument(
+        "--contact-channels",
+        action="store_true",
+        help="two foot-contact channels first in each frame, the contact rule's 0/1 labels "
+        "(spec v2, docs/FORMAT.md)",
+    )
     p.add_argument("--fps", type=float, default=30.0)
     p.add_argument("--bins", type=int, default=256)
     p.add_argument("--joints", help="comma-separated SMPL joints (default: the paper's 13)")
@@ -128,6 +142,8 @@ def main(argv=None) -> int:
             keep_still=args.trim_keep_still,
             all_phases=args.all_phases,
             mirror=args.mirror,
+            root_height=args.root_height,
+            contact_channels=args.contact_channels,
             fps=args.fps,
             bins=args.bins,
             joints=[j for j in (args.joints or "").split(",") if j] or None,

@@ -161,6 +161,14 @@ def parse_args(argv=None):
     )
     p.add_argument("--finetune-source", default=None)
     p.add_argument(
+        "--finetune-keep",
+        type=float,
+        default=0.0,
+        metavar="SHARE",
+        help="share of the finetune's windows drawn from the other train clips (those outside "
+        "--finetune-source/--finetune-category), so that their styles are not forgotten",
+    )
+    p.add_argument(
         "--finetune-balance",
         choices=["genre", "dancer"],
         default=None,

@@ -584,10 +584,18 @@ def load_items(
 # ----------------------------------------------------------------------------- writing
 
 
-def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Prepared]) -> str:
-    """The default spec with the given fps, bins and joints, and every conditioning value
-    that the prepared clips name (each group starting with "none"); ranges not yet fitted."""
-    spec = json.loads(dancelm_native.default_spec_json())
+def base_spec(
+    fps: float,
+    bins: int,
+    joints: list[str] | None,
+    prepared: list[Prepared],
+    root_height: str = "absolute",
+    contact_channels: bool = False,
+) -> str:
+    """The default spec with the given fps, bins, joints, root height ("absolute" or "floor")
+    and contact channels, and every conditioning value that the prepared clips name (each
+    group starting with "none"); ranges not yet fitted (docs/FORMAT.md, tokenizer spec v2)."""
+    spec = json.loads(dancelm_native.default_spec_json(root_height, contact_channels))
     spec["fps"] = fps
     spec["bins"] = bins
     if joints:
@@ -599,7 +607,9 @@ def base_spec(fps: float, bins: int, joints: list[str] | None, prepared: list[Pr
         default = {c["name"]: c for c in spec["channels"]}
         spec["channels"] = [
             default.get(n, {"name": n, "lo": -np.pi, "hi": np.pi})
-            for n in dancelm_native.channel_names(spec["joints"], spec.get("root_channels", True))
+            for n in dancelm_native.channel_names(
+                spec["joints"], spec.get("root_channels", True), contact_channels
+            )
         ]
     values = {group: set() for group in spec["conditions"]}
     for p in prepared:
@@ -633,6 +643,8 @@ def prepare_corpus(
     keep_still=KEEP_STILL,
     all_phases=False,
     mirror=False,
+    root_height="absolute",
+    contact_channels=False,
     progress=True,
     log=print,
 ) -> dict:
@@ -669,7 +681,9 @@ def prepare_corpus(
     if not train:
         raise DataError("no clip in the train split: the tokenizer ranges are fitted on it")
 
-    spec_json = dancelm_native.fit_spec(base_spec(fps, bins, joints, prepared), train, percentile)
+    spec_json = dancelm_native.fit_spec(
+        base_spec(fps, bins, joints, prepared, root_height, contact_channels), train, percentile
+    )
     tokenizer = dancelm_native.Tokenizer(spec_json)
     if tokenizer.vocab_size > 65536:
         raise DataError(f"vocabulary of {tokenizer.vocab_size} does not fit uint16 tokens")

@@ -272,6 +272,24 @@ def balanced_weights(clips: list[dict], group: str) -> np.ndarray:
     return w / w.sum()
 
 
+def finetune_weights(
+    finetuned: list[dict], kept: list[dict], keep: float, balance: str | None
+) -> np.ndarray:
+    """Sampling weights of the finetune's clips (`finetuned` then `kept`): the kept clips (the
+    other train clips, e.g. CMU in an AIST++ finetune, so their styles are not forgotten) get
+    the share `keep` of the windows in proportion to their frames, the finetuned clips the
+    rest, in proportion to their frames or balanced over the values of a group."""
+    if balance:
+        fine = balanced_weights(finetuned, balance)
+    else:
+        frames = np.array([c["frames"] for c in finetuned], dtype=np.float64)
+        fine = frames / frames.sum()
+    if not kept:
+        return fine
+    frames = np.array([c["frames"] for c in kept], dtype=np.float64)
+    return np.concatenate([(1.0 - keep) * fine, keep * frames / frames.sum()])
+
+
 def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
     """(model, its config, window in frames) for --config: a flat GPT (CONFIGS) or a
     frame-level model (FRAME_CONFIGS), initialised as the options say."""
@@ -409,12 +427,15 @@ def train(args) -> dict:
     tok = corpus.tokenizer
     train_clips = corpus.split("train")
     val_clips = corpus.split("val")
-    finetune_clips = [
-        c
-        for c in train_clips
-        if args.finetune_source in (None, c["source"])
-        and args.finetune_category in (None, c.get("category"))
-    ]
+
+    def finetuned(c):
+        return args.finetune_source in (None, c["source"]) and args.finetune_category in (
+            None,
+            c.get("category"),
+        )
+
+    finetune_clips = [c for c in train_clips if finetuned(c)]
+    kept_clips = [c for c in train_clips if not finetuned(c)] if args.finetune_keep > 0 else []
     if not finetune_clips:
         raise DataError(
             f"{args.corpus}: no train clips from source '{args.finetune_source}'"
@@ -461,9 +482,10 @@ def train(args) -> dict:
 
     # One seed for every process: each draws the whole global batch and keeps its rows.
     pre_sampler = make_sampler(train_clips, args.seed * 1000)
-    fine_sampler = make_sampler(finetune_clips, args.seed * 1000 + 500)
-    if args.finetune_balance:
-        fine_sampler.weights = balanced_weights(finetune_clips, args.finetune_balance)
+    fine_sampler = make_sampler(finetune_clips + kept_clips, args.seed * 1000 + 500)
+    fine_sampler.weights = finetune_weights(
+        finetune_clips, kept_clips, args.finetune_keep, args.finetune_balance
+    )
     step, elapsed, history = 0, 0.0, []
     if state is not None:
         model.load_state_dict(state["model"])
@@ -703,6 +725,8 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
             "dropout": args.dropout,
             "finetune_source": args.finetune_source,
             "finetune_category": args.finetune_category,
+            "finetune_keep": args.finetune_keep,
+            "finetune_balance": args.finetune_balance,
             "pretrain_conditions": args.pretrain_conditions,
             "config_overrides": args.set,
         },
