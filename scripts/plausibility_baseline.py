@@ -2,13 +2,16 @@
 real takes and of a model's continuations of them, per genre, without a corpus:
 
     python scripts/plausibility_baseline.py [--model addon/dancelm/models/demo.safetensors] \\
-        [--seeds 3] [--prompt-seconds 2] [--seconds 8] [--threads 1] [--json out.json]
+        [--seeds 3] [--prompt-seconds 2] [--seconds 8] [--threads 1] [--json out.json] \\
+        [--no-feet-on-floor]
 
 Data: the validation takes (CMU 60_13 and 61_13, the demo corpus's; AIST++'s 20 `val` takes
 of aistpp_manifest.tsv), at 30 fps, cut into pieces of prompt + continuation as evaluate.py
 does. Model (with --model): for each take, the prompt ending at its middle, `--seeds`
 variations of `--seconds`, conditioned on the take's genre when the model knows it (else
-none), and one dance of 60 s without a prompt; their figures from the written motion.
+none), and one dance of 60 s without a prompt; their figures from the written motion. The
+sampler's contact step (feet_on_floor) is its default, on for models with contact channels;
+--no-feet-on-floor measures without it.
 """
 
 from __future__ import annotations
@@ -68,7 +71,9 @@ def main(argv=None) -> int:
     p.add_argument("--long-seconds", type=float, default=60.0)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--json")
+    p.add_argument("--no-feet-on-floor", action="store_true", help="without the contact step")
     args = p.parse_args(argv)
+    feet = {"feet_on_floor": False} if args.no_feet_on_floor else {}
     takes = val_takes()
     if not takes:
         raise SystemExit(f"plausibility_baseline.py: no validation takes under {DATA}")
@@ -77,6 +82,7 @@ def main(argv=None) -> int:
     names = dn.smpl_joint_names()
     joints = [names.index(j) for j in dn.Tokenizer().joints]  # the default spec's 13 joints
     out: dict = {"prompt_frames": prompt_frames, "frames": frames, "data": {}, "model": {}}
+    out["feet_on_floor"] = not args.no_feet_on_floor
     by_genre: dict[str, list] = {}
     for _name, genre, clip in takes:
         by_genre.setdefault(genre, []).append(clip)
@@ -101,6 +107,7 @@ def main(argv=None) -> int:
                 seed=0,
                 variations=args.seeds,
                 threads=args.threads,
+                **feet,
             )
             floor = dn.clip_floor(prompt)
             before = prompt.joint_positions()[-1]
@@ -110,7 +117,7 @@ def main(argv=None) -> int:
         for genre, raws in sorted(raws_by_genre.items()):
             out["model"][genre] = _short(summarise(raws))
         n_long = int(round(args.long_seconds * 30))
-        long_clip = model.generate(n_long, {}, seed=0, threads=args.threads)[0]
+        long_clip = model.generate(n_long, {}, seed=0, threads=args.threads, **feet)[0]
         out["model"]["unprompted_60s"] = _short(
             summarise([motion_figures(long_clip, unprompted_floor(tok, long_clip), kept)])
         )

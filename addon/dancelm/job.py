@@ -21,8 +21,8 @@ import bpy
 import numpy as np
 
 from . import mapping_store, models, music_io
-from .action_compat import assign_action
-from .core import condition_words, controls, mapping, music, output_paths, variation_files
+from .action_compat import action_fcurves, assign_action, new_fcurve
+from .core import condition_words, contact, controls, mapping, music, output_paths, variation_files
 from .core.native_loader import native
 from .core.params import Settings
 from .core.timeline import make_timeline
@@ -60,6 +60,28 @@ def leaf_joints(kept) -> list:
     return [j for j in range(len(names)) if names[j] not in kept and j not in has_kept_below]
 
 
+def write_contact_keys(obj, action, contacts, tl) -> None:
+    """Keys the contact properties (core/contact.py) in `action` on the continuation's scene
+    frames (constant interpolation: a foot is planted or not), from the model frames nearest
+    each."""
+    fcurves = action_fcurves(action, obj, ensure=True)
+    frames = tl.output_frames()
+    for foot, name in enumerate(contact.CONTACT_PROPERTIES):
+        path = f'["{name}"]'
+        old = fcurves.find(path, index=0)
+        if old is not None:  # the source action was a generated one
+            fcurves.remove(old)
+        fc = new_fcurve(fcurves, path, 0, "DanceLM contact")
+        co = np.empty(2 * len(frames))
+        co[0::2] = frames
+        co[1::2] = [float(contacts[tl.model_frame_at(f), foot]) for f in frames]
+        fc.keyframe_points.add(len(frames))
+        fc.keyframe_points.foreach_set("co", co)
+        for point in fc.keyframe_points:
+            point.interpolation = "CONSTANT"
+        fc.update()
+
+
 class GenerationJob:
     def __init__(
         self,
@@ -74,6 +96,8 @@ class GenerationJob:
         self.scene = scene
         self.warnings: list = []
         self.results = None
+        self.contacts = None
+        self.contact_reports = None
         self.actions = []
         self.seconds = 0.0
 
@@ -242,8 +266,12 @@ class GenerationJob:
                 "music: this build of dancelm_native cannot follow beats yet "
                 "(Model.generate has no bpm / beat_frames)"
             )
+        # A model with contact channels says, per frame, which feet are planted: the tokens
+        # carry them (the animator's contact properties) and the contact step reports what
+        # it did (its IK residuals).
+        has_contact = bool(getattr(self.model.tokenizer, "contact_channels", False))
         t0 = time.perf_counter()
-        self.results = self.model.generate(
+        out = self.model.generate(
             frames=self.timeline.model_frames,
             conditions=self.conditions,
             prompt=self.prompt,
@@ -255,12 +283,29 @@ class GenerationJob:
             top_k=s.top_k,
             top_p=s.top_p,
             guidance=s.guidance,
+            # On is the sampler's default: it acts where the model has contact channels.
+            feet_on_floor=None if s.feet_on_floor else False,
             progress=progress,
             cancel=cancel,
             threads=self.threads,
+            return_tokens=has_contact,
+            return_contact=has_contact,
             **beats,
         )
         self.seconds = time.perf_counter() - t0
+        self.contacts = None  # per variation: model frames x 2 (left, right), 0/1
+        self.contact_reports = None
+        if has_contact:
+            out, tokens, self.contact_reports = out
+            tok = self.model.tokenizer
+            self.contacts = [np.asarray(tok.decode_contacts(t)).reshape(-1, 2) for t in tokens]
+        self.results = out
+
+    def leg_ik_note(self) -> str:
+        return contact.leg_ik_note(getattr(self.mapping, "settings", None))
+
+    def contact_summary(self) -> str:
+        return contact.contact_summary(self.contact_reports) if self.contacts else ""
 
     # --- writing back ------------------------------------------------------------------
     def scene_clip(self, generated):
@@ -372,12 +417,18 @@ class GenerationJob:
                     "beats": self.beats.summary() if self.beats is not None else "none",
                     **{g: v for g, v in self.conditions.items()},
                 }
+                if self.contacts is not None:
+                    write_contact_keys(self.obj, action, self.contacts[k], tl)
                 clips[k] = None  # its keys are in the action now
                 if k + 1 < n:
                     yield ("writing keys", k + 1, n)
             self.warnings += mapping_store.apply_rig_settings(
                 self.obj, self.mapping
             )  # e.g. Rigify limbs to FK
+            if self.contacts is not None:
+                for name in contact.CONTACT_PROPERTIES:  # what the keyed curves animate
+                    if name not in self.obj.keys():
+                        self.obj[name] = 0
             assign_action(self.obj, actions[0])
         except BaseException:  # GeneratorExit (closed early) included
             self._undo_apply(actions, settings_before)

@@ -130,6 +130,9 @@ class _Generate:
             f"({len(actions)} variation(s)) in {job.seconds:.2f} s; action "
             f"'{actions[0].name}'",
         )
+        for line in (job.contact_summary(), job.leg_ik_note()):
+            if line:
+                self.report({"INFO"}, line)
         return {"FINISHED"}
 
     def show_result(self, context, job, actions) -> None:

@@ -335,6 +335,7 @@ class DANCELM_PT_sampling(_SubPanel, bpy.types.Panel):
         col = self.layout.column(align=True)
         for name in ("temperature", "top_k", "top_p", "guidance", "seed"):
             col.prop(s, name)
+        self.layout.prop(s, "feet_on_floor")
 
 
 class DANCELM_PT_model(_SubPanel, bpy.types.Panel):

@@ -11,8 +11,10 @@ from .core.params import PARAMS
 
 
 def make(param, hard_limits: bool):
-    """An IntProperty or FloatProperty for `param`."""
+    """An IntProperty, FloatProperty or BoolProperty for `param`."""
     options = {"name": param.label, "description": param.description, "default": param.default}
+    if param.type is bool:
+        return bpy.props.BoolProperty(**options)
     prefix = "" if hard_limits else "soft_"
     if param.soft_max is not None:  # the slider's end; the operator's soft_max is its limit
         options["soft_max"] = param.soft_max

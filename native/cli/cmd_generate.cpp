@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <set>
 
 #include "args.h"
 #include "bvh_clip.h"
@@ -15,6 +16,7 @@
 #include "cli_conditions.h"
 #include "command.h"
 #include "error.h"
+#include "feet_on_floor.h"
 #include "generate.h"
 #include "output_path.h"
 #include "sampling_settings.h"
@@ -62,6 +64,23 @@ void read_sampling_options(const Args& args, GenerateRequest& r) {
   r.sampling.top_p = value("top_p");
   // Left out: the model file's recommended guidance (generate.h).
   if (args.has("guidance")) r.guidance = value("guidance");
+  // --feet-on-floor / --no-feet-on-floor; neither: on for models with contact channels.
+  const std::string feet = sampling_setting("feet_on_floor").cli;
+  if (args.flag(feet) && args.flag("no-" + feet))
+    throw Error("--" + feet + " and --no-" + feet + " contradict each other");
+  if (args.flag(feet)) r.feet_on_floor = true;
+  if (args.flag("no-" + feet)) r.feet_on_floor = false;
+}
+
+// A bool setting is two flags, --NAME and --no-NAME; every other setting takes a value.
+void add_sampling_options(std::set<std::string>& options, std::set<std::string>& flags) {
+  for (const auto& s : sampling_settings())
+    if (s.kind == SettingKind::kBool) {
+      flags.insert(s.cli);
+      flags.insert("no-" + s.cli);
+    } else {
+      options.insert(s.cli);
+    }
 }
 
 // "Defaults: seed 0, temperature 1, top-k 0, ..." from the table.
@@ -70,7 +89,11 @@ std::string sampling_defaults_text() {
   for (const auto& s : sampling_settings()) {
     char value[32];
     std::snprintf(value, sizeof value, "%g", s.default_value);
-    text += "\n  --" + s.cli + " (default " + value + "): " + s.description;
+    if (s.kind == SettingKind::kBool)
+      text += "\n  --" + s.cli + " / --no-" + s.cli + " (default " +
+              (s.default_value != 0.0 ? "on" : "off") + "): " + s.description;
+    else
+      text += "\n  --" + s.cli + " (default " + value + "): " + s.description;
   }
   return text;
 }
@@ -79,9 +102,10 @@ int run_generate(const std::vector<std::string>& argv) {
   auto options = condition_options();
   for (const char* o : {"frames", "out", "prompt", "control", "control-from", "threads", "map"})
     options.insert(o);
-  for (const auto& s : sampling_settings()) options.insert(s.cli);
+  std::set<std::string> flags = {"quiet", "underscore-names"};
+  add_sampling_options(options, flags);
   for (const auto& o : beat_options()) options.insert(o);
-  Args args(argv, options, {"quiet", "underscore-names"});
+  Args args(argv, options, flags);
   args.expect_positional(1, "MODEL");
   if (!args.has("frames")) throw Error("--frames N is required");
   if (!args.has("out")) throw Error("--out OUT.bvh is required");
@@ -127,10 +151,21 @@ int run_generate(const std::vector<std::string>& argv) {
     }
   };
   const Generation g = generate(*model, r, progress);
+  if (show && r.feet_on_floor.value_or(false) && !g.feet_on_floor)
+    std::fprintf(stderr,
+                 "feet on the floor: this model has no contact channels, nothing to plant\n");
   for (int v = 0; v < r.variations; ++v) {
     const std::string path = variation_path(out, v, r.variations, args.flag("underscore-names"));
     write_bvh(g.clips[v], path);
     if (show) std::fprintf(stderr, "wrote %s (%d frames)\n", path.c_str(), g.clips[v].frames());
+    if (show && g.feet_on_floor) {
+      const ContactSummary c = summarize_contact(g.contact[v]);
+      std::fprintf(stderr,
+                   "  feet on the floor: %d of %d foot-frames planted, %d held by IK beside the "
+                   "anchor (error mean %.1f mm, max %.1f mm)\n",
+                   c.planted_foot_frames, 2 * c.frames, c.held_foot_frames, 1000.0 * c.mean_error,
+                   1000.0 * c.max_error);
+    }
   }
   return 0;
 }
@@ -140,6 +175,7 @@ RegisterCommand reg({"generate", "generate or continue a dance with a model, wri
                      "         [--control a,b,... --control-from FILE.bvh] [--dancer D]\n"
                      "         [--genre G] [--music M] [--source S] [--seed S] [--variations V]\n"
                      "         [--temperature T] [--top-k K] [--top-p P] [--threads N] [--quiet]\n"
+                     "         [--guidance S] [--feet-on-floor | --no-feet-on-floor]\n"
                      "         [--underscore-names] [--map FILE.json]\n"
                      "         [--bpm B [--first-beat F] | --audio FILE.wav | --beats FILE]\n\n"
                      "Generates N frames at the model's fps (continuing --prompt when given)\n"

@@ -124,6 +124,7 @@ dancelm_add_layer(generate
     generate.h generate_internal.h generate.cpp generate_gpt.cpp generate_frame.cpp
     score.h score.cpp score_frame.cpp
     contact_step.h contact_step.cpp
+    feet_on_floor.h feet_on_floor.cpp
   PUBLIC dancelm_model
   PRIVATE nlohmann_json::nlohmann_json)
 

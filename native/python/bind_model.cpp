@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "error.h"
+#include "feet_on_floor.h"
 #include "generate.h"
 #include "kernels.h"
 #include "model.h"
@@ -70,6 +71,32 @@ BeatRequest beats_from(double bpm, double first_beat, const py::object& beat_fra
   return b;
 }
 
+// Per variation, what the contact step did: a summary (feet_on_floor.h) plus per frame the
+// anchor (-1: none), the feet planted (frames x 2) and each planted ankle's distance from its
+// plant (frames x 2, metres).
+py::list contact_reports(const Generation& g) {
+  py::list out;
+  for (const auto& reports : g.contact) {
+    py::dict d = json_loads(summarize_contact(reports).to_json());
+    const auto T = static_cast<ssize_t>(reports.size());
+    py::array_t<int> anchor(T);
+    py::array_t<bool> planted({T, static_cast<ssize_t>(kFeet)});
+    py::array_t<double> error({T, static_cast<ssize_t>(kFeet)});
+    for (ssize_t t = 0; t < T; ++t) {
+      anchor.mutable_at(t) = reports[t].anchor;
+      for (int f = 0; f < kFeet; ++f) {
+        planted.mutable_at(t, f) = reports[t].planted[f];
+        error.mutable_at(t, f) = reports[t].error[f];
+      }
+    }
+    d["anchor"] = anchor;
+    d["planted"] = planted;
+    d["error"] = error;
+    out.append(d);
+  }
+  return out;
+}
+
 py::object model_generate(const ModelPtr& model, int frames, const py::object& conditions,
                           const py::object& prompt, const py::object& control,
                           const std::vector<std::string>& control_joints, uint64_t seed,
@@ -77,9 +104,13 @@ py::object model_generate(const ModelPtr& model, int frames, const py::object& c
                           const py::object& progress, const py::object& cancel, int keep_frames,
                           int threads, bool return_tokens, const py::object& guidance, double bpm,
                           double first_beat, const py::object& beat_frames,
-                          const py::object& frame_bpm, const py::object& frame_phase) {
+                          const py::object& frame_bpm, const py::object& frame_phase,
+                          const py::object& feet_on_floor, const py::object& floor,
+                          bool return_contact) {
   GenerateRequest r;
   if (!guidance.is_none()) r.guidance = guidance.cast<double>();
+  if (!feet_on_floor.is_none()) r.feet_on_floor = feet_on_floor.cast<bool>();
+  if (!floor.is_none()) r.floor = floor.cast<double>();
   r.beats = beats_from(bpm, first_beat, beat_frames, frame_bpm, frame_phase);
   r.frames = frames;
   r.conditions = conditions_from(conditions);
@@ -111,24 +142,30 @@ py::object model_generate(const ModelPtr& model, int frames, const py::object& c
     g = generate(*model, r, callback, flag.get());
   }
   py::list clips = py::cast(g.clips);
-  if (!return_tokens) return std::move(clips);
-  py::list tokens;
-  for (const auto& t : g.tokens) {
-    py::array_t<int> a(static_cast<ssize_t>(t.size()));
-    std::copy(t.begin(), t.end(), a.mutable_data());
-    tokens.append(a);
+  if (!return_tokens && !return_contact) return std::move(clips);
+  py::list result;
+  result.append(clips);
+  if (return_tokens) {
+    py::list tokens;
+    for (const auto& t : g.tokens) {
+      py::array_t<int> a(static_cast<ssize_t>(t.size()));
+      std::copy(t.begin(), t.end(), a.mutable_data());
+      tokens.append(a);
+    }
+    result.append(tokens);
   }
-  return py::make_tuple(clips, tokens);
+  if (return_contact) result.append(contact_reports(g));
+  return py::tuple(result);
 }
 
 // dancelm_native.SAMPLING_SETTINGS: the native table (sampling_settings.h) as a tuple of dicts
-// with name, cli, type ("int" or "float"), default, min, max (None: no limit) and
+// with name, cli, type ("int", "float" or "bool"), default, min, max (None: no limit) and
 // min_exclusive, description.
 py::tuple sampling_settings_table() {
   py::list out;
   for (const auto& s : sampling_settings()) {
     py::dict d;
-    const bool is_int = s.kind == SettingKind::kInt;
+    const bool is_int = s.kind == SettingKind::kInt, is_bool = s.kind == SettingKind::kBool;
     auto value = [is_int](double v) -> py::object {
       if (!std::isfinite(v)) return py::none();
       if (is_int) return py::int_(static_cast<long long>(v));
@@ -136,10 +173,11 @@ py::tuple sampling_settings_table() {
     };
     d["name"] = s.name;
     d["cli"] = s.cli;
-    d["type"] = is_int ? "int" : "float";
-    d["default"] = value(s.default_value);
-    d["min"] = value(s.min);
-    d["max"] = value(s.max);
+    d["type"] = is_bool ? "bool" : is_int ? "int" : "float";
+    // A bool's default is True or False, and it has no limits.
+    d["default"] = is_bool ? py::bool_(s.default_value != 0.0) : value(s.default_value);
+    d["min"] = is_bool ? py::none() : value(s.min);
+    d["max"] = is_bool ? py::none() : value(s.max);
     d["min_exclusive"] = s.min_exclusive;
     d["description"] = s.description;
     out.append(d);
@@ -267,9 +305,15 @@ void bind_model(py::module_& m) {
            py::arg("keep_frames") = 0, py::arg("threads") = 0, py::arg("return_tokens") = false,
            py::arg("guidance") = py::none(), py::arg("bpm") = 0.0, py::arg("first_beat") = 0.0,
            py::arg("beat_frames") = py::none(), py::arg("frame_bpm") = py::none(),
-           py::arg("frame_phase") = py::none(),
+           py::arg("frame_phase") = py::none(), py::arg("feet_on_floor") = py::none(),
+           py::arg("floor") = py::none(), py::arg("return_contact") = false,
            "Generates `frames` frames per variation; returns a list of Clips (and the token "
-           "ids of each when return_tokens). progress(done, total) may return False to "
+           "ids of each when return_tokens, then the contact step's report of each when "
+           "return_contact: a dict with frames, planted_foot_frames, anchored_frames, "
+           "held_foot_frames, mean_error, max_error (m), and per frame anchor, planted, "
+           "error; empty when the step is off). feet_on_floor: the contact step (None: on "
+           "where the model has contact channels; a flat GPT refuses True). floor: its floor's "
+           "world height (None: the prompt's, or 0). progress(done, total) may return False to "
            "cancel; cancel is a CancelToken. Raises Cancelled when cancelled. Defaults and "
            "limits of the sampling settings: SAMPLING_SETTINGS. guidance (frame models): "
            "classifier-free guidance scale, None: the model file's recommended one "

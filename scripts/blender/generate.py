@@ -101,6 +101,12 @@ def parse_args(argv):
     p.add_argument("--top-k", type=int)
     p.add_argument("--guidance", type=float)
     p.add_argument(
+        "--feet-on-floor",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="the contact step (models with contact channels; default: on)",
+    )
+    p.add_argument(
         "--prompt-start", type=int, help="first prompt frame (default: the scene's start)"
     )
     p.add_argument("--prompt-end", type=int, help="last prompt frame (default: the scene's end)")
@@ -248,6 +254,7 @@ def generate(args, addon, scene, obj, pending: PendingFiles) -> int:
         top_p=args.top_p,
         top_k=args.top_k,
         guidance=args.guidance,
+        feet_on_floor=args.feet_on_floor,
         model_path=os.path.abspath(args.model) if args.model else "",
         threads=args.threads,
         bvh_out=bvh_partial[0] if bvh_files else "",

@@ -43,6 +43,7 @@ FIELDS = (
     "top_p",
     "top_k",
     "guidance",
+    "feet_on_floor",
     "rig_preset",
     "model",
     "out",
@@ -86,6 +87,7 @@ class Shot:
     top_p: float | None = None
     top_k: int | None = None
     guidance: float | None = None
+    feet_on_floor: bool | None = None  # None: the add-on's (on)
     rig_preset: str = ""
     model: str = ""  # "": the add-on's model (preference, else bundled)
     out: str = ""
@@ -300,6 +302,20 @@ def _float(v) -> float:
     return x
 
 
+_TRUE = ("true", "yes", "on", "1")
+_FALSE = ("false", "no", "off", "0")
+
+
+def _bool(v) -> bool:
+    if isinstance(v, bool):
+        return v
+    if isinstance(v, int) and v in (0, 1):
+        return bool(v)
+    if isinstance(v, str) and v.strip().lower() in _TRUE + _FALSE:
+        return v.strip().lower() in _TRUE
+    raise ValueError(f"expected true or false (yes/no, on/off, 1/0), got {json.dumps(v)}")
+
+
 def _joints(v) -> list:
     if isinstance(v, list):
         for x in v:
@@ -465,6 +481,7 @@ def _check_row(row: RawRow, name: str, here: str, root: str, default_model: str,
         "temperature": _float,
         "top_p": _float,
         "guidance": _float,
+        "feet_on_floor": _bool,
         "controlled": _joints,
         "dancer": _condition,
         "genre": _condition,

@@ -114,6 +114,8 @@ def generate_flags(shot: Shot, threads: int, report: str) -> list:
     for flag, value in optional:
         if value not in (None, ""):
             flags += [flag, f"{value:g}" if isinstance(value, float) else str(value)]
+    if shot.feet_on_floor is not None:
+        flags.append("--feet-on-floor" if shot.feet_on_floor else "--no-feet-on-floor")
     return flags
 
 

@@ -171,6 +171,31 @@ def tiny_model(native_library, tmp_path_factory) -> Path:
     return model
 
 
+@pytest.fixture(scope="session")
+def contact_model(native_library, tmp_path_factory) -> Path:
+    """A tiny random frame model of the new format: contact channels (and a contact head),
+    heights above the floor."""
+    model = tmp_path_factory.mktemp("contact_model") / "contact.safetensors"
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(REPO / "scripts" / "make_model.py"),
+            "--config",
+            "frame-tiny",
+            "--new-format",
+            "--seed",
+            "2",
+            "--out",
+            str(model),
+        ],
+        env=_native_env(),
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    return model
+
+
 # Display names for the labelled model's conditioning values (some values left without one).
 CONDITIONING_LABELS = {
     "genre": {

@@ -172,7 +172,11 @@ def test_sampling_settings_reach_model_generate_and_the_cli(tmp_path, dancelm_cl
         [str(dancelm_cli), "generate", "--help"], capture_output=True, text=True, check=True
     ).stdout
     for s in table.values():
-        assert f"--{s['cli']} (default {s['default']:g})" in help_text, s["name"]
+        if s["type"] == "bool":  # --NAME / --no-NAME
+            on = "on" if s["default"] else "off"
+            assert f"--{s['cli']} / --no-{s['cli']} (default {on})" in help_text, s["name"]
+        else:
+            assert f"--{s['cli']} (default {s['default']:g})" in help_text, s["name"]
 
 
 def test_core_imports_without_bpy_and_a_missing_native_module_is_named(repo_root, tmp_path):

@@ -85,6 +85,9 @@ def test_greedy_guided_sampling_follows_the_reference(pair):
             guidance=s,
             bpm=120,
             first_beat=2,
+            # The contact step re-bins the solved root: greedy tokens are the argmax only
+            # without it.
+            feet_on_floor=False,
             return_tokens=True,
         )[1][0]
         bins = np.asarray(tokens).reshape(24, -1)[:, :-1]
@@ -182,7 +185,7 @@ def test_scoring_with_beats_equals_the_reference(pair):
     ref, model, _ = pair
     tok = model.tokenizer
     frames = 50  # beyond the window: it slides
-    clip = model.generate(frames, seed=1)[0]
+    clip = model.generate(frames, seed=1, feet_on_floor=False)[0]  # the clip as before
     bpm = np.full(frames, 118.0)
     phase = (np.arange(frames) * 118.0 / 60.0 / tok.fps + 0.1) % 1.0
     cond = {"genre": "salsa"}

@@ -3,7 +3,8 @@ each setting that the panel (scene.dancelm), the operator (dancelm.generate_cont
 and job.Settings share. The panel's and the operator's properties are made from these
 (param_props), and Settings takes its defaults from them, so all three agree.
 
-The sampling settings (temperature, top_k, top_p, seed, variations) are owned by the native
+The sampling settings (temperature, top_k, top_p, seed, variations, guidance, feet_on_floor)
+are owned by the native
 sampler: their defaults, limits and descriptions are defined once in
 native/core/generate/sampling_settings.h and exported as dancelm_native.SAMPLING_SETTINGS.
 The values below are a copy of that table, kept because the farm's shot-list checks import
@@ -24,7 +25,7 @@ from dataclasses import dataclass, field
 @dataclass(frozen=True)
 class Param:
     name: str  # the property name (panel, operator) and the Settings field
-    type: type  # int or float
+    type: type  # int, float or bool
     default: float
     label: str
     description: str
@@ -92,6 +93,13 @@ PARAMS = (
         max=10.0,
         soft_max=4.0,
     ),
+    Param(
+        "feet_on_floor",
+        bool,
+        True,
+        "Feet on the floor",
+        "Planted feet stay where they land, the root follows them (models with contact channels)",
+    ),
 )
 BY_NAME = {p.name: p for p in PARAMS}
 
@@ -116,6 +124,7 @@ class Settings:
     seed: int = default("seed")
     variations: int = default("variations")
     guidance: float = default("guidance")
+    feet_on_floor: bool = default("feet_on_floor")
     model_path: str = ""
     threads: int = 0
     bvh_out: str = ""

@@ -52,6 +52,11 @@ class Timeline:
     def output_frames(self) -> list:
         return list(range(self.prompt_end + 1, self.prompt_end + self.frames + 1))
 
+    def model_frame_at(self, scene_frame: float) -> int:
+        """The generated model frame (0-based) nearest a scene frame of the continuation."""
+        g = round((scene_frame - self.prompt_end) / self.step) - 1
+        return min(max(g, 0), self.model_frames - 1)
+
 
 def make_timeline(
     prompt_start: int, prompt_end: int, frames: int, scene_fps: float, model_fps: float

@@ -7,6 +7,7 @@
 #include "control_keys.h"
 #include "controlled_channels.h"
 #include "error.h"
+#include "floor.h"
 #include "generate_internal.h"
 
 namespace dancelm {
@@ -65,6 +66,15 @@ Generation generate(const Model& model, const GenerateRequest& r, const Progress
   // The unconditioned pass runs only where it differs from the conditioned one.
   plan.guided =
       !flat && plan.guidance != 1.0 && (plan.prefix != plan.unconditioned_prefix || r.beats.any());
+  // The contact step: on by default where the model has contact channels (and root channels
+  // to solve); elsewhere it has nothing to act on, and a flat GPT refuses it by name.
+  if (flat && r.feet_on_floor.value_or(false))
+    throw Error("feet_on_floor needs a frame-level model with contact channels; this one is a "
+                "flat GPT (feet_on_floor must be off)");
+  const bool contact_model = !flat && model.has_contact_channels() && tok.spec().root_channels;
+  plan.feet_on_floor = contact_model && r.feet_on_floor.value_or(sampling_defaults::kFeetOnFloor);
+  if (r.floor && !std::isfinite(*r.floor)) throw Error("floor must be a finite height in metres");
+  double floor = 0.0;  // the floor's world height (the contact step's)
   RootState root;
   if (r.prompt) {
     validate_clip(*r.prompt, "prompt");
@@ -73,21 +83,42 @@ Generation generate(const Model& model, const GenerateRequest& r, const Progress
     if (plan.prompt_frames > 0) {
       plan.prompt_bins = tok.encode_frames(prompt);
       root = tok.start_state(prompt, plan.prompt_frames - 1);  // on the prompt's floor
+      if (plan.feet_on_floor && !r.floor) floor = clip_floor(prompt);
     }
+  }
+  if (r.floor) {
+    floor = *r.floor;
+    if (tok.spec().height_from_floor()) root.floor = floor;
   }
   r.beats.validate(plan.prompt_frames + r.frames);
   plan.forced.assign(static_cast<size_t>(r.frames) * C, -1);
+  FeetOnFloorSetup& feet = plan.feet;
+  feet.floor = floor;
+  feet.start = root;
+  if (plan.feet_on_floor) feet.keyed.assign(static_cast<size_t>(r.frames) * C, std::nan(""));
   Clip control;
   if (!r.control_joints.empty()) {
     control = control_clip(tok, r, plan.prompt_frames);
     const std::vector<int> bins = tok.encode_frames(control);
-    for (const auto& joint : r.control_joints)
+    std::vector<double> keyed;  // the contact step decodes controlled channels exactly
+    if (plan.feet_on_floor) keyed = tok.channel_values(control);
+    for (const auto& joint : r.control_joints) {
+      if (joint == "root")
+        feet.controls.root = true;
+      else
+        feet.controls.joints[smpl_joint_index(joint)] = true;
       for (int c : controlled_channels(tok, joint)) {
         plan.controlled.push_back(c);
-        for (int g = 0; g < r.frames; ++g)
-          plan.forced[static_cast<size_t>(g) * C + c] =
-              bins[static_cast<size_t>(plan.prompt_frames + g) * C + c];
+        for (int g = 0; g < r.frames; ++g) {
+          const size_t at = static_cast<size_t>(plan.prompt_frames + g) * C + c;
+          plan.forced[static_cast<size_t>(g) * C + c] = bins[at];
+          if (plan.feet_on_floor) feet.keyed[static_cast<size_t>(g) * C + c] = keyed[at];
+        }
       }
+    }
+    // A controlled root is integrated from the animator's own state (control_keys.h).
+    if (feet.controls.root)
+      feet.start = tok.start_state(control, std::max(0, plan.prompt_frames - 1));
     std::sort(plan.controlled.begin(), plan.controlled.end());
     plan.controlled.erase(std::unique(plan.controlled.begin(), plan.controlled.end()),
                           plan.controlled.end());
@@ -101,16 +132,26 @@ Generation generate(const Model& model, const GenerateRequest& r, const Progress
   Generation out;
   out.prompt_frames = plan.prompt_frames;
   out.window_slides = sampled.window_slides;
-  for (const auto& frames : sampled.bins) {
+  out.feet_on_floor = plan.feet_on_floor;
+  out.contact = sampled.contact;
+  for (size_t v = 0; v < sampled.bins.size(); ++v) {
+    const std::vector<int>& frames = sampled.bins[v];
     std::vector<int> ids;
     ids.reserve(frames.size() / C * (C + 1));
     for (size_t f = 0; f < frames.size() / C; ++f) {
       ids.insert(ids.end(), frames.begin() + f * C, frames.begin() + (f + 1) * C);
       ids.push_back(tok.sep_id());  // the grammar: SEP closes every frame
     }
-    Clip clip = tok.decode(ids, root);
-    if (!r.control_joints.empty())
-      clip = apply_control_keys(tok, clip, control, plan.prompt_frames, r.control_joints, root);
+    Clip clip;
+    if (plan.feet_on_floor) {  // as solved, the controlled channels exact already
+      clip = sampled.solved[v];
+      if (!r.control_joints.empty())
+        apply_control_bones(tok, clip, control, plan.prompt_frames, r.control_joints);
+    } else {
+      clip = tok.decode(ids, root);
+      if (!r.control_joints.empty())
+        clip = apply_control_keys(tok, clip, control, plan.prompt_frames, r.control_joints, root);
+    }
     out.clips.push_back(std::move(clip));
     out.tokens.push_back(std::move(ids));
   }

@@ -13,6 +13,7 @@
 #include "beat_inputs.h"
 #include "cancelled.h"
 #include "clip.h"
+#include "contact_step.h"
 #include "model.h"
 #include "sampler.h"
 
@@ -36,6 +37,12 @@ struct GenerateRequest {
   std::optional<double> guidance;
   // The beats to follow (models with beat inputs), on the timeline of `control`.
   BeatRequest beats;
+  // The contact step after every sampled frame (docs/TRAINING.md, "The contact step"): on
+  // (or unset) acts only where the model has contact channels; a flat GPT refuses true.
+  std::optional<bool> feet_on_floor;
+  // The floor's world height for the contact step (and, with root_height "floor", for the
+  // decoded heights): unset, the prompt's (the one floor rule), or 0 without a prompt.
+  std::optional<double> floor;
   int keep_frames = 0;  // whole frames kept when the window slides; 0: default
   int threads = 0;      // OpenMP threads; 0: OMP_NUM_THREADS or all cores
 };
@@ -45,6 +52,10 @@ struct Generation {
   std::vector<std::vector<int>> tokens;  // one per variation: frames and separators
   int prompt_frames = 0;
   int window_slides = 0;
+  // With the contact step: per variation, per generated frame, what it did (the anchor, the
+  // feet planted, each planted ankle's distance from its plant: the second foot's IK error).
+  bool feet_on_floor = false;
+  std::vector<std::vector<ContactReport>> contact;
 };
 
 // frames done, frames total; called from the generating thread after every frame, and with

@@ -4,7 +4,9 @@
 // Every variation of the batch runs each step together. With guidance (docs/FORMAT.md 5.2)
 // the batch holds 2V rows: rows 0..V-1 conditioned (the request's conditions and beats),
 // rows V..2V-1 unconditioned (every condition none, no beat); both read the same drawn bins,
-// and each sampled channel mixes the two distributions before the sampling chain.
+// and each sampled channel mixes the two distributions before the sampling chain. With
+// feet_on_floor every variation's frame then goes through the contact step (feet_on_floor.h),
+// and its re-binned tokens are the history the next frame sees.
 #include <algorithm>
 
 #include "beat_inputs.h"
@@ -63,7 +65,10 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
   std::vector<float> beat_rows;  // R x positions x features; the unconditioned rows: no beat
   std::vector<bool> has_history(R);
   std::vector<double> log_probs(static_cast<size_t>(R) * B);
-  std::vector<int> sampled(V);
+  std::vector<int> sampled(V), frame_bins(C);
+  std::vector<FeetOnFloor> feet;  // the contact step, per variation
+  if (plan.feet_on_floor)
+    for (int v = 0; v < V; ++v) feet.emplace_back(tok, plan.feet);
   const int sample_threads = resolve_threads(cache, net.threads());
   int cache_first = -1, cached_to = 0,
       slides = 0;  // the cache holds frames cache_first..cached_to-1
@@ -158,8 +163,11 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
       }
       for (int row = 0; row < R; ++row) rows.set_bin(row, ch, sampled[row % V]);
     }
-    for (int v = 0; v < V; ++v)
-      for (int c = 0; c < C; ++c) frames[v].push_back(rows.bin(v, c));
+    for (int v = 0; v < V; ++v) {
+      for (int c = 0; c < C; ++c) frame_bins[c] = rows.bin(v, c);
+      if (plan.feet_on_floor) feet[v].step(g, frame_bins.data());
+      frames[v].insert(frames[v].end(), frame_bins.begin(), frame_bins.end());
+    }
     if (progress) progress(g + 1, r.frames);
   }
 
@@ -168,6 +176,10 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
   for (int v = 0; v < V; ++v)
     out.bins.emplace_back(frames[v].begin() + static_cast<long>(plan.prompt_frames) * C,
                           frames[v].end());
+  for (const FeetOnFloor& f : feet) {
+    out.solved.push_back(f.solved());
+    out.contact.push_back(f.reports());
+  }
   return out;
 }
 

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <vector>
 
+#include "feet_on_floor.h"
 #include "generate.h"
 
 namespace dancelm {
@@ -20,11 +21,17 @@ struct SamplingPlan {
   double guidance = 1.0;
   bool guided = false;
   std::vector<int> unconditioned_prefix;  // BOS + every condition none
+  // The contact step after every sampled frame (frame models with contact channels).
+  bool feet_on_floor = false;
+  FeetOnFloorSetup feet;
 };
 
 struct SampledFrames {
   std::vector<std::vector<int>> bins;  // per variation: frames x channels
   int window_slides = 0;
+  // With feet_on_floor, per variation: the frames as solved, and the contact step's reports.
+  std::vector<Clip> solved;
+  std::vector<std::vector<ContactReport>> contact;
 };
 
 SampledFrames sample_gpt(const Model& model, const GenerateRequest& request,

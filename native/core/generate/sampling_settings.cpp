@@ -50,6 +50,10 @@ const std::vector<SamplingSetting>& sampling_settings() {
       {"guidance", "guidance", SettingKind::kFloat, kGuidance, kGuidanceMin, kGuidanceMax, false,
        "How strongly the dancer, genre, music and beats steer (classifier-free guidance); 1: "
        "none; left out, the model's recommended value"},
+      {"feet_on_floor", "feet-on-floor", SettingKind::kBool, kFeetOnFloor ? 1.0 : 0.0, 0.0, 1.0,
+       false,
+       "Planted feet stay where they land, the root follows them (models with contact "
+       "channels)"},
   };
   return table;
 }
@@ -63,7 +67,10 @@ const SamplingSetting& sampling_setting(const std::string& name) {
 void check_setting(const std::string& name, double value) {
   const SamplingSetting& s = sampling_setting(name);
   const bool below = s.min_exclusive ? value <= s.min : value < s.min;
-  if (!std::isfinite(value) || below || value > s.max) {
+  const bool not_bool = s.kind == SettingKind::kBool && value != 0.0 && value != 1.0;
+  if (!std::isfinite(value) || below || value > s.max || not_bool) {
+    if (s.kind == SettingKind::kBool)
+      throw Error(name + " must be true or false (1 or 0), got " + number(value));
     const std::string what =
         s.kind == SettingKind::kFloat && !std::isfinite(s.max) ? "a number " : "";
     throw Error(name + " must be " + what + range_text(s) + ", got " + number(value));

@@ -22,9 +22,13 @@ constexpr int kMaxVariations = 64;  // variations decoded together in one reques
 // gets the model file's recommended value (sampling_defaults.guidance), else this.
 constexpr double kGuidance = 1.0;
 constexpr double kGuidanceMin = 0.0, kGuidanceMax = 10.0;
+// The contact step (docs/TRAINING.md, "The contact step"): on by default for models with
+// contact channels; a request that leaves it out gets it exactly there.
+constexpr bool kFeetOnFloor = true;
 }  // namespace sampling_defaults
 
-enum class SettingKind { kInt, kFloat };
+// kBool: 0 or 1 (false, true); the CLI takes --NAME and --no-NAME.
+enum class SettingKind { kInt, kFloat, kBool };
 
 struct SamplingSetting {
   std::string name;  // the keyword of Model.generate and the field of job.Settings

@@ -27,12 +27,21 @@ Clip apply_control_keys(const Tokenizer& tok, const Clip& generated, const Clip&
   // stand elsewhere).
   const bool root = std::find(joints.begin(), joints.end(), "root") != joints.end();
   Clip out = tok.clip_from_channels(
-      values, root ? root_state_at(control, std::max(0, control_offset - 1)) : start);
+      values, root ? tok.start_state(control, std::max(0, control_offset - 1)) : start);
   out.fps = generated.fps;
 
+  apply_control_bones(tok, out, control, control_offset, joints);
+  return out;
+}
+
+void apply_control_bones(const Tokenizer& tok, Clip& out, const Clip& control, int control_offset,
+                         const std::vector<std::string>& joints) {
+  const int T = out.frames();
+  if (control.frames() < control_offset + T)
+    throw Error("the control clip is shorter than the generated range");
   const Skeleton& skel = smpl_skeleton();
-  std::set<int> kept;
-  for (const auto& j : tok.spec().joints) kept.insert(smpl_joint_index(j));
+  const std::vector<int>& kept_joints = tok.kept_joints();
+  const std::set<int> kept(kept_joints.begin(), kept_joints.end());
   for (const auto& joint : joints) {
     if (joint == "root" || joint == "pelvis") continue;
     // The joint and the dropped joints between it and its nearest kept ancestor.
@@ -42,7 +51,6 @@ Clip apply_control_keys(const Tokenizer& tok, const Clip& generated, const Clip&
     for (int g = 0; g < T; ++g)
       for (int b : bones) out.rotation(g, b) = control.rotation(control_offset + g, b);
   }
-  return out;
 }
 
 }  // namespace dancelm

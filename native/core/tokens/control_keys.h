@@ -21,4 +21,11 @@ Clip apply_control_keys(const Tokenizer& tokenizer, const Clip& generated, const
                         int control_offset, const std::vector<std::string>& joints,
                         const RootState& start);
 
+// The second half of apply_control_keys: every controlled joint other than the pelvis, and
+// every dropped joint folded into it, gets the control clip's own local rotation (world
+// orientations are unchanged: the folded product is the same). For frames already carrying
+// the controlled channels' exact values (the sampler's contact step builds them so).
+void apply_control_bones(const Tokenizer& tokenizer, Clip& generated, const Clip& control,
+                         int control_offset, const std::vector<std::string>& joints);
+
 }  // namespace dancelm

@@ -68,6 +68,8 @@ class Tokenizer {
   // The contact labels of a sequence's frames (prefix optional, as decode): frames * 2
   // values 0/1, left then right. Throws when the spec has no contact channels.
   std::vector<int> decode_contacts(const std::vector<int>& ids) const;
+  // SMPL indices of the kept joints, in SMPL order.
+  const std::vector<int>& kept_joints() const { return transform_.kept(); }
   // The clip's floor at the spec's fps (the one floor rule); 0 with root_height "absolute".
   double floor_height(const Clip& clip) const { return transform_.floor_height(clip); }
   // The root state at `frame` of a clip with the clip's floor: decoding from it continues
