@@ -214,6 +214,7 @@ def frame_block_bits(
     prefix, bins = _split_sequence(seq, prefix_length, channels)
     if max_frames is not None:
         bins = bins[:max_frames]
+        beats = None if beats is None else beats[:max_frames]  # the same frames as the bins
     F = model.config.block_frames
     windows = [bins[a : a + F] for a in range(0, len(bins), F)]
     beat_windows = None if beats is None else [beats[a : a + F] for a in range(0, len(bins), F)]

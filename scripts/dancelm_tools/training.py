@@ -18,7 +18,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from dancelm_tools import condition_labels
+from dancelm_tools import condition_labels, data_credits
 from dancelm_tools.corpus import Corpus, DataError
 from dancelm_tools.distributed import World
 from dancelm_tools.frame_model import (
@@ -695,7 +695,9 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
             + f" ({time.time() - t0:.0f} s)"
         )
     index = corpus.index
+    sources = {c["source"] for c in index.get("clips", [])}
     provenance = {
+        "data_credits": data_credits.credits_for(sources),
         "kind": "trained",
         "writer": "scripts/train.py",
         "config": args.config,
