@@ -100,8 +100,29 @@ def main(argv=None) -> int:
     p.add_argument(
         "--real-prompts",
         type=int,
-        default=2,
-        help="clips of the split whose middle prompts the real-prompt case",
+        default=-1,
+        help="clips of the split whose middle prompts the real-prompt case (genres in turn; "
+        "default -1: one per genre of the split)",
+    )
+    p.add_argument(
+        "--guidance",
+        help="comma-separated guidance scales at which generation, steering, plausibility, "
+        "FID_k and beats are measured (default: 1 and the model's recommended one)",
+    )
+    p.add_argument(
+        "--beat-tempi",
+        default="80,91,102,113,124,135",
+        help="comma-separated tempi (BPM) of the beat runs, one generation each",
+    )
+    p.add_argument("--beat-seconds", type=float, default=12.0, help="length of each beat run")
+    p.add_argument("--beat-seeds", type=int, default=3, help="variations per beat run")
+    p.add_argument("--no-beats", action="store_true", help="leave out the beat measurements")
+    p.add_argument(
+        "--fid-seconds", type=float, default=4.0, help="window of the FID_k kinetic features"
+    )
+    p.add_argument(
+        "--aist-manifest",
+        help="AIST++ manifest for the sBM/sFM split of bits/frame (default: the corpus's own)",
     )
     p.add_argument(
         "--demo-genre", help="genre of the demo case (default: the first one, as demo.sh picks)"
@@ -119,6 +140,12 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0)
     args = p.parse_args(argv)
+    try:
+        args.beat_tempi = [float(v) for v in args.beat_tempi.split(",") if v.strip()]
+    except ValueError:
+        p.error(f"--beat-tempi {args.beat_tempi}: expected numbers separated by commas")
+    if any(not 0 < t <= 400 for t in args.beat_tempi):
+        p.error("--beat-tempi: each tempo must be above 0 and at most 400 BPM")
 
     def log(s):
         print(s, file=sys.stderr)

@@ -76,10 +76,12 @@ def controlled_first_report(
     joints: list[str],
     canonical_slot_totals: np.ndarray,
     frames: int,
+    beats_of=None,
 ) -> dict:
-    """The report (module notes). canonical_slot_totals: the per-slot bit totals (channels...,
-    separator) of the clips with their own conditioning over `frames` frames, as
-    evaluate.model_slot_totals gives them for the model's bits/frame."""
+    """The report (module notes). beats_of: clip -> its per-frame beats or None (the same
+    beats as the canonical totals were scored with). canonical_slot_totals: the per-slot
+    bit totals (channels..., separator) of the clips with their own conditioning over
+    `frames` frames, as evaluate.model_slot_totals gives them for the model's bits/frame."""
     from dancelm_tools.frame_model import FrameLM, controlled_first_order
     from dancelm_tools.frame_training import frame_sliding_bits
 
@@ -103,7 +105,12 @@ def controlled_first_report(
     scored = 0
     for clip in clips:
         bits = frame_sliding_bits(
-            model, corpus.sequence(clip), tok.prefix_length, tok.channels, order=order
+            model,
+            corpus.sequence(clip),
+            tok.prefix_length,
+            tok.channels,
+            order=order,
+            beats=beats_of(clip) if beats_of else None,
         )
         totals[: tok.channels] += bits.sum(axis=0)
         scored += len(bits)

@@ -15,9 +15,12 @@ import numpy as np
 import torch
 
 import dancelm_native
+from dancelm_tools.beat_alignment import beat_report
+from dancelm_tools.bits_groups import group_report, read_situations
 from dancelm_tools.controlled_first import check_joints, controlled_first_report
 from dancelm_tools.corpus import Corpus, DataError
 from dancelm_tools.genre_steering import generate_per_value, steering_report
+from dancelm_tools.kinetic_fid import fid_report
 from dancelm_tools.linear_baseline import LinearBaseline
 from dancelm_tools.model_file import read_model_file
 from dancelm_tools.motion_stats import clip_stats
@@ -99,14 +102,17 @@ def _linear_facts(lb: LinearBaseline, tok, clips: list[dict]) -> dict:
 
 def linear_baselines(
     corpus: Corpus, train: list[dict], split_fb: list[np.ndarray], clips: list[dict]
-) -> dict:
+) -> tuple[dict, dict]:
     """`linear` fitted on all train clips; `linear_same_genre`: each scored clip under the
     baseline fitted on the train clips of its own genre (all train where it has none),
-    reported when some genre's train clips are fewer than all."""
+    reported when some genre's train clips are fewer than all. Returns (the report, name ->
+    per-clip channel bit totals in `clips` order)."""
     tok = corpus.tokenizer
     out = {}
     lb = LinearBaseline.fit(corpus, train)
-    totals, frames = lb.channel_bits(split_fb)
+    per_clip = {"linear": [lb.channel_bits([fb])[0] for fb in split_fb]}
+    frames = int(sum(len(fb) for fb in split_fb))
+    totals = np.sum(per_clip["linear"], axis=0)
     out["linear"] = {
         **bits_report(tok, with_separator(totals), frames),
         **_linear_facts(lb, tok, train),
@@ -116,8 +122,8 @@ def linear_baselines(
         g: [t for t in train if t["conditions"].get("genre", "none") == g] for g in set(genre)
     }
     if not any(0 < len(v) < len(train) for v in by_genre.values()):
-        return out
-    totals, fits = np.zeros(tok.channels), {}
+        return out, per_clip
+    fits, models = {}, {}
     for g in sorted(set(genre)):
         own = by_genre[g]
         try:
@@ -125,36 +131,57 @@ def linear_baselines(
         except ValueError:  # clips too short to fit on their own
             model, own = lb, train
         fits[g] = f"{len(own)} train clips" if model is not lb else "all train clips"
-        t, _ = model.channel_bits([fb for fb, gg in zip(split_fb, genre) if gg == g])
-        totals += t
+        models[g] = model
+    per_clip["linear_same_genre"] = [
+        models[g].channel_bits([fb])[0] for fb, g in zip(split_fb, genre)
+    ]
+    totals = np.sum(per_clip["linear_same_genre"], axis=0)
     out["linear_same_genre"] = {
         **bits_report(tok, with_separator(totals), frames),
         "fitted_on_per_genre": fits,
     }
-    return out
+    return out, per_clip
 
 
 # ----------------------------------------------------------------------------- evaluation
+
+
+def clip_beats(model, corpus: Corpus, clip: dict):
+    """The clip's per-frame beats for a model with beat inputs (None otherwise: no beat)."""
+    if not getattr(getattr(model, "config", None), "beat_inputs", False):
+        return None
+    return corpus.beats(clip)
+
+
+def model_clip_totals(
+    model, corpus: Corpus, clips: list[dict], conditioned: bool, device
+) -> list[np.ndarray]:
+    """Per clip, the total bits of each slot of its frames (channels..., separator) under
+    either architecture, the native scorer's sliding windows (scoring.sequence_token_bits
+    dispatches on the model: flat GPT or frame-level). Conditioned: the clip's own
+    conditioning tokens and beats; otherwise every condition `none` and no beat."""
+    tok = corpus.tokenizer
+    none_prefix = np.asarray(tok.prefix({}), dtype=np.int64)
+    out = []
+    for clip in clips:
+        seq = corpus.sequence(clip)
+        beats = clip_beats(model, corpus, clip) if conditioned else None
+        if not conditioned:
+            seq = with_conditions(seq, none_prefix)
+        bits = sequence_token_bits(
+            model, seq, tok.prefix_length, tok.tokens_per_frame, device, beats=beats
+        )
+        out.append(per_channel_bits(bits, tok.tokens_per_frame))
+    return out
 
 
 def model_slot_totals(
     model, corpus: Corpus, clips: list[dict], conditioned: bool, device
 ) -> tuple[np.ndarray, int]:
     """(total bits of each slot of the frame: channels..., separator; frames) of the clips
-    under either architecture, the native scorer's sliding windows
-    (scoring.sequence_token_bits dispatches on the model: flat GPT or frame-level)."""
-    tok = corpus.tokenizer
-    none_prefix = np.asarray(tok.prefix({}), dtype=np.int64)
-    totals = np.zeros(tok.tokens_per_frame)
-    frames = 0
-    for clip in clips:
-        seq = corpus.sequence(clip)
-        if not conditioned:
-            seq = with_conditions(seq, none_prefix)
-        bits = sequence_token_bits(model, seq, tok.prefix_length, tok.tokens_per_frame, device)
-        totals += per_channel_bits(bits, tok.tokens_per_frame)
-        frames += len(bits) // tok.tokens_per_frame
-    return totals, frames
+    (model_clip_totals summed)."""
+    per = model_clip_totals(model, corpus, clips, conditioned, device)
+    return np.sum(per, axis=0), int(sum(c["frames"] for c in clips))
 
 
 def model_bits(model, corpus: Corpus, clips: list[dict], conditioned: bool, device) -> dict:
@@ -204,7 +231,8 @@ def mean_stats(clips, joints) -> dict:
 def steering_values(tok, corpus: Corpus, args) -> tuple[str, list[str]]:
     """(group, values) whose steering is tested: --steer-values, or every value of the
     group (but none) with a train clip long enough for one classifier window (a value
-    without one could not be recognised: corpus_all's `run` clips are all shorter than 4 s)."""
+    without one could not be recognised: corpus_all's `run` clips are all shorter than 4 s);
+    for genres of a corpus with AIST++ clips, only the AIST++ genres (the paper's ten)."""
     group = args.steer_group
     if group not in tok.conditions:
         raise DataError(
@@ -222,12 +250,42 @@ def steering_values(tok, corpus: Corpus, args) -> tuple[str, list[str]]:
             )
         return group, values
     window = max(4, int(round(args.window_seconds * tok.fps)))  # motion_stats.steering_features
-    in_train = {c["conditions"].get(group) for c in corpus.split("train") if c["frames"] >= window}
+    long_enough = [c for c in corpus.split("train") if c["frames"] >= window]
+    in_train = {c["conditions"].get(group) for c in long_enough}
+    aist = {c["conditions"].get(group) for c in long_enough if c.get("source") == "aistpp"}
+    if group == "genre" and aist:
+        in_train = aist
     return group, [v for v in known if v in in_train]
 
 
-def generation_stats(native, corpus: Corpus, split: str, args, log):
-    """(statistics of generated motion against the split's data, the long generation)."""
+def guidance_values(option: str | None, default: float, architecture: str) -> list[float]:
+    """--guidance's comma-separated scales, or 1 and the model's recommended one; a flat
+    GPT knows only 1."""
+    if option:
+        try:
+            values = [float(v) for v in option.split(",") if v.strip()]
+        except ValueError:
+            raise DataError(f"--guidance {option}: expected numbers separated by commas") from None
+        if architecture != "frame" and any(v != 1.0 for v in values):
+            raise DataError(f"--guidance {option}: a flat GPT model has no guidance (only 1)")
+        bad = [v for v in values if not 0.0 <= v <= 10.0]
+        if bad:
+            raise DataError(f"--guidance: {bad[0]:g} is outside 0 to 10")
+    else:
+        values = [1.0, float(default)] if architecture == "frame" else [1.0]
+    out = []
+    for v in values:
+        if v not in out:
+            out.append(v)
+    return out
+
+
+def guidance_key(g: float) -> str:
+    return f"{g:g}"
+
+
+def long_dance_stats(native, corpus: Corpus, split: str, args, log):
+    """(the split's statistics and a long unconditioned dance's against them, that dance)."""
     tok = corpus.tokenizer
     joints = kept_joint_indices(tok)
     fps = tok.fps
@@ -235,7 +293,8 @@ def generation_stats(native, corpus: Corpus, split: str, args, log):
     data = mean_stats(data_clips, joints)
     out = {"data": data}
 
-    # One long unconditioned dance: does it freeze or blow up as it goes on?
+    # One long unconditioned dance: does it freeze or blow up as it goes on? (Every
+    # condition none, no beat: guidance has nothing to mix.)
     t0 = time.time()
     n_long = int(round(args.long_seconds * fps))
     long_clip = native.generate(
@@ -267,8 +326,15 @@ def generation_stats(native, corpus: Corpus, split: str, args, log):
     )
     out["long_speed_trace"] = _speed_trace(long_clip, joints)
     log(f"generated {args.long_seconds:g} s unconditioned in {long_s:.0f} s")
+    return out, long_clip
 
-    # Per steering value (genre by default).
+
+def steering_stats(native, corpus: Corpus, split: str, args, log, data: dict, guidance=None):
+    """(statistics and genre steering of dances generated per steering value at this
+    guidance (dancer and music none), the generated clips)."""
+    tok = corpus.tokenizer
+    joints = kept_joint_indices(tok)
+    out = {"guidance": guidance}
     group, values = steering_values(tok, corpus, args)
     if not args.steer_values:
         short = sorted(
@@ -278,16 +344,19 @@ def generation_stats(native, corpus: Corpus, split: str, args, log):
         )
         if short:
             out["steer_values_left_out"] = {
-                v: f"no train clip of {args.window_seconds:g} s or more" for v in short
+                v: f"no AIST++ train clip of {args.window_seconds:g} s or more" for v in short
             }
-            log(f"steering: {', '.join(short)} left out (no train clip as long as a window)")
-    n_gen = int(round(args.gen_seconds * fps))
-    generated = generate_per_value(native, group, values, n_gen, args.gen_variations, args, log)
+            log(f"steering: {', '.join(short)} left out")
+    n_gen = int(round(args.gen_seconds * tok.fps))
+    generated = generate_per_value(
+        native, group, values, n_gen, args.gen_variations, args, log, guidance=guidance
+    )
     per_genre = {v: mean_stats(clips, joints) for v, clips in generated.items()}
     if not per_genre:  # no values to steer with: unconditioned dances stand for the model
         free = native.generate(
             n_gen, {}, seed=args.seed + 2, variations=args.gen_variations, threads=args.threads
         )
+        generated = {"none": free}
         summary = mean_stats(free, joints)
     else:
         summary = _weighted(per_genre)
@@ -309,11 +378,20 @@ def generation_stats(native, corpus: Corpus, split: str, args, log):
     else:
         try:
             out["genre_separability"] = steering_report(
-                corpus, split, group, values, generated, args.window_seconds
+                corpus, split, group, values, {v: generated[v] for v in values}, args.window_seconds
             )
         except ValueError as e:
             out["genre_separability"] = {"skipped": str(e)}
-    return out, long_clip
+    return out, [c for clips in generated.values() for c in clips]
+
+
+def fid_real_clips(corpus: Corpus, split: str) -> list:
+    """The real clips FID_k compares with: the split's AIST++ clips (the steering dances are
+    of AIST++ genres), all the split's clips when it has none."""
+    clips = corpus.split(split)
+    aist = [c for c in clips if c.get("source") == "aistpp"]
+    tok = corpus.tokenizer
+    return [tok.decode(corpus.sequence(c)) for c in (aist or clips)]
 
 
 def _weighted(per_genre: dict) -> dict:
@@ -356,6 +434,11 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
     check_joints(tok, first_joints)  # bad options fail before any work
     if not args.no_generate:
         steering_values(tok, corpus, args)
+        guidance_values(
+            args.guidance,
+            meta["sampling_defaults"]["guidance"],
+            meta["model_config"].get("architecture", "gpt"),
+        )
         genres = tok.conditions["genre"]
         if args.demo_genre and args.demo_genre not in genres:
             raise DataError(
@@ -363,6 +446,7 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
                 f"({', '.join(genres)})"
             )
 
+    arch = meta["model_config"].get("architecture", "gpt")
     t0 = time.time()
     timings, cpu = {}, {}  # wall-clock and CPU seconds (all threads) per part
     c0 = c1 = time.process_time()
@@ -372,13 +456,15 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         "split": split,
         "clips": len(clips),
         "frames": sum(c["frames"] for c in clips),
-        "architecture": meta["model_config"].get("architecture", "gpt"),
+        "architecture": arch,
         "parameters": model.num_params(),
         "provenance": meta["provenance"],
     }
-    slots, slot_frames = model_slot_totals(model, corpus, clips, True, device)
+    model_per_clip = model_clip_totals(model, corpus, clips, True, device)
+    slots, slot_frames = np.sum(model_per_clip, axis=0), result["frames"]
     result["model_conditioned"] = bits_report(tok, slots, slot_frames)
     result["model_unconditioned"] = model_bits(model, corpus, clips, False, device)
+    result["scored_with_beats"] = bool(clip_beats(model, corpus, clips[0]) is not None)
     timings["model_scoring"] = round(time.time() - t0, 1)
     cpu["model_scoring"] = round(time.process_time() - c0, 1)
     log(f"model scored in {timings['model_scoring']:.0f} s")
@@ -386,7 +472,13 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
     # Bits of the free channels given the controlled ones, canonical vs controlled-first.
     t1, c1 = time.time(), time.process_time()
     result["controlled_first"] = controlled_first_report(
-        model, corpus, clips, first_joints, slots, slot_frames
+        model,
+        corpus,
+        clips,
+        first_joints,
+        slots,
+        slot_frames,
+        beats_of=lambda c: clip_beats(model, corpus, c),
     )
     timings["controlled_first"] = round(time.time() - t1, 1)
     cpu["controlled_first"] = round(time.process_time() - c1, 1)
@@ -406,6 +498,7 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
             best = (beta, tot_p)
     tot_m, _, frames = baseline_bits(split_fb, marginal, prev.log2_table(best[0]))
     uniform = np.full(tok.channels, math.log2(bins))
+    linear, linear_per_clip = linear_baselines(corpus, train, split_fb, clips)
     result["baselines"] = {
         "uniform": bits_report(tok, with_separator(uniform * frames), frames),
         "marginal": bits_report(tok, with_separator(tot_m), frames),
@@ -414,7 +507,7 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
             "beta": best[0],
             "beta_grid": grid,
         },
-        **linear_baselines(corpus, train, split_fb, clips),
+        **linear,
     }
     timings["baselines"] = round(time.time() - t1, 1)
     cpu["baselines"] = round(time.process_time() - c1, 1)
@@ -428,30 +521,98 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         "model_margin_bits": best_bpf - mb,
         "model_relative": mb / best_bpf,
     }
+    situations = read_situations(
+        [args.aist_manifest]
+        if args.aist_manifest
+        else corpus.index["sources"].get("aist_manifests", [])
+    )
+    result["bits_by_group"] = {
+        "parts": "all channels, joints (neither root nor contact), contact, root",
+        "groups": group_report(
+            tok,
+            clips,
+            situations,
+            {"model": [t[: tok.channels] for t in model_per_clip], **linear_per_clip},
+        ),
+    }
     result["quantization"] = quantization_of(clips)
 
     if not args.no_generate:
         native = dancelm_native.Model.load(model_path)
+        gvals = guidance_values(args.guidance, meta["sampling_defaults"]["guidance"], arch)
+        default_g = meta["sampling_defaults"]["guidance"] if arch == "frame" else 1.0
+        shown_g = default_g if default_g in gvals else gvals[-1]
+        result["guidance"] = {"values": gvals, "default": default_g, "shown": shown_g}
         t1, c1 = time.time(), time.process_time()
-        result["generation"], long_clip = generation_stats(native, corpus, split, args, log)
+        result["generation"], long_clip = long_dance_stats(native, corpus, split, args, log)
         timings["generation"] = round(time.time() - t1, 1)
         cpu["generation"] = round(time.process_time() - c1, 1)
-        if not args.no_plausibility:
+        real_for_fid = fid_real_clips(corpus, split)
+        beats_on = (
+            not args.no_beats
+            and bool(meta["model_config"].get("beat_inputs"))
+            and bool(args.beat_tempi)
+        )
+        if not beats_on:
+            result["beats"] = {
+                "skipped": "--no-beats"
+                if args.no_beats
+                else "the model has no beat inputs"
+                if not meta["model_config"].get("beat_inputs")
+                else "no --beat-tempi"
+            }
+        by_g = {}
+        for g in gvals:
+            entry = {}
             t1, c1 = time.time(), time.process_time()
-            try:
-                result["plausibility"] = plausibility_report(
-                    native, corpus, split, args, log, long_clip=long_clip
+            entry["generation"], gen_clips = steering_stats(
+                native, corpus, split, args, log, result["generation"]["data"], guidance=g
+            )
+            entry["fid"] = fid_report(real_for_fid, gen_clips, args.fid_seconds)
+            _add_time(timings, cpu, "steering", t1, c1)
+            if not args.no_plausibility:
+                t1, c1 = time.time(), time.process_time()
+                try:
+                    entry["plausibility"] = plausibility_report(
+                        native,
+                        corpus,
+                        split,
+                        args,
+                        log,
+                        long_clip=long_clip if g == shown_g else None,
+                        guidance=g,
+                    )
+                except NoDataPieces as e:  # no clip of the split longer than the prompt
+                    entry["plausibility"] = {"skipped": str(e)}
+                _add_time(timings, cpu, "plausibility", t1, c1)
+            if beats_on:
+                t1, c1 = time.time(), time.process_time()
+                group, values = steering_values(tok, corpus, args)
+                entry["beats"] = beat_report(
+                    native, corpus, split, args, g, log, genres=values if group == "genre" else ()
                 )
-            except NoDataPieces as e:  # no clip of the split longer than the prompt
-                result["plausibility"] = {"skipped": str(e)}
-            timings["plausibility"] = round(time.time() - t1, 1)
-            cpu["plausibility"] = round(time.process_time() - c1, 1)
+                _add_time(timings, cpu, "beats", t1, c1)
+            by_g[guidance_key(g)] = entry
+        result["by_guidance"] = by_g
+        # The shown guidance's figures where a reader looks first.
+        shown = by_g[guidance_key(shown_g)]
+        result["generation"].update(shown["generation"])
+        result["fid"] = shown["fid"]
+        if "plausibility" in shown:
+            result["plausibility"] = shown["plausibility"]
+        if "beats" in shown:
+            result["beats"] = shown["beats"]
     result["timings_s"] = timings
     result["cpu_s"] = cpu
     result["threads"] = args.threads
     result["evaluation_s"] = round(time.time() - t0, 1)
     result["evaluation_cpu_s"] = round(time.process_time() - c0, 1)
     return result
+
+
+def _add_time(timings: dict, cpu: dict, part: str, t1: float, c1: float) -> None:
+    timings[part] = round(timings.get(part, 0.0) + time.time() - t1, 1)
+    cpu[part] = round(cpu.get(part, 0.0) + time.process_time() - c1, 1)
 
 
 # ----------------------------------------------------------------------------- output
@@ -505,6 +666,26 @@ def summary_lines(r: dict) -> list[str]:
                 else f"controlled-first n/a ({cf['reason']})"
             )
         )
+    bg = r.get("bits_by_group")
+    if bg:
+        names = [
+            n
+            for n in ("model", "linear", "linear_same_genre")
+            if n in next(iter(bg["groups"].values()), {})
+        ]
+        lines.append(
+            f"{'bits/frame by group':24s}{'frames':>7s}"
+            + "".join(f"{n[:13] + ' all':>18s}{'joints':>8s}{'contact':>8s}" for n in names)
+        )
+        for g, row in bg["groups"].items():
+            lines.append(
+                f"  {g:22s}{row['frames']:7d}"
+                + "".join(
+                    f"{row[n]['all']:18.1f}{row[n]['joints']:8.1f}"
+                    f"{_num(row[n].get('contact', float('nan')), '.2f'):>8s}"
+                    for n in names
+                )
+            )
     q = r.get("quantization")
     if q:
         lines.append(
@@ -548,6 +729,22 @@ def summary_lines(r: dict) -> list[str]:
                 f"train blocks {_pct(cv['blocked']['balanced_accuracy'])}, "
                 f"train by take {_pct(cv['by_take']['balanced_accuracy'])} (balanced)"
             )
+    for key, e in (r.get("by_guidance") or {}).items():
+        lines.append(guidance_line(key, e, r["split"]))
+    b = r.get("beats")
+    if b and "skipped" in b:
+        lines.append(f"beats: skipped ({b['skipped']})")
+    elif b:
+        lines.append(
+            f"beats at guidance {b['guidance']:g} ({len(b['runs'])} runs, sigma "
+            f"{b['sigma_s']:g} s): BAS {_num(b['bas'], '.3f')}, no beat "
+            f"{_num(b['no_beat_bas'], '.3f')}, random "
+            f"phase {_num(b['random_phase_bas'], '.3f')}, real {r['split']} takes "
+            f"{_num(b['real']['bas'], '.3f')} ({b['real']['takes']} takes; their random phase "
+            f"{_num(b['real']['random_phase_bas'], '.3f')}); tempo followed in "
+            f"{_pct(b['tempo_following']['fraction'])} of runs (no beat "
+            f"{_pct(b['tempo_following']['no_beat_fraction'])})"
+        )
     p = r.get("plausibility")
     if p and "skipped" in p:
         lines.append(f"plausibility: skipped ({p['skipped']})")
@@ -608,6 +805,43 @@ def summary_lines(r: dict) -> list[str]:
             f"took {r['evaluation_s']:.0f} s, CPU {r.get('evaluation_cpu_s', 0):.0f} s: {parts}"
         )
     return lines
+
+
+def guidance_line(key: str, e: dict, split: str) -> str:
+    """One line of the figures measured at one guidance scale."""
+    parts = [f"guidance {key}:"]
+    gs = e["generation"].get("genre_separability", {})
+    if "accuracy_on_generated" in gs:
+        per_value = [v for v in gs["per_value_accuracy_on_generated"].values() if v is not None]
+        parts.append(
+            f"steering {_pct(gs['accuracy_on_generated'])} over {len(gs['values'])} values "
+            f"(min {_pct(min(per_value, default=None))}; "
+            f"classifier on real {split} {_pct(gs['accuracy_on_real_split'])})"
+        )
+    f = e.get("fid", {})
+    if "fid_k" in f:
+        parts.append(
+            f"FID_k {f['fid_k']:.1f}, diversity {f['diversity']:.2f} (real "
+            f"{f['real_diversity']:.2f})"
+        )
+    parts.append(f"speed ratio {_num(e['generation']['ratios']['angular_speed'])}")
+    p = e.get("plausibility", {})
+    rp = [
+        c
+        for c in p.get("cases", {}).get("real_prompt", {}).get("prompts", {}).values()
+        if "pooled" in c
+    ]
+    if rp:
+        pooled = [c["pooled"] for c in rp]
+        parts.append(
+            f"real prompts: floating {_pct(np.mean([x['floating_fraction'] for x in pooled]))}, "
+            f"sinking {_pct(np.mean([x['sinking_fraction'] for x in pooled]))}, PFC "
+            f"{_num(np.nanmean([x['pfc'] for x in pooled]))}"
+        )
+    b = e.get("beats")
+    if b:
+        parts.append(f"BAS {_num(b['bas'], '.3f')}")
+    return " ".join(parts[:1]) + " " + "; ".join(parts[1:])
 
 
 def plot(r: dict, path: str) -> None:

@@ -137,9 +137,17 @@ def cross_validate(
 
 
 def generate_per_value(
-    native, group: str, values: list[str], frames: int, variations: int, args, log=print
+    native,
+    group: str,
+    values: list[str],
+    frames: int,
+    variations: int,
+    args,
+    log=print,
+    guidance: float | None = None,
 ) -> dict:
-    """value -> list of generated Clips (one batched, seeded generation per value)."""
+    """value -> list of generated Clips (one batched, seeded generation per value, the other
+    groups `none`; guidance None: the model's recommended scale)."""
     out = {}
     for v in values:
         t0 = time.time()
@@ -151,8 +159,12 @@ def generate_per_value(
             temperature=args.temperature,
             top_p=args.top_p,
             threads=args.threads,
+            guidance=guidance,
         )
-        log(f"generated {variations} x {frames} frames of {group} {v} in {time.time() - t0:.0f} s")
+        log(
+            f"generated {variations} x {frames} frames of {group} {v} (guidance {guidance}) "
+            f"in {time.time() - t0:.0f} s"
+        )
     return out
 
 
@@ -167,18 +179,8 @@ def steering_report(
 ) -> dict:
     """The classifier on real train windows, its accuracy on real held-out windows, and
     on the generated windows of each value (module notes)."""
-    tok = corpus.tokenizer
-    train = [c for c in corpus.split("train") if c["conditions"].get(group) in values]
-    decoded = [tok.decode(corpus.sequence(c)) for c in train]
-    labels = [c["conditions"][group] for c in train]
-    x, lab = real_windows(tok, decoded, labels, seconds, TRAIN_STRIDE_SECONDS)
-    missing = [v for v in values if v not in lab]
-    if missing:
-        raise ValueError(
-            f"genre steering: no {seconds:g} s window of {group} {missing} in the "
-            f"train clips; values with train windows: {sorted(set(lab))}"
-        )
-    clf = ShrinkageLDA().fit(x, lab)
+    real = _real_part(corpus, split, group, values, seconds, folds)
+    tok, clf = corpus.tokenizer, real["clf"]
 
     gen_x, gen_lab = [], []
     for v, clips in generated.items():
@@ -191,6 +193,46 @@ def steering_report(
     pred = clf.predict(np.concatenate(gen_x))
     gen = _scores(pred, gen_lab, values)
 
+    confusion = {
+        v: {w: int(sum(1 for p, t in zip(pred, gen_lab) if t == v and p == w)) for w in values}
+        for v in values
+    }
+    return {
+        "classifier": real["description"],
+        "group": group,
+        "values": values,
+        "chance": 1.0 / len(values),
+        "windows": len(gen_lab),
+        "accuracy_on_generated": gen["balanced_accuracy"],
+        "per_value_accuracy_on_generated": gen["per_value"],
+        "confusion": confusion,
+        "accuracy_on_real_split": real["real_split"]["accuracy"] if real["real_split"] else None,
+        "real_split": real["real_split"],
+        "cross_validation": real["cross_validation"],
+    }
+
+
+# The classifier and its scores on real windows depend on the corpus and the values only:
+# fitted once per evaluation, whatever the guidance scales of the generated windows.
+_REAL_PARTS: dict = {}
+
+
+def _real_part(corpus, split: str, group: str, values: list[str], seconds: float, folds: int):
+    key = (id(corpus), corpus.folder, split, group, tuple(values), seconds, folds)
+    if key in _REAL_PARTS:
+        return _REAL_PARTS[key]
+    tok = corpus.tokenizer
+    train = [c for c in corpus.split("train") if c["conditions"].get(group) in values]
+    decoded = [tok.decode(corpus.sequence(c)) for c in train]
+    labels = [c["conditions"][group] for c in train]
+    x, lab = real_windows(tok, decoded, labels, seconds, TRAIN_STRIDE_SECONDS)
+    missing = [v for v in values if v not in lab]
+    if missing:
+        raise ValueError(
+            f"genre steering: no {seconds:g} s window of {group} {missing} in the "
+            f"train clips; values with train windows: {sorted(set(lab))}"
+        )
+    clf = ShrinkageLDA().fit(x, lab)
     held = [c for c in corpus.split(split) if c["conditions"].get(group) in values]
     real_split = None
     if held:
@@ -202,24 +244,16 @@ def steering_report(
         )
         if len(xh):
             real_split = _scores(clf.predict(xh), lh, values)
-    confusion = {
-        v: {w: int(sum(1 for p, t in zip(pred, gen_lab) if t == v and p == w)) for w in values}
-        for v in values
-    }
-    return {
-        "classifier": f"shrinkage LDA (shrink {clf.shrink:g}, equal priors) on {seconds:g} s "
+    part = {
+        "clf": clf,
+        "description": f"shrinkage LDA (shrink {clf.shrink:g}, equal priors) on {seconds:g} s "
         f"window features (motion_stats.steering_features), fitted on "
         f"{len(lab)} windows of {len(train)} real train clips",
-        "group": group,
-        "values": values,
-        "chance": 1.0 / len(values),
-        "windows": len(gen_lab),
-        "accuracy_on_generated": gen["balanced_accuracy"],
-        "per_value_accuracy_on_generated": gen["per_value"],
-        "confusion": confusion,
-        "accuracy_on_real_split": real_split["accuracy"] if real_split else None,
         "real_split": real_split,
         "cross_validation": cross_validate(
             tok, decoded, labels, [take_of(c) for c in train], values, seconds, folds
         ),
     }
+    _REAL_PARTS.clear()  # one corpus at a time
+    _REAL_PARTS[key] = part
+    return part

@@ -292,6 +292,8 @@ def _case(
     args,
     data_for,
     log,
+    guidance=None,
+    settings: dict | None = None,
 ) -> dict:
     tok = native.tokenizer
     joints = _generated_joints(tok, controlled)
@@ -307,6 +309,8 @@ def _case(
         temperature=args.temperature,
         top_p=args.top_p,
         threads=args.threads,
+        guidance=guidance,
+        **(settings or {}),
     )
     took = time.time() - t0
     prompt_pos = prompt.joint_positions()
@@ -331,6 +335,8 @@ def _case(
     )
     return {
         "conditions": conditions,
+        "guidance": guidance,
+        "settings": settings or {},
         "controlled": controlled,
         "prompt_frames": prompt.frames,
         "frames": frames,
@@ -365,10 +371,44 @@ def _real_prompt_clips(corpus, split: str, count: int) -> list[dict]:
     return picked
 
 
-def plausibility_report(native, corpus, split: str, args, log=print, long_clip=None) -> dict:
+def contact_step_available() -> bool:
+    """Whether Model.generate has the contact step's switch (the `feet_on_floor` setting)."""
+    return any(s["name"] == "feet_on_floor" for s in dancelm_native.SAMPLING_SETTINGS)
+
+
+def per_genre_figures(data_clips: list, genres: list[str], real: dict, fig) -> dict:
+    """genre -> the split's data of that genre and the pooled real-prompt cases of it
+    (Break's floor work skews the ankle-based figures: compare within a genre)."""
+    out = {}
+    for g in sorted(set(genres)):
+        cases = [c for c in real.values() if "pooled" in c and c["conditions"].get("genre") == g]
+        clips = [d for d, gg in zip(data_clips, genres) if gg == g]
+        try:
+            data = {k: v for k, v in fig(clips).items() if k in FIGURE_KEYS or k == "frames"}
+        except NoDataPieces as e:
+            data = {"skipped": str(e)}
+        gen = None
+        if cases:
+            pooled = [c["pooled"] for c in cases]
+            w = np.array([p["frames"] for p in pooled], dtype=float)
+            gen = {
+                k: float(np.average([p[k] for p in pooled], weights=w))
+                if all(np.isfinite(p[k]) for p in pooled)
+                else float("nan")
+                for k in FIGURE_KEYS
+            }
+            gen["frames"] = int(w.sum())
+        out[g] = {"data": data, "generated": gen, "prompts": len(cases)}
+    return out
+
+
+def plausibility_report(
+    native, corpus, split: str, args, log=print, long_clip=None, guidance=None
+) -> dict:
     """Both cases (module notes) against the split's data; `long_clip` (a generation of
     about 60 s) is checked per third. args: plausibility_frames, plausibility_seeds,
-    prompt_seconds, real_prompts, demo_genre, seed, temperature, top_p, threads."""
+    prompt_seconds, real_prompts (below 0: one per genre of the split), demo_genre, seed,
+    temperature, top_p, threads; guidance None: the model's recommended scale."""
     tok = corpus.tokenizer
     fps = tok.fps
     frames = args.plausibility_frames
@@ -390,6 +430,7 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
         "contact_rule": dict(dancelm_native.CONTACT_RULE),
         "prompt_frames": prompt_frames,
         "frames": frames,
+        "guidance": guidance,
         "data": data_for(all_joints),
         "cases": {},
     }
@@ -414,12 +455,22 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
             args,
             data_for,
             log,
+            guidance,
         )
         out["data_without_arms"] = data_for(_generated_joints(tok, ARM_JOINTS))
 
     # 2. Real dance of the split as the prompt.
     real = {}
-    for c in _real_prompt_clips(corpus, split, args.real_prompts):
+    split_clips = corpus.split(split)
+    genres = [c["conditions"].get("genre", "none") for c in split_clips]
+    count = args.real_prompts if args.real_prompts >= 0 else len(set(genres))
+    step = contact_step_available()
+    out["contact_step"] = (
+        "real prompts generated with feet_on_floor on (contact_step_off: off)"
+        if step
+        else "not compared: Model.generate has no feet_on_floor setting in this build"
+    )
+    for c in _real_prompt_clips(corpus, split, count):
         clip = tok.decode(corpus.sequence(c))
         if clip.frames < prompt_frames:
             real[c["name"]] = {"skipped": f"{clip.frames} frames, shorter than the prompt"}
@@ -437,7 +488,25 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
             args,
             data_for,
             log,
+            guidance,
         )
+        if step:
+            off = _case(
+                native,
+                f"real_prompt {c['name']} (contact step off)",
+                clip.slice(end - prompt_frames, end),
+                dict(c["conditions"]),
+                None,
+                [],
+                frames,
+                args.plausibility_seeds,
+                args,
+                data_for,
+                log,
+                guidance,
+                {"feet_on_floor": False},
+            )
+            case["contact_step_off"] = {k: off[k] for k in ("per_seed", "pooled", "ratios")}
         case["prompt_clip"], case["prompt_start_frame"] = c["name"], end - prompt_frames
         real[c["name"]] = case
     done = [v for v in real.values() if "pooled" in v]
@@ -445,6 +514,12 @@ def plausibility_report(native, corpus, split: str, args, log=print, long_clip=N
         "prompts": real,
         "max_floating_fraction": max((v["max_floating_fraction"] for v in done), default=None),
     }
+    out["per_genre"] = per_genre_figures(
+        data_clips,
+        genres,
+        real,
+        lambda cl: data_figures(cl, prompt_frames, frames, all_joints),
+    )
 
     if long_clip is not None:
         floor = unprompted_floor(tok, long_clip)

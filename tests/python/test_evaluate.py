@@ -270,3 +270,68 @@ def test_an_unknown_steering_value_is_a_clear_error(setup, repo_root, build_dir)
     )
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "--first-joints: left_wing not among the model's joints (" in r.stderr
+
+
+def test_evaluate_at_two_guidance_scales_with_beats_groups_and_fid(setup, repo_root, build_dir):
+    """A frame model with conditions on every frame, beat inputs and a recommended guidance
+    of 2: generation, steering, plausibility, FID_k and the beat runs at guidance 1 and 2;
+    bits/frame by group add up to the model's."""
+    from frame_model_testing import spread_frame_model
+
+    from dancelm_tools.model_file import write_model_file
+
+    root, _ = setup
+    tok_json = (root / "corpus" / "tokenizer.json").read_text()
+    path = root / "beats.safetensors"
+    model = spread_frame_model("frame-tiny", 5, tok_json, frame_conditions=True, beat_inputs=True)
+    write_model_file(
+        str(path), model, tok_json, {"kind": "test"}, sampling_defaults={"guidance": 2.0}
+    )
+    beat_opts = ["--beat-tempi", "90,120", "--beat-seconds", "3", "--beat-seeds", "2"]
+    r = run(
+        repo_root,
+        build_dir,
+        str(path),
+        str(root / "corpus"),
+        "--out",
+        str(root / "beats_ev"),
+        *FAST,
+        *beat_opts,
+        "--fid-seconds",
+        "1",
+    )
+    assert r.returncode == 0, r.stderr
+    result = json.loads((root / "beats_ev.json").read_text())
+    assert result["guidance"] == {"values": [1.0, 2.0], "default": 2.0, "shown": 2.0}
+    assert set(result["by_guidance"]) == {"1", "2"}
+    for g, e in result["by_guidance"].items():
+        assert e["generation"]["guidance"] == float(g)
+        assert e["generation"]["genre_separability"]["values"] == ["break", "pop"]
+        assert e["fid"]["fid_k"] >= 0.0 and e["fid"]["diversity"] > 0.0
+        assert e["plausibility"]["guidance"] == float(g)
+        assert set(e["plausibility"]["per_genre"]) == {"break", "pop"}
+        b = e["beats"]
+        assert b["guidance"] == float(g) and len(b["runs"]) == 4  # 2 tempi x 2 variations
+        for run_ in b["runs"]:
+            assert 0.0 <= run_["bas"] <= 1.0 and 0.0 <= run_["no_beat_bas"] <= 1.0
+    assert result["beats"]["guidance"] == 2.0 and result["beats"]["sigma_s"] == 0.05
+    assert result["scored_with_beats"] is True
+    assert "guidance 1:" in r.stdout and "guidance 2:" in r.stdout and "BAS" in r.stdout
+
+    # By genre, the model's and the baselines' bits add up to their figures on the split.
+    groups = result["bits_by_group"]["groups"]
+    genres = {k: v for k, v in groups.items() if k.startswith("genre:")}
+    assert set(genres) == {"genre:break", "genre:pop"}
+    assert sum(v["frames"] for v in genres.values()) == result["frames"]
+    for name, whole in (
+        ("model", result["model_conditioned"]),
+        ("linear", result["baselines"]["linear"]),
+    ):
+        total = sum(v[name]["all"] * v["frames"] for v in genres.values()) / result["frames"]
+        assert total == pytest.approx(whole["bits_per_frame"], rel=1e-6)
+        for v in genres.values():
+            assert v[name]["joints"] + v[name]["root"] == pytest.approx(v[name]["all"])
+
+    # Bad guidance is a clear error before any work.
+    r = run(repo_root, build_dir, str(path), str(root / "corpus"), "--guidance", "1,x")
+    assert r.returncode == 2 and "--guidance 1,x: expected numbers" in r.stderr
