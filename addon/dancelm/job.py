@@ -36,11 +36,6 @@ class JobError(ValueError):
     pass
 
 
-def _generate_takes_beats() -> bool:
-    """Whether the native Model.generate takes beats (docs/FORMAT.md 5.2)."""
-    return "beat_frames" in (native().Model.generate.__doc__ or "")
-
-
 def parse_joint_list(text: str) -> list:
     return [j.strip() for j in text.replace(";", ",").split(",") if j.strip()]
 
@@ -237,11 +232,6 @@ class GenerationJob:
     def run(self, progress=None, cancel=None) -> None:
         s = self.settings
         beats = self.sampler_beats.kwargs()
-        if beats and not _generate_takes_beats():
-            raise ValueError(
-                "music: this build of dancelm_native cannot follow beats yet "
-                "(Model.generate has no bpm / beat_frames)"
-            )
         t0 = time.perf_counter()
         self.results = self.model.generate(
             frames=self.timeline.model_frames,

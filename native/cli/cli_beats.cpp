@@ -74,4 +74,10 @@ CliBeats beats_from_args(const Args& args, double fps) {
   return out;
 }
 
+void apply_beats(const CliBeats& beats, GenerateRequest& request) {
+  request.beats.bpm = beats.bpm;
+  request.beats.first_beat = beats.first_beat;
+  request.beats.beat_frames = beats.beat_frames;
+}
+
 }  // namespace dancelm::cli

@@ -7,12 +7,10 @@
 #pragma once
 #include <set>
 #include <string>
-#include <type_traits>
-#include <utility>
 #include <vector>
 
 #include "args.h"
-#include "error.h"
+#include "generate.h"
 
 namespace dancelm::cli {
 
@@ -30,25 +28,8 @@ std::set<std::string> beat_options();
 // unreadable files or audio without a steady beat.
 CliBeats beats_from_args(const Args& args, double model_fps);
 
-// Whether a request type carries beats (docs/FORMAT.md 5.2: request.beats.bpm, first_beat,
-// beat_frames). This file landed before the sampler's beats did; with a request without
-// them, a beat option is refused by name instead of being ignored. Once every build has
-// the field, apply_beats can assign unconditionally.
-template <typename Request, typename = void>
-struct CarriesBeats : std::false_type {};
-template <typename Request>
-struct CarriesBeats<Request, std::void_t<decltype(std::declval<Request&>().beats.beat_frames)>>
-    : std::true_type {};
-
-template <typename Request>
-void apply_beats(const CliBeats& beats, Request& request) {
-  if constexpr (CarriesBeats<Request>::value) {
-    request.beats.bpm = beats.bpm;
-    request.beats.first_beat = beats.first_beat;
-    request.beats.beat_frames = beats.beat_frames;
-  } else if (beats.any) {
-    throw Error("--bpm, --audio and --beats: this build's sampler takes no beats yet");
-  }
-}
+// The beats into the request (GenerateRequest::beats, the timeline Model.generate and the
+// add-on use too).
+void apply_beats(const CliBeats& beats, GenerateRequest& request);
 
 }  // namespace dancelm::cli

@@ -132,11 +132,10 @@ def addon_zip(native_library, tmp_path_factory) -> Path:
     return out
 
 
-@pytest.fixture(scope="session")
-def tiny_model(native_library, tmp_path_factory) -> Path:
-    """A tiny random model (untrained) whose vocabulary has genres and dancers."""
-    folder = tmp_path_factory.mktemp("model")
-    spec_file, model = folder / "spec.json", folder / "tiny.safetensors"
+def _tiny_model(folder: Path, name: str, config: str = "tiny", *options: str) -> Path:
+    """scripts/make_model.py's random model (seed 1) in `folder`, whose vocabulary has genres
+    and dancers."""
+    spec_file, model = folder / "spec.json", folder / name
     code = (
         "import json, sys, dancelm_native as d; s = json.loads(d.default_spec_json()); "
         "s['conditions'] = {'dancer': ['none', 'd01', 'd02'], "
@@ -155,13 +154,14 @@ def tiny_model(native_library, tmp_path_factory) -> Path:
             sys.executable,
             str(REPO / "scripts" / "make_model.py"),
             "--config",
-            "tiny",
+            config,
             "--seed",
             "1",
             "--tokenizer",
             str(spec_file),
             "--out",
             str(model),
+            *options,
         ],
         env=_native_env(),
         capture_output=True,
@@ -169,6 +169,23 @@ def tiny_model(native_library, tmp_path_factory) -> Path:
     )
     assert done.returncode == 0, done.stderr
     return model
+
+
+@pytest.fixture(scope="session")
+def tiny_model(native_library, tmp_path_factory) -> Path:
+    """A tiny random model (untrained, a flat GPT) whose vocabulary has genres and dancers."""
+    return _tiny_model(tmp_path_factory.mktemp("model"), "tiny.safetensors")
+
+
+@pytest.fixture(scope="session")
+def beat_model(native_library, tmp_path_factory) -> Path:
+    """A tiny random frame-level model with beat inputs, the same vocabulary as tiny_model."""
+    return _tiny_model(
+        tmp_path_factory.mktemp("beat-model"),
+        "beats.safetensors",
+        "frame-tiny",
+        "--beat-inputs",
+    )
 
 
 # Display names for the labelled model's conditioning values (some values left without one).

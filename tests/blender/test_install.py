@@ -31,13 +31,21 @@ def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_pat
         "variations",
     ):
         assert prop in r["props"], prop
-    for prop in ("temperature", "top_k", "top_p", "seed", "show_mapping"):
+    for prop in ("temperature", "top_k", "top_p", "seed", "guidance", "show_mapping"):
         assert prop in r["sub_props"], prop
     # One definition (core/params) for the panel and the operator: same defaults and labels,
     # the same limits (hard on the panel, soft on the operator). Top-p and top-k are off by
     # default, as in the native sampler and `dancelm generate`.
     params = r["params"]
-    assert set(params) == {"frames", "temperature", "top_k", "top_p", "seed", "variations"}
+    assert set(params) == {
+        "frames",
+        "temperature",
+        "top_k",
+        "top_p",
+        "seed",
+        "variations",
+        "guidance",
+    }
     for name, p in params.items():
         default, low, high, label = p["definition"]
         for side in ("panel", "operator"):

@@ -12,12 +12,13 @@ from conftest import REPO
 BPM, FIRST_BEAT, STRIP_FRAME, FPS = 118.0, 0.37, 10, 24
 
 
-def test_scene_sound_reaches_the_sampler(blender, addon_zip, tiny_model, tmp_path):
+def test_scene_sound_reaches_the_sampler(blender, addon_zip, tiny_model, beat_model, tmp_path):
     r = blender.scenario(
         "music_strip",
         {
             "zip": str(addon_zip),
             "model": str(tiny_model),
+            "beat_model": str(beat_model),
             "scripts": str(REPO / "scripts"),
             "folder": str(tmp_path),
             "fps": FPS,
@@ -44,12 +45,10 @@ def test_scene_sound_reaches_the_sampler(blender, addon_zip, tiny_model, tmp_pat
     assert set(kwargs) == {"beat_frames"}
     expected = (found - r["prompt_origin"]) * r["model_fps"] / FPS
     assert np.allclose(kwargs["beat_frames"], expected)
-    if r["takes_beats"] and r["model_beat_inputs"]:
-        assert r["ret"] == ["FINISHED"]
-        assert r["metadata_beats"].startswith("118 BPM")
-    elif r["takes_beats"]:  # a model without beat inputs refuses them by name
-        assert r["ret"] == ["CANCELLED"]
-        assert "beat inputs" in r["error"], r["error"]
-    else:  # the native sampler takes no beats yet: the run says so, nothing is written
-        assert r["ret"] == ["CANCELLED"]
-        assert "cannot follow beats yet" in r["error"]
+    # A frame model with beat inputs follows them and records them on the new action; a flat
+    # GPT refuses them by name and writes nothing.
+    assert r["with_beat_inputs"]["ret"] == ["FINISHED"], r["with_beat_inputs"]["error"]
+    assert r["with_beat_inputs"]["metadata_beats"].startswith("118 BPM")
+    assert r["flat"]["ret"] == ["CANCELLED"]
+    assert "bpm / beat_frames / frame_bpm: a flat GPT takes no beats" in r["flat"]["error"]
+    assert r["flat"]["metadata_beats"] is None

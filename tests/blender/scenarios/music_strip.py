@@ -56,20 +56,31 @@ job = addon.job.GenerationJob(
 result["prompt_origin"] = job.timeline.prompt_times()[0]
 result["model_fps"] = job.timeline.model_fps
 result["sampler_kwargs"] = job.sampler_beats.kwargs()
-result["takes_beats"] = addon.job._generate_takes_beats()
-result["model_beat_inputs"] = bool(job.model.info().get("beat_inputs", False))
-try:
-    ret = bpy.ops.dancelm.generate_continuation(
-        "EXEC_DEFAULT",
-        armature=obj.name,
-        frames=24,
-        model_path=args["model"],
-        threads=1,
-        music_source="SCENE",
-    )
-    result["ret"], result["error"] = sorted(ret), ""
-except RuntimeError as e:  # background mode: a reported error raises
-    result["ret"], result["error"] = ["CANCELLED"], str(e)
-new = obj.animation_data.action
-result["metadata_beats"] = new["dancelm"]["beats"] if "dancelm" in new else None
+
+
+def generate_following_the_sound(model_path: str) -> dict:
+    """A run of the operator with "Follow the scene's sound": its result, its error and the
+    beats the new action's metadata records."""
+    before = obj.animation_data.action
+    try:
+        ret = bpy.ops.dancelm.generate_continuation(
+            "EXEC_DEFAULT",
+            armature=obj.name,
+            frames=24,
+            model_path=model_path,
+            threads=1,
+            music_source="SCENE",
+        )
+        run = {"ret": sorted(ret), "error": ""}
+    except RuntimeError as e:  # background mode: a reported error raises
+        run = {"ret": ["CANCELLED"], "error": str(e)}
+    new = obj.animation_data.action
+    run["metadata_beats"] = new["dancelm"]["beats"] if "dancelm" in new else None
+    obj.animation_data.action = before  # the next run continues the same prompt
+    return run
+
+
+# A flat GPT takes no beats (it refuses them by name); a frame model with beat inputs follows.
+result["flat"] = generate_following_the_sound(args["model"])
+result["with_beat_inputs"] = generate_following_the_sound(args["beat_model"])
 common.finish(args, result)
