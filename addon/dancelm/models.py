@@ -68,6 +68,8 @@ def describe(model) -> dict:
         "conditions": {g: list(v) for g, v in tok.conditions.items()},
         "provenance": info.get("provenance", {}),
         "labels": info.get("conditioning_labels", {}),  # display names (model file metadata)
+        # The credits its training data asks for (AIST++ is CC BY 4.0): shown in the panel.
+        "credits": list(info.get("provenance", {}).get("data_credits", [])),
     }
 
 

@@ -362,6 +362,11 @@ class DANCELM_PT_model(_SubPanel, bpy.types.Panel):
             col.label(text=f"Trained for {steps} steps" if steps else "Untrained (random weights)")
         labelled = sum(len(v) for v in d["labels"].values())
         col.label(text=f"{labelled} named values" if labelled else "Values by their raw names")
+        if d["credits"]:  # what the data's licences ask of anyone showing the model's output
+            box = layout.box()
+            box.label(text="Trained on", icon="INFO")
+            for credit in d["credits"]:
+                text_fit.wrapped_label(box, context, credit)
 
 
 # --- control presets -------------------------------------------------------------------

@@ -111,6 +111,8 @@ def test_export_has_provenance_and_tokenizer(trained, corpus_dir):
     assert prov["steps"] == result["steps"] and prov["config"] == "tiny"
     assert prov["bits_per_frame"] == pytest.approx(result["val_bits_per_frame"])
     assert prov["data"]["frames"]["train"] > 0 and prov["wall_time_s"] > 0
+    # The corpus is AIST++-style: the file carries the credit its CC BY 4.0 licence asks for.
+    assert len(prov["data_credits"]) == 1 and "CC BY 4.0" in prov["data_credits"][0]
     assert meta["tokenizer_spec"] == json.loads((corpus_dir / "tokenizer.json").read_text())
 
 
