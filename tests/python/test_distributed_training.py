@@ -26,8 +26,13 @@ from dancelm_tools.training import train
 # Tiny models, one thread per process, no dropout (its masks are each process's own). The
 # windows (32 frames, the GPT's 30) are longer than some clips, so the processes' shards hold
 # different frame counts: normalising each process's loss by its own frames would show.
+# No all-conditions dropout for the frame model either: its windows (every condition and the
+# beats dropped) make this tiny run amplify float rounding, so that one process on 2 threads
+# drifts from one on 1 thread by 2e-3 (bits/frame) and 5e-2 (gradient norm) by step 30;
+# without them 1e-5 and 6e-4. The draws themselves are the global batch's on every process
+# (one seeded sampler; each process keeps its rows), as without it.
 CONFIGS = {
-    "frame": ["--config", "frame-tiny", "--set", "n_embd=32"],
+    "frame": ["--config", "frame-tiny", "--set", "n_embd=32", "--all-dropout", "0"],
     "gpt": ["--config", "tiny", "--set", "n_embd=32", "--set", "n_layer=1", "--block-size", "450"],
 }
 CLIP_SECONDS = [0.5, 0.7, 1.0, 1.6, 2.4, 3.0]  # at 30 frames/s: 15 to 90 frames
@@ -151,24 +156,28 @@ def assert_same_steps(got, want, steps, rtol):
     np.testing.assert_allclose(a[:, 1], b[:, 1], rtol=rtol[1], atol=0)
 
 
-def assert_same_weights(run, reference):
+def assert_same_weights(run, reference, relative=None):
+    """Every weight within 1e-5 of the reference's; or, with `relative`, the distance of all
+    the weights together within that fraction of their norm."""
     a = torch.load(reference / "checkpoint.pt", weights_only=False)["model"]
     b = torch.load(run / "checkpoint.pt", weights_only=False)["model"]
+    if relative is not None:
+        distance = sum(((b[k] - t).double() ** 2).sum() for k, t in a.items()).sqrt()
+        norm = sum((t.double() ** 2).sum() for t in a.values()).sqrt()
+        assert distance / norm < relative, float(distance / norm)
+        return
     for name, t in a.items():
         torch.testing.assert_close(b[name], t, atol=1e-5, rtol=1e-4)
 
 
-@pytest.mark.xfail(
-    reason="failed in the stop's CI check of 2026-12-21, after the frame training's "
-    "conditioning and beat dropout landed; cause not yet investigated",
-    strict=False,
-)
 def test_two_frame_model_processes_train_like_one_and_hand_over_to_one(
     corpus_dir, tmp_path, repo_root, build_dir
 ):
-    # Measured: two processes stay within 2e-5 (bits/frame) and 3e-4 (gradient norm) of one
+    # Measured: two processes stay within 1e-5 (bits/frame) and 6e-4 (gradient norm) of one
     # over the 30 steps, float32 sums in another order drifting through AdamW; each process
-    # normalising by its own frames is off by 2e-2 and 0.24.
+    # normalising by its own frames is off by 2e-2 and 0.24. The weights at step 30: 1.4e-5 of
+    # their norm apart (one process on 2 threads against 1 thread: 3e-5, single weights up to
+    # 8e-5, the embeddings of rarely drawn conditions), where steps 21-30 move them 1.7e-2.
     rtol = (1e-4, 2e-3)
     # The one-process reference: 30 steps, interrupted after 20 and resumed.
     one = tmp_path / "one"
@@ -188,7 +197,7 @@ def test_two_frame_model_processes_train_like_one_and_hand_over_to_one(
     # ... which one process resumes with the same next steps and weights.
     one_process(corpus_dir, two, "frame", "--steps", "30", "--resume")
     assert_same_steps(steps_of(two), want, range(1, 31), rtol)
-    assert_same_weights(two, one)
+    assert_same_weights(two, one, relative=1e-4)
 
 
 def test_two_flat_gpt_processes_resume_a_one_process_run(
