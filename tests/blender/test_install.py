@@ -31,17 +31,36 @@ def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_pat
         "variations",
     ):
         assert prop in r["props"], prop
-    for prop in ("temperature", "top_k", "top_p", "seed", "show_mapping"):
+    for prop in (
+        "temperature",
+        "top_k",
+        "top_p",
+        "seed",
+        "guidance",
+        "feet_on_floor",
+        "show_mapping",
+    ):
         assert prop in r["sub_props"], prop
     # One definition (core/params) for the panel and the operator: same defaults and labels,
     # the same limits (hard on the panel, soft on the operator). Top-p and top-k are off by
     # default, as in the native sampler and `dancelm generate`.
     params = r["params"]
-    assert set(params) == {"frames", "temperature", "top_k", "top_p", "seed", "variations"}
+    assert set(params) == {
+        "frames",
+        "temperature",
+        "top_k",
+        "top_p",
+        "seed",
+        "variations",
+        "guidance",
+        "feet_on_floor",
+    }
+    assert params["feet_on_floor"]["panel"][0] is True  # a checkbox, on by default
     for name, p in params.items():
         default, low, high, label = p["definition"]
         for side in ("panel", "operator"):
-            assert p[side][0] == pytest.approx(default) and p[side][3] == label, (name, side, p)
+            assert p[side][0] == (default if isinstance(default, bool) else pytest.approx(default))
+            assert p[side][3] == label, (name, side, p)
             if low is not None:
                 assert p[side][1] == pytest.approx(low), (name, side, p)
             if high is not None:

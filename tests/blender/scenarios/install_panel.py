@@ -31,14 +31,14 @@ result["params"] = {
         "definition": [p.default, p.min, p.max, p.label],
         "panel": [
             panel_props[p.name].default,
-            panel_props[p.name].hard_min,
-            panel_props[p.name].hard_max,
+            getattr(panel_props[p.name], "hard_min", None),  # a bool has none
+            getattr(panel_props[p.name], "hard_max", None),  # a bool has none
             panel_props[p.name].name,
         ],
         "operator": [
             op_props[p.name].default,
-            op_props[p.name].soft_min,
-            op_props[p.name].soft_max,
+            getattr(op_props[p.name], "soft_min", None),
+            getattr(op_props[p.name], "soft_max", None),
             op_props[p.name].name,
         ],
     }
