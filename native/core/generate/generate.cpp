@@ -69,8 +69,9 @@ Generation generate(const Model& model, const GenerateRequest& r, const Progress
   // The contact step: on by default where the model has contact channels (and root channels
   // to solve); elsewhere it has nothing to act on, and a flat GPT refuses it by name.
   if (flat && r.feet_on_floor.value_or(false))
-    throw Error("feet_on_floor needs a frame-level model with contact channels; this one is a "
-                "flat GPT (feet_on_floor must be off)");
+    throw Error(
+        "feet_on_floor needs a frame-level model with contact channels; this one is a "
+        "flat GPT (feet_on_floor must be off)");
   const bool contact_model = !flat && model.has_contact_channels() && tok.spec().root_channels;
   plan.feet_on_floor = contact_model && r.feet_on_floor.value_or(sampling_defaults::kFeetOnFloor);
   if (r.floor && !std::isfinite(*r.floor)) throw Error("floor must be a finite height in metres");
