@@ -9,6 +9,13 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup_env.sh"
 
+# librosa's numba functions compile on its first import (minutes on a fresh .venv, in
+# tests/python/test_beats_librosa.py): compile them into numba's cache on the core that the
+# style check, ctest's longest test and the mostly single-threaded pytest leave idle, so that
+# the test loads them. The same compilation either way; the test asserts what it asserted.
+"$DANCELM_ROOT/.venv/bin/python" -c "import librosa.beat" > "$DANCELM_BUILD_DIR/librosa_warmup.log" 2>&1 &
+librosa_warmup=$!
+
 status=0
 run_suite() {  # run_suite NAME COMMAND...
   echo
@@ -37,4 +44,5 @@ run_suite "fuzz (libFuzzer, ASan+UBSan, ${fuzz_seconds} s per harness)" \
   "$DANCELM_ROOT/scripts/fuzz.sh" --seconds "$fuzz_seconds" --build-tests
 run_suite "native under ASan+UBSan (ctest, build-fuzz)" \
   ctest --test-dir "${DANCELM_FUZZ_BUILD_DIR:-$DANCELM_ROOT/build-fuzz}" --output-on-failure -j2
+wait "$librosa_warmup" || true
 exit $status
