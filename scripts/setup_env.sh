@@ -16,7 +16,7 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 # libclang-rt-14-dev (libFuzzer, ASan, UBSan) and libomp-14-dev (OpenMP for clang): the
 # sanitizer and fuzz build (scripts/fuzz.sh).
 # nodejs: runs the Flamenco job type's compiler in tests/python/test_batch_cli.py.
-APT_PACKAGES=(g++ libeigen3-dev libgtest-dev nlohmann-json3-dev blender python3-numpy xvfb ffmpeg
+APT_PACKAGES=(g++ ccache libeigen3-dev libgtest-dev nlohmann-json3-dev blender python3-numpy xvfb ffmpeg
               clang libclang-rt-14-dev libomp-14-dev nodejs)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
@@ -56,6 +56,12 @@ fi
 export PATH="$DANCELM_ROOT/.venv/bin:$PATH"
 
 # --- Native build ----------------------------------------------------------------------
+# ccache: the native wheel (`pip wheel .`, which scripts/test.sh builds for the extension
+# test) compiles the same sources with the same flags as build/ and takes these objects from
+# the cache instead of compiling them a second time. A launcher the caller chose is kept.
+if [ -z "${CMAKE_CXX_COMPILER_LAUNCHER:-}" ] && command -v ccache >/dev/null; then
+  export CMAKE_CXX_COMPILER_LAUNCHER=ccache
+fi
 BUILD_DIR="${DANCELM_BUILD_DIR:-$DANCELM_ROOT/build}"
 export DANCELM_BUILD_DIR="$BUILD_DIR"
 # DANCELM_WERROR: warnings fail the build (a build folder configured before it is

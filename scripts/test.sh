@@ -28,8 +28,13 @@ run_suite "style (ruff, clang-format)" "$DANCELM_ROOT/scripts/check_style.sh"
 run_suite "native (ctest)" ctest --test-dir "$DANCELM_BUILD_DIR" --output-on-failure -j2
 run_suite "python (pytest)" "$DANCELM_ROOT/.venv/bin/python" -m pytest -q "$DANCELM_ROOT/tests/python"
 # The Blender 4.2+ extension test installs the add-on with the native module's wheel:
-# build it with `pip wheel .` (reused while newer than the native sources).
-run_suite "native wheel (pip wheel .)" "$DANCELM_ROOT/.venv/bin/python" "$DANCELM_ROOT/scripts/package_addon.py" \
+# build it with `pip wheel .` (reused while newer than the native sources), with build/'s
+# compiler and -Werror, so that its compiler commands for the core are build/'s and ccache
+# serves them (setup_env.sh); otherwise CMake there picks g++ by another name, a cache miss.
+build_cxx="$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$DANCELM_BUILD_DIR/CMakeCache.txt")"
+run_suite "native wheel (pip wheel .)" \
+  env CMAKE_ARGS="-DDANCELM_WERROR=ON${build_cxx:+ -DCMAKE_CXX_COMPILER=$build_cxx}" \
+  "$DANCELM_ROOT/.venv/bin/python" "$DANCELM_ROOT/scripts/package_addon.py" \
   --build-wheel --no-model --build-dir "$DANCELM_BUILD_DIR" --out "$DANCELM_BUILD_DIR/dancelm-addon-wheel.zip"
 if [ -d "$DANCELM_ROOT/tests/blender" ] && ls "$DANCELM_ROOT"/tests/blender/test_*.py >/dev/null 2>&1; then
   run_suite "blender (pytest, Blender 3.4 and bpy)" "$DANCELM_ROOT/.venv/bin/python" -m pytest -q "$DANCELM_ROOT/tests/blender"
