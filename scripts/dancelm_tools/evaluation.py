@@ -795,6 +795,25 @@ def summary_lines(r: dict) -> list[str]:
                 + ", ".join(_num(t["freeze_ratio"]) for t in lo["thirds"])
                 + ")"
             )
+    pg = p.get("per_genre") if p else None
+    if pg:
+        lines.append(
+            f"plausibility per genre (real prompts, guidance {_num(p.get('guidance'), 'g')}; "
+            "data / generated): skating m/s, PFC, penetration cm, floating"
+        )
+        for g, e in pg.items():
+            d, gen = e["data"], e["generated"] or {}
+            if "skipped" in d:
+                continue
+            lines.append(
+                f"  {g:16s}"
+                f"{_num(d['foot_skating_m_s'])} / {_num(gen.get('foot_skating_m_s'))}   "
+                f"{_num(d['pfc'])} / {_num(gen.get('pfc'))}   "
+                f"{_num(100 * d['penetration_m'], '.1f')} / "
+                f"{_num(100 * gen['penetration_m'] if gen else None, '.1f')}   "
+                f"{_pct(d['floating_fraction'])} / {_pct(gen.get('floating_fraction'))}"
+            )
+        lines.append(f"  contact step: {p.get('contact_step')}")
     t = r.get("timings_s")
     if t:
         c = r.get("cpu_s", {})
