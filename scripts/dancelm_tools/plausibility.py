@@ -464,11 +464,13 @@ def plausibility_report(
     split_clips = corpus.split(split)
     genres = [c["conditions"].get("genre", "none") for c in split_clips]
     count = args.real_prompts if args.real_prompts >= 0 else len(set(genres))
-    step = contact_step_available()
+    step = contact_step_available() and bool(tok.contact_channels)
     out["contact_step"] = (
         "real prompts generated with feet_on_floor on (contact_step_off: off)"
         if step
         else "not compared: Model.generate has no feet_on_floor setting in this build"
+        if not contact_step_available()
+        else "not compared: the model has no contact channels"
     )
     for c in _real_prompt_clips(corpus, split, count):
         clip = tok.decode(corpus.sequence(c))
