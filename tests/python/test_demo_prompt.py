@@ -7,8 +7,9 @@ import subprocess
 import sys
 from types import SimpleNamespace
 
-import dancelm_native as dn
 import pytest
+
+import dancelm_native as dn
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
