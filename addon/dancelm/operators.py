@@ -79,7 +79,9 @@ class _Generate:
             prompt_end=self.prompt_end if props.is_property_set("prompt_end") else None,
             controlled=parse_joint_list(self.controlled),
             conditions={g: getattr(self, g) for g in CONDITION_GROUPS},
-            **{p.name: getattr(self, p.name) for p in params.PARAMS},
+            **{p.name: getattr(self, p.name) for p in params.PARAMS if p.name != "guidance"},
+            # Guidance not given: the scale the model file recommends (its sampling_defaults).
+            guidance=self.guidance if props.is_property_set("guidance") else None,
             model_path=self.model_path,
             threads=self.threads,
             bvh_out=self.bvh_out,

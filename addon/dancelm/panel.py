@@ -155,6 +155,11 @@ class DANCELM_PG_settings(bpy.types.PropertyGroup):
         update=armature_target.on_armature_picked,
         description="The armature to generate for (picking one pins it)",
     )
+    guidance_from_model: bpy.props.BoolProperty(
+        name="Model's guidance",
+        default=True,
+        description="Use the guidance scale the model file recommends; off: the slider's",
+    )
     pin_armature: bpy.props.BoolProperty(
         name="Pin armature",
         default=False,
@@ -298,6 +303,8 @@ class DANCELM_PT_panel(bpy.types.Panel):
             for group in CONDITION_GROUPS:
                 setattr(op, group, getattr(s, group))
         for param in params.PARAMS:
+            if param.name == "guidance" and s.guidance_from_model:
+                continue  # left unset: the operator uses the model file's recommended scale
             setattr(op, param.name, getattr(s, param.name))
         music_panel.to_operator(op, context.scene)  # the Music box's settings
 
@@ -333,8 +340,13 @@ class DANCELM_PT_sampling(_SubPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.dancelm
         col = self.layout.column(align=True)
-        for name in ("temperature", "top_k", "top_p", "guidance", "seed"):
+        for name in ("temperature", "top_k", "top_p"):
             col.prop(s, name)
+        col.prop(s, "guidance_from_model")
+        row = col.row(align=True)
+        row.active = not s.guidance_from_model  # shown, but the model's scale is used
+        row.prop(s, "guidance")
+        col.prop(s, "seed")
         self.layout.prop(s, "feet_on_floor")
 
 

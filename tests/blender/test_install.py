@@ -37,6 +37,7 @@ def test_install_enable_panel_and_cancel(blender, addon_zip, tiny_model, tmp_pat
         "top_p",
         "seed",
         "guidance",
+        "guidance_from_model",
         "feet_on_floor",
         "show_mapping",
     ):

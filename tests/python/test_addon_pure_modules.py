@@ -140,9 +140,11 @@ def test_generation_parameters_match_the_native_sampler_and_settings():
         assert mine.description == native["description"], name
     assert set(params.BY_NAME) - set(table) == {"frames"}, "a setting not in the native table"
     settings = params.Settings()
-    assert {p.name: getattr(settings, p.name) for p in params.PARAMS} == {
-        p.name: p.default for p in params.PARAMS
+    others = [p for p in params.PARAMS if p.name != "guidance"]
+    assert {p.name: getattr(settings, p.name) for p in others} == {
+        p.name: p.default for p in others
     }
+    assert settings.guidance is None  # not given: the model file's recommended scale
 
 
 def test_sampling_settings_reach_model_generate_and_the_cli(tmp_path, dancelm_cli):

@@ -123,7 +123,7 @@ class Settings:
     top_p: float = default("top_p")
     seed: int = default("seed")
     variations: int = default("variations")
-    guidance: float = default("guidance")
+    guidance: float | None = None  # None: the model file's recommended scale
     feet_on_floor: bool = default("feet_on_floor")
     model_path: str = ""
     threads: int = 0
