@@ -5,8 +5,6 @@ import json
 import os
 import sys
 
-import pytest
-
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
 
@@ -27,9 +25,7 @@ def test_each_source_gets_its_credit_once():
 
 def test_the_addon_zip_credits_what_the_bundled_model_was_trained_on():
     prov = read_metadata(BUNDLED)["provenance"]
-    credits = prov.get("data_credits")
-    if credits is None:
-        pytest.skip("the bundled model predates data_credits in the provenance")
+    credits = prov["data_credits"]
     with open(os.path.join(ROOT, "addon", "dancelm", "CREDITS.txt"), encoding="utf-8") as f:
         text = f.read()
     assert credits, "the bundled model was trained on data that asks for credit"

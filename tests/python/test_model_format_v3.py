@@ -64,18 +64,38 @@ def test_a_new_format_file_loads_with_every_option(new_format):
     assert meta["sampling_defaults"] == {"guidance": 2.5}
 
 
-def test_the_shipped_format_2_model_still_loads():
-    if not os.path.exists(DEMO):
-        pytest.skip(f"{DEMO} is not in this checkout")
-    model = dn.Model.load(DEMO)
+def test_a_format_2_frame_file_still_loads(tmp_path):
+    path = tmp_path / "frame.safetensors"
+    make_model("frame-tiny", 0, str(path))  # version 3's fields all off
+
+    def as_version_2(meta):  # a file as version 2 wrote it: without version 3's fields
+        cfg = json.loads(meta["model_config"])
+        for name in ("frame_conditions", "beat_inputs", "contact_head"):
+            cfg.pop(name, None)
+        meta.update(format_version="2", model_config=json.dumps(cfg))
+        meta.pop("sampling_defaults", None)
+
+    old = resaved(path, tmp_path / "v2.safetensors", as_version_2)
+    model = dn.Model.load(str(old))
     info = model.info()
     assert info["format_version"] == 2 and info["architecture"] == "frame"
     assert info["sampling_defaults"] == {"guidance": 1.0}
     assert not info["beat_inputs"] and not info["contact_channels"]
-    assert "frame_conditions" not in read_metadata(DEMO)["model_config"]
-    ref, _ = read_model_file(DEMO)
+    ref, _ = read_model_file(str(old))
     assert not ref.config.frame_conditions and ref.contact_channels == 0
     assert len(model.generate(3, seed=0)[0].trans) == 3
+
+
+def test_the_bundled_model_uses_the_rounds_format():
+    if not os.path.exists(DEMO):
+        pytest.skip(f"{DEMO} is not in this checkout")
+    info = dn.Model.load(DEMO).info()
+    assert info["format_version"] == FORMAT_VERSION and info["architecture"] == "frame"
+    assert info["beat_inputs"] and info["contact_channels"]
+    assert info["tokenizer"]["root_height"] == "floor"
+    assert info["sampling_defaults"]["guidance"] > 1.0  # it recommends guidance
+    cfg = read_metadata(DEMO)["model_config"]
+    assert cfg["frame_conditions"] and cfg["contact_head"]
 
 
 def test_a_format_2_flat_file_still_loads(tmp_path):
