@@ -73,7 +73,13 @@ def _decode(aud, path: str, name: str):
         sound = aud.Sound(path)
         data = sound.data()
     except Exception as e:  # aud reports any decoder failure as a plain error
-        raise ValueError(f"sound strip '{name}': cannot read '{path}': {e}") from None
+        hint = ""
+        if "numpy" in str(e):  # aud hands samples over through Blender's own numpy
+            hint = (
+                " (Blender imported another numpy than its own: start Blender from a shell "
+                "without an activated Python virtual environment)"
+            )
+        raise ValueError(f"sound strip '{name}': cannot read '{path}': {e}{hint}") from None
     return data, float(sound.specs[0])
 
 

@@ -66,6 +66,16 @@ class Blender:
         env["DANCELM_BUILD_DIR"] = str(BUILD_DIR)
         env["OMP_NUM_THREADS"] = "1"
         env.pop("PYTHONPATH", None)
+        # scripts/setup_env.sh puts .venv/bin first on PATH; Debian's Blender 3.4 (the system
+        # Python, embedded) then finds that virtual environment (its pyvenv.cfg) and imports
+        # its numpy 2, which Blender's audio module, built against numpy 1, cannot use. Run
+        # Blender as an animator's shell would: without a virtual environment on PATH.
+        env["PATH"] = os.pathsep.join(
+            d
+            for d in env.get("PATH", "").split(os.pathsep)
+            if not os.path.isfile(os.path.join(os.path.dirname(d.rstrip("/")), "pyvenv.cfg"))
+        )
+        env.pop("VIRTUAL_ENV", None)
         return env
 
     def run(self, cmd: list, home: Path, timeout: int = TIMEOUT) -> subprocess.CompletedProcess:
