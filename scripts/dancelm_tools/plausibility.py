@@ -478,25 +478,15 @@ def plausibility_report(
             real[c["name"]] = {"skipped": f"{clip.frames} frames, shorter than the prompt"}
             continue
         end = max(prompt_frames, clip.frames // 2)
-        case = _case(
-            native,
-            f"real_prompt {c['name']}",
-            clip.slice(end - prompt_frames, end),
-            dict(c["conditions"]),
-            None,
-            [],
-            frames,
-            args.plausibility_seeds,
-            args,
-            data_for,
-            log,
-            guidance,
-        )
-        if step:
-            off = _case(
+
+        prompt = clip.slice(end - prompt_frames, end)
+        # The shipped sampling, and (for a contact model) the same prompt without the step.
+        runs = {"": None, " (contact step off)": {"feet_on_floor": False}} if step else {"": None}
+        cases = {
+            suffix: _case(
                 native,
-                f"real_prompt {c['name']} (contact step off)",
-                clip.slice(end - prompt_frames, end),
+                f"real_prompt {c['name']}{suffix}",
+                prompt,
                 dict(c["conditions"]),
                 None,
                 [],
@@ -506,8 +496,13 @@ def plausibility_report(
                 data_for,
                 log,
                 guidance,
-                {"feet_on_floor": False},
+                settings,
             )
+            for suffix, settings in runs.items()
+        }
+        case = cases[""]
+        if step:
+            off = cases[" (contact step off)"]
             case["contact_step_off"] = {k: off[k] for k in ("per_seed", "pooled", "ratios")}
         case["prompt_clip"], case["prompt_start_frame"] = c["name"], end - prompt_frames
         real[c["name"]] = case
