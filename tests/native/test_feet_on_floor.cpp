@@ -37,7 +37,9 @@ TokenizerSpec contact_spec(bool contact_channels = true) {
   return spec;
 }
 
-std::shared_ptr<const Model> frame_model(const TokenizerSpec& spec, uint64_t seed) {
+// With `broken`, every weight is NaN (a diverged checkpoint's).
+std::shared_ptr<const Model> frame_model(const TokenizerSpec& spec, uint64_t seed,
+                                         bool broken = false) {
   ModelFile file;
   file.path = "tiny-contact-model";
   file.format_version = kModelFormatVersion;
@@ -67,7 +69,7 @@ std::shared_ptr<const Model> frame_model(const TokenizerSpec& spec, uint64_t see
     size_t n = 1;
     for (int64_t d : t.shape) n *= static_cast<size_t>(d);
     std::vector<float> w(n);
-    for (float& x : w) x = normal(rng);
+    for (float& x : w) x = broken ? std::nanf("") : normal(rng);
     file.tensors[t.name] = std::move(w);
   }
   return std::make_shared<const Model>(file.path, std::move(file));
@@ -370,6 +372,17 @@ TEST(FeetOnFloor, AGivenFloorIsWhereTheFeetLand) {
   EXPECT_GT(check_anchors(g, -0.25)[1], 10);
   r.floor = std::nan("");
   EXPECT_NE(error_of([&] { generate(*model, r); }).find("floor"), std::string::npos);
+}
+
+TEST(FeetOnFloor, ANetworkOfNanIsAClearErrorNotACrash) {
+  // No bin of a channel is finite: refused after the sampling loop (found by fuzz_generate,
+  // where the draw read before its empty candidate list).
+  const auto model = frame_model(contact_spec(), 1, true);
+  for (const bool feet : {true, false}) {
+    const std::string e = error_of([&] { generate(*model, request(4, feet)); });
+    EXPECT_NE(e.find("no finite probability for channel"), std::string::npos) << e;
+    EXPECT_NE(e.find("at generated frame 0"), std::string::npos) << e;
+  }
 }
 
 }  // namespace

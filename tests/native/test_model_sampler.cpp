@@ -202,3 +202,22 @@ TEST(Sampler, NanLogitsAndTinyTemperaturesKeepTheOrder) {
   Rng rng(1);
   EXPECT_EQ(sample_token(logits.data(), 0, 6, p, rng), 3);
 }
+
+TEST(Sampler, ChannelCandidatesKeepOnlyFiniteBinsAndGuideOnlyFiniteOnes) {
+  const double inf = HUGE_VAL, nan = std::nan("");
+  const std::vector<double> none = {nan, -inf, nan};
+  EXPECT_TRUE(channel_candidates(none.data(), nullptr, 3, 1.0).empty());
+  EXPECT_TRUE(channel_candidates(none.data(), none.data(), 3, 2.0).empty());
+  // The unconditional model says bin 0 is impossible: the mix would be +inf there (and NaN
+  // with a -inf conditioned value); bin 0 goes unguided and the result is a distribution.
+  const std::vector<double> lc = {std::log(0.5), std::log(0.25), std::log(0.25)};
+  const std::vector<double> lu = {-inf, std::log(0.5), nan};
+  const std::vector<Candidate> c = channel_candidates(lc.data(), lu.data(), 3, 3.0);
+  ASSERT_EQ(c.size(), 3u);
+  double total = 0.0;
+  for (const Candidate& x : c) {
+    EXPECT_TRUE(std::isfinite(x.logit)) << x.id;
+    total += std::exp(x.logit);
+  }
+  EXPECT_NEAR(total, 1.0, 1e-6);
+}

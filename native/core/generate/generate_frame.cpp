@@ -158,9 +158,17 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
       for (int v = 0; v < V; ++v) {
         const double* lc = log_probs.data() + static_cast<size_t>(v) * B;
         const double* lu = guided ? log_probs.data() + static_cast<size_t>(V + v) * B : nullptr;
-        sampled[v] =
-            sample_candidates(channel_candidates(lc, lu, B, plan.guidance), r.sampling, rngs[v]);
+        std::vector<Candidate> c = channel_candidates(lc, lu, B, plan.guidance);
+        // No exception may leave an OpenMP region: a channel with no finite probability (a
+        // broken network's NaN) is marked here and refused after the loop.
+        sampled[v] = c.empty() ? -1 : sample_candidates(std::move(c), r.sampling, rngs[v]);
       }
+      for (int v = 0; v < V; ++v)
+        if (sampled[v] < 0)
+          throw Error("generate: the model gave no finite probability for channel " +
+                      std::to_string(ch) + " at generated frame " + std::to_string(g) +
+                      " (variation " + std::to_string(v) +
+                      "); its weights or its inputs hold NaN or infinities");
       for (int row = 0; row < R; ++row) rows.set_bin(row, ch, sampled[row % V]);
     }
     for (int v = 0; v < V; ++v) {

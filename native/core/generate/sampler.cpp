@@ -151,7 +151,9 @@ std::vector<Candidate> channel_candidates(const double* lc, const double* lu, in
   double top = -std::numeric_limits<double>::infinity();
   for (int b = 0; b < bins; ++b) {
     if (!std::isfinite(lc[b])) continue;
-    mixed[b] = lu[b] + scale * (lc[b] - lu[b]);
+    // An unconditional -inf (or NaN) would make the mix +inf or NaN: that bin goes unguided.
+    mixed[b] = std::isfinite(lu[b]) ? lu[b] + scale * (lc[b] - lu[b]) : lc[b];
+    if (!std::isfinite(mixed[b])) mixed[b] = lc[b];  // a huge scale's overflow, likewise
     top = std::max(top, mixed[b]);
   }
   double total = 0.0;

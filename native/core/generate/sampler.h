@@ -61,7 +61,9 @@ int sample_candidates(std::vector<Candidate> candidates, const SamplingParams& p
 // grammar allows nothing: a contact channel's inner bins), as sampling logits:
 // without guidance (unconditioned null or scale 1) the conditioned ones; with it, classifier-
 // free guidance log_softmax(l_u + s (l_c - l_u)) over the allowed bins (docs/FORMAT.md 5.2).
-// Candidates: the allowed bins, in bin order.
+// Candidates: the allowed bins with a finite probability, in bin order; an unconditional
+// value that is not finite leaves its bin unguided. Empty when no bin is finite (a broken
+// network's NaN): the caller refuses.
 std::vector<Candidate> channel_candidates(const double* conditioned, const double* unconditioned,
                                           int bins, double scale);
 
