@@ -124,7 +124,7 @@ int run_generate(const std::vector<std::string>& argv) {
 
   // Every variation's file is known now: refuse an unwritable one before the work.
   const std::string out = args.get("out");
-  for (int v = 0; v < std::clamp(r.variations, 1, 64); ++v)
+  for (int v = 0; v < std::clamp(r.variations, 1, sampling_defaults::kMaxVariations); ++v)
     check_output_file(variation_path(out, v, r.variations, args.flag("underscore-names")));
 
   auto model = Model::load(args.positional()[0]);

@@ -18,6 +18,7 @@
 #include "model.h"
 #include "numpy_convert.h"
 #include "registry.h"
+#include "safetensors.h"
 #include "sampling_settings.h"
 #include "score.h"
 
@@ -232,6 +233,7 @@ void bind_model(py::module_& m) {
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
   m.attr("SAMPLING_SETTINGS") = sampling_settings_table();
+  m.attr("SAFETENSORS_MAX_HEADER_BYTES") = kMaxSafetensorsHeaderBytes;
   m.def("kernel_instruction_set", &kernels::instruction_set,
         "The compiled kernel variant in use: 'avx512', 'avx2' or 'base' (DANCELM_KERNELS "
         "in the environment picks a lesser one).");

@@ -37,11 +37,10 @@ from safetensors.torch import save_file
 from dancelm_tools import condition_labels
 from dancelm_tools.frame_model import FrameConfig, FrameLM
 from dancelm_tools.model import GPT, GPTConfig
+from dancelm_tools.model_header import read_header_metadata
 
 FORMAT_NAME = "dancelm-model"
 FORMAT_VERSION = 3
-# Guidance limits (the sampling settings table's; docs/FORMAT.md 5).
-GUIDANCE_MIN, GUIDANCE_MAX = 0.0, 10.0
 MODEL_CONFIG_FIELDS = ("vocab_size", "block_size", "n_layer", "n_head", "n_embd")
 STORAGE_DTYPES = {"float32": torch.float32, "float16": torch.float16}
 
@@ -86,17 +85,18 @@ class ModelWriteError(OSError):
 def check_sampling_defaults(defaults: dict, architecture: str, what: str) -> dict:
     """The `sampling_defaults` object, checked: guidance a number within its limits (1 for a
     flat GPT). Raises ValueError naming `what` and the field."""
+    import dancelm_native
+
     if not isinstance(defaults, dict):
         raise ValueError(f"{what}: sampling_defaults must be a JSON object")
+    # The guidance limits of the native sampling settings (docs/FORMAT.md 5).
+    setting = {s["name"]: s for s in dancelm_native.SAMPLING_SETTINGS}["guidance"]
+    low, high = setting["min"], setting["max"]
     g = defaults.get("guidance", 1.0)
-    if (
-        isinstance(g, bool)
-        or not isinstance(g, (int, float))
-        or not (GUIDANCE_MIN <= g <= GUIDANCE_MAX)
-    ):
+    if isinstance(g, bool) or not isinstance(g, (int, float)) or not (low <= g <= high):
         raise ValueError(
-            f"{what}: sampling_defaults.guidance must be a number from {GUIDANCE_MIN:g} to "
-            f"{GUIDANCE_MAX:g}, got {g!r}"
+            f"{what}: sampling_defaults.guidance must be a number from {low:g} to "
+            f"{high:g}, got {g!r}"
         )
     if architecture != "frame" and g != 1:
         raise ValueError(f"{what}: sampling_defaults.guidance must be 1 for a flat GPT, got {g}")
@@ -170,8 +170,10 @@ def read_metadata(path: str) -> dict:
     """The parsed metadata of a model file: format_version (int), tokenizer (the JSON text),
     tokenizer_spec (parsed), model_config (dict), conditioning, provenance,
     sampling_defaults (dict; {"guidance": 1.0} when absent)."""
-    with safe_open(path, framework="pt") as f:
-        meta = f.metadata() or {}
+    try:
+        meta = read_header_metadata(path)
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
     if meta.get("format") != FORMAT_NAME:
         raise ValueError(
             f"{path}: not a dancelm model file (metadata 'format' is "

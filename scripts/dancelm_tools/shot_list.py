@@ -18,11 +18,11 @@ import functools
 import json
 import os
 import re
-import struct
 import sys
 from dataclasses import asdict, dataclass, field
 
 from dancelm_tools import REPO, build_dir
+from dancelm_tools.model_header import read_header_metadata
 
 # Field -> what it holds. Order is the order of docs/FORMAT.md and of a CSV header.
 FIELDS = (
@@ -390,23 +390,14 @@ def model_vocabulary(path: str) -> tuple:
     st = os.stat(path)
     key = (path, st.st_mtime_ns, st.st_size)
     if key not in _vocabulary_cache:
-        with open(path, "rb") as f:
-            head = f.read(8)
-            if len(head) != 8:
-                raise ValueError("shorter than a safetensors header")
-            (n,) = struct.unpack("<Q", head)
-            if n > 100_000_000 or n + 8 > st.st_size:
-                raise ValueError(
-                    "its header length does not fit the file (not a safetensors file?)"
-                )
-            try:
-                meta = json.loads(f.read(n))["__metadata__"]
-                spec = json.loads(meta["tokenizer"])
-                _vocabulary_cache[key] = (list(spec["joints"]), dict(spec["conditions"]))
-            except (ValueError, KeyError, TypeError) as e:
-                raise ValueError(
-                    f"not a dancelm model file (its header lacks the tokenizer spec: {e})"
-                ) from None
+        meta = read_header_metadata(path)
+        try:
+            spec = json.loads(meta["tokenizer"])
+            _vocabulary_cache[key] = (list(spec["joints"]), dict(spec["conditions"]))
+        except (ValueError, KeyError, TypeError) as e:
+            raise ValueError(
+                f"not a dancelm model file (its header lacks the tokenizer spec: {e})"
+            ) from None
     return _vocabulary_cache[key]
 
 

@@ -12,10 +12,6 @@ namespace dancelm {
 
 namespace {
 
-// A header larger than this is not a model file but garbage (the safetensors package
-// caps it at 100 MB as well).
-constexpr uint64_t kMaxHeaderLength = 100ull * 1024 * 1024;
-
 [[noreturn]] void fail(const std::string& path, const std::string& problem) {
   throw Error(path + ": " + problem);
 }
@@ -84,7 +80,7 @@ SafetensorsFile read_safetensors_header(const std::string& path) {
   in.read(reinterpret_cast<char*>(length_bytes), 8);
   uint64_t header_length = 0;
   for (int i = 7; i >= 0; --i) header_length = (header_length << 8) | length_bytes[i];
-  if (header_length > kMaxHeaderLength || header_length > file.file_size - 8)
+  if (header_length > kMaxSafetensorsHeaderBytes || header_length > file.file_size - 8)
     fail(path, "not a safetensors file: header length " + std::to_string(header_length) +
                    " exceeds the file size (" + std::to_string(file.file_size) + " bytes)");
   if (header_length < 2) fail(path, "not a safetensors file: empty header");

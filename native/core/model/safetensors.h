@@ -10,6 +10,11 @@
 
 namespace dancelm {
 
+// A header longer than this is not a model file but garbage (the safetensors package caps
+// it at 100,000,000 bytes). Exported as dancelm_native.SAFETENSORS_MAX_HEADER_BYTES; the
+// standard-library reader of model headers (dancelm_tools/model_header.py) keeps a copy.
+constexpr uint64_t kMaxSafetensorsHeaderBytes = 100ull * 1024 * 1024;
+
 struct TensorEntry {
   std::string name;
   std::string dtype;  // "F32", "F16", "BF16", "I64", ...
