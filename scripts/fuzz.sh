@@ -50,7 +50,7 @@ REGRESSIONS="$DANCELM_ROOT/tests/fixtures/fuzz"
 # Harnesses: one per tests/fuzz/fuzz_*.cpp. Per harness: the longest input libFuzzer makes
 # (the BVH and text seeds are at most ~14 KB; the model seeds include frame-tiny in float32,
 # about 0.7 MB, which must not be cut; the WAV seeds at most 16 KB) and its dictionary
-# tests/fuzz/<harness>.dict.
+# tests/fuzz/<harness>.dict where it has one.
 harnesses=()
 for src in "$FUZZ_SRC"/fuzz_*.cpp; do harnesses+=("$(basename "$src" .cpp)"); done
 [ ${#only[@]} -gt 0 ] && harnesses=("${only[@]}")
@@ -104,10 +104,14 @@ for h in "${harnesses[@]}"; do
   find "$artifacts" -type f -delete
   inputs=("$corpus" "$WORK/seeds/$h")
   for extra in "$FUZZ_SRC/seeds/$h" "$REGRESSIONS/$h"; do [ -d "$extra" ] && inputs+=("$extra"); done
+  # A harness whose input is a byte code rather than text (fuzz_mapping's word indices) has
+  # no dictionary: libFuzzer refuses to start on a -dict file that does not exist.
+  dict=()
+  [ -f "$FUZZ_SRC/$h.dict" ] && dict=(-dict="$FUZZ_SRC/$h.dict")
   log "$h: ${seconds} s (log: $logfile)"
   rc=0
   "$FUZZ_BUILD/tests/fuzz/$h" -max_total_time="$seconds" -print_final_stats=1 \
-    -dict="$FUZZ_SRC/$h.dict" -max_len="$(max_len_of "$h")" -timeout=10 -rss_limit_mb=2048 \
+    "${dict[@]}" -max_len="$(max_len_of "$h")" -timeout=10 -rss_limit_mb=2048 \
     -artifact_prefix="$artifacts/" "${inputs[@]}" > "$logfile" 2>&1 || rc=$?
 
   stat() { sed -n "s/^stat::$1: *//p" "$logfile" | tail -1; }
