@@ -11,6 +11,7 @@
 #include <memory>
 #include <vector>
 
+#include "context_window.h"
 #include "error.h"
 #include "feet_on_floor.h"
 #include "generate.h"
@@ -234,6 +235,35 @@ void bind_model(py::module_& m) {
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
   m.attr("SAMPLING_SETTINGS") = sampling_settings_table();
   m.attr("SAFETENSORS_MAX_HEADER_BYTES") = kMaxSafetensorsHeaderBytes;
+  // The sliding-window rule (context_window.h), for the PyTorch scorers and the benchmarks.
+  py::class_<ContextWindow>(m, "ContextWindow",
+                            "Which frames a model's window holds when a dance is longer than "
+                            "it, as the native sampler and scorer slide it.")
+      .def(py::init<int, int, int, int>(), py::arg("block_size"), py::arg("prefix_length"),
+           py::arg("tokens_per_frame"), py::arg("keep_frames") = 0,
+           "block_size: the window in positions (a frame model: its prefix + block_frames, "
+           "with one position a frame: tokens_per_frame 1); keep_frames as Model.score's (0: "
+           "the default, three quarters of the whole frames that fit).")
+      .def_property_readonly("max_whole_frames", &ContextWindow::max_whole_frames,
+                             "The most whole frames before the predicted one that fit.")
+      .def_property_readonly("keep_frames", &ContextWindow::keep_frames,
+                             "The whole frames kept when the window slides.")
+      .def(
+          "windows",
+          [](const ContextWindow& w, int frames) {
+            if (frames < 0)
+              throw Error("ContextWindow.windows: frames must be >= 0, got " +
+                          std::to_string(frames));
+            py::list out;
+            for (const WindowSpan& s : window_spans(w, frames))
+              out.append(py::make_tuple(s.first_frame, s.first_predicted, s.last_frame));
+            return out;
+          },
+          py::arg("frames"),
+          "The windows with which frames 0..frames-1 are predicted, in order, from a window "
+          "that has not slid: (first_frame, first_predicted, last_frame), each holding the "
+          "prefix and frames first_frame..last_frame and predicting "
+          "first_predicted..last_frame.");
   m.def("kernel_instruction_set", &kernels::instruction_set,
         "The compiled kernel variant in use: 'avx512', 'avx2' or 'base' (DANCELM_KERNELS "
         "in the environment picks a lesser one).");

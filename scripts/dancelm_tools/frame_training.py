@@ -6,14 +6,13 @@
   and the beats at once in a share of the windows, as classifier-free guidance needs), a
   share of the windows with beats trained as "no beat", and random controlled-first
   orders.
-- `frame_sliding_bits`: bits of every channel of every frame under the native scorer's
-  sliding-window rule (docs/FORMAT.md, "Windows longer than the window", with one
-  temporal position per frame), so it matches `dancelm score`.
+- `frame_sliding_bits`: bits of every channel of every frame in the native scorer's
+  windows (docs/FORMAT.md, "Windows longer than the window", with one temporal position per
+  frame; read through dancelm_native.ContextWindow), so it matches `dancelm score`.
 - `frame_block_bits`: consecutive non-overlapping windows, cheaper, for validation during
   training.
 
-Names to import: FrameSampler, joint_groups, frame_sliding_bits, frame_block_bits,
-frame_window_capacity.
+Names to import: FrameSampler, joint_groups, frame_sliding_bits, frame_block_bits.
 """
 
 from __future__ import annotations
@@ -21,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+import dancelm_native
 from dancelm_tools.frame_model import FrameLM, beat_features, random_orders
 
 # Shares of the finetuning windows: all conditions and the beats dropped at once (the
@@ -124,14 +124,6 @@ class FrameSampler:
         )
 
 
-def frame_window_capacity(block_frames: int, keep: int = 0) -> tuple[int, int]:
-    """(frames before the predicted one that fit, frames kept when sliding): the native
-    ContextWindow with one position per frame."""
-    capacity = block_frames
-    keep = min(keep, capacity) if keep > 0 else max(1, capacity - max(1, capacity // 4))
-    return capacity, keep
-
-
 def _split_sequence(seq: np.ndarray, P: int, C: int):
     tpf = C + 1
     frames = (len(seq) - P) // tpf
@@ -181,21 +173,14 @@ def frame_sliding_bits(
     (frames, 2) the frames' (bpm, phase) (None: no beat)."""
     prefix, bins = _split_sequence(seq, prefix_length, channels)
     frames = len(bins)
-    capacity, keep = frame_window_capacity(model.config.block_frames, keep)
-    windows, beat_windows, spans = [], [], []
-    first, k = 0, 0
-    while k < frames:
-        kend = min(frames - 1, first + capacity)
-        windows.append(bins[first : kend + 1])
-        if beats is not None:
-            beat_windows.append(beats[first : kend + 1])
-        spans.append((first, k, kend))
-        k = kend + 1
-        first = max(first, k - keep)
+    # (first frame held, k, kend): frames k..kend are predicted by the window of frames
+    # first..kend, as the native ContextWindow slides over one temporal position a frame.
+    positions = prefix_length + model.config.block_frames
+    spans = dancelm_native.ContextWindow(positions, prefix_length, 1, keep).windows(frames)
+    windows = [bins[first : kend + 1] for first, _, kend in spans]
+    beat_windows = None if beats is None else [beats[first : kend + 1] for first, _, kend in spans]
     out = np.zeros((frames, channels))
-    all_bits = _window_bits(
-        model, prefix, windows, order, batch, beat_windows if beats is not None else None
-    )
+    all_bits = _window_bits(model, prefix, windows, order, batch, beat_windows)
     for (first, k, kend), bits in zip(spans, all_bits):
         out[k : kend + 1] = bits[k - first :]
     return out

@@ -1,16 +1,17 @@
 """Bits per frame of token sequences under the PyTorch model (model.py).
 
 Two ways to cut a long sequence into windows:
-- `sliding_token_bits`: exactly the native scorer's rule (native/core/generate/context_window.h):
-  frame k is predicted, all its tokens, with one window holding BOS + conditions and the
-  newest whole frames; when frame k's last token would need more than block_size inputs
-  the window slides to keep the newest `keep` whole frames. So this matches `dancelm score`
-  and measures the contexts sampling uses. Used by evaluation and the exported figure.
+- `sliding_token_bits`: exactly the native scorer's windows (native/core/generate/
+  context_window.h, read through dancelm_native.ContextWindow): frame k is predicted, all
+  its tokens, with one window holding BOS + conditions and the newest whole frames; when
+  frame k's last token would need more than block_size inputs the window slides to keep the
+  newest `keep` whole frames. So this matches `dancelm score` and measures the contexts
+  sampling uses. Used by evaluation and the exported figure.
 - `block_token_bits`: consecutive non-overlapping windows (each frame sees only the frames
   of its own window). Several times cheaper; used for periodic validation during training.
 
 Both score every token after the conditioning prefix (each frame's channels and its
-separator) with the full softmax, in bits. Names to import: window_capacity, sliding_token_bits,
+separator) with the full softmax, in bits. Names to import: sliding_token_bits,
 block_token_bits, with_conditions, per_channel_bits, bits_report, sequence_token_bits.
 
 The frame-level model (frame_model.py) is scored by `sequence_token_bits` through
@@ -25,19 +26,9 @@ import math
 import numpy as np
 import torch
 
+import dancelm_native
+
 LOG2E = 1.0 / math.log(2.0)
-
-
-def window_capacity(block_size: int, prefix: int, tpf: int, keep: int = 0) -> tuple[int, int]:
-    """(whole frames before the predicted one that fit, frames kept when sliding) — the
-    native ContextWindow's numbers."""
-    capacity = (block_size - prefix - (tpf - 1)) // tpf
-    if capacity < 1:
-        raise ValueError(
-            f"a window of {block_size} tokens cannot hold the prefix and two frames of {tpf} tokens"
-        )
-    keep = min(keep, capacity) if keep > 0 else max(1, capacity - max(1, capacity // 4))
-    return capacity, keep
 
 
 def with_conditions(seq: np.ndarray, prefix_ids: np.ndarray) -> np.ndarray:
@@ -69,18 +60,15 @@ def sliding_token_bits(
     model, seq: np.ndarray, prefix: int, tpf: int, device="cpu", keep: int = 0, batch: int = 8
 ) -> np.ndarray:
     """Bits of every token after the prefix (frames * tpf), native sliding-window rule."""
-    block = model.config.block_size
     frames = (len(seq) - prefix) // tpf
-    capacity, keep = window_capacity(block, prefix, tpf, keep)
-    windows, spans = [], []  # spans: (first frame, k, kend)
-    first, k = 0, 0
-    while k < frames:
-        kend = min(frames - 1, first + capacity)
-        body = seq[prefix + first * tpf : prefix + (kend + 1) * tpf]
-        windows.append(np.concatenate([seq[:prefix], body]))
-        spans.append((first, k, kend))
-        k = kend + 1
-        first = max(first, k - keep)
+    # (first frame held, k, kend): frames k..kend are predicted by the window of frames
+    # first..kend, as the native ContextWindow slides.
+    window = dancelm_native.ContextWindow(model.config.block_size, prefix, tpf, keep)
+    spans = window.windows(frames)
+    windows = [
+        np.concatenate([seq[:prefix], seq[prefix + first * tpf : prefix + (kend + 1) * tpf]])
+        for first, _, kend in spans
+    ]
     bits = np.zeros(frames * tpf)
     for (first, k, kend), nll in zip(spans, _bits_of_windows(model, windows, device, batch)):
         # Window position p holds seq[prefix + first*tpf + (p - prefix)]; nll[p-1] is its bits.

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+import dancelm_native
 from dancelm_tools import condition_labels, data_credits
 from dancelm_tools.corpus import Corpus, DataError
 from dancelm_tools.distributed import World
@@ -322,10 +323,9 @@ def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
     model = GPT(cfg)
     if not args.plain_init:
         init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, args.seed)
-    capacity = (
-        cfg.block_size - tok.prefix_length - (tok.tokens_per_frame - 1)
-    ) // tok.tokens_per_frame
-    return model, cfg, capacity
+    # The whole frames the native sampler's window holds before the predicted one.
+    window = dancelm_native.ContextWindow(cfg.block_size, tok.prefix_length, tok.tokens_per_frame)
+    return model, cfg, window.max_whole_frames
 
 
 def config_settings(settings: list[str], config_class) -> dict:

@@ -128,6 +128,40 @@ TEST(ContextWindow, KeepsPrefixAndNewestWholeFrames) {
   EXPECT_EQ(keep1.first_frame(), 3);
 }
 
+TEST(ContextWindow, SpansAreTheWindowSlidFrameByFrame) {
+  // The example above: 3 whole frames fit, 2 are kept.
+  const auto spans = window_spans(ContextWindow(50, 5, 10), 8);
+  ASSERT_EQ(spans.size(), 3u);
+  EXPECT_EQ(spans[0].first_frame, 0);
+  EXPECT_EQ(spans[0].last_frame, 3);
+  EXPECT_EQ(spans[1].first_frame, 2);
+  EXPECT_EQ(spans[1].first_predicted, 4);
+  EXPECT_EQ(spans[1].last_frame, 5);
+  EXPECT_EQ(spans[2].first_frame, 4);
+  EXPECT_EQ(spans[2].first_predicted, 6);
+  EXPECT_EQ(spans[2].last_frame, 7);
+  EXPECT_TRUE(window_spans(ContextWindow(50, 5, 10), 0).empty());
+  // Over many windows: every frame predicted once, in order, by the window that
+  // slide_for_frame gives it, and that window holds it.
+  for (int block = 4; block < 60; block += 3)
+    for (int prefix = 1; prefix < 6; ++prefix)
+      for (int tpf = 1; tpf < 5; ++tpf)
+        for (int keep = 0; keep < 4; ++keep) {
+          if ((block - prefix - (tpf - 1)) / tpf < 1) continue;
+          ContextWindow sliding(block, prefix, tpf, keep);
+          int k = 0;
+          for (const WindowSpan& s : window_spans(ContextWindow(block, prefix, tpf, keep), 40)) {
+            EXPECT_EQ(s.first_predicted, k);
+            for (; k <= s.last_frame; ++k) {
+              sliding.slide_for_frame(k);
+              EXPECT_EQ(sliding.first_frame(), s.first_frame) << block << " " << k;
+              EXPECT_TRUE(sliding.frame_fits(k));
+            }
+          }
+          EXPECT_EQ(k, 40);
+        }
+}
+
 TEST(Kernels, LinearMatchesANaiveProduct) {
   const int rows = 5, in = 37, out = 19;
   std::vector<float> X(rows * in), W(out * in), b(out), Y(rows * out, 1.0f);

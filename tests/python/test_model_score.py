@@ -18,16 +18,25 @@ def pair(tmp_path_factory):
     return ref, dn.Model.load(str(path))
 
 
+def window_firsts(block, P, tpf, keep, frames):
+    """The first frame of the window predicting each frame: the rule of context_window.h,
+    written out frame by frame as a test's own statement of it."""
+    capacity = (block - P - (tpf - 1)) // tpf
+    keep = min(keep, capacity) if keep > 0 else max(1, capacity - max(1, capacity // 4))
+    first, firsts = 0, []
+    for k in range(frames):
+        if P + (k - first) * tpf + tpf - 1 > block:
+            first = max(first, k - keep)
+        firsts.append(first)
+    return firsts
+
+
 def reference_bits(ref, tok, ids, block, keep=0):
     """Bits of every token after the prefix, with the window rule of context_window.h."""
     P, tpf = tok.prefix_length, tok.tokens_per_frame
     frames = (len(ids) - P) // tpf
-    capacity = (block - P - (tpf - 1)) // tpf
-    keep = min(keep, capacity) if keep > 0 else max(1, capacity - max(1, capacity // 4))
-    first, bits = 0, []
-    for k in range(frames):
-        if P + (k - first) * tpf + tpf - 1 > block:
-            first = max(first, k - keep)
+    bits = []
+    for k, first in enumerate(window_firsts(block, P, tpf, keep, frames)):
         start = P + first * tpf
         context = list(ids[:P]) + list(ids[start : P + (k + 1) * tpf])
         x = torch.tensor(context)[None]
@@ -83,6 +92,24 @@ def test_score_across_sliding_windows_matches_the_reference(pair, keep):
     assert report["window_slides"] > 0
     expected = reference_bits(ref, tok, tok.encode(clip, {}), model.block_size, keep)
     assert np.allclose(report["token_bits"], expected, atol=1e-4)
+
+
+def test_the_window_rule_reaches_python_as_the_native_code_slides_it():
+    """dancelm_native.ContextWindow (the PyTorch scorers' windows) gives each frame the
+    window that window_firsts gives it, over many window shapes."""
+    w = dn.ContextWindow(50, 5, 10)
+    assert (w.max_whole_frames, w.keep_frames) == (3, 2)
+    assert w.windows(8) == [(0, 0, 3), (2, 4, 5), (4, 6, 7)]
+    for block, P, tpf, keep in [
+        (b, p, t, k) for b in (9, 24, 50, 97) for p in (1, 5) for t in (1, 3, 10) for k in (0, 1, 3)
+    ]:
+        if (block - P - (tpf - 1)) // tpf < 1:
+            with pytest.raises(ValueError, match="cannot hold"):
+                dn.ContextWindow(block, P, tpf, keep)
+            continue
+        spans = dn.ContextWindow(block, P, tpf, keep).windows(30)
+        per_frame = [first for first, k, kend in spans for _ in range(k, kend + 1)]
+        assert per_frame == window_firsts(block, P, tpf, keep, 30), (block, P, tpf, keep)
 
 
 def test_conditioning_matters_and_unknown_values_are_errors(pair):

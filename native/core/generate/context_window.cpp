@@ -31,4 +31,15 @@ bool ContextWindow::slide_for_frame(int k) {
   return true;
 }
 
+std::vector<WindowSpan> window_spans(ContextWindow window, int frames) {
+  std::vector<WindowSpan> spans;
+  for (int k = 0; k < frames; ++k) {
+    if (spans.empty() || window.slide_for_frame(k))
+      spans.push_back({window.first_frame(), k, k});
+    else
+      spans.back().last_frame = k;
+  }
+  return spans;
+}
+
 }  // namespace dancelm

@@ -7,6 +7,7 @@
 // frames before k and the cache is re-filled in one batched pass. Generation and scoring
 // share this rule, so a score measures exactly the contexts that sampling uses.
 #pragma once
+#include <vector>
 
 namespace dancelm {
 
@@ -31,5 +32,18 @@ class ContextWindow {
   int block_, prefix_, tpf_, capacity_, keep_;
   int first_frame_ = 0;
 };
+
+// One window of a whole pass: it holds the prefix and frames first_frame..last_frame, and
+// predicts frames first_predicted..last_frame (those before first_predicted are context).
+struct WindowSpan {
+  int first_frame;
+  int first_predicted;
+  int last_frame;
+};
+
+// The windows with which frames 0..frames-1 are predicted, in order: `window` (one that has
+// not slid yet) slid frame by frame, as generation and scoring slide it. Bound as
+// dancelm_native.ContextWindow.windows, which the PyTorch scorers use.
+std::vector<WindowSpan> window_spans(ContextWindow window, int frames);
 
 }  // namespace dancelm

@@ -36,8 +36,8 @@ std::vector<double> score_tokens_frame(const Model& model, const std::vector<int
               seq.begin() + P + static_cast<long>(f) * tpf + C,
               bins.begin() + static_cast<long>(f) * C);
 
-  ContextWindow window(fc.temporal_positions(), P, 1, keep_frames);
-  const int capacity = window.max_whole_frames();
+  const std::vector<WindowSpan> spans =
+      window_spans(ContextWindow(fc.temporal_positions(), P, 1, keep_frames), frames);
   KVCache cache = net.new_temporal_cache(1);
   cache.set_threads(threads);
   std::vector<double> bits(static_cast<size_t>(frames) * tpf, 0.0);
@@ -52,11 +52,10 @@ std::vector<double> score_tokens_frame(const Model& model, const std::vector<int
   net.condition_embedding(seq.data(), 1, cond.data());
   std::vector<float> prefix_beats, frame_beats;
   const bool with_beats = fc.beat_inputs && beats.any();
-  int slides = 0;
   // Windows as the sliding rule: frames first..kend, of which k..kend are scored here.
-  for (int first = 0, k = 0; k < frames;) {
+  for (const WindowSpan& span : spans) {
     if (cancel && cancel->load()) throw Cancelled();
-    const int kend = std::min(frames - 1, first + capacity);
+    const int first = span.first_frame, k = span.first_predicted, kend = span.last_frame;
     const int n = kend - first;  // frames fed before the last one predicted
     ctx.assign(static_cast<size_t>(n + 1) * D, 0.0f);
     cache.clear();
@@ -102,12 +101,8 @@ std::vector<double> score_tokens_frame(const Model& model, const std::vector<int
           bits[static_cast<size_t>(a + r) * tpf + c] =
               -log_p[static_cast<size_t>(r) * C + c] / std::log(2.0);
     }
-    k = kend + 1;
-    const int next_first = std::max(first, k - window.keep_frames());
-    if (k < frames && next_first != first) ++slides;
-    first = next_first;
   }
-  *window_slides = slides;
+  *window_slides = std::max(0, static_cast<int>(spans.size()) - 1);
   return bits;
 }
 

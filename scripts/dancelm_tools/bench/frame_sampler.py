@@ -58,7 +58,8 @@ def worker(args) -> dict:
             prefill_frames_per_s=n * args.batch / s,
             cpu_prefill_frames_per_s=n * args.batch / c,
         )
-        keep = model.window_frames - max(1, model.window_frames // 4)
+        # The frames a slide refills: those the native window keeps (one position a frame).
+        keep = dn.ContextWindow(model.block_size, tok.prefix_length, 1).keep_frames
         out["slide_refill_frames"] = keep
         out["slide_cost_ms"] = 1e3 * keep / out["prefill_frames_per_s"] if args.batch == 1 else None
     else:

@@ -22,11 +22,12 @@ def frame_flops(config: dict, frames: int, prompt_frames: int = 0, prefix: int =
     """Multiply-add FLOPs (2 per multiply-add) of generating `frames` frames with the frame
     model `config` (its model_config), per generated frame: the temporal step of each frame,
     the channel decoder over its channels, the heads, and the window's refills when it
-    slides (counted the way sample_frames slides: keep three quarters of the window)."""
+    slides (where the native window slides, and refilling the frames it keeps)."""
+    import dancelm_native as dn
+
     D, d, C, B = config["n_embd"], config["dec_embd"], config["channels"], config["bins"]
     K, E = config["mixtures"], config["bin_embd"]
-    window = config["block_frames"]
-    keep = window - max(1, window // 4)
+    window = dn.ContextWindow(prefix + config["block_frames"], prefix, 1)  # a position a frame
 
     def temporal(context: int) -> float:  # one frame's position through the temporal stack
         per_layer = 24 * D * D + 4 * context * D
@@ -37,13 +38,11 @@ def frame_flops(config: dict, frames: int, prompt_frames: int = 0, prefix: int =
         decoder += config["dec_layer"] * (24 * d * d + 4 * (p + 1) * d)
         decoder += 2 * d * 3 * K + (2 * d * B if config.get("softmax") else 0)
     total_temporal = refill = 0.0
-    first = 0  # the window's first frame
-    for g in range(frames):
-        k = prompt_frames + g
-        if k - first >= window:  # slide: refill the kept frames
-            first = k - keep
-            refill += sum(temporal(prefix + i + 1) for i in range(keep))
-        total_temporal += temporal(prefix + (k - first) + 1)
+    for first, k0, kend in window.windows(prompt_frames + frames):
+        if first > 0 and k0 >= prompt_frames:  # slid while generating: refill the kept frames
+            refill += sum(temporal(prefix + i + 1) for i in range(k0 - first))
+        for k in range(max(k0, prompt_frames), kend + 1):
+            total_temporal += temporal(prefix + (k - first) + 1)
     per_frame = (total_temporal + refill) / frames + decoder
     return {
         "flops_per_frame": per_frame,
