@@ -24,10 +24,8 @@ import time
 import numpy as np
 
 import dancelm_native as dn
-from dancelm_tools import REPO, synth_audio
-
-sys.path.insert(0, os.path.join(REPO, "addon"))
 from dancelm.core import music  # the add-on's bpy-free part
+from dancelm_tools import synth_audio
 
 
 def main(argv=None) -> int:

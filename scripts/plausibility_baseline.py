@@ -22,8 +22,6 @@ import json
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-
 import dancelm_native as dn
 from dancelm_tools.motion_readers import read_amass_npz
 from dancelm_tools.plausibility import (

@@ -18,8 +18,6 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-
 import dancelm_native as dn
 from dancelm_tools import motion_readers
 

@@ -55,6 +55,28 @@ if [ "${DANCELM_SKIP_BPY:-0}" != "1" ]; then
 fi
 export PATH="$DANCELM_ROOT/.venv/bin:$PATH"
 
+# --- This checkout's Python packages ---------------------------------------------------
+# dancelm_tools (scripts/pyproject.toml) and the add-on's package dancelm (addon/
+# pyproject.toml; in plain Python only its bpy-free core loads), installed into .venv in
+# editable mode: `import dancelm_tools` finds this checkout's files from any folder. Several
+# checkouts may share one .venv (git worktrees), whose editable install points at one of
+# them: a checkout that is not the installed one puts its own folder first on PYTHONPATH.
+own_python_paths=()
+ensure_editable() {  # ensure_editable PROJECT_DIR PACKAGE
+  local project="$DANCELM_ROOT/$1" installed
+  installed="$(cd / && env -u PYTHONPATH "$DANCELM_ROOT/.venv/bin/python" -c \
+    "import importlib.util as u, os; s = u.find_spec('$2'); print(os.path.dirname(os.path.dirname(s.origin)) if s else '')")"
+  if [ -z "$installed" ] || [ ! -d "$installed" ]; then
+    log "installing $1 into .venv (editable)"
+    "$DANCELM_ROOT/.venv/bin/pip" install -q --disable-pip-version-check --no-deps \
+      --no-build-isolation -e "$project"
+    installed="$project"
+  fi
+  [ "$(realpath "$installed")" = "$(realpath "$project")" ] || own_python_paths+=("$project")
+}
+ensure_editable scripts dancelm_tools
+ensure_editable addon dancelm
+
 # --- Native build ----------------------------------------------------------------------
 # ccache: the native wheel (`pip wheel .`, which scripts/test.sh builds for the extension
 # test) compiles the same sources with the same flags as build/ and takes these objects from
@@ -80,4 +102,8 @@ if ! cmake --build "$BUILD_DIR" -j"$(nproc)" > "$BUILD_DIR/last_build.log" 2>&1;
   exit 1
 fi
 grep -iE 'warning' "$BUILD_DIR/last_build.log" >&2 || true
-export PYTHONPATH="$BUILD_DIR:$DANCELM_ROOT/scripts${PYTHONPATH:+:$PYTHONPATH}"
+# The native module of this build, and this checkout's own packages where .venv's editable
+# install is another checkout's.
+python_path="$BUILD_DIR"
+for p in "${own_python_paths[@]}"; do python_path="$python_path:$p"; done
+export PYTHONPATH="$python_path${PYTHONPATH:+:$PYTHONPATH}"

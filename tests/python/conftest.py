@@ -1,10 +1,13 @@
-"""Shared pytest set-up: the native module from the build folder, the scripts folder, the
-add-on folder (its bpy-free dancelm.core), and the real data in ../shared/data (tests that
-need it skip with the reason when absent)."""
+"""Shared pytest set-up: the build folder, the fixtures and the real data in ../shared/data
+(tests that need it skip with the reason when absent). What the tests import comes from the
+environment that scripts/setup_env.sh makes: dancelm_native from the build folder on
+PYTHONPATH, dancelm_tools and the add-on's bpy-free dancelm.core installed into .venv (the
+thin commands in scripts/, which some tests import by name, are on pytest's `pythonpath`,
+pyproject.toml)."""
 
+import importlib.util
 import os
 import pathlib
-import sys
 
 import pytest
 
@@ -15,9 +18,11 @@ SHARED_DATA = pathlib.Path(
 )
 FIXTURES = REPO_ROOT / "tests" / "fixtures"
 
-for path in (BUILD_DIR, REPO_ROOT / "scripts", REPO_ROOT / "addon"):  # addon: dancelm.core
-    if str(path) not in sys.path:
-        sys.path.insert(0, str(path))
+if importlib.util.find_spec("dancelm_native") is None:
+    raise pytest.UsageError(
+        f"dancelm_native is not importable: put its build folder on PYTHONPATH "
+        f"(PYTHONPATH={BUILD_DIR}; `source scripts/setup_env.sh` does)"
+    )
 
 
 @pytest.fixture(scope="session")

@@ -297,11 +297,7 @@ def detection(detect, to_dict, names) -> dict:
 
 if __name__ == "__main__":
     import json
-    import pathlib
-    import sys
 
-    root = pathlib.Path(__file__).resolve().parents[2]
-    sys.path.insert(0, str(root / "addon"))
     from dancelm.core import mapping, rig_presets  # noqa: F401  (registers the presets)
 
     golden = {

@@ -193,10 +193,13 @@ def test_core_imports_without_bpy_and_a_missing_native_module_is_named(repo_root
     core = repo_root / "addon" / "dancelm" / "core"
     imports_bpy = re.compile(r"^\s*(import|from) bpy", re.M)
     assert not [f.name for f in core.glob("*.py") if imports_bpy.search(f.read_text())]
-    code = "import sys; sys.path.insert(0, sys.argv[1]); import dancelm"
-    env = {"PATH": "/usr/bin:/bin", "DANCELM_BUILD_DIR": str(tmp_path)}
+    env = {
+        "PATH": "/usr/bin:/bin",
+        "DANCELM_BUILD_DIR": str(tmp_path),
+        "PYTHONPATH": str(repo_root / "addon"),
+    }
     done = subprocess.run(
-        [sys.executable, "-c", code, str(repo_root / "addon")],
+        [sys.executable, "-c", "import dancelm"],
         capture_output=True,
         text=True,
         env=env,

@@ -3,10 +3,8 @@ add-on (its CREDITS.txt and the Model sub-panel)."""
 
 import json
 import os
-import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
 
 from dancelm_tools.data_credits import credits_for  # noqa: E402
 from dancelm_tools.model_file import read_metadata  # noqa: E402

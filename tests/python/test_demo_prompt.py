@@ -12,7 +12,6 @@ import pytest
 import dancelm_native as dn
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
 
 import demo_prompt  # noqa: E402
 

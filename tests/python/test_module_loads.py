@@ -43,7 +43,7 @@ def test_loads_in_blender_34(build_dir):
             "--python-exit-code",
             "1",
             "--python-expr",
-            f"import sys; sys.path.insert(0, {str(build_dir)!r}); {CHECK}",
+            CHECK,  # Debian's Blender takes PYTHONPATH (run_check: the build folder)
         ],
         build_dir,
     )
