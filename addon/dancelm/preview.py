@@ -400,34 +400,3 @@ def contact_sheet(pngs, grid, out_path: str) -> None:
             "contact sheet",
         )
 
-
-def render_video(
-    scene,
-    armature,
-    out_path: str,
-    frame_start: int,
-    frame_end: int,
-    follow_bone: str,
-    engine: str = "AUTO",
-    size=(480, 360),
-    prompt=None,
-    generated=None,
-) -> str:
-    """Renders frames frame_start..frame_end of `armature` to an mp4 at `out_path`, labelled
-    by the `prompt` and `generated` (first, last) ranges where given. Returns the engine used."""
-    require_ffmpeg("preview video")
-    fps = scene.render.fps / scene.render.fps_base
-    with tempfile.TemporaryDirectory(prefix="dancelm-preview-") as tmp:
-        engine, paths = render_frames(
-            scene,
-            armature,
-            tmp,
-            range(frame_start, frame_end + 1),
-            follow_bone,
-            prompt or (0, -1),
-            generated or (0, -1),
-            engine,
-            size,
-        )
-        join_video([paths[f] for f in sorted(paths)], fps, out_path)
-    return engine

@@ -393,24 +393,6 @@ void read_motion(Cursor& cursor, Bvh* bvh) {
 
 }  // namespace
 
-const char* bvh_channel_name(BvhChannel channel) {
-  switch (channel) {
-    case BvhChannel::Xposition:
-      return "Xposition";
-    case BvhChannel::Yposition:
-      return "Yposition";
-    case BvhChannel::Zposition:
-      return "Zposition";
-    case BvhChannel::Xrotation:
-      return "Xrotation";
-    case BvhChannel::Yrotation:
-      return "Yrotation";
-    case BvhChannel::Zrotation:
-      return "Zrotation";
-  }
-  return "?";
-}
-
 Bvh parse_bvh(const std::string& text, const std::string& source) {
   Bvh bvh;
   bvh.source = source;

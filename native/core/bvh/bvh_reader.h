@@ -12,9 +12,6 @@ namespace dancelm {
 
 enum class BvhChannel { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrotation };
 
-// "Xposition", ... as written in a CHANNELS line.
-const char* bvh_channel_name(BvhChannel channel);
-
 struct Bvh {
   std::string source;  // file path (or a label), used in error messages
   Skeleton skeleton;   // names, parents, rest offsets in the file's units
