@@ -1,8 +1,10 @@
 // The sampling chain, one small step per function, applied to the logits of
-// one position of one variation:
-//   grammar mask -> forced token -> temperature -> top-k -> top-p -> draw with the
-//   variation's own seeded generator.
-// Candidates carry (id, logit); each step narrows or rescales them.
+// one sampled position of one variation:
+//   candidates (the grammar mask; for a frame model's channel, channel_candidates with its
+//   guidance) -> temperature -> top-k -> top-p -> draw with the variation's own seeded
+//   generator.
+// Candidates carry (id, logit); each step narrows or rescales them. A forced token (a
+// controlled channel's) never comes here: the generation loops write it without sampling.
 #pragma once
 #include <cstdint>
 #include <vector>
