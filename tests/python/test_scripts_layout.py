@@ -1,6 +1,6 @@
-"""The layout of scripts/: no script reaches into tests/, the Blender scripts' old paths
-still run them (scripts/generate.py -> scripts/blender/generate.py, ...), and the thin
-commands run as `python scripts/X.py` with only the native module on PYTHONPATH."""
+"""The layout of scripts/: no script reaches into tests/, the headless batch's old path
+still runs it (scripts/generate.py -> scripts/blender/generate.py), and the thin commands
+run as `python scripts/X.py` with only the native module on PYTHONPATH."""
 
 import ast
 import os
@@ -14,13 +14,9 @@ from conftest import BUILD_DIR, REPO_ROOT
 
 SCRIPTS = REPO_ROOT / "scripts"
 BPY_PYTHON = REPO_ROOT / ".venv-bpy" / "bin" / "python"
-FORWARDED = (
-    "generate",
-    "demo_scene",
-    "sidebar_screenshots",
-    "render_retarget_example",
-    "bench_blender",
-)
+# Earlier documents promise `scripts/generate.py`; the other Blender scripts live only in
+# scripts/blender/.
+FORWARDED = ("generate",)
 
 
 def python_files(folder: pathlib.Path) -> list:
@@ -50,6 +46,8 @@ def test_no_script_imports_from_tests():
 
 
 def test_old_blender_paths_forward_to_scripts_blender():
+    forwarders = sorted(p.stem for p in SCRIPTS.glob("*.py") if "runpy" in p.read_text("utf-8"))
+    assert forwarders == sorted(FORWARDED)
     for name in FORWARDED:
         assert (SCRIPTS / "blender" / f"{name}.py").is_file()
         assert f'"blender", "{name}.py"' in (SCRIPTS / f"{name}.py").read_text(encoding="utf-8")
