@@ -2,8 +2,9 @@
 count, in the same run and on the same threads: generated frames/s at batch 1 and 4,
 prefill frames/s (the prompt through the temporal transformer), the cost of a window slide
 (the refill of the kept frames), scoring frames/s, peak memory. Prints one JSON line per
-case, then a summary line with the issue's targets. Each case runs in a fresh process and
-reports the median of --repeats runs (wall clock, and per CPU-second of the process).
+case, then a summary line with the speed targets (TARGETS in dancelm_tools/bench/
+frame_sampler.py) and whether they are met. Each case runs in a fresh process and reports
+the median of --repeats runs (wall clock, and per CPU-second of the process).
 
     bench_frame_sampler.py [--config frame-demo|frame-paper|frame-tiny] [--threads 1]
                            [--frames 240] [--flat-frames 12] [--repeats 3] [--json]

@@ -34,7 +34,7 @@ def test_generate_continuation(blender, addon_zip, tiny_model, tmp_path, fps):
     assert r["mapped_bones"] == 24
     assert r["missing_keys"] == []
     for joint, e in r["controlled"].items():
-        # Exactly as keyed (issue 10): the model sees their tokens, but the keys written are
+        # Exactly as keyed: the model sees their tokens, but the keys written are
         # the animator's own values, to float precision, at scene fps 24 as at 30 (where
         # the model's 30 fps grid is resampled), in the bone's own rotation mode.
         assert e["keys_max_abs_diff"] < 1e-6, (joint, e)

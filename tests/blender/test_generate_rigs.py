@@ -36,7 +36,7 @@ def check_good_run(r, source, root_bone, whole_rotation_shown=True):
     # Root translation on one bone, the animator-facing one.
     assert r["root_motion_bone"] == root_bone
     assert r["location_keyed_bones"] == [root_bone]
-    # Controlled joints come back exactly as keyed (issue 10): their bones' rotation keys
+    # Controlled joints come back exactly as keyed: their bones' rotation keys
     # are the source action's values to float precision, and so is what Blender shows,
     # read back through the native Retarget on the bones that render.
     assert r["exact_bones"] and r["exact_keys_max_abs_diff"] < 1e-6, (

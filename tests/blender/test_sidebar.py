@@ -1,4 +1,4 @@
-"""The sidebar as an animator meets it (issue 11), in both Blenders: one launch of
+"""The sidebar as an animator meets it, in both Blenders: one launch of
 scenarios/sidebar.py each, read by the tests below."""
 
 import re

@@ -1,6 +1,6 @@
 // BVH conventions on the real CMU takes in ../shared/data/cmu and cmu_general (skipped,
 // with the reason, where that folder is absent) and on self-made fixtures: detection,
-// units, and the acceptance test of issue 2: after mapping onto SMPL, each mapped bone
+// units, and the conversion's acceptance check: after mapping onto SMPL, each mapped bone
 // points where the file's own forward kinematics points it (mean cosine >= 0.99 over all
 // frames).
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-"""The model subcommands of the CLI: info, generate, score (flags of issue 3), for both
+"""The model subcommands of the CLI: info, generate, score and their flags, for both
 architectures."""
 
 import json

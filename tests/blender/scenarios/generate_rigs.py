@@ -205,7 +205,7 @@ def judge_result(
     ]
     moved = common.smpl_local_angles(keys_in, keys_out, generated_joints)
     r["uncontrolled_max_change_deg"] = float(max(v.max() for v in moved.values()))
-    # Every bone renders where the keys point it (issue 6: mean cosine >= 0.995 per bone),
+    # Every bone renders where the keys point it (mean cosine >= 0.995 per bone),
     # judged where both mappings name the bone's end (not a wrist of a rig without hands).
     judged = [
         j

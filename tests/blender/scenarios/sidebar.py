@@ -1,4 +1,4 @@
-"""Scenario: the sidebar as an animator meets it (issue 11), in one Blender launch.
+"""Scenario: the sidebar as an animator meets it, in one Blender launch.
 
 - follow: the panel follows the active armature (and a character mesh's armature), a pin
   keeps one, picking one in the field pins it;
