@@ -399,4 +399,3 @@ def contact_sheet(pngs, grid, out_path: str) -> None:
             ],
             "contact sheet",
         )
-
