@@ -5,7 +5,7 @@
 
 The shot list (docs/FORMAT.md, "Shot list") is checked whole before anything runs; bad rows
 are reported with their line and field (exit code 2). Each shot runs
-scripts/blender/generate.py (dancelm_tools/shot_run.py has the command). A shot whose
+scripts/blender/generate.py (dancelm_tools/farm/shot_run.py has the command). A shot whose
 outputs are complete and newer than its inputs
 is skipped, so a rerun continues after a crash or Ctrl+C. A failing shot does not stop the
 others; its log is kept and named in the summary. Prints a line per shot, then a summary
@@ -22,7 +22,8 @@ import shlex
 import shutil
 import sys
 
-from dancelm_tools.batch import (
+from dancelm_tools.cli import EXIT_BAD_INPUT, OneLineParser, fail, positive_int
+from dancelm_tools.farm.batch import (
     EXIT_FAILED,
     EXIT_STOPPED,
     PROG,
@@ -32,9 +33,8 @@ from dancelm_tools.batch import (
     shown,
     summary_table,
 )
-from dancelm_tools.cli import EXIT_BAD_INPUT, OneLineParser, fail, positive_int
-from dancelm_tools.shot_list import ShotListError, load_shot_list
-from dancelm_tools.shot_run import Runner, command
+from dancelm_tools.farm.shot_list import ShotListError, load_shot_list
+from dancelm_tools.farm.shot_run import Runner, command
 
 
 def parse_args(argv):

@@ -41,7 +41,7 @@ import blender_addon
 
 from dancelm_tools import cli, output_paths
 from dancelm_tools.cli import OneLineParser, positive_int
-from dancelm_tools.shot_list import bvh_variation_paths
+from dancelm_tools.farm.shot_list import bvh_variation_paths
 
 PROG = "generate.py"
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from dancelm_tools import shot_run
-from dancelm_tools.shot_list import load_shot_list
+from dancelm_tools.farm import shot_run
+from dancelm_tools.farm.shot_list import load_shot_list
 
 REPO = Path(__file__).resolve().parents[2]
 BATCH = REPO / "scripts" / "batch.py"

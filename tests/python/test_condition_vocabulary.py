@@ -158,7 +158,7 @@ def test_cli_warns_about_a_combination_and_still_generates(dancelm_cli, model_pa
 
 
 def test_a_shot_list_takes_an_alias(model_path):
-    from dancelm_tools import shot_list
+    from dancelm_tools.farm import shot_list
 
     problems = []
     shot_list._check_against_model(

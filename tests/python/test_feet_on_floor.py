@@ -82,8 +82,8 @@ def test_the_cli_flags(contact_model, dancelm_cli, tmp_path):
 
 
 def test_the_shot_list_column(tmp_path, contact_model):
-    from dancelm_tools.shot_list import ShotListError, load_shot_list
-    from dancelm_tools.shot_run import generate_flags
+    from dancelm_tools.farm.shot_list import ShotListError, load_shot_list
+    from dancelm_tools.farm.shot_run import generate_flags
 
     (tmp_path / "scene.blend").write_bytes(b"BLENDER-v304")
     text = (

@@ -12,7 +12,7 @@ import sys
 import pytest
 from conftest import REPO_ROOT
 
-from dancelm_tools.shot_list import FIELDS, ShotListError, load_shot_list, model_vocabulary
+from dancelm_tools.farm.shot_list import FIELDS, ShotListError, load_shot_list, model_vocabulary
 
 
 @pytest.fixture(scope="module")
@@ -195,7 +195,7 @@ def test_bad_csv_rows_reported_with_line_and_field(tmp_path, scene, model):
 def test_limits_are_the_generation_parameters_of_the_addon(tmp_path, scene, model):
     """The shot list checks the limits the add-on defines once (addon/dancelm/core/params.py,
     the native module's): at most 64 variations, temperature 0 (greedy) allowed."""
-    from dancelm_tools.shot_list import PARAMS
+    from dancelm_tools.farm.shot_list import PARAMS
 
     top = int(PARAMS["variations"].max)
     text = (
@@ -309,7 +309,7 @@ def test_other_formats_and_empty_lists_refused(tmp_path, model):
 
 def test_condition_fields_are_the_native_groups_a_shot_chooses():
     import dancelm_native as dn
-    from dancelm_tools.shot_list import CONDITION_FIELDS
+    from dancelm_tools.farm.shot_list import CONDITION_FIELDS
 
     assert CONDITION_FIELDS == tuple(g for g in dn.CONDITION_GROUPS if g != "source")
     assert set(CONDITION_FIELDS) <= set(FIELDS)
@@ -324,7 +324,7 @@ def test_without_the_native_module_joints_are_checked_against_the_model(tmp_path
         model,
     )
     code = (
-        "import sys; from dancelm_tools.shot_list import ShotListError, load_shot_list\n"
+        "import sys; from dancelm_tools.farm.shot_list import ShotListError, load_shot_list\n"
         "try:\n    load_shot_list(sys.argv[1], None, sys.argv[2])\n"
         "except ShotListError as e:\n    print('\\n'.join(e.problems))\n"
     )

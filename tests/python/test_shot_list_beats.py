@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from dancelm_tools.shot_list import ShotListError, load_shot_list
-from dancelm_tools.shot_run import music_flags
+from dancelm_tools.farm.shot_list import ShotListError, load_shot_list
+from dancelm_tools.farm.shot_run import music_flags
 
 
 def shots(tmp_path, beats_cells):

@@ -28,8 +28,8 @@ import time
 from dataclasses import dataclass, field
 
 from dancelm_tools import REPO
+from dancelm_tools.farm.shot_list import Shot
 from dancelm_tools.output_paths import check_output_files
-from dancelm_tools.shot_list import Shot
 
 GENERATE = os.path.join(REPO, "scripts", "blender", "generate.py")
 RECORD_FORMAT = "dancelm-shot-record"

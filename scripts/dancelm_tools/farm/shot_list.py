@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import glob
 import json
 import os
 import re
@@ -404,21 +405,32 @@ def model_vocabulary(path: str) -> tuple:
 @functools.cache
 def smpl_joint_names() -> tuple | None:
     """The SMPL joint names, from the native module (one list for the whole project): as
-    imported, else from this checkout's build folder ($DANCELM_BUILD_DIR, default build/).
-    None where there is none (a farm worker's own python3 may have no native module): the
-    controlled joints are then checked against the model's joints only, and by generate.py."""
+    imported, else the one built in this checkout's build folder ($DANCELM_BUILD_DIR,
+    default build/), loaded from its file as the add-on's native_loader does. None where
+    there is none (a farm worker's own python3 may have no native module, or no numpy for
+    it): the controlled joints are then checked against the model's joints only, and by
+    generate.py."""
     try:
         import dancelm_native
     except ImportError:
-        build = build_dir()
-        if not os.path.isdir(build) or build in sys.path:
+        found = sorted(glob.glob(os.path.join(build_dir(), "dancelm_native*.so")))
+        if not found:
             return None
-        sys.path.append(build)
         try:
-            import dancelm_native
+            dancelm_native = _load_native(found[0])
         except ImportError:
             return None
     return tuple(dancelm_native.smpl_joint_names())
+
+
+def _load_native(path: str):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("dancelm_native", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    sys.modules["dancelm_native"] = module
+    return module
 
 
 # --- the whole list ------------------------------------------------------------------------

@@ -1,5 +1,5 @@
-"""Running a checked shot list (dancelm_tools.shot_list), N shots at a time, each in its own
-headless Blender process (dancelm_tools.shot_run): the logic behind scripts/batch.py, whose
+"""Running a checked shot list (dancelm_tools.farm.shot_list), N shots at a time, each in its own
+headless Blender process (dancelm_tools.farm.shot_run): the logic behind scripts/batch.py, whose
 help says what a run does and its exit codes. Standard library only.
 """
 
@@ -12,7 +12,7 @@ import threading
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 
 from dancelm_tools.cli import fail
-from dancelm_tools.shot_run import (
+from dancelm_tools.farm.shot_run import (
     LiveProcesses,
     Outcome,
     Runner,
