@@ -53,6 +53,7 @@ import sys
 
 from threadpoolctl import threadpool_limits
 
+import dancelm_native
 from dancelm_tools.corpus import DataError
 from dancelm_tools.evaluation import evaluate, summary_lines, write_results
 from dancelm_tools.plausibility import ARM_JOINTS
@@ -135,9 +136,11 @@ def main(argv=None) -> int:
     )
     p.add_argument("--no-plausibility", action="store_true")
     p.add_argument("--no-generate", action="store_true")
-    p.add_argument("--temperature", type=float, default=1.0)
-    p.add_argument("--top-p", type=float, default=1.0)
-    p.add_argument("--seed", type=int, default=0)
+    # The sampling settings' defaults are the native table's.
+    sampling = {s["name"]: s["default"] for s in dancelm_native.SAMPLING_SETTINGS}
+    p.add_argument("--temperature", type=float, default=sampling["temperature"])
+    p.add_argument("--top-p", type=float, default=sampling["top_p"])
+    p.add_argument("--seed", type=int, default=sampling["seed"])
     p.add_argument("--threads", type=int, default=0)
     args = p.parse_args(argv)
     try:

@@ -20,6 +20,7 @@
 #include "numpy_convert.h"
 #include "registry.h"
 #include "safetensors.h"
+#include "sampler.h"
 #include "sampling_settings.h"
 #include "score.h"
 
@@ -160,6 +161,39 @@ py::object model_generate(const ModelPtr& model, int frames, const py::object& c
   return py::tuple(result);
 }
 
+// One variation's sampling chain (sampler.h) on its own seeded stream, for token loops
+// written outside the native sampler (the PyTorch reference decoding of the benchmarks): the
+// same grammar mask, temperature, top-k, top-p and draw as Model.generate, so there is one
+// sampler.
+struct VariationSampler {
+  SamplingParams params;
+  Rng rng;
+};
+
+VariationSampler make_sampler(uint64_t seed, int variation, double temperature, int top_k,
+                              double top_p) {
+  if (variation < 0)
+    throw Error("Sampler: variation must be >= 0, got " + std::to_string(variation));
+  VariationSampler s{{temperature, top_k, top_p}, Rng(variation_seed(seed, variation))};
+  s.params.validate();
+  return s;
+}
+
+int sampler_sample(VariationSampler& s,
+                   const py::array_t<float, py::array::c_style | py::array::forcecast>& logits,
+                   int allowed_begin, int allowed_end) {
+  if (logits.ndim() != 1)
+    throw Error("Sampler.sample: logits must be one row (1-D), got " +
+                std::to_string(logits.ndim()) + " dimensions");
+  const int n = static_cast<int>(logits.shape(0));
+  if (allowed_end < 0) allowed_end = n;
+  if (allowed_begin < 0 || allowed_begin >= allowed_end || allowed_end > n)
+    throw Error("Sampler.sample: the allowed ids [" + std::to_string(allowed_begin) + ", " +
+                std::to_string(allowed_end) + ") must be a non-empty range within the " +
+                std::to_string(n) + " logits");
+  return sample_token(logits.data(), allowed_begin, allowed_end, s.params, s.rng);
+}
+
 // dancelm_native.SAMPLING_SETTINGS: the native table (sampling_settings.h) as a tuple of dicts
 // with name, cli, type ("int", "float" or "bool"), default, min, max (None: no limit) and
 // min_exclusive, description.
@@ -235,6 +269,20 @@ void bind_model(py::module_& m) {
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
   m.attr("SAMPLING_SETTINGS") = sampling_settings_table();
   m.attr("SAFETENSORS_MAX_HEADER_BYTES") = kMaxSafetensorsHeaderBytes;
+  py::class_<VariationSampler>(m, "Sampler",
+                               "The native sampling chain (grammar mask, temperature, top-k, "
+                               "top-p, draw) on one variation's random stream, as "
+                               "Model.generate draws that variation's tokens.")
+      .def(py::init(&make_sampler), py::arg("seed") = sampling_defaults::kSeed,
+           py::arg("variation") = 0, py::arg("temperature") = sampling_defaults::kTemperature,
+           py::arg("top_k") = sampling_defaults::kTopK, py::arg("top_p") = sampling_defaults::kTopP,
+           "Settings and their limits as Model.generate's (SAMPLING_SETTINGS); variation v of "
+           "seed s draws the stream Model.generate(seed=s) gives variation v.")
+      .def("sample", &sampler_sample, py::arg("logits"), py::arg("allowed_begin") = 0,
+           py::arg("allowed_end") = -1,
+           "One token id drawn from a row of logits (float32), among the ids "
+           "[allowed_begin, allowed_end) (-1: to the end); the stream moves on by one draw.");
+
   // The sliding-window rule (context_window.h), for the PyTorch scorers and the benchmarks.
   py::class_<ContextWindow>(m, "ContextWindow",
                             "Which frames a model's window holds when a dance is longer than "

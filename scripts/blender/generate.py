@@ -41,7 +41,7 @@ import blender_addon
 
 from dancelm_tools import cli, output_paths
 from dancelm_tools.cli import OneLineParser, positive_int
-from dancelm_tools.farm.shot_list import bvh_variation_paths
+from dancelm_tools.farm.shot_list import PARAMS, bvh_variation_paths
 
 PROG = "generate.py"
 
@@ -93,8 +93,9 @@ def parse_args(argv):
     p.add_argument("--music-bpm", type=float, default=120.0, help="TEMPO: beats per minute")
     p.add_argument("--music-first-beat", type=float, default=1.0, help="TEMPO: a beat's frame")
     p.add_argument("--music-beats-file", default="", help="FILE: a file of beat times")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--variations", type=positive_int, default=1)
+    # Seed and variations default as the add-on's (core/params), the files' names need them.
+    p.add_argument("--seed", type=int, default=PARAMS["seed"].default)
+    p.add_argument("--variations", type=positive_int, default=PARAMS["variations"].default)
     # Sampling: the add-on's defaults (its core/params) unless given.
     p.add_argument("--temperature", type=float)
     p.add_argument("--top-p", type=float)

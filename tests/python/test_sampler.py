@@ -210,3 +210,32 @@ def test_the_gil_is_released_while_generating(model):
         time.sleep(0.001)
     worker.join()
     assert ticks > 20  # the main thread kept running
+
+
+def test_the_bound_sampler_draws_as_generate_does(tmp_path):
+    """dancelm_native.Sampler, the native chain for token loops written in Python (the
+    PyTorch reference decoding), fed the native decoder's logits token by token, draws each
+    variation's tokens exactly as Model.generate does."""
+    path = tmp_path / "tiny.safetensors"
+    write_spread_model(path, "tiny", 3, spec_json(CONDITIONS))
+    model = dn.Model.load(str(path))
+    tok = model.tokenizer
+    frames = (model.block_size - tok.prefix_length) // tok.tokens_per_frame - 1  # one window
+    settings = dict(temperature=0.9, top_k=40, top_p=0.95)
+    _, expected = model.generate(frames, seed=8, variations=2, return_tokens=True, **settings)
+    for v in range(2):
+        sampler = dn.Sampler(8, v, **settings)
+        decoder = model.decoder(1)
+        logits = decoder.feed(np.asarray([tok.prefix({})], dtype=np.int32))[0, -1]
+        drawn = []
+        for _ in range(frames):
+            for _ in range(tok.channels):
+                drawn.append(sampler.sample(logits, 0, tok.bins))
+                logits = decoder.feed(np.asarray([[drawn[-1]]], dtype=np.int32))[0, -1]
+            drawn.append(tok.sep_id)
+            logits = decoder.feed(np.asarray([[tok.sep_id]], dtype=np.int32))[0, -1]
+        assert drawn == list(expected[v]), v
+    with pytest.raises(ValueError, match="top_p"):
+        dn.Sampler(top_p=0)
+    with pytest.raises(ValueError, match="allowed ids"):
+        dn.Sampler().sample(np.zeros(4, dtype=np.float32), 2, 9)

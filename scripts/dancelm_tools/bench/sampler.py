@@ -1,6 +1,7 @@
 """The native sampler against the PyTorch reference decoding (KV cache), on the same weights
 and threads: the logic behind scripts/bench_sampler.py, whose help says what it measures.
-worker() measures one case (in its own process); run() drives them and prints the figures.
+worker() measures one case (in its own process); run() drives them and prints the figures;
+reference_decoding() is the PyTorch side's token loop, drawing with the native sampler.
 """
 
 from __future__ import annotations
@@ -28,6 +29,35 @@ def copy_bandwidth(megabytes: int = 512, repeats: int = 5) -> float:
     return 2 * a.nbytes / best
 
 
+def reference_decoding(model, prefix, frames, channels, bins, sep_id, batch, seed=0):
+    """The PyTorch reference decoding: the network's own KV cache (no window sliding),
+    `frames` frames of `channels` bin tokens each followed by SEP after `prefix`, for `batch`
+    sequences at once. Each token is drawn by the native sampler (dancelm_native.Sampler at
+    the default settings, variation v on the stream Model.generate gives it), so only the
+    network differs from the native side. Returns (batch, frames * (channels + 1)) ids."""
+    import numpy as np
+    import torch
+
+    import dancelm_native as dn
+
+    samplers = [dn.Sampler(seed, v) for v in range(batch)]
+    cache = model.new_cache(batch)
+    pending = torch.tensor([prefix] * batch)
+    out = []
+    with torch.no_grad():
+        for _ in range(frames):
+            for _ in range(channels):
+                logits = model.forward_cached(pending, cache)[:, -1].float().numpy()
+                pending = torch.tensor(
+                    [[s.sample(row, 0, bins)] for s, row in zip(samplers, logits)]
+                )
+                out.append(pending)
+            sep = torch.full((batch, 1), sep_id)
+            out.append(sep)
+            pending = torch.cat([pending, sep], 1)  # SEP is known: fed with the next step
+    return np.asarray(torch.cat(out, 1))
+
+
 def worker(args) -> dict:
     """One implementation at one batch size: sampling then prefill. Runs in its own process."""
     import numpy as np
@@ -38,7 +68,6 @@ def worker(args) -> dict:
 
         torch.set_num_threads(threads)
         import dancelm_native as dn
-        from dancelm_tools.model import sample_frames
         from dancelm_tools.model_file import read_model_file
 
         base = rss_bytes()
@@ -48,15 +77,8 @@ def worker(args) -> dict:
         prefix = list(tok.prefix({}))
 
         def sample():
-            sample_frames(
-                model,
-                prefix,
-                args.frames,
-                tok.channels,
-                tok.bins,
-                tok.sep_id,
-                batch=args.batch,
-                generator=torch.Generator().manual_seed(0),
+            reference_decoding(
+                model, prefix, args.frames, tok.channels, tok.bins, tok.sep_id, args.batch
             )
 
         def prefill(ids):
