@@ -26,6 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import dancelm_native as dn
 from dancelm_tools.motion_readers import read_amass_npz
+from dancelm_tools.output_paths import write_via_temporary
 from dancelm_tools.plausibility import (
     FIGURE_KEYS,
     data_figures,
@@ -123,10 +124,8 @@ def main(argv=None) -> int:
         )
         print("unprompted", out["model"]["unprompted_60s"], flush=True)
     if args.json:
-        tmp = args.json + ".part"
-        with open(tmp, "w", encoding="utf-8") as f:
+        with write_via_temporary(args.json) as tmp, open(tmp, "w", encoding="utf-8") as f:
             json.dump(out, f, indent=1)
-        os.replace(tmp, args.json)
     return 0
 
 

@@ -22,6 +22,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import dancelm_native as dn
 from dancelm_tools import motion_readers
+from dancelm_tools.output_paths import write_via_temporary
 
 BONES = [(j, p) for j, p in enumerate(dn.smpl_parents()) if p >= 0]
 NAMES = dn.smpl_joint_names()
@@ -113,9 +114,8 @@ def main(argv=None) -> int:
         fontsize=9,
     )
     fig.tight_layout()
-    tmp = args.out + ".part.png"
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, args.out)
+    with write_via_temporary(args.out) as tmp:
+        fig.savefig(tmp, dpi=110)
     print(f"wrote {args.out}: frames {a}-{b - 1}, floor {floor:.3f} m")
     return 0
 

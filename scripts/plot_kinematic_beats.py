@@ -22,6 +22,7 @@ import numpy as np
 from dancelm_tools import REPO
 from dancelm_tools import kinematic_beats as kb
 from dancelm_tools.motion_readers import read_amass_npz
+from dancelm_tools.output_paths import write_via_temporary
 
 DEFAULT_TAKES = (
     "gBR_sBM_cAll_d04_mBR1_ch01",
@@ -125,9 +126,8 @@ def main(argv=None) -> int:
     ax.tick_params(labelsize=7)
     fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    tmp = args.out + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, args.out)
+    with write_via_temporary(args.out) as tmp:
+        fig.savefig(tmp, dpi=110)
     print(f"wrote {args.out}")
     return 0
 

@@ -9,6 +9,7 @@
 #include "beat_tracker.h"
 #include "command.h"
 #include "error.h"
+#include "output_path.h"
 #include "wav_reader.h"
 
 namespace dancelm::cli {
@@ -18,7 +19,7 @@ namespace {
 // Writes the beats file (docs/FORMAT.md, "Beat times") through a temporary name.
 void write_beats(const std::vector<double>& beats, const std::string& path,
                  const std::string& from) {
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = temporary_name(path);
   {
     std::ofstream out(tmp);
     if (!out) throw Error(path + ": cannot write the file");

@@ -30,6 +30,8 @@ from mathutils import Matrix
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import blender_addon
 
+from dancelm_tools.output_paths import write_via_temporary
+
 
 def addon_package():
     return blender_addon.ensure_addon()
@@ -137,8 +139,8 @@ def main(argv) -> int:
         key_arm(pose["left_elbow"], frame, Matrix.Rotation(-bend, 3, "Z"))
         key_arm(pose["right_elbow"], frame, Matrix.Rotation(bend, 3, "Z"))
     out = os.path.abspath(args.out)
-    bpy.ops.wm.save_as_mainfile(filepath=out + ".part.blend")
-    os.replace(out + ".part.blend", out)
+    with write_via_temporary(out) as tmp:  # <out>.part.blend: Blender saves only .blend names
+        bpy.ops.wm.save_as_mainfile(filepath=tmp)
     print(f"demo_scene.py: {prompt_text}")
     print(
         f"demo_scene.py: wrote {out} (armature 'SMPL', prompt 1-{args.prompt_end}, "

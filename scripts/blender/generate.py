@@ -19,8 +19,10 @@ Blender, else the one in this checkout's addon/ folder), saves the result, and w
 --render-frames keeps the rendered frames as PNGs. Bad arguments or input: one line on
 stderr and exit code 2; success prints the written paths and the generation time.
 
-Every output is first written under a temporary name beside its final one (<name>.part...)
-and all are renamed only once every one of them is complete, so a process killed half-way
+Every output is first written under its temporary name beside its final one
+(<name>.part<extension>, output_paths.temporary_name; the other variations' BVH files as
+the add-on names them after the first one's) and all are renamed only once every one of
+them is complete, so a process killed half-way
 leaves no half-written file under a final name. --report writes, last, a JSON summary of
 the run (the outputs, the generated range, the generation time) for scripts/batch.py.
 """
@@ -187,8 +189,8 @@ class PendingFiles:
         self.pairs = []  # (temporary, final)
 
     def add(self, final: str, temporary: str = "") -> str:
-        """The temporary name of `final` (default: <final>.part<its extension>)."""
-        temporary = temporary or final + ".part" + os.path.splitext(final)[1]
+        """The temporary name of `final` (default: output_paths.temporary_name's)."""
+        temporary = temporary or output_paths.temporary_name(final)
         self.pairs.append((temporary, final))
         return temporary
 
@@ -391,10 +393,8 @@ def render_previews(args, addon, scene, obj, info, pending: PendingFiles):
 
 
 def write_report(path: str, report: dict) -> None:
-    partial = path + ".part"
-    with open(partial, "w", encoding="utf-8") as f:
+    with output_paths.write_via_temporary(path) as partial, open(partial, "w") as f:
         json.dump(report, f, indent=1)
-    os.replace(partial, path)
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ import sys
 import zipfile
 
 from dancelm_tools import REPO, cli
+from dancelm_tools.output_paths import write_via_temporary
 
 ADDON = os.path.join(REPO, "addon", "dancelm")
 DEFAULT_MODEL = os.path.join(ADDON, "models", "demo.safetensors")
@@ -98,12 +99,13 @@ def package(out: str, build_dir: str, model: str | None, wheel: str | None) -> l
         entries.append(("dancelm/models/demo.safetensors", model))
 
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    partial = out + ".part"
-    with zipfile.ZipFile(partial, "w", compression=zipfile.ZIP_DEFLATED) as z:
+    with (
+        write_via_temporary(out) as partial,
+        zipfile.ZipFile(partial, "w", compression=zipfile.ZIP_DEFLATED) as z,
+    ):
         for arc, src in entries:
             if isinstance(src, bytes):
                 z.writestr(arc, src)
             else:
                 z.write(src, arc)
-    os.replace(partial, out)
     return [arc for arc, _ in entries]

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 
 import numpy as np
 
 import dancelm_native
+from dancelm_tools.output_paths import temporary_name
 
 CORPUS_FORMAT = "dancelm-corpus"
 # Version 2 added the beats (beats.f32) and the conditioning labels; version 1 still loads
@@ -34,14 +34,13 @@ class DataError(ValueError):
 
 
 def _stage(path: str, write) -> str:
-    """Writes a file's new content in full under a temporary name beside `path`; returns
-    that name. A failed write (a full disk) is a DataError naming the file."""
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=directory)
+    """Writes a file's new content in full under its temporary name beside `path`; returns
+    that name (renamed by the caller once every file is staged). A failed write (a full
+    disk) is a DataError naming the file."""
+    tmp = temporary_name(path)
     try:
-        with os.fdopen(fd, "wb") as f:
+        with open(tmp, "wb") as f:
             write(f)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a corpus is meant to be shared
     except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)

@@ -24,6 +24,7 @@ from dancelm_tools.kinetic_fid import fid_report
 from dancelm_tools.linear_baseline import LinearBaseline
 from dancelm_tools.model_file import read_model_file
 from dancelm_tools.motion_stats import clip_stats
+from dancelm_tools.output_paths import write_via_temporary
 from dancelm_tools.plausibility import NoDataPieces, plausibility_report
 from dancelm_tools.scoring import (
     bits_report,
@@ -915,15 +916,13 @@ def plot(r: dict, path: str) -> None:
     if p:
         plot_plausibility(axes[1], p)
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
+    with write_via_temporary(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def write_results(r: dict, prefix: str) -> None:
     """PREFIX.json (written under a temporary name, then renamed) and PREFIX.png."""
-    with open(prefix + ".json.tmp", "w", encoding="utf-8") as f:
+    with write_via_temporary(prefix + ".json") as tmp, open(tmp, "w", encoding="utf-8") as f:
         json.dump(r, f, indent=1)
-    os.replace(prefix + ".json.tmp", prefix + ".json")
     plot(r, prefix + ".png")

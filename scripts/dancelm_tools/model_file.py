@@ -27,8 +27,6 @@ checks the same things that Python needs.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 
 import torch
 from safetensors import SafetensorError, safe_open
@@ -38,6 +36,7 @@ from dancelm_tools import condition_labels
 from dancelm_tools.frame_model import FrameConfig, FrameLM
 from dancelm_tools.model import GPT, GPTConfig
 from dancelm_tools.model_header import read_header_metadata
+from dancelm_tools.output_paths import write_via_temporary
 
 FORMAT_NAME = "dancelm-model"
 FORMAT_VERSION = 3
@@ -144,26 +143,13 @@ def write_model_file(
         name: t.detach().to(STORAGE_DTYPES[dtype]).contiguous().clone()
         for name, t in model.state_dict().items()
     }
-    directory = os.path.dirname(os.path.abspath(path))
     try:
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".safetensors", dir=directory)
-    except OSError as e:
-        raise ModelWriteError(f"{path}: cannot write the model file: {e.strerror or e}") from None
-    os.close(fd)
-    try:
-        save_file(tensors, tmp, metadata=metadata)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a model file is meant to be shared
-        os.replace(tmp, path)
-    except BaseException as e:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(
-            e, (OSError, SafetensorError)
-        ):  # SafetensorError: "I/O error: No space left ..."
-            raise ModelWriteError(
-                f"{path}: cannot write the model file: {getattr(e, 'strerror', None) or e}"
-            ) from None
-        raise
+        with write_via_temporary(path) as tmp:
+            save_file(tensors, tmp, metadata=metadata)
+    except (OSError, SafetensorError) as e:  # SafetensorError: "I/O error: No space left ..."
+        raise ModelWriteError(
+            f"{path}: cannot write the model file: {getattr(e, 'strerror', None) or e}"
+        ) from None
 
 
 def read_metadata(path: str) -> dict:

@@ -28,7 +28,7 @@ import time
 from dataclasses import dataclass, field
 
 from dancelm_tools import REPO
-from dancelm_tools.output_paths import check_output_files
+from dancelm_tools.output_paths import check_output_files, write_via_temporary
 from dancelm_tools.shot_list import Shot
 
 GENERATE = os.path.join(REPO, "scripts", "blender", "generate.py")
@@ -362,11 +362,8 @@ def run_shot(shot: Shot, runner: Runner, live: LiveProcesses) -> Outcome:
 
 
 def write_record(shot: Shot, record: dict) -> None:
-    path = record_path(shot)
-    partial = path + ".part"
-    with open(partial, "w", encoding="utf-8") as f:
+    with write_via_temporary(record_path(shot)) as partial, open(partial, "w") as f:
         json.dump(record, f, indent=1)
-    os.replace(partial, path)
 
 
 def skipped(shot: Shot, record: dict) -> Outcome:

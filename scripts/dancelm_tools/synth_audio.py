@@ -11,11 +11,12 @@ beat times, so a test can hold the tracker to them.
 
 from __future__ import annotations
 
-import os
 import struct
 from dataclasses import dataclass
 
 import numpy as np
+
+from dancelm_tools.output_paths import write_via_temporary
 
 
 @dataclass
@@ -190,7 +191,5 @@ def _chunk(name: bytes, body: bytes) -> bytes:
 
 def write_wav(path: str, samples: np.ndarray, rate: int, **options) -> None:
     """wav_bytes written to `path` (through a temporary name, renamed)."""
-    tmp = f"{path}.tmp"
-    with open(tmp, "wb") as f:
+    with write_via_temporary(path) as tmp, open(tmp, "wb") as f:
         f.write(wav_bytes(samples, rate, **options))
-    os.replace(tmp, path)

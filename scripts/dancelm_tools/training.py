@@ -32,6 +32,7 @@ from dancelm_tools.frame_model import (
 from dancelm_tools.frame_training import FrameSampler
 from dancelm_tools.model import GPT, GPTConfig, config_for
 from dancelm_tools.model_file import conditioning_of, read_model_file, write_model_file
+from dancelm_tools.output_paths import write_via_temporary
 from dancelm_tools.scoring import per_channel_bits, sequence_token_bits, with_conditions
 
 CHECKPOINT = "checkpoint.pt"
@@ -210,10 +211,9 @@ def plot(history: list[dict], path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
+    with write_via_temporary(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 # ----------------------------------------------------------------------------- training
@@ -381,9 +381,8 @@ def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int, wo
 
 
 def save_checkpoint(path: str, state: dict) -> None:
-    tmp = path + ".tmp"
-    torch.save(state, tmp)
-    os.replace(tmp, path)
+    with write_via_temporary(path) as tmp:
+        torch.save(state, tmp)
 
 
 class Log:

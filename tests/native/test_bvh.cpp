@@ -11,6 +11,7 @@
 #include "bvh_writer.h"
 #include "error.h"
 #include "error_of.h"
+#include "output_path.h"
 
 namespace dancelm {
 namespace {
@@ -235,7 +236,7 @@ TEST(BvhWriter, WritesFileThroughTemporaryNameAndRefusesBadClip) {
   const std::string path = ::testing::TempDir() + "/dancelm_writer_test.bvh";
   write_bvh(random_clip(3, 1), path);
   EXPECT_EQ(read_bvh(path).frames, 3);
-  EXPECT_NE(error_of([&] { read_bvh(path + ".tmp"); }), "");  // the temporary is gone
+  EXPECT_NE(error_of([&] { read_bvh(temporary_name(path)); }), "");  // the temporary is gone
   std::remove(path.c_str());
 
   Clip bad = random_clip(2, 2);

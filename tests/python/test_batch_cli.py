@@ -197,7 +197,7 @@ def test_partial_files_of_a_shot_are_found_and_removed(tmp_path, shots_csv):
         "one.bvh.part.bvh",
         "one.bvh.part.v2.bvh",
         "one.mp4.part.mp4.part.mp4",
-        "one.blend.done.json.part",
+        "one.blend.done.json.part.json",
     ]
     keep = ["one.blend", "one.bvh", "other.blend.part.blend"]
     for name in leftovers + keep:

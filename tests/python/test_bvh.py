@@ -244,7 +244,7 @@ def test_convert_cli(dancelm_cli, shared_data, tmp_path, fixtures_dir):
     assert info["convention"] == "smpl" and info["fps"] == pytest.approx(30.0)
     source = dn.bvh_info(str(shared_data / "cmu" / "60_10_scaled.bvh"))
     assert abs(info["frames"] - source["frames"] * 30.0 / source["fps"]) <= 1.5
-    assert not list(tmp_path.glob("*.tmp"))
+    assert not list(tmp_path.glob("*.part*"))  # the temporary name is gone
 
     help_text = subprocess.run(
         [str(dancelm_cli), "convert", "--help"], capture_output=True, text=True

@@ -30,6 +30,7 @@ from corpus_fixtures import write_aist_folder
 
 import dancelm_native as dn
 from dancelm_tools.corpus import DataError, load_corpus
+from dancelm_tools.output_paths import temporary_name
 from dancelm_tools.prepare import prepare_corpus
 
 SCRIPTS = REPO_ROOT / "scripts"
@@ -174,7 +175,7 @@ def test_convert_write_error_names_the_file_and_keeps_the_previous_bvh(
     assert run.returncode == 2, run.stderr
     assert (
         run.stderr.count("\n") == 1
-        and f"{out}: cannot write '{out}.tmp': File too large" in run.stderr
+        and f"{out}: cannot write '{temporary_name(out)}': File too large" in run.stderr
     )
     assert out.read_bytes() == previous
     assert listing(tmp_path) == ["out.bvh"]
@@ -198,9 +199,8 @@ def test_convert_on_a_full_disk_names_the_file_and_keeps_the_previous_bvh(
         disk,
     )
     assert "rc=2" in run.stdout, (run.stdout, run.stderr)
-    assert (
-        f"{disk}/out.bvh: cannot write '{disk}/out.bvh.tmp': No space left on device" in run.stderr
-    )
+    out = f"{disk}/out.bvh"
+    assert f"{out}: cannot write '{temporary_name(out)}': No space left on device" in run.stderr
     assert run.stderr.count("\n") == 1, run.stderr
     assert "intact" in run.stdout
     assert run.stdout.split("intact\n")[1].split() == ["out.bvh"]
@@ -247,9 +247,12 @@ def test_model_file_killed_while_writing_leaves_the_previous_file(tmp_path, prev
     assert run.returncode == -signal.SIGXFSZ, (run.returncode, run.stderr[-2000:])
     assert path.read_bytes() == previous_model
     assert model_loads(path)
-    # A kill leaves temporary files (ours, .tmp-*, and the safetensors package's own .tmp*),
-    # never a second file under a real name.
-    assert [n for n in listing(tmp_path) if not n.startswith(".tmp")] == ["model.safetensors"]
+    # A kill leaves temporary files (ours, and the safetensors package's own .tmp*), never a
+    # second file under a real name.
+    ours = os.path.basename(temporary_name(path))
+    assert [n for n in listing(tmp_path) if n not in (ours,) and not n.startswith(".tmp")] == [
+        "model.safetensors"
+    ]
 
 
 def test_model_file_write_error_names_the_file(tmp_path, previous_model):

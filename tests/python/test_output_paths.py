@@ -2,7 +2,8 @@
 file, a file's name is not a folder, a run folder exists or can be made), the same in the
 CLI (native/core/base/output_path.h) and in Python (addon/dancelm/core/output_paths.py,
 which dancelm_tools.output_paths loads), and every writer refusing a bad output at once
-with the path in the error, long before the work it would have done."""
+with the path in the error, long before the work it would have done. And the one temporary
+name a file is written under before its rename, the same on both sides."""
 
 import os
 import subprocess
@@ -11,8 +12,15 @@ import time
 
 import pytest
 
+import dancelm_native as dn
 from dancelm_tools import REPO, SCRIPTS
-from dancelm_tools.output_paths import check_output_file, check_output_files, check_run_folder
+from dancelm_tools.output_paths import (
+    check_output_file,
+    check_output_files,
+    check_run_folder,
+    temporary_name,
+    write_via_temporary,
+)
 
 DEMO = os.path.join(REPO, "addon", "dancelm", "models", "demo.safetensors")
 
@@ -64,6 +72,52 @@ def test_a_read_only_folder_is_refused(tmp_path):
             check_output_file(ro / "out.bvh")
     finally:
         ro.chmod(0o700)
+
+
+TEMPORARY_NAMES = [
+    ("out.blend", "out.blend.part.blend"),  # Blender saves only names ending in .blend
+    ("d/model.safetensors", "d/model.safetensors.part.safetensors"),
+    ("a.b.c", "a.b.c.part.c"),
+    ("notes", "notes.part"),
+    ("dir.x/notes", "dir.x/notes.part"),  # a dot in a folder's name is no extension
+    (".hidden", ".hidden.part"),  # nor is a leading dot
+    (".hidden.json", ".hidden.json.part.json"),
+    ("dot.", "dot..part."),
+]
+
+
+@pytest.mark.parametrize("final,temporary", TEMPORARY_NAMES)
+def test_the_temporary_name_is_the_final_name_part_and_its_extension(final, temporary):
+    assert temporary_name(final) == temporary
+
+
+def test_the_native_writer_uses_the_same_temporary_name(tmp_path):
+    clip = dn.Clip(30.0, [[0.0, 0.9, 0.0]] * 2, [[[0.0, 0.0, 0.0]] * 24] * 2)  # 2 rest frames
+    for final, _ in TEMPORARY_NAMES:
+        path = tmp_path / final
+        path.parent.mkdir(parents=True, exist_ok=True)
+        os.mkdir(temporary_name(path))  # a folder where the writer opens its temporary file
+        with pytest.raises(ValueError) as e:
+            dn.write_bvh(clip, str(path))
+        assert f"cannot open '{temporary_name(path)}' for writing" in str(e.value), final
+        assert not path.exists()
+
+
+def test_write_via_temporary_renames_when_done_and_removes_after_a_failure(tmp_path):
+    out = tmp_path / "out.json"
+    with write_via_temporary(out) as tmp:
+        assert tmp == temporary_name(out)
+        with open(tmp, "w") as f:
+            f.write("first")
+        assert not out.exists()  # nothing under the final name until the file is complete
+    assert out.read_text() == "first"
+    with pytest.raises(RuntimeError, match="half way"):
+        with write_via_temporary(out) as tmp:
+            with open(tmp, "w") as f:
+                f.write("half")
+            raise RuntimeError("half way")
+    assert out.read_text() == "first"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]
 
 
 def test_run_folders(layout):

@@ -21,6 +21,7 @@ import os
 from dataclasses import dataclass, field
 
 from .native_loader import native
+from .output_paths import write_via_temporary
 
 SMPL_JOINTS = tuple(native().smpl_joint_names())
 
@@ -284,11 +285,9 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
 
 def save_json(path: str, m: Mapping) -> None:
     path = os.path.abspath(path)
-    tmp = path + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
+    with write_via_temporary(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
         json.dump(to_dict(m), f, indent=1)
         f.write("\n")
-    os.replace(tmp, path)
 
 
 def load_json(path: str, bone_names=None) -> Mapping:

@@ -8,12 +8,26 @@ same rules as the CLI's, native/core/base/output_path.h):
   be made: the nearest existing folder above it takes new folders (tried the same way, with
   a uniquely named folder made and removed), and nothing on the way is a file.
 
-Each raises ValueError naming the path and what is wrong. Plain Python without bpy: the
-add-on uses it, and scripts/dancelm_tools/output_paths.py loads this file.
+Each raises ValueError naming the path and what is wrong.
+
+Writing a file: every writer writes the whole file under its temporary name and only then
+renames it onto its final name, so a reader never sees half a file and a failed or killed
+write leaves any earlier file whole. The one temporary name (temporary_name; the native
+writers use the same rule, native/core/base/output_path.h): the final name, then `.part`,
+then the final name's extension again, beside it (`out.blend` -> `out.blend.part.blend`,
+`model.safetensors` -> `model.safetensors.part.safetensors`, `notes` -> `notes.part`). The
+extension is repeated because some writers pick the format from it (Blender's
+save_as_mainfile writes only .blend names, ffmpeg and matplotlib choose the container from
+it); the name starting with the final name lets a rerun find what a killed run left
+(`<final>.part*`). write_via_temporary is that sequence for one file.
+
+Plain Python without bpy: the add-on uses it, and scripts/dancelm_tools/output_paths.py
+loads this file.
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 
@@ -89,3 +103,25 @@ def check_run_folder(path: str | os.PathLike, what: str = "run folder") -> None:
             f"({e.strerror or e})"
         ) from None
     os.rmdir(probe)
+
+
+def temporary_name(path: str | os.PathLike) -> str:
+    """The name `path` is written under before it is renamed onto `path`:
+    <path>.part<path's extension>."""
+    path = os.fspath(path)
+    return path + ".part" + os.path.splitext(path)[1]
+
+
+@contextlib.contextmanager
+def write_via_temporary(path: str | os.PathLike):
+    """`with write_via_temporary(path) as tmp:` write the whole file to `tmp`; when the block
+    ends, `tmp` is renamed onto `path`. If the block raises (or is interrupted), `tmp` is
+    removed and `path` is left as it was."""
+    tmp = temporary_name(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(tmp)
+        raise

@@ -6,6 +6,8 @@
 //              uniquely named file is created there exclusively, and removed.
 // (A run folder, the third kind, has only Python writers: output_paths.py.) The error names the
 // path and what is wrong with it.
+// And the one temporary name a file is written under before it is renamed onto its final
+// name (temporary_name; the rule and why it repeats the extension: output_paths.py).
 #pragma once
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -57,6 +59,18 @@ inline void check_output_file(const std::string& path) {
                 "' does not take new files (" + std::strerror(errno) + ")");
   ::close(fd);
   ::unlink(probe.c_str());
+}
+
+// The name `path` is written under before it is renamed onto `path`: <path>.part<extension>,
+// the extension as Python's os.path.splitext finds it (the last dot of the file name, leading
+// dots not counted), so the two sides name a temporary file alike.
+inline std::string temporary_name(const std::string& path) {
+  const auto slash = path.rfind('/');
+  size_t name = slash == std::string::npos ? 0 : slash + 1;
+  while (name < path.size() && path[name] == '.') ++name;
+  const auto dot = path.rfind('.');
+  const bool has_extension = dot != std::string::npos && dot > name;
+  return path + ".part" + (has_extension ? path.substr(dot) : std::string());
 }
 
 }  // namespace dancelm

@@ -8,6 +8,7 @@
 
 #include "bvh_writer.h"
 #include "error.h"
+#include "output_path.h"
 
 namespace dancelm {
 namespace {
@@ -96,10 +97,10 @@ std::string format_bvh(const Clip& clip) {
 
 void write_bvh(const Clip& clip, const std::string& path) {
   const std::string text = format_bvh(clip);
-  // Temporary name then rename, so a reader never sees half a file and a failed write
-  // leaves any earlier file in place.
+  // Temporary name (output_path.h) then rename, so a reader never sees half a file and a
+  // failed write leaves any earlier file in place.
   // Failures name the file and the system's reason (a full disk: "No space left on device").
-  const std::string temporary = path + ".tmp";
+  const std::string temporary = temporary_name(path);
   {
     errno = 0;
     std::ofstream file(temporary, std::ios::binary | std::ios::trunc);
