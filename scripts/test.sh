@@ -43,7 +43,7 @@ fi
 # DANCELM_CI_FUZZ_SECONDS (default 10: a smoke run over the seeds and the regression inputs;
 # scripts/fuzz.sh --seconds 300 and more is the real search), then the native suite once
 # under ASan and UBSan. Together about four minutes on a fresh 2-core machine, most of it
-# the sanitizer build (README, "Reliability").
+# the sanitizer build (docs/RELIABILITY.md, "The native readers").
 fuzz_seconds="${DANCELM_CI_FUZZ_SECONDS:-10}"
 run_suite "fuzz (libFuzzer, ASan+UBSan, ${fuzz_seconds} s per harness)" \
   "$DANCELM_ROOT/scripts/fuzz.sh" --seconds "$fuzz_seconds" --build-tests
