@@ -188,6 +188,17 @@ void bind_mapping(py::module_& m) {
       "map_rig, method 'convention', 'structure' or 'file'. Raises ValueError naming what is "
       "missing for a skeleton that is not a humanoid.");
   m.def(
+      "parse_rig_map",
+      [](const std::string& text, const std::string& what, const py::object& joint_names) {
+        if (joint_names.is_none()) return map_dict(parse_rig_map(text, what));
+        const auto names = joint_names.cast<std::vector<std::string>>();
+        return map_dict(parse_rig_map(text, what, &names));
+      },
+      py::arg("text"), py::arg("what") = "rig map", py::arg("joint_names") = py::none(),
+      "A rig map file's JSON text (docs/FORMAT.md, \"Rig maps\") as `--map FILE.json` reads it: "
+      "the dict of map_rig, method 'file'. With joint_names, every joint it names must be one "
+      "of them. Raises ValueError naming `what` and the field that is wrong.");
+  m.def(
       "required_smpl_joints", [] { return required_smpl_joints(); },
       "The SMPL joints a full-body map must have (an upper-body rig: those that are not legs).");
   m.def(

@@ -206,7 +206,7 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
     Raises ValueError naming the field that is wrong."""
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         raise ValueError(f'{what}: not a DanceLM rig map (expected "format": "{FORMAT}")')
-    if d.get("version") != VERSION:
+    if isinstance(d.get("version"), bool) or d.get("version") != VERSION:
         raise ValueError(
             f"{what}: version {d.get('version')!r} is not supported (expected {VERSION})"
         )
@@ -214,8 +214,11 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
     if not isinstance(joints, dict):
         raise ValueError(f'{what}: "joints" must be an object mapping SMPL joint names to bones')
     names = set(bone_names) if bone_names is not None else None
+    preset = d.get("preset")
+    if preset not in (None, "") and not isinstance(preset, str):
+        raise ValueError(f'{what}: "preset" must be a preset name')
     m = Mapping(
-        str(d.get("preset", "")),
+        preset or "",
         {},
         [],
         source=source,
@@ -239,7 +242,7 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
             entry = {"bone": entry}
         if not isinstance(entry, dict):
             raise ValueError(f"{what}: joints.{joint} must be a bone name or an object")
-        if not entry.get("bone"):
+        if entry.get("bone") in (None, ""):  # a joint left unmapped
             continue
         m.bones[joint] = bone(entry.get("bone"), f"joints.{joint}.bone")
         chain = entry.get("chain", [])
@@ -253,7 +256,7 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
                     f"{what}: joints.{joint}.chain_mode is '{mode}', expected one of {CHAIN_MODES}"
                 )
             m.chain_modes[joint] = mode
-        if entry.get("position"):
+        if entry.get("position") not in (None, ""):
             m.positions[joint] = bone(entry["position"], f"joints.{joint}.position")
         if isinstance(entry.get("confidence"), (int, float)):
             m.confidence[joint] = float(entry["confidence"])
@@ -262,11 +265,12 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
     if not isinstance(settings, dict) or not all(isinstance(v, dict) for v in settings.values()):
         raise ValueError(f'{what}: "settings" must map bone names to {{property: value}} objects')
     m.settings = {b: dict(v) for b, v in settings.items() if names is None or b in names}
-    follows = d.get("follows", {})
+    follows = d.get("follows")
+    follows = {} if follows is None else follows
     if not isinstance(follows, dict):
         raise ValueError(f'{what}: "follows" must map bone names to the bone each one copies')
     m.follows = {bone(b, f"follows key '{b}'"): bone(f, f"follows.{b}") for b, f in follows.items()}
-    if d.get("root_motion"):  # optional: files written before it existed key the top bone
+    if d.get("root_motion") not in (None, ""):  # optional: older files key the top bone
         m.root_motion = bone(d["root_motion"], "root_motion")
     used = {}
     for joint in SMPL_JOINTS:
@@ -276,6 +280,8 @@ def from_dict(d: dict, bone_names=None, source: str = "file", what: str = "rig m
             if b in used:
                 raise ValueError(f"{what}: bone '{b}' is used for both {used[b]} and {joint}")
             used[b] = joint
+    if "pelvis" not in m.bones:  # the root of every retarget (docs/FORMAT.md, "Rig maps")
+        raise ValueError(f"{what}: the map must name the bone that drives the pelvis")
     m.missing = [j for j in SMPL_JOINTS if j not in m.bones]
     if m.missing:
         m.notes.append(m.missing_note())

@@ -17,6 +17,18 @@ using nlohmann::json;
 
 }  // namespace
 
+namespace {
+
+// An optional name field is given unless absent, null or "" (the add-on writes "" for none);
+// given, it must be a joint name.
+bool given(const json& object, const char* key) {
+  if (!object.contains(key)) return false;
+  const json& v = object[key];
+  return !v.is_null() && !(v.is_string() && v.get<std::string>().empty());
+}
+
+}  // namespace
+
 SkeletonMap parse_rig_map(const std::string& text, const std::string& what,
                           const std::vector<std::string>* joint_names) {
   json d;
@@ -45,7 +57,9 @@ SkeletonMap parse_rig_map(const std::string& text, const std::string& what,
   };
   SkeletonMap m;
   m.method = "file";
-  m.match.profile = d.value("preset", std::string());
+  if (given(d, "preset") && !d["preset"].is_string())
+    throw Error(what + ": \"preset\" must be a preset name");
+  m.match.profile = given(d, "preset") ? d["preset"].get<std::string>() : std::string();
   m.profile = m.match.profile;
   std::map<std::string, std::string> used;
   for (const auto& [smpl, entry_in] : d["joints"].items()) {
@@ -66,17 +80,23 @@ SkeletonMap parse_rig_map(const std::string& text, const std::string& what,
       for (size_t k = 0; k < entry["chain"].size(); ++k)
         m.match.chains[j].push_back(
             joint(entry["chain"][k], "joints." + smpl + ".chain[" + std::to_string(k) + "]"));
-      const std::string mode = entry.value("chain_mode", std::string("twist"));
-      if (mode != "twist" && mode != "bend")
-        throw Error(what + ": joints." + smpl + ".chain_mode is '" + mode +
-                    "', expected twist or bend");
-      if (!m.match.chains[j].empty()) m.match.chain_modes[j] = mode;
+      if (!m.match.chains[j].empty()) {  // a mode without a chain means nothing
+        const json mode_value = entry.value("chain_mode", json("twist"));
+        const std::string mode = mode_value.is_string() ? mode_value.get<std::string>() : "";
+        if (mode != "twist" && mode != "bend")
+          throw Error(what + ": joints." + smpl + ".chain_mode is '" +
+                      (mode_value.is_string() ? mode : mode_value.dump()) +
+                      "', expected twist or bend");
+        m.match.chain_modes[j] = mode;
+      }
     }
-    if (entry.contains("position") && entry["position"].is_string() &&
-        !entry["position"].get<std::string>().empty())
+    if (given(entry, "position"))
       m.match.positions[j] = joint(entry["position"], "joints." + smpl + ".position");
-    m.confidence[j] = entry.value("confidence", 1.0);
-    m.reasons[j] = entry.value("reason", std::string("given by the map file"));
+    // Informative only (written by the engine): read where they have their type.
+    const bool has_confidence = entry.contains("confidence") && entry["confidence"].is_number();
+    const bool has_reason = entry.contains("reason") && entry["reason"].is_string();
+    m.confidence[j] = has_confidence ? entry["confidence"].get<double>() : 1.0;
+    m.reasons[j] = has_reason ? entry["reason"].get<std::string>() : "given by the map file";
     std::vector<std::string> bones{m.match.bones[j]};
     bones.insert(bones.end(), m.match.chains[j].begin(), m.match.chains[j].end());
     for (const auto& b : bones) {
@@ -85,9 +105,9 @@ SkeletonMap parse_rig_map(const std::string& text, const std::string& what,
       used[b] = smpl;
     }
   }
-  if (d.contains("root_motion") && d["root_motion"].is_string() &&
-      !d["root_motion"].get<std::string>().empty())
-    m.match.root_motion = joint(d["root_motion"], "root_motion");
+  if (given(d, "root_motion")) m.match.root_motion = joint(d["root_motion"], "root_motion");
+  if (d.contains("follows") && !d["follows"].is_null() && !d["follows"].is_object())
+    throw Error(what + ": \"follows\" must map joint names to the joint each one copies");
   if (d.contains("follows") && d["follows"].is_object())
     for (const auto& [bone, followed] : d["follows"].items())
       m.match.follows.emplace_back(joint(json(bone), "follows key '" + bone + "'"),
