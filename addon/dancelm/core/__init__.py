@@ -10,6 +10,8 @@ imports it in plain Python (with the native module from the build folder).
 - rotations: rotation conversions between Blender's rotation modes and matrices (numpy).
 - variation_files: the names of the BVH files of several variations.
 - text_wrap: wrapping a message into lines of a given width.
+- output_paths: checks that outputs can be written, and the one temporary name a file is
+  written under before it is renamed into place.
 - native_loader: finds and imports dancelm_native.
 The Blender side (operators, panels, properties, reading and writing keys) is the add-on's
 top-level modules.

@@ -19,7 +19,10 @@ then the final name's extension again, beside it (`out.blend` -> `out.blend.part
 extension is repeated because some writers pick the format from it (Blender's
 save_as_mainfile writes only .blend names, ffmpeg and matplotlib choose the container from
 it); the name starting with the final name lets a rerun find what a killed run left
-(`<final>.part*`). write_via_temporary is that sequence for one file.
+(`<final>.part*`). write_via_temporary is that sequence for one file. One set of names
+follows from another rule: the add-on names a run's other variations after its first BVH
+file (variation_files), so when scripts/blender/generate.py hands it `out.bvh.part.bvh`, the
+second variation's temporary file is `out.bvh.part.v2.bvh` (found by `out.bvh.part*` too).
 
 Plain Python without bpy: the add-on uses it, and scripts/dancelm_tools/output_paths.py
 loads this file.
