@@ -60,6 +60,28 @@ CONDITION_FIELDS = ("dancer", "genre", "music")
 SHOT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 
 
+def _load_addon_core(name: str):
+    """The add-on's bpy-free module addon/dancelm/core/<name>.py, loaded from its file: the
+    add-on package itself needs the native module, which a farm worker may lack."""
+    import importlib.util
+
+    path = os.path.join(REPO, "addon", "dancelm", "core", f"{name}.py")
+    spec = importlib.util.spec_from_file_location(f"dancelm_addon_core_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # (dataclasses look their module up there)
+    spec.loader.exec_module(module)
+    return module
+
+
+# The add-on's names for the BVH of each variation (OUT.bvh, OUT.v2.bvh, ...): one naming.
+bvh_variation_paths = _load_addon_core("variation_files").variation_paths
+# The generation parameters' limits (the native module's, as the add-on defines them once):
+# every row is checked against them before any shot runs.
+PARAMS = _load_addon_core("params").BY_NAME
+# What a typed conditioning value stands for (an alias such as AIST++'s gKR for krump).
+resolve_condition = _load_addon_core("condition_words").resolve
+
+
 class ShotListError(ValueError):
     def __init__(self, problems: list):
         super().__init__("\n".join(problems))
@@ -82,8 +104,8 @@ class Shot:
     genre: str = ""
     music: str = ""
     beats: str = ""  # "", "scene", "markers", "tempo BPM FRAME" or "file PATH" (_beats)
-    seed: int = 0
-    variations: int = 1
+    seed: int = PARAMS["seed"].default
+    variations: int = PARAMS["variations"].default
     temperature: float | None = None  # None: generate.py's default
     top_p: float | None = None
     top_k: int | None = None
@@ -111,28 +133,6 @@ class Shot:
     def outputs(self) -> list:
         """Every file the shot writes (the .blend, one BVH per variation, the preview)."""
         return [self.out] + self.bvh_files() + ([self.preview] if self.preview else [])
-
-
-def _load_addon_core(name: str):
-    """The add-on's bpy-free module addon/dancelm/core/<name>.py, loaded from its file: the
-    add-on package itself needs the native module, which a farm worker may lack."""
-    import importlib.util
-
-    path = os.path.join(REPO, "addon", "dancelm", "core", f"{name}.py")
-    spec = importlib.util.spec_from_file_location(f"dancelm_addon_core_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # (dataclasses look their module up there)
-    spec.loader.exec_module(module)
-    return module
-
-
-# The add-on's names for the BVH of each variation (OUT.bvh, OUT.v2.bvh, ...): one naming.
-bvh_variation_paths = _load_addon_core("variation_files").variation_paths
-# The generation parameters' limits (the native module's, as the add-on defines them once):
-# every row is checked against them before any shot runs.
-PARAMS = _load_addon_core("params").BY_NAME
-# What a typed conditioning value stands for (an alias such as AIST++'s gKR for krump).
-resolve_condition = _load_addon_core("condition_words").resolve
 
 
 def _lowest(name: str) -> int:
