@@ -3,6 +3,8 @@ the draws, the channel locations over the variations; the window's refills in ch
 results are bit-identical for any thread count and batch, and a long refill reports
 progress and takes a cancel between its chunks."""
 
+import math
+
 import numpy as np
 import pytest
 from frame_model_testing import write_spread_frame_model
@@ -36,16 +38,20 @@ def test_tokens_do_not_depend_on_threads_or_batch(model):
 
 
 def test_a_long_refill_reports_progress_and_takes_a_cancel(model):
-    prompt = model.generate(19, seed=4)[0]  # fills the window: at 64 variations 16 + 3 frames
+    prompt = model.generate(19, seed=4)[0]  # fills the window: 19 frames x 64 rows to refill
     calls = []
     model.generate(2, prompt=prompt, variations=64, progress=lambda d, t: calls.append(d))
-    assert calls == [0, 1, 2]  # the refill's first chunk, then each frame
+    # After the prefix and after each chunk of the refill (one forward call of the temporal
+    # stack: 3 frames of 64 rows), then after each frame: at least once every 4 frames.
+    refill = calls[:-2]
+    assert calls[-2:] == [1, 2] and set(refill) == {0}, calls
+    assert len(refill) >= math.ceil(19 / 4), calls
 
-    def stop(done, total):
+    def stop_at_third(done, total):
         calls.append(done)
-        return False
+        return len(calls) < 3
 
     calls.clear()
     with pytest.raises(dn.Cancelled):
-        model.generate(2, prompt=prompt, variations=64, progress=stop)
-    assert calls == [0]  # cancelled between the refill's chunks, before any frame
+        model.generate(2, prompt=prompt, variations=64, progress=stop_at_third)
+    assert calls == [0, 0, 0]  # cancelled between the refill's chunks, before any frame

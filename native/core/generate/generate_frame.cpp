@@ -10,6 +10,7 @@
 #include <algorithm>
 
 #include "beat_inputs.h"
+#include "block_stack.h"
 #include "context_window.h"
 #include "error.h"
 #include "generate_internal.h"
@@ -83,12 +84,12 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
   };
 
   // Frames [a, b) of every variation into the temporal cache; ctx then predicts frame b.
-  // In chunks of about kRefillRows rows (a quarter of a second or so on one core), checking
-  // for cancel between them and reporting progress (frames done so far) after each when
-  // there are several: the window's refill at 64 variations is seconds of work. The cache
-  // gives the same results however its positions are split into calls.
-  constexpr int kRefillRows = 1024;
-  const int refill_chunk = std::max(1, kRefillRows / R);
+  // A refill at 64 variations is seconds of work: it runs in chunks of one forward call of
+  // the temporal stack (BlockStack::kMaxRows rows, some 50 ms on one core), checking for
+  // cancel before each and reporting progress (frames done so far) after each, so that the
+  // UI hears from the run at least twice a second. The cache gives the same results however
+  // its positions are split into calls.
+  const int refill_chunk = BlockStack::max_positions(R);
   auto push = [&](int a, int b, int done) {
     for (int c0 = a; c0 < b; c0 += refill_chunk) {
       if (cancel && cancel->load()) throw Cancelled();
@@ -103,7 +104,7 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
       extras.cond = cond.data();
       extras.beats = beats_of(c0 + 1, c1 + 1);  // the position of frame f predicts frame f + 1
       net.temporal_frames(cache, bins.data(), c1 - c0, ctx.data(), true, extras);
-      if (progress && b - a > refill_chunk && c1 < b) progress(done, r.frames);
+      if (progress && b - a > refill_chunk) progress(done, r.frames);
     }
   };
 
@@ -127,6 +128,8 @@ SampledFrames sample_frames(const Model& model, const GenerateRequest& r, const 
       }
       net.temporal_tokens(cache, prefixes.data(), P, ctx.data(), true, extras);
       cache_first = cached_to = first;
+      // The cache's making and the prefix, before a refill of several chunks: one report.
+      if (progress && k - first > refill_chunk) progress(g, r.frames);
     }
     push(cached_to, k, g);
     cached_to = k;
