@@ -21,18 +21,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import runpy
 import statistics
-import sys
 import time
 
 import bpy
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# Blender's --python puts no folder on sys.path: the loader beside this file does.
+runpy.run_path(os.path.join(os.path.dirname(os.path.abspath(__file__)), "blender_addon.py"))
 import blender_addon
-
-# blender_addon puts scripts/ first on sys.path, where demo_scene.py only forwards to this
-# folder's (and runs it): this folder first again.
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import demo_scene
 
 

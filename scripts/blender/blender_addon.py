@@ -1,28 +1,49 @@
-"""The one add-on loader of the Blender scripts in scripts/blender/ (generate.py,
-demo_scene.py, bench_blender.py, sidebar_screenshots.py, render_retarget_example.py): the
-DanceLM add-on inside a running Blender, as installed in Blender, else this checkout's addon/
-with the native module of $DANCELM_BUILD_DIR (default build/). Importing it also puts
-scripts/ on sys.path, so a Blender script can import the dancelm_tools package.
+"""The Blender loader: the one place that puts this checkout's folders on sys.path, for
+Blender's own Python (Debian's Blender 3.4 runs the system Python, the bpy module its own
+venv: neither has this checkout's packages installed, and Blender's --python runs a file
+without its folder on sys.path). Importing it puts scripts/blender/ first (the Blender
+helpers: panel_layout, retarget_rigs, ...) and scripts/ (the dancelm_tools package), and
+ensure_addon() gives the DanceLM add-on: the one installed in Blender, else this checkout's
+addon/ with the native module of $DANCELM_BUILD_DIR (default build/).
 
-A Blender script starts with (Blender's --python does not put the script's folder on
-sys.path):
-    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-    import blender_addon  # noqa: E402
+Two ways through it:
+- A script of scripts/blender/ (generate.py, demo_scene.py, bench_blender.py,
+  sidebar_screenshots.py, render_retarget_example.py) runs this file first, then imports it:
+      runpy.run_path(os.path.join(os.path.dirname(os.path.abspath(__file__)), "blender_addon.py"))
+      import blender_addon
+- Any other script runs through it (the Blender test scenarios do, tests/blender/conftest.py):
+      blender --background --python scripts/blender/blender_addon.py -- SCRIPT ARGS...
+      python scripts/blender/blender_addon.py SCRIPT ARGS...   (Python with the bpy module)
+  SCRIPT's own folder goes on sys.path too, and SCRIPT runs as __main__ with ARGS as its
+  arguments (after '--' under Blender, as script_argv() reads them).
 """
 
 from __future__ import annotations
 
 import importlib
 import os
+import runpy
 import sys
 
-import bpy
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCRIPTS = os.path.dirname(HERE)
 
-SCRIPTS = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-if SCRIPTS not in sys.path:
-    sys.path.insert(0, SCRIPTS)
 
-from dancelm_tools import REPO, build_dir  # noqa: E402  (needs scripts/ on sys.path)
+def put_first_on_path(folder: str) -> None:
+    """The one sys.path edit of the project (the module's docstring says why): `folder`
+    first, ahead of scripts/ (whose scripts/generate.py is no module of scripts/blender's)."""
+    if sys.path[:1] != [folder]:
+        if folder in sys.path:
+            sys.path.remove(folder)
+        sys.path.insert(0, folder)
+
+
+put_first_on_path(SCRIPTS)
+put_first_on_path(HERE)
+
+import bpy  # noqa: E402
+
+from dancelm_tools import REPO, build_dir  # noqa: E402  (scripts/ is on sys.path now)
 from dancelm_tools.cli import drop_mp_main  # noqa: E402
 
 
@@ -38,14 +59,21 @@ def ensure_addon(with_preferences: bool = False):
                 addon_utils.enable(mod.__name__, default_set=False)
                 break
     if not hasattr(bpy.types, "DANCELM_OT_generate_continuation"):
-        sys.path.insert(0, os.path.join(REPO, "addon"))
-        os.environ.setdefault("DANCELM_BUILD_DIR", build_dir())
+        addon = checkout_addon()
         if with_preferences:
             addon_utils.enable("dancelm", default_set=True)
         else:
-            importlib.import_module("dancelm").register()
+            addon.register()
     cls = bpy.types.DANCELM_OT_generate_continuation
     return sys.modules[cls.__module__.rsplit(".", 1)[0]]
+
+
+def checkout_addon():
+    """This checkout's add-on package (addon/dancelm), imported but not registered, with the
+    native module of $DANCELM_BUILD_DIR (default build/)."""
+    put_first_on_path(os.path.join(REPO, "addon"))
+    os.environ.setdefault("DANCELM_BUILD_DIR", build_dir())
+    return importlib.import_module("dancelm")
 
 
 def script_argv() -> list:
@@ -63,3 +91,22 @@ def run_script(main) -> None:
     drop_mp_main()
     if code:
         sys.exit(code)
+
+
+def _run_given_script() -> None:
+    """`--python blender_addon.py -- SCRIPT ARGS` / `python blender_addon.py SCRIPT ARGS`:
+    SCRIPT as __main__, its folder first on sys.path, ARGS where script_argv() finds them."""
+    args = script_argv()
+    if not args:
+        sys.exit("blender_addon.py: error: name the script to run (SCRIPT ARGS...)")
+    script = os.path.abspath(args[0])
+    put_first_on_path(os.path.dirname(script))
+    if "--" in sys.argv:
+        sys.argv = sys.argv[: sys.argv.index("--") + 1] + args[1:]
+    else:
+        sys.argv = [script, *args[1:]]
+    runpy.run_path(script, run_name="__main__")
+
+
+if __name__ == "__main__":
+    _run_given_script()

@@ -21,13 +21,15 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import runpy
 import sys
 
 import bpy
 import numpy as np
 from mathutils import Matrix
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# Blender's --python puts no folder on sys.path: the loader beside this file does.
+runpy.run_path(os.path.join(os.path.dirname(os.path.abspath(__file__)), "blender_addon.py"))
 import blender_addon
 
 

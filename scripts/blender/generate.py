@@ -30,13 +30,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import runpy
 import shutil
-import sys
 import time
 
 import bpy
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# Blender's --python puts no folder on sys.path: the loader beside this file does.
+runpy.run_path(os.path.join(os.path.dirname(os.path.abspath(__file__)), "blender_addon.py"))
 import blender_addon
 
 from dancelm_tools import cli, output_paths

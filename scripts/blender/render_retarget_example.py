@@ -10,11 +10,12 @@ A-pose, shown as a strip of poses next to each other.
 import argparse
 import os
 import random
-import sys
+import runpy
 
 import bpy
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# Blender's --python puts no folder on sys.path: the loader beside this file does.
+runpy.run_path(os.path.join(os.path.dirname(os.path.abspath(__file__)), "blender_addon.py"))
 import blender_addon
 import retarget_rigs
 

@@ -22,6 +22,9 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[2]
 SCENARIOS = Path(__file__).resolve().parent / "scenarios"
+# The Blender loader: it runs each scenario, with the scenarios' folder, scripts/blender (the
+# Blender helpers) and scripts/ (dancelm_tools) on sys.path.
+LOADER = REPO / "scripts" / "blender" / "blender_addon.py"
 BUILD_DIR = Path(os.environ.get("DANCELM_BUILD_DIR", REPO / "build"))
 BPY_PYTHON = REPO / ".venv-bpy" / "bin" / "python"
 TIMEOUT = 600
@@ -85,11 +88,13 @@ class Blender:
         )
 
     def scenario(self, name: str, args: dict, tmp_path: Path) -> dict:
-        """Runs scenarios/NAME.py with `args` (JSON); returns the JSON it reports."""
+        """Runs scenarios/NAME.py through the Blender loader with `args` (JSON); returns the
+        JSON it reports."""
         result = tmp_path / f"{name}.{self.name}.json"
         args = dict(args, result=str(result))
         done = self.run(
-            self.command(SCENARIOS / f"{name}.py", json.dumps(args)), tmp_path / f"home-{self.name}"
+            self.command(LOADER, str(SCENARIOS / f"{name}.py"), json.dumps(args)),
+            tmp_path / f"home-{self.name}",
         )
         if done.returncode != 0 or not result.exists():
             pytest.fail(

@@ -7,7 +7,6 @@ evaluate.py on a trained model."""
 
 import numpy as np
 import pytest
-from conftest import REPO
 
 BPM, FIRST_BEAT, STRIP_FRAME, FPS = 118.0, 0.37, 10, 24
 
@@ -19,7 +18,6 @@ def test_scene_sound_reaches_the_sampler(blender, addon_zip, tiny_model, beat_mo
             "zip": str(addon_zip),
             "model": str(tiny_model),
             "beat_model": str(beat_model),
-            "scripts": str(REPO / "scripts"),
             "folder": str(tmp_path),
             "fps": FPS,
             "bpm": BPM,

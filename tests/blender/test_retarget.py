@@ -17,7 +17,7 @@ def rigs(blender, native_library, tmp_path_factory):
     if blender.name not in _rigs:
         _rigs[blender.name] = blender.scenario(
             "retarget_check",
-            {"addon_parent": str(REPO / "addon"), "rigs": None},
+            {"rigs": None},
             tmp_path_factory.mktemp(f"retarget-{blender.name}"),
         )
     return _rigs[blender.name]
@@ -136,9 +136,7 @@ def test_root_scale_and_in_place(rigs):
 
 
 def test_mapping_is_kept_saved_loaded_and_survives_reload(blender, native_library, tmp_path):
-    r = blender.scenario(
-        "retarget_store", {"addon_parent": str(REPO / "addon"), "folder": str(tmp_path)}, tmp_path
-    )
+    r = blender.scenario("retarget_store", {"folder": str(tmp_path)}, tmp_path)
     assert r["detected"].startswith("Mixamo: 24 of 24")
     assert r["kept_source"] == "stored" and r["edited_bone"] == "mixamorig:Spine2"
     assert r["after_reload"] == r["before_reload"]

@@ -4,10 +4,13 @@ started in another folder, with no PYTHONPATH, imports them from a checkout's ow
 
 import json
 import os
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+from conftest import REPO_ROOT
 
 REPORT = """
 import importlib.metadata, importlib.util, json, sys
@@ -60,3 +63,20 @@ def test_imports_nothing_from_the_scripts_folder_but_the_package():
     )
     assert done.returncode != 0
     assert "No module named 'batch'" in done.stderr
+
+
+def test_only_the_blender_loader_edits_sys_path():
+    """Everything imports by package name; the one sys.path edit is the Blender loader's,
+    for Blender's own Python (scripts/blender/blender_addon.py)."""
+    root = REPO_ROOT
+    edit = re.compile(r"sys\.path\.(insert|append|extend|remove)\(|sys\.path(\[[^]]*\])? *\+?= ")
+    found = [
+        f"{path.relative_to(root)}:{number}"
+        for folder in ("scripts", "tests", "addon")
+        for path in sorted((root / folder).rglob("*.py"))
+        if "__pycache__" not in path.parts
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if edit.search(line) and path != Path(__file__)
+    ]
+    loader = "scripts/blender/blender_addon.py"
+    assert found and {f.split(":")[0] for f in found} == {loader}, found

@@ -3,9 +3,7 @@ report naming the problem, with nothing in the file changed."""
 
 import json
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 

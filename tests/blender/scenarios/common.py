@@ -7,17 +7,16 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 
 import bpy
 import numpy as np
 
-# The Blender helpers that scenarios share with the Blender scripts live in scripts/blender:
-# panel_layout (drawing a panel into a recording layout) and retarget_rigs (the rig builders).
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.normpath(os.path.join(_HERE, "..", "..", "..", "scripts", "blender")))
-from panel_layout import Recorder, button, draw_panel  # noqa: E402,F401
+# The Blender helpers that scenarios share with the Blender scripts live in scripts/blender,
+# which the Blender loader that runs every scenario puts on sys.path (tests/blender/
+# conftest.py): panel_layout (drawing a panel into a recording layout) and retarget_rigs
+# (the rig builders).
+from panel_layout import Recorder, button, draw_panel  # noqa: F401
 
 
 def arguments() -> dict:

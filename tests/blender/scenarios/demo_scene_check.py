@@ -4,10 +4,7 @@ through the add-on's rig_io against the take read natively, and the arm gesture'
 
 import contextlib
 import io
-import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 import demo_scene

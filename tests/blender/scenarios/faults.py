@@ -17,10 +17,8 @@ import json
 import os
 import random
 import struct
-import sys
 import threading
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 import numpy as np

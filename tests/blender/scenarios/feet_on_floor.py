@@ -3,10 +3,6 @@ contact channels twice, "Feet on the floor" on and off (same seed). Reports the 
 the operators' property, the contact properties keyed in each action, and how fast the feet
 those properties mark as planted move in the scene with the step on and off."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 import numpy as np

@@ -21,9 +21,7 @@ one Blender launch:
 import math
 import os
 import random
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 import numpy as np

@@ -4,10 +4,7 @@ actions hold, whether the controlled joints come back exactly as keyed, whether 
 action and the frames before the continuation are untouched, and what undo restores."""
 
 import math
-import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 import numpy as np

@@ -1,9 +1,5 @@
 """Scenario: opens the .blend the batch script wrote and reports its actions and keys."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 

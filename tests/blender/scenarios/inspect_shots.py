@@ -1,10 +1,6 @@
 """Scenario: opens each .blend a batch wrote and reports its armature's assigned action, the
 actions in the file and the generation's metadata (one Blender launch for all of them)."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 

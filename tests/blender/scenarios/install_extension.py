@@ -1,10 +1,8 @@
 """Scenario (Blender 4.2+): install the zip as an extension, which installs the native
 module's wheel listed in its blender_manifest.toml, and generate with it."""
 
-import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 

@@ -4,9 +4,7 @@ properties it carries (model from the add-on preference), and cancel a run from 
 progress callback as ESC does."""
 
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 

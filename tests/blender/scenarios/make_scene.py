@@ -1,10 +1,6 @@
 """Scenario: saves a scene for the batch script: an SMPL-named rig with a keyed prompt and
 a left-arm gesture (common.build_scene), at the fps given."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 

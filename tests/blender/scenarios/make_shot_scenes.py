@@ -3,11 +3,8 @@ keyed prompt and a left-arm gesture (common.build_scene), and a Mixamo-named rig
 random bone rolls) keyed the same way on its own bones. Both at 30 fps, prompt 1..24."""
 
 import math
-import os
 import random
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 import retarget_rigs as rigs

@@ -3,15 +3,13 @@ strip at another tempo, which must not count), the beats the Music box detects, 
 the operator with "Follow the scene's sound", and the beats it passes to the sampler."""
 
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 
+from dancelm_tools import synth_audio  # the test music
+
 args = common.arguments()
-sys.path.insert(0, args["scripts"])  # dancelm_tools.synth_audio: the test music
-from dancelm_tools import synth_audio  # noqa: E402
 
 addon = common.install_addon(args["zip"])
 result = {"blender": bpy.app.version_string}

@@ -3,10 +3,6 @@
 each run either finishes, with a new action whose keys are all finite, or reports an error
 (RuntimeError from the operator) with the scene's actions unchanged."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 import numpy as np

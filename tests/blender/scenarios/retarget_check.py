@@ -6,20 +6,16 @@ direction and the SMPL motion's FK direction (axis-converted), the read-back err
 the written keys, the detection report and the root scale; plus an in-place write."""
 
 import math
-import os
 import random
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import blender_addon
 import bpy
 import common
 import numpy as np
 import retarget_rigs as rigs
 
 args = common.arguments()
-sys.path.insert(0, args["addon_parent"])
-import dancelm as addon  # noqa: E402
-
+addon = blender_addon.checkout_addon()
 addon.register()
 dn = addon.native_loader.native()
 store, rig_io = addon.mapping_store, addon.rig_io

@@ -6,17 +6,14 @@ main panel shows the kept mapping, per joint."""
 import json
 import os
 import random
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import blender_addon
 import bpy
 import common
 import retarget_rigs as rigs
 
 args = common.arguments()
-sys.path.insert(0, args["addon_parent"])
-import dancelm as addon  # noqa: E402
-
+addon = blender_addon.checkout_addon()
 addon.register()
 store = addon.mapping_store
 folder = args["folder"]

@@ -23,10 +23,7 @@
 import math
 import os
 import random
-import sys
 import threading
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bpy
 import common

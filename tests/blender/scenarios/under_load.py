@@ -14,9 +14,7 @@ nothing.
 """
 
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bpy
 import common
 import numpy as np
