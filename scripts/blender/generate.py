@@ -19,8 +19,10 @@ Blender, else the one in this checkout's addon/ folder), saves the result, and w
 --render-frames keeps the rendered frames as PNGs. Bad arguments or input: one line on
 stderr and exit code 2; success prints the written paths and the generation time.
 
-Every output is first written under a temporary name beside its final one (<name>.part...)
-and all are renamed only once every one of them is complete, so a process killed half-way
+Every output is first written under its temporary name beside its final one
+(<name>.part<extension>, output_paths.temporary_name; the other variations' BVH files as
+the add-on names them after the first one's) and all are renamed only once every one of
+them is complete, so a process killed half-way
 leaves no half-written file under a final name. --report writes, last, a JSON summary of
 the run (the outputs, the generated range, the generation time) for scripts/batch.py.
 """
@@ -42,7 +44,7 @@ import blender_addon
 
 from dancelm_tools import cli, output_paths
 from dancelm_tools.cli import OneLineParser, positive_int
-from dancelm_tools.farm.shot_list import bvh_variation_paths
+from dancelm_tools.farm.shot_list import PARAMS, bvh_variation_paths
 
 PROG = "generate.py"
 
@@ -94,8 +96,9 @@ def parse_args(argv):
     p.add_argument("--music-bpm", type=float, default=120.0, help="TEMPO: beats per minute")
     p.add_argument("--music-first-beat", type=float, default=1.0, help="TEMPO: a beat's frame")
     p.add_argument("--music-beats-file", default="", help="FILE: a file of beat times")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--variations", type=positive_int, default=1)
+    # Seed and variations default as the add-on's (core/params), the files' names need them.
+    p.add_argument("--seed", type=int, default=PARAMS["seed"].default)
+    p.add_argument("--variations", type=positive_int, default=PARAMS["variations"].default)
     # Sampling: the add-on's defaults (its core/params) unless given.
     p.add_argument("--temperature", type=float)
     p.add_argument("--top-p", type=float)
@@ -188,8 +191,8 @@ class PendingFiles:
         self.pairs = []  # (temporary, final)
 
     def add(self, final: str, temporary: str = "") -> str:
-        """The temporary name of `final` (default: <final>.part<its extension>)."""
-        temporary = temporary or final + ".part" + os.path.splitext(final)[1]
+        """The temporary name of `final` (default: output_paths.temporary_name's)."""
+        temporary = temporary or output_paths.temporary_name(final)
         self.pairs.append((temporary, final))
         return temporary
 
@@ -392,10 +395,8 @@ def render_previews(args, addon, scene, obj, info, pending: PendingFiles):
 
 
 def write_report(path: str, report: dict) -> None:
-    partial = path + ".part"
-    with open(partial, "w", encoding="utf-8") as f:
+    with output_paths.write_via_temporary(path) as partial, open(partial, "w") as f:
         json.dump(report, f, indent=1)
-    os.replace(partial, path)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+import dancelm_native
 from dancelm_tools import condition_labels, data_credits
 from dancelm_tools.corpus import Corpus, DataError
 from dancelm_tools.distributed import World
@@ -32,6 +33,7 @@ from dancelm_tools.frame_model import (
 from dancelm_tools.frame_training import FrameSampler
 from dancelm_tools.model import GPT, GPTConfig, config_for
 from dancelm_tools.model_file import conditioning_of, read_model_file, write_model_file
+from dancelm_tools.output_paths import write_via_temporary
 from dancelm_tools.scoring import per_channel_bits, sequence_token_bits, with_conditions
 
 CHECKPOINT = "checkpoint.pt"
@@ -210,10 +212,9 @@ def plot(history: list[dict], path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
+    with write_via_temporary(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 # ----------------------------------------------------------------------------- training
@@ -322,10 +323,9 @@ def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
     model = GPT(cfg)
     if not args.plain_init:
         init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, args.seed)
-    capacity = (
-        cfg.block_size - tok.prefix_length - (tok.tokens_per_frame - 1)
-    ) // tok.tokens_per_frame
-    return model, cfg, capacity
+    # The whole frames the native sampler's window holds before the predicted one.
+    window = dancelm_native.ContextWindow(cfg.block_size, tok.prefix_length, tok.tokens_per_frame)
+    return model, cfg, window.max_whole_frames
 
 
 def config_settings(settings: list[str], config_class) -> dict:
@@ -381,9 +381,8 @@ def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int, wo
 
 
 def save_checkpoint(path: str, state: dict) -> None:
-    tmp = path + ".tmp"
-    torch.save(state, tmp)
-    os.replace(tmp, path)
+    with write_via_temporary(path) as tmp:
+        torch.save(state, tmp)
 
 
 class Log:
