@@ -7,8 +7,8 @@
 #include "beat_file.h"
 #include "beat_grid.h"
 #include "beat_tracker.h"
+#include "bindings.h"
 #include "error.h"
-#include "registry.h"
 #include "wav_reader.h"
 
 namespace dancelm::python {
@@ -107,6 +107,8 @@ py::dict beat_grid_py(const DoubleArray& beats, double fps, int frames, double s
   return d;
 }
 
+}  // namespace
+
 void bind_audio(py::module_& m) {
   m.def("read_wav", &read_wav_py, py::arg("path"),
         "Reads a WAV file (PCM 8/16/24/32 bit or float 32/64 bit, plain or "
@@ -162,9 +164,5 @@ void bind_audio(py::module_& m) {
       "parse_beat_times(text, source): as read_beat_times, from text.");
   m.attr("MODEL_BPM_RANGE") = py::make_tuple(kModelMinBpm, kModelMaxBpm);
 }
-
-const RegisterBinding registration(30, &bind_audio);
-
-}  // namespace
 
 }  // namespace dancelm::python

@@ -2,12 +2,10 @@
 // smpl_mirror_joints. Clips cross as the Clip class of bind_core.cpp.
 #include <pybind11/stl.h>
 
+#include "bindings.h"
 #include "mirror.h"
-#include "registry.h"
 
 namespace dancelm::python {
-
-namespace {
 
 namespace py = pybind11;
 
@@ -20,9 +18,5 @@ void bind_augment(py::module_& m) {
         "SMPL index of each joint's left-right partner, in SMPL order (the pelvis, spine, neck and "
         "head are their own).");
 }
-
-const RegisterBinding registration(5, &bind_augment);
-
-}  // namespace
 
 }  // namespace dancelm::python

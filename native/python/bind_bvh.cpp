@@ -2,12 +2,12 @@
 // bvh_info and bvh_conventions. Clips cross as the lead's Clip class (bind_core.cpp).
 #include <pybind11/stl.h>
 
+#include "bindings.h"
 #include "bvh_clip.h"
 #include "bvh_conventions.h"
 #include "bvh_reader.h"
 #include "bvh_writer.h"
 #include "error.h"
-#include "registry.h"
 
 namespace dancelm::python {
 
@@ -67,6 +67,8 @@ py::dict bvh_info_py(const std::string& path, const py::object& map_file) {
   return info;
 }
 
+}  // namespace
+
 void bind_bvh(py::module_& m) {
   m.def("read_bvh", &read_bvh_py, py::arg("path"), py::arg("fps") = py::none(),
         py::arg("convention") = py::none(), py::arg("map_file") = py::none(),
@@ -116,9 +118,5 @@ void bind_bvh(py::module_& m) {
       "left "
       "out). Raises naming the known conventions when `name` is unknown.");
 }
-
-const RegisterBinding registration(10, &bind_bvh);
-
-}  // namespace
 
 }  // namespace dancelm::python

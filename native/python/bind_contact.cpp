@@ -8,10 +8,10 @@
 #include <optional>
 #include <string>
 
+#include "bindings.h"
 #include "error.h"
 #include "foot_contact.h"
 #include "numpy_convert.h"
-#include "registry.h"
 
 namespace dancelm::python {
 
@@ -27,6 +27,8 @@ std::vector<double> doubles(const DoubleArray& a, const std::string& field) {
   if (a.ndim() != 1) throw Error(field + ": expected a 1-D array");
   return std::vector<double>(a.data(), a.data() + a.size());
 }
+
+}  // namespace
 
 void bind_contact(py::module_& m) {
   const FloorRule floor_rule;
@@ -83,9 +85,5 @@ void bind_contact(py::module_& m) {
       "floor, clip_floor, unless given), by the one contact rule with hysteresis "
       "(CONTACT_RULE; docs/TRAINING.md).");
 }
-
-const RegisterBinding registration(7, &bind_contact);
-
-}  // namespace
 
 }  // namespace dancelm::python

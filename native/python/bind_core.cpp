@@ -1,11 +1,11 @@
 // Bindings of the core: Clip, rotations, skeleton, resampling, folding, tokenizer.
 #include <pybind11/stl.h>
 
+#include "bindings.h"
 #include "condition_labels.h"
 #include "error.h"
 #include "numpy_convert.h"
 #include "quantization_report.h"
-#include "registry.h"
 
 namespace dancelm::python {
 
@@ -304,14 +304,12 @@ void bind_tokenizer(py::module_& m) {
           py::arg("clip"));
 }
 
+}  // namespace
+
 void bind_core(py::module_& m) {
   bind_clip(m);
   bind_geometry(m);
   bind_tokenizer(m);
 }
-
-const RegisterBinding registration(0, &bind_core);
-
-}  // namespace
 
 }  // namespace dancelm::python

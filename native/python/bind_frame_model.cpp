@@ -7,10 +7,10 @@
 
 #include <memory>
 
+#include "bindings.h"
 #include "error.h"
 #include "model.h"
 #include "numpy_convert.h"
-#include "registry.h"
 
 namespace dancelm::python {
 
@@ -168,6 +168,8 @@ py::array_t<double> score_rows(FrameDecoder& d, const FloatArray& ctx, const py:
   return out;
 }
 
+}  // namespace
+
 void bind_frame_model(py::module_& m) {
   py::class_<FrameDecoder>(m, "FrameDecoder",
                            "The frame model's temporal cache and channel decoder, by hand.")
@@ -198,9 +200,5 @@ void bind_frame_model(py::module_& m) {
       py::is_method(model_class), py::arg("batch") = 1,
       "A FrameDecoder on a frame-level model (raw forward passes, for tests and benchmarks).");
 }
-
-RegisterBinding reg(25, &bind_frame_model);
-
-}  // namespace
 
 }  // namespace dancelm::python

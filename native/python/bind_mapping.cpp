@@ -4,12 +4,12 @@
 // by SMPL joint names; the add-on's core/mapping turns them into its Mapping.
 #include <pybind11/stl.h>
 
+#include "bindings.h"
 #include "bone_names.h"
 #include "bvh_clip.h"
 #include "error.h"
 #include "map_json.h"
 #include "numpy_convert.h"
-#include "registry.h"
 #include "rig_profiles.h"
 #include "skeleton_map.h"
 
@@ -131,6 +131,8 @@ SkeletonInput input_of(const std::vector<std::string>& names, const py::object& 
   return in;
 }
 
+}  // namespace
+
 void bind_mapping(py::module_& m) {
   m.def(
       "rig_profiles",
@@ -206,9 +208,5 @@ void bind_mapping(py::module_& m) {
       "What the engine reads in a bone name: words, side ('left', 'right' or ''), part, twist "
       "and helper flags.");
 }
-
-const RegisterBinding registration(12, &bind_mapping);
-
-}  // namespace
 
 }  // namespace dancelm::python

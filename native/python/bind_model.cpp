@@ -11,13 +11,13 @@
 #include <memory>
 #include <vector>
 
+#include "bindings.h"
 #include "error.h"
 #include "feet_on_floor.h"
 #include "generate.h"
 #include "kernels.h"
 #include "model.h"
 #include "numpy_convert.h"
-#include "registry.h"
 #include "sampling_settings.h"
 #include "score.h"
 
@@ -228,6 +228,8 @@ double kernel_linear_gflops(int rows, int inputs, int outputs, int threads, int 
   return 2.0 * rows * inputs * outputs / seconds[seconds.size() / 2] / 1e9;
 }
 
+}  // namespace
+
 void bind_model(py::module_& m) {
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
@@ -332,9 +334,5 @@ void bind_model(py::module_& m) {
            "generate's, frame 0 the clip's first frame; frame_bpm / frame_phase as a corpus "
            "stores them.");
 }
-
-RegisterBinding reg(20, &bind_model);
-
-}  // namespace
 
 }  // namespace dancelm::python

@@ -7,9 +7,9 @@
 
 #include <map>
 
+#include "bindings.h"
 #include "error.h"
 #include "numpy_convert.h"
-#include "registry.h"
 #include "retarget.h"
 
 namespace dancelm::python {
@@ -120,6 +120,8 @@ RigMotion motion_from(const Retarget& r, double fps, const DoubleArray& root_pos
   return m;
 }
 
+}  // namespace
+
 void bind_retarget(py::module_& m) {
   m.def(
       "blender_to_smpl_axes", [] { return mat3_array({blender_to_smpl_axes()}, {3, 3}); },
@@ -210,9 +212,5 @@ void bind_retarget(py::module_& m) {
       .def_property_readonly("rig_names", [](const Retarget& r) { return r.rig().names; })
       .def_property_readonly("joints", [](const Retarget& r) { return r.rig().size(); });
 }
-
-const RegisterBinding registration(15, &bind_retarget);
-
-}  // namespace
 
 }  // namespace dancelm::python

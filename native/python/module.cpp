@@ -1,21 +1,18 @@
-// The Python module dancelm_native: runs every registered binder in order.
-#include <algorithm>
-
-#include "registry.h"
-
-namespace dancelm::python {
-
-std::vector<std::pair<int, Binder>>& binders() {
-  static std::vector<std::pair<int, Binder>> all;
-  return all;
-}
-
-}  // namespace dancelm::python
+// The Python module dancelm_native: every binding file's part, in one explicit order.
+#include "bindings.h"
 
 PYBIND11_MODULE(dancelm_native, m) {
   m.doc() = "dancelm native core: Clip, tokenizer, motion readers, model and sampler";
-  auto all = dancelm::python::binders();
-  std::stable_sort(all.begin(), all.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  for (const auto& entry : all) entry.second(m);
+  namespace python = dancelm::python;
+  // A type is bound before the functions that take or return it, so that their default
+  // arguments and signatures name it: the Clip and the tokenizer first, the model after them.
+  python::bind_core(m);
+  python::bind_augment(m);
+  python::bind_contact(m);
+  python::bind_bvh(m);
+  python::bind_mapping(m);
+  python::bind_retarget(m);
+  python::bind_model(m);
+  python::bind_frame_model(m);
+  python::bind_audio(m);
 }
