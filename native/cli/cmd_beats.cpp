@@ -68,15 +68,17 @@ int run_beats(const std::vector<std::string>& argv) {
   return 0;
 }
 
-RegisterCommand reg({"beats", "find the tempo and beat times of a WAV file",
-                     "usage: dancelm beats FILE.wav [--json] [--out BEATS.txt] [--fps F]\n\n"
-                     "Tracks the beats of a WAV file (PCM 8/16/24/32 bit or float 32/64 bit,\n"
-                     "plain or WAVE_FORMAT_EXTENSIBLE, any channels and rate; docs/MUSIC.md)\n"
-                     "and prints the tempo and the first beat (in seconds, and as a frame at\n"
-                     "--fps, default 30), or with --json every beat time. --out writes the\n"
-                     "beat times as a file that `dancelm generate --beats` reads.",
-                     &run_beats});
-
 }  // namespace
+
+Command beats_command() {
+  return {"beats", "find the tempo and beat times of a WAV file",
+          "usage: dancelm beats FILE.wav [--json] [--out BEATS.txt] [--fps F]\n\n"
+          "Tracks the beats of a WAV file (PCM 8/16/24/32 bit or float 32/64 bit,\n"
+          "plain or WAVE_FORMAT_EXTENSIBLE, any channels and rate; docs/MUSIC.md)\n"
+          "and prints the tempo and the first beat (in seconds, and as a frame at\n"
+          "--fps, default 30), or with --json every beat time. --out writes the\n"
+          "beat times as a file that `dancelm generate --beats` reads.",
+          &run_beats};
+}
 
 }  // namespace dancelm::cli

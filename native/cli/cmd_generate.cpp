@@ -170,30 +170,32 @@ int run_generate(const std::vector<std::string>& argv) {
   return 0;
 }
 
-RegisterCommand reg({"generate", "generate or continue a dance with a model, written as BVH",
-                     "usage: dancelm generate MODEL --frames N --out OUT.bvh [--prompt FILE.bvh]\n"
-                     "         [--control a,b,... --control-from FILE.bvh] [--dancer D]\n"
-                     "         [--genre G] [--music M] [--source S] [--seed S] [--variations V]\n"
-                     "         [--temperature T] [--top-k K] [--top-p P] [--threads N] [--quiet]\n"
-                     "         [--guidance S] [--feet-on-floor | --no-feet-on-floor]\n"
-                     "         [--underscore-names] [--map FILE.json]\n"
-                     "         [--bpm B [--first-beat F] | --audio FILE.wav | --beats FILE]\n\n"
-                     "Generates N frames at the model's fps (continuing --prompt when given)\n"
-                     "and writes them on the SMPL skeleton. --control names joints (SMPL names,\n"
-                     "or 'root') whose channels are taken from --control-from over the\n"
-                     "generated range; that file's timeline starts with the prompt's first\n"
-                     "frame. With V > 1 variations they are OUT.bvh, OUT.v2.bvh ... OUT.vV.bvh\n"
-                     "(as the Blender add-on names them); --underscore-names writes\n"
-                     "OUT_1.bvh ... OUT_V.bvh instead (the naming before).\n"
-                     "--map: a rig map (docs/FORMAT.md, Rig maps) naming the prompt's joints.\n"
-                     "Beats (models with beat inputs; docs/MUSIC.md): --bpm B with a beat on\n"
-                     "frame --first-beat F (at the model's fps, fractions allowed; 0 is the\n"
-                     "prompt's first frame), or the beats tracked in --audio FILE.wav, or a file\n"
-                     "of beat times --beats FILE (seconds; 0 is the prompt's first frame). A\n"
-                     "tempo outside 80-135 BPM is halved or doubled, and a line says so.\n" +
-                         sampling_defaults_text(),
-                     &run_generate});
-
 }  // namespace
+
+Command generate_command() {
+  return {"generate", "generate or continue a dance with a model, written as BVH",
+          "usage: dancelm generate MODEL --frames N --out OUT.bvh [--prompt FILE.bvh]\n"
+          "         [--control a,b,... --control-from FILE.bvh] [--dancer D]\n"
+          "         [--genre G] [--music M] [--source S] [--seed S] [--variations V]\n"
+          "         [--temperature T] [--top-k K] [--top-p P] [--threads N] [--quiet]\n"
+          "         [--guidance S] [--feet-on-floor | --no-feet-on-floor]\n"
+          "         [--underscore-names] [--map FILE.json]\n"
+          "         [--bpm B [--first-beat F] | --audio FILE.wav | --beats FILE]\n\n"
+          "Generates N frames at the model's fps (continuing --prompt when given)\n"
+          "and writes them on the SMPL skeleton. --control names joints (SMPL names,\n"
+          "or 'root') whose channels are taken from --control-from over the\n"
+          "generated range; that file's timeline starts with the prompt's first\n"
+          "frame. With V > 1 variations they are OUT.bvh, OUT.v2.bvh ... OUT.vV.bvh\n"
+          "(as the Blender add-on names them); --underscore-names writes\n"
+          "OUT_1.bvh ... OUT_V.bvh instead (the naming before).\n"
+          "--map: a rig map (docs/FORMAT.md, Rig maps) naming the prompt's joints.\n"
+          "Beats (models with beat inputs; docs/MUSIC.md): --bpm B with a beat on\n"
+          "frame --first-beat F (at the model's fps, fractions allowed; 0 is the\n"
+          "prompt's first frame), or the beats tracked in --audio FILE.wav, or a file\n"
+          "of beat times --beats FILE (seconds; 0 is the prompt's first frame). A\n"
+          "tempo outside 80-135 BPM is halved or doubled, and a line says so.\n" +
+              sampling_defaults_text(),
+          &run_generate};
+}
 
 }  // namespace dancelm::cli

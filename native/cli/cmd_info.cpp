@@ -65,12 +65,14 @@ int run_info(const std::vector<std::string>& argv) {
   return 0;
 }
 
-RegisterCommand reg({"info", "show a model file's network, tokenizer, vocabulary and provenance",
-                     "usage: dancelm info MODEL [--json]\n\n"
-                     "Prints the model's config, parameter count, window, tokenizer spec,\n"
-                     "conditioning vocabulary and provenance; --json prints one JSON object.",
-                     &run_info});
-
 }  // namespace
+
+Command info_command() {
+  return {"info", "show a model file's network, tokenizer, vocabulary and provenance",
+          "usage: dancelm info MODEL [--json]\n\n"
+          "Prints the model's config, parameter count, window, tokenizer spec,\n"
+          "conditioning vocabulary and provenance; --json prints one JSON object.",
+          &run_info};
+}
 
 }  // namespace dancelm::cli

@@ -43,18 +43,19 @@ int run_score(const std::vector<std::string>& argv) {
   return 0;
 }
 
-RegisterCommand reg(
-    {"score", "bits/frame of a BVH dance under a model (total and per joint)",
-     "usage: dancelm score MODEL FILE.bvh [--dancer D] [--genre G] [--music M]\n"
-     "                     [--source S] [--first a,b,...] [--map FILE.json] [--threads N]\n"
-     "                     [--json]\n\n"
-     "Every token after the conditioning prefix is scored with the model's\n"
-     "distribution; dances longer than the window slide it as generation does.\n"
-     "--first (frame-level models): joints (or 'root') whose channels come\n"
-     "first in each frame's order, as when they are controlled in generation.\n"
-     "--map: a rig map (docs/FORMAT.md, Rig maps) naming FILE.bvh's joints.",
-     &run_score});
-
 }  // namespace
+
+Command score_command() {
+  return {"score", "bits/frame of a BVH dance under a model (total and per joint)",
+          "usage: dancelm score MODEL FILE.bvh [--dancer D] [--genre G] [--music M]\n"
+          "                     [--source S] [--first a,b,...] [--map FILE.json] [--threads N]\n"
+          "                     [--json]\n\n"
+          "Every token after the conditioning prefix is scored with the model's\n"
+          "distribution; dances longer than the window slide it as generation does.\n"
+          "--first (frame-level models): joints (or 'root') whose channels come\n"
+          "first in each frame's order, as when they are controlled in generation.\n"
+          "--map: a rig map (docs/FORMAT.md, Rig maps) naming FILE.bvh's joints.",
+          &run_score};
+}
 
 }  // namespace dancelm::cli

@@ -82,9 +82,10 @@ int run(const std::vector<std::string>& argv) {
   return 0;
 }
 
-const RegisterCommand registration({"tokenize",
-                                    "BVH take -> tokens, text form, quantization report", kUsage,
-                                    &run});
-
 }  // namespace
+
+Command tokenize_command() {
+  return {"tokenize", "BVH take -> tokens, text form, quantization report", kUsage, &run};
+}
+
 }  // namespace dancelm::cli

@@ -1,6 +1,7 @@
-// Subcommands of the `dancelm` CLI register themselves here, so each lives in its own file.
-// A command receives its own arguments (after the subcommand name) and returns the exit
-// code. Bad input: throw dancelm::Error; main prints "dancelm NAME: message" and exits 2.
+// The subcommands of the `dancelm` CLI, one file each (cmd_NAME.cpp defines NAME_command());
+// main.cpp lists them. A command receives its own arguments (after the subcommand name) and
+// returns the exit code. Bad input: throw dancelm::Error; main prints "dancelm NAME: message"
+// and exits 2.
 #pragma once
 #include <string>
 #include <vector>
@@ -14,10 +15,11 @@ struct Command {
   int (*run)(const std::vector<std::string>& args);
 };
 
-std::vector<Command>& commands();
-
-struct RegisterCommand {
-  explicit RegisterCommand(Command command) { commands().push_back(std::move(command)); }
-};
+Command beats_command();     // cmd_beats.cpp
+Command convert_command();   // cmd_convert.cpp
+Command generate_command();  // cmd_generate.cpp
+Command info_command();      // cmd_info.cpp
+Command score_command();     // cmd_score.cpp
+Command tokenize_command();  // cmd_tokenize.cpp
 
 }  // namespace dancelm::cli

@@ -1,4 +1,5 @@
-// dancelm: the command-line tool. Subcommands live in files of their own (command.h).
+// dancelm: the command-line tool. Subcommands live in files of their own (command.h); this
+// file lists them.
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -9,17 +10,20 @@
 #include "error.h"
 
 namespace dancelm::cli {
+namespace {
 
-std::vector<Command>& commands() {
-  static std::vector<Command> all;
+// Every subcommand, in the order `dancelm --help` lists them.
+const std::vector<Command>& commands() {
+  static const std::vector<Command> all = {beats_command(), convert_command(), generate_command(),
+                                           info_command(),  score_command(),   tokenize_command()};
   return all;
 }
 
+}  // namespace
 }  // namespace dancelm::cli
 
 static void print_overview() {
-  auto all = dancelm::cli::commands();
-  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
+  const auto& all = dancelm::cli::commands();
   std::printf(
       "usage: dancelm COMMAND [ARGS...]\n\nA language model of dance: tokenize, convert, "
       "generate and score motion capture.\n\ncommands:\n");
