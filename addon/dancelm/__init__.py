@@ -5,6 +5,8 @@ new actions with the continued dance. The native module (dancelm_native) and the
 demo model travel inside the add-on.
 """
 
+import importlib
+
 bl_info = {
     "name": "DanceLM",
     "author": "dancelm",
@@ -15,93 +17,74 @@ bl_info = {
     "category": "Animation",
 }
 
-# The bpy-free logic (core/) is importable without Blender (tests/python); the rest is the
-# Blender side: operators, panels and properties, reading and writing keys.
+# Every module of the add-on, once, in the order a reload (F3 > Reload Scripts) follows: each
+# after the modules it imports. The bpy-free logic (core/) is importable without Blender
+# (tests/python); the rest is the Blender side: operators, panels and properties, reading and
+# writing keys.
+CORE_MODULES = (
+    "core.native_loader",
+    "core.mapping",
+    "core.rig_presets",
+    "core.params",
+    "core.rotations",
+    "core.timeline",
+    "core.controls",
+    "core.body_parts",
+    "core.condition_words",
+    "core.text_wrap",
+    "core.variation_files",
+    "core.music",
+    "core.contact",
+    "core.output_paths",
+)
+BLENDER_MODULES = (
+    "action_compat",
+    "models",
+    "mapping_store",
+    "rig_io",
+    "text_fit",
+    "armature_target",
+    "param_props",
+    "progress",
+    "scene_range",
+    "variations",
+    "music_io",
+    "job",
+    "preferences",
+    "music_panel",
+    "operators",
+    "mapping_panel",
+    "panel",
+    "smpl_rig",
+    "preview",
+)
+
 try:
     import bpy
 except ImportError:  # plain Python: only dancelm.core is usable
     bpy = None
 
-if "_modules" in locals():  # reload support (F3 > Reload Scripts): core first, then the glue
-    import importlib
-
+if "_modules" in locals():  # a reload: the modules again, in the list's order
     for _m in _modules:  # noqa: F821
         importlib.reload(_m)
 
-from .core import (  # noqa: E402
-    body_parts,
-    condition_words,
-    controls,
-    mapping,
-    music,
-    native_loader,
-    params,
-    rig_presets,
-    rotations,
-    text_wrap,
-    timeline,
-    variation_files,
-)
 
-_modules = (
-    native_loader,
-    mapping,
-    rig_presets,
-    params,
-    rotations,
-    timeline,
-    controls,
-    body_parts,
-    condition_words,
-    text_wrap,
-    variation_files,
-    music,
-)
+def _import(names) -> list:
+    """The modules, each also a name of the package (dancelm.mapping is dancelm.core.mapping:
+    scripts and scenarios reach the core through the add-on's package)."""
+    modules = [importlib.import_module("." + name, __name__) for name in names]
+    globals().update({name.rpartition(".")[2]: m for name, m in zip(names, modules)})
+    return modules
+
+
+_modules = _import(CORE_MODULES)
 
 if bpy is not None:
-    from . import (
-        action_compat,
-        armature_target,
-        job,
-        mapping_panel,
-        mapping_store,
-        models,
-        music_io,
-        music_panel,
-        operators,
-        panel,
-        param_props,
-        preferences,
-        preview,
-        progress,
-        rig_io,
-        scene_range,
-        smpl_rig,
-        text_fit,
-        variations,
-    )
+    _modules += _import(BLENDER_MODULES)
 
-    _modules += (
-        action_compat,
-        models,
-        mapping_store,
-        rig_io,
-        text_fit,
-        armature_target,
-        param_props,
-        progress,
-        scene_range,
-        variations,
-        music_io,
-        job,
-        preferences,
-        operators,
-        mapping_panel,
-        music_panel,
-        panel,
-        smpl_rig,
-        preview,
-    )
+    # What register() and unregister() use.
+    from . import mapping_panel, music_panel, operators, panel, preferences, progress
+
     _classes = (
         (preferences.DANCELM_AP_preferences,)
         + operators.classes
