@@ -21,6 +21,16 @@ constexpr long kMaxPoses = 10000000;  // frames x joints: about 1 GB of poses, e
                                       // joints x 100,000 frames (55 minutes at 30 fps)
 constexpr double kPi = 3.14159265358979323846;
 
+// Throws "<source>:<line>: " followed by the parts: the one form of every error of the
+// reader.
+template <typename... Parts>
+[[noreturn]] void fail_at(const std::string& source, long line, const Parts&... parts) {
+  std::ostringstream message;
+  message << source << ":" << line << ": ";
+  (message << ... << parts);
+  throw Error(message.str());
+}
+
 // Splits the text into whitespace-separated words, keeping the line of each. Spaces, tabs,
 // CR and LF all separate words, so CRLF files and tab-indented files read the same.
 class Cursor {
@@ -45,10 +55,8 @@ class Cursor {
   }
   // Throws "<source>:<line>: expected <what>, found '<word>'".
   [[noreturn]] void fail(const std::string& what, const std::string& found) const {
-    std::ostringstream message;
-    message << source_ << ":" << word_line_ << ": expected " << what << ", found "
-            << (found.empty() ? std::string("end of file") : "'" + found + "'");
-    throw Error(message.str());
+    fail_at(source_, word_line_, "expected ", what, ", found ",
+            found.empty() ? std::string("end of file") : "'" + found + "'");
   }
   void expect(const std::string& word, const std::string& what) {
     std::string found = next();
@@ -239,156 +247,169 @@ Mat3 channel_rotation(const std::vector<BvhChannel>& channels, const double* val
   return rotation;
 }
 
-void read_motion(Cursor& cursor, Bvh* bvh) {
-  cursor.expect("MOTION", "MOTION after the hierarchy");
-  // "Frames:" (also accepted: "Frames :") then the count.
+// "Frames: N" (also accepted: "Frames : N"), the count checked against the reader's limits
+// for a file of `joints` joints.
+long read_frame_count(Cursor& cursor, int joints) {
   std::string word = cursor.next();
   if (word == "Frames")
     cursor.expect(":", "':' after 'Frames'");
   else if (word != "Frames:")
     cursor.fail("'Frames:'", word);
-  long frames = cursor.integer("a frame count after 'Frames:'");
+  const long frames = cursor.integer("a frame count after 'Frames:'");
   if (frames < 0) cursor.fail("a frame count of 0 or more", std::to_string(frames));
-  if (frames > kMaxFrames) {
-    std::ostringstream message;
-    message
-        << cursor.source() << ":" << cursor.line() << ": 'Frames: " << frames
-        << "' is more than the " << kMaxFrames
-        << " frames dancelm reads from one file (2.3 hours at 120 fps); cut the take into parts";
-    throw Error(message.str());
-  }
-  const int joints = bvh->joints();
-  if (frames * joints > kMaxPoses) {
-    std::ostringstream message;
-    message << cursor.source() << ":" << cursor.line() << ": 'Frames: " << frames << "' of "
-            << joints << " joints makes " << frames * joints << " poses, more than the "
-            << kMaxPoses
-            << " (frames x joints) dancelm reads from one file; cut the take into parts";
-    throw Error(message.str());
-  }
+  if (frames > kMaxFrames)
+    fail_at(cursor.source(), cursor.line(), "'Frames: ", frames, "' is more than the ", kMaxFrames,
+            " frames dancelm reads from one file (2.3 hours at 120 fps); cut the take into parts");
+  if (frames * joints > kMaxPoses)
+    fail_at(cursor.source(), cursor.line(), "'Frames: ", frames, "' of ", joints, " joints makes ",
+            frames * joints, " poses, more than the ", kMaxPoses,
+            " (frames x joints) dancelm reads from one file; cut the take into parts");
+  return frames;
+}
+
+// "Frame Time: T" (also accepted: "Frame Time : T"), seconds per frame.
+double read_frame_time(Cursor& cursor) {
   cursor.expect("Frame", "'Frame Time:'");
-  word = cursor.next();
+  const std::string word = cursor.next();
   if (word == "Time")
     cursor.expect(":", "':' after 'Frame Time'");
   else if (word != "Time:")
     cursor.fail("'Frame Time:'", "Frame " + word);
-  double frame_time = cursor.number("a frame time in seconds after 'Frame Time:'");
+  const double frame_time = cursor.number("a frame time in seconds after 'Frame Time:'");
   if (!(frame_time > 0.0)) cursor.fail("a positive frame time", std::to_string(frame_time));
+  return frame_time;
+}
 
-  size_t values_per_frame = 0;
-  for (const auto& channels : bvh->channels) values_per_frame += channels.size();
-  // Each value takes at least two characters ("0 "), and a frame without values at least
-  // its line break, so a count the file cannot hold is refused before allocating for it.
+// Refuses a frame count that the rest of the file cannot hold, before anything is allocated
+// for it: each value takes at least two characters ("0 "), and a frame without values at
+// least its line break.
+void check_rest_holds(const Cursor& cursor, long frames, size_t values_per_frame) {
   const size_t needed = static_cast<size_t>(frames) * values_per_frame;
-  if (needed > cursor.remaining() / 2 + values_per_frame) {
-    std::ostringstream message;
-    message << cursor.source() << ":" << cursor.line()
-            << ": the file is truncated: 'Frames: " << frames << "' needs " << needed << " values ("
-            << values_per_frame << " per frame), more than the rest of the file can hold";
-    throw Error(message.str());
-  }
-  if (values_per_frame == 0 && static_cast<size_t>(frames) > cursor.remaining() + 1) {
-    std::ostringstream message;
-    message << cursor.source() << ":" << cursor.line()
-            << ": the file is truncated: 'Frames: " << frames
-            << "' needs a line per frame, more than the rest of the file holds";
-    throw Error(message.str());
-  }
+  if (needed > cursor.remaining() / 2 + values_per_frame)
+    fail_at(cursor.source(), cursor.line(), "the file is truncated: 'Frames: ", frames, "' needs ",
+            needed, " values (", values_per_frame,
+            " per frame), more than the rest of the file can hold");
+  if (values_per_frame == 0 && static_cast<size_t>(frames) > cursor.remaining() + 1)
+    fail_at(cursor.source(), cursor.line(), "the file is truncated: 'Frames: ", frames,
+            "' needs a line per frame, more than the rest of the file holds");
+}
 
-  bvh->frame_time = frame_time;
-  bvh->frames = static_cast<int>(frames);
-  bvh->translations.resize(static_cast<size_t>(frames) * joints);
-  bvh->rotations.resize(static_cast<size_t>(frames) * joints);
+// Where a frame line is: the file, its line, the frame it would be, and how many frames and
+// values per frame the header promised.
+struct FrameLine {
+  const std::string& source;
+  int line;
+  long frame;
+  long frames;
+  size_t values_per_frame;
+};
 
-  // Frames are read line by line so a short or long frame is reported at its own line.
+// The values of the text from `pos` to `eol` (one line) into `values`; returns how many
+// there were (0: a blank line). More data than the header promised, or a value that is not a
+// finite number, is an error at the line.
+size_t read_frame_values(const std::string& text, size_t pos, size_t eol, const FrameLine& at,
+                         double* values) {
+  size_t count = 0;
+  size_t p = pos;
+  while (p < eol) {
+    while (p < eol && (text[p] == ' ' || text[p] == '\t' || text[p] == '\r')) ++p;
+    if (p >= eol) break;
+    const size_t start = p;
+    while (p < eol && text[p] != ' ' && text[p] != '\t' && text[p] != '\r') ++p;
+    const std::string token = text.substr(start, p - start);
+    if (at.frame >= at.frames)
+      fail_at(at.source, at.line, "expected end of file after ", at.frames,
+              " frames (as 'Frames:' says), found more data '", token, "'");
+    if (count >= at.values_per_frame)
+      fail_at(at.source, at.line, "expected ", at.values_per_frame, " values in frame ", at.frame,
+              ", found more");
+    if (!Cursor::parse_number(token, &values[count]))
+      fail_at(at.source, at.line, "expected a finite number as value ", count + 1, " of frame ",
+              at.frame, ", found '", token, "'");
+    ++count;
+  }
+  return count;
+}
+
+// One frame's values distributed over the joints: each joint's translation (its offset plus
+// its position channels) and rotation (its rotation channels in the order listed).
+void set_frame(Bvh* bvh, long frame, const double* values) {
+  const int joints = bvh->joints();
+  const double* v = values;
+  for (int j = 0; j < joints; ++j) {
+    const auto& channels = bvh->channels[j];
+    Vec3 translation = bvh->skeleton.offsets[j];
+    for (size_t c = 0; c < channels.size(); ++c) {
+      switch (channels[c]) {
+        case BvhChannel::Xposition:
+          translation.x() += v[c];
+          break;
+        case BvhChannel::Yposition:
+          translation.y() += v[c];
+          break;
+        case BvhChannel::Zposition:
+          translation.z() += v[c];
+          break;
+        default:
+          break;
+      }
+    }
+    bvh->translations[static_cast<size_t>(frame) * joints + j] = translation;
+    bvh->rotations[static_cast<size_t>(frame) * joints + j] = channel_rotation(channels, v);
+    v += channels.size();
+  }
+}
+
+// The frame lines after the header, read line by line so that a short or long frame is
+// reported at its own line.
+void read_frames(Cursor& cursor, long frames, size_t values_per_frame, Bvh* bvh) {
   const std::string& text = cursor.text();
   size_t pos = cursor.position();
-  int line = cursor.current_line();
+  FrameLine at{cursor.source(), cursor.current_line(), 0, frames, values_per_frame};
   std::vector<double> values(values_per_frame);
-  long frame = 0;
   while (pos < text.size()) {
     size_t eol = text.find('\n', pos);
     if (eol == std::string::npos) eol = text.size();
-    size_t count = 0;
-    size_t p = pos;
-    bool blank = true;
-    while (p < eol) {
-      while (p < eol && (text[p] == ' ' || text[p] == '\t' || text[p] == '\r')) ++p;
-      if (p >= eol) break;
-      size_t start = p;
-      while (p < eol && text[p] != ' ' && text[p] != '\t' && text[p] != '\r') ++p;
-      std::string token = text.substr(start, p - start);
-      blank = false;
-      if (frame >= frames) {
-        std::ostringstream message;
-        message << cursor.source() << ":" << line << ": expected end of file after " << frames
-                << " frames (as 'Frames:' says), found more data '" << token << "'";
-        throw Error(message.str());
-      }
-      if (count >= values_per_frame) {
-        std::ostringstream message;
-        message << cursor.source() << ":" << line << ": expected " << values_per_frame
-                << " values in frame " << frame << ", found more";
-        throw Error(message.str());
-      }
-      if (!Cursor::parse_number(token, &values[count])) {
-        std::ostringstream message;
-        message << cursor.source() << ":" << line << ": expected a finite number as value "
-                << count + 1 << " of frame " << frame << ", found '" << token << "'";
-        throw Error(message.str());
-      }
-      ++count;
-    }
-    if (!blank) {
-      if (count != values_per_frame) {
-        std::ostringstream message;
-        message << cursor.source() << ":" << line << ": expected " << values_per_frame
-                << " values in frame " << frame << ", found " << count;
-        throw Error(message.str());
-      }
-      // Distribute the frame's values over the joints.
-      const double* v = values.data();
-      for (int j = 0; j < joints; ++j) {
-        const auto& channels = bvh->channels[j];
-        Vec3 translation = bvh->skeleton.offsets[j];
-        for (size_t c = 0; c < channels.size(); ++c) {
-          switch (channels[c]) {
-            case BvhChannel::Xposition:
-              translation.x() += v[c];
-              break;
-            case BvhChannel::Yposition:
-              translation.y() += v[c];
-              break;
-            case BvhChannel::Zposition:
-              translation.z() += v[c];
-              break;
-            default:
-              break;
-          }
-        }
-        bvh->translations[static_cast<size_t>(frame) * joints + j] = translation;
-        bvh->rotations[static_cast<size_t>(frame) * joints + j] = channel_rotation(channels, v);
-        v += channels.size();
-      }
-      ++frame;
+    const size_t count = read_frame_values(text, pos, eol, at, values.data());
+    if (count > 0) {  // not a blank line
+      if (count != values_per_frame)
+        fail_at(at.source, at.line, "expected ", values_per_frame, " values in frame ", at.frame,
+                ", found ", count);
+      set_frame(bvh, at.frame, values.data());
+      ++at.frame;
     }
     pos = eol + 1;
-    ++line;
+    ++at.line;
   }
   // A file without channels has empty frame lines; they cannot be counted, so accept it.
-  if (frame < frames && values_per_frame > 0) {
-    std::ostringstream message;
-    message << cursor.source() << ":" << line - 1 << ": the file is truncated: expected " << frames
-            << " frames (as 'Frames:' says), found " << frame;
-    throw Error(message.str());
-  }
+  if (at.frame < frames && values_per_frame > 0)
+    fail_at(at.source, at.line - 1, "the file is truncated: expected ", frames,
+            " frames (as 'Frames:' says), found ", at.frame);
   if (values_per_frame == 0) {
+    const int joints = bvh->joints();
     for (long t = 0; t < frames; ++t)
       for (int j = 0; j < joints; ++j) {
         bvh->translations[static_cast<size_t>(t) * joints + j] = bvh->skeleton.offsets[j];
         bvh->rotations[static_cast<size_t>(t) * joints + j] = Mat3::Identity();
       }
   }
+}
+
+// The MOTION section: its header (frame count, frame time), checked before anything is
+// allocated, then the frames.
+void read_motion(Cursor& cursor, Bvh* bvh) {
+  cursor.expect("MOTION", "MOTION after the hierarchy");
+  const long frames = read_frame_count(cursor, bvh->joints());
+  const double frame_time = read_frame_time(cursor);
+  size_t values_per_frame = 0;
+  for (const auto& channels : bvh->channels) values_per_frame += channels.size();
+  check_rest_holds(cursor, frames, values_per_frame);
+
+  bvh->frame_time = frame_time;
+  bvh->frames = static_cast<int>(frames);
+  bvh->translations.resize(static_cast<size_t>(frames) * bvh->joints());
+  bvh->rotations.resize(static_cast<size_t>(frames) * bvh->joints());
+  read_frames(cursor, frames, values_per_frame, bvh);
 }
 
 }  // namespace
