@@ -59,6 +59,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from dancelm_tools.model import Block, GPTConfig
+from dancelm_tools.model_sizes import FRAME_CONFIGS
 
 # Bounds of the log scale of a mixture component (bin units): 0.0067 .. 403 bins.
 LOG_SCALE_MIN, LOG_SCALE_MAX = -5.0, 6.0
@@ -188,46 +189,8 @@ class FrameConfig:
         )
 
 
-# Named sizes beside the flat ones (model.py CONFIGS); the tokenizer sets vocab_size,
-# channels, bins and prefix.
-FRAME_CONFIGS: dict[str, dict] = {
-    # For tests: about 0.1M parameters.
-    "frame-tiny": dict(
-        block_frames=32,
-        n_layer=2,
-        n_head=4,
-        n_embd=64,
-        bin_embd=4,
-        dec_layer=1,
-        dec_head=2,
-        dec_embd=32,
-        mixtures=2,
-    ),
-    # Ships in the add-on: about the flat demo's parameter count (5M). One decoder layer:
-    # on a CPU budget it trains 1.6x the steps of two and reached a lower validation
-    # bits/frame in the same 12 minutes (docs/MODEL_CARD.md).
-    "frame-demo": dict(
-        block_frames=256,
-        n_layer=6,
-        n_head=8,
-        n_embd=256,
-        bin_embd=16,
-        dec_layer=1,
-        dec_head=4,
-        dec_embd=128,
-    ),
-    # The paper's size: about 26M parameters.
-    "frame-paper": dict(
-        block_frames=512,
-        n_layer=8,
-        n_head=8,
-        n_embd=512,
-        bin_embd=24,
-        dec_layer=2,
-        dec_head=4,
-        dec_embd=256,
-    ),
-}
+# The named sizes (the tokenizer sets vocab_size, channels, bins and prefix) are
+# model_sizes.FRAME_CONFIGS.
 
 
 def frame_config_for(

@@ -28,6 +28,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from dancelm_tools.model_sizes import CONFIGS
+
 
 @dataclass
 class GPTConfig:
@@ -57,16 +59,7 @@ class GPTConfig:
             raise ValueError("model config: n_embd must be divisible by n_head")
 
 
-# Named sizes (vocab_size comes from the tokenizer). At 44 tokens per frame (13 joints and
-# the root channels) tiny holds 5 frames, demo 23 frames, paper 46 frames.
-CONFIGS: dict[str, dict] = {
-    # For tests: about 0.13M parameters.
-    "tiny": dict(block_size=256, n_layer=2, n_head=4, n_embd=64),
-    # Ships in the add-on: about 5M parameters.
-    "demo": dict(block_size=1024, n_layer=6, n_head=8, n_embd=256),
-    # The paper's size: about 26M parameters.
-    "paper": dict(block_size=2048, n_layer=8, n_head=8, n_embd=512),
-}
+# The named sizes (vocab_size comes from the tokenizer) are model_sizes.CONFIGS.
 
 
 def config_for(name: str, vocab_size: int, **overrides) -> GPTConfig:
