@@ -46,14 +46,14 @@ import json
 import os
 import sys
 
-from dancelm_tools.corpus import DataError
-from dancelm_tools.frame_model import FRAME_CONFIGS
-from dancelm_tools.model import CONFIGS
+# Only what parsing and the output checks need: torch, the corpus and the networks are
+# imported once the outputs are known to be writable (main).
+from dancelm_tools.model_sizes import CONFIGS, FRAME_CONFIGS
 from dancelm_tools.output_paths import check_output_file, check_run_folder
-from dancelm_tools.training import train
+from dancelm_tools.train_options import DEFAULTS, TrainOptions
 
 
-def parse_args(argv=None):
+def parse_args(argv=None) -> TrainOptions:
     p = argparse.ArgumentParser(
         description=__doc__.splitlines()[0],
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -64,50 +64,57 @@ def parse_args(argv=None):
     p.add_argument(
         "--config",
         choices=sorted(CONFIGS) + sorted(FRAME_CONFIGS),
-        default="tiny",
+        default=DEFAULTS.config,
         help="flat GPT sizes (tiny, demo, paper) or frame-level model sizes "
         "(frame-tiny, frame-demo, frame-paper)",
     )
-    p.add_argument("--steps", type=int, default=0, help="total steps (0: set by --max-minutes)")
-    p.add_argument("--max-minutes", type=float, default=0.0)
+    p.add_argument(
+        "--steps", type=int, default=DEFAULTS.steps, help="total steps (0: set by --max-minutes)"
+    )
+    p.add_argument("--max-minutes", type=float, default=DEFAULTS.max_minutes)
     p.add_argument(
         "--stop-after",
         type=int,
-        default=0,
+        default=DEFAULTS.stop_after,
         help="stop (with a checkpoint) after this step, as if interrupted",
     )
     p.add_argument(
-        "--batch", type=int, default=8, help="windows a step (the global batch under torchrun)"
+        "--batch",
+        type=int,
+        default=DEFAULTS.batch,
+        help="windows a step (the global batch under torchrun)",
     )
-    p.add_argument("--block-size", type=int, default=0, help="override the config's window")
+    p.add_argument(
+        "--block-size", type=int, default=DEFAULTS.block_size, help="override the config's window"
+    )
     p.add_argument(
         "--block-frames",
         type=int,
-        default=None,
+        default=DEFAULTS.block_frames,
         help="frame model: override the config's window in frames",
     )
     p.add_argument(
         "--mixtures",
         type=int,
-        default=None,
+        default=DEFAULTS.mixtures,
         help="frame model: logistic components per channel (0: softmax only)",
     )
     p.add_argument(
         "--softmax",
         choices=["on", "off"],
-        default=None,
+        default=DEFAULTS.softmax,
         help="frame model: free logits over the bins (with mixtures: added to them)",
     )
     p.add_argument(
         "--linear-frames",
         type=int,
-        default=None,
+        default=DEFAULTS.linear_frames,
         help="frame model: previous frames in the linear location path (0: none)",
     )
     p.add_argument(
         "--set",
         action="append",
-        default=[],
+        default=DEFAULTS.set,
         metavar="KEY=VALUE",
         help="override a field of the model config (e.g. dec_layer=1, n_embd=192)",
     )
@@ -120,50 +127,50 @@ def parse_args(argv=None):
     p.add_argument(
         "--linear-lr-scale",
         type=float,
-        default=0.01,
+        default=DEFAULTS.linear_lr_scale,
         help="frame model: learning-rate factor of the linear location path",
     )
     p.add_argument(
         "--canonical-fraction",
         type=float,
-        default=0.5,
+        default=DEFAULTS.canonical_fraction,
         help="frame model: share of training windows in canonical channel order "
         "(the others put a random subset of joints first)",
     )
-    p.add_argument("--lr", type=float, default=6e-4)
-    p.add_argument("--min-lr-fraction", type=float, default=0.1)
-    p.add_argument("--warmup-fraction", type=float, default=0.05)
-    p.add_argument("--finetune-lr-scale", type=float, default=0.5)
-    p.add_argument("--weight-decay", type=float, default=0.1)
-    p.add_argument("--grad-clip", type=float, default=1.0)
-    p.add_argument("--dropout", type=float, default=0.1)
-    p.add_argument("--pretrain-fraction", type=float, default=0.5)
-    p.add_argument("--cond-dropout", type=float, default=0.25)
+    p.add_argument("--lr", type=float, default=DEFAULTS.lr)
+    p.add_argument("--min-lr-fraction", type=float, default=DEFAULTS.min_lr_fraction)
+    p.add_argument("--warmup-fraction", type=float, default=DEFAULTS.warmup_fraction)
+    p.add_argument("--finetune-lr-scale", type=float, default=DEFAULTS.finetune_lr_scale)
+    p.add_argument("--weight-decay", type=float, default=DEFAULTS.weight_decay)
+    p.add_argument("--grad-clip", type=float, default=DEFAULTS.grad_clip)
+    p.add_argument("--dropout", type=float, default=DEFAULTS.dropout)
+    p.add_argument("--pretrain-fraction", type=float, default=DEFAULTS.pretrain_fraction)
+    p.add_argument("--cond-dropout", type=float, default=DEFAULTS.cond_dropout)
     p.add_argument(
         "--all-dropout",
         type=float,
-        default=0.15,
+        default=DEFAULTS.all_dropout,
         help="frame models: share of conditioned windows with every condition and the beats "
         "dropped at once (what classifier-free guidance mixes with)",
     )
     p.add_argument(
         "--beat-dropout",
         type=float,
-        default=0.2,
+        default=DEFAULTS.beat_dropout,
         help='frame models: share of windows whose beats are trained as "no beat"',
     )
     p.add_argument(
         "--guidance",
         type=float,
-        default=1.0,
+        default=DEFAULTS.guidance,
         help="frame models: the guidance scale the exported file recommends "
         "(sampling_defaults.guidance; 1: none)",
     )
-    p.add_argument("--finetune-source", default=None)
+    p.add_argument("--finetune-source", default=DEFAULTS.finetune_source)
     p.add_argument(
         "--finetune-keep",
         type=float,
-        default=0.0,
+        default=DEFAULTS.finetune_keep,
         metavar="SHARE",
         help="share of the finetune's windows drawn from the other train clips (those outside "
         "--finetune-source/--finetune-category), so that their styles are not forgotten",
@@ -171,7 +178,7 @@ def parse_args(argv=None):
     p.add_argument(
         "--finetune-balance",
         choices=["genre", "dancer"],
-        default=None,
+        default=DEFAULTS.finetune_balance,
         help="finetune windows shared equally among the values of this group",
     )
     p.add_argument(
@@ -189,19 +196,19 @@ def parse_args(argv=None):
     )
     p.add_argument(
         "--finetune-category",
-        default=None,
+        default=DEFAULTS.finetune_category,
         help="finetune on the train clips of this category only (e.g. dance)",
     )
-    p.add_argument("--val-every", type=int, default=200)
+    p.add_argument("--val-every", type=int, default=DEFAULTS.val_every)
     p.add_argument("--val-frames", type=int, default=0, help="validation frames (0: all)")
-    p.add_argument("--log-every", type=int, default=10)
-    p.add_argument("--ckpt-every", type=int, default=200)
+    p.add_argument("--log-every", type=int, default=DEFAULTS.log_every)
+    p.add_argument("--ckpt-every", type=int, default=DEFAULTS.ckpt_every)
     p.add_argument("--resume", action="store_true")
     p.add_argument("--export", help="model file to write at the end (.safetensors)")
     p.add_argument(
         "--export-dtype",
         choices=["float32", "float16"],
-        default="float32",
+        default=DEFAULTS.export_dtype,
         help="storage of the exported weights (float16 halves the file)",
     )
     p.add_argument(
@@ -218,11 +225,13 @@ def parse_args(argv=None):
         action="store_true",
         help="also validate with all conditions none at the end",
     )
-    p.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
-    p.add_argument("--threads", type=int, default=0, help="CPU threads (0: all cores)")
+    p.add_argument("--device", default=DEFAULTS.device, choices=["cpu", "cuda"])
+    p.add_argument(
+        "--threads", type=int, default=DEFAULTS.threads, help="CPU threads (0: all cores)"
+    )
     p.add_argument("--compile", action="store_true", help="torch.compile the model")
     p.add_argument("--bf16", action="store_true", help="bfloat16 autocast")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=DEFAULTS.seed)
     p.add_argument(
         "--plain-init",
         action="store_true",
@@ -230,30 +239,31 @@ def parse_args(argv=None):
     )
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
-    args.val_frames = args.val_frames or None
     if not 0.0 <= args.pretrain_fraction < 1.0:
         p.error("--pretrain-fraction must be in [0, 1)")
-    return args
+    return TrainOptions.from_args(args)
 
 
-def check_outputs(args) -> None:
-    """The run folder and the export, checked before the corpus is read: an export into the
-    run folder that the run will make needs only the run folder's check."""
-    check_run_folder(args.out)
-    if args.export:
-        folder = os.path.dirname(os.path.abspath(args.export))
-        if folder == os.path.abspath(args.out) and not os.path.isdir(args.out):
+def check_outputs(options: TrainOptions) -> None:
+    """The run folder and the export, checked before torch is imported and the corpus read:
+    an export into the run folder that the run will make needs only the run folder's check."""
+    check_run_folder(options.out)
+    if options.export:
+        folder = os.path.dirname(os.path.abspath(options.export))
+        if folder == os.path.abspath(options.out) and not os.path.isdir(options.out):
             return
-        check_output_file(args.export, "export")
+        check_output_file(options.export, "export")
 
 
 def main(argv=None) -> int:
-    args = parse_args(argv)
+    options = parse_args(argv)
     try:
-        check_outputs(args)
-        result = train(args)
-    except (DataError, ValueError, OSError) as e:  # OSError: the export could not be written
-        print(f"train: {e}", file=sys.stderr)
+        check_outputs(options)
+        from dancelm_tools.training import train  # torch: only for a run that can write
+
+        result = train(options)
+    except (ValueError, OSError) as e:  # the corpus's DataError is a ValueError; OSError: the
+        print(f"train: {e}", file=sys.stderr)  # export could not be written
         return 2
     print(json.dumps({k: v for k, v in result.items() if k != "history"}))
     return 0

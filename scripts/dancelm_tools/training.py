@@ -1,7 +1,9 @@
 """Training of a dance model on a prepared corpus, and its export (the logic behind
 scripts/train.py, whose help and docs/TRAINING.md section 2 describe the phases, the samples,
-the schedules and the run folder): train(args) runs it; validate, init_weights,
-balanced_weights and config_settings are its parts that tests and benchmarks use.
+the schedules and the run folder): train(options) runs it in named steps (start_processes,
+TrainingData.load, resume_state, build_model, make_samplers, TrainingLoop, export), with the
+options typed (train_options.TrainOptions); validate, init_weights, balanced_weights and
+config_settings are its parts that tests and benchmarks use.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from dancelm_tools.frame_training import FrameSampler
 from dancelm_tools.model import GPT, GPTConfig, config_for
 from dancelm_tools.model_file import conditioning_of, read_model_file, write_model_file
 from dancelm_tools.scoring import per_channel_bits, sequence_token_bits, with_conditions
+from dancelm_tools.train_options import TrainOptions
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -124,20 +127,20 @@ def init_frame_layout(model: GPT, prefix: int, tpf: int, bins: int, seed: int) -
 # ----------------------------------------------------------------------------- schedule
 
 
-def lr_at(progress: float, args) -> tuple[float, str]:
+def lr_at(progress: float, options: TrainOptions) -> tuple[float, str]:
     """Learning rate and phase at overall progress 0..1 (two phases, each warmup+cosine)."""
-    split = args.pretrain_fraction
+    split = options.pretrain_fraction
     if progress < split:
-        phase, p, peak = "pretrain", progress / split, args.lr
+        phase, p, peak = "pretrain", progress / split, options.lr
     else:
         phase = "finetune"
         p = (progress - split) / max(1e-9, 1.0 - split)
-        peak = args.lr * (args.finetune_lr_scale if split > 0 else 1.0)
-    warm = args.warmup_fraction
+        peak = options.lr * (options.finetune_lr_scale if split > 0 else 1.0)
+    warm = options.warmup_fraction
     if p < warm:
         return peak * (p / warm), phase
     q = min(1.0, (p - warm) / max(1e-9, 1.0 - warm))
-    low = peak * args.min_lr_fraction
+    low = peak * options.min_lr_fraction
     return low + 0.5 * (peak - low) * (1.0 + math.cos(math.pi * q)), phase
 
 
@@ -219,14 +222,14 @@ def plot(history: list[dict], path: str) -> None:
 # ----------------------------------------------------------------------------- training
 
 
-def setup_threads(args) -> None:
-    if args.device == "cpu":
+def setup_threads(options: TrainOptions) -> None:
+    if options.device == "cpu":
         # torch.get_num_threads() may start at 1 (seen with this PyTorch build): use every
         # core unless told.
-        torch.set_num_threads(args.threads or os.cpu_count() or 1)
+        torch.set_num_threads(options.threads or os.cpu_count() or 1)
 
 
-def make_optimizer(model, args) -> torch.optim.Optimizer:
+def make_optimizer(model, options: TrainOptions) -> torch.optim.Optimizer:
     """AdamW, weight decay on matrices only. The frame model's linear location path gets
     its own group: no decay, and --linear-lr-scale times the learning rate (lr_scale)."""
     linear = {id(p) for p in linear_path_parameters(model)} if isinstance(model, FrameLM) else set()
@@ -234,7 +237,7 @@ def make_optimizer(model, args) -> torch.optim.Optimizer:
     decay = [p for n, p in params if p.dim() >= 2]
     no_decay = [p for n, p in params if p.dim() < 2]
     groups = [
-        {"params": decay, "weight_decay": args.weight_decay, "lr_scale": 1.0},
+        {"params": decay, "weight_decay": options.weight_decay, "lr_scale": 1.0},
         {"params": no_decay, "weight_decay": 0.0, "lr_scale": 1.0},
     ]
     if linear:
@@ -242,10 +245,10 @@ def make_optimizer(model, args) -> torch.optim.Optimizer:
             {
                 "params": linear_path_parameters(model),
                 "weight_decay": 0.0,
-                "lr_scale": args.linear_lr_scale,
+                "lr_scale": options.linear_lr_scale,
             }
         )
-    return torch.optim.AdamW(groups, lr=args.lr, betas=(0.9, 0.95), eps=1e-8)
+    return torch.optim.AdamW(groups, lr=options.lr, betas=(0.9, 0.95), eps=1e-8)
 
 
 def init_weights(model, path: str) -> None:
@@ -290,38 +293,38 @@ def finetune_weights(
     return np.concatenate([(1.0 - keep) * fine, keep * frames / frames.sum()])
 
 
-def build_model(args, corpus: Corpus, train_clips: list[dict], log) -> tuple:
+def build_model(options: TrainOptions, corpus: Corpus, train_clips: list[dict], log) -> tuple:
     """(model, its config, window in frames) for --config: a flat GPT (CONFIGS) or a
     frame-level model (FRAME_CONFIGS), initialised as the options say."""
     tok = corpus.tokenizer
-    torch.manual_seed(args.seed)
-    if args.config in FRAME_CONFIGS:
-        overrides = {"dropout": args.dropout}
+    torch.manual_seed(options.seed)
+    if options.config in FRAME_CONFIGS:
+        overrides = {"dropout": options.dropout}
         for key in ("block_frames", "mixtures", "linear_frames"):
-            if getattr(args, key) is not None:
-                overrides[key] = getattr(args, key)
-        if args.softmax is not None:
-            overrides["softmax"] = args.softmax == "on"
-        overrides.update(config_settings(args.set, FrameConfig))
+            if getattr(options, key) is not None:
+                overrides[key] = getattr(options, key)
+        if options.softmax is not None:
+            overrides["softmax"] = options.softmax == "on"
+        overrides.update(config_settings(options.set, FrameConfig))
         cfg = frame_config_for(
-            args.config, tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, **overrides
+            options.config, tok.vocab_size, tok.channels, tok.bins, tok.prefix_length, **overrides
         )
         model = FrameLM(cfg, contact_channels=2 if tok.contact_channels else 0)
-        if cfg.linear_frames and not args.no_linear_init and not args.init_from:
+        if cfg.linear_frames and not options.no_linear_init and not options.init_from:
             fit = fit_linear_paths(model, [corpus.frame_bins(c) for c in train_clips])
             log.line(
                 f"linear location path fitted by ridge on {fit['frames']:,} train frames "
                 f"(median logistic scale {fit['median_scale_bins']:.2f} bins)"
             )
         return model, cfg, cfg.block_frames
-    overrides = {"dropout": args.dropout}
-    if args.block_size:
-        overrides["block_size"] = args.block_size
-    overrides.update(config_settings(args.set, GPTConfig))
-    cfg = config_for(args.config, tok.vocab_size, **overrides)
+    overrides = {"dropout": options.dropout}
+    if options.block_size:
+        overrides["block_size"] = options.block_size
+    overrides.update(config_settings(options.set, GPTConfig))
+    cfg = config_for(options.config, tok.vocab_size, **overrides)
     model = GPT(cfg)
-    if not args.plain_init:
-        init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, args.seed)
+    if not options.plain_init:
+        init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, options.seed)
     capacity = (
         cfg.block_size - tok.prefix_length - (tok.tokens_per_frame - 1)
     ) // tok.tokens_per_frame
@@ -349,7 +352,9 @@ def config_settings(settings: list[str], config_class) -> dict:
     return out
 
 
-def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int, world=None):
+def batch_loss(
+    model_fwd, sampler, options: TrainOptions, conditioned: bool, device, tpf: int, world=None
+):
     """(loss to minimise, its bits/frame) of one training batch, either architecture.
 
     The sampler draws the global batch (--batch windows) and this process scores its rows
@@ -358,7 +363,7 @@ def batch_loss(model_fwd, sampler, args, conditioned: bool, device, tpf: int, wo
     processes' gradients: so N processes compute the one-process gradient, and the
     bits/frame returned is the global batch's on every process."""
     world = world or World()
-    drawn = sampler.batch(args.batch, conditioned, args.cond_dropout)
+    drawn = sampler.batch(options.batch, conditioned, options.cond_dropout)
     batch = [t.to(device) for t in world.shard(drawn)]
     if isinstance(sampler, FrameSampler):
         prefix, bins, valid, order, beats = batch
@@ -408,279 +413,439 @@ class Log:
             self.metrics.flush()
 
 
-def train(args) -> dict:
-    from tqdm import tqdm
+@dataclasses.dataclass
+class TrainingData:
+    """The corpus and its clips as the run uses them: the train and val splits, and the
+    finetune's clips (those of --finetune-source/--finetune-category, then with
+    --finetune-keep the other train clips)."""
 
-    device = torch.device(args.device)
-    if args.device == "cuda":
+    corpus: Corpus
+    train_clips: list[dict]
+    val_clips: list[dict]
+    finetune_clips: list[dict]
+    kept_clips: list[dict]
+
+    @classmethod
+    def load(cls, options: TrainOptions) -> TrainingData:
+        corpus = Corpus(options.corpus)
+        train_clips = corpus.split("train")
+
+        def finetuned(c):
+            return options.finetune_source in (None, c["source"]) and (
+                options.finetune_category in (None, c.get("category"))
+            )
+
+        finetune_clips = [c for c in train_clips if finetuned(c)]
+        kept = [c for c in train_clips if not finetuned(c)] if options.finetune_keep > 0 else []
+        if not finetune_clips:
+            raise DataError(
+                f"{options.corpus}: no train clips from source '{options.finetune_source}'"
+                f" and category '{options.finetune_category}'"
+            )
+        return cls(corpus, train_clips, corpus.split("val"), finetune_clips, kept)
+
+
+@dataclasses.dataclass
+class Progress:
+    """Where a run stands: steps done, training seconds, the logged records."""
+
+    step: int = 0
+    elapsed: float = 0.0
+    history: list[dict] = dataclasses.field(default_factory=list)
+
+
+class Schedule:
+    """The run's length: --steps, or the --max-minutes budget of training time."""
+
+    def __init__(self, options: TrainOptions):
+        self.steps = options.steps
+        self.budget_s = options.max_minutes * 60.0 if options.max_minutes else None
+        self.stop_after = options.stop_after
+
+    def progress(self, p: Progress) -> float:
+        """0..1 over the run: for the learning rate, the phase, and the end."""
+        return p.step / self.steps if self.steps else p.elapsed / self.budget_s
+
+    def out_of_time(self, p: Progress) -> bool:
+        return self.budget_s is not None and p.elapsed >= self.budget_s
+
+    def stopping(self, p: Progress) -> bool:
+        """--stop-after: stop as if interrupted (with a checkpoint)."""
+        return bool(self.stop_after) and p.step >= self.stop_after
+
+
+class Clock:
+    """Training time: the wall time between steps, less validation and checkpoints (after
+    them the clock restarts), rank 0's under torchrun so that every process sees the same
+    schedule and stop."""
+
+    def __init__(self, progress: Progress, world: World):
+        self.progress, self.world = progress, world
+        self.restart()
+
+    def restart(self) -> None:
+        self.t_last = time.time()
+
+    def tick(self) -> None:
+        now = time.time()
+        self.progress.elapsed += now - self.t_last
+        self.t_last = now
+        self.progress.elapsed = self.world.from_main(self.progress.elapsed)
+
+
+def start_processes(options: TrainOptions) -> tuple:
+    """(device, world): the device of this process, and the one process or this one of
+    torchrun's (distributed.py); a global batch too small for the processes fails here."""
+    device = torch.device(options.device)
+    if options.device == "cuda":
         local = int(os.environ.get("LOCAL_RANK", "0"))
         torch.cuda.set_device(local)
         device = torch.device("cuda", local)
-    world = World.start(device)  # one process, or this one of torchrun's (distributed.py)
-    world.rows(args.batch)  # a global batch too small for the processes fails now
-    setup_threads(args)
-    main_rank = world.main
-    os.makedirs(args.out, exist_ok=True)
-    log = Log(args.out, main_rank)
+    world = World.start(device)
+    world.rows(options.batch)
+    setup_threads(options)
+    return device, world
 
-    corpus = Corpus(args.corpus)
-    tok = corpus.tokenizer
-    train_clips = corpus.split("train")
-    val_clips = corpus.split("val")
 
-    def finetuned(c):
-        return args.finetune_source in (None, c["source"]) and args.finetune_category in (
-            None,
-            c.get("category"),
-        )
-
-    finetune_clips = [c for c in train_clips if finetuned(c)]
-    kept_clips = [c for c in train_clips if not finetuned(c)] if args.finetune_keep > 0 else []
-    if not finetune_clips:
-        raise DataError(
-            f"{args.corpus}: no train clips from source '{args.finetune_source}'"
-            f" and category '{args.finetune_category}'"
-        )
-
-    export_labels(args, corpus)  # a bad labels file fails now, not after the training
-
-    ckpt_path = os.path.join(args.out, CHECKPOINT)
+def resume_state(options: TrainOptions, world: World, log: Log) -> dict | None:
+    """--resume: the run folder's checkpoint (rank 0's file, so the folder need not be
+    shared), or None; a flag that differs from the checkpoint's is logged."""
+    path = os.path.join(options.out, CHECKPOINT)
     state = None
-    if main_rank and args.resume and os.path.exists(ckpt_path):
-        state = torch.load(ckpt_path, map_location="cpu", weights_only=False)
-    state = world.object_from_main(state)  # rank 0's file, so the folder need not be shared
+    if world.main and options.resume and os.path.exists(path):
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    state = world.object_from_main(state)
     if state is not None:
         saved = state["args"]
         for key in ("config", "steps", "max_minutes", "batch", "lr", "seed", "pretrain_fraction"):
-            if getattr(args, key) != saved.get(key):
-                log.line(f"resume: --{key} {getattr(args, key)} replaces {saved.get(key)}")
+            if getattr(options, key) != saved.get(key):
+                log.line(f"resume: --{key} {getattr(options, key)} replaces {saved.get(key)}")
+    return state
 
-    model, cfg, window_frames = build_model(
-        args, corpus, train_clips, log if state is None else Log(args.out, False)
-    )
-    if args.init_from and state is None:
-        init_weights(model, args.init_from)
-        log.line(f"weights from {args.init_from}")
-    model = model.to(device)
-    optimizer = make_optimizer(model, args)
+
+def make_samplers(options: TrainOptions, data: TrainingData, model, cfg) -> tuple:
+    """(pretrain, finetune) samplers of the architecture's windows. One seed for every
+    process: each draws the whole global batch and keeps its rows."""
     if isinstance(model, FrameLM):
 
-        def make_sampler(clips, seed):
+        def make(clips, seed):
             return FrameSampler(
-                corpus,
+                data.corpus,
                 clips,
                 cfg.block_frames,
                 seed,
-                args.canonical_fraction,
-                all_dropout=args.all_dropout,
-                beat_dropout=args.beat_dropout,
+                options.canonical_fraction,
+                all_dropout=options.all_dropout,
+                beat_dropout=options.beat_dropout,
             )
     else:
 
-        def make_sampler(clips, seed):
-            return Sampler(corpus, clips, cfg.block_size, seed)
+        def make(clips, seed):
+            return Sampler(data.corpus, clips, cfg.block_size, seed)
 
-    # One seed for every process: each draws the whole global batch and keeps its rows.
-    pre_sampler = make_sampler(train_clips, args.seed * 1000)
-    fine_sampler = make_sampler(finetune_clips + kept_clips, args.seed * 1000 + 500)
-    fine_sampler.weights = finetune_weights(
-        finetune_clips, kept_clips, args.finetune_keep, args.finetune_balance
+    pre = make(data.train_clips, options.seed * 1000)
+    fine = make(data.finetune_clips + data.kept_clips, options.seed * 1000 + 500)
+    fine.weights = finetune_weights(
+        data.finetune_clips, data.kept_clips, options.finetune_keep, options.finetune_balance
     )
-    step, elapsed, history = 0, 0.0, []
-    if state is not None:
-        model.load_state_dict(state["model"])
-        optimizer.load_state_dict(state["optimizer"])
-        pre_sampler.rng.bit_generator.state = state["rng"]["pretrain"]
-        fine_sampler.rng.bit_generator.state = state["rng"]["finetune"]
-        torch.set_rng_state(state["rng"]["torch"])
-        step, elapsed, history = state["step"], state["elapsed"], state["history"]
-        log.line(f"resumed from {ckpt_path} at step {step} ({elapsed / 60:.1f} min trained)")
-    if not world.main:
-        # Dropout masks of their own on the other processes (rank 0 keeps the one-process
-        # stream): with dropout > 0 a run matches one process in distribution only.
-        seed = np.random.SeedSequence([args.seed, world.rank, step]).generate_state(1)[0]
-        torch.manual_seed(int(seed))
+    return pre, fine
 
+
+def restore(state: dict, model, optimizer, samplers: tuple, log: Log, path: str) -> Progress:
+    """The weights, optimiser, sampler and torch random states and progress of a checkpoint."""
+    pre, fine = samplers
+    model.load_state_dict(state["model"])
+    optimizer.load_state_dict(state["optimizer"])
+    pre.rng.bit_generator.state = state["rng"]["pretrain"]
+    fine.rng.bit_generator.state = state["rng"]["finetune"]
+    torch.set_rng_state(state["rng"]["torch"])
+    progress = Progress(state["step"], state["elapsed"], state["history"])
+    log.line(
+        f"resumed from {path} at step {progress.step} ({progress.elapsed / 60:.1f} min trained)"
+    )
+    return progress
+
+
+def training_forward(model, options: TrainOptions, world: World, device):
+    """The model as the steps call it: compiled with --compile, wrapped for
+    DistributedDataParallel under torchrun."""
     fwd = model
-    if args.compile:
+    if options.compile:
         fwd = torch.compile(model)
     if world.distributed:
         from torch.nn.parallel import DistributedDataParallel as DDP
 
         fwd = DDP(fwd, device_ids=[device.index] if device.type == "cuda" else None)
-    autocast = (
-        torch.autocast(device.type, dtype=torch.bfloat16)
-        if args.bf16
-        else torch.autocast(device.type, enabled=False)
-    )
+    return fwd
 
-    if main_rank:
-        log.line(
-            f"config {args.config}: {model.num_params():,} parameters, window "
-            f"{window_frames} frames, vocab {cfg.vocab_size}; {len(train_clips)} train clips "
-            f"({sum(c['frames'] for c in train_clips):,} frames), {len(val_clips)} val "
-            f"clips; device {device}, threads {torch.get_num_threads()}, compile "
-            f"{args.compile}, bf16 {args.bf16}; {world.size} process(es), global batch "
-            f"{args.batch} windows"
+
+def checkpoint_state(
+    options: TrainOptions, data: TrainingData, model, optimizer, samplers, p: Progress
+) -> dict:
+    pre, fine = samplers
+    return {
+        "model": model.state_dict(),
+        "optimizer": optimizer.state_dict(),
+        "step": p.step,
+        "elapsed": p.elapsed,
+        "history": p.history,
+        "args": dataclasses.asdict(options),
+        "rng": {
+            "pretrain": pre.rng.bit_generator.state,
+            "finetune": fine.rng.bit_generator.state,
+            "torch": torch.get_rng_state(),
+        },
+        "tokenizer": data.corpus.spec_json,
+    }
+
+
+@dataclasses.dataclass
+class TrainingLoop:
+    """The steps of a run, each followed by what is due: a log record (every --log-every),
+    a validation (--val-every) and a checkpoint (--ckpt-every), all three after the last
+    step. Logging, validation and checkpoints are rank 0's."""
+
+    options: TrainOptions
+    data: TrainingData
+    world: World
+    device: torch.device
+    log: Log
+    model: torch.nn.Module
+    fwd: torch.nn.Module  # the model as called: compiled, or wrapped for torchrun
+    optimizer: torch.optim.Optimizer
+    samplers: tuple  # (pretrain, finetune)
+    window_frames: int
+
+    def __post_init__(self):
+        self.tpf = self.data.corpus.tokenizer.tokens_per_frame
+        self.schedule = Schedule(self.options)
+        self.autocast = (
+            torch.autocast(self.device.type, dtype=torch.bfloat16)
+            if self.options.bf16
+            else torch.autocast(self.device.type, enabled=False)
         )
-    budget_s = args.max_minutes * 60.0 if args.max_minutes else None
-    if not args.steps and budget_s is None:
-        raise ValueError("give --steps or --max-minutes")
+        self.window_bits, self.window_n = 0.0, 0  # training bits since the last log record
 
-    def progress_of(step_, elapsed_):
-        if args.steps:
-            return step_ / args.steps
-        return elapsed_ / budget_s
+    def run(self, p: Progress) -> str:
+        """Trains from `p` on until the run's end; returns why it stopped (done, max-minutes,
+        stop-after)."""
+        from tqdm import tqdm
 
-    # Frames (and tokens, separators included) one step trains on, for the throughput log.
-    frames_per_step = args.batch * window_frames  # --batch is the global batch
-    tokens_per_step = frames_per_step * tok.tokens_per_frame
-    bar = tqdm(
-        total=args.steps or int(budget_s),
-        initial=step if args.steps else int(elapsed),
-        unit="step" if args.steps else "s",
-        disable=not main_rank or args.no_progress,
-        desc="training",
-    )
-    model.train()
-    t_last = time.time()
-    window_bits, window_n = 0.0, 0
-    stop_reason = "done"
-    while True:
-        progress = progress_of(step, elapsed)
-        if progress >= 1.0:
-            break
-        if budget_s is not None and elapsed >= budget_s:
-            stop_reason = "max-minutes"
-            break
-        lr, phase = lr_at(progress, args)
-        for g in optimizer.param_groups:
+        o, schedule = self.options, self.schedule
+        bar = tqdm(
+            total=o.steps or int(schedule.budget_s),
+            initial=p.step if o.steps else int(p.elapsed),
+            unit="step" if o.steps else "s",
+            disable=not self.world.main or o.no_progress,
+            desc="training",
+        )
+        self.model.train()
+        self.clock = Clock(p, self.world)
+        stop_reason = "done"
+        while True:
+            if schedule.progress(p) >= 1.0:
+                break
+            if schedule.out_of_time(p):
+                stop_reason = "max-minutes"
+                break
+            lr, phase, bpf = self.step(p)
+            if o.steps:
+                bar.update(1)
+            else:
+                bar.n = min(int(p.elapsed), int(schedule.budget_s))
+                bar.refresh()
+            bar.set_postfix(phase=phase, bpf=f"{bpf:.1f}", lr=f"{lr:.1e}")
+            stopping = schedule.stopping(p)
+            last = schedule.progress(p) >= 1.0 or stopping or schedule.out_of_time(p)
+            if self.world.main:
+                self.after_step(p, lr, phase, last)
+            if stopping:
+                stop_reason = "stop-after"
+                break
+        bar.close()
+        return stop_reason
+
+    def step(self, p: Progress) -> tuple:
+        """One optimiser step at the schedule's learning rate and phase: (lr, phase, the
+        batch's bits/frame)."""
+        lr, phase = lr_at(self.schedule.progress(p), self.options)
+        for g in self.optimizer.param_groups:
             g["lr"] = lr * g.get("lr_scale", 1.0)
-        sampler = pre_sampler if phase == "pretrain" else fine_sampler
-        with autocast:
+        pre, fine = self.samplers
+        with self.autocast:
             loss, bpf = batch_loss(
-                fwd,
-                sampler,
-                args,
-                phase == "finetune" or args.pretrain_conditions,
-                device,
-                tok.tokens_per_frame,
-                world,
+                self.fwd,
+                pre if phase == "pretrain" else fine,
+                self.options,
+                phase == "finetune" or self.options.pretrain_conditions,
+                self.device,
+                self.tpf,
+                self.world,
             )
-        optimizer.zero_grad(set_to_none=True)
+        self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        grad_norm = torch.nn.utils.clip_grad_norm_(model.parameters(), args.grad_clip)
-        optimizer.step()
-        step += 1
-        now = time.time()
-        elapsed += now - t_last
-        t_last = now
-        elapsed = world.from_main(elapsed)  # rank 0's clock: the same schedule and stop
-        window_bits += bpf
-        window_n += 1
-        if args.steps:
-            bar.update(1)
-        else:
-            bar.n = min(int(elapsed), int(budget_s))
-            bar.refresh()
-        bar.set_postfix(phase=phase, bpf=f"{bpf:.1f}", lr=f"{lr:.1e}")
-
-        stopping = bool(args.stop_after) and step >= args.stop_after
-        last = (
-            progress_of(step, elapsed) >= 1.0
-            or stopping
-            or (budget_s is not None and elapsed >= budget_s)
+        self.grad_norm = torch.nn.utils.clip_grad_norm_(
+            self.model.parameters(), self.options.grad_clip
         )
-        if main_rank and (step % args.log_every == 0 or last):
-            rec = {
-                "step": step,
-                "phase": phase,
-                "lr": lr,
-                "train_bpf": window_bits / window_n,
-                "grad_norm": float(grad_norm),
-                "elapsed_s": elapsed,
-                "tokens_per_s": tokens_per_step * step / max(elapsed, 1e-9),
-                "frames_per_s": frames_per_step * step / max(elapsed, 1e-9),
-            }
-            history.append(rec)
-            log.metric(rec)
-            log.line(
-                f"step {step} {phase} lr {lr:.2e} train {rec['train_bpf']:.2f} bits/frame "
-                f"grad {rec['grad_norm']:.2f} ({rec['tokens_per_s']:.0f} tokens/s, "
-                f"{rec['frames_per_s']:.0f} frames/s)"
-            )
-            window_bits, window_n = 0.0, 0
-        if main_rank and val_clips and (step % args.val_every == 0 or last):
-            t0 = time.time()
-            vb = validate(model, corpus, val_clips, phase == "finetune", device, args.val_frames)
-            rec = {"step": step, "phase": phase, "val_bpf": vb, "elapsed_s": elapsed}
-            history.append(rec)
-            log.metric(rec)
-            log.line(
-                f"step {step} validation {vb:.2f} bits/frame ({phase} conditioning, "
-                f"{time.time() - t0:.1f} s)"
-            )
-            t_last = time.time()  # validation time is not training time
-        if main_rank and (step % args.ckpt_every == 0 or last):
-            save_checkpoint(
-                ckpt_path,
-                {
-                    "model": model.state_dict(),
-                    "optimizer": optimizer.state_dict(),
-                    "step": step,
-                    "elapsed": elapsed,
-                    "history": history,
-                    "args": vars(args),
-                    "rng": {
-                        "pretrain": pre_sampler.rng.bit_generator.state,
-                        "finetune": fine_sampler.rng.bit_generator.state,
-                        "torch": torch.get_rng_state(),
-                    },
-                    "tokenizer": corpus.spec_json,
-                },
-            )
-            plot(history, os.path.join(args.out, "train.png"))
-            t_last = time.time()
-        if stopping:
-            stop_reason = "stop-after"
-            break
-    bar.close()
+        self.optimizer.step()
+        p.step += 1
+        self.clock.tick()
+        self.window_bits += bpf
+        self.window_n += 1
+        return lr, phase, bpf
 
+    def after_step(self, p: Progress, lr: float, phase: str, last: bool) -> None:
+        o = self.options
+        if p.step % o.log_every == 0 or last:
+            self.log_record(p, lr, phase)
+        if self.data.val_clips and (p.step % o.val_every == 0 or last):
+            self.validation(p, phase)
+            self.clock.restart()  # validation time is not training time
+        if p.step % o.ckpt_every == 0 or last:
+            state = checkpoint_state(o, self.data, self.model, self.optimizer, self.samplers, p)
+            save_checkpoint(os.path.join(o.out, CHECKPOINT), state)
+            plot(p.history, os.path.join(o.out, "train.png"))
+            self.clock.restart()
+
+    def log_record(self, p: Progress, lr: float, phase: str) -> None:
+        """The mean training bits/frame since the last record, and the throughput: frames
+        (and tokens, separators included) of the global batch's windows a second."""
+        frames_per_step = self.options.batch * self.window_frames
+        tokens_per_step = frames_per_step * self.tpf
+        rec = {
+            "step": p.step,
+            "phase": phase,
+            "lr": lr,
+            "train_bpf": self.window_bits / self.window_n,
+            "grad_norm": float(self.grad_norm),
+            "elapsed_s": p.elapsed,
+            "tokens_per_s": tokens_per_step * p.step / max(p.elapsed, 1e-9),
+            "frames_per_s": frames_per_step * p.step / max(p.elapsed, 1e-9),
+        }
+        p.history.append(rec)
+        self.log.metric(rec)
+        self.log.line(
+            f"step {p.step} {phase} lr {lr:.2e} train {rec['train_bpf']:.2f} bits/frame "
+            f"grad {rec['grad_norm']:.2f} ({rec['tokens_per_s']:.0f} tokens/s, "
+            f"{rec['frames_per_s']:.0f} frames/s)"
+        )
+        self.window_bits, self.window_n = 0.0, 0
+
+    def validation(self, p: Progress, phase: str) -> None:
+        """Validation bits/frame (non-overlapping windows), with the phase's conditioning."""
+        t0 = time.time()
+        vb = validate(
+            self.model,
+            self.data.corpus,
+            self.data.val_clips,
+            phase == "finetune",
+            self.device,
+            self.options.val_frames,
+        )
+        rec = {"step": p.step, "phase": phase, "val_bpf": vb, "elapsed_s": p.elapsed}
+        p.history.append(rec)
+        self.log.metric(rec)
+        self.log.line(
+            f"step {p.step} validation {vb:.2f} bits/frame ({phase} conditioning, "
+            f"{time.time() - t0:.1f} s)"
+        )
+
+
+def log_start(
+    log: Log, options: TrainOptions, data: TrainingData, model, cfg, window_frames, device, world
+) -> None:
+    train_clips = data.train_clips
+    log.line(
+        f"config {options.config}: {model.num_params():,} parameters, window "
+        f"{window_frames} frames, vocab {cfg.vocab_size}; {len(train_clips)} train clips "
+        f"({sum(c['frames'] for c in train_clips):,} frames), {len(data.val_clips)} val "
+        f"clips; device {device}, threads {torch.get_num_threads()}, compile "
+        f"{options.compile}, bf16 {options.bf16}; {world.size} process(es), global batch "
+        f"{options.batch} windows"
+    )
+
+
+def train(options: TrainOptions) -> dict:
+    """Runs the training the options describe, step by step below; returns steps, elapsed_s,
+    stop, parameters and history (and, with --export, the final validation figures)."""
+    options.check()
+    device, world = start_processes(options)
+    os.makedirs(options.out, exist_ok=True)
+    log = Log(options.out, world.main)
+    data = TrainingData.load(options)
+    export_labels(options, data.corpus)  # a bad labels file fails now, not after the training
+    state = resume_state(options, world, log)
+
+    quiet = Log(options.out, False)  # a resumed run does not log the linear fit again
+    model, cfg, window_frames = build_model(
+        options, data.corpus, data.train_clips, log if state is None else quiet
+    )
+    if options.init_from and state is None:
+        init_weights(model, options.init_from)
+        log.line(f"weights from {options.init_from}")
+    model = model.to(device)
+    optimizer = make_optimizer(model, options)
+    samplers = make_samplers(options, data, model, cfg)
+    progress = Progress()
+    if state is not None:
+        path = os.path.join(options.out, CHECKPOINT)
+        progress = restore(state, model, optimizer, samplers, log, path)
+    if not world.main:
+        # Dropout masks of their own on the other processes (rank 0 keeps the one-process
+        # stream): with dropout > 0 a run matches one process in distribution only.
+        seed = np.random.SeedSequence([options.seed, world.rank, progress.step])
+        torch.manual_seed(int(seed.generate_state(1)[0]))
+    fwd = training_forward(model, options, world, device)
+    if world.main:
+        log_start(log, options, data, model, cfg, window_frames, device, world)
+
+    loop = TrainingLoop(
+        options, data, world, device, log, model, fwd, optimizer, samplers, window_frames
+    )
+    stop_reason = loop.run(progress)
+
+    main = world.main
     world.close()  # before the export, which only rank 0 does, however long it takes
     result = {
-        "steps": step,
-        "elapsed_s": elapsed,
+        "steps": progress.step,
+        "elapsed_s": progress.elapsed,
         "stop": stop_reason,
         "parameters": model.num_params(),
-        "history": history,
+        "history": progress.history,
     }
-    if main_rank:
-        log.line(f"stopped at step {step} ({stop_reason}), {elapsed / 60:.1f} min")
-        if args.export:
-            result.update(export(model, corpus, args, step, elapsed, log, device))
+    if main:
+        log.line(
+            f"stopped at step {progress.step} ({stop_reason}), {progress.elapsed / 60:.1f} min"
+        )
+        if options.export:
+            result.update(
+                export(model, data.corpus, options, progress.step, progress.elapsed, log, device)
+            )
     return result
 
 
-def export_labels(args, corpus: Corpus) -> dict | None:
+def export_labels(options: TrainOptions, corpus: Corpus) -> dict | None:
     """--conditioning-labels, checked against the corpus's conditioning values."""
-    if not args.conditioning_labels:
+    if not options.conditioning_labels:
         return None
     return condition_labels.load(
-        args.conditioning_labels, conditioning_of(json.loads(corpus.spec_json))
+        options.conditioning_labels, conditioning_of(json.loads(corpus.spec_json))
     )
 
 
-def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, device) -> dict:
+def export(
+    model, corpus: Corpus, options: TrainOptions, step: int, elapsed: float, log: Log, device
+) -> dict:
     """Writes the model file with provenance; returns the final validation figures."""
     model.eval()
     val_clips = corpus.split("val")
     figures = {}
-    if val_clips and not args.no_final_eval:
+    if val_clips and not options.no_final_eval:
         t0 = time.time()
         figures["val_bits_per_frame"] = validate(
             model, corpus, val_clips, True, device, None, sliding=True
         )
-        if args.final_unconditioned:
+        if options.final_unconditioned:
             figures["val_bits_per_frame_unconditioned"] = validate(
                 model, corpus, val_clips, False, device, None, sliding=True
             )
@@ -689,7 +854,7 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
             f"{figures['val_bits_per_frame']:.2f} bits/frame conditioned"
             + (
                 f", {figures['val_bits_per_frame_unconditioned']:.2f} unconditioned"
-                if args.final_unconditioned
+                if options.final_unconditioned
                 else ""
             )
             + f" ({time.time() - t0:.0f} s)"
@@ -700,15 +865,15 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
         "data_credits": data_credits.credits_for(sources),
         "kind": "trained",
         "writer": "scripts/train.py",
-        "config": args.config,
+        "config": options.config,
         "parameters": model.num_params(),
         "steps": step,
-        "batch": args.batch,
+        "batch": options.batch,
         "wall_time_s": round(elapsed, 1),
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip()
-        + f", {torch.get_num_threads()} threads, device {args.device}",
+        + f", {torch.get_num_threads()} threads, device {options.device}",
         "torch": torch.__version__,
-        "seed": args.seed,
+        "seed": options.seed,
         "data": {
             "corpus": os.path.abspath(corpus.folder),
             "sources": index["sources"],
@@ -717,20 +882,20 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
             "val_clips": [c["name"] for c in val_clips],
         },
         "training": {
-            "pretrain_fraction": args.pretrain_fraction,
-            "cond_dropout": args.cond_dropout,
-            "all_dropout": args.all_dropout,
-            "beat_dropout": args.beat_dropout,
-            "lr": args.lr,
-            "finetune_lr_scale": args.finetune_lr_scale,
-            "weight_decay": args.weight_decay,
-            "dropout": args.dropout,
-            "finetune_source": args.finetune_source,
-            "finetune_category": args.finetune_category,
-            "finetune_keep": args.finetune_keep,
-            "finetune_balance": args.finetune_balance,
-            "pretrain_conditions": args.pretrain_conditions,
-            "config_overrides": args.set,
+            "pretrain_fraction": options.pretrain_fraction,
+            "cond_dropout": options.cond_dropout,
+            "all_dropout": options.all_dropout,
+            "beat_dropout": options.beat_dropout,
+            "lr": options.lr,
+            "finetune_lr_scale": options.finetune_lr_scale,
+            "weight_decay": options.weight_decay,
+            "dropout": options.dropout,
+            "finetune_source": options.finetune_source,
+            "finetune_category": options.finetune_category,
+            "finetune_keep": options.finetune_keep,
+            "finetune_balance": options.finetune_balance,
+            "pretrain_conditions": options.pretrain_conditions,
+            "config_overrides": options.set,
         },
         "architecture": "frame" if isinstance(model, FrameLM) else "gpt",
         "bits_per_frame": figures.get("val_bits_per_frame"),
@@ -739,13 +904,13 @@ def export(model, corpus: Corpus, args, step: int, elapsed: float, log: Log, dev
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
     write_model_file(
-        args.export,
+        options.export,
         model,
         corpus.spec_json,
         provenance,
-        dtype=args.export_dtype,
-        conditioning_labels=export_labels(args, corpus),
-        sampling_defaults={"guidance": args.guidance} if isinstance(model, FrameLM) else None,
+        dtype=options.export_dtype,
+        conditioning_labels=export_labels(options, corpus),
+        sampling_defaults={"guidance": options.guidance} if isinstance(model, FrameLM) else None,
     )
-    log.line(f"exported {args.export}")
+    log.line(f"exported {options.export}")
     return figures

@@ -350,14 +350,15 @@ def test_model_file_on_a_full_disk_names_the_file(tmp_path, previous_model, tiny
 def test_train_reports_a_failed_export_in_one_line(tmp_path, monkeypatch, capsys):
     import train  # scripts/train.py, the command
 
+    from dancelm_tools import training
     from dancelm_tools.model_file import ModelWriteError
 
-    def export_fails(args):
+    def export_fails(options):
         raise ModelWriteError(
             "/full/model.safetensors: cannot write the model file: No space left on device"
         )
 
-    monkeypatch.setattr(train, "train", export_fails)
+    monkeypatch.setattr(training, "train", export_fails)  # train.py imports it once checked
     export = tmp_path / "model.safetensors"  # a folder that exists: the early output check passes
     assert train.main(["--corpus", "c", "--out", str(tmp_path / "o"), "--export", str(export)]) == 2
     assert (
