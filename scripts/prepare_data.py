@@ -66,7 +66,6 @@ import argparse
 import sys
 
 from dancelm_tools.output_paths import check_run_folder
-from dancelm_tools.prepare import prepare_corpus
 from dancelm_tools.trimming import KEEP_STILL
 
 
@@ -127,7 +126,9 @@ def main(argv=None) -> int:
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
     try:
-        check_run_folder(args.out, "corpus folder")  # before reading any motion
+        check_run_folder(args.out, "corpus folder")  # before importing the readers
+        from dancelm_tools.prepare import prepare_corpus
+
         prepare_corpus(
             args.out,
             amass=args.amass,
