@@ -621,6 +621,123 @@ def base_spec(
     return json.dumps(spec)
 
 
+@dataclass
+class Sources:
+    """Where the motion comes from (prepare_data.py's source flags) and which files are
+    held out by name."""
+
+    amass: list[str] = field(default_factory=list)
+    aist: list[str] = field(default_factory=list)
+    aist_splits: str | None = None
+    aist_manifests: list[str] = field(default_factory=list)
+    manifests: list[str] = field(default_factory=list)  # BVH manifests
+    bvh_dir: str | None = None
+    val_files: list[str] = field(default_factory=list)
+    test_files: list[str] = field(default_factory=list)
+
+    def items(self, skips: Skips) -> list[Item]:
+        """Every motion file of every source, with its split; held-out takes checked."""
+        items: list[Item] = []
+        for root in self.amass:
+            items += amass_items(root, skips)
+        for root in self.aist:
+            items += aist_items(root, self.aist_splits, skips)
+        for manifest in self.aist_manifests:
+            items += aist_manifest_items(manifest, self.val_files, self.test_files)
+        for manifest in self.manifests:
+            items += bvh_items(manifest, self.bvh_dir, self.val_files, self.test_files)
+        if not items:
+            raise DataError("no motion files found in the given sources")
+        check_held_out_takes(items)
+        return items
+
+    def as_index(self) -> dict:
+        return {
+            "amass": [os.path.abspath(p) for p in self.amass],
+            "aist": [os.path.abspath(p) for p in self.aist],
+            "aist_manifests": [os.path.abspath(p) for p in self.aist_manifests],
+            "bvh_manifests": [os.path.abspath(p) for p in self.manifests],
+            "val_files": list(self.val_files),
+            "test_files": list(self.test_files),
+        }
+
+
+def fit_tokenizer(
+    prepared: list[Prepared],
+    fps: float,
+    bins: int,
+    joints: list[str] | None,
+    root_height: str,
+    contact_channels: bool,
+    percentile: float,
+) -> tuple:
+    """(spec JSON, Tokenizer, train clips): the spec's ranges fitted on the train split only
+    (native fit_spec)."""
+    train = [p.clip for p in prepared if p.item.split == "train"]
+    if not train:
+        raise DataError("no clip in the train split: the tokenizer ranges are fitted on it")
+    spec_json = dancelm_native.fit_spec(
+        base_spec(fps, bins, joints, prepared, root_height, contact_channels), train, percentile
+    )
+    tokenizer = dancelm_native.Tokenizer(spec_json)
+    if tokenizer.vocab_size > 65536:
+        raise DataError(f"vocabulary of {tokenizer.vocab_size} does not fit uint16 tokens")
+    return spec_json, tokenizer, train
+
+
+def quantization_entry(q: dict) -> dict:
+    """A clip's quantization error under the fitted ranges (degrees), as the index keeps it."""
+    return {
+        "mean_abs_error_deg": q["mean_abs_error_deg"],
+        "max_abs_error_deg": q["max_abs_error_deg"],
+        "max_abs_in_range_error_deg": q["max_abs_in_range_error_deg"],
+        "clamped_fraction": q["clamped_fraction"],
+        "per_joint_mean_abs_error_deg": {
+            j: e["mean_abs_error_deg"] for j, e in q["per_joint"].items()
+        },
+        "per_joint_max_abs_error_deg": {
+            j: e["max_abs_error_deg"] for j, e in q["per_joint"].items()
+        },
+    }
+
+
+def encode_clips(prepared: list[Prepared], tokenizer) -> tuple:
+    """(clip entries of the index, every clip's tokens back to back (uint16), every clip's
+    frames' beats (bpm, phase; float32)): each clip by the native tokenizer."""
+    clips, chunks, beat_rows, offset, beat_offset = [], [], [], 0, 0
+    for p in prepared:
+        ids = tokenizer.encode(p.clip, p.item.conditions)
+        chunks.append(ids.astype(np.uint16))
+        frames = int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame)
+        beat_rows.append(kinematic_beats.frame_beats(p.beats, p.start_s, frames, p.clip.fps))
+        clips.append(
+            {
+                "name": p.name,
+                "take": p.item.take,
+                "source_file": os.path.abspath(p.item.path),
+                "source": p.item.conditions.get("source", "none"),
+                "split": p.item.split,
+                "category": p.item.category,
+                "conditions": {g: p.item.conditions.get(g, "none") for g in tokenizer.conditions},
+                "augmentation": p.augmentation,
+                "trim": p.trim,
+                "frames": frames,
+                "part": p.part,
+                "offset": offset,
+                "length": int(len(ids)),
+                "start_s": round(p.start_s, 6),
+                "beat_offset": beat_offset,
+                "beat": p.beats.as_index() if p.beats is not None else {"source": "none"},
+                "quantization": quantization_entry(tokenizer.quantization_report(p.clip)),
+            }
+        )
+        offset += len(ids)
+        beat_offset += frames
+    tokens = np.concatenate(chunks) if chunks else np.zeros(0, np.uint16)
+    beats = np.concatenate(beat_rows) if beat_rows else np.zeros((0, 2), np.float32)
+    return clips, tokens, beats
+
+
 def prepare_corpus(
     out_dir: str,
     *,
@@ -648,22 +765,23 @@ def prepare_corpus(
     progress=True,
     log=print,
 ) -> dict:
-    """Builds the corpus folder; returns its index (as written to index.json)."""
+    """Builds the corpus folder; returns its index (as written to index.json). The steps:
+    find the sources' items, read, trim, augment and cut them (load_items), fit the
+    tokenizer on the train split, encode every clip, write the folder's files."""
     if not keep_still >= 0:
         raise DataError(f"--trim-keep-still must be 0 or more seconds, got {keep_still}")
+    sources = Sources(
+        amass=list(amass),
+        aist=list(aist),
+        aist_splits=aist_splits,
+        aist_manifests=list(aist_manifests),
+        manifests=list(manifests),
+        bvh_dir=bvh_dir,
+        val_files=list(val_files),
+        test_files=list(test_files),
+    )
     skips = Skips()
-    items: list[Item] = []
-    for root in amass:
-        items += amass_items(root, skips)
-    for root in aist:
-        items += aist_items(root, aist_splits, skips)
-    for manifest in aist_manifests:
-        items += aist_manifest_items(manifest, list(val_files), list(test_files))
-    for manifest in manifests:
-        items += bvh_items(manifest, bvh_dir, list(val_files), list(test_files))
-    if not items:
-        raise DataError("no motion files found in the given sources")
-    check_held_out_takes(items)
+    items = sources.items(skips)
     prepared = load_items(
         items,
         fps,
@@ -677,63 +795,12 @@ def prepare_corpus(
         all_phases=all_phases,
         mirror=mirror,
     )
-    train = [p.clip for p in prepared if p.item.split == "train"]
-    if not train:
-        raise DataError("no clip in the train split: the tokenizer ranges are fitted on it")
-
-    spec_json = dancelm_native.fit_spec(
-        base_spec(fps, bins, joints, prepared, root_height, contact_channels), train, percentile
+    spec_json, tokenizer, train = fit_tokenizer(
+        prepared, fps, bins, joints, root_height, contact_channels, percentile
     )
-    tokenizer = dancelm_native.Tokenizer(spec_json)
-    if tokenizer.vocab_size > 65536:
-        raise DataError(f"vocabulary of {tokenizer.vocab_size} does not fit uint16 tokens")
-
     os.makedirs(out_dir, exist_ok=True)
-    clips, chunks, beat_rows, offset, beat_offset = [], [], [], 0, 0
-    for p in prepared:
-        ids = tokenizer.encode(p.clip, p.item.conditions)
-        chunks.append(ids.astype(np.uint16))
-        frames = int((len(ids) - tokenizer.prefix_length) // tokenizer.tokens_per_frame)
-        beat_rows.append(kinematic_beats.frame_beats(p.beats, p.start_s, frames, p.clip.fps))
-        q = tokenizer.quantization_report(p.clip)
-        clips.append(
-            {
-                "name": p.name,
-                "take": p.item.take,
-                "source_file": os.path.abspath(p.item.path),
-                "source": p.item.conditions.get("source", "none"),
-                "split": p.item.split,
-                "category": p.item.category,
-                "conditions": {g: p.item.conditions.get(g, "none") for g in tokenizer.conditions},
-                "augmentation": p.augmentation,
-                "trim": p.trim,
-                "frames": frames,
-                "part": p.part,
-                "offset": offset,
-                "length": int(len(ids)),
-                "start_s": round(p.start_s, 6),
-                "beat_offset": beat_offset,
-                "beat": p.beats.as_index() if p.beats is not None else {"source": "none"},
-                # Quantization error of this clip under the fitted ranges (degrees).
-                "quantization": {
-                    "mean_abs_error_deg": q["mean_abs_error_deg"],
-                    "max_abs_error_deg": q["max_abs_error_deg"],
-                    "max_abs_in_range_error_deg": q["max_abs_in_range_error_deg"],
-                    "clamped_fraction": q["clamped_fraction"],
-                    "per_joint_mean_abs_error_deg": {
-                        j: e["mean_abs_error_deg"] for j, e in q["per_joint"].items()
-                    },
-                    "per_joint_max_abs_error_deg": {
-                        j: e["max_abs_error_deg"] for j, e in q["per_joint"].items()
-                    },
-                },
-            }
-        )
-        offset += len(ids)
-        beat_offset += frames
+    clips, tokens, beats = encode_clips(prepared, tokenizer)
 
-    tokens = np.concatenate(chunks) if chunks else np.zeros(0, np.uint16)
-    beats = np.concatenate(beat_rows) if beat_rows else np.zeros((0, 2), np.float32)
     by_condition = frames_by_condition(clips)
     beat_summary = beats_summary(prepared)
     labels = condition_labels.corpus_labels(
@@ -762,14 +829,7 @@ def prepare_corpus(
         "labels_file": LABELS_FILE,
         "clips": clips,
         "skipped": skips.entries,
-        "sources": {
-            "amass": [os.path.abspath(p) for p in amass],
-            "aist": [os.path.abspath(p) for p in aist],
-            "aist_manifests": [os.path.abspath(p) for p in aist_manifests],
-            "bvh_manifests": [os.path.abspath(p) for p in manifests],
-            "val_files": list(val_files),
-            "test_files": list(test_files),
-        },
+        "sources": sources.as_index(),
         "trim": {
             "enabled": bool(trim),
             "keep_still_s": keep_still,
