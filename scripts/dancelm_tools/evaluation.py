@@ -627,6 +627,13 @@ def _num(v, fmt: str = ".2f") -> str:
 
 
 def summary_lines(r: dict) -> list[str]:
+    """The report as text (what evaluate.py prints): its sections in order, each section
+    empty when the report lacks its part."""
+    return [line for section in SUMMARY_SECTIONS for line in section(r)]
+
+
+def _headline_lines(r: dict) -> list[str]:
+    """The split, the model, bits/frame of the model and the baselines, the verdict."""
     lines = [
         f"{r['split']}: {r['clips']} clips, {r['frames']} frames; model "
         f"({r.get('architecture', 'gpt')}) {r['parameters']:,} parameters",
@@ -646,12 +653,24 @@ def summary_lines(r: dict) -> list[str]:
         f"{abs(b['model_margin_bits']):.1f} bits/frame "
         f"({100 * abs(1 - b['model_relative']):.1f}%)"
     )
+    return lines
+
+
+def _per_joint_lines(r: dict) -> list[str]:
+    """Bits/frame per joint: the model, the previous-frame and the linear baselines."""
+    lines = []
     pj_m = r["model_conditioned"]["per_joint_bits_per_frame"]
     pj_b = r["baselines"]["previous_frame"]["per_joint_bits_per_frame"]
     pj_l = r["baselines"]["linear"]["per_joint_bits_per_frame"]
     lines.append(f"{'joint':16s}{'model':>9s}{'prev-frame':>12s}{'linear':>9s}")
     for j in pj_m:
         lines.append(f"{j:16s}{pj_m[j]:9.2f}{pj_b[j]:12.2f}{pj_l[j]:9.2f}")
+    return lines
+
+
+def _controlled_first_lines(r: dict) -> list[str]:
+    """The uncontrolled channels' bits in the canonical and the controlled-first order."""
+    lines = []
     cf = r.get("controlled_first")
     if cf:
         can, first = cf["canonical"], cf["controlled_first"]
@@ -666,6 +685,12 @@ def summary_lines(r: dict) -> list[str]:
                 else f"controlled-first n/a ({cf['reason']})"
             )
         )
+    return lines
+
+
+def _group_lines(r: dict) -> list[str]:
+    """Bits/frame by group (genre, ...): the model and the linear baselines."""
+    lines = []
     bg = r.get("bits_by_group")
     if bg:
         names = [
@@ -686,6 +711,12 @@ def summary_lines(r: dict) -> list[str]:
                     for n in names
                 )
             )
+    return lines
+
+
+def _quantization_lines(r: dict) -> list[str]:
+    """The tokenizer's quantization error on the split."""
+    lines = []
     q = r.get("quantization")
     if q:
         lines.append(
@@ -694,6 +725,12 @@ def summary_lines(r: dict) -> list[str]:
             f"{q['max_abs_in_range_error_deg']:.3f}), clamped "
             f"{100 * q['clamped_fraction']:.2f}%"
         )
+    return lines
+
+
+def _generation_lines(r: dict) -> list[str]:
+    """Generated motion against the data: speed, freeze, skating, jitter, steering."""
+    lines = []
     g = r.get("generation")
     if g:
         lines.append(
@@ -729,8 +766,20 @@ def summary_lines(r: dict) -> list[str]:
                 f"train blocks {_pct(cv['blocked']['balanced_accuracy'])}, "
                 f"train by take {_pct(cv['by_take']['balanced_accuracy'])} (balanced)"
             )
+    return lines
+
+
+def _guidance_lines(r: dict) -> list[str]:
+    """One line per guidance scale measured."""
+    lines = []
     for key, e in (r.get("by_guidance") or {}).items():
         lines.append(guidance_line(key, e, r["split"]))
+    return lines
+
+
+def _beats_lines(r: dict) -> list[str]:
+    """Beat alignment of generated dances, beside no beat, random phase and real takes."""
+    lines = []
     b = r.get("beats")
     if b and "skipped" in b:
         lines.append(f"beats: skipped ({b['skipped']})")
@@ -745,6 +794,12 @@ def summary_lines(r: dict) -> list[str]:
             f"{_pct(b['tempo_following']['fraction'])} of runs (no beat "
             f"{_pct(b['tempo_following']['no_beat_fraction'])})"
         )
+    return lines
+
+
+def _plausibility_lines(r: dict) -> list[str]:
+    """Plausibility of generated motion beside the data's, per case and seed."""
+    lines = []
     p = r.get("plausibility")
     if p and "skipped" in p:
         lines.append(f"plausibility: skipped ({p['skipped']})")
@@ -795,6 +850,13 @@ def summary_lines(r: dict) -> list[str]:
                 + ", ".join(_num(t["freeze_ratio"]) for t in lo["thirds"])
                 + ")"
             )
+    return lines
+
+
+def _per_genre_lines(r: dict) -> list[str]:
+    """Plausibility per genre, data beside generated."""
+    lines = []
+    p = r.get("plausibility")
     pg = p.get("per_genre") if p else None
     if pg:
         lines.append(
@@ -814,6 +876,12 @@ def summary_lines(r: dict) -> list[str]:
                 f"{_pct(d['floating_fraction'])} / {_pct(gen.get('floating_fraction'))}"
             )
         lines.append(f"  contact step: {p.get('contact_step')}")
+    return lines
+
+
+def _timing_lines(r: dict) -> list[str]:
+    """What the evaluation took, part by part."""
+    lines = []
     t = r.get("timings_s")
     if t:
         c = r.get("cpu_s", {})
@@ -824,6 +892,21 @@ def summary_lines(r: dict) -> list[str]:
             f"took {r['evaluation_s']:.0f} s, CPU {r.get('evaluation_cpu_s', 0):.0f} s: {parts}"
         )
     return lines
+
+
+SUMMARY_SECTIONS = (
+    _headline_lines,
+    _per_joint_lines,
+    _controlled_first_lines,
+    _group_lines,
+    _quantization_lines,
+    _generation_lines,
+    _guidance_lines,
+    _beats_lines,
+    _plausibility_lines,
+    _per_genre_lines,
+    _timing_lines,
+)
 
 
 def guidance_line(key: str, e: dict, split: str) -> str:
