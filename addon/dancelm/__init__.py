@@ -36,6 +36,7 @@ CORE_MODULES = (
     "core.music",
     "core.contact",
     "core.output_paths",
+    "core.job_checks",
 )
 BLENDER_MODULES = (
     "action_compat",

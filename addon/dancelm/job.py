@@ -13,6 +13,7 @@ apply (main thread): resamples the results onto scene frames and writes each var
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -22,11 +23,11 @@ import numpy as np
 
 from . import mapping_store, models, music_io
 from .action_compat import action_fcurves, assign_action, new_fcurve
-from .core import condition_words, contact, controls, mapping, music, output_paths, variation_files
+from .core import contact, controls, job_checks, music, output_paths, variation_files
 from .core.native_loader import native
 from .core.params import Settings
 from .core.timeline import make_timeline
-from .rig_io import RigError, RigIO
+from .rig_io import RigIO
 
 # The conditioning groups in the tokenizer's prefix order (dancer, genre, music, source).
 CONDITION_GROUPS = tuple(native().CONDITION_GROUPS)
@@ -34,6 +35,19 @@ CONDITION_GROUPS = tuple(native().CONDITION_GROUPS)
 
 class JobError(ValueError):
     pass
+
+
+@contextlib.contextmanager
+def checked():
+    """A bad input's ValueError (core's checks, the model file's ModelError, the timeline,
+    the mapping, the rig's RigError, the output paths) raised as a JobError with its
+    message."""
+    try:
+        yield
+    except JobError:
+        raise
+    except ValueError as e:
+        raise JobError(str(e)) from None
 
 
 def parse_joint_list(text: str) -> list:
@@ -86,6 +100,9 @@ class GenerationJob:
         preference_threads: int = 0,
         music_settings: music.MusicSettings | None = None,
     ):
+        """The prepare phase, step by step: every input checked (core/job_checks.py has the
+        checks that need no Blender) and the rig's keys read, before anything in the scene
+        is touched; each problem a JobError."""
         self.settings = s = settings
         self.music = music_settings or music.MusicSettings()
         self.scene = scene
@@ -95,126 +112,83 @@ class GenerationJob:
         self.contact_reports = None
         self.actions = []
         self.seconds = 0.0
-
-        obj = bpy.data.objects.get(s.armature) if s.armature else None
-        if not s.armature:
-            raise JobError("no armature given (set 'armature' to an armature object's name)")
-        if obj is None:
-            raise JobError(f"no object named '{s.armature}'")
-        if obj.type != "ARMATURE":
-            raise JobError(f"object '{s.armature}' is a {obj.type.lower()}, not an armature")
-        self.obj = obj
         # The sampling settings are the native module's to check (run() reports its error).
-
-        self.model_path = models.resolve_path(s.model_path, preference_model)
-        try:
-            self.model = models.load(self.model_path)
-        except models.ModelError as e:
-            raise JobError(str(e)) from None
-        tok = self.model.tokenizer
-        self.threads = s.threads if s.threads > 0 else max(0, preference_threads)
-
-        vocab = tok.conditions
-        self.conditions = {}
-        for group, value in s.conditions.items():
-            if group not in vocab and not value:  # a group this model lacks, not asked for
-                continue
-            if group not in vocab:
-                raise JobError(
-                    f"unknown conditioning group '{group}' (the model has {', '.join(vocab)})"
-                )
-            # An alias or another case (AIST++'s gKR for krump) stands for its value.
-            value = condition_words.resolve(group, value or "none", vocab[group])
-            if value not in vocab[group]:
-                raise JobError(
-                    f"unknown {group} '{value}' for model {os.path.basename(self.model_path)} "
-                    f"(known: {', '.join(vocab[group])})"
-                )
-            self.conditions[group] = value
-
-        scene_fps = scene.render.fps / scene.render.fps_base
-        start = scene.frame_start if s.prompt_start is None else s.prompt_start
-        end = scene.frame_end if s.prompt_end is None else s.prompt_end
-        try:
-            self.timeline = make_timeline(start, end, s.frames, scene_fps, tok.fps)
-        except ValueError as e:
-            raise JobError(str(e)) from None
-
-        self.beats, self.sampler_beats = self.find_beats(scene)
-
-        try:
-            self.mapping = mapping_store.mapping_for_object(obj, s.rig_preset)
-        except ValueError as e:
-            raise JobError(str(e)) from None
-        if self.mapping.count == 0:
-            example = ", ".join(f"'{j}'" for j in mapping.SMPL_JOINTS[:3])
-            raise JobError(
-                f"armature '{obj.name}' has no bones that a rig preset maps to SMPL "
-                f"(presets: {', '.join(mapping.PRESETS)}; expected bones such as "
-                f"{example})"
+        with checked():
+            self.obj = self.find_armature(s.armature)
+            self.load_model(s.model_path, preference_model)
+            self.threads = s.threads if s.threads > 0 else max(0, preference_threads)
+            tok = self.model.tokenizer
+            self.conditions = job_checks.resolve_conditions(
+                s.conditions, tok.conditions, os.path.basename(self.model_path)
             )
-        try:
-            self.rig = RigIO(obj, self.mapping)
-        except (RigError, ValueError) as e:
-            raise JobError(str(e)) from None
-        missing_kept = [j for j in tok.joints if j not in self.mapping.bones]
-        if missing_kept:
-            self.warnings.append(
-                f"armature '{obj.name}' lacks bones for {', '.join(missing_kept)}; "
-                "they are generated but not written"
+            self.timeline = self.make_timeline(scene, tok.fps)
+            self.beats, self.sampler_beats = self.find_beats(scene)
+            self.map_rig()
+            self.controlled = job_checks.controlled_joints(
+                s.controlled, tok.joints, self.mapping.bones, self.obj.name
             )
-
-        controllable = ["root"] + list(tok.joints)
-        self.controlled = []
-        for joint in s.controlled:
-            if joint not in controllable:
-                raise JobError(
-                    f"controlled joint '{joint}' is not one the model generates "
-                    f"(controllable: {', '.join(controllable)})"
-                )
-            if joint != "root" and joint not in self.mapping.bones:
-                raise JobError(f"controlled joint '{joint}' has no bone on armature '{obj.name}'")
-            if joint not in self.controlled:
-                self.controlled.append(joint)
-
-        ad = obj.animation_data
-        self.source_action = ad.action if ad is not None else None
-        if self.source_action is None:
-            raise JobError(
-                f"armature '{obj.name}' has no action: key the prompt (and any controlled "
-                "joints) first"
-            )
-        keyed = self.rig.keyed_bones(self.source_action)
-        last_frame = self.timeline.prompt_end + self.timeline.frames
-        for joint in self.controlled:
-            bone = self.mapping.bones["pelvis" if joint == "root" else joint]
-            if joint == "root":
-                continue
-            if bone not in keyed:
-                raise JobError(
-                    f"controlled joint '{joint}': bone '{bone}' has no rotation keys in "
-                    f"action '{self.source_action.name}'"
-                )
-            if keyed[bone] < last_frame:
-                self.warnings.append(
-                    f"controlled joint '{joint}': keys end at frame {keyed[bone]:g}, "
-                    f"it holds that pose up to frame {last_frame}"
-                )
-
-        if s.bvh_out:  # every variation's file, before the work
-            try:
+            self.source_action = self.find_source_action()
+            if s.bvh_out:  # every variation's file, before the work
                 output_paths.check_output_files(
                     [self.bvh_path(k) for k in range(s.variations)], "bvh_out"
                 )
-            except ValueError as e:
-                raise JobError(str(e)) from None
+            self.read_keys()
 
+    @staticmethod
+    def find_armature(name: str):
+        obj = bpy.data.objects.get(name) if name else None
+        job_checks.check_armature(name, obj.type if obj is not None else None)
+        return obj
+
+    def load_model(self, path: str, preference_model: str) -> None:
+        self.model_path = models.resolve_path(path, preference_model)
+        self.model = models.load(self.model_path)  # a ModelError names the file
+
+    def make_timeline(self, scene, model_fps: float):
+        """The prompt's scene frames (the settings' or the scene's range) and the frames to
+        generate, between the scene's and the model's frame rates."""
+        s = self.settings
+        scene_fps = scene.render.fps / scene.render.fps_base
+        start = scene.frame_start if s.prompt_start is None else s.prompt_start
+        end = scene.frame_end if s.prompt_end is None else s.prompt_end
+        return make_timeline(start, end, s.frames, scene_fps, model_fps)
+
+    def map_rig(self) -> None:
+        """The armature's mapping onto SMPL and the reader/writer of its keys."""
+        obj = self.obj
+        self.mapping = mapping_store.mapping_for_object(obj, self.settings.rig_preset)
+        job_checks.check_mapped(self.mapping.count, obj.name)
+        self.rig = RigIO(obj, self.mapping)
+        warning = job_checks.unmapped_joints_warning(
+            self.model.tokenizer.joints, self.mapping.bones, obj.name
+        )
+        if warning:
+            self.warnings.append(warning)
+
+    def find_source_action(self):
+        """The animator's action (never modified), with keys for every controlled joint."""
+        ad = self.obj.animation_data
+        action = ad.action if ad is not None else None
+        if action is None:
+            raise JobError(
+                f"armature '{self.obj.name}' has no action: key the prompt (and any controlled "
+                "joints) first"
+            )
+        self.warnings += job_checks.controlled_keys_warnings(
+            self.controlled,
+            self.mapping.bones,
+            self.rig.keyed_bones(action),
+            self.timeline.prompt_end + self.timeline.frames,
+            action.name,
+        )
+        return action
+
+    def read_keys(self) -> None:
+        """The prompt and the controlled joints on the model's timeline, and the keys kept
+        on the scene's frames (written back as keyed)."""
         tl = self.timeline
-        try:
-            control = self.rig.read_clip(self.source_action, tl.control_times(), tl.model_fps)
-            self.keep = self.rig.read_clip(self.source_action, tl.output_frames(), tl.scene_fps)
-        except (RigError, ValueError) as e:
-            raise JobError(str(e)) from None
+        control = self.rig.read_clip(self.source_action, tl.control_times(), tl.model_fps)
+        self.keep = self.rig.read_clip(self.source_action, tl.output_frames(), tl.scene_fps)
         self.prompt = control.slice(0, tl.prompt_frames)
         self.control = control if self.controlled else None
         if self.control is not None:
