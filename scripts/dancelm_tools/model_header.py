@@ -3,7 +3,7 @@ header alone: the 8-byte little-endian header length, then that many bytes of JS
 "__metadata__" is a string -> string map. The weights are not read.
 
 The one Python reader of that header: model_file.read_metadata (training, evaluation) and
-the shot lists' checks against a model (shot_list.model_vocabulary) both read through it.
+the shot lists' checks against a model (farm.shot_list.model_vocabulary) both read through it.
 Standard library only, because a farm worker checks shot lists with its own python3, which
 may have neither the safetensors package nor the native module.
 

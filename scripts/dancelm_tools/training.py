@@ -20,6 +20,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+import dancelm_native
 from dancelm_tools import condition_labels, data_credits
 from dancelm_tools.corpus import Corpus, DataError
 from dancelm_tools.distributed import World
@@ -325,10 +326,9 @@ def build_model(options: TrainOptions, corpus: Corpus, train_clips: list[dict], 
     model = GPT(cfg)
     if not options.plain_init:
         init_frame_layout(model, tok.prefix_length, tok.tokens_per_frame, tok.bins, options.seed)
-    capacity = (
-        cfg.block_size - tok.prefix_length - (tok.tokens_per_frame - 1)
-    ) // tok.tokens_per_frame
-    return model, cfg, capacity
+    # The whole frames the native sampler's window holds before the predicted one.
+    window = dancelm_native.ContextWindow(cfg.block_size, tok.prefix_length, tok.tokens_per_frame)
+    return model, cfg, window.max_whole_frames
 
 
 def config_settings(settings: list[str], config_class) -> dict:
