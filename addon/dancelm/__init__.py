@@ -23,6 +23,7 @@ bl_info = {
 # writing keys.
 CORE_MODULES = (
     "core.native_loader",
+    "core.output_paths",
     "core.mapping",
     "core.rig_presets",
     "core.params",
@@ -35,7 +36,6 @@ CORE_MODULES = (
     "core.variation_files",
     "core.music",
     "core.contact",
-    "core.output_paths",
     "core.job_checks",
 )
 BLENDER_MODULES = (
