@@ -11,6 +11,7 @@
 #include <memory>
 #include <vector>
 
+#include "bindings.h"
 #include "context_window.h"
 #include "error.h"
 #include "feet_on_floor.h"
@@ -18,7 +19,6 @@
 #include "kernels.h"
 #include "model.h"
 #include "numpy_convert.h"
-#include "registry.h"
 #include "safetensors.h"
 #include "sampler.h"
 #include "sampling_settings.h"
@@ -264,6 +264,8 @@ double kernel_linear_gflops(int rows, int inputs, int outputs, int threads, int 
   return 2.0 * rows * inputs * outputs / seconds[seconds.size() / 2] / 1e9;
 }
 
+}  // namespace
+
 void bind_model(py::module_& m) {
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
   m.attr("MODEL_FORMAT_VERSION") = kModelFormatVersion;
@@ -412,9 +414,5 @@ void bind_model(py::module_& m) {
            "generate's, frame 0 the clip's first frame; frame_bpm / frame_phase as a corpus "
            "stores them.");
 }
-
-RegisterBinding reg(20, &bind_model);
-
-}  // namespace
 
 }  // namespace dancelm::python
