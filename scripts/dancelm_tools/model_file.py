@@ -27,6 +27,7 @@ checks the same things that Python needs.
 from __future__ import annotations
 
 import json
+import os
 
 import torch
 from safetensors import SafetensorError, safe_open
@@ -146,6 +147,9 @@ def write_model_file(
     try:
         with write_via_temporary(path) as tmp:
             save_file(tensors, tmp, metadata=metadata)
+            # safetensors creates the file private (0600); a model file is shared: an
+            # add-on's model folder may be installed by one user and read by another.
+            os.chmod(tmp, 0o644)
     except (OSError, SafetensorError) as e:  # SafetensorError: "I/O error: No space left ..."
         raise ModelWriteError(
             f"{path}: cannot write the model file: {getattr(e, 'strerror', None) or e}"
