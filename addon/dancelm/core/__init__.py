@@ -12,6 +12,8 @@ imports it in plain Python (with the native module from the build folder).
 - text_wrap: wrapping a message into lines of a given width.
 - output_paths: checks that outputs can be written, and the one temporary name a file is
   written under before it is renamed into place.
+- job_checks: the generate run's checks that need no Blender (armature, conditions, mapping,
+  controlled joints and their keys).
 - native_loader: finds and imports dancelm_native.
 The Blender side (operators, panels, properties, reading and writing keys) is the add-on's
 top-level modules.
