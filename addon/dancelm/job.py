@@ -332,12 +332,17 @@ class GenerationJob:
             pass
         return self.actions
 
+    # Keys a writing step writes at least before it yields (a few bones of a long variation:
+    # some 50 ms on one core), so that no step of a 3,000-frame result holds the UI.
+    keys_per_step = 40_000
+
     def apply_steps(self):
         """apply() in steps, a generator: it yields (what, done, total) after each variation's
-        BVH and each variation's keys, so that the operator writes a long, wide result on
-        its timer's ticks and the UI stays responsive. Closing it before the end (a cancel
-        while writing) undoes what it wrote, as a failure does; at the end self.actions
-        holds the new actions."""
+        BVH and each variation's keys, and within a long variation's keys after every
+        keys_per_step keys or so (done: the variations written), so that the operator writes
+        a long, wide result on its timer's ticks and the UI stays responsive. Closing it
+        before the end (a cancel while writing) undoes what it wrote, as a failure does; at
+        the end self.actions holds the new actions."""
         if self.results is None:
             raise RuntimeError("apply() before run()")
         dn = native()
@@ -357,7 +362,7 @@ class GenerationJob:
                 actions.append(action)
                 action.name = self.action_name(k)
                 action.use_fake_user = True
-                self.rig.write_clip(
+                keys = self.rig.write_clip_steps(
                     action,
                     clip,
                     tl.output_frames(),
@@ -366,6 +371,11 @@ class GenerationJob:
                     keyed_bones=self.bones_kept_as_keyed(),
                     keyed_location=controls.ROOT in self.controlled,
                 )
+                stepped = 0
+                for written in keys:  # a long variation's keys over several steps
+                    if written - stepped >= self.keys_per_step:
+                        stepped = written
+                        yield ("writing keys", k, n)
                 # An ID property keeps the source action alive (it loses its user below) without
                 # touching the source action itself.
                 action["dancelm_source_action"] = self.source_action

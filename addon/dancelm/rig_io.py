@@ -15,6 +15,8 @@ bone's would.
 
 from __future__ import annotations
 
+import collections
+
 import bpy
 import numpy as np
 from mathutils import Euler, Matrix
@@ -238,7 +240,12 @@ class RigIO:
         return self.retarget.to_smpl(fps, positions, local)
 
     # --- writing -----------------------------------------------------------------------
-    def write_clip(
+    def write_clip(self, action, clip, frames, after_frame: int, **keyed) -> int:
+        """write_clip_steps in one go; returns the number of keys written."""
+        counts = self.write_clip_steps(action, clip, frames, after_frame, **keyed)
+        return collections.deque(counts, maxlen=1)[0]  # the last count: all keys written
+
+    def write_clip_steps(
         self,
         action,
         clip,
@@ -247,19 +254,22 @@ class RigIO:
         keyed_from=None,
         keyed_bones=(),
         keyed_location: bool = False,
-    ) -> int:
+    ):
         """Writes a Clip (one frame per entry of the integer scene `frames`) onto `action`:
         rotation keys on every mapped bone in its own rotation mode, location keys on the
         root motion bone (see the module notes). Keys already on those channels within the
         written frames are replaced;
         continuity (quaternion hemisphere, compatible Euler) starts from the action's value
         at `after_frame`, and every whole frame up to `after_frame` keeps its value
-        (see _write_channels). Returns the number of keys written.
+        (see _write_channels).
 
         `keyed_bones` (with `keyed_from`, the animator's action): bones whose rotation keys
         are the values `keyed_from` evaluates to at `frames`, channel by channel, instead of
         the clip's; with `keyed_location`, the root translation too (controlled joints come
-        back exactly as keyed)."""
+        back exactly as keyed).
+
+        A generator: it yields the keys written so far after each bone, so that a long clip
+        can be written over several of the operator's timer ticks."""
         positions, local = self.retarget.from_smpl(clip)
         frames = np.asarray(frames, dtype=np.float64)
         if positions.shape[0] != len(frames):
@@ -281,6 +291,7 @@ class RigIO:
                 written += self._write_channels(
                     fcurves, lookup, pb, attribute, frames, values, after_frame
                 )
+                yield written
                 continue
             previous = self._value_at(lookup, pb, attribute, count, after_frame)
             mode = pb.rotation_mode
@@ -295,6 +306,7 @@ class RigIO:
             written += self._write_channels(
                 fcurves, lookup, pb, attribute, frames, values, after_frame
             )
+            yield written
         delta = positions - self.rest_positions[0]
         mover = self.pose_bones[self.motion]
         as_keyed = source is not None and keyed_location
@@ -319,7 +331,7 @@ class RigIO:
             written += self._write_channels(
                 fcurves, lookup, top, "location", frames, location, after_frame
             )
-        return written
+        yield written
 
     def _value_at(self, lookup, pb, attribute, count, frame):
         static = tuple(getattr(pb, attribute))

@@ -29,6 +29,12 @@ def test_written_in_steps_and_cancels_lose_nothing(blender, addon_zip, frame_mod
         ["writing keys", k, 3] for k in (1, 2)
     ]
     assert r["same_keys_in_steps"] and r["assigned_first"]
+    # With 100 keys a step, each variation's keys (some 1,000) take several steps.
+    few = r["steps_few_keys"]
+    for k in (0, 1, 2):
+        assert few.count(["writing keys", k, 3]) >= 3, few
+    assert few[:3] == [["preparing", k, 3] for k in (1, 2, 3)]
+    assert r["same_keys_few_keys"]
     assert r["closed_after"][-1] == ["writing keys", 1, 3]
     assert r["actions_after_close"] and r["action_kept"]
     assert r["refill_cancel"] == "cancelled"

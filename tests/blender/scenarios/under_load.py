@@ -4,12 +4,13 @@ nothing.
 - A run of several variations written through GenerationJob.apply_steps (as the modal
   operator does on its timer's ticks): one step per variation's result and one per
   variation's keys, the last one ending the run; the same actions and keys as apply()
-  gives in one go.
+  gives in one go. With fewer keys a step (job.keys_per_step), a variation's keys take
+  several steps, and the keys are the same.
 - Closing the steps half-way through the keys (ESC while writing): the new actions are
   removed and the armature keeps its action; the scene's actions are as before.
 - A cancel from the sampler's progress callback during the prompt's window refill (at 64
-  variations a window of the frame-level model fills in chunks of 16 frames): the run ends
-  before its first frame.
+  variations a window of the frame-level model fills in chunks of 3 frames, one forward
+  call of its temporal stack each): the run ends before its first frame.
 - bvh_out naming a folder: refused before the work, naming the path.
 """
 
@@ -70,6 +71,17 @@ steps = list(job.apply_steps())
 result["steps"] = [list(s[:1]) + [s[1], s[2]] for s in steps]
 result["same_keys_in_steps"] = keys_of(job.actions) == reference
 result["assigned_first"] = obj.animation_data.action == job.actions[0]
+for a in job.actions:
+    bpy.data.actions.remove(a)
+obj.animation_data.action = source
+
+# A long variation's keys over several steps (here a few bones' keys a step).
+job = new_job()
+job.keys_per_step = 100
+job.run()
+steps = [list(s[:1]) + [s[1], s[2]] for s in job.apply_steps()]
+result["steps_few_keys"] = steps
+result["same_keys_few_keys"] = keys_of(job.actions) == reference
 for a in job.actions:
     bpy.data.actions.remove(a)
 obj.animation_data.action = source
