@@ -9,8 +9,9 @@ time is longer than the work).
 
 With --load (default 64 variations x 3,000 frames: --variations, --frames) it measures the
 operator under load instead, phase by phase as the modal operator runs them: how soon a
-cancel ends the sampler (--cancel-after seconds into a run), the longest gap between the
-sampler's progress reports (the UI shows one per timer tick), the longest of the writing
+cancel ends the sampler (--cancel-after seconds into a run), the longest and the median gap
+between the sampler's progress reports (from the run's start to its end; the UI shows one
+per timer tick) and the frames done where the longest ended, the longest of the writing
 steps the operator spreads over its timer's ticks and their total, and the memory the
 written keys take (resident memory before and after writing, over the keys written: bytes
 per key, times keys).
@@ -137,15 +138,21 @@ def bench_load(args) -> int:
     job = addon.job.GenerationJob(scene, settings)
     reports = []
     t0, c0 = time.perf_counter(), time.process_time()
-    job.run(progress=lambda done, total: reports.append(time.perf_counter()) or True)
+    job.run(progress=lambda done, total: reports.append((time.perf_counter(), done)) or True)
     sample_s = time.perf_counter() - t0
-    gaps = [b - a for a, b in zip([t0] + reports, reports)]
+    # From the start to the first report, between reports, and from the last to the end.
+    times = [t0] + [t for t, _ in reports] + [t0 + sample_s]
+    gaps = [b - a for a, b in zip(times, times[1:])]
+    longest = max(range(len(gaps)), key=gaps.__getitem__)
     out.update(
         sample_s=round(sample_s, 2),
         sample_cpu_s=round(time.process_time() - c0, 2),
         frames_per_s=round(job.timeline.model_frames * args.variations / sample_s, 1),
         progress_reports=len(reports),
-        longest_progress_gap_s=round(max(gaps), 3),
+        longest_progress_gap_s=round(gaps[longest], 3),
+        # The frames done at the report that ended it (-1: the run's end).
+        longest_progress_gap_before=reports[longest][1] if longest < len(reports) else -1,
+        median_progress_gap_s=round(statistics.median(gaps), 3),
     )
 
     # Writing, in the operator's steps.
@@ -172,6 +179,7 @@ def bench_load(args) -> int:
         write_s=round(write_s, 2),
         write_steps=len(steps),
         longest_write_step_s=round(max(steps), 3),
+        median_write_step_s=round(statistics.median(steps), 3),
         keys_written=keys,
         memory_grown_bytes=grown,
         bytes_per_key=round(grown / max(1, keys), 1),
