@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm::cli {
 

@@ -3,11 +3,11 @@
 #include <cmath>
 #include <cstdio>
 
-#include "beat_file.h"
-#include "beat_grid.h"
-#include "beat_tracker.h"
-#include "error.h"
-#include "wav_reader.h"
+#include "audio/beat_file.h"
+#include "audio/beat_grid.h"
+#include "audio/beat_tracker.h"
+#include "audio/wav_reader.h"
+#include "base/error.h"
 
 namespace dancelm::cli {
 

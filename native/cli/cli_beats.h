@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "args.h"
-#include "generate.h"
+#include "generate/generate.h"
 
 namespace dancelm::cli {
 

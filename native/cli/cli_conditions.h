@@ -6,9 +6,9 @@
 #include <string>
 
 #include "args.h"
-#include "condition_labels.h"
-#include "model.h"
-#include "tokenizer.h"
+#include "model/model.h"
+#include "tokens/condition_labels.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm::cli {
 

@@ -5,12 +5,12 @@
 #include <nlohmann/json.hpp>
 
 #include "args.h"
-#include "beat_grid.h"
-#include "beat_tracker.h"
+#include "audio/beat_grid.h"
+#include "audio/beat_tracker.h"
+#include "audio/wav_reader.h"
+#include "base/error.h"
+#include "base/output_path.h"
 #include "command.h"
-#include "error.h"
-#include "output_path.h"
-#include "wav_reader.h"
 
 namespace dancelm::cli {
 

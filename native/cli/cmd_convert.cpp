@@ -3,11 +3,11 @@
 #include <cstdio>
 
 #include "args.h"
-#include "bvh_clip.h"
-#include "bvh_writer.h"
+#include "base/error.h"
+#include "base/output_path.h"
+#include "bvh/bvh_clip.h"
+#include "bvh/bvh_writer.h"
 #include "command.h"
-#include "error.h"
-#include "output_path.h"
 
 namespace dancelm::cli {
 

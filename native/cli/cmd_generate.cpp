@@ -10,16 +10,16 @@
 #include <set>
 
 #include "args.h"
-#include "bvh_clip.h"
-#include "bvh_writer.h"
+#include "base/error.h"
+#include "base/output_path.h"
+#include "bvh/bvh_clip.h"
+#include "bvh/bvh_writer.h"
 #include "cli_beats.h"
 #include "cli_conditions.h"
 #include "command.h"
-#include "error.h"
-#include "feet_on_floor.h"
-#include "generate.h"
-#include "output_path.h"
-#include "sampling_settings.h"
+#include "generate/feet_on_floor.h"
+#include "generate/generate.h"
+#include "generate/sampling_settings.h"
 
 namespace dancelm::cli {
 

@@ -4,7 +4,7 @@
 
 #include "args.h"
 #include "command.h"
-#include "model.h"
+#include "model/model.h"
 
 namespace dancelm::cli {
 

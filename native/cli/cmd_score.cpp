@@ -4,11 +4,11 @@
 #include <nlohmann/json.hpp>
 
 #include "args.h"
-#include "bvh_clip.h"
+#include "bvh/bvh_clip.h"
 #include "cli_conditions.h"
 #include "command.h"
-#include "model.h"
-#include "score.h"
+#include "generate/score.h"
+#include "model/model.h"
 
 namespace dancelm::cli {
 

@@ -5,11 +5,11 @@
 #include <sstream>
 
 #include "args.h"
-#include "bvh_clip.h"
+#include "base/error.h"
+#include "bvh/bvh_clip.h"
 #include "command.h"
-#include "error.h"
-#include "quantization_report.h"
-#include "tokenizer.h"
+#include "tokens/quantization_report.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm::cli {
 namespace {

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "base/error.h"
 #include "command.h"
-#include "error.h"
 
 namespace dancelm::cli {
 namespace {

@@ -1,7 +1,9 @@
-# native/core: one static library per layer folder, each listing its sources. A layer's
-# PUBLIC include directory is its own folder only, and it sees lower layers only through
-# the libraries it links, so an include of a higher layer (or of a layer it does not link)
-# does not compile. Layers, lowest first:
+# native/core: one static library per layer folder, each listing its sources. Headers are
+# included by their layer's path ("base/error.h", "model/model.h"), a name that no system or
+# third-party header has. A layer's PUBLIC include directory holds only its own folder (a
+# build-tree folder with one link, LAYER -> native/core/LAYER), and it sees lower layers only
+# through the libraries it links, so an include of a higher layer (or of a layer it does not
+# link) does not compile. Layers, lowest first:
 #
 #   base      error.h, aligned.h, output_path.h (header only)
 #   audio     WAV reader, FFT, onset envelope, beat tracker, beat grid,
@@ -22,19 +24,30 @@
 # dancelm_core links them all: native/python, native/cli, tests/native and tests/fuzz link
 # that one name.
 
+# dancelm_layer_includes(LAYER VAR): VAR = the layer's include directory, a folder of the
+# build tree that holds one symbolic link, LAYER, to native/core/LAYER.
+function(dancelm_layer_includes layer var)
+  set(root ${CMAKE_CURRENT_BINARY_DIR}/include/${layer})
+  file(MAKE_DIRECTORY ${root})
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${layer} ${root}/${layer} SYMBOLIC)
+  set(${var} ${root} PARENT_SCOPE)
+endfunction()
+
 # dancelm_add_layer(LAYER SOURCES file... [PUBLIC target...] [PRIVATE target...])
 # The static library dancelm_<LAYER> from <LAYER>/<file>...
 function(dancelm_add_layer layer)
   cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "SOURCES;PUBLIC;PRIVATE")
   list(TRANSFORM ARG_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/)
   add_library(dancelm_${layer} STATIC ${ARG_SOURCES})
-  target_include_directories(dancelm_${layer} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/${layer})
+  dancelm_layer_includes(${layer} includes)
+  target_include_directories(dancelm_${layer} PUBLIC ${includes})
   target_link_libraries(dancelm_${layer} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
   target_compile_options(dancelm_${layer} PRIVATE ${DANCELM_WARNINGS})
 endfunction()
 
 add_library(dancelm_base INTERFACE)  # base/error.h, base/aligned.h, base/output_path.h
-target_include_directories(dancelm_base INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/base)
+dancelm_layer_includes(base base_includes)
+target_include_directories(dancelm_base INTERFACE ${base_includes})
 # Release builds: the decoder's matrix-vector products are what the speed depends on; every
 # target that links the core (the module, the CLI, the tests) is built the same way.
 target_compile_options(dancelm_base INTERFACE $<$<CONFIG:Release>:-O3>)

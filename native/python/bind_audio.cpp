@@ -4,12 +4,12 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
-#include "beat_file.h"
-#include "beat_grid.h"
-#include "beat_tracker.h"
+#include "audio/beat_file.h"
+#include "audio/beat_grid.h"
+#include "audio/beat_tracker.h"
+#include "audio/wav_reader.h"
+#include "base/error.h"
 #include "bindings.h"
-#include "error.h"
-#include "wav_reader.h"
 
 namespace dancelm::python {
 

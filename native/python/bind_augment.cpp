@@ -3,7 +3,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.h"
-#include "mirror.h"
+#include "motion/mirror.h"
 
 namespace dancelm::python {
 

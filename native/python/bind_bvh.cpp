@@ -2,12 +2,12 @@
 // bvh_info and bvh_conventions. Clips cross as the lead's Clip class (bind_core.cpp).
 #include <pybind11/stl.h>
 
+#include "base/error.h"
 #include "bindings.h"
-#include "bvh_clip.h"
-#include "bvh_conventions.h"
-#include "bvh_reader.h"
-#include "bvh_writer.h"
-#include "error.h"
+#include "bvh/bvh_clip.h"
+#include "bvh/bvh_conventions.h"
+#include "bvh/bvh_reader.h"
+#include "bvh/bvh_writer.h"
 
 namespace dancelm::python {
 

@@ -8,9 +8,9 @@
 #include <optional>
 #include <string>
 
+#include "base/error.h"
 #include "bindings.h"
-#include "error.h"
-#include "foot_contact.h"
+#include "motion/foot_contact.h"
 #include "numpy_convert.h"
 
 namespace dancelm::python {

@@ -1,11 +1,11 @@
 // Bindings of the core: Clip, rotations, skeleton, resampling, folding, tokenizer.
 #include <pybind11/stl.h>
 
+#include "base/error.h"
 #include "bindings.h"
-#include "condition_labels.h"
-#include "error.h"
 #include "numpy_convert.h"
-#include "quantization_report.h"
+#include "tokens/condition_labels.h"
+#include "tokens/quantization_report.h"
 
 namespace dancelm::python {
 

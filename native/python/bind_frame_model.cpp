@@ -7,9 +7,9 @@
 
 #include <memory>
 
+#include "base/error.h"
 #include "bindings.h"
-#include "error.h"
-#include "model.h"
+#include "model/model.h"
 #include "numpy_convert.h"
 
 namespace dancelm::python {

@@ -4,14 +4,14 @@
 // by SMPL joint names; the add-on's core/mapping turns them into its Mapping.
 #include <pybind11/stl.h>
 
+#include "base/error.h"
 #include "bindings.h"
-#include "bone_names.h"
-#include "bvh_clip.h"
-#include "error.h"
-#include "map_json.h"
+#include "bvh/bvh_clip.h"
+#include "mapping/bone_names.h"
+#include "mapping/map_json.h"
+#include "mapping/rig_profiles.h"
+#include "mapping/skeleton_map.h"
 #include "numpy_convert.h"
-#include "rig_profiles.h"
-#include "skeleton_map.h"
 
 namespace dancelm::python {
 

@@ -11,18 +11,18 @@
 #include <memory>
 #include <vector>
 
+#include "base/error.h"
 #include "bindings.h"
-#include "context_window.h"
-#include "error.h"
-#include "feet_on_floor.h"
-#include "generate.h"
-#include "kernels.h"
-#include "model.h"
+#include "generate/context_window.h"
+#include "generate/feet_on_floor.h"
+#include "generate/generate.h"
+#include "generate/sampler.h"
+#include "generate/sampling_settings.h"
+#include "generate/score.h"
+#include "kernels/kernels.h"
+#include "model/model.h"
+#include "model/safetensors.h"
 #include "numpy_convert.h"
-#include "safetensors.h"
-#include "sampler.h"
-#include "sampling_settings.h"
-#include "score.h"
 
 namespace dancelm::python {
 

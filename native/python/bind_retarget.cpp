@@ -7,10 +7,10 @@
 
 #include <map>
 
+#include "base/error.h"
 #include "bindings.h"
-#include "error.h"
+#include "motion/retarget.h"
 #include "numpy_convert.h"
-#include "retarget.h"
 
 namespace dancelm::python {
 

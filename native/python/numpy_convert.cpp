@@ -2,7 +2,7 @@
 
 #include <pybind11/stl.h>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm::python {
 

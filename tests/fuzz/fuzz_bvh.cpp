@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <string>
 
-#include "bvh_clip.h"
-#include "bvh_reader.h"
-#include "bvh_writer.h"
+#include "bvh/bvh_clip.h"
+#include "bvh/bvh_reader.h"
+#include "bvh/bvh_writer.h"
 #include "fuzz_support.h"
 
 using namespace dancelm;

@@ -27,9 +27,9 @@
 #include <vector>
 
 #include "fuzz_support.h"
-#include "generate.h"
-#include "model.h"
-#include "skeleton.h"
+#include "generate/generate.h"
+#include "model/model.h"
+#include "motion/skeleton.h"
 
 using namespace dancelm;
 

@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "error.h"
+#include "base/error.h"
 #include "fuzz_support.h"
-#include "retarget.h"
-#include "skeleton_map.h"
+#include "mapping/skeleton_map.h"
+#include "motion/retarget.h"
 
 using namespace dancelm;
 

@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "fuzz_support.h"
-#include "model.h"
+#include "model/model.h"
 
 using namespace dancelm;
 

@@ -12,7 +12,7 @@
 
 #include "fuzz_support.h"
 #include "fuzz_text_spec.h"
-#include "tokenizer.h"
+#include "tokens/tokenizer.h"
 
 using namespace dancelm;
 

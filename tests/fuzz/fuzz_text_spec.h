@@ -4,7 +4,7 @@
 #pragma once
 #include <cstdint>
 
-#include "tokenizer.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm::fuzz {
 

@@ -9,10 +9,10 @@
 #include <cstdint>
 #include <string>
 
-#include "beat_grid.h"
-#include "beat_tracker.h"
+#include "audio/beat_grid.h"
+#include "audio/beat_tracker.h"
+#include "audio/wav_reader.h"
 #include "fuzz_support.h"
-#include "wav_reader.h"
 
 using namespace dancelm;
 

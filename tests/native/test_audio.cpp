@@ -9,12 +9,12 @@
 #include <string>
 #include <vector>
 
-#include "beat_file.h"
-#include "beat_grid.h"
-#include "beat_tracker.h"
+#include "audio/beat_file.h"
+#include "audio/beat_grid.h"
+#include "audio/beat_tracker.h"
+#include "audio/fft.h"
+#include "audio/wav_reader.h"
 #include "error_of.h"
-#include "fft.h"
-#include "wav_reader.h"
 
 namespace dancelm {
 namespace {

@@ -4,9 +4,9 @@
 
 #include <random>
 
-#include "clip.h"
-#include "error.h"
-#include "mirror.h"
+#include "base/error.h"
+#include "motion/clip.h"
+#include "motion/mirror.h"
 
 namespace dancelm {
 namespace {

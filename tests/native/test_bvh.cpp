@@ -7,11 +7,11 @@
 #include <random>
 #include <string>
 
-#include "bvh_reader.h"
-#include "bvh_writer.h"
-#include "error.h"
+#include "base/error.h"
+#include "base/output_path.h"
+#include "bvh/bvh_reader.h"
+#include "bvh/bvh_writer.h"
 #include "error_of.h"
-#include "output_path.h"
 
 namespace dancelm {
 namespace {

@@ -12,10 +12,10 @@
 #include <random>
 #include <sstream>
 
-#include "bvh_clip.h"
-#include "bvh_conventions.h"
-#include "bvh_writer.h"
-#include "error.h"
+#include "base/error.h"
+#include "bvh/bvh_clip.h"
+#include "bvh/bvh_conventions.h"
+#include "bvh/bvh_writer.h"
 
 namespace dancelm {
 namespace {

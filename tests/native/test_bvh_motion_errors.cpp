@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "bvh_reader.h"
+#include "bvh/bvh_reader.h"
 #include "error_of.h"
 
 namespace dancelm {

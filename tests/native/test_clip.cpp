@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include "clip.h"
-#include "error.h"
+#include "base/error.h"
+#include "motion/clip.h"
 
 using namespace dancelm;
 

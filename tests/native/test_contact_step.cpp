@@ -5,9 +5,9 @@
 #include <cmath>
 #include <random>
 
-#include "contact_step.h"
 #include "error_of.h"
-#include "skeleton.h"
+#include "generate/contact_step.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 namespace {

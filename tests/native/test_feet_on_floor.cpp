@@ -9,11 +9,11 @@
 #include <random>
 
 #include "error_of.h"
-#include "feet_on_floor.h"
-#include "floor.h"
-#include "generate.h"
-#include "model.h"
-#include "skeleton.h"
+#include "generate/feet_on_floor.h"
+#include "generate/generate.h"
+#include "model/model.h"
+#include "motion/floor.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 namespace {

@@ -4,10 +4,10 @@
 
 #include <cmath>
 
-#include "clip.h"
 #include "error_of.h"
-#include "floor.h"
-#include "foot_contact.h"
+#include "motion/clip.h"
+#include "motion/floor.h"
+#include "motion/foot_contact.h"
 
 namespace dancelm {
 namespace {

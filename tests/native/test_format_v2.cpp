@@ -5,9 +5,9 @@
 #include <cmath>
 #include <string>
 
-#include "beat_inputs.h"
-#include "error.h"
-#include "tokenizer.h"
+#include "base/error.h"
+#include "generate/beat_inputs.h"
+#include "tokens/tokenizer.h"
 
 using namespace dancelm;
 

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <vector>
 
-#include "error.h"
-#include "frame_config.h"
-#include "mixture.h"
+#include "base/error.h"
+#include "model/frame_config.h"
+#include "model/mixture.h"
 
 namespace dancelm {
 namespace {

@@ -9,10 +9,10 @@
 #include <string>
 
 #include "../fuzz/fuzz_text_spec.h"
-#include "error.h"
+#include "base/error.h"
 #include "error_of.h"
-#include "model_file.h"
-#include "tokenizer.h"
+#include "model/model_file.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm {
 namespace {

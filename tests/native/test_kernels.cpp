@@ -7,7 +7,7 @@
 #include <cmath>
 #include <vector>
 
-#include "kernels.h"
+#include "kernels/kernels.h"
 
 using namespace dancelm;
 

@@ -11,11 +11,11 @@
 #include <filesystem>
 #include <map>
 
-#include "bone_names.h"
-#include "bvh_clip.h"
-#include "error.h"
-#include "retarget.h"
-#include "skeleton_map.h"
+#include "base/error.h"
+#include "bvh/bvh_clip.h"
+#include "mapping/bone_names.h"
+#include "mapping/skeleton_map.h"
+#include "motion/retarget.h"
 
 namespace dancelm {
 namespace {

@@ -7,11 +7,11 @@
 #include <map>
 #include <string>
 
-#include "context_window.h"
-#include "error.h"
-#include "kernels.h"
-#include "safetensors.h"
-#include "sampler.h"
+#include "base/error.h"
+#include "generate/context_window.h"
+#include "generate/sampler.h"
+#include "kernels/kernels.h"
+#include "model/safetensors.h"
 
 using namespace dancelm;
 

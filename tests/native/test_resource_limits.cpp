@@ -12,11 +12,11 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "bvh_reader.h"
-#include "error.h"
+#include "base/error.h"
+#include "bvh/bvh_reader.h"
 #include "error_of.h"
-#include "frame_config.h"
-#include "model_file.h"
+#include "model/frame_config.h"
+#include "model/model_file.h"
 
 namespace dancelm {
 namespace {

@@ -4,8 +4,8 @@
 
 #include <random>
 
-#include "error.h"
-#include "retarget.h"
+#include "base/error.h"
+#include "motion/retarget.h"
 
 namespace dancelm {
 namespace {

@@ -7,8 +7,8 @@
 #include <map>
 #include <random>
 
-#include "error.h"
-#include "retarget.h"
+#include "base/error.h"
+#include "motion/retarget.h"
 
 namespace dancelm {
 namespace {

@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include "error.h"
-#include "rotation.h"
+#include "base/error.h"
+#include "motion/rotation.h"
 
 using namespace dancelm;
 

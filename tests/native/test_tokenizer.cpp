@@ -3,9 +3,9 @@
 #include <cmath>
 #include <random>
 
-#include "error.h"
-#include "quantization_report.h"
-#include "tokenizer.h"
+#include "base/error.h"
+#include "tokens/quantization_report.h"
+#include "tokens/tokenizer.h"
 
 using namespace dancelm;
 

@@ -1,4 +1,4 @@
-#include "beat_file.h"
+#include "audio/beat_file.h"
 
 #include <cerrno>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -1,9 +1,9 @@
-#include "beat_grid.h"
+#include "audio/beat_grid.h"
 
 #include <cmath>
 #include <cstdio>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -1,10 +1,10 @@
-#include "beat_tracker.h"
+#include "audio/beat_tracker.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "beat_grid.h"
-#include "error.h"
+#include "audio/beat_grid.h"
+#include "base/error.h"
 
 namespace dancelm {
 

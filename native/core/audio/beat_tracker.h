@@ -8,7 +8,7 @@
 #pragma once
 #include <vector>
 
-#include "onset_envelope.h"
+#include "audio/onset_envelope.h"
 
 namespace dancelm {
 

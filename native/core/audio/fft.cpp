@@ -1,9 +1,9 @@
-#include "fft.h"
+#include "audio/fft.h"
 
 #include <cmath>
 #include <utility>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -1,11 +1,11 @@
-#include "onset_envelope.h"
+#include "audio/onset_envelope.h"
 
 #include <algorithm>
 #include <cmath>
 #include <complex>
 
-#include "error.h"
-#include "fft.h"
+#include "audio/fft.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -1,4 +1,4 @@
-#include "wav_reader.h"
+#include "audio/wav_reader.h"
 
 #include <cmath>
 #include <cstring>
@@ -6,7 +6,7 @@
 #include <limits>
 #include <sstream>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

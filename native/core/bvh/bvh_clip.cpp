@@ -1,11 +1,11 @@
 // A parsed BVH onto a Clip: the engine's map of its skeleton, through the one retargeting
 // mechanism (retarget.h) that also serves Blender rigs.
-#include "bvh_clip.h"
+#include "bvh/bvh_clip.h"
 
 #include <cmath>
 
-#include "error.h"
-#include "map_json.h"
+#include "base/error.h"
+#include "mapping/map_json.h"
 
 namespace dancelm {
 

@@ -4,11 +4,11 @@
 #pragma once
 #include <string>
 
-#include "bvh_conventions.h"
-#include "bvh_reader.h"
-#include "clip.h"
-#include "retarget.h"
-#include "skeleton_map.h"
+#include "bvh/bvh_conventions.h"
+#include "bvh/bvh_reader.h"
+#include "mapping/skeleton_map.h"
+#include "motion/clip.h"
+#include "motion/retarget.h"
 
 namespace dancelm {
 

@@ -1,5 +1,5 @@
 // The unit of a parsed BVH file among its convention's (see bvh_conventions.h).
-#include "bvh_conventions.h"
+#include "bvh/bvh_conventions.h"
 
 namespace dancelm {
 

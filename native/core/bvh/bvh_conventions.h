@@ -2,8 +2,8 @@
 // by name) live in the engine (mapping/skeleton_conventions.h); this adds the unit of a
 // parsed file.
 #pragma once
-#include "bvh_reader.h"
-#include "skeleton_conventions.h"
+#include "bvh/bvh_reader.h"
+#include "mapping/skeleton_conventions.h"
 
 namespace dancelm {
 

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "bvh_reader.h"
-#include "error.h"
+#include "base/error.h"
+#include "bvh/bvh_reader.h"
 
 namespace dancelm {
 namespace {

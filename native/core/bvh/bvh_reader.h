@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "rotation.h"
-#include "skeleton.h"
+#include "motion/rotation.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 

@@ -6,9 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "bvh_writer.h"
-#include "error.h"
-#include "output_path.h"
+#include "base/error.h"
+#include "base/output_path.h"
+#include "bvh/bvh_writer.h"
 
 namespace dancelm {
 namespace {

@@ -2,7 +2,7 @@
 #pragma once
 #include <string>
 
-#include "clip.h"
+#include "motion/clip.h"
 
 namespace dancelm {
 

@@ -1,10 +1,10 @@
 // Beat features of frames (docs/FORMAT.md 5.2): phase from a tempo grid or from explicit beat
 // times, and the tempo normalised as the model's training did (frame_model.py beat_features).
-#include "beat_inputs.h"
+#include "generate/beat_inputs.h"
 
 #include <cmath>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

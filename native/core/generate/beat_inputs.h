@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "frame_config.h"
+#include "model/frame_config.h"
 
 namespace dancelm {
 

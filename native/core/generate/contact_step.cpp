@@ -1,11 +1,11 @@
 // The sampler's contact step (contact_step.h; docs/TRAINING.md, "The contact step").
-#include "contact_step.h"
+#include "generate/contact_step.h"
 
 #include <cmath>
 #include <string>
 
-#include "error.h"
-#include "skeleton.h"
+#include "base/error.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 

@@ -12,7 +12,7 @@
 #include <array>
 #include <vector>
 
-#include "floor.h"
+#include "motion/floor.h"
 
 namespace dancelm {
 

@@ -1,9 +1,9 @@
-#include "context_window.h"
+#include "generate/context_window.h"
 
 #include <algorithm>
 #include <string>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

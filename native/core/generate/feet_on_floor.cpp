@@ -1,5 +1,5 @@
 // The contact step inside the generation loop (feet_on_floor.h).
-#include "feet_on_floor.h"
+#include "generate/feet_on_floor.h"
 
 #include <algorithm>
 #include <cmath>

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "contact_step.h"
-#include "tokenizer.h"
+#include "generate/contact_step.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm {
 

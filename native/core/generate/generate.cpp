@@ -1,14 +1,14 @@
-#include "generate.h"
+#include "generate/generate.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-#include "control_keys.h"
-#include "controlled_channels.h"
-#include "error.h"
-#include "floor.h"
-#include "generate_internal.h"
+#include "base/error.h"
+#include "generate/generate_internal.h"
+#include "motion/floor.h"
+#include "tokens/control_keys.h"
+#include "tokens/controlled_channels.h"
 
 namespace dancelm {
 

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "beat_inputs.h"
-#include "cancelled.h"
-#include "clip.h"
-#include "contact_step.h"
-#include "model.h"
-#include "sampler.h"
+#include "generate/beat_inputs.h"
+#include "generate/cancelled.h"
+#include "generate/contact_step.h"
+#include "generate/sampler.h"
+#include "model/model.h"
+#include "motion/clip.h"
 
 namespace dancelm {
 

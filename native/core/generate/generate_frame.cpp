@@ -9,10 +9,10 @@
 // and its re-binned tokens are the history the next frame sees.
 #include <algorithm>
 
-#include "beat_inputs.h"
-#include "context_window.h"
-#include "error.h"
-#include "generate_internal.h"
+#include "base/error.h"
+#include "generate/beat_inputs.h"
+#include "generate/context_window.h"
+#include "generate/generate_internal.h"
 
 namespace dancelm {
 

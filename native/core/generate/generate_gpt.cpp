@@ -2,9 +2,9 @@
 // prompt, forced channels, separators) fed in batched passes.
 #include <algorithm>
 
-#include "context_window.h"
-#include "error.h"
-#include "generate_internal.h"
+#include "base/error.h"
+#include "generate/context_window.h"
+#include "generate/generate_internal.h"
 
 namespace dancelm {
 

@@ -4,8 +4,8 @@
 #include <atomic>
 #include <vector>
 
-#include "feet_on_floor.h"
-#include "generate.h"
+#include "generate/feet_on_floor.h"
+#include "generate/generate.h"
 
 namespace dancelm {
 

@@ -1,12 +1,12 @@
-#include "sampler.h"
+#include "generate/sampler.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "error.h"
-#include "kernels.h"
+#include "base/error.h"
+#include "kernels/kernels.h"
 
 namespace dancelm {
 

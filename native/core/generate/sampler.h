@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "sampling_settings.h"
+#include "generate/sampling_settings.h"
 
 namespace dancelm {
 

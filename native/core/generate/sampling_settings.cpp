@@ -1,9 +1,9 @@
-#include "sampling_settings.h"
+#include "generate/sampling_settings.h"
 
 #include <cmath>
 #include <limits>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

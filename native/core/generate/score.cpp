@@ -1,13 +1,13 @@
-#include "score.h"
+#include "generate/score.h"
 
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "cancelled.h"
-#include "context_window.h"
-#include "controlled_channels.h"
-#include "error.h"
+#include "base/error.h"
+#include "generate/cancelled.h"
+#include "generate/context_window.h"
+#include "tokens/controlled_channels.h"
 
 namespace dancelm {
 

@@ -8,9 +8,9 @@
 #include <utility>
 #include <vector>
 
-#include "beat_inputs.h"
-#include "clip.h"
-#include "model.h"
+#include "generate/beat_inputs.h"
+#include "model/model.h"
+#include "motion/clip.h"
 
 namespace dancelm {
 

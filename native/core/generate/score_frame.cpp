@@ -6,11 +6,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "beat_inputs.h"
-#include "cancelled.h"
-#include "context_window.h"
-#include "error.h"
-#include "score.h"
+#include "base/error.h"
+#include "generate/beat_inputs.h"
+#include "generate/cancelled.h"
+#include "generate/context_window.h"
+#include "generate/score.h"
 
 namespace dancelm {
 

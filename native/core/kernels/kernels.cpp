@@ -1,11 +1,11 @@
 // The choice of compiled variant, and the elementwise kernels (LayerNorm, GELU).
-#include "kernels.h"
+#include "kernels/kernels.h"
 
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 
-#include "kernels_simd.h"
+#include "kernels/kernels_simd.h"
 
 namespace dancelm::kernels {
 

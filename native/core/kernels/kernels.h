@@ -17,7 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "aligned.h"
+#include "base/aligned.h"
 
 namespace dancelm::kernels {
 

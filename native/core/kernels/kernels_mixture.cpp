@@ -9,8 +9,8 @@
 #include <cstring>
 #include <vector>
 
-#include "kernels.h"
-#include "kernels_simd.h"
+#include "kernels/kernels.h"
+#include "kernels/kernels_simd.h"
 
 namespace dancelm::kernels {
 

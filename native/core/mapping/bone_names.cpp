@@ -7,7 +7,7 @@
 // split by an exporter still match ("Up"+"Leg", "upper_arm"); the table is checked in order,
 // compounds and the more specific words first ("forearm" before "arm", "upleg" before "leg",
 // finger words before "hand").
-#include "bone_names.h"
+#include "mapping/bone_names.h"
 
 #include <algorithm>
 #include <cctype>

@@ -1,6 +1,6 @@
 // Rig map files (see map_json.h): the reader of the JSON the add-on's core/mapping.to_dict
 // writes, with the same checks as its from_dict.
-#include "map_json.h"
+#include "mapping/map_json.h"
 
 #include <fstream>
 #include <map>
@@ -8,7 +8,7 @@
 #include <set>
 #include <sstream>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 namespace {

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "skeleton_map.h"
+#include "mapping/skeleton_map.h"
 
 namespace dancelm {
 

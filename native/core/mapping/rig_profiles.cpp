@@ -20,7 +20,7 @@
 //   constraints, so the FK controls must win).
 // The CMU and Daz BVH profiles take their names from the BVH conventions
 // (skeleton_conventions.h), so a rig named like a converted CMU file maps as the file does.
-#include "rig_profiles.h"
+#include "mapping/rig_profiles.h"
 
 #include <algorithm>
 #include <array>
@@ -28,9 +28,9 @@
 #include <map>
 #include <set>
 
-#include "error.h"
-#include "skeleton.h"
-#include "skeleton_conventions.h"
+#include "base/error.h"
+#include "mapping/skeleton_conventions.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 namespace {

@@ -18,12 +18,12 @@
 // few centimetres). The lower-back joint at the hips (LowerBack / lowerback) turns the
 // first spine bone, so it drives SMPL's spine1, and the wrist is the zero-length joint
 // that turns the hand (LeftFingerBase / lhand).
-#include "skeleton_conventions.h"
+#include "mapping/skeleton_conventions.h"
 
 #include <cmath>
 #include <utility>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 namespace {

@@ -1,10 +1,10 @@
 // The mapping engine's one entry for rigs and one for BVH skeletons (see skeleton_map.h).
-#include "skeleton_map.h"
+#include "mapping/skeleton_map.h"
 
 #include <algorithm>
 #include <cstdio>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 namespace {

@@ -15,11 +15,11 @@
 #include <string>
 #include <vector>
 
-#include "retarget.h"
-#include "rig_profiles.h"
-#include "skeleton.h"
-#include "skeleton_conventions.h"
-#include "skeleton_structure.h"
+#include "mapping/rig_profiles.h"
+#include "mapping/skeleton_conventions.h"
+#include "mapping/skeleton_structure.h"
+#include "motion/retarget.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 

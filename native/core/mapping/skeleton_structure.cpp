@@ -1,14 +1,14 @@
 // The mapping of a skeleton by hierarchy and rest pose (see skeleton_structure.h).
-#include "skeleton_structure.h"
+#include "mapping/skeleton_structure.h"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <set>
 
-#include "bone_names.h"
-#include "error.h"
-#include "skeleton.h"
+#include "base/error.h"
+#include "mapping/bone_names.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 namespace {

@@ -24,8 +24,8 @@
 #include <string>
 #include <vector>
 
-#include "rig_profiles.h"
-#include "rotation.h"
+#include "mapping/rig_profiles.h"
+#include "motion/rotation.h"
 
 namespace dancelm {
 

@@ -1,11 +1,11 @@
-#include "block_stack.h"
+#include "model/block_stack.h"
 
 #include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

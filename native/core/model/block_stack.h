@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "aligned.h"
-#include "kernels.h"
+#include "base/aligned.h"
+#include "kernels/kernels.h"
 
 namespace dancelm {
 

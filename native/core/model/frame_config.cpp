@@ -1,4 +1,4 @@
-#include "frame_config.h"
+#include "model/frame_config.h"
 
 #include <algorithm>
 #include <iterator>
@@ -6,8 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <utility>
 
-#include "config_json.h"
-#include "error.h"
+#include "base/error.h"
+#include "model/config_json.h"
 
 namespace dancelm {
 

@@ -1,11 +1,11 @@
-#include "frame_model.h"
+#include "model/frame_model.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -18,10 +18,10 @@
 #include <string>
 #include <vector>
 
-#include "block_stack.h"
-#include "frame_config.h"
-#include "kernels.h"
-#include "mixture.h"
+#include "kernels/kernels.h"
+#include "model/block_stack.h"
+#include "model/frame_config.h"
+#include "model/mixture.h"
 
 namespace dancelm {
 

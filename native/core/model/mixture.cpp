@@ -1,10 +1,10 @@
-#include "mixture.h"
+#include "model/mixture.h"
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
-#include "kernels.h"
+#include "kernels/kernels.h"
 
 namespace dancelm {
 

@@ -1,8 +1,8 @@
-#include "model.h"
+#include "model/model.h"
 
 #include <nlohmann/json.hpp>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -5,10 +5,10 @@
 #include <memory>
 #include <string>
 
-#include "frame_model.h"
-#include "model_file.h"
-#include "tokenizer.h"
-#include "transformer.h"
+#include "model/frame_model.h"
+#include "model/model_file.h"
+#include "model/transformer.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm {
 

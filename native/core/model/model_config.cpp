@@ -1,10 +1,10 @@
-#include "model_config.h"
+#include "model/model_config.h"
 
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "config_json.h"
-#include "error.h"
+#include "base/error.h"
+#include "model/config_json.h"
 
 namespace dancelm {
 

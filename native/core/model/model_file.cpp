@@ -1,11 +1,11 @@
-#include "model_file.h"
+#include "model/model_file.h"
 
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "config_json.h"
-#include "error.h"
-#include "safetensors.h"
+#include "base/error.h"
+#include "model/config_json.h"
+#include "model/safetensors.h"
 
 namespace dancelm {
 

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "condition_labels.h"
-#include "frame_config.h"
-#include "model_config.h"
-#include "tokenizer.h"
+#include "model/frame_config.h"
+#include "model/model_config.h"
+#include "tokens/condition_labels.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm {
 

@@ -1,11 +1,11 @@
-#include "transformer.h"
+#include "model/transformer.h"
 
 #include <omp.h>
 
 #include <algorithm>
 
-#include "error.h"
-#include "kernels.h"
+#include "base/error.h"
+#include "kernels/kernels.h"
 
 namespace dancelm {
 

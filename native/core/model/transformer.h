@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "block_stack.h"
-#include "kernels.h"
-#include "model_config.h"
+#include "kernels/kernels.h"
+#include "model/block_stack.h"
+#include "model/model_config.h"
 
 namespace dancelm {
 

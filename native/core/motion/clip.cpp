@@ -1,9 +1,9 @@
-#include "clip.h"
+#include "motion/clip.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -1,13 +1,13 @@
 // The floor rule and the feet's low points (floor.h; docs/TRAINING.md, "Floor and foot
 // contact").
-#include "floor.h"
+#include "motion/floor.h"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "error.h"
-#include "skeleton.h"
+#include "base/error.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 

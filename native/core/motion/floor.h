@@ -5,7 +5,7 @@
 #include <array>
 #include <vector>
 
-#include "clip.h"
+#include "motion/clip.h"
 
 namespace dancelm {
 

@@ -1,11 +1,11 @@
 // Foot contact labels (foot_contact.h; docs/TRAINING.md, "Floor and foot contact").
-#include "foot_contact.h"
+#include "motion/foot_contact.h"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "floor.h"
+#include "motion/floor.h"
 
 namespace dancelm {
 

@@ -1,8 +1,8 @@
-#include "mirror.h"
+#include "motion/mirror.h"
 
 #include <string>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 namespace {

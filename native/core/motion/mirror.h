@@ -19,7 +19,7 @@
 #pragma once
 #include <vector>
 
-#include "clip.h"
+#include "motion/clip.h"
 
 namespace dancelm {
 

@@ -1,10 +1,10 @@
 // Retargeting between any rig and SMPL (see retarget.h for the conventions and formulas).
-#include "retarget.h"
+#include "motion/retarget.h"
 
 #include <cmath>
 #include <map>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 namespace {

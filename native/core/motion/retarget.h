@@ -41,9 +41,9 @@
 #include <string>
 #include <vector>
 
-#include "clip.h"
-#include "rotation.h"
-#include "skeleton.h"
+#include "motion/clip.h"
+#include "motion/rotation.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 

@@ -1,9 +1,9 @@
-#include "rotation.h"
+#include "motion/rotation.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -1,6 +1,6 @@
-#include "skeleton.h"
+#include "motion/skeleton.h"
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

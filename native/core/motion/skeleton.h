@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "rotation.h"
+#include "motion/rotation.h"
 
 namespace dancelm {
 

@@ -1,13 +1,13 @@
 // The channel transform: a Clip <-> one row of channel values per frame (docs/FORMAT.md
 // 2.1, 2.2 and 2.4). Root channels are steps in the previous frame's heading, so decoding
 // integrates them from a starting RootState.
-#include "channel_transform.h"
+#include "tokens/channel_transform.h"
 
 #include <cmath>
 
-#include "error.h"
-#include "floor.h"
-#include "foot_contact.h"
+#include "base/error.h"
+#include "motion/floor.h"
+#include "motion/foot_contact.h"
 
 namespace dancelm {
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "clip.h"
-#include "tokenizer_spec.h"
+#include "motion/clip.h"
+#include "tokens/tokenizer_spec.h"
 
 namespace dancelm {
 

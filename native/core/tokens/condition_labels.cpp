@@ -1,11 +1,11 @@
-#include "condition_labels.h"
+#include "tokens/condition_labels.h"
 
 #include <algorithm>
 #include <cctype>
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

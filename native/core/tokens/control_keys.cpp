@@ -1,10 +1,10 @@
-#include "control_keys.h"
+#include "tokens/control_keys.h"
 
 #include <algorithm>
 #include <set>
 
-#include "controlled_channels.h"
-#include "error.h"
+#include "base/error.h"
+#include "tokens/controlled_channels.h"
 
 namespace dancelm {
 

@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "clip.h"
-#include "tokenizer.h"
+#include "motion/clip.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm {
 

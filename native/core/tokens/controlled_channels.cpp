@@ -1,6 +1,6 @@
-#include "controlled_channels.h"
+#include "tokens/controlled_channels.h"
 
-#include "error.h"
+#include "base/error.h"
 
 namespace dancelm {
 

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "tokenizer.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm {
 

@@ -1,6 +1,6 @@
 // The quantization report (docs/FORMAT.md 2.5): a clip's channel values against the
 // centres of their bins, per joint and per root channel.
-#include "quantization_report.h"
+#include "tokens/quantization_report.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,12 +1,12 @@
 // Fitting a spec's channel ranges to a corpus (docs/FORMAT.md 2.3): percentiles of each
 // channel's values over every clip.
-#include "range_fitting.h"
+#include "tokens/range_fitting.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "error.h"
-#include "tokenizer.h"
+#include "base/error.h"
+#include "tokens/tokenizer.h"
 
 namespace dancelm {
 

@@ -2,8 +2,8 @@
 #pragma once
 #include <vector>
 
-#include "clip.h"
-#include "tokenizer_spec.h"
+#include "motion/clip.h"
+#include "tokens/tokenizer_spec.h"
 
 namespace dancelm {
 

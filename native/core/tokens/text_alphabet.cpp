@@ -1,8 +1,8 @@
-#include "text_alphabet.h"
+#include "tokens/text_alphabet.h"
 
 #include <vector>
 
-#include "tokenizer_spec.h"
+#include "tokens/tokenizer_spec.h"
 
 namespace dancelm {
 

@@ -1,11 +1,11 @@
 // The text form of a token sequence (docs/FORMAT.md 4): one alphabet character per bin,
 // a space per separator, <bos> and <group:value> words for the prefix.
-#include "text_form.h"
+#include "tokens/text_form.h"
 
 #include <cstdio>
 
-#include "error.h"
-#include "text_alphabet.h"
+#include "base/error.h"
+#include "tokens/text_alphabet.h"
 
 namespace dancelm {
 

@@ -1,15 +1,15 @@
 // Tokenizer: Clip <-> channel values <-> bin ids <-> text (docs/FORMAT.md).
-#include "tokenizer.h"
+#include "tokens/tokenizer.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "condition_labels.h"
-#include "error.h"
-#include "quantization_report.h"
-#include "range_fitting.h"
-#include "text_alphabet.h"
-#include "text_form.h"
+#include "base/error.h"
+#include "tokens/condition_labels.h"
+#include "tokens/quantization_report.h"
+#include "tokens/range_fitting.h"
+#include "tokens/text_alphabet.h"
+#include "tokens/text_form.h"
 
 namespace dancelm {
 

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "channel_transform.h"
-#include "clip.h"
-#include "tokenizer_spec.h"
+#include "motion/clip.h"
+#include "tokens/channel_transform.h"
+#include "tokens/tokenizer_spec.h"
 
 namespace dancelm {
 

@@ -1,12 +1,12 @@
 // TokenizerSpec: defaults, validation and JSON (docs/FORMAT.md, "Tokenizer spec").
-#include "tokenizer_spec.h"
+#include "tokens/tokenizer_spec.h"
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "error.h"
-#include "skeleton.h"
+#include "base/error.h"
+#include "motion/skeleton.h"
 
 namespace dancelm {
 
