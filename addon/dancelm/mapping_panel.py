@@ -268,7 +268,8 @@ def draw_mapping(layout, context, obj, settings) -> None:
             text_fit.wrapped_label(
                 col,
                 context,
-                f"{short_joint(e.joint)}: {e.bone or '(not mapped)'}{_confidence(e.confidence)}",
+                f"{short_joint(e.joint)}: {e.bone or '(not mapped)'}"
+                f"{_confidence(e.confidence) if e.bone else ''}",
                 icon=_confidence_icon(e.confidence if e.bone else 1.0),
             )
             col.prop_search(e, "bone", obj.data, "bones", text="")

@@ -77,9 +77,10 @@ class _Item:
 
 
 class Recorder:
-    """Stands in for a UILayout: records labels, props (with the text shown) and operator
-    buttons, so a test can read what a panel draws, and lays them out with the model above
-    so that fits() can tell which texts would be cut at the sidebar's default width."""
+    """Stands in for a UILayout: records labels (and their icons), props (with the text shown)
+    and operator buttons, so a test can read what a panel draws, and lays them out with the
+    model above so that fits() can tell which texts would be cut at the sidebar's default
+    width."""
 
     def __init__(self, log, kind="column", factor=0.5, columns=1, inset=0):
         self.log = log
@@ -122,6 +123,7 @@ class Recorder:
 
     def label(self, text="", icon="NONE", **k):
         self.log["labels"].append(text)
+        self.log["label_icons"].append([text, icon or "NONE"])
         has_icon = icon not in ("NONE", "")
         self._add(
             _Item(
@@ -290,9 +292,17 @@ class OperatorProps:
 
 
 def draw_panel(panel_class, context=None) -> dict:
-    """What a panel's draw() puts on a recording layout; "texts" has every text with the
-    width it needs and gets at the sidebar's default width ("cut": it would not fit)."""
-    log = {"labels": [], "props": [], "searches": [], "operators": [], "progress": []}
+    """What a panel's draw() puts on a recording layout ("label_icons": each label's text and
+    icon); "texts" has every text with the width it needs and gets at the sidebar's default
+    width ("cut": it would not fit)."""
+    log = {
+        "labels": [],
+        "label_icons": [],
+        "props": [],
+        "searches": [],
+        "operators": [],
+        "progress": [],
+    }
     root = Recorder(log)
     panel_class.draw(type("PanelSelf", (), {"layout": root})(), context or bpy.context)
     log["texts"] = root.fits(LAYOUT_WIDTH, [])

@@ -186,3 +186,79 @@ def test_keys_outside_the_models_range_are_named_and_kept_exactly(run):
     # No clamping of the keys: 1 rad comes back as 1 rad, to the bit.
     assert c["keys_max_abs_diff"] == 0.0 and c["keyed_on_every_frame"]
     assert c["max_angle_deg"] == pytest.approx(57.2958, abs=1e-3)
+
+
+def _squeezed(text: str) -> str:
+    """A row's text without spaces: its wrapped lines may break inside a bone's name."""
+    return text.replace(" ", "")
+
+
+def _shown_percent(text: str):
+    """The confidence percentage at the end of a joint's row, or None."""
+    found = re.search(r"\((\d+)%\)$", text)
+    return int(found.group(1)) if found else None
+
+
+def _assert_rows_show(rows: dict, bones: dict, confidence: dict, label: str):
+    """Each joint's row: its bone, then the engine's confidence as a percentage when it is
+    below certainty, the ERROR icon below 75%."""
+    assert sorted(rows) == sorted(bones), label
+    for joint, bone in bones.items():
+        row, sure = rows[joint], confidence[joint]
+        shown = _squeezed(row["text"]).split(":", 1)[1]
+        percent = _shown_percent(row["text"])
+        if sure < 0.999:
+            assert percent is not None and abs(percent - 100 * sure) <= 0.5 + 1e-9, (label, row)
+            assert shown == _squeezed(f"{bone} ({percent}%)"), (label, row)
+        else:
+            assert percent is None and shown == _squeezed(bone), (label, row)
+        assert row["icon"] == ("ERROR" if sure < 0.75 else "NONE"), (label, joint, sure, row)
+
+
+def test_the_joint_map_shows_the_engines_confidence_and_keeps_a_picked_bone(run):
+    c = run["confidence"]
+    engine = c["engine"]
+    # The rig no preset names is mapped by its structure, every joint to its own bone, some
+    # joints below the ERROR line and some between it and certainty.
+    assert engine["method"] == "structure" and engine["bones"] == c["rig_bones"]
+    sure = engine["confidence"]
+    assert sorted(sure) == sorted(engine["bones"])
+    assert any(v < 0.75 for v in sure.values()) and any(0.75 <= v < 0.999 for v in sure.values())
+    # Auto-detected: bone, percentage and icon per row; "why:" only with "Show why".
+    _assert_rows_show(c["auto"], engine["bones"], sure, "auto-detected")
+    assert all(row["why"] == "" for row in c["auto"].values())
+    _assert_rows_show(c["auto_why"], engine["bones"], sure, "auto-detected, why")
+    for joint, row in c["auto_why"].items():
+        assert _squeezed(row["why"]) == _squeezed(f"why: {engine['reasons'][joint]}"), row
+    # A preset's map is certain: no percentage, no ERROR icon.
+    mixamo = c["preset_rows"]
+    assert len(mixamo) == 24
+    assert all(_shown_percent(r["text"]) is None and r["icon"] == "NONE" for r in mixamo.values())
+    # Kept on the armature: the same confidences and reasons, shown the same.
+    assert c["keep"] == [{"armature": "Avatar"}, ["FINISHED"]]
+    for joint, (bone, kept_sure, reason) in c["kept_entries"].items():
+        assert bone == engine["bones"][joint] and reason == engine["reasons"][joint]
+        assert kept_sure == pytest.approx(sure[joint], abs=1e-6)
+    _assert_rows_show(c["kept"], engine["bones"], sure, "kept")
+    for joint, row in c["kept"].items():
+        assert _squeezed(row["why"]) == _squeezed(f"why: {engine['reasons'][joint]}"), row
+    # The animator picks the left hand's bone: certain, said so; the right toes unmapped show
+    # no percentage. Saved and reopened, the file keeps both, and the mapping generation uses.
+    picked = dict(sure, left_hand=1.0, right_foot=1.0)
+    bones = dict(engine["bones"], right_foot="(not mapped)")
+    assert c["picked_entries"]["left_hand"] == [
+        c["rig_bones"]["left_hand"],
+        1.0,
+        "picked by the animator",
+    ]
+    assert c["picked_entries"]["right_foot"][0] == ""
+    for state in ("picked", "reloaded"):
+        _assert_rows_show(c[state], bones, picked, state)
+        assert _squeezed(c[state]["left_hand"]["why"]) == "why:pickedbytheanimator"
+    assert c["reloaded_entries"] == c["picked_entries"]
+    m = c["reloaded_mapping"]
+    assert m["source"] == "stored" and "right_foot" not in m["bones"]
+    assert m["bones"] == {j: b for j, b in engine["bones"].items() if j != "right_foot"}
+    assert m["confidence"]["left_hand"] == 1.0
+    assert m["reasons"]["left_hand"] == "picked by the animator"
+    assert m["confidence"]["right_knee"] == pytest.approx(sure["right_knee"], abs=1e-3)

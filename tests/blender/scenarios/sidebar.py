@@ -17,7 +17,12 @@
 - progress: a run held at its third frame: the panel's and the status bar's bar, frames
   and time left; the Cancel button cancels it;
 - clamp: controlled keys that leave the model's range for a known share of the frames are
-  named with that share, and come back exactly as keyed.
+  named with that share, and come back exactly as keyed;
+- confidence: the Rig mapping sub-panel's joint map on a rig the engine maps by its
+  hierarchy: each row's bone with the engine's confidence (a percentage below certainty, the
+  ERROR icon below 75%) and why, the same once kept on the armature; a bone the animator
+  picks is certain, and stays so through saving and reopening the .blend file (last: it
+  reopens the file).
 """
 
 import math
@@ -54,6 +59,28 @@ def draw_all(state: str) -> dict:
         logs[cls.__name__] = log
         texts.extend(dict(t, state=state, panel=cls.bl_label) for t in log["texts"])
     return logs
+
+
+SHORT_JOINTS = {addon.mapping_panel.short_joint(j): j for j in addon.mapping.SMPL_JOINTS}
+
+
+def joint_rows(log: dict) -> dict:
+    """The joint map of a drawn Rig mapping sub-panel, per SMPL joint: its row's text (the
+    wrapped lines joined by spaces), the icon of the row's first line, and its "why:" text."""
+    rows, joint, part = {}, None, None
+    for text, icon in log["label_icons"]:
+        head = text.split(":", 1)[0]  # a row may wrap right after "L elbow:"
+        if head in SHORT_JOINTS and text.startswith(head + ":"):
+            joint, part = SHORT_JOINTS[head], "text"
+            rows[joint] = {"text": text, "icon": icon, "why": ""}
+        elif joint is not None and text.startswith("why: "):
+            part = "why"
+            rows[joint]["why"] = text
+        elif joint is not None and text.startswith("place: "):
+            part = None
+        elif joint is not None and part is not None:
+            rows[joint][part] += " " + text
+    return rows
 
 
 def set_active(obj):
@@ -176,7 +203,11 @@ result["words"] = words
 # --- the joint map and notes in the sub-panel, on the Mixamo rig with a kept mapping ---------
 set_active(mix)
 s.show_mapping = True
-draw_all("Mixamo, joint map (auto-detected)")
+confidence = {
+    "preset_rows": joint_rows(
+        draw_all("Mixamo, joint map (auto-detected)")["DANCELM_PT_rig_mapping"]
+    )
+}
 assert bpy.ops.dancelm.rig_map_keep(armature="Mixamo", preset="Mixamo") == {"FINISHED"}
 mix.dancelm_rig_map.show_all = True
 draw_all("Mixamo, joint map (kept, all fields)")
@@ -313,7 +344,14 @@ prog["generate_button_hidden"] = "dancelm.generate_from_panel" not in prog["pane
 prog["fraction"] = addon.progress.fraction()
 prog["summary"] = addon.progress.summary()
 prog["bar_percent"] = bpy.context.window_manager.dancelm_progress
-status_log = {"labels": [], "props": [], "searches": [], "operators": [], "progress": []}
+status_log = {
+    "labels": [],
+    "label_icons": [],
+    "props": [],
+    "searches": [],
+    "operators": [],
+    "progress": [],
+}
 addon.progress.draw_status_bar(
     type("Header", (), {"layout": common.Recorder(status_log)})(), bpy.context
 )
@@ -384,6 +422,70 @@ clamped["keyed_on_every_frame"] = all(
 )
 clamped["max_angle_deg"] = math.degrees(max(abs(out[(path, 2)].evaluate(f)) for f in gen))
 result["clamp"] = clamped
+
+# --- the engine's confidence in the joint map, on a rig no preset names ----------------------
+# A VRoid humanoid with two bones renamed to names that say nothing: the engine maps it by its
+# hierarchy and rest pose, each joint below full confidence, the renamed ones lower still.
+AVATAR_BONES = dict(rigs.VROID, left_hand="Bone.007", right_knee="Bone.012")
+avatar = rigs.humanoid(addon, "Avatar", AVATAR_BONES, random.Random(5))
+set_active(avatar)
+s = bpy.context.scene.dancelm
+s.show_mapping = True
+engine = addon.mapping.detect(*addon.mapping_store.hierarchy(avatar))
+confidence.update(
+    rig_bones=AVATAR_BONES,
+    engine={
+        "method": engine.method,
+        "bones": engine.bones,
+        "confidence": engine.confidence,
+        "reasons": engine.reasons,
+    },
+)
+log = draw_all("Avatar, joint map (auto-detected)")["DANCELM_PT_rig_mapping"]
+confidence["auto"] = joint_rows(log)
+avatar.dancelm_rig_map.show_all = True
+confidence["auto_why"] = joint_rows(
+    draw_all("Avatar, joint map (auto-detected, why)")["DANCELM_PT_rig_mapping"]
+)
+# "Keep on armature", as the sub-panel's button calls it.
+keep = common.button(log, "dancelm.rig_map_keep")
+confidence["keep"] = [keep, sorted(bpy.ops.dancelm.rig_map_keep(**keep))]
+
+
+def kept_entries(obj) -> dict:
+    return {e.joint: [e.bone, e.confidence, e.reason] for e in obj.dancelm_rig_map.entries}
+
+
+confidence["kept_entries"] = kept_entries(avatar)
+confidence["kept"] = joint_rows(
+    draw_all("Avatar, joint map (kept, all fields)")["DANCELM_PT_rig_mapping"]
+)
+# The animator picks the low-confidence hand's bone (the one the engine chose) and unmaps the
+# right toes; both are kept in the .blend file.
+for e in avatar.dancelm_rig_map.entries:
+    if e.joint == "left_hand":
+        e.bone = AVATAR_BONES["left_hand"]
+    if e.joint == "right_foot":
+        e.bone = ""
+confidence["picked_entries"] = kept_entries(avatar)
+confidence["picked"] = joint_rows(
+    draw_all("Avatar, a bone picked, one unmapped")["DANCELM_PT_rig_mapping"]
+)
+blend = os.path.join(os.path.dirname(args["result"]), "avatar.blend")
+bpy.ops.wm.save_as_mainfile(filepath=blend)
+bpy.ops.wm.open_mainfile(filepath=blend)
+avatar = bpy.data.objects["Avatar"]
+set_active(avatar)
+confidence["reloaded_entries"] = kept_entries(avatar)
+confidence["reloaded"] = joint_rows(draw_all("Avatar, reopened")["DANCELM_PT_rig_mapping"])
+reloaded = addon.mapping_store.mapping_for_object(avatar)
+confidence["reloaded_mapping"] = {
+    "source": reloaded.source,
+    "bones": reloaded.bones,
+    "confidence": reloaded.confidence,
+    "reasons": reloaded.reasons,
+}
+result["confidence"] = confidence
 
 result["texts"] = texts
 result["cut"] = [t for t in texts if t["cut"]]
