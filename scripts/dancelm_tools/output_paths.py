@@ -1,24 +1,16 @@
 """Checks that outputs can be written, before the work (a file's folder takes new files, a
 file's name is not a folder, a run folder exists or can be made), and the one way a file is
 written (under its temporary name, then renamed: temporary_name, write_via_temporary): the
-add-on's bpy-free addon/dancelm/core/output_paths.py, loaded from its file, so that the
-tools, the add-on and the batch share one set of rules (the add-on is packaged alone and
-cannot import these tools). Each check raises ValueError naming the path.
+add-on's bpy-free addon/dancelm/core/output_paths.py (dancelm_tools.addon_core), so that the
+tools, the add-on and the batch share one set of rules. Each check raises ValueError naming
+the path.
 """
 
 from __future__ import annotations
 
-import importlib.util
-import os
-import sys
+from dancelm_tools import addon_core
 
-from dancelm_tools import REPO
-
-_PATH = os.path.join(REPO, "addon", "dancelm", "core", "output_paths.py")
-_spec = importlib.util.spec_from_file_location("dancelm_addon_core_output_paths", _PATH)
-_module = importlib.util.module_from_spec(_spec)
-sys.modules[_spec.name] = _module
-_spec.loader.exec_module(_module)
+_module = addon_core.load("output_paths")
 
 check_output_file = _module.check_output_file
 check_output_files = _module.check_output_files

@@ -24,8 +24,8 @@ follows from another rule: the add-on names a run's other variations after its f
 file (variation_files), so when scripts/blender/generate.py hands it `out.bvh.part.bvh`, the
 second variation's temporary file is `out.bvh.part.v2.bvh` (found by `out.bvh.part*` too).
 
-Plain Python without bpy: the add-on uses it, and scripts/dancelm_tools/output_paths.py
-loads this file.
+Plain Python without bpy: the add-on uses it, and scripts/dancelm_tools/addon_core.py
+loads this file (for dancelm_tools/output_paths.py).
 """
 
 from __future__ import annotations

@@ -13,8 +13,8 @@ to the table (a new native setting fails that test until it is added here). A va
 the limits is the native module's error, reported as it is; top-p's lower end is open
 (0 < p), so 0 is left to the native check. `frames` is the add-on's own (a scene length).
 
-Standard library only, and no relative imports: scripts/dancelm_tools/farm/shot_list.py loads this
-file by its path to check shot lists against the same limits.
+Standard library only, and no relative imports: scripts/dancelm_tools/addon_core.py loads this
+file by its path for farm/shot_list.py, which checks shot lists against the same limits.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 One naming for the add-on (bvh_out), scripts/blender/generate.py and shot lists (bvh), and
 `dancelm generate --variations V` (whose --underscore-names writes its older OUT_1.bvh ...
 OUT_V.bvh instead). Saved scenes and shot lists name these files, so the naming stays.
-Standard library only, and no relative imports: scripts/dancelm_tools/farm/shot_list.py loads this
+Standard library only, and no relative imports: scripts/dancelm_tools/addon_core.py loads this
 file by its path (a farm worker may have no native module to import the add-on with).
 """
 

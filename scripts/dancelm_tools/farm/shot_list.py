@@ -22,7 +22,7 @@ import re
 import sys
 from dataclasses import asdict, dataclass, field
 
-from dancelm_tools import REPO, build_dir
+from dancelm_tools import addon_core, build_dir
 from dancelm_tools.model_header import read_header_metadata
 
 # Field -> what it holds. Order is the order of docs/FORMAT.md and of a CSV header.
@@ -60,26 +60,13 @@ CONDITION_FIELDS = ("dancer", "genre", "music")
 SHOT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 
 
-def _load_addon_core(name: str):
-    """The add-on's bpy-free module addon/dancelm/core/<name>.py, loaded from its file: the
-    add-on package itself needs the native module, which a farm worker may lack."""
-    import importlib.util
-
-    path = os.path.join(REPO, "addon", "dancelm", "core", f"{name}.py")
-    spec = importlib.util.spec_from_file_location(f"dancelm_addon_core_{name}", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # (dataclasses look their module up there)
-    spec.loader.exec_module(module)
-    return module
-
-
 # The add-on's names for the BVH of each variation (OUT.bvh, OUT.v2.bvh, ...): one naming.
-bvh_variation_paths = _load_addon_core("variation_files").variation_paths
+bvh_variation_paths = addon_core.load("variation_files").variation_paths
 # The generation parameters' limits (the native module's, as the add-on defines them once):
 # every row is checked against them before any shot runs.
-PARAMS = _load_addon_core("params").BY_NAME
+PARAMS = addon_core.load("params").BY_NAME
 # What a typed conditioning value stands for (an alias such as AIST++'s gKR for krump).
-resolve_condition = _load_addon_core("condition_words").resolve
+resolve_condition = addon_core.load("condition_words").resolve
 
 
 class ShotListError(ValueError):
