@@ -15,7 +15,6 @@ from model_testing import spec_json
 
 import dancelm_native as dn
 from dancelm_tools.frame_model import beat_features
-from dancelm_tools.frame_training import frame_window_capacity
 
 CONDITIONS = {"genre": ["salsa", "krump"], "dancer": ["ann", "bob"]}
 BLOCK_FRAMES = 12
@@ -62,10 +61,10 @@ def test_greedy_generation_follows_the_reference_across_slides(pair, keep):
     prefix = torch.as_tensor(np.asarray([tok.prefix(conditions)]))
     feats = beat_features(bpm, phase).numpy()
 
-    capacity, keep_frames = frame_window_capacity(BLOCK_FRAMES, keep)
-    first, k, slides, checked, near_ties = 0, 0, 0, 0, 0
-    while k < frames:  # the windows of the native rule, as frame_sliding_bits walks them
-        kend = min(frames - 1, first + capacity)
+    rule = dn.ContextWindow(tok.prefix_length + BLOCK_FRAMES, tok.prefix_length, 1, keep)
+    checked, near_ties = 0, 0
+    windows = rule.windows(frames)  # (first frame, first predicted, last frame)
+    for first, k, kend in windows:
         with torch.no_grad():
             lp = ref(
                 prefix,
@@ -80,9 +79,6 @@ def test_greedy_generation_follows_the_reference_across_slides(pair, keep):
             best = lp[f - first].argmax(-1)
             assert np.array_equal(best[clear], bins[f][clear]), f"frame {f} (window {first}..)"
             checked += 1
-        k = kend + 1
-        if k < frames:
-            first = max(first, k - keep_frames)
-            slides += 1
+    slides = len(windows) - 1
     assert checked == frames and slides >= 3
     assert near_ties < frames * tok.channels // 50
