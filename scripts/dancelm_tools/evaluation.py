@@ -19,6 +19,7 @@ from dancelm_tools.beat_alignment import beat_report
 from dancelm_tools.bits_groups import group_report, read_situations
 from dancelm_tools.controlled_first import check_joints, controlled_first_report
 from dancelm_tools.corpus import Corpus, DataError
+from dancelm_tools.genre_claims import claims_lines, claims_report, real_clips_by_genre
 from dancelm_tools.genre_steering import generate_per_value, steering_report
 from dancelm_tools.kinetic_fid import fid_report
 from dancelm_tools.linear_baseline import LinearBaseline
@@ -370,6 +371,10 @@ def steering_stats(native, corpus: Corpus, split: str, args, log, data: dict, gu
         "freeze_ratio_generated": summary["freeze_ratio"],
         "freeze_ratio_data": data["freeze_ratio"],
     }
+
+    if group == "genre":  # the paper's claims about genres, generated against real
+        chosen = {v: generated[v] for v in values if v in generated}
+        out["genre_claims"] = claims_report(real_clips_by_genre(corpus, list(chosen)), chosen)
 
     # Genre steering: a classifier fitted on real train windows labels generated ones.
     if len(values) < 2:
@@ -767,6 +772,9 @@ def _generation_lines(r: dict) -> list[str]:
                 f"train blocks {_pct(cv['blocked']['balanced_accuracy'])}, "
                 f"train by take {_pct(cv['by_take']['balanced_accuracy'])} (balanced)"
             )
+        if g.get("genre_claims"):
+            lines.append("the paper's genre claims (generated against the train takes):")
+            lines.extend(claims_lines(g["genre_claims"]))
     return lines
 
 
