@@ -1,6 +1,6 @@
 """The add-on's one module list (addon/dancelm/__init__.py): it names every module of the
-add-on once, each after the add-on modules it imports (the order a reload follows), and in
-plain Python the package imports the core only."""
+add-on once, each after the add-on modules it imports (the order a reload follows), in
+plain Python the package imports the core only, and a reload runs each module again."""
 
 import ast
 import os
@@ -90,3 +90,26 @@ def test_plain_python_imports_the_core_and_names_it_on_the_package():
     assert ast.literal_eval(out.stdout) == sorted(
         "dancelm." + m for m in module_list("CORE_MODULES")
     )
+
+
+def test_a_reload_runs_every_listed_module_again_in_order():
+    code = (
+        "import importlib, sys, dancelm\n"
+        "old = {m: sys.modules['dancelm.' + m] for m in dancelm.CORE_MODULES}\n"
+        "for module in old.values():\n"
+        "    module.__doc__ = 'stale'  # its docstring again once the module runs again\n"
+        "importlib.reload(dancelm)\n"
+        "assert all(m.__doc__ != 'stale' for m in old.values()), [\n"
+        "    n for n, m in old.items() if m.__doc__ == 'stale']\n"
+        "assert dancelm.mapping is sys.modules['dancelm.core.mapping']\n"
+        "print('reloaded')\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env={**os.environ, "PYTHONPATH": os.path.join(REPO, "addon") + os.pathsep
+             + os.environ.get("PYTHONPATH", "")},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 0 and out.stdout.strip() == "reloaded", out.stderr
