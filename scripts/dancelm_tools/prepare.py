@@ -738,6 +738,66 @@ def encode_clips(prepared: list[Prepared], tokenizer) -> tuple:
     return clips, tokens, beats
 
 
+def corpus_index(
+    clips: list[dict],
+    prepared: list[Prepared],
+    tokenizer,
+    tokens: np.ndarray,
+    sources: Sources,
+    skips: Skips,
+    *,
+    fps: float,
+    trim: bool,
+    keep_still: float,
+    all_phases: bool,
+    mirror: bool,
+    percentile: float,
+    train_clips: int,
+) -> dict:
+    """The corpus's index.json (docs/FORMAT.md, "Corpus"): the tokenizer's facts, the clips,
+    the frames by split, category and condition, the beats, what was skipped and how the
+    corpus was made."""
+    by_condition = frames_by_condition(clips)
+    beat_summary = beats_summary(prepared)
+    split_frames = {s: sum(c["frames"] for c in clips if c["split"] == s) for s in SPLITS}
+    by_category = frames_by_category(clips)
+    return {
+        "format": CORPUS_FORMAT,
+        "version": CORPUS_VERSION,
+        "tokens_file": TOKENS_FILE,
+        "dtype": "uint16",
+        "tokenizer_file": SPEC_FILE,
+        "fps": fps,
+        "vocab_size": tokenizer.vocab_size,
+        "tokens_per_frame": tokenizer.tokens_per_frame,
+        "prefix_length": tokenizer.prefix_length,
+        "total_tokens": int(tokens.size),
+        "frames": split_frames,
+        # split -> category -> {"frames": all clips, "original_frames": phase 0, unmirrored}
+        "frames_by_category": by_category,
+        # group (genre, dancer, source) -> split -> value -> {"frames", "original_frames"}
+        "frames_by_condition": by_condition,
+        "beats_file": BEATS_FILE,
+        "beats": beat_summary,
+        "labels_file": LABELS_FILE,
+        "clips": clips,
+        "skipped": skips.entries,
+        "sources": sources.as_index(),
+        "trim": {
+            "enabled": bool(trim),
+            "keep_still_s": keep_still,
+            "rule": "scripts/dancelm_tools/trimming.py",
+        },
+        "augmentation": {
+            "all_phases": bool(all_phases),
+            "mirror": bool(mirror),
+            "splits": ["train"],
+        },
+        "fit": {"split": "train", "percentile": percentile, "clips": train_clips},
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
 def prepare_corpus(
     out_dir: str,
     *,
@@ -801,48 +861,24 @@ def prepare_corpus(
     os.makedirs(out_dir, exist_ok=True)
     clips, tokens, beats = encode_clips(prepared, tokenizer)
 
-    by_condition = frames_by_condition(clips)
-    beat_summary = beats_summary(prepared)
     labels = condition_labels.corpus_labels(
         conditioning_of_spec(spec_json), [p.item for p in prepared if p.item.split == "train"]
     )
-    split_frames = {s: sum(c["frames"] for c in clips if c["split"] == s) for s in SPLITS}
-    by_category = frames_by_category(clips)
-    index = {
-        "format": CORPUS_FORMAT,
-        "version": CORPUS_VERSION,
-        "tokens_file": TOKENS_FILE,
-        "dtype": "uint16",
-        "tokenizer_file": SPEC_FILE,
-        "fps": fps,
-        "vocab_size": tokenizer.vocab_size,
-        "tokens_per_frame": tokenizer.tokens_per_frame,
-        "prefix_length": tokenizer.prefix_length,
-        "total_tokens": int(tokens.size),
-        "frames": split_frames,
-        # split -> category -> {"frames": all clips, "original_frames": phase 0, unmirrored}
-        "frames_by_category": by_category,
-        # group (genre, dancer, source) -> split -> value -> {"frames", "original_frames"}
-        "frames_by_condition": by_condition,
-        "beats_file": BEATS_FILE,
-        "beats": beat_summary,
-        "labels_file": LABELS_FILE,
-        "clips": clips,
-        "skipped": skips.entries,
-        "sources": sources.as_index(),
-        "trim": {
-            "enabled": bool(trim),
-            "keep_still_s": keep_still,
-            "rule": "scripts/dancelm_tools/trimming.py",
-        },
-        "augmentation": {
-            "all_phases": bool(all_phases),
-            "mirror": bool(mirror),
-            "splits": ["train"],
-        },
-        "fit": {"split": "train", "percentile": percentile, "clips": len(train)},
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-    }
+    index = corpus_index(
+        clips,
+        prepared,
+        tokenizer,
+        tokens,
+        sources,
+        skips,
+        fps=fps,
+        trim=trim,
+        keep_still=keep_still,
+        all_phases=all_phases,
+        mirror=mirror,
+        percentile=percentile,
+        train_clips=len(train),
+    )
     write_corpus_files(
         out_dir,
         {
@@ -855,11 +891,11 @@ def prepare_corpus(
     )
     log(
         f"corpus {out_dir}: {len(clips)} clips, {tokens.size:,} tokens; frames "
-        + ", ".join(f"{s} {n:,}" for s, n in split_frames.items())
+        + ", ".join(f"{s} {n:,}" for s, n in index["frames"].items())
     )
-    log(category_table(by_category, fps))
-    log(condition_table(by_condition, fps))
-    log(beats_table(beat_summary))
+    log(category_table(index["frames_by_category"], fps))
+    log(condition_table(index["frames_by_condition"], fps))
+    log(beats_table(index["beats"]))
     log(skips.summary())
     return index
 
