@@ -9,11 +9,11 @@
 // and its re-binned tokens are the history the next frame sees.
 #include <algorithm>
 
-#include "beat_inputs.h"
-#include "block_stack.h"
-#include "context_window.h"
-#include "error.h"
-#include "generate_internal.h"
+#include "base/error.h"
+#include "generate/beat_inputs.h"
+#include "generate/context_window.h"
+#include "generate/generate_internal.h"
+#include "model/block_stack.h"
 
 namespace dancelm {
 
