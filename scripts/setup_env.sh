@@ -15,7 +15,7 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 # Debian's own Python, which that Blender uses (blender does not pull it in). clang,
 # libclang-rt-14-dev (libFuzzer, ASan, UBSan) and libomp-14-dev (OpenMP for clang): the
 # sanitizer and fuzz build (scripts/fuzz.sh).
-# nodejs: runs the Flamenco job type's compiler in tests/python/test_batch_cli.py.
+# nodejs: runs the Flamenco job type's compiler in tests/python/tools/test_batch_cli.py.
 APT_PACKAGES=(g++ ccache libeigen3-dev libgtest-dev nlohmann-json3-dev blender python3-numpy xvfb ffmpeg
               clang libclang-rt-14-dev libomp-14-dev nodejs)
 missing=()

@@ -10,7 +10,7 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup_env.sh"
 
 # librosa's numba functions compile on its first import (minutes on a fresh .venv, in
-# tests/python/test_beats_librosa.py): compile them into numba's cache on the core that the
+# tests/python/native/test_beats_librosa.py): compile them into numba's cache on the core that the
 # style check, ctest's longest test and the mostly single-threaded pytest leave idle, so that
 # the test loads them. The same compilation either way; the test asserts what it asserted.
 "$DANCELM_ROOT/.venv/bin/python" -c "import librosa.beat" > "$DANCELM_BUILD_DIR/librosa_warmup.log" 2>&1 &

@@ -1,7 +1,7 @@
 // A Flamenco 3 custom job type for dancelm: "DanceLM shots".
 //
 // UNTESTED WITH FLAMENCO: Flamenco cannot be installed where dancelm is developed, so this
-// file has never run inside a Flamenco Manager. What is tested (tests/python/test_batch_cli.py,
+// file has never run inside a Flamenco Manager. What is tested (tests/python/tools/test_batch_cli.py,
 // with node) is that it compiles a job into the tasks below against a stand-in for
 // Flamenco's `author` API as the built-in job types use it.
 //

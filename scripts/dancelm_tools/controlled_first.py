@@ -12,7 +12,7 @@ frame_training.frame_sliding_bits with the order the native scorer builds for
 `Model.score(first_joints=...)` / `dancelm score --first` (the controlled joints' channels
 in channel order, then the rest; the tests check the two agree). Scoring the tokens rather
 than a decoded clip keeps the figures on the same tokens: decoded root and pelvis channels
-need not re-encode to the same bins (tests/python/test_sampler.py). For each order the report
+need not re-encode to the same bins (tests/python/native/test_sampler.py). For each order the report
 splits bits/frame into the controlled channels'
 and the uncontrolled channels' (separators: a frame model's cost nothing). By the chain
 rule an exact model would give the same total in both orders; the uncontrolled figure with

@@ -18,7 +18,7 @@ import struct
 
 # The longest header accepted: a copy of the native reader's kMaxSafetensorsHeaderBytes
 # (native/core/model/safetensors.h, dancelm_native.SAFETENSORS_MAX_HEADER_BYTES), kept because
-# this module runs without the native module; tests/python/test_model_header.py ties them.
+# this module runs without the native module; tests/python/tools/test_model_header.py ties them.
 MAX_HEADER_BYTES = 100 * 1024 * 1024
 
 

@@ -1,6 +1,6 @@
 // The audio layer: the WAV reader's refusals (each names the file and the problem), the
 // FFT against a direct transform, the beat grid, tempo folding and beat-time files. The
-// tracker's accuracy on synthesised music is tested in tests/python/test_beats.py.
+// tracker's accuracy on synthesised music is tested in tests/python/native/test_beats.py.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,7 +1,7 @@
 // Resource limits of the readers: a BVH that claims (or holds) more frames or poses than
 // dancelm reads, and a model header that claims far more parameters than its file holds,
 // are refused with an error naming the file and the limit, before anything is allocated
-// for the claim. (tests/python/test_resource_limits.py runs the same files through the CLI
+// for the claim. (tests/python/native/test_resource_limits.py runs the same files through the CLI
 // under a 1 GB address-space limit, which shows that nothing large is allocated.)
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -12,7 +12,7 @@ animator asks for values that never occur together (a Break dancer asked for Kru
 warning, not a refusal. resolve() turns what an animator types (`gKR`, `d04`, `KRUMP`) into
 the model's value. Both follow the native rules (native/core/tokens/condition_labels.cpp);
 ALIASES is a copy of the native table because shot lists are checked without the native
-module (tests/python/test_condition_vocabulary.py ties the two).
+module (tests/python/addon/test_condition_vocabulary.py ties the two).
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ are owned by the native
 sampler: their defaults, limits and descriptions are defined once in
 native/core/generate/sampling_settings.h and exported as dancelm_native.SAMPLING_SETTINGS.
 The values below are a copy of that table, kept because the farm's shot-list checks import
-this file without the native module; tests/python/test_addon_pure_modules.py holds the copy
+this file without the native module; tests/python/addon/test_addon_pure_modules.py holds the copy
 to the table (a new native setting fails that test until it is added here). A value beyond
 the limits is the native module's error, reported as it is; top-p's lower end is open
 (0 < p), so 0 is left to the native check. `frames` is the add-on's own (a scene length).

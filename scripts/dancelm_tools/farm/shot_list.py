@@ -55,7 +55,7 @@ FIELDS = (
 REQUIRED = ("shot", "blend", "armature", "frames")
 # The fields that set a conditioning group: dancelm_native.CONDITION_GROUPS without "source"
 # (the corpus a take came from, not a choice for a shot). Written out because batch.py runs
-# without the native module; tests/python/test_shot_list.py checks that the two agree.
+# without the native module; tests/python/tools/test_shot_list.py checks that the two agree.
 CONDITION_FIELDS = ("dancer", "genre", "music")
 SHOT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 

@@ -11,7 +11,7 @@ import pytest
 
 import dancelm_native as dn
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 import demo_prompt  # noqa: E402
 

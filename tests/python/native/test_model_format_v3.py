@@ -15,7 +15,7 @@ from dancelm_tools.model_file import FORMAT_VERSION, read_metadata, read_model_f
 from dancelm_tools.random_model import NEW_FORMAT, make_model
 
 DEMO = os.path.join(
-    os.path.dirname(__file__), "..", "..", "addon", "dancelm", "models", "demo.safetensors"
+    os.path.dirname(__file__), "..", "..", "..", "addon", "dancelm", "models", "demo.safetensors"
 )
 
 
@@ -160,7 +160,7 @@ def test_make_model_writes_the_new_format(tmp_path):
     import sys
 
     out = tmp_path / "cli.safetensors"
-    script = os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "make_model.py")
+    script = os.path.join(os.path.dirname(__file__), "..", "..", "..", "scripts", "make_model.py")
     subprocess.run(
         [
             sys.executable,

@@ -4,7 +4,7 @@ add-on (its CREDITS.txt and the Model sub-panel)."""
 import json
 import os
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 from dancelm_tools.data_credits import credits_for  # noqa: E402
 from dancelm_tools.model_file import read_metadata  # noqa: E402

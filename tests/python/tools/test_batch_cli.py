@@ -20,7 +20,7 @@ import pytest
 from dancelm_tools.farm import shot_run
 from dancelm_tools.farm.shot_list import load_shot_list
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 BATCH = REPO / "scripts" / "batch.py"
 TEMPLATE = REPO / "farm" / "openjd" / "dancelm_shots.yaml"
 FLAMENCO = REPO / "farm" / "flamenco" / "dancelm_shots.js"
