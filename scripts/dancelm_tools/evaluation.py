@@ -287,7 +287,8 @@ def guidance_key(g: float) -> str:
 
 
 def long_dance_stats(native, corpus: Corpus, split: str, args, log):
-    """(the split's statistics and a long unconditioned dance's against them, that dance)."""
+    """(the split's statistics and a long unconditioned dance's against them, that dance,
+    the same dance with the contact step off: None for a model without contact channels)."""
     tok = corpus.tokenizer
     joints = kept_joint_indices(tok)
     fps = tok.fps
@@ -328,7 +329,18 @@ def long_dance_stats(native, corpus: Corpus, split: str, args, log):
     )
     out["long_speed_trace"] = _speed_trace(long_clip, joints)
     log(f"generated {args.long_seconds:g} s unconditioned in {long_s:.0f} s")
-    return out, long_clip
+    long_off = None
+    if tok.contact_channels and not args.no_plausibility:  # the step's share of the figures
+        long_off = native.generate(
+            n_long,
+            {},
+            seed=args.seed,
+            temperature=args.temperature,
+            top_p=args.top_p,
+            threads=args.threads,
+            feet_on_floor=False,
+        )[0]
+    return out, long_clip, long_off
 
 
 def steering_stats(native, corpus: Corpus, split: str, args, log, data: dict, guidance=None):
@@ -550,7 +562,9 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
         shown_g = default_g if default_g in gvals else gvals[-1]
         result["guidance"] = {"values": gvals, "default": default_g, "shown": shown_g}
         t1, c1 = time.time(), time.process_time()
-        result["generation"], long_clip = long_dance_stats(native, corpus, split, args, log)
+        result["generation"], long_clip, long_off = long_dance_stats(
+            native, corpus, split, args, log
+        )
         timings["generation"] = round(time.time() - t1, 1)
         cpu["generation"] = round(time.process_time() - c1, 1)
         real_for_fid = fid_real_clips(corpus, split)
@@ -586,6 +600,7 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
                         args,
                         log,
                         long_clip=long_clip if g == shown_g else None,
+                        long_clip_off=long_off if g == shown_g else None,
                         guidance=g,
                     )
                 except NoDataPieces as e:  # no clip of the split longer than the prompt
@@ -845,9 +860,11 @@ def _plausibility_lines(r: dict) -> list[str]:
                     f"{_num(s['ratios']['angular_speed']):>13s}"
                     f"{_num(s['freeze_ratio']):>8s}"
                 )
-        if "long" in p:
-            lo = p["long"]
-            label = f"{lo['seconds']:g} s unconditioned"
+        for key, suffix in (("long", ""), ("long_contact_step_off", ", step off")):
+            if key not in p:
+                continue
+            lo = p[key]
+            label = f"{lo['seconds']:g} s unconditioned{suffix}"
             lines.append(
                 f"  {label:32s}"
                 f"{_pct(lo['overall']['floating_fraction']):>8s}"

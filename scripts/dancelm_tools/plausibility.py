@@ -403,10 +403,18 @@ def per_genre_figures(data_clips: list, genres: list[str], real: dict, fig) -> d
 
 
 def plausibility_report(
-    native, corpus, split: str, args, log=print, long_clip=None, guidance=None
+    native,
+    corpus,
+    split: str,
+    args,
+    log=print,
+    long_clip=None,
+    guidance=None,
+    long_clip_off=None,
 ) -> dict:
     """Both cases (module notes) against the split's data; `long_clip` (a generation of
-    about 60 s) is checked per third. args: plausibility_frames, plausibility_seeds,
+    about 60 s) is checked per third, and so is `long_clip_off` (the same with the contact
+    step off) as "long_contact_step_off". args: plausibility_frames, plausibility_seeds,
     prompt_seconds, real_prompts (below 0: one per genre of the split), demo_genre, seed,
     temperature, top_p, threads; guidance None: the model's recommended scale."""
     tok = corpus.tokenizer
@@ -518,22 +526,28 @@ def plausibility_report(
         lambda cl: data_figures(cl, prompt_frames, frames, all_joints),
     )
 
-    if long_clip is not None:
-        floor = unprompted_floor(tok, long_clip)
-        thirds = []
-        for i in range(3):
-            a, b = i * long_clip.frames // 3, (i + 1) * long_clip.frames // 3
-            s = summarise([motion_figures(long_clip.slice(a, b), floor, all_joints)])
-            thirds.append({k: s[k] for k in FIGURE_KEYS})
-        whole = summarise([motion_figures(long_clip, floor, all_joints)])
-        out["long"] = {
-            "seconds": long_clip.frames / fps,
-            "floor_m": floor,
-            "overall": {k: whole[k] for k in FIGURE_KEYS},
-            "thirds": thirds,
-            "ratios": _ratios(whole, out["data"]),
-        }
+    for key, clip in (("long", long_clip), ("long_contact_step_off", long_clip_off)):
+        if clip is not None:
+            out[key] = _long_case(tok, clip, all_joints, out["data"])
     return out
+
+
+def _long_case(tok, clip, joints: list[int], data: dict) -> dict:
+    """The figures of a long unprompted dance, whole and by thirds, on its own floor."""
+    floor = unprompted_floor(tok, clip)
+    thirds = []
+    for i in range(3):
+        a, b = i * clip.frames // 3, (i + 1) * clip.frames // 3
+        s = summarise([motion_figures(clip.slice(a, b), floor, joints)])
+        thirds.append({k: s[k] for k in FIGURE_KEYS})
+    whole = summarise([motion_figures(clip, floor, joints)])
+    return {
+        "seconds": clip.frames / tok.fps,
+        "floor_m": floor,
+        "overall": {k: whole[k] for k in FIGURE_KEYS},
+        "thirds": thirds,
+        "ratios": _ratios(whole, data),
+    }
 
 
 # ----------------------------------------------------------------------------- plot
