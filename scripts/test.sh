@@ -13,7 +13,11 @@ source "$(dirname "${BASH_SOURCE[0]}")/setup_env.sh"
 # tests/python/native/test_beats_librosa.py): compile them into numba's cache on the core that the
 # style check, ctest's longest test and the mostly single-threaded pytest leave idle, so that
 # the test loads them. The same compilation either way; the test asserts what it asserted.
-"$DANCELM_ROOT/.venv/bin/python" -c "import librosa.beat" > "$DANCELM_BUILD_DIR/librosa_warmup.log" 2>&1 &
+# Two processes compiling into numba's cache at once crashed one (a segmentation fault): the
+# warm-up holds a lock file, the test runs last (its marker) and waits for the lock first.
+export DANCELM_LIBROSA_WARMUP_LOCK="$DANCELM_BUILD_DIR/librosa_warmup.lock"
+flock "$DANCELM_LIBROSA_WARMUP_LOCK" "$DANCELM_ROOT/.venv/bin/python" -c "import librosa.beat" \
+  > "$DANCELM_BUILD_DIR/librosa_warmup.log" 2>&1 &
 librosa_warmup=$!
 
 status=0

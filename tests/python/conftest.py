@@ -54,3 +54,10 @@ def dancelm_cli():
     if not exe.exists():
         pytest.fail(f"the dancelm CLI is not built at {exe}: run scripts/test.sh")
     return exe
+
+
+def pytest_collection_modifyitems(items):
+    """Tests marked after_librosa_warmup run last: scripts/test.sh compiles librosa's numba
+    functions into numba's cache in the background meanwhile, and two processes compiling
+    into that cache at once crashed one of them (a segmentation fault in the tracker)."""
+    items.sort(key=lambda item: item.get_closest_marker("after_librosa_warmup") is not None)

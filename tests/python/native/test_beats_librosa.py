@@ -5,13 +5,30 @@ never uses librosa. Both are scored against the truth: the native tracker must b
 1% / 30 ms (as in test_beats.py), at least as close to the true tempo and beats as
 librosa, and at the same metrical level."""
 
+import fcntl
+import os
+
 import numpy as np
 import pytest
 
 import dancelm_native as dn
 from dancelm_tools import synth_audio as sa
 
-librosa = pytest.importorskip("librosa")
+pytestmark = pytest.mark.after_librosa_warmup
+
+
+@pytest.fixture(scope="module")
+def librosa():
+    """librosa, once scripts/test.sh's background compilation of its numba functions (which
+    holds the lock file DANCELM_LIBROSA_WARMUP_LOCK names) is done: numba's cache is not
+    safe to compile into from two processes at once."""
+    lock = os.environ.get("DANCELM_LIBROSA_WARMUP_LOCK")
+    if lock:
+        with open(lock, "a") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            fcntl.flock(f, fcntl.LOCK_UN)
+    return pytest.importorskip("librosa")
+
 
 TRACKS = {
     "drums_118": lambda: sa.drums(118.0, 0.37, rate=22050),
@@ -29,7 +46,7 @@ def beat_errors(found: np.ndarray, truth: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", sorted(TRACKS))
-def test_native_tracker_matches_or_beats_librosa(name):
+def test_native_tracker_matches_or_beats_librosa(name, librosa):
     track = TRACKS[name]()
     truth = track.beats[track.beats < len(track.samples) / track.rate - 0.25]
     ours = dn.track_beats(track.samples, track.rate)
