@@ -329,7 +329,7 @@ failures["model_fails_to_load"] = run(rig, garbage)
 failures["model_fails_to_load"]["unchanged"] = state(rig) == start
 
 # A write that fails after the first variation is written: nothing of it may stay.
-original_write = addon.rig_io.RigIO.write_clip
+original_write = addon.rig_io.RigIO.write_clip_steps  # what the job writes with
 calls = []
 
 
@@ -340,11 +340,11 @@ def failing_write(self, *a, **k):
     return original_write(self, *a, **k)
 
 
-addon.rig_io.RigIO.write_clip = failing_write
+addon.rig_io.RigIO.write_clip_steps = failing_write
 try:
     failures["write_fails"] = run(rig, model)
 finally:
-    addon.rig_io.RigIO.write_clip = original_write
+    addon.rig_io.RigIO.write_clip_steps = original_write
 failures["write_fails"]["write_calls"] = len(calls)
 failures["write_fails"]["unchanged"] = state(rig) == start
 
