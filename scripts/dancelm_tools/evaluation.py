@@ -343,9 +343,19 @@ def long_dance_stats(native, corpus: Corpus, split: str, args, log):
     return out, long_clip, long_off
 
 
-def steering_stats(native, corpus: Corpus, split: str, args, log, data: dict, guidance=None):
+def steering_stats(
+    native,
+    corpus: Corpus,
+    split: str,
+    args,
+    log,
+    data: dict,
+    guidance=None,
+    claims_real: dict | None = None,
+):
     """(statistics and genre steering of dances generated per steering value at this
-    guidance (dancer and music none), the generated clips)."""
+    guidance (dancer and music none), the generated clips). claims_real: the real clips of
+    the genre claims (genre_claims.real_clips_by_genre), decoded once for every guidance."""
     tok = corpus.tokenizer
     joints = kept_joint_indices(tok)
     out = {"guidance": guidance}
@@ -386,7 +396,8 @@ def steering_stats(native, corpus: Corpus, split: str, args, log, data: dict, gu
 
     if group == "genre":  # the paper's claims about genres, generated against real
         chosen = {v: generated[v] for v in values if v in generated}
-        out["genre_claims"] = claims_report(real_clips_by_genre(corpus, list(chosen)), chosen)
+        real = claims_real if claims_real is not None else real_clips_by_genre(corpus, values)
+        out["genre_claims"] = claims_report(real, chosen)
 
     # Genre steering: a classifier fitted on real train windows labels generated ones.
     if len(values) < 2:
@@ -581,12 +592,21 @@ def evaluate(model_path: str, corpus_dir: str, split: str, args, log=print) -> d
                 if not meta["model_config"].get("beat_inputs")
                 else "no --beat-tempi"
             }
+        group, values = steering_values(tok, corpus, args)
+        claims_real = real_clips_by_genre(corpus, values) if group == "genre" else None
         by_g = {}
         for g in gvals:
             entry = {}
             t1, c1 = time.time(), time.process_time()
             entry["generation"], gen_clips = steering_stats(
-                native, corpus, split, args, log, result["generation"]["data"], guidance=g
+                native,
+                corpus,
+                split,
+                args,
+                log,
+                result["generation"]["data"],
+                guidance=g,
+                claims_real=claims_real,
             )
             entry["fid"] = fid_report(real_for_fid, gen_clips, args.fid_seconds)
             _add_time(timings, cpu, "steering", t1, c1)
